@@ -1,0 +1,28 @@
+"""Shared fixtures: the bundled robots, built once per session."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import toolkit
+
+
+@pytest.fixture(scope="session")
+def phantom() -> toolkit.Robot:
+    return toolkit.load_robot("phantom")
+
+
+@pytest.fixture(scope="session")
+def rrpr() -> toolkit.Robot:
+    return toolkit.load_robot("rrpr")
+
+
+@pytest.fixture(params=["phantom", "rrpr"], scope="session")
+def robot(request) -> toolkit.Robot:
+    return toolkit.load_robot(request.param)
+
+
+def random_q(robot: toolkit.Robot, n: int, seed: int = 1) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    return rng.uniform(robot.lower, robot.upper, size=(n, robot.dof))

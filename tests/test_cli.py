@@ -1,0 +1,47 @@
+"""The command line, run as a user runs it (a subprocess of the installed script)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pinocchio as pin
+
+
+def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "toolkit", *args], capture_output=True, text=True,
+                          cwd=cwd, timeout=300)
+
+
+def test_export_urdf_writes_a_loadable_file(tmp_path, phantom):
+    out = tmp_path / "phantom.urdf"
+    result = run("export-urdf", "phantom", "-o", str(out))
+    assert result.returncode == 0, result.stderr
+    model = pin.buildModelFromUrdf(str(out))
+    assert model.nq == 3 and model.existFrame("tool")
+
+
+def test_check_exits_zero_and_prints_gaps():
+    result = run("check", "rrpr", "--samples", "40")
+    assert result.returncode == 0, result.stderr
+    assert "casadi vs pinocchio" in result.stdout and "FAILED" not in result.stdout
+
+
+def test_user_mistakes_exit_2_in_one_line(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nparams: {g: 9.81}\n")
+    for args, words in [(("check", "puma"), "unknown robot 'puma'"),
+                        (("check", str(bad)), f"{bad}: base: missing field"),
+                        (("export-urdf", "phantom"), "-o/--output"),
+                        (("frobnicate",), "invalid choice")]:
+        result = run(*args)
+        assert result.returncode == 2, (args, result.stderr)
+        assert result.stderr.startswith("toolkit: error: ") and words in result.stderr, result.stderr
+        assert "Traceback" not in result.stderr and result.stderr.count("\n") == 1
+
+
+def test_help_for_each_command():
+    for command in ("export-urdf", "check"):
+        result = run(command, "--help")
+        assert result.returncode == 0 and "usage: toolkit" in result.stdout

@@ -1,0 +1,93 @@
+"""Independent checks of one robot: CasADi against Pinocchio against the closed forms."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from .robot import Robot
+
+TOLERANCE = 1e-10
+"""The one tolerance every comparison must meet [m, m/rad, N·m]."""
+
+
+@dataclass
+class ConsistencyReport:
+    """Worst gap (max absolute entry difference) of each comparison, over ``samples`` configurations."""
+
+    robot: str
+    samples: int
+    gaps: dict[str, float] = field(default_factory=dict)
+    tolerance: float = TOLERANCE
+
+    @property
+    def ok(self) -> bool:
+        return all(gap <= self.tolerance for gap in self.gaps.values())
+
+    def __str__(self) -> str:
+        width = max(len(k) for k in self.gaps)
+        lines = [f"consistency of {self.robot!r} over {self.samples} random configurations "
+                 f"(tolerance {self.tolerance:.0e}):"]
+        for key, gap in self.gaps.items():
+            lines.append(f"  {key:<{width}}  {gap:.2e}  {'ok' if gap <= self.tolerance else 'FAILED'}")
+        return "\n".join(lines)
+
+
+def random_configurations(robot: Robot, samples: int, seed: int = 0) -> np.ndarray:
+    """``samples`` configurations drawn uniformly within the joint limits, (samples, dof)."""
+    rng = np.random.default_rng(seed)
+    return rng.uniform(robot.lower, robot.upper, size=(samples, robot.dof))
+
+
+def _pinocchio_values(model: pin.Model, data: pin.Data, q: np.ndarray):
+    fid = model.getFrameId("tool")
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacements(model, data)
+    T = data.oMf[fid].homogeneous
+    J = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+    g = pin.computeGeneralizedGravity(model, data, q)
+    return T, J, g
+
+
+def check_consistency(robot: Robot, samples: int = 300, seed: int = 0) -> ConsistencyReport:
+    """Compare every model of ``robot`` at ``samples`` random configurations within its limits.
+
+    Comparisons: CasADi tool transform, Jacobian and gravity against Pinocchio's
+    (built directly, and from the exported URDF); analytic against geometric Jacobian;
+    against the arm family's closed forms (position, Jacobian, gravity, the PHANTOM's
+    vector loop); closed-form IK round trips ``q ∈ ik(fk(q))``.
+    """
+    model = robot.pinocchio()
+    data = model.createData()
+    urdf_model = pin.buildModelFromXML(robot.to_urdf())
+    urdf_model.gravity.linear = model.gravity.linear
+    urdf_data = urdf_model.createData()
+    gaps: dict[str, float] = {}
+
+    def record(key: str, a, b) -> None:
+        gaps[key] = max(gaps.get(key, 0.0), float(np.max(np.abs(np.asarray(a) - np.asarray(b)))))
+
+    cf, P = robot.closed_form, robot.description.params
+    for q in random_configurations(robot, samples, seed):
+        T, J, g = robot.fk(q), robot.jacobian(q), robot.gravity(q)
+        T_pin, J_pin, g_pin = _pinocchio_values(model, data, q)
+        T_urdf, J_urdf, g_urdf = _pinocchio_values(urdf_model, urdf_data, q)
+        record("fk: casadi vs pinocchio", T, T_pin)
+        record("jacobian: casadi vs pinocchio", J, J_pin)
+        record("gravity: casadi vs pinocchio", g, g_pin)
+        record("fk: pinocchio vs URDF", T_pin, T_urdf)
+        record("jacobian: pinocchio vs URDF", J_pin, J_urdf)
+        record("gravity: pinocchio vs URDF", g_pin, g_urdf)
+        record("jacobian: analytic vs geometric", J, robot.jacobian(q, "geometric"))
+        if cf is not None:
+            record("position: casadi vs closed form", T[:3, 3], cf.position(P, q))
+            record("jacobian: casadi vs closed form", J, cf.jacobian(P, q))
+            record("gravity: casadi vs closed form", g, cf.gravity(P, q))
+            if hasattr(cf, "position_vector_loop"):
+                record("position: DH vs vector loop", T[:3, 3], cf.position_vector_loop(P, q))
+            solutions = robot.ik(T[:3, 3], q_hint=q)
+            best = min((np.max(np.abs(s - q)) for s in solutions), default=np.inf)
+            record("ik: q in ik(fk(q))", best, 0.0)
+    return ConsistencyReport(robot=robot.name, samples=samples, gaps=gaps)

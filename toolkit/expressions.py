@@ -1,0 +1,67 @@
+"""Safe evaluation of the small arithmetic expressions allowed in robot files.
+
+A field may hold a number or an expression over the file's parameters, such as
+``pi/2``, ``-L1`` or ``d2 - L2``: numbers, parameter names, ``pi``, the operators
+``+ - * / **`` and parentheses. Nothing else is evaluated (no calls, no attributes).
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+from collections.abc import Callable, Mapping
+from typing import Any
+
+_BINARY: dict[type, Callable[[Any, Any], Any]] = {
+    ast.Add: lambda a, b: a + b,
+    ast.Sub: lambda a, b: a - b,
+    ast.Mult: lambda a, b: a * b,
+    ast.Div: lambda a, b: a / b,
+    ast.Pow: lambda a, b: a**b,
+}
+_UNARY: dict[type, Callable[[Any], Any]] = {ast.USub: lambda a: -a, ast.UAdd: lambda a: a}
+
+
+class ExpressionError(ValueError):
+    """An expression uses something other than numbers, names and + - * / **."""
+
+
+def evaluate(text: str | float | int, names: Mapping[str, Any], pi: Any = math.pi) -> Any:
+    """Evaluate ``text`` with ``names`` bound (numbers, or symbols of any algebra).
+
+    Args:
+        text: A number, or an expression string such as ``"pi/2"`` or ``"-L1"``.
+        names: Values of the parameter names the expression may use.
+        pi: The value bound to ``pi`` (``math.pi``, or ``sympy.pi`` for exact work).
+
+    Raises:
+        ExpressionError: on syntax errors, unknown names or forbidden constructs.
+    """
+    if isinstance(text, bool):
+        raise ExpressionError(f"expected a number or an expression, got {text!r}")
+    if isinstance(text, (int, float)):
+        return float(text)
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except SyntaxError as exc:
+        raise ExpressionError(f"cannot parse expression {text!r}") from exc
+    return _eval(tree.body, names, pi, text)
+
+
+def _eval(node: ast.AST, names: Mapping[str, Any], pi: Any, text: str) -> Any:
+    if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) \
+            and not isinstance(node.value, bool):
+        return float(node.value)
+    if isinstance(node, ast.Name):
+        if node.id == "pi":
+            return pi
+        if node.id in names:
+            return names[node.id]
+        known = ", ".join(sorted(names)) or "none"
+        raise ExpressionError(f"unknown parameter {node.id!r} in {text!r} (known: pi, {known})")
+    if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
+        return _BINARY[type(node.op)](_eval(node.left, names, pi, text),
+                                      _eval(node.right, names, pi, text))
+    if isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY:
+        return _UNARY[type(node.op)](_eval(node.operand, names, pi, text))
+    raise ExpressionError(f"only numbers, parameter names, pi and + - * / ** are allowed: {text!r}")

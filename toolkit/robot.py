@@ -1,0 +1,192 @@
+"""``Robot``: one arm, built once from its description file.
+
+Every number a ``Robot`` gives comes from the CasADi functions of
+:mod:`toolkit.symbolic` (built once); the Pinocchio model and the closed forms
+are kept as independent checks (:mod:`toolkit.consistency`).
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+
+from . import closed_form as _closed_form
+from .description import RobotDescription, load_description
+from .errors import InputError
+from .pinocchio_bridge import build_pinocchio, to_urdf
+from .symbolic import SymbolicModel, build_symbolic
+from .validation import as_vector
+
+LIMIT_SNAP = 1e-10
+"""Closed-form solutions this close outside a joint limit [rad or m] are put on the limit
+(the round-off of a boundary configuration); farther ones are not solutions."""
+
+
+class Robot:
+    """A serial arm: description, CasADi model, Pinocchio model, closed forms.
+
+    Frames and units: the world frame is the base frame of the figure (z up); the
+    tool point is the origin of the last DH frame; Jacobians are 3 × dof, of the
+    tool point, in world axes [m/rad or m/m].
+    """
+
+    def __init__(self, description: RobotDescription) -> None:
+        self.description = description
+        self.casadi: SymbolicModel = build_symbolic(description)
+        self._closed_form: ModuleType | None = (
+            _closed_form.FAMILIES[description.closed_form] if description.closed_form else None)
+
+    # -- description -----------------------------------------------------------------
+    @property
+    def name(self) -> str:
+        return self.description.name
+
+    @property
+    def dof(self) -> int:
+        return self.description.dof
+
+    @property
+    def params(self) -> dict[str, float]:
+        return dict(self.description.params)
+
+    @property
+    def joint_names(self) -> list[str]:
+        return [j.name for j in self.description.joints]
+
+    @property
+    def joint_types(self) -> list[str]:
+        return [j.type for j in self.description.joints]
+
+    @cached_property
+    def lower(self) -> np.ndarray:
+        """Lower joint position limits [rad or m]."""
+        return np.array([j.lower for j in self.description.joints])
+
+    @cached_property
+    def upper(self) -> np.ndarray:
+        """Upper joint position limits [rad or m]."""
+        return np.array([j.upper for j in self.description.joints])
+
+    @cached_property
+    def velocity_limit(self) -> np.ndarray:
+        """Joint speed limits [rad/s or m/s]."""
+        return np.array([j.velocity for j in self.description.joints])
+
+    @cached_property
+    def effort_limit(self) -> np.ndarray:
+        """Joint effort limits [N·m or N]."""
+        return np.array([j.effort for j in self.description.joints])
+
+    @property
+    def closed_form(self) -> ModuleType | None:
+        """The closed-form module of the arm's family (``robot file: closed_form``), or None."""
+        return self._closed_form
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r}, dof={self.dof}, joints={self.joint_names})"
+
+    # -- kinematics and statics --------------------------------------------------------
+    def _q(self, q: object, name: str = "q") -> np.ndarray:
+        return as_vector(q, self.dof, name)
+
+    def fk(self, q) -> np.ndarray:
+        """``T_world_tool`` (4 × 4) at joint values ``q``."""
+        return np.array(self.casadi.fk(self._q(q)))
+
+    def position(self, q) -> np.ndarray:
+        """Tool point in world axes, shape (3,) [m]."""
+        return np.array(self.casadi.position(self._q(q))).reshape(3)
+
+    def jacobian(self, q, method: str = "analytic") -> np.ndarray:
+        """Position Jacobian of the tool point in world axes, (3, dof).
+
+        Args:
+            q: Joint values.
+            method: ``"analytic"`` (symbolic ∂p/∂q) or ``"geometric"``
+                (``z_{i−1} × O_{i−1}O_n``, ``z_{i−1}`` for a prismatic joint).
+        """
+        functions = {"analytic": self.casadi.jacobian, "geometric": self.casadi.jacobian_geometric}
+        if method not in functions:
+            raise InputError(f"unknown method {method!r} (use 'analytic' or 'geometric')", field="method")
+        return np.array(functions[method](self._q(q)))
+
+    def gravity(self, q) -> np.ndarray:
+        """Gravity torques ``g(q) = ∂V/∂q``, shape (dof,) [N·m or N]."""
+        return np.array(self.casadi.gravity(self._q(q))).reshape(self.dof)
+
+    def frames(self, q) -> list[np.ndarray]:
+        """Every DH frame in world: frame 0 (after the base transform) .. frame n, 4 × 4 each."""
+        stacked = np.array(self.casadi.frames(self._q(q)))
+        return [stacked[:, 4 * i:4 * i + 4] for i in range(self.dof + 1)]
+
+    def within_limits(self, q, tol: float = 0.0) -> bool:
+        """Whether ``lower − tol ≤ q ≤ upper + tol``."""
+        q = self._q(q)
+        return bool(np.all(q >= self.lower - tol) and np.all(q <= self.upper + tol))
+
+    # -- closed-form inverse kinematics ------------------------------------------------
+    def ik(self, p, q_hint=None) -> list[np.ndarray]:
+        """Every closed-form solution of ``position(q) = p`` within the joint limits.
+
+        Args:
+            p: Target tool point in world axes [m].
+            q_hint: Values for free joints (the RRPR's θ4) and a reference for revolute
+                angles; defaults to 0.
+
+        Returns:
+            The solutions, each within the limits and verified by the forward model to
+            1e-9 m; coincident ones (on a boundary) once; ``[]`` when ``p`` is unreachable.
+
+        Raises:
+            InputError: for a bad ``p`` or ``q_hint``, or a robot with no closed form.
+        """
+        p = as_vector(p, 3, "p")
+        hint = None if q_hint is None else self._q(q_hint, "q_hint")
+        if self._closed_form is None:
+            raise InputError(f"robot {self.name!r} has no closed-form IK (set closed_form in its file, "
+                             "or use toolkit.solve_ik)", field="closed_form")
+        candidates = self._closed_form.ik(self.description.params, p, hint)
+        solutions: list[np.ndarray] = []
+        for q in candidates:
+            q = self._into_limits(q)
+            if q is None or np.linalg.norm(self.position(q) - p) > 1e-9:
+                continue
+            if not any(np.allclose(q, s, atol=1e-9) for s in solutions):
+                solutions.append(q)
+        return solutions
+
+    def _into_limits(self, q: np.ndarray) -> np.ndarray | None:
+        q = q.copy()
+        for i, joint in enumerate(self.description.joints):
+            if joint.revolute:
+                k = np.ceil((joint.lower - LIMIT_SNAP - q[i]) / (2 * np.pi))
+                q[i] += 2 * np.pi * k
+            if q[i] < joint.lower - LIMIT_SNAP or q[i] > joint.upper + LIMIT_SNAP:
+                return None
+            q[i] = min(max(q[i], joint.lower), joint.upper)
+        return q
+
+    # -- other models of the same file -------------------------------------------------
+    def pinocchio(self):
+        """A new Pinocchio ``Model`` of the same file, with frames ``tool`` and ``frame1..N``."""
+        return build_pinocchio(self.description)
+
+    def to_urdf(self) -> str:
+        """URDF text of the robot (end frame ``tool``)."""
+        return to_urdf(self.description)
+
+
+def load_robot(name_or_path: str | Path, params: dict[str, float] | None = None) -> Robot:
+    """Load a bundled robot by name (``"phantom"``, ``"rrpr"``) or a robot YAML file.
+
+    Args:
+        name_or_path: Bundled name or path to a ``.yaml`` file.
+        params: Parameter overrides, e.g. ``{"L1": 0.0, "L3": 0.0}``.
+
+    Raises:
+        RobotFileError: naming the file and the field when the file is not valid.
+    """
+    return Robot(load_description(name_or_path, params))

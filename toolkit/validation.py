@@ -1,0 +1,48 @@
+"""Checks of user-given arguments: length, type and finiteness, with the argument's name."""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+from .errors import InputError
+
+
+def as_vector(value: object, length: int | None, name: str) -> np.ndarray:
+    """``value`` as a float vector of ``length`` finite entries.
+
+    Raises:
+        InputError: naming ``name`` when ``value`` is not a sequence of real numbers of
+            that length, or holds NaN or an infinity.
+    """
+    if isinstance(value, (str, bytes)) or isinstance(value, bool):
+        raise InputError(f"expected a vector of {length or 'some'} numbers, got {value!r}", field=name)
+    try:
+        items = list(np.asarray(value, dtype=object).reshape(-1)) if not np.isscalar(value) else [value]
+    except (TypeError, ValueError):
+        raise InputError(f"expected a vector of numbers, got {value!r}", field=name) from None
+    if np.isscalar(value) and length != 1:
+        raise InputError(f"expected a vector of {length} numbers, got the scalar {value!r}", field=name)
+    for k, item in enumerate(items):
+        if isinstance(item, bool) or not isinstance(item, numbers.Real):
+            raise InputError(f"entry {k} is not a number: {item!r}", field=name)
+    array = np.asarray(items, dtype=float)
+    if np.ndim(value) > 1:
+        raise InputError(f"expected a flat vector, got shape {np.shape(value)}", field=name)
+    if length is not None and array.shape != (length,):
+        raise InputError(f"expected {length} values, got {array.size}", field=name)
+    if not np.all(np.isfinite(array)):
+        bad = int(np.flatnonzero(~np.isfinite(array))[0])
+        raise InputError(f"entry {bad} is not finite: {array[bad]}", field=name)
+    return array
+
+
+def as_positive(value: object, name: str, *, allow_zero: bool = False) -> float:
+    """``value`` as a finite float > 0 (or ≥ 0)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InputError(f"expected a number, got {value!r}", field=name)
+    x = float(value)
+    if not np.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
+        raise InputError(f"expected a finite number {'>=' if allow_zero else '>'} 0, got {value!r}", field=name)
+    return x
