@@ -1,10 +1,22 @@
-"""toolkit: IK, singularity handling and force control of small serial arms."""
+"""toolkit: IK, singularity handling and force control of small serial arms.
 
-from .errors import InputError, ProblemFileError, RobotFileError, SolverError, ToolkitError
+Built on Pinocchio, CasADi, ProxSuite, qpsolvers and meshcat. Start with
+``toolkit.load_robot("phantom")``; see the README for a tour.
+"""
+
 from .consistency import ConsistencyReport, check_consistency
+from .diffik import DifferentialIK, StepResult
+from .errors import InputError, ProblemFileError, RobotFileError, SolverError, ToolkitError
+from .forces import ForceResult, allocate_force, contact_torques, gravity_compensation
+from .ik import IKResult, solve_ik
 from .robot import Robot, load_robot
+from .servo import ForceServo, Hand, MotorModel, VirtualWall, simulate_wall, sweep_wall_stiffness
+from .singularity import SingularityReport, SingularSet, singular_set, singularity
 
 __all__ = sorted([
-    "ConsistencyReport", "InputError", "ProblemFileError", "Robot", "RobotFileError", "SolverError", "ToolkitError",
-    "check_consistency", "load_robot",
+    "ConsistencyReport", "DifferentialIK", "ForceResult", "ForceServo", "Hand", "IKResult", "InputError",
+    "MotorModel", "ProblemFileError", "Robot", "RobotFileError", "SingularSet", "SingularityReport",
+    "SolverError", "StepResult", "ToolkitError", "VirtualWall", "allocate_force", "check_consistency",
+    "contact_torques", "gravity_compensation", "load_robot", "simulate_wall", "singular_set", "singularity",
+    "solve_ik", "sweep_wall_stiffness",
 ])

@@ -22,8 +22,8 @@ def dh_transform(cos_theta: Any, sin_theta: Any, d: Any, a: Any, cos_alpha: Any,
     return [
         [ct, -st * ca, st * sa, a * ct],
         [st, ct * ca, -ct * sa, a * st],
-        [0.0 * ct, sa + 0.0 * ct, ca + 0.0 * ct, d + 0.0 * ct],
-        [0.0 * ct, 0.0 * ct, 0.0 * ct, 1.0 + 0.0 * ct],
+        [ct * 0, sa + ct * 0, ca + ct * 0, d + ct * 0],
+        [ct * 0, ct * 0, ct * 0, ct * 0 + 1],
     ]
 
 

@@ -16,6 +16,7 @@ import numpy as np
 from . import closed_form as _closed_form
 from .description import RobotDescription, load_description
 from .errors import InputError
+from .fast import BufferedFunction
 from .pinocchio_bridge import build_pinocchio, to_urdf
 from .symbolic import SymbolicModel, build_symbolic
 from .validation import as_vector
@@ -92,13 +93,23 @@ class Robot:
     def _q(self, q: object, name: str = "q") -> np.ndarray:
         return as_vector(q, self.dof, name)
 
+    def _eval(self, name: str, q: np.ndarray) -> np.ndarray:
+        """Output of the CasADi function ``name`` at q (validated), through a cached buffer."""
+        buffers = self.__dict__.setdefault("_buffers", {})
+        f = buffers.get(name)
+        if f is None:
+            f = buffers[name] = BufferedFunction(self.casadi[name])
+        f.inputs[0][:, 0] = q
+        f._trigger()
+        return f.outputs[0].copy()
+
     def fk(self, q) -> np.ndarray:
         """``T_world_tool`` (4 × 4) at joint values ``q``."""
-        return np.array(self.casadi.fk(self._q(q)))
+        return self._eval("fk", self._q(q))
 
     def position(self, q) -> np.ndarray:
         """Tool point in world axes, shape (3,) [m]."""
-        return np.array(self.casadi.position(self._q(q))).reshape(3)
+        return self._eval("position", self._q(q)).reshape(3)
 
     def jacobian(self, q, method: str = "analytic") -> np.ndarray:
         """Position Jacobian of the tool point in world axes, (3, dof).
@@ -111,15 +122,15 @@ class Robot:
         functions = {"analytic": self.casadi.jacobian, "geometric": self.casadi.jacobian_geometric}
         if method not in functions:
             raise InputError(f"unknown method {method!r} (use 'analytic' or 'geometric')", field="method")
-        return np.array(functions[method](self._q(q)))
+        return self._eval(functions[method].name(), self._q(q))
 
     def gravity(self, q) -> np.ndarray:
         """Gravity torques ``g(q) = ∂V/∂q``, shape (dof,) [N·m or N]."""
-        return np.array(self.casadi.gravity(self._q(q))).reshape(self.dof)
+        return self._eval("gravity", self._q(q)).reshape(self.dof)
 
     def frames(self, q) -> list[np.ndarray]:
         """Every DH frame in world: frame 0 (after the base transform) .. frame n, 4 × 4 each."""
-        stacked = np.array(self.casadi.frames(self._q(q)))
+        stacked = self._eval("frames", self._q(q))
         return [stacked[:, 4 * i:4 * i + 4] for i in range(self.dof + 1)]
 
     def within_limits(self, q, tol: float = 0.0) -> bool:

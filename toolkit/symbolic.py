@@ -90,6 +90,7 @@ def build_symbolic(desc: RobotDescription) -> SymbolicModel:
     g = ca.gradient(V, q)
     all_frames = ca.horzcat(*[_to_sx(f) for f in frames])
     qn = ["q"]
+    T_tool, p, J, J_geo, g, all_frames = (ca.densify(x) for x in (T_tool, p, J, J_geo, g, all_frames))
     return SymbolicModel(
         fk=ca.Function("fk", [q], [T_tool], qn, ["T_world_tool"]),
         position=ca.Function("position", [q], [p], qn, ["p_world"]),

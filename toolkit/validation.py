@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import numbers
 
 import numpy as np
@@ -9,13 +10,20 @@ import numpy as np
 from .errors import InputError
 
 
-def as_vector(value: object, length: int | None, name: str) -> np.ndarray:
+def as_vector(value: object, length: int | None, name: str, check_finite: bool = True) -> np.ndarray:
     """``value`` as a float vector of ``length`` finite entries.
+
+    With ``check_finite=False`` a float64 numpy vector of the right length is returned as
+    it is, unchecked for NaN: for hot paths that check their outputs instead.
 
     Raises:
         InputError: naming ``name`` when ``value`` is not a sequence of real numbers of
             that length, or holds NaN or an infinity.
     """
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.ndim == 1 \
+            and (length is None or value.shape[0] == length) \
+            and (not check_finite or math.isfinite(value.sum())):
+        return value  # the hot path: already a finite float vector of the right length
     if isinstance(value, (str, bytes)) or isinstance(value, bool):
         raise InputError(f"expected a vector of {length or 'some'} numbers, got {value!r}", field=name)
     try:
@@ -40,6 +48,8 @@ def as_vector(value: object, length: int | None, name: str) -> np.ndarray:
 
 def as_positive(value: object, name: str, *, allow_zero: bool = False) -> float:
     """``value`` as a finite float > 0 (or ≥ 0)."""
+    if type(value) is float and value > 0 and value != math.inf:
+        return value
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise InputError(f"expected a number, got {value!r}", field=name)
     x = float(value)

@@ -95,3 +95,16 @@ def ik(P: Mapping[str, float], p, q_hint=None, tol: float = 1e-9) -> list[np.nda
             t2 = np.arctan2(Z, A) - np.arctan2(L3 * np.sin(t3), L2 + L3 * np.cos(t3))
             out.append(np.array([t1, t2, t3]))
     return out
+
+
+# Factors of det J, each with what it means (SPEC §3); matched against the symbolic
+# singular set by value, up to a constant factor.
+SINGULAR_FACTORS = (
+    ("sin(theta3) = 0", lambda P, q: np.sin(q[2]),
+     "θ3 = 0 or π: the elbow stretched or folded; columns 2 and 3 colinear; the tool is on "
+     "the boundary of the reachable domain and cannot move along the arm (the sheet's answer, Q3)"),
+    ("L2 cos(theta2) + L3 cos(theta2 + theta3) = 0", lambda P, q: _arm(P, q)[0],
+     "A = 0: the tool point is on the vertical line through the foot of the shoulder axis "
+     "(distance L1 from the axis of joint 1); the three columns lie in the arm's plane and the "
+     "direction along the shoulder axis is lost (not in the sheet)"),
+)

@@ -100,3 +100,13 @@ def ik(P: Mapping[str, float], p, q_hint=None, tol: float = 1e-9) -> list[np.nda
                 t2 = np.arctan2((d3 * w - L3 * X) / det, (d3 * X + L3 * w) / det)
             out.append(np.array([t1, t2, d3, t4]))
     return out
+
+
+SINGULAR_FACTORS = (
+    ("d3 = 0", lambda P, q: q[2],
+     "d3 = 0: joint 2 moves O4 along the prismatic axis, columns 2 and 3 colinear, one "
+     "operational direction lost (with L3 = 0, O4 is on the axis of joint 2; the sheet's answer, Q7)"),
+    ("L3 cos(theta2) + d3 sin(theta2) = 0", lambda P, q: P["L3"] * np.cos(q[1]) + q[2] * np.sin(q[1]),
+     "O4 is on the line through O2 parallel to the axis of joint 1; columns 1 and 2 colinear "
+     "(with L3 = 0: θ2 = 0 or π, the prismatic axis parallel to the axis of joint 1; not in the sheet)"),
+)

@@ -1,0 +1,302 @@
+"""QP differential IK: one QP per step for the joint velocity.
+
+At joint values q, with tool point p(q) and Jacobian J(q), a step solves
+
+    min_v  ‖J v − v_des‖² + (λ² + μ0) ‖v‖² + w_post ‖v − k_post (q_post − q)‖² + w_b ‖v − v_b‖²
+    s.t.   max(−v_max, (q_lower − q)/dt) ≤ v ≤ min(v_max, (q_upper − q)/dt)
+
+with ``v_des = gain · (p_target − p)/dt`` and the singularity-robust damping of
+Nakamura–Hanafusa / Chiaverini, ``λ² = λ_max² (1 − (σ_min/ε)²)`` when σ_min < ε
+(σ_min from the 3 × 3 matrix J Jᵀ in closed form), 0 otherwise. When q starts
+outside its limits, those bounds are relaxed towards the limit (both sides
+clipped to ±v_max), so the QP is always feasible; the returned q is projected
+onto the limits and the step says so. Then ``q_next = q + v dt``.
+
+At an exact singularity the error along the lost direction has no gradient and a
+damped step stalls there. When σ_min < ε, the error is mostly along the lost
+direction and moving along the null motion would reduce it (second-order, from
+the curvature of p along that motion), the step adds a bias ``v_b`` along the null
+motion, on the side with room enough in the joint limits (see :func:`escape_motion`)
+and reports it.
+
+The whole step — kinematics, damping, bounds and the QP — is one CasADi function
+with the QP inside, compiled to C where a compiler exists and called through
+preallocated buffers: one call per step, no allocation (see :mod:`toolkit.fast`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .errors import InputError
+from .fast import BufferedFunction, CompileInfo, compiled
+from .qp_backends import QRQP_OPTIONS, python_backend
+from .robot import Robot
+from .validation import as_positive, as_vector
+
+
+def characteristic_length(robot: Robot) -> float:
+    """A length scale of the arm [m]: the sum of its DH |a| and |d| and the prismatic strokes."""
+    total = sum(abs(j.a) + abs(j.d) for j in robot.description.joints)
+    total += sum(j.upper - j.lower for j in robot.description.joints if not j.revolute)
+    return total if total > 0 else 1.0
+
+
+def extreme_eigenvalues_sym3(M):
+    """(smallest, largest) eigenvalues of a symmetric 3 × 3 CasADi matrix, in closed form."""
+    p1 = M[0, 1] ** 2 + M[0, 2] ** 2 + M[1, 2] ** 2
+    q = (M[0, 0] + M[1, 1] + M[2, 2]) / 3
+    p2 = (M[0, 0] - q) ** 2 + (M[1, 1] - q) ** 2 + (M[2, 2] - q) ** 2 + 2 * p1
+    p = ca.sqrt(p2 / 6)
+    safe_p = ca.if_else(p > 1e-300, p, 1.0)
+    B = (M - q * ca.DM.eye(3)) / safe_p
+    r = ca.fmin(ca.fmax(ca.det(B) / 2, -1.0), 1.0)
+    phi = ca.acos(r) / 3
+    smallest = ca.if_else(p > 1e-300, q + 2 * safe_p * ca.cos(phi + 2 * np.pi / 3), q)
+    largest = ca.if_else(p > 1e-300, q + 2 * safe_p * ca.cos(phi), q)
+    return smallest, largest
+
+
+def min_eigenvalue_sym3(M: ca.MX) -> ca.MX:
+    """Smallest eigenvalue of a symmetric 3 × 3 matrix, in closed form (trigonometric method)."""
+    return extreme_eigenvalues_sym3(M)[0]
+
+
+@dataclass(frozen=True)
+class StepOptions:
+    """Options of a step; lengths in m, angles in rad."""
+
+    gain: float
+    damping: float
+    sigma_threshold: float
+    regularization: float
+    posture_weight: float
+    posture_gain: float
+    levenberg_marquardt: float = 0.0
+
+
+def qp_data_graph(robot: Robot, opts: StepOptions, q: ca.MX, target: ca.MX, dt: ca.MX,
+                  q_posture: ca.MX, v_bias: ca.MX, w_bias: ca.MX, *, newton: bool,
+                  trust: float = np.inf):
+    """Symbolic QP data of one step: H, g, lb, ub, plus p, σ_min, λ².
+
+    ``newton=True`` is the full-IK form: dt = 1, no velocity limits, a trust region
+    ``|Δq| ≤ trust`` and a Levenberg–Marquardt term ``levenberg_marquardt · ‖e‖²`` added to λ².
+    """
+    n = robot.dof
+    p, J = robot.casadi.kinematics(q)
+    sigma_min = ca.sqrt(ca.fmax(min_eigenvalue_sym3(J @ J.T), 0.0))
+    eps, lam = opts.sigma_threshold, opts.damping
+    lam2 = ca.if_else(sigma_min < eps, lam**2 * (1 - (sigma_min / eps) ** 2), 0.0)
+    error = target - p
+    if newton:
+        lam2 = lam2 + opts.levenberg_marquardt * ca.sumsqr(error)
+    v_des = opts.gain * error / dt
+    I = ca.MX.eye(n)
+    H = J.T @ J + (lam2 + opts.regularization) * I + (opts.posture_weight + w_bias) * I
+    g = -J.T @ v_des - opts.posture_weight * opts.posture_gain * (q_posture - q) / dt - w_bias * v_bias
+    lo = (ca.DM(robot.lower) - q) / dt
+    hi = (ca.DM(robot.upper) - q) / dt
+    vmax = ca.DM(robot.velocity_limit if not newton else np.full(n, trust))
+    lb = ca.fmin(ca.fmax(lo, -vmax), vmax)
+    ub = ca.fmin(ca.fmax(hi, -vmax), vmax)
+    return H, g, lb, ub, p, sigma_min, lam2
+
+
+@dataclass
+class StepResult:
+    """One differential-IK step.
+
+    Attributes:
+        q: Next joint values, within the limits [rad or m].
+        v: Joint velocity of the step [rad/s or m/s].
+        error: ‖p_target − p(q)‖ before the step [m].
+        sigma_min: Smallest singular value of J at the start [m/rad].
+        damping: λ² used [m²/rad²].
+        escape: Null-motion bias added to leave a singularity, or None.
+        projected: The start was outside the limits and q was projected onto them.
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    error: float
+    sigma_min: float
+    damping: float
+    escape: np.ndarray | None = None
+    projected: bool = False
+
+    def __str__(self) -> str:
+        s = (f"q = {np.array2string(self.q, precision=5)}, error {self.error:.3e} m, "
+             f"σ_min {self.sigma_min:.3e}, λ² {self.damping:.2e}")
+        if self.escape is not None:
+            s += f", escape along {np.array2string(self.escape, precision=3)}"
+        return s + (", start projected onto the limits" if self.projected else "")
+
+
+def escape_motion(robot: Robot, q: np.ndarray, target: np.ndarray, sigma_ratio: float = 1e-3,
+                  lost_share: float = 0.5) -> tuple[np.ndarray, float] | None:
+    """The null motion that leaves a singularity towards ``target``, or None.
+
+    At q with σ_min ≤ ``sigma_ratio`` · σ_max, let u be the lost direction and n the
+    null motion. Along n the tool moves to second order only: p(q + s n) ≈ p + ½ s² c,
+    c = ∂²p/∂s². If the error e = target − p is mostly along u (|uᵀe| ≥ lost_share ‖e‖)
+    and uᵀe · uᵀc > 0, moving by |s| = √(2 uᵀe / uᵀc) along ±n removes it. The sign
+    is the one with room enough in the joint limits (the larger room if neither).
+
+    Returns:
+        (unit null motion n with its sign, the needed |s|) or None when no escape applies.
+    """
+    p, J = robot.position(q), robot.jacobian(q)
+    U, sigma, Vt = np.linalg.svd(J)
+    if sigma[-1] > sigma_ratio * sigma[0]:
+        return None
+    u = U[:, 2]
+    error = target - p
+    along = float(u @ error)
+    if abs(along) < lost_share * np.linalg.norm(error) or abs(along) < 1e-15:
+        return None
+    candidates = Vt[2:] if robot.dof > 3 else Vt[2:3]
+    best = None
+    for n in candidates:
+        h = 1e-4
+        curvature = (robot.position(q + h * n) - 2 * p + robot.position(q - h * n)) / h**2
+        uc = float(u @ curvature)
+        if along * uc <= 0:
+            continue
+        needed = np.sqrt(2 * along / uc)
+        for sign in (1.0, -1.0):
+            d = sign * n
+            with np.errstate(divide="ignore", invalid="ignore"):
+                room_up = np.where(d > 1e-12, (robot.upper - q) / d, np.inf)
+                room_down = np.where(d < -1e-12, (robot.lower - q) / d, np.inf)
+            room = float(min(room_up.min(), room_down.min()))
+            score = (room >= needed, room)
+            if best is None or score > best[0]:
+                best = (score, d, needed)
+    if best is None or best[0][1] <= 1e-12:
+        return None
+    return best[1], best[2]
+
+
+class DifferentialIK:
+    """QP differential IK of the tool point, built once per robot.
+
+    Args:
+        robot: The arm.
+        solver: ``"casadi"`` (the QP inside one compiled CasADi function; fastest),
+            ``"proxqp"`` (ProxSuite, warm-started) or any qpsolvers name.
+        gain: Fraction of the position error to remove per step (0 < gain ≤ 1).
+        damping: λ_max of the singularity-robust damping [m/rad]; default 5 % of the
+            arm's characteristic length.
+        sigma_threshold: ε, the σ_min below which damping starts [m/rad]; default 5 %
+            of the characteristic length.
+        posture: Joint values to drift towards in redundant and null directions.
+        posture_weight: Weight of that posture term (relative to the tracking cost).
+        escape: Leave exact singularities along the null motion (see the module docstring).
+        compile: Compile the step to C when a compiler exists (``solver="casadi"``).
+    """
+
+    def __init__(self, robot: Robot, solver: str = "casadi", gain: float = 1.0,
+                 damping: float | None = None, sigma_threshold: float | None = None,
+                 posture=None, posture_weight: float = 0.0, escape: bool = True,
+                 compile: bool = True) -> None:
+        self.robot = robot
+        n = robot.dof
+        L = characteristic_length(robot)
+        gain = as_positive(gain, "gain")
+        if gain > 1:
+            raise InputError(f"must be in (0, 1], got {gain}", field="gain")
+        self.options = StepOptions(
+            gain=gain,
+            damping=0.05 * L if damping is None else as_positive(damping, "damping", allow_zero=True),
+            sigma_threshold=0.05 * L if sigma_threshold is None else as_positive(sigma_threshold,
+                                                                                  "sigma_threshold"),
+            regularization=1e-9 * L * L,
+            posture_weight=as_positive(posture_weight, "posture_weight", allow_zero=True),
+            posture_gain=1.0,
+        )
+        self.posture = np.zeros(n) if posture is None else as_vector(posture, n, "posture")
+        self.escape = bool(escape)
+        self.solver = solver
+        q, target, dt = ca.MX.sym("q", n), ca.MX.sym("p_target", 3), ca.MX.sym("dt")
+        q_post, v_bias, w_bias = ca.MX.sym("q_posture", n), ca.MX.sym("v_bias", n), ca.MX.sym("w_bias")
+        H, g, lb, ub, p, sigma_min, lam2 = qp_data_graph(robot, self.options, q, target, dt, q_post,
+                                                         v_bias, w_bias, newton=False)
+        inputs = [q, target, dt, q_post, v_bias, w_bias]
+        lower, upper = ca.DM(robot.lower), ca.DM(robot.upper)
+        names = ["q", "p_target", "dt", "q_posture", "v_bias", "w_bias"]
+        outside = ca.sum1(ca.fmax(lower - q, 0) + ca.fmax(q - upper, 0))
+        stats = ca.vertcat(ca.norm_2(target - p), sigma_min, lam2, outside)
+        if solver == "casadi":
+            qp = ca.conic("qp", "qrqp", {"h": ca.Sparsity.dense(n, n), "a": ca.Sparsity(0, n)}, QRQP_OPTIONS)
+            v = qp(h=H, g=g, lbx=lb, ubx=ub)["x"]
+            q_next = ca.fmin(ca.fmax(q + v * dt, lower), upper)
+            f = ca.Function("diffik_step", inputs, [q_next, v, stats], names, ["q_next", "v", "stats"])
+            f, self.compile_info = compiled(f, compile)
+            self._qp = None
+        else:
+            f = ca.Function("diffik_qp_data", inputs, [ca.densify(H), g, lb, ub, stats], names,
+                            ["H", "g", "lb", "ub", "stats"])
+            self.compile_info = CompileInfo(False, f"Python-side QP ({solver})")
+            self._qp = python_backend(n, solver)
+        self._f = BufferedFunction(f)
+        self._f.inputs[3][:, 0] = self.posture
+        self._q_next = np.zeros(n)
+        self._q_in, self._target_in, self._dt_in = (a.reshape(-1) for a in self._f.inputs[:3])
+        self._views = tuple(a.reshape(-1) for a in self._f.outputs)
+
+    def _evaluate(self, q: np.ndarray, target: np.ndarray, dt: float):
+        self._q_in[:] = q
+        self._target_in[:] = target
+        self._dt_in[0] = dt
+        self._f._trigger()
+        if self._qp is None:
+            return self._views
+        H, g, lb, ub, stats = self._views
+        v = self._qp.solve(self._f.outputs[0], g, lb, ub)
+        np.clip(q + v * dt, self.robot.lower, self.robot.upper, out=self._q_next)
+        return self._q_next, v, stats
+
+    def step(self, q, p_target, dt: float) -> StepResult:
+        """One step from ``q`` towards ``p_target`` [m, world] over ``dt`` [s].
+
+        Returns:
+            A :class:`StepResult`; its ``q`` is within the joint limits and finite.
+
+        Raises:
+            InputError: for a q or target of the wrong length or not finite, or dt ≤ 0.
+        """
+        q = as_vector(q, self.robot.dof, "q", check_finite=False)
+        target = as_vector(p_target, 3, "p_target", check_finite=False)
+        dt = as_positive(dt, "dt")
+        q_next, v, stats = self._evaluate(q, target, dt)
+        if not math.isfinite(stats[0]):  # NaN or inf in q or p_target: say which
+            as_vector(q, self.robot.dof, "q")
+            as_vector(target, 3, "p_target")
+            raise InputError("the step's result is not finite (values too large?)", field="q")
+        escape = None
+        if self.escape and stats[1] < self.options.sigma_threshold:
+            found = escape_motion(self.robot, q, target)
+            if found is not None:
+                direction, needed = found
+                speed = min(self.options.gain * needed / dt,
+                            float(np.min(self.robot.velocity_limit / np.maximum(np.abs(direction), 1e-12))))
+                escape = direction * speed
+                bias, weight = self._f.inputs[4], self._f.inputs[5]
+                bias[:, 0], weight[0, 0] = escape, 1.0
+                q_next, v, stats = self._evaluate(q, target, dt)
+                bias[:, 0], weight[0, 0] = 0.0, 0.0
+        return StepResult(q_next.copy(), v.copy(), float(stats[0]), float(stats[1]), float(stats[2]),
+                          escape, bool(stats[3] > 0))
+
+    def step_fast(self, q: np.ndarray, p_target: np.ndarray, dt: float) -> np.ndarray:
+        """The hot-path step: no argument checks, no escape, no report.
+
+        ``q`` and ``p_target`` must be float arrays of the right lengths. The returned array
+        is an internal buffer, overwritten by the next call: copy it to keep it.
+        """
+        return self._evaluate(q, p_target, dt)[0]

@@ -1,0 +1,273 @@
+"""Full IK: iterated QP steps to a tolerance, with stall detection and escapes.
+
+Each iteration solves the box-constrained Levenberg–Marquardt QP
+
+    min_Δ ‖J Δ − e‖² + (μ ‖e‖² + μ0) ‖Δ‖²   s.t.  q_lower ≤ q + Δ ≤ q_upper,  |Δ| ≤ trust
+
+(e = p_target − p(q); the μ‖e‖² damping of Yamashita–Fukushima keeps quadratic
+convergence and vanishes at the solution, so singular solutions on the boundary
+are reached too). Several iterations run inside one compiled CasADi call.
+
+When the error stops decreasing before the tolerance (a stall), in this order:
+
+1. *null-motion escape*: at a singular configuration whose lost direction carries
+   the error, move along the null motion to the side with room in the limits
+   (:func:`toolkit.diffik.escape_motion`);
+2. *closed-form restart* (arms with a closed form): start again from the
+   closed-form solution nearest to the start; if there is none within the limits,
+   the target is unreachable;
+3. *restarts* from spread configurations within the limits (the best point of all
+   runs is kept: for an unreachable target, the nearest point found).
+
+The status is ``converged``; ``unreachable`` (no solution within the limits; the
+nearest point found is reported); or ``stalled`` (the iterations ran out).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from .diffik import StepOptions, characteristic_length, escape_motion, qp_data_graph
+from .errors import InputError
+from .fast import BufferedFunction, compiled
+from .qp_backends import QRQP_OPTIONS, python_backend
+from .robot import Robot
+from .validation import as_positive, as_vector
+
+ITERATIONS_PER_CALL = 6
+MAX_NULL_ESCAPES = 2
+STALL_RATIO = 0.9
+"""A call of ITERATIONS_PER_CALL iterations that does not cut the error by 10 % is a stall."""
+
+
+@dataclass
+class IKResult:
+    """Result of :func:`solve_ik`.
+
+    Attributes:
+        q: Joint values found, within the limits.
+        converged: ``error <= tol``.
+        iterations: QP iterations done.
+        error: ‖p(q) − p_target‖ [m].
+        status: ``converged``, ``unreachable`` or ``stalled``.
+        position: p(q) [m, world].
+        active_limits: Names of the joints at a limit at the end.
+        escapes: What was done to leave stalls, in order.
+        nearest_point: For ``unreachable``: the nearest reachable point found [m].
+        closed_form: On request, the closed-form solution nearest to q (or None).
+        projected_start: q0 was outside the limits and was projected onto them.
+    """
+
+    q: np.ndarray
+    converged: bool
+    iterations: int
+    error: float
+    status: str
+    position: np.ndarray
+    active_limits: list[str] = field(default_factory=list)
+    escapes: list[str] = field(default_factory=list)
+    nearest_point: np.ndarray | None = None
+    closed_form: np.ndarray | None = None
+    projected_start: bool = False
+
+    def __str__(self) -> str:
+        lines = [f"{self.status}: q = {np.array2string(self.q, precision=6)} after {self.iterations} "
+                 f"iterations, error {self.error:.3e} m"]
+        if self.active_limits:
+            lines.append(f"  at limits: {', '.join(self.active_limits)}")
+        lines += [f"  {e}" for e in self.escapes]
+        if self.nearest_point is not None:
+            lines.append(f"  nearest reachable point found: {np.array2string(self.nearest_point, precision=6)}")
+        if self.closed_form is not None:
+            lines.append(f"  nearest closed-form solution: {np.array2string(self.closed_form, precision=6)}")
+        return "\n".join(lines)
+
+
+class _Engine:
+    """Compiled LM-QP iterations for one robot and solver, built once and cached on the robot."""
+
+    def __init__(self, robot: Robot, solver: str, compile: bool) -> None:
+        n = robot.dof
+        L = characteristic_length(robot)
+        opts = StepOptions(gain=1.0, damping=0.0, sigma_threshold=1e-300, regularization=1e-9 * L * L,
+                           posture_weight=0.0, posture_gain=0.0, levenberg_marquardt=1.0)
+        self.robot, self.solver = robot, solver
+        q, target = ca.MX.sym("q", n), ca.MX.sym("p_target", 3)
+        one, zeros = ca.MX(1.0), ca.MX.zeros(n)
+        trust = 0.5
+
+        def data(qk):
+            return qp_data_graph(robot, opts, qk, target, one, zeros, zeros, ca.MX(0.0), newton=True,
+                                 trust=trust)
+
+        if solver == "casadi":
+            qp = ca.conic("qp", "qrqp", {"h": ca.Sparsity.dense(n, n), "a": ca.Sparsity(0, n)}, QRQP_OPTIONS)
+            qk = q
+            for _ in range(ITERATIONS_PER_CALL):
+                H, g, lb, ub, *_ = data(qk)
+                qk = ca.fmin(ca.fmax(qk + qp(h=H, g=g, lbx=lb, ubx=ub)["x"], robot.lower), robot.upper)
+            p_end = robot.casadi.position(qk)
+            f = ca.Function("ik_iterations", [q, target], [qk, ca.norm_2(target - p_end)],
+                            ["q", "p_target"], ["q_next", "error"])
+            self.iterations_per_call = ITERATIONS_PER_CALL
+            self._qp = None
+        else:
+            H, g, lb, ub, p, *_ = data(q)
+            f = ca.Function("ik_qp_data", [q, target], [ca.densify(H), g, lb, ub, ca.norm_2(target - p)],
+                            ["q", "p_target"], ["H", "g", "lb", "ub", "error"])
+            self.iterations_per_call = 1
+            self._qp = python_backend(n, solver)
+        f, self.compile_info = compiled(f, compile and solver == "casadi")
+        self._f = BufferedFunction(f)
+        self._position = BufferedFunction(compiled(robot.casadi.position, compile)[0])
+        self._p_in, self._p_out = self._position.inputs[0].reshape(-1), self._position.outputs[0].reshape(-1)
+        self._q_in, self._t_in = (a.reshape(-1) for a in self._f.inputs)
+        self._views = tuple(a.reshape(-1) for a in self._f.outputs)
+
+    def error(self, q: np.ndarray, target: np.ndarray) -> float:
+        """‖p_target − p(q)‖ [m]."""
+        self._p_in[:] = q
+        self._position._trigger()
+        d = target - self._p_out
+        return math.sqrt(d @ d)
+
+    def run(self, q: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, float]:
+        """One call: ``iterations_per_call`` iterations from q; returns (q, error after)."""
+        self._q_in[:] = q
+        self._t_in[:] = target
+        self._f._trigger()
+        if self._qp is None:
+            return self._views[0].copy(), float(self._views[1][0])
+        H, g, lb, ub, _ = self._views
+        q_next = np.clip(q + self._qp.solve(self._f.outputs[0], g, lb, ub), self.robot.lower, self.robot.upper)
+        return q_next, self.error(q_next, target)
+
+
+def _engine(robot: Robot, solver: str, compile: bool) -> _Engine:
+    cache = robot.__dict__.setdefault("_ik_engines", {})
+    key = (solver, compile)
+    if key not in cache:
+        cache[key] = _Engine(robot, solver, compile)
+    return cache[key]
+
+
+def _spread_starts(robot: Robot, count: int) -> list[np.ndarray]:
+    """Deterministic starts spread over the limits (uniform draws of a fixed seed), cached."""
+    cache = robot.__dict__.setdefault("_ik_starts", {})
+    if count not in cache:
+        rng = np.random.default_rng(12345)
+        cache[count] = list(rng.uniform(robot.lower, robot.upper, size=(count, robot.dof)))
+    return list(cache[count])
+
+
+def _kkt_residual(robot: Robot, q: np.ndarray, target: np.ndarray) -> float:
+    """Projected gradient of ½‖p(q) − target‖² in the box [m²/rad]: 0 at a constrained minimum."""
+    grad = -robot.jacobian(q).T @ (target - robot.position(q))
+    at_lower = (q <= robot.lower + 1e-12) & (grad > 0)
+    at_upper = (q >= robot.upper - 1e-12) & (grad < 0)
+    grad[at_lower | at_upper] = 0.0
+    return float(np.linalg.norm(grad))
+
+
+def solve_ik(robot: Robot, p, q0=None, tol: float = 1e-9, max_iterations: int = 300, solver: str = "casadi",
+             use_closed_form: bool = True, restarts: int = 8, nearest_closed_form: bool = False,
+             compile: bool = True) -> IKResult:
+    """Joint values within the limits that put the tool point at ``p``.
+
+    Args:
+        robot: The arm.
+        p: Target tool point [m, world].
+        q0: Start (default: the middle of the limits); projected onto the limits if outside.
+        tol: Position tolerance [m].
+        max_iterations: Budget of QP iterations, all restarts included.
+        solver: ``"casadi"`` (compiled, fastest), ``"proxqp"`` or a qpsolvers name.
+        use_closed_form: Allow the closed-form restart (arms with a closed form).
+        restarts: Restarts from spread configurations after a stall.
+        nearest_closed_form: Also report the closed-form solution nearest to the result.
+        compile: Compile the iterations to C when a compiler exists.
+
+    Returns:
+        An :class:`IKResult`.
+    """
+    target = as_vector(p, 3, "p")
+    tol = as_positive(tol, "tol")
+    if isinstance(max_iterations, bool) or not isinstance(max_iterations, int) or max_iterations < 1:
+        raise InputError(f"expected a positive integer, got {max_iterations!r}", field="max_iterations")
+    start = (robot.lower + robot.upper) / 2 if q0 is None else as_vector(q0, robot.dof, "q0")
+    q = np.clip(start, robot.lower, robot.upper)
+    projected = bool(np.any(q != start))
+    engine = _engine(robot, solver, compile)
+    escapes: list[str] = []
+    error = engine.error(q, target)
+    null_escapes = 0
+    best_q, best_error = q.copy(), error
+    iterations = 0
+    pending: list[np.ndarray] | None = None
+    tried_closed_form = False
+    unreachable_by_closed_form = False
+    while error > tol and iterations < max_iterations:
+        q_new, new_error = engine.run(q, target)
+        iterations += engine.iterations_per_call
+        if new_error < best_error:
+            best_q, best_error = q_new.copy(), new_error
+        progress = new_error < STALL_RATIO * error
+        q, error = q_new, new_error
+        if error <= tol or progress:
+            continue
+        # stalled: escape
+        found = escape_motion(robot, q, target) if null_escapes < MAX_NULL_ESCAPES else None
+        if found is not None:
+            null_escapes += 1
+            direction, needed = found
+            q = np.clip(q + needed * direction, robot.lower, robot.upper)
+            escapes.append(f"singular stall at iteration {iterations}: moved {needed:.4g} along the null "
+                           f"motion {np.array2string(direction, precision=4)}")
+            error = engine.error(q, target)
+            continue
+        if use_closed_form and robot.closed_form is not None and not tried_closed_form:
+            tried_closed_form = True
+            solutions = robot.ik(target, q_hint=start)
+            if not solutions:  # unreachable: go on only to find the nearest point
+                unreachable_by_closed_form = True
+                escapes.append("closed form: no solution within the joint limits; looking for the "
+                               "nearest reachable point")
+                continue
+            q = min(solutions, key=lambda s: float(np.linalg.norm(s - start)))
+            escapes.append(f"stall at iteration {iterations}: restarted from the closed-form solution "
+                           f"{np.array2string(q, precision=4)}")
+            error = engine.error(q, target)
+            continue
+        if pending is None:
+            pending = _spread_starts(robot, restarts)
+        if not pending:
+            break
+        q = pending.pop(0)
+        escapes.append(f"stall at iteration {iterations}: restart from {np.array2string(q, precision=4)}")
+        error = engine.error(q, target)
+    if error > best_error:
+        q, error = best_q, best_error
+    converged = error <= tol
+    if converged:
+        status = "converged"
+    elif unreachable_by_closed_form or _kkt_residual(robot, q, target) < 1e-8 * characteristic_length(robot):
+        status = "unreachable"
+    else:
+        status = "stalled"
+    at_limit = [robot.joint_names[i] for i in range(robot.dof)
+                if q[i] <= robot.lower[i] + 1e-9 or q[i] >= robot.upper[i] - 1e-9]
+    engine.error(q, target)
+    position = engine._p_out.copy()
+    result = IKResult(q=q, converged=converged, iterations=iterations, error=error, status=status,
+                      position=position, active_limits=at_limit, escapes=escapes,
+                      nearest_point=None if converged else position, projected_start=projected)
+    if nearest_closed_form and robot.closed_form is not None:
+        solutions = robot.ik(target, q_hint=q)
+        if solutions:
+            result.closed_form = min(solutions, key=lambda s: float(np.linalg.norm(s - q)))
+    if not math.isfinite(result.error):
+        raise InputError("IK produced a non-finite result", field="p")
+    return result

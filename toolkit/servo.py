@@ -1,0 +1,334 @@
+"""The PHANTOM's force servo and a virtual wall, simulated at 1 kHz with Pinocchio's ABA.
+
+Controller (sheet PHANTOM Q6), every servo period T (1 ms):
+
+- desired force on the user's hand (the environment of the tool), from a virtual
+  wall: ``F_d = (K δ − B v_n) n`` while penetrating (δ > 0), else 0;
+- desired efforts ``τ_d = Jᵀ F_d + g(q)`` (gravity compensated), through
+  :func:`toolkit.allocate_force`: beyond the effort limits, the nearest achievable
+  force is rendered instead, and the period is counted as force-saturated;
+- motor voltage ``u = k (τ_d − τ_measured)``, clipped to the supply voltage, with
+  ``τ_measured = gear ratio × torque constant × current`` (robot file). This torque
+  loop closes in the amplifier, continuously (an electrical time constant of a
+  tenth of a millisecond would make it unstable if it were sampled at 1 kHz with
+  a gain above 1); the servo updates τ_d once per period.
+
+Plant, integrated with ``substeps`` steps per period: the arm (Pinocchio ABA, joint
+viscous damping b from the robot file), the motors' electrical circuit
+``L di/dt = u − R i − k_t N q̇`` under that loop (integrated exactly over each
+substep, with or without voltage saturation), the current limit of each amplifier,
+encoders quantised to ``encoder_counts`` per revolution, and the user's hand, a
+spring–damper that pulls the tool towards a reference moving into the wall and
+then holding still.
+
+Colgate's passivity condition for a sampled wall, ``b > K T / 2 + |B|``, gives the
+bound ``K < 2 (b − |B|) / T`` with b the device's physical damping felt at the tool
+along the wall normal (:func:`tool_damping`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import InputError
+from .forces import allocate_force
+from .robot import Robot
+from .validation import as_positive, as_vector
+
+
+@dataclass(frozen=True)
+class VirtualWall:
+    """A plane wall: ``point`` on it and outward ``normal`` [m, world]; stiffness K [N/m]
+    and damping B [N·s/m] of the rendered spring–damper."""
+
+    point: np.ndarray
+    normal: np.ndarray
+    stiffness: float
+    damping: float = 0.0
+
+    def force(self, p: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, float]:
+        """Force the device must apply on the hand [N] and the penetration δ [m] at p, v."""
+        depth = float(self.normal @ (self.point - p))
+        if depth <= 0:
+            return np.zeros(3), depth
+        magnitude = self.stiffness * depth - self.damping * float(self.normal @ v)
+        return max(magnitude, 0.0) * self.normal, depth
+
+
+@dataclass(frozen=True)
+class Hand:
+    """The user's hand on the stylus: a spring K_h [N/m] and damper B_h [N·s/m] pulling the
+    tool towards a reference that moves from the start by ``push`` [m, world] over
+    ``push_time`` [s] and then stays. Values of the order of a relaxed grip (our choice)."""
+
+    stiffness: float = 300.0
+    damping: float = 3.0
+    push: tuple[float, float, float] = (0.0, 0.0, -0.015)
+    push_time: float = 0.5
+
+    def reference(self, start: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
+        s = min(t / self.push_time, 1.0)
+        push = np.asarray(self.push)
+        return start + s * push, (push / self.push_time if s < 1.0 else np.zeros(3))
+
+
+@dataclass(frozen=True)
+class MotorModel:
+    """Electrical model of the motors (the same for each joint): resistance [Ω], inductance [H],
+    supply voltage [V]. Typical of a 24 V brushed DC motor of the RE25 class (our assumption)."""
+
+    resistance: float = 2.0
+    inductance: float = 0.24e-3
+    supply_voltage: float = 24.0
+
+
+class ForceServo:
+    """The sheet's force servo: ``u = k (τ_d − τ_measured)``, ``τ_d = Jᵀ F_d + g(q)``.
+
+    Args:
+        robot: The arm; every joint needs ``actuator`` data in its file.
+        torque_loop_gain: Dimensionless loop gain G of the torque loop; the voltage gain of
+            joint j is ``k_j = G R / (N_j k_t,j)`` [V/(N·m)].
+        motor: The motors' electrical model.
+        compensate_gravity: Add g(q) to τ_d.
+    """
+
+    def __init__(self, robot: Robot, torque_loop_gain: float = 20.0, motor: MotorModel | None = None,
+                 compensate_gravity: bool = True) -> None:
+        joints = robot.description.joints
+        missing = [j.name for j in joints if j.torque_constant is None]
+        if missing:
+            raise InputError(f"joints {missing} have no actuator data in {robot.description.source}",
+                             field="actuator")
+        self.robot = robot
+        self.motor = motor or MotorModel()
+        self.torque_per_amp = np.array([j.gear_ratio * j.torque_constant for j in joints])  # N·m/A
+        self.current_limit = np.array([j.current_limit for j in joints])
+        self.gain = as_positive(torque_loop_gain, "torque_loop_gain") * self.motor.resistance / self.torque_per_amp
+        self.compensate_gravity = compensate_gravity
+
+    def desired_torques(self, q: np.ndarray, F_desired: np.ndarray) -> tuple[np.ndarray, bool]:
+        """τ_d = Jᵀ F_d (+ g(q)) [N·m] within the effort limits, and whether F_d was saturated."""
+        result = allocate_force(self.robot, q, F_desired)
+        tau = result.tau if self.compensate_gravity else result.tau - result.gravity
+        return tau, result.saturated
+
+    def voltage(self, tau_desired: np.ndarray, current: np.ndarray) -> np.ndarray:
+        """Motor voltages ``u = k (τ_d − N k_t i)`` [V], clipped to the supply."""
+        v = self.motor.supply_voltage
+        return np.clip(self.gain * (tau_desired - self.torque_per_amp * current), -v, v)
+
+    def current_step(self, tau_desired: np.ndarray, current: np.ndarray, speed: np.ndarray,
+                     h: float) -> tuple[np.ndarray, bool]:
+        """Currents after h [s] under the continuous loop, exactly; and whether u saturated.
+
+        Unsaturated: ``L di/dt = k τ_d − (R + k N k_t) i − N k_t q̇``; where the voltage that
+        this needs is beyond the supply, the saturated circuit ``L di/dt = ±V − R i − N k_t q̇``.
+        """
+        m, kn = self.motor, self.torque_per_amp
+        back_emf = kn * speed
+        r_loop = m.resistance + self.gain * kn
+        i_ss = (self.gain * tau_desired - back_emf) / r_loop
+        u_ss = self.gain * (tau_desired - kn * i_ss)
+        saturated = np.abs(u_ss) > m.supply_voltage
+        u_sat = np.sign(u_ss) * m.supply_voltage
+        i_ss = np.where(saturated, (u_sat - back_emf) / m.resistance, i_ss)
+        rate = np.where(saturated, m.resistance, r_loop) / m.inductance
+        return i_ss + (current - i_ss) * np.exp(-rate * h), bool(saturated.any())
+
+
+@dataclass
+class WallSimulation:
+    """Time series of a virtual-wall simulation, one row per servo period.
+
+    Attributes:
+        t: Time [s]. q: Joint values [rad]. p: Tool point [m].
+        penetration: δ [m] (negative: not touching). force_desired: F_d [N].
+        force_produced: Force the motors actually make at the tool [N], ``J⁻ᵀ (τ_m − g)``.
+        voltage_saturated / current_limited / force_saturated: Periods where u, i or the
+            desired force hit their limits.
+        stable: The contact settled (no growing or sustained oscillation).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    p: np.ndarray
+    penetration: np.ndarray
+    force_desired: np.ndarray
+    force_produced: np.ndarray
+    voltage_saturated: int
+    current_limited: int
+    force_saturated: int
+    stable: bool
+    wall: VirtualWall
+    summary: dict = field(default_factory=dict)
+
+    def __str__(self) -> str:
+        s = self.summary
+        return (f"wall K = {self.wall.stiffness:g} N/m, B = {self.wall.damping:g} N·s/m: "
+                f"{'stable' if self.stable else 'UNSTABLE'}; max penetration {s['max_penetration'] * 1e3:.2f} mm, "
+                f"final force {s['final_force']:.3f} N (desired {s['final_force_desired']:.3f} N), "
+                f"force error RMS {s['force_error_rms']:.3f} N; "
+                f"saturated periods: force {self.force_saturated}, voltage {self.voltage_saturated}, "
+                f"current {self.current_limited}")
+
+
+def tool_damping(robot: Robot, q, normal) -> float:
+    """Physical damping of the device felt at the tool along ``normal`` [N·s/m]:
+    ``nᵀ J⁻ᵀ diag(b) J⁻¹ n`` with b the joints' viscous damping from the robot file."""
+    q = as_vector(q, robot.dof, "q")
+    n = as_vector(normal, 3, "normal")
+    J = robot.jacobian(q)
+    b = np.array([j.damping for j in robot.description.joints])
+    Jinv = np.linalg.pinv(J)
+    return float(n @ (Jinv.T @ np.diag(b) @ Jinv) @ n)
+
+
+def passivity_bound(robot: Robot, q, wall: VirtualWall, period: float = 1e-3) -> float:
+    """Colgate's bound on the wall stiffness, ``K < 2 (b − |B|) / T`` [N/m]."""
+    return 2 * (tool_damping(robot, q, wall.normal) - abs(wall.damping)) / period
+
+
+def simulate_wall(robot: Robot, wall: VirtualWall, q0, duration: float = 1.5, period: float = 1e-3,
+                  substeps: int = 10, hand: Hand | None = None, servo: ForceServo | None = None,
+                  encoder_counts: int | None = 15000) -> WallSimulation:
+    """Simulate the force servo rendering ``wall`` while the hand pushes into it.
+
+    Args:
+        robot: The arm (with actuator data).
+        wall: The virtual wall.
+        q0: Start configuration (at rest) [rad].
+        duration: Simulated time [s].
+        period: Servo period T [s] (1 ms: 1 kHz).
+        substeps: Plant integration steps per period.
+        hand: The user's hand model.
+        servo: The controller (default :class:`ForceServo` with its defaults).
+        encoder_counts: Counts per revolution of the joint encoders, or None for exact angles.
+    """
+    q = as_vector(q0, robot.dof, "q0").copy()
+    duration, period = as_positive(duration, "duration"), as_positive(period, "period")
+    hand = hand or Hand()
+    servo = servo or ForceServo(robot)
+    model = robot.pinocchio()
+    data = model.createData()
+    fid = model.getFrameId("tool")
+    b = np.array([j.damping for j in robot.description.joints])
+    kt_n = servo.torque_per_amp
+    h = period / substeps
+    resolution = None if encoder_counts is None else 2 * np.pi / encoder_counts
+    steps = int(round(duration / period))
+    v = np.zeros(robot.dof)
+    i = np.zeros(robot.dof)
+    start = robot.position(q)
+    q_meas_prev = q.copy()
+    rows = {k: [] for k in ("t", "q", "p", "depth", "Fd", "Fp")}
+    sat_u = sat_i = sat_f = 0
+    for k in range(steps):
+        t = k * period
+        q_meas = q if resolution is None else np.round(q / resolution) * resolution
+        v_meas = (q_meas - q_meas_prev) / period if k else np.zeros(robot.dof)
+        q_meas_prev = q_meas
+        pin.forwardKinematics(model, data, q_meas)
+        pin.updateFramePlacements(model, data)
+        p_meas = data.oMf[fid].translation.copy()
+        J_meas = pin.computeFrameJacobian(model, data, q_meas, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+        F_d, depth = wall.force(p_meas, J_meas @ v_meas)
+        tau_d, force_saturated = servo.desired_torques(q_meas, F_d)
+        sat_f += force_saturated
+        limited = saturated = False
+        for _ in range(substeps):
+            i, sat = servo.current_step(tau_d, i, v, h)
+            saturated |= sat
+            limited |= bool(np.any(np.abs(i) > servo.current_limit))
+            i = np.clip(i, -servo.current_limit, servo.current_limit)
+            tau_m = kt_n * i
+            pin.forwardKinematics(model, data, q, v)
+            pin.updateFramePlacements(model, data)
+            p = data.oMf[fid].translation
+            J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+            p_ref, v_ref = hand.reference(start, t)
+            F_hand = hand.stiffness * (p_ref - p) + hand.damping * (v_ref - J @ v)
+            a = pin.aba(model, data, q, v, tau_m - b * v + J.T @ F_hand)
+            v = v + h * a
+            q = q + h * v
+        sat_i += limited
+        sat_u += saturated
+        g = pin.computeGeneralizedGravity(model, data, q_meas)
+        F_produced = np.linalg.lstsq(J_meas.T, kt_n * i - g, rcond=None)[0]
+        for key, value in (("t", t), ("q", q.copy()), ("p", p_meas), ("depth", depth), ("Fd", F_d),
+                           ("Fp", F_produced)):
+            rows[key].append(value)
+        if not np.all(np.isfinite(q)) or np.max(np.abs(v)) > 1e3:
+            break
+    arrays = {k: np.array(v_) for k, v_ in rows.items()}
+    return _summarise(arrays, wall, sat_u, sat_i, sat_f)
+
+
+def _summarise(a: dict, wall: VirtualWall, sat_u: int, sat_i: int, sat_f: int) -> WallSimulation:
+    t, depth, Fd, Fp = a["t"], a["depth"], a["Fd"], a["Fp"]
+    n = wall.normal
+    fn_d, fn_p = Fd @ n, Fp @ n
+    tail = t >= t[-1] - 0.3
+    finite = bool(np.all(np.isfinite(a["q"])))
+    swing = float(np.ptp(depth[tail])) if finite else np.inf
+    mean_depth = float(np.mean(depth[tail])) if finite else np.inf
+    # settled: in the last 0.3 s the penetration moves by less than a tenth of its mean, or 0.2 mm
+    stable = finite and swing <= max(0.1 * abs(mean_depth), 2e-4)
+    contact = depth > 0
+    err = (fn_d - fn_p)[contact] if contact.any() else np.zeros(1)
+    summary = {
+        "max_penetration": float(np.max(depth)),
+        "final_penetration": float(depth[-1]),
+        "final_force": float(fn_p[-1]),
+        "final_force_desired": float(fn_d[-1]),
+        "force_error_rms": float(np.sqrt(np.mean(err**2))),
+        "penetration_swing_last_0.3s": swing,
+    }
+    return WallSimulation(t, a["q"], a["p"], depth, Fd, Fp, sat_u, sat_i, sat_f, stable, wall, summary)
+
+
+@dataclass
+class StiffnessSweep:
+    """Largest stable wall stiffness found, against Colgate's bound and the device's nominal maximum."""
+
+    stiffness: np.ndarray
+    stable: np.ndarray
+    largest_stable: float
+    passivity_bound: float
+    nominal_maximum: float
+    tool_damping: float
+    runs: list[WallSimulation]
+
+    def __str__(self) -> str:
+        rows = "\n".join(f"  K = {k:8.1f} N/m: {'stable' if s else 'UNSTABLE'}"
+                         f"{', force saturated' if r.force_saturated else ''}"
+                         for k, s, r in zip(self.stiffness, self.stable, self.runs))
+        return (f"wall stiffness sweep:\n{rows}\n"
+                f"largest stable K: {self.largest_stable:.1f} N/m; passivity bound 2(b − |B|)/T = "
+                f"{self.passivity_bound:.1f} N/m (b = {self.tool_damping:.4f} N·s/m at the tool); "
+                f"nominal maximum {self.nominal_maximum:.0f} N/m")
+
+
+def sweep_wall_stiffness(robot: Robot, q0, stiffnesses, wall_point, wall_normal, damping: float = 0.0,
+                         nominal_maximum: float = 700.0, **simulate_options) -> StiffnessSweep:
+    """Simulate the wall at each stiffness [N/m] and report the largest stable one."""
+    q0 = as_vector(q0, robot.dof, "q0")
+    ks = as_vector(stiffnesses, None, "stiffnesses")
+    point = as_vector(wall_point, 3, "wall_point")
+    normal = as_vector(wall_normal, 3, "wall_normal")
+    normal = normal / np.linalg.norm(normal)
+    runs = [simulate_wall(robot, VirtualWall(point, normal, float(k), damping), q0, **simulate_options)
+            for k in ks]
+    stable = np.array([r.stable for r in runs])
+    order = np.argsort(ks)
+    largest = 0.0
+    for k in order:  # the largest K below which every K tried is stable
+        if not stable[k]:
+            break
+        largest = float(ks[k])
+    wall = VirtualWall(point, normal, 0.0, damping)
+    return StiffnessSweep(ks, stable, largest, passivity_bound(robot, q0, wall), nominal_maximum,
+                          tool_damping(robot, q0, normal), runs)
