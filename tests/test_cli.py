@@ -41,7 +41,16 @@ def test_user_mistakes_exit_2_in_one_line(tmp_path):
         assert "Traceback" not in result.stderr and result.stderr.count("\n") == 1
 
 
+def test_singularities_prints_both_factors():
+    result = run("singularities", "phantom", "--at", "0", "0", "0")
+    assert result.returncode == 0, result.stderr
+    assert "sin(theta3) = 0" in result.stdout and "L2*cos(theta2) + L3*cos(theta2 + theta3) = 0" in result.stdout
+    assert "SINGULAR" in result.stdout
+    bad = run("singularities", "rrpr", "--at", "0", "0")
+    assert bad.returncode == 2 and bad.stderr == "toolkit: error: --at: expected 4 values, got 2\n"
+
+
 def test_help_for_each_command():
-    for command in ("export-urdf", "check"):
+    for command in ("export-urdf", "check", "singularities"):
         result = run(command, "--help")
         assert result.returncode == 0 and "usage: toolkit" in result.stdout

@@ -45,6 +45,19 @@ def _cmd_check(args: argparse.Namespace) -> int:
     return 0 if report.ok else 1
 
 
+def _cmd_singularities(args: argparse.Namespace) -> int:
+    from .robot import load_robot
+    from .singularity import singular_set, singularity
+
+    robot = load_robot(args.robot)
+    print(singular_set(robot))
+    if args.at is not None:
+        from .validation import as_vector
+
+        print(singularity(robot, as_vector(args.at, robot.dof, "--at"), tol=args.tol))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="toolkit", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -59,6 +72,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--samples", type=int, default=300, help="random configurations (default 300)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.set_defaults(func=_cmd_check)
+
+    p = sub.add_parser("singularities", help="the symbolic singular set (det J factored), each factor explained")
+    p.add_argument("robot", help="bundled robot name or path to a robot YAML file")
+    p.add_argument("--at", type=float, nargs="+", metavar="Q", help="also report the Jacobian at these joint values")
+    p.add_argument("--tol", type=float, default=1e-6, help="relative σ_min/σ_max below which q is singular")
+    p.set_defaults(func=_cmd_singularities)
     return parser
 
 

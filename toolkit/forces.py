@@ -34,6 +34,7 @@ from .robot import Robot
 from .singularity import DEFAULT_TOL
 from .validation import as_vector
 
+_ONES = np.ones(3)
 SLACK_PENALTY = 1e6
 """ρ [N per N·m]: above any multiplier of the effort limits, so the slack is exact."""
 
@@ -117,21 +118,25 @@ class _Allocator:
         self.lbox = np.r_[np.full(3, -1e20), np.zeros(n)]
         self.ubox = np.full(m, 1e20)
 
-    def nearest(self, J: np.ndarray, g: np.ndarray, F: np.ndarray, W: np.ndarray) -> tuple[np.ndarray, float]:
-        """Nearest achievable force and the largest slack needed (0 unless gravity alone exceeds)."""
+    def nearest(self, J: np.ndarray, g: np.ndarray, F: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, float]:
+        """Nearest achievable force (weights ``w``) and the largest slack needed (0 unless gravity
+        alone exceeds the limits)."""
         if np.all(np.abs(g) <= self.limit):
             self.C[:] = J.T
-            args = dict(H=W, g=-W @ F, C=self.C, l=-self.limit - g, u=self.limit - g)
+            grad = -w * F
             if not self.initialized:
-                self.qp.init(W, -W @ F, None, None, self.C, -self.limit - g, self.limit - g)
-                self.initialized = True
+                self.qp.init(np.diag(w), grad, None, None, self.C, -self.limit - g, self.limit - g)
+                self.initialized, self.w = True, w.copy()
+            elif np.array_equal(w, self.w):
+                self.qp.update(g=grad, C=self.C, l=-self.limit - g, u=self.limit - g)
             else:
-                self.qp.update(**args)
+                self.w = w.copy()
+                self.qp.update(H=np.diag(w), g=grad, C=self.C, l=-self.limit - g, u=self.limit - g)
             self.qp.solve()
-            return self._polish(J, g, F, W, self.qp.results.x, self.qp.results.z), 0.0
+            return self._polish(J, g, F, w, self.qp.results.x, self.qp.results.z), 0.0
         n = self.n
-        self.H_s[:3, :3] = W
-        self.g_s[:3] = -W @ F
+        self.H_s[:3, :3] = np.diag(w)
+        self.g_s[:3] = -w * F
         self.C_s[:n, :3] = J.T
         self.C_s[n:, :3] = J.T
         self.u_s[:n] = self.limit - g
@@ -141,24 +146,23 @@ class _Allocator:
         x = self.qp_slack.results.x
         return x[:3].copy(), float(np.max(x[3:]))
 
-
-    def _polish(self, J, g, F, W, x, z) -> np.ndarray:
-        """Solve the KKT system on ProxSuite's active set exactly (its answer is 1e-7-accurate);
-        keep ProxSuite's answer if the polished one leaves the limits."""
+    def _polish(self, J, g, F, w, x, z) -> np.ndarray:
+        """The exact optimum on ProxSuite's active set (ProxSuite's own is 1e-7-accurate):
+        ``F* = F − W⁻¹A (Aᵀ W⁻¹ A)⁻¹ (Aᵀ F − b)``; ProxSuite's answer is kept if this one
+        leaves the limits."""
         active = np.flatnonzero(np.abs(z) > 1e-12)
         if active.size == 0 or active.size > 3:
             return x.copy()
         A = J[:, active]
-        bound = np.sign(z[active]) * self.limit[active] - g[active]
-        k = active.size
-        K = np.zeros((3 + k, 3 + k))
-        K[:3, :3], K[:3, 3:], K[3:, :3] = W, A, A.T
+        b = np.sign(z[active]) * self.limit[active] - g[active]
+        WA = A / w[:, None]
         try:
-            sol = np.linalg.solve(K, np.r_[W @ F, bound])
+            lam = np.linalg.solve(A.T @ WA, A.T @ F - b)
         except np.linalg.LinAlgError:
             return x.copy()
-        tau = J.T @ sol[:3] + g
-        return sol[:3] if np.all(np.abs(tau) <= self.limit * (1 + 1e-12)) else x.copy()
+        force = F - WA @ lam
+        tau = J.T @ force + g
+        return force if np.all(np.abs(tau) <= self.limit * (1 + 1e-12)) else x.copy()
 
 
 def _dense_qp(n: int, n_in: int, box: bool = False):
@@ -220,9 +224,9 @@ def allocate_force(robot: Robot, q, F, weights=None, force_on: str = "environmen
         free = lost @ (lost.T @ F_env)
     if within:
         return ForceResult(tau, F_env, F_env, False, g, free, True, tau)
-    W = np.eye(3) if weights is None else np.diag(_weights(weights))
+    w = _ONES if weights is None else _weights(weights)
     J = a.f.outputs[1]
-    force, slack = a.nearest(J, g, F_env, W)
+    force, slack = a.nearest(J, g, F_env, w)
     tau_new = J.T @ force + g
     within = slack <= 1e-9 * float(np.max(a.limit))
     if within:
