@@ -1,11 +1,12 @@
 # The whole set-up: `make test` and `make demo` create .venv, install the project into it
-# (editable, with the test extras) and run.
+# (editable, with the test extras) and run. `make test` also installs Debian's chromium for
+# the browser test when it is missing and apt-get can (as root).
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: test demo bench clean
+.PHONY: test demo bench browser clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -13,17 +14,26 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-test: $(STAMP)
+browser:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "installing chromium for the browser test"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	  else echo "chromium missing and not root: the browser test will be skipped"; fi; }
+
+test: $(STAMP) browser
 	$(BIN)/python -m pytest
 
 demo: $(STAMP)
-	$(BIN)/toolkit check phantom
-	$(BIN)/toolkit check rrpr
-	$(BIN)/python -c "import toolkit; r = toolkit.load_robot('phantom'); print(r.jacobian([0, 0, 0]))"
+	$(BIN)/toolkit check phantom --samples 300
+	$(BIN)/toolkit check rrpr --samples 300
+	$(BIN)/toolkit singularities phantom
+	$(BIN)/toolkit report problems -o report
+	@echo "open report/index.md"
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
 	cd benchmarks && ../$(BIN)/python run_all.py
 
 clean:
-	rm -rf $(VENV) build *.egg-info .pytest_cache .hypothesis report
+	rm -rf $(VENV) build *.egg-info .pytest_cache .hypothesis report benchmarks/results

@@ -58,9 +58,107 @@ def _cmd_singularities(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Progress:
+    """A one-line progress bar on stderr when it is a terminal; silent when piped."""
+
+    def __init__(self, total: int, label: str) -> None:
+        self.total, self.label, self.done = total, label, 0
+        self.enabled = sys.stderr.isatty() and total > 1
+
+    def step(self, name: str) -> None:
+        self.done += 1
+        if self.enabled:
+            width = 30
+            filled = int(width * self.done / self.total)
+            sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] "
+                             f"{self.done}/{self.total} {name[:40]:<40}")
+            sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            sys.stderr.write("\r" + " " * 100 + "\r")
+            sys.stderr.flush()
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    import json
+
+    from .problem import JSON_VERSION, load_problem, problem_files, run_problem
+
+    problems = [load_problem(f) for f in problem_files(args.path)]  # every file valid before any runs
+    progress = _Progress(len(problems), "running")
+    results = []
+    for problem in problems:
+        result = run_problem(problem)
+        results.append(result)
+        progress.step(Path(problem.file).name)
+        if not args.quiet:
+            if progress.enabled:
+                progress.close()
+            print(result, flush=True)
+    progress.close()
+    passed = sum(r.passed for r in results)
+    print(f"{passed} passed, {len(results) - passed} failed")
+    if args.json:
+        payload = {"version": JSON_VERSION, "problems": [r.to_json() for r in results],
+                   "summary": {"passed": passed, "failed": len(results) - passed}}
+        try:
+            Path(args.json).write_text(json.dumps(payload, indent=2, ensure_ascii=False))
+        except OSError as exc:
+            raise ToolkitError(f"cannot write: {exc.strerror}", file=args.json) from None
+    return 0 if passed == len(results) else 1
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from .problem import load_problem, run_problem
+    from .viewer import problem_scene
+
+    result = run_problem(load_problem(args.file))
+    scene = problem_scene(result, live=args.html is None)
+    if args.html is not None:
+        try:
+            Path(args.html).write_text(scene.static_html())
+        except OSError as exc:
+            raise ToolkitError(f"cannot write: {exc.strerror}", file=args.html) from None
+        print(f"wrote {args.html} (self-contained meshcat page)")
+        return 0
+    print(f"meshcat scene of {args.file} at {scene.url()}  (Ctrl-C to stop)")
+    try:
+        import time
+
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from .report import write_report
+
+    index, passed, total = write_report(args.path, args.output, progress=_Progress)
+    print(f"wrote {index}: {passed} of {total} problems passed")
+    return 0 if passed == total else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="toolkit", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("run", help="run problem files, print results, check expectations")
+    p.add_argument("path", metavar="FILE|DIR", help="a problem file, or a directory of them")
+    p.add_argument("--json", metavar="OUT", help="also write every result as JSON to OUT")
+    p.add_argument("-q", "--quiet", action="store_true", help="print only the summary line")
+    p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("view", help="meshcat scene of a problem: live, or a static page with --html")
+    p.add_argument("file", metavar="FILE", help="a problem file")
+    p.add_argument("--html", metavar="OUT.html", help="write a self-contained static page instead")
+    p.set_defaults(func=_cmd_view)
+
+    p = sub.add_parser("report", help="run every problem and write a report with plots")
+    p.add_argument("path", metavar="DIR", nargs="?", default="problems", help="problems directory")
+    p.add_argument("-o", "--output", default="report", help="report folder (default: report)")
+    p.set_defaults(func=_cmd_report)
 
     p = sub.add_parser("export-urdf", help="write the URDF of a robot file (end frame 'tool')")
     p.add_argument("robot", help="bundled robot name (phantom, rrpr) or path to a robot YAML file")

@@ -26,13 +26,22 @@ class ExpressionError(ValueError):
     """An expression uses something other than numbers, names and + - * / **."""
 
 
-def evaluate(text: str | float | int, names: Mapping[str, Any], pi: Any = math.pi) -> Any:
+MATH_FUNCTIONS: dict[str, Callable[..., float]] = {
+    "sin": math.sin, "cos": math.cos, "tan": math.tan, "sqrt": math.sqrt, "atan2": math.atan2,
+    "acos": math.acos, "asin": math.asin, "atan": math.atan, "abs": abs,
+}
+"""Functions a problem file's expressions may call (robot files allow none)."""
+
+
+def evaluate(text: str | float | int, names: Mapping[str, Any], pi: Any = math.pi,
+             functions: Mapping[str, Callable[..., Any]] | None = None) -> Any:
     """Evaluate ``text`` with ``names`` bound (numbers, or symbols of any algebra).
 
     Args:
         text: A number, or an expression string such as ``"pi/2"`` or ``"-L1"``.
         names: Values of the parameter names the expression may use.
         pi: The value bound to ``pi`` (``math.pi``, or ``sympy.pi`` for exact work).
+        functions: Functions the expression may call by name (none by default).
 
     Raises:
         ExpressionError: on syntax errors, unknown names or forbidden constructs.
@@ -45,10 +54,10 @@ def evaluate(text: str | float | int, names: Mapping[str, Any], pi: Any = math.p
         tree = ast.parse(text.strip(), mode="eval")
     except SyntaxError as exc:
         raise ExpressionError(f"cannot parse expression {text!r}") from exc
-    return _eval(tree.body, names, pi, text)
+    return _eval(tree.body, names, pi, text, functions or {})
 
 
-def _eval(node: ast.AST, names: Mapping[str, Any], pi: Any, text: str) -> Any:
+def _eval(node: ast.AST, names: Mapping[str, Any], pi: Any, text: str, functions) -> Any:
     if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) \
             and not isinstance(node.value, bool):
         return float(node.value)
@@ -60,8 +69,18 @@ def _eval(node: ast.AST, names: Mapping[str, Any], pi: Any, text: str) -> Any:
         known = ", ".join(sorted(names)) or "none"
         raise ExpressionError(f"unknown parameter {node.id!r} in {text!r} (known: pi, {known})")
     if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
-        return _BINARY[type(node.op)](_eval(node.left, names, pi, text),
-                                      _eval(node.right, names, pi, text))
+        return _BINARY[type(node.op)](_eval(node.left, names, pi, text, functions),
+                                      _eval(node.right, names, pi, text, functions))
     if isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY:
-        return _UNARY[type(node.op)](_eval(node.operand, names, pi, text))
-    raise ExpressionError(f"only numbers, parameter names, pi and + - * / ** are allowed: {text!r}")
+        return _UNARY[type(node.op)](_eval(node.operand, names, pi, text, functions))
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in functions \
+            and not node.keywords:
+        args = [_eval(a, names, pi, text, functions) for a in node.args]
+        try:
+            return functions[node.func.id](*args)
+        except (ValueError, TypeError) as exc:
+            raise ExpressionError(f"{node.func.id}() in {text!r}: {exc}") from None
+    allowed = "numbers, parameter names, pi and + - * / **"
+    if functions:
+        allowed += " and the functions " + ", ".join(sorted(functions))
+    raise ExpressionError(f"only {allowed} are allowed: {text!r}")

@@ -1,0 +1,15 @@
+# Beyond the sheet: tracking a 2 cm circle inside the workspace with the QP differential IK at 1 kHz.
+title: PHANTOM — tracking a 2 cm circle at 1 kHz
+source: beyond the sheet
+question: Track a circle of radius 2 cm in 2 s with the differential IK.
+robot: phantom
+kind: tracking
+inputs:
+  q0: [0.0, 0.7, 0.9]
+  circle: {centre_q: [0.0, 0.7, 0.9], radius: 0.02, normal: [0, 0, 1], period: 2.0, offset: [-0.02, 0, 0]}
+  duration: 2.0
+  dt: 0.001
+expect:
+  - {quantity: max_error, op: "<=", value: 2e-4, note: "a step behind a target moving 63 µm per step"}
+  - {quantity: within_limits, op: is, value: true}
+  - {quantity: finite, op: is, value: true}

@@ -1,0 +1,5 @@
+# expect: inputs.q: missing field
+title: t
+robot: phantom
+kind: jacobian
+inputs: {}

@@ -1,0 +1,4 @@
+# expect: line 4: not valid YAML
+title: broken
+robot: [phantom
+kind: jacobian

@@ -1,0 +1,201 @@
+"""The problem-file schema: what a problem file may say, validated with pydantic.
+
+A problem file (YAML)::
+
+    title: PHANTOM Q4 — statics at θ = 0
+    source: sheet PHANTOM Q4
+    question: With θ = (0, 0, 0), write τ = Jᵀ F ...   # the sheet's question, in English
+    robot: phantom              # bundled name, or a path relative to this file
+    params: {L1: 0.0}           # optional overrides of the robot file's parameters
+    kind: statics               # see KINDS
+    inputs: {q: [0, 0, 0], F: [0.3, -0.2, 0.5]}
+    options: {gravity: false}
+    expect:                     # checks; values may be expressions over the robot's
+      - {quantity: tau, value: ["-(L2+L3)*0.3 - L1*(-0.2)", "(L2+L3)*0.5", "L3*0.5"], tol: 1e-12}
+
+Numbers anywhere may be expressions over the robot's parameters (``pi/2``, ``L2 + L3``,
+``L2*cos(0.5)``). Unknown keys are errors, in every section.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, PlainValidator, StrictBool, StrictInt, StrictStr
+
+
+def _scalar(value: object) -> object:
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise ValueError(f"expected a number or an expression string, got {value!r}")
+    return value
+
+
+def _vector(value: object) -> list:
+    if not isinstance(value, list):
+        raise ValueError(f"expected a list of numbers, got {value!r}")
+    return [_scalar(v) for v in value]
+
+
+Scalar = Annotated[Any, PlainValidator(_scalar)]
+Vector = Annotated[list, PlainValidator(_vector)]
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class CheckSpec(Strict):
+    """One expectation on a result: ``quantity op value`` within ``tol``."""
+
+    quantity: StrictStr
+    op: Literal["==", "<=", ">=", "contains", "parallel", "is"] = "=="
+    value: Any
+    tol: Annotated[float, Field(ge=0)] = 1e-9
+    note: StrictStr = ""
+
+
+class ProblemSpec(Strict):
+    title: StrictStr
+    source: StrictStr = ""
+    question: StrictStr = ""
+    robot: StrictStr
+    params: dict[StrictStr, float] = {}
+    kind: StrictStr
+    inputs: dict[StrictStr, Any] = {}
+    options: dict[StrictStr, Any] = {}
+    expect: list[CheckSpec] = []
+
+
+# -- per-kind inputs and options ----------------------------------------------------------
+
+class QInputs(Strict):
+    q: Vector
+
+
+class NoInputs(Strict):
+    pass
+
+
+class NoOptions(Strict):
+    pass
+
+
+class SingularityOptions(Strict):
+    tol: Annotated[float, Field(gt=0)] = 1e-6
+
+
+class ClosedFormInputs(Strict):
+    p: Vector | None = None
+    q: Vector | None = None
+    q_hint: Vector | None = None
+
+
+class TargetSpec(Strict):
+    """A target 'offset' metres along the lost direction of the Jacobian at q: towards the origin
+    of DH frame 1 (``inward``), away from it (``outward``), or the side with a solution."""
+
+    q: Vector
+    offset: Scalar
+    side: Literal["inward", "outward", "reachable"] = "inward"
+
+
+class IKInputs(Strict):
+    p: Vector | None = None
+    target: TargetSpec | None = None
+    q0: Vector | None = None
+
+
+class IKOptions(Strict):
+    tol: Annotated[float, Field(gt=0)] = 1e-9
+    solver: StrictStr = "casadi"
+    use_closed_form: StrictBool = True
+    restarts: Annotated[int, Field(ge=0)] = 8
+    max_iterations: Annotated[int, Field(ge=1)] = 300
+
+
+class CircleSpec(Strict):
+    centre_q: Vector
+    radius: Scalar
+    normal: Vector = [0, 0, 1]
+    period: Scalar = 2.0
+    offset: Vector = [0, 0, 0]
+
+
+class TrackingInputs(Strict):
+    q0: Vector
+    circle: CircleSpec
+    duration: Scalar = 2.0
+    dt: Scalar = 0.001
+
+
+class DIKOptions(Strict):
+    solver: StrictStr = "casadi"
+    gain: Annotated[float, Field(gt=0, le=1)] = 1.0
+    damping: Annotated[float, Field(ge=0)] | None = None
+    sigma_threshold: Annotated[float, Field(gt=0)] | None = None
+    escape: StrictBool = True
+
+
+class StaticsInputs(Strict):
+    q: Vector
+    F: Vector
+
+
+class StaticsOptions(Strict):
+    force_on: Literal["environment", "robot"] = "environment"
+    weights: Vector | None = None
+    gravity: StrictBool = True
+
+
+class WallSpec(Strict):
+    offset: Vector = [0, 0, -0.01]
+    normal: Vector = [0, 0, 1]
+    stiffness: Scalar = 400.0
+    damping: Scalar = 0.0
+
+
+class HandSpec(Strict):
+    stiffness: Scalar = 300.0
+    damping: Scalar = 3.0
+    push: Vector = [0, 0, -0.015]
+    push_time: Scalar = 0.5
+
+
+class ServoInputs(Strict):
+    q0: Vector
+    wall: WallSpec = WallSpec()
+    hand: HandSpec = HandSpec()
+    duration: Scalar = 1.5
+
+
+class ServoOptions(Strict):
+    torque_loop_gain: Annotated[float, Field(gt=0)] = 20.0
+    encoder_counts: Annotated[int, Field(gt=0)] | None = 15000
+    period: Annotated[float, Field(gt=0)] = 1e-3
+    sweep: Vector | None = None
+    nominal_maximum: Annotated[float, Field(gt=0)] = 700.0
+
+
+class WorkspaceInputs(Strict):
+    centre: Vector
+    samples: StrictInt = 20000
+    probes: list[Vector] = []
+
+
+class WorkspaceOptions(Strict):
+    seed: StrictInt = 0
+
+
+KINDS: dict[str, tuple[type[Strict], type[Strict], str]] = {
+    "forward_model": (QInputs, NoOptions, "tool transform, DH frames, and the closed forms"),
+    "jacobian": (QInputs, NoOptions, "Jacobian by differentiation and by the geometric rule"),
+    "singularity": (QInputs, SingularityOptions, "singularity report at a configuration"),
+    "singular_set": (NoInputs, NoOptions, "the symbolic singular set, det J factored"),
+    "ik_closed_form": (ClosedFormInputs, NoOptions, "every closed-form IK solution within the limits"),
+    "ik_qp": (IKInputs, IKOptions, "full IK by iterated QPs, with escapes"),
+    "tracking": (TrackingInputs, DIKOptions, "tracking a circle with the differential IK"),
+    "statics": (StaticsInputs, StaticsOptions, "τ = Jᵀ F + g(q), force allocation under effort limits"),
+    "gravity": (QInputs, NoOptions, "gravity torques and potential energy"),
+    "force_servo": (ServoInputs, ServoOptions, "1 kHz force servo rendering a virtual wall"),
+    "workspace": (WorkspaceInputs, WorkspaceOptions, "reachable and non-reachable domain"),
+}

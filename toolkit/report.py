@@ -1,0 +1,62 @@
+"""The report of ``make demo``: every bundled problem run, its answer, its checks and plots.
+
+Writes ``OUT/index.md`` (a pass/fail table, then one section per problem with the question,
+the printed result and the checks), the figures next to it, the σ_min maps of each robot,
+and ``OUT/results.json`` (the same JSON as ``toolkit run --json``).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from . import plots
+from .problem import JSON_VERSION, load_problem, problem_files, run_problem
+
+
+def write_report(problems_path: str | Path, output: str | Path, progress=None) -> tuple[Path, int, int]:
+    """Run every problem under ``problems_path`` and write the report to ``output``.
+
+    Returns:
+        (path of index.md, problems passed, problems run).
+    """
+    out = Path(output)
+    figures = out / "figures"
+    figures.mkdir(parents=True, exist_ok=True)
+    problems = [load_problem(f) for f in problem_files(problems_path)]
+    bar = progress(len(problems), "report") if progress else None
+    results = []
+    for problem in problems:
+        result = run_problem(problem)
+        pngs = plots.for_result(result, figures)
+        results.append((result, pngs))
+        if bar:
+            bar.step(Path(problem.file).name)
+    if bar:
+        bar.close()
+    passed = sum(r.passed for r, _ in results)
+    lines = ["# toolkit report: the exercise sheet, answered by running files", "",
+             f"{passed} of {len(results)} problems passed. Each section quotes the question, prints what "
+             "`toolkit run` prints, and lists the checks (expected values derived from the sheet's formulas, "
+             "corrected where the sheet is wrong).", "",
+             "| problem | source | kind | checks | status |", "|---|---|---|---|---|"]
+    for r, _ in results:
+        p = r.problem
+        anchor = Path(p.file).stem
+        ok = sum(c.passed for c in r.checks)
+        lines.append(f"| [{p.spec.title}](#{anchor}) | {p.spec.source} | {p.kind} | {ok}/{len(r.checks)} | "
+                     f"{'✅ passed' if r.passed else '❌ FAILED'} |")
+    for r, pngs in results:
+        p = r.problem
+        lines += ["", f'<a id="{Path(p.file).stem}"></a>', f"## {p.spec.title}", "",
+                  f"`{p.file}` — {p.spec.source}, robot `{p.robot.name}`, kind `{p.kind}`", ""]
+        if p.spec.question:
+            lines += [f"> {' '.join(p.spec.question.split())}", ""]
+        lines += ["```", str(r), "```"]
+        for png in pngs:
+            lines += ["", f"![{p.spec.title}](figures/{png.name})"]
+    (out / "index.md").write_text("\n".join(lines) + "\n")
+    payload = {"version": JSON_VERSION, "problems": [r.to_json() for r, _ in results],
+               "summary": {"passed": passed, "failed": len(results) - passed}}
+    (out / "results.json").write_text(json.dumps(payload, indent=2, ensure_ascii=False))
+    return out / "index.md", passed, len(results)
