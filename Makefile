@@ -6,7 +6,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: test demo bench browser clean
+.PHONY: test demo bench browser clean docs-figures
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -30,6 +30,11 @@ demo: $(STAMP)
 	$(BIN)/toolkit singularities phantom
 	$(BIN)/toolkit report problems -o report
 	@echo "open report/index.md"
+
+docs-figures: demo
+	cp report/figures/phantom_singular_set.png docs/phantom_sigma_min.png
+	cp report/figures/rrpr_5_unreachable_ball.png docs/rrpr_unreachable_ball.png
+	cp report/figures/phantom_virtual_wall_sweep.png docs/phantom_wall_sweep.png
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[test,bench]'

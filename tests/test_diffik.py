@@ -143,3 +143,22 @@ def test_step_fast_matches_step(phantom):
     ik = SOLVERS["phantom"]
     q, target = np.array([0.1, 0.5, 0.3]), phantom.position([0.2, 0.6, 0.5])
     np.testing.assert_array_equal(ik.step_fast(q, target, 1e-3), ik.step(q, target, 1e-3).q)
+
+
+def test_interpreted_step_matches_the_compiled_one(phantom):
+    interpreted = toolkit.DifferentialIK(phantom, compile=False)
+    assert not interpreted.compile_info.compiled
+    for q in random_q(phantom, 20, seed=8):
+        target = phantom.position(q) + 0.01
+        np.testing.assert_allclose(interpreted.step(q, target, 1e-3).q, SOLVERS["phantom"].step(q, target, 1e-3).q,
+                                   atol=1e-12)
+
+
+def test_no_compiler_falls_back_cleanly(phantom, monkeypatch, tmp_path):
+    from toolkit.fast import compiled
+
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
+    monkeypatch.setenv("TOOLKIT_CACHE", str(tmp_path / "cache"))
+    f, info = compiled(phantom.casadi.kinematics)
+    assert not info.compiled and "compilation failed" in info.detail
+    assert f is phantom.casadi.kinematics

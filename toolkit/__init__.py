@@ -9,14 +9,15 @@ from .diffik import DifferentialIK, StepResult
 from .errors import InputError, ProblemFileError, RobotFileError, SolverError, ToolkitError
 from .forces import ForceResult, allocate_force, contact_torques, gravity_compensation
 from .ik import IKResult, solve_ik
+from .problem import Problem, ProblemResult, load_problem, run_problem
 from .robot import Robot, load_robot
 from .servo import ForceServo, Hand, MotorModel, VirtualWall, simulate_wall, sweep_wall_stiffness
 from .singularity import SingularityReport, SingularSet, singular_set, singularity
 
 __all__ = sorted([
     "ConsistencyReport", "DifferentialIK", "ForceResult", "ForceServo", "Hand", "IKResult", "InputError",
-    "MotorModel", "ProblemFileError", "Robot", "RobotFileError", "SingularSet", "SingularityReport",
+    "MotorModel", "Problem", "ProblemFileError", "ProblemResult", "Robot", "RobotFileError", "SingularSet", "SingularityReport",
     "SolverError", "StepResult", "ToolkitError", "VirtualWall", "allocate_force", "check_consistency",
-    "contact_torques", "gravity_compensation", "load_robot", "simulate_wall", "singular_set", "singularity",
+    "contact_torques", "gravity_compensation", "load_problem", "load_robot", "run_problem", "simulate_wall", "singular_set", "singularity",
     "solve_ik", "sweep_wall_stiffness",
 ])

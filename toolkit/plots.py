@@ -34,7 +34,8 @@ def workspace(result, path: Path) -> Path:
     pts, centre = s["points"], s["centre"]
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.6))
     for ax, (i, j), name in zip(axes, [(1, 2), (0, 1)], ["side view", "top view"]):
-        ax.scatter(pts[:, i], pts[:, j], s=1, alpha=0.25, color="tab:blue", label="reachable (samples)")
+        ax.hexbin(pts[:, i], pts[:, j], gridsize=70, cmap="Blues", mincnt=1, bins="log", linewidths=0)
+        ax.plot([], [], "s", color="tab:blue", alpha=0.6, label="reachable (sample density)")
         for r, style, label in ((out["reach_min"], "--", "nearest reachable distance"),
                                 (out["reach_max"], ":", "farthest reachable distance")):
             t = np.linspace(0, 2 * np.pi, 200)
