@@ -6,7 +6,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: test demo bench browser clean docs-figures
+.PHONY: test demo bench bench-placo browser clean docs-figures
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -39,6 +39,11 @@ docs-figures: demo
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
 	cd benchmarks && ../$(BIN)/python run_all.py
+
+bench-placo: $(STAMP)
+	test -x benchmarks/.venv-placo/bin/python || $(PYTHON) -m venv benchmarks/.venv-placo
+	benchmarks/.venv-placo/bin/python -m pip install --quiet "pin==3.8.*" placo==0.10.2
+	$(MAKE) bench
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .hypothesis report benchmarks/results

@@ -22,6 +22,20 @@ def main() -> None:
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 1000
     results = {"machine": platform.platform(), "python": platform.python_version()}
     results.update(bench_diffik.main())
+    placo_python = Path(__file__).parent / ".venv-placo" / "bin" / "python"
+    if placo_python.exists():  # PlaCo needs pin 3.8: its own venv (make bench-placo)
+        import subprocess
+
+        import toolkit
+
+        urdf = Path(__file__).parent / "results" / "phantom.urdf"
+        urdf.parent.mkdir(exist_ok=True)
+        urdf.write_text(toolkit.load_robot("phantom").to_urdf())
+        run = subprocess.run([str(placo_python), str(Path(__file__).parent / "bench_placo.py"), str(urdf)],
+                             capture_output=True, text=True)
+        print(run.stdout.rstrip() or run.stderr.strip().splitlines()[-1])
+    else:
+        print("  (PlaCo: run 'make bench-placo' once to set up its venv)")
     print()
     results.update(bench_ik.main(n))
     print()

@@ -162,3 +162,45 @@ def test_no_compiler_falls_back_cleanly(phantom, monkeypatch, tmp_path):
     f, info = compiled(phantom.casadi.kinematics)
     assert not info.compiled and "compilation failed" in info.detail
     assert f is phantom.casadi.kinematics
+
+
+@pytest.mark.parametrize("n", [2, 3, 4])
+def test_enumerated_box_qp_is_exact(n):
+    """The active-set enumeration against daqp on random strictly convex box QPs."""
+    import casadi as ca
+    import qpsolvers
+
+    from toolkit.boxqp import enumerated_box_qp
+
+    H, g, lb, ub = (ca.SX.sym(k, *s) for k, s in (("H", (n, n)), ("g", (n, 1)), ("lb", (n, 1)), ("ub", (n, 1))))
+    f = ca.Function("f", [H, g, lb, ub], [enumerated_box_qp(H, g, lb, ub)])
+    rng = np.random.default_rng(n)
+    for k in range(300):
+        A = rng.normal(size=(n, n))
+        Hn, gn = A @ A.T + 1e-3 * np.eye(n), 3 * rng.normal(size=n)
+        lo, hi = -rng.uniform(0, 1, n), rng.uniform(0, 1, n)
+        if k % 4 == 0:
+            lo[0] = hi[0] = 0.3  # a pinned variable, as when q starts outside its limits
+        x = np.array(f(Hn, gn, lo, hi)).ravel()
+        np.testing.assert_allclose(x, qpsolvers.solve_qp(Hn, gn, lb=lo, ub=hi, solver="daqp"), atol=1e-9)
+
+
+def test_five_joint_arm_uses_the_general_qp(tmp_path):
+    """Beyond four joints the step's QP is CasADi's qrqp: it still tracks and keeps the limits."""
+    rows = "\n".join(
+        f"  - {{name: j{i}, type: revolute, theta: 0, d: {0.1 if i == 0 else 0}, a: {0 if i == 0 else 0.1}, "
+        f"alpha: {'pi/2' if i == 0 else 0}, limits: {{lower: -2, upper: 2, velocity: 5, effort: 5}}}}"
+        for i in range(5))
+    path = tmp_path / "arm5.yaml"
+    path.write_text("name: arm5\nparams: {g: 9.81}\nbase: [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]\n"
+                    f"joints:\n{rows}\nbodies:\n" + "  - {mass: 0.1, com: [0, 0, 0]}\n" * 5)
+    robot = toolkit.load_robot(path)
+    ik = toolkit.DifferentialIK(robot)
+    q = np.array([0.1, 0.4, 0.3, 0.2, 0.1])
+    target = robot.position([0.3, 0.6, 0.5, 0.1, 0.2])
+    for _ in range(500):
+        q = ik.step(q, target, 1e-2).q
+        assert robot.within_limits(q)
+    assert np.linalg.norm(robot.position(q) - target) < 1e-6
+    result = toolkit.solve_ik(robot, target, q0=np.zeros(5))
+    assert result.converged, result

@@ -104,3 +104,21 @@ def test_gravity_beyond_limits_is_reported():
 def test_bad_arguments(phantom, kwargs, field):
     with pytest.raises(toolkit.InputError, match=f"^{field}: "):
         toolkit.allocate_force(phantom, [0.1, 0.2, 0.3], **kwargs)
+
+
+def test_near_singular_saturated_allocations_stay_within_limits(phantom):
+    """Regression: a warm-started ProxSuite once declared these QPs infeasible near θ3 = 0."""
+    rng = np.random.default_rng(5)
+    checked = 0
+    for _ in range(3000):
+        q = rng.uniform(phantom.lower, phantom.upper)
+        q[2] = rng.normal(0, 1e-3)
+        F = rng.normal(0, 8.0, 3)
+        result = toolkit.allocate_force(phantom, q, F)
+        assert np.all(np.abs(result.tau) <= phantom.effort_limit)
+        tau = phantom.jacobian(q).T @ result.force + phantom.gravity(q)
+        assert np.all(np.abs(tau) <= phantom.effort_limit + 1e-9)
+        if result.saturated and checked < 200:
+            checked += 1
+            assert _kkt_holds(phantom, q, F, result, np.eye(3))
+    assert checked == 200

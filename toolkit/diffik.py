@@ -13,15 +13,17 @@ clipped to ±v_max), so the QP is always feasible; the returned q is projected
 onto the limits and the step says so. Then ``q_next = q + v dt``.
 
 At an exact singularity the error along the lost direction has no gradient and a
-damped step stalls there. When σ_min < ε, the error is mostly along the lost
+damped step stalls there. When σ_min ≤ 10⁻³ σ_max, the error is mostly along the lost
 direction and moving along the null motion would reduce it (second-order, from
 the curvature of p along that motion), the step adds a bias ``v_b`` along the null
 motion, on the side with room enough in the joint limits (see :func:`escape_motion`)
 and reports it.
 
 The whole step — kinematics, damping, bounds and the QP — is one CasADi function
-with the QP inside, compiled to C where a compiler exists and called through
-preallocated buffers: one call per step, no allocation (see :mod:`toolkit.fast`).
+with the QP inside (solved exactly by enumerating its active sets for up to four
+joints, :mod:`toolkit.boxqp`; CasADi's ``qrqp`` beyond), compiled to C where a
+compiler exists and called through preallocated buffers: one call per step, no
+allocation (see :mod:`toolkit.fast`).
 """
 
 from __future__ import annotations
@@ -34,9 +36,14 @@ import numpy as np
 
 from .errors import InputError
 from .fast import BufferedFunction, CompileInfo, compiled
-from .qp_backends import QRQP_OPTIONS, python_backend
+from .boxqp import MAX_ENUMERATED, box_qp
+from .qp_backends import python_backend
 from .robot import Robot
 from .validation import as_positive, as_vector
+
+
+ESCAPE_SIGMA_RATIO = 1e-3
+"""σ_min/σ_max at or below which a step looks for a null-motion escape (an exact stall)."""
 
 
 def characteristic_length(robot: Robot) -> float:
@@ -59,11 +66,6 @@ def extreme_eigenvalues_sym3(M):
     smallest = ca.if_else(p > 1e-300, q + 2 * safe_p * ca.cos(phi + 2 * np.pi / 3), q)
     largest = ca.if_else(p > 1e-300, q + 2 * safe_p * ca.cos(phi), q)
     return smallest, largest
-
-
-def min_eigenvalue_sym3(M: ca.MX) -> ca.MX:
-    """Smallest eigenvalue of a symmetric 3 × 3 matrix, in closed form (trigonometric method)."""
-    return extreme_eigenvalues_sym3(M)[0]
 
 
 @dataclass(frozen=True)
@@ -89,14 +91,16 @@ def qp_data_graph(robot: Robot, opts: StepOptions, q: ca.MX, target: ca.MX, dt: 
     """
     n = robot.dof
     p, J = robot.casadi.kinematics(q)
-    sigma_min = ca.sqrt(ca.fmax(min_eigenvalue_sym3(J @ J.T), 0.0))
+    smallest, largest = extreme_eigenvalues_sym3(J @ J.T)
+    sigma_min = ca.sqrt(ca.fmax(smallest, 0.0))
+    sigma_max = ca.sqrt(ca.fmax(largest, 0.0))
     eps, lam = opts.sigma_threshold, opts.damping
     lam2 = ca.if_else(sigma_min < eps, lam**2 * (1 - (sigma_min / eps) ** 2), 0.0)
     error = target - p
     if newton:
         lam2 = lam2 + opts.levenberg_marquardt * ca.sumsqr(error)
     v_des = opts.gain * error / dt
-    I = ca.MX.eye(n)
+    I = ca.DM.eye(n)
     H = J.T @ J + (lam2 + opts.regularization) * I + (opts.posture_weight + w_bias) * I
     g = -J.T @ v_des - opts.posture_weight * opts.posture_gain * (q_posture - q) / dt - w_bias * v_bias
     lo = (ca.DM(robot.lower) - q) / dt
@@ -104,7 +108,7 @@ def qp_data_graph(robot: Robot, opts: StepOptions, q: ca.MX, target: ca.MX, dt: 
     vmax = ca.DM(robot.velocity_limit if not newton else np.full(n, trust))
     lb = ca.fmin(ca.fmax(lo, -vmax), vmax)
     ub = ca.fmin(ca.fmax(hi, -vmax), vmax)
-    return H, g, lb, ub, p, sigma_min, lam2
+    return H, g, lb, ub, p, sigma_min, lam2, sigma_max
 
 
 @dataclass
@@ -222,18 +226,18 @@ class DifferentialIK:
         self.posture = np.zeros(n) if posture is None else as_vector(posture, n, "posture")
         self.escape = bool(escape)
         self.solver = solver
-        q, target, dt = ca.MX.sym("q", n), ca.MX.sym("p_target", 3), ca.MX.sym("dt")
-        q_post, v_bias, w_bias = ca.MX.sym("q_posture", n), ca.MX.sym("v_bias", n), ca.MX.sym("w_bias")
-        H, g, lb, ub, p, sigma_min, lam2 = qp_data_graph(robot, self.options, q, target, dt, q_post,
-                                                         v_bias, w_bias, newton=False)
+        sym = ca.SX.sym if n <= MAX_ENUMERATED else ca.MX.sym
+        q, target, dt = sym("q", n), sym("p_target", 3), sym("dt")
+        q_post, v_bias, w_bias = sym("q_posture", n), sym("v_bias", n), sym("w_bias")
+        H, g, lb, ub, p, sigma_min, lam2, sigma_max = qp_data_graph(robot, self.options, q, target, dt, q_post,
+                                                                    v_bias, w_bias, newton=False)
         inputs = [q, target, dt, q_post, v_bias, w_bias]
         lower, upper = ca.DM(robot.lower), ca.DM(robot.upper)
         names = ["q", "p_target", "dt", "q_posture", "v_bias", "w_bias"]
         outside = ca.sum1(ca.fmax(lower - q, 0) + ca.fmax(q - upper, 0))
-        stats = ca.vertcat(ca.norm_2(target - p), sigma_min, lam2, outside)
+        stats = ca.vertcat(ca.norm_2(target - p), sigma_min, lam2, outside, sigma_max)
         if solver == "casadi":
-            qp = ca.conic("qp", "qrqp", {"h": ca.Sparsity.dense(n, n), "a": ca.Sparsity(0, n)}, QRQP_OPTIONS)
-            v = qp(h=H, g=g, lbx=lb, ubx=ub)["x"]
+            v = box_qp(H, g, lb, ub)
             q_next = ca.fmin(ca.fmax(q + v * dt, lower), upper)
             f = ca.Function("diffik_step", inputs, [q_next, v, stats], names, ["q_next", "v", "stats"])
             f, self.compile_info = compiled(f, compile)
@@ -279,8 +283,8 @@ class DifferentialIK:
             as_vector(target, 3, "p_target")
             raise InputError("the step's result is not finite (values too large?)", field="q")
         escape = None
-        if self.escape and stats[1] < self.options.sigma_threshold:
-            found = escape_motion(self.robot, q, target)
+        if self.escape and stats[1] <= ESCAPE_SIGMA_RATIO * stats[4]:
+            found = escape_motion(self.robot, q, target, sigma_ratio=ESCAPE_SIGMA_RATIO)
             if found is not None:
                 direction, needed = found
                 speed = min(self.options.gain * needed / dt,

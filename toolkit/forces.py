@@ -28,7 +28,7 @@ import casadi as ca
 import numpy as np
 
 from .diffik import extreme_eigenvalues_sym3
-from .errors import InputError
+from .errors import InputError, SolverError
 from .fast import BufferedFunction, compiled
 from .robot import Robot
 from .singularity import DEFAULT_TOL
@@ -133,6 +133,12 @@ class _Allocator:
                 self.w = w.copy()
                 self.qp.update(H=np.diag(w), g=grad, C=self.C, l=-self.limit - g, u=self.limit - g)
             self.qp.solve()
+            if self.qp.results.info.status != _SOLVED:
+                # a warm start near a singular configuration can mislead ProxSuite: start cold
+                self.qp.init(np.diag(w), grad, None, None, self.C, -self.limit - g, self.limit - g)
+                self.qp.solve()
+                if self.qp.results.info.status != _SOLVED:  # rare, at singular configurations
+                    return _enumerate_active_sets(J, g, F, w, self.limit), 0.0
             return self._polish(J, g, F, w, self.qp.results.x, self.qp.results.z), 0.0
         n = self.n
         self.H_s[:3, :3] = np.diag(w)
@@ -143,6 +149,9 @@ class _Allocator:
         self.l_s[n:] = -self.limit - g
         self.qp_slack.init(self.H_s, self.g_s, None, None, self.C_s, self.l_s, self.u_s, self.lbox, self.ubox)
         self.qp_slack.solve()
+        if self.qp_slack.results.info.status != _SOLVED:
+            raise SolverError(f"ProxSuite did not solve the force QP ({self.qp_slack.results.info.status})",
+                              field="F")
         x = self.qp_slack.results.x
         return x[:3].copy(), float(np.max(x[3:]))
 
@@ -160,9 +169,55 @@ class _Allocator:
             lam = np.linalg.solve(A.T @ WA, A.T @ F - b)
         except np.linalg.LinAlgError:
             return x.copy()
+        if np.any(lam * np.sign(z[active]) < 0):  # not the active set of the optimum after all
+            return x.copy()
         force = F - WA @ lam
         tau = J.T @ force + g
         return force if np.all(np.abs(tau) <= self.limit * (1 + 1e-12)) else x.copy()
+
+
+def _enumerate_active_sets(J: np.ndarray, g: np.ndarray, F: np.ndarray, w: np.ndarray,
+                           limit: np.ndarray) -> np.ndarray:
+    """The exact nearest achievable force, by trying every active set of at most three effort
+    rows (each at its upper or lower limit) and keeping the one that satisfies the KKT
+    conditions: the fallback when ProxSuite fails near a singular configuration."""
+    from itertools import combinations, product
+
+    n = J.shape[1]
+    best, best_cost = None, np.inf
+    for k in range(0, 4):
+        for rows in combinations(range(n), k):
+            for signs in product((1.0, -1.0), repeat=k):
+                rows_ = np.array(rows, dtype=int)
+                sgn = np.array(signs)
+                if k:
+                    A = J[:, rows_]
+                    WA = A / w[:, None]
+                    M = A.T @ WA
+                    if np.linalg.matrix_rank(M) < k:
+                        continue
+                    lam = np.linalg.solve(M, A.T @ F - (sgn * limit[rows_] - g[rows_]))
+                    if np.any(lam * sgn < -1e-12):
+                        continue
+                    force = F - WA @ lam
+                else:
+                    force = F.copy()
+                if np.all(np.abs(J.T @ force + g) <= limit * (1 + 1e-12)):
+                    cost = float(w @ (force - F) ** 2)
+                    if cost < best_cost:
+                        best, best_cost = force, cost
+    if best is None:
+        raise SolverError("no achievable force found", field="F")
+    return best
+
+
+def _solved_status():
+    import proxsuite
+
+    return proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+
+
+_SOLVED = _solved_status()
 
 
 def _dense_qp(n: int, n_in: int, box: bool = False):
@@ -229,8 +284,11 @@ def allocate_force(robot: Robot, q, F, weights=None, force_on: str = "environmen
     force, slack = a.nearest(J, g, F_env, w)
     tau_new = J.T @ force + g
     within = slack <= 1e-9 * float(np.max(a.limit))
+    excess = float(np.max(np.abs(tau_new) - a.limit))
+    if within and excess > 1e-9 * float(np.max(a.limit)):
+        raise SolverError(f"the force QP returned efforts {excess:.3g} beyond the limits", field="F")
     if within:
-        tau_new = np.clip(tau_new, -a.limit, a.limit)  # the QP's 1e-10 round-off only
+        tau_new = np.clip(tau_new, -a.limit, a.limit)  # the QP's round-off (≤ 1e-9 of the limit) only
     return ForceResult(tau_new, force, F_env, True, g, free, within, tau)
 
 

@@ -34,7 +34,8 @@ import numpy as np
 from .diffik import StepOptions, characteristic_length, escape_motion, qp_data_graph
 from .errors import InputError
 from .fast import BufferedFunction, compiled
-from .qp_backends import QRQP_OPTIONS, python_backend
+from .boxqp import MAX_ENUMERATED, box_qp
+from .qp_backends import python_backend
 from .robot import Robot
 from .validation import as_positive, as_vector
 
@@ -96,20 +97,21 @@ class _Engine:
         opts = StepOptions(gain=1.0, damping=0.0, sigma_threshold=1e-300, regularization=1e-9 * L * L,
                            posture_weight=0.0, posture_gain=0.0, levenberg_marquardt=1.0)
         self.robot, self.solver = robot, solver
-        q, target = ca.MX.sym("q", n), ca.MX.sym("p_target", 3)
-        one, zeros = ca.MX(1.0), ca.MX.zeros(n)
+        sx = solver == "casadi" and n <= MAX_ENUMERATED
+        sym = ca.SX.sym if sx else ca.MX.sym
+        q, target = sym("q", n), sym("p_target", 3)
+        one, zeros = ca.DM(1.0), ca.DM.zeros(n)
         trust = 0.5
 
         def data(qk):
-            return qp_data_graph(robot, opts, qk, target, one, zeros, zeros, ca.MX(0.0), newton=True,
+            return qp_data_graph(robot, opts, qk, target, one, zeros, zeros, ca.DM(0.0), newton=True,
                                  trust=trust)
 
         if solver == "casadi":
-            qp = ca.conic("qp", "qrqp", {"h": ca.Sparsity.dense(n, n), "a": ca.Sparsity(0, n)}, QRQP_OPTIONS)
             qk = q
             for _ in range(ITERATIONS_PER_CALL):
                 H, g, lb, ub, *_ = data(qk)
-                qk = ca.fmin(ca.fmax(qk + qp(h=H, g=g, lbx=lb, ubx=ub)["x"], robot.lower), robot.upper)
+                qk = ca.fmin(ca.fmax(qk + box_qp(H, g, lb, ub), robot.lower), robot.upper)
             p_end = robot.casadi.position(qk)
             f = ca.Function("ik_iterations", [q, target], [qk, ca.norm_2(target - p_end)],
                             ["q", "p_target"], ["q_next", "error"])

@@ -1,7 +1,8 @@
 """QP backends by name, for box-constrained QPs ``min ½ xᵀHx + gᵀx, lb ≤ x ≤ ub``.
 
 - ``"casadi"`` (default of the solvers): the QP is inside the step's CasADi graph
-  (CasADi's active-set ``qrqp``), compiled to C when a compiler exists.
+  (exact active-set enumeration up to four variables, CasADi's ``qrqp`` beyond), compiled
+  to C when a compiler exists.
 - ``"proxqp"``: a ProxSuite dense QP built once with box constraints, then
   ``update`` + ``solve``, warm-started, at ``eps_abs = 1e-9``.
 - any other name: ``qpsolvers.solve_qp(..., solver=name)`` (``daqp``, ``osqp``, …).
