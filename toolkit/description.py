@@ -163,6 +163,16 @@ def _field_path(loc: tuple) -> str:
     return out
 
 
+def first_error(exc: ValidationError) -> tuple[str, str, object]:
+    """(field path, message, bad value) of the error to report: an unknown key first (a typo
+    explains the rest), else the first one."""
+    errors = exc.errors()
+    err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
+    msg = {"extra_forbidden": "unknown key", "missing": "missing field"}.get(
+        err["type"], err["msg"].removeprefix("Value error, "))
+    return _field_path(err["loc"]), msg, err.get("input")
+
+
 def find_robot_file(name_or_path: str | Path) -> Path:
     """Path of a bundled robot by name (``"phantom"``), or of a given YAML file."""
     candidate = Path(name_or_path)
@@ -202,14 +212,8 @@ def load_description(name_or_path: str | Path,
     try:
         spec = RobotSpec.model_validate(raw)
     except ValidationError as exc:
-        errors = exc.errors()
-        err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])  # a typo first
-        msg = err["msg"].removeprefix("Value error, ")
-        if err["type"] == "extra_forbidden":
-            msg = "unknown key"
-        elif err["type"] == "missing":
-            msg = "missing field"
-        raise RobotFileError(msg, file=file, field=_field_path(err["loc"]), value=err.get("input")) from None
+        where, msg, value = first_error(exc)
+        raise RobotFileError(msg, file=file, field=where, value=value) from None
     return _resolve(spec, file, params or {})
 
 

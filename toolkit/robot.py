@@ -64,22 +64,22 @@ class Robot:
     @cached_property
     def lower(self) -> np.ndarray:
         """Lower joint position limits [rad or m]."""
-        return np.array([j.lower for j in self.description.joints])
+        return _read_only([j.lower for j in self.description.joints])
 
     @cached_property
     def upper(self) -> np.ndarray:
         """Upper joint position limits [rad or m]."""
-        return np.array([j.upper for j in self.description.joints])
+        return _read_only([j.upper for j in self.description.joints])
 
     @cached_property
     def velocity_limit(self) -> np.ndarray:
         """Joint speed limits [rad/s or m/s]."""
-        return np.array([j.velocity for j in self.description.joints])
+        return _read_only([j.velocity for j in self.description.joints])
 
     @cached_property
     def effort_limit(self) -> np.ndarray:
         """Joint effort limits [N·m or N]."""
-        return np.array([j.effort for j in self.description.joints])
+        return _read_only([j.effort for j in self.description.joints])
 
     @property
     def closed_form(self) -> ModuleType | None:
@@ -188,6 +188,12 @@ class Robot:
     def to_urdf(self) -> str:
         """URDF text of the robot (end frame ``tool``)."""
         return to_urdf(self.description)
+
+
+def _read_only(values) -> np.ndarray:
+    array = np.array(values, dtype=float)
+    array.setflags(write=False)
+    return array
 
 
 def load_robot(name_or_path: str | Path, params: dict[str, float] | None = None) -> Robot:

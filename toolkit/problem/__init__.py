@@ -10,7 +10,7 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from ..description import _field_path
+from ..description import first_error
 from ..errors import ProblemFileError, RobotFileError
 from ..expressions import MATH_FUNCTIONS, ExpressionError, evaluate
 from ..robot import Robot, load_robot
@@ -78,16 +78,9 @@ class ProblemResult:
 
 
 def _validation_error(exc: ValidationError, file: str, prefix: str = "") -> ProblemFileError:
-    errors = exc.errors()
-    err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])  # a typo first
-    msg = err["msg"].removeprefix("Value error, ")
-    if err["type"] == "extra_forbidden":
-        msg = "unknown key"
-    elif err["type"] == "missing":
-        msg = "missing field"
-    where = _field_path(err["loc"])
+    where, msg, value = first_error(exc)
     return ProblemFileError(msg, file=file, field=f"{prefix}{where}" if where else prefix.rstrip(".") or None,
-                            value=err.get("input"))
+                            value=value)
 
 
 def load_problem(path: str | Path) -> Problem:
