@@ -122,17 +122,28 @@ def draw_robot(scene: Scene, robot: Robot, q, prefix: str = "robot") -> None:
 
     frames = robot.frames(q)
     origins = [f[:3, 3] for f in frames]
-    scale = max(0.05, float(np.ptp(np.array(origins), axis=0).max()))
+    scale = _scale(robot)
     radius = 0.02 * scale
     scene.segment(f"{prefix}/pedestal", origins[0] - [0, 0, origins[0][2]], origins[0], 1.6 * radius, 0x555555)
     for i in range(robot.dof):
         F = frames[i]
         scene.segment(f"{prefix}/link{i + 1}", origins[i], origins[i + 1], radius, GREY)
-        axis = F[:3, 2] * 0.12 * scale
+        axis = F[:3, 2] * AXIS_HALF_LENGTH * scale
         scene.segment(f"{prefix}/axis{i + 1}", origins[i] - axis, origins[i] + axis, 0.35 * radius, YELLOW)
         scene.sphere(f"{prefix}/joint{i + 1}", origins[i], 1.5 * radius, 0x333333)
     scene.node(f"{prefix}/tool").set_object(g.triad(0.12 * scale))
     scene.node(f"{prefix}/tool").set_transform(frames[-1])
+
+
+AXIS_HALF_LENGTH = 0.12
+"""Half length of a drawn joint axis, as a fraction of the arm's size."""
+
+
+def _scale(robot: Robot) -> float:
+    """The arm's size for drawing [m]: its characteristic length (DH |a| + |d| + strokes)."""
+    from .diffik import characteristic_length
+
+    return max(0.05, characteristic_length(robot))
 
 
 def robot_scene(robot: Robot, q) -> Scene:
@@ -157,6 +168,7 @@ def _animate(scene: Scene, robot: Robot, qs: np.ndarray) -> None:
     from meshcat.animation import Animation
 
     anim = Animation(default_framerate=30)
+    half = AXIS_HALF_LENGTH * _scale(robot)
     for k, q in enumerate(qs):
         frames = robot.frames(q)
         with anim.at_frame(scene.vis, k) as frame:
@@ -164,9 +176,8 @@ def _animate(scene: Scene, robot: Robot, qs: np.ndarray) -> None:
                 a, b = frames[i][:3, 3], frames[i + 1][:3, 3]
                 if np.linalg.norm(b - a) > 1e-9:
                     frame[f"world/robot/link{i + 1}"].set_transform(_segment_transform(a, b))
-                axis = frames[i][:3, 2]
-                frame[f"world/robot/axis{i + 1}"].set_transform(_segment_transform(a - axis, a + axis) @ np.diag(
-                    [1.0, 1.0, 1.0, 1.0]))
+                axis = frames[i][:3, 2] * half
+                frame[f"world/robot/axis{i + 1}"].set_transform(_segment_transform(a - axis, a + axis))
                 T = np.eye(4)
                 T[:3, 3] = a
                 frame[f"world/robot/joint{i + 1}"].set_transform(T)
