@@ -10,9 +10,9 @@ import logging
 import sys
 
 import numpy as np
+from peers import Pink, median_us
 
 import toolkit
-from peers import Pink, median_us
 
 
 def main() -> dict:
@@ -29,13 +29,16 @@ def main() -> dict:
         def call():
             state["k"] = (state["k"] + 1) % len(targets)
             state["q"] = step(state["q"], targets[state["k"]], dt)
+
         return call
 
     ours = toolkit.DifferentialIK(robot)
     ours_prox = toolkit.DifferentialIK(robot, solver="proxqp")
     rows = {
         "toolkit DifferentialIK.step (casadi, compiled)": loop(lambda q, p, dt: ours.step(q, p, dt).q),
-        "toolkit DifferentialIK.step_fast (casadi, compiled)": loop(lambda q, p, dt: ours.step_fast(q, p, dt).copy()),
+        "toolkit DifferentialIK.step_fast (casadi, compiled)": loop(
+            lambda q, p, dt: ours.step_fast(q, p, dt).copy()
+        ),
         "toolkit DifferentialIK.step (proxqp)": loop(lambda q, p, dt: ours_prox.step(q, p, dt).q),
     }
     for solver in ("proxqp", "daqp"):

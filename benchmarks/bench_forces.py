@@ -7,9 +7,9 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+from peers import median_us
 
 import toolkit
-from peers import median_us
 
 
 def main() -> dict:
@@ -27,6 +27,7 @@ def main() -> dict:
         def call():
             k = state["k"] = (state["k"] + 1) % len(qs)
             fn(qs[k], forces[k])
+
         return call
 
     def pinocchio_fk_jacobian(q, _):
@@ -42,9 +43,12 @@ def main() -> dict:
     rows = {
         "Pinocchio FK + frame Jacobian": cycle(pinocchio_fk_jacobian, feasible),
         "Pinocchio FK + Jacobian + gravity, Jᵀ F + g": cycle(pinocchio_statics, feasible),
-        "toolkit allocate_force (within limits)": cycle(lambda q, F: toolkit.allocate_force(robot, q, F), feasible),
-        f"toolkit allocate_force (saturating: {sat / 10:.0f} % of calls)":
-            cycle(lambda q, F: toolkit.allocate_force(robot, q, F), saturating),
+        "toolkit allocate_force (within limits)": cycle(
+            lambda q, F: toolkit.allocate_force(robot, q, F), feasible
+        ),
+        f"toolkit allocate_force (saturating: {sat / 10:.0f} % of calls)": cycle(
+            lambda q, F: toolkit.allocate_force(robot, q, F), saturating
+        ),
     }
     results = {name: median_us(fn) for name, fn in rows.items()}
     reference = results["Pinocchio FK + frame Jacobian"]

@@ -18,9 +18,9 @@ import time
 from pathlib import Path
 
 import numpy as np
+from peers import Pink, ikpy_chain, rtb_robot
 
 import toolkit
-from peers import Pink, ikpy_chain, rtb_robot
 
 TOL = 1e-9
 
@@ -36,12 +36,17 @@ def _run(name, solve, robot, targets, starts, elbow):
         inside = q is not None and bool(np.all(np.isfinite(q))) and robot.within_limits(q, tol=1e-12)
         error = np.linalg.norm(robot.position(q) - p) if inside else np.inf
         ok[k], loose[k] = error <= TOL, error <= 1e-6
-    row = {"success": float(ok.mean()), "success_1e-6": float(loose.mean()),
-           "median_us": float(np.median(times) * 1e6),
-           "success_elbow_change": float(ok[elbow].mean()) if elbow.any() else None}
-    print(f"  {name:<44} {100 * row['success']:6.1f} %  ({100 * row['success_1e-6']:5.1f} % at 1e-6 m)"
-          f"  {row['median_us']:9.1f} µs   elbow change: {100 * row['success_elbow_change']:5.1f} % "
-          f"of {int(elbow.sum())}")
+    row = {
+        "success": float(ok.mean()),
+        "success_1e-6": float(loose.mean()),
+        "median_us": float(np.median(times) * 1e6),
+        "success_elbow_change": float(ok[elbow].mean()) if elbow.any() else None,
+    }
+    print(
+        f"  {name:<44} {100 * row['success']:6.1f} %  ({100 * row['success_1e-6']:5.1f} % at 1e-6 m)"
+        f"  {row['median_us']:9.1f} µs   elbow change: {100 * row['success_elbow_change']:5.1f} % "
+        f"of {int(elbow.sum())}"
+    )
     return row
 
 
@@ -100,19 +105,28 @@ def main(n: int = 1000) -> dict:
     print(f"full IK on {n} random reachable PHANTOM targets, success within {TOL:g} m and the limits:")
     results = {
         "toolkit solve_ik": _run("toolkit solve_ik", ours, robot, targets, starts, elbow),
-        "toolkit solve_ik (no closed-form restart)": _run("toolkit solve_ik (no closed-form restart)",
-                                                           ours_no_cf, robot, targets, starts, elbow),
-        "RTB ETS.ik_LM (C++, 100 restarts)": _run("RTB ETS.ik_LM (C++, 100 restarts)", rtb_cpp, robot,
-                                                  targets, starts, elbow),
-        "RTB ETS.ik_LM (C++, no restarts)": _run("RTB ETS.ik_LM (C++, no restarts)",
-                                                 lambda p, q0: rtb_cpp(p, q0, slimit=1), robot, targets,
-                                                 starts, elbow),
+        "toolkit solve_ik (no closed-form restart)": _run(
+            "toolkit solve_ik (no closed-form restart)", ours_no_cf, robot, targets, starts, elbow
+        ),
+        "RTB ETS.ik_LM (C++, 100 restarts)": _run(
+            "RTB ETS.ik_LM (C++, 100 restarts)", rtb_cpp, robot, targets, starts, elbow
+        ),
+        "RTB ETS.ik_LM (C++, no restarts)": _run(
+            "RTB ETS.ik_LM (C++, no restarts)",
+            lambda p, q0: rtb_cpp(p, q0, slimit=1),
+            robot,
+            targets,
+            starts,
+            elbow,
+        ),
     }
     m = min(n, 200)  # the slow peers on the first targets only
-    results[f"pink iterated (proxqp), first {m}"] = _run(f"pink iterated (proxqp), first {m}", pink_iterated,
-                                                         robot, targets[:m], starts[:m], elbow[:m])
-    results[f"RTB ikine_LM (Python), first {m}"] = _run(f"RTB ikine_LM (Python), first {m}", rtb_python,
-                                                        robot, targets[:m], starts[:m], elbow[:m])
+    results[f"pink iterated (proxqp), first {m}"] = _run(
+        f"pink iterated (proxqp), first {m}", pink_iterated, robot, targets[:m], starts[:m], elbow[:m]
+    )
+    results[f"RTB ikine_LM (Python), first {m}"] = _run(
+        f"RTB ikine_LM (Python), first {m}", rtb_python, robot, targets[:m], starts[:m], elbow[:m]
+    )
     results[f"IKPy, first {m}"] = _run(f"IKPy, first {m}", ikpy, robot, targets[:m], starts[:m], elbow[:m])
     return {"ik": results}
 

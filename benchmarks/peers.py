@@ -57,8 +57,10 @@ def rtb_robot(robot: toolkit.Robot):
     import roboticstoolbox as rtb
     from spatialmath import SE3
 
-    links = [rtb.RevoluteDH(d=j.d, a=j.a, alpha=j.alpha, offset=j.theta, qlim=[j.lower, j.upper])
-             for j in robot.description.joints]
+    links = [
+        rtb.RevoluteDH(d=j.d, a=j.a, alpha=j.alpha, offset=j.theta, qlim=[j.lower, j.upper])
+        for j in robot.description.joints
+    ]
     return rtb.DHRobot(links, base=SE3(robot.description.base, check=False), name=robot.name)
 
 

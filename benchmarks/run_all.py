@@ -31,8 +31,11 @@ def main() -> None:
         urdf = Path(__file__).parent / "results" / "phantom.urdf"
         urdf.parent.mkdir(exist_ok=True)
         urdf.write_text(toolkit.load_robot("phantom").to_urdf())
-        run = subprocess.run([str(placo_python), str(Path(__file__).parent / "bench_placo.py"), str(urdf)],
-                             capture_output=True, text=True)
+        run = subprocess.run(
+            [str(placo_python), str(Path(__file__).parent / "bench_placo.py"), str(urdf)],
+            capture_output=True,
+            text=True,
+        )
         print(run.stdout.rstrip() or run.stderr.strip().splitlines()[-1])
     else:
         print("  (PlaCo: run 'make bench-placo' once to set up its venv)")

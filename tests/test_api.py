@@ -20,8 +20,9 @@ def test_errors_share_one_root_that_is_a_value_error():
     assert issubclass(toolkit.ToolkitError, ValueError)
 
 
-@pytest.mark.parametrize("bad", [[0, 0], [0, 0, 0, 0], [0, None, 0], [0, float("inf"), 0], "000",
-                                 [[0, 0, 0]], [True, 0, 0]])
+@pytest.mark.parametrize(
+    "bad", [[0, 0], [0, 0, 0, 0], [0, None, 0], [0, float("inf"), 0], "000", [[0, 0, 0]], [True, 0, 0]]
+)
 def test_bad_q_raises_naming_q(phantom, bad):
     for call in (phantom.fk, phantom.position, phantom.jacobian, phantom.gravity, phantom.frames):
         with pytest.raises(toolkit.InputError, match="^q: "):

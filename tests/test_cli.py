@@ -10,8 +10,9 @@ import pinocchio as pin
 
 
 def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "toolkit", *args], capture_output=True, text=True,
-                          cwd=cwd, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "toolkit", *args], capture_output=True, text=True, cwd=cwd, timeout=300
+    )
 
 
 def test_export_urdf_writes_a_loadable_file(tmp_path, phantom):
@@ -31,10 +32,12 @@ def test_check_exits_zero_and_prints_gaps():
 def test_user_mistakes_exit_2_in_one_line(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: x\nparams: {g: 9.81}\n")
-    for args, words in [(("check", "puma"), "unknown robot 'puma'"),
-                        (("check", str(bad)), f"{bad}: base: missing field"),
-                        (("export-urdf", "phantom"), "-o/--output"),
-                        (("frobnicate",), "invalid choice")]:
+    for args, words in [
+        (("check", "puma"), "unknown robot 'puma'"),
+        (("check", str(bad)), f"{bad}: base: missing field"),
+        (("export-urdf", "phantom"), "-o/--output"),
+        (("frobnicate",), "invalid choice"),
+    ]:
         result = run(*args)
         assert result.returncode == 2, (args, result.stderr)
         assert result.stderr.startswith("toolkit: error: ") and words in result.stderr, result.stderr
@@ -44,7 +47,9 @@ def test_user_mistakes_exit_2_in_one_line(tmp_path):
 def test_singularities_prints_both_factors():
     result = run("singularities", "phantom", "--at", "0", "0", "0")
     assert result.returncode == 0, result.stderr
-    assert "sin(theta3) = 0" in result.stdout and "L2*cos(theta2) + L3*cos(theta2 + theta3) = 0" in result.stdout
+    assert (
+        "sin(theta3) = 0" in result.stdout and "L2*cos(theta2) + L3*cos(theta2 + theta3) = 0" in result.stdout
+    )
     assert "SINGULAR" in result.stdout
     bad = run("singularities", "rrpr", "--at", "0", "0")
     assert bad.returncode == 2 and bad.stderr == "toolkit: error: --at: expected 4 values, got 2\n"

@@ -64,7 +64,7 @@ def test_unreachable_targets_give_empty_lists(phantom, rrpr):
     assert phantom.ik([0.0, 1.0, 0.2]) == []
     P = rrpr.params
     assert rrpr.ik([-P["L1"], 0.0, P["L0"]]) == []  # inside the unreachable ball
-    assert rrpr.ik([0.0, 2.0, 0.0]) == []            # beyond d3's upper limit
+    assert rrpr.ik([0.0, 2.0, 0.0]) == []  # beyond d3's upper limit
 
 
 def test_boundaries_still_give_solutions(phantom, rrpr):

@@ -48,6 +48,7 @@ def _set(path: str, value):
             del node[int(last) if last.isdigit() else last]
         else:
             node[int(last) if last.isdigit() else last] = value
+
     return mutate
 
 
@@ -73,8 +74,9 @@ BROKEN = [
 ]
 
 
-@pytest.mark.parametrize(("path", "value", "field", "words"), BROKEN,
-                         ids=[f"{b[0]}={b[1]!r}"[:40] for b in BROKEN])
+@pytest.mark.parametrize(
+    ("path", "value", "field", "words"), BROKEN, ids=[f"{b[0]}={b[1]!r}"[:40] for b in BROKEN]
+)
 def test_broken_file_names_file_and_field(tmp_path, path, value, field, words):
     file = _write(tmp_path, _set(path, value))
     with pytest.raises(toolkit.RobotFileError) as info:

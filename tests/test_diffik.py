@@ -54,8 +54,11 @@ def test_step_never_leaves_limits_or_returns_nan(name, outside):
 @pytest.mark.parametrize("name", ["phantom", "rrpr"])
 def test_step_from_exact_singular_configurations(name):
     robot, ik = ROBOTS[name], SOLVERS[name]
-    singular = [np.array([0.0, 0.0, 0.0]), np.array([0.3, 0.8, 0.0]), np.array([0.1, 0.5, 1.25])] \
-        if name == "phantom" else [np.array([0.2, 0.4, 0.0, 0.0]), np.array([0.1, -0.2, 0.0, 3.0])]
+    singular = (
+        [np.array([0.0, 0.0, 0.0]), np.array([0.3, 0.8, 0.0]), np.array([0.1, 0.5, 1.25])]
+        if name == "phantom"
+        else [np.array([0.2, 0.4, 0.0, 0.0]), np.array([0.1, -0.2, 0.0, 3.0])]
+    )
     rng = np.random.default_rng(3)
     for q in singular:
         for _ in range(50):
@@ -126,14 +129,17 @@ def test_without_escape_the_step_goes_the_wrong_way(phantom):
     assert q[2] == phantom.lower[2] or abs(q[2]) < 1e-6
 
 
-@pytest.mark.parametrize(("args", "field"), [
-    (([0, 0], [0, 0, 0], 1e-3), "q"),
-    (([0, 0, np.nan], [0, 0, 0], 1e-3), "q"),
-    (([0, 0, 0], [0, "x", 0], 1e-3), "p_target"),
-    (([0, 0, 0], [0, 0, np.inf], 1e-3), "p_target"),
-    (([0, 0, 0], [0, 0, 0], 0.0), "dt"),
-    (([0, 0, 0], [0, 0, 0], float("nan")), "dt"),
-])
+@pytest.mark.parametrize(
+    ("args", "field"),
+    [
+        (([0, 0], [0, 0, 0], 1e-3), "q"),
+        (([0, 0, np.nan], [0, 0, 0], 1e-3), "q"),
+        (([0, 0, 0], [0, "x", 0], 1e-3), "p_target"),
+        (([0, 0, 0], [0, 0, np.inf], 1e-3), "p_target"),
+        (([0, 0, 0], [0, 0, 0], 0.0), "dt"),
+        (([0, 0, 0], [0, 0, 0], float("nan")), "dt"),
+    ],
+)
 def test_bad_arguments(args, field):
     with pytest.raises(toolkit.InputError, match=f"^{field}: "):
         SOLVERS["phantom"].step(*args)
@@ -150,8 +156,9 @@ def test_interpreted_step_matches_the_compiled_one(phantom):
     assert not interpreted.compile_info.compiled
     for q in random_q(phantom, 20, seed=8):
         target = phantom.position(q) + 0.01
-        np.testing.assert_allclose(interpreted.step(q, target, 1e-3).q, SOLVERS["phantom"].step(q, target, 1e-3).q,
-                                   atol=1e-12)
+        np.testing.assert_allclose(
+            interpreted.step(q, target, 1e-3).q, SOLVERS["phantom"].step(q, target, 1e-3).q, atol=1e-12
+        )
 
 
 def test_no_compiler_falls_back_cleanly(phantom, monkeypatch, tmp_path):
@@ -172,7 +179,9 @@ def test_enumerated_box_qp_is_exact(n):
 
     from toolkit.boxqp import enumerated_box_qp
 
-    H, g, lb, ub = (ca.SX.sym(k, *s) for k, s in (("H", (n, n)), ("g", (n, 1)), ("lb", (n, 1)), ("ub", (n, 1))))
+    H, g, lb, ub = (
+        ca.SX.sym(k, *s) for k, s in (("H", (n, n)), ("g", (n, 1)), ("lb", (n, 1)), ("ub", (n, 1)))
+    )
     f = ca.Function("f", [H, g, lb, ub], [enumerated_box_qp(H, g, lb, ub)])
     rng = np.random.default_rng(n)
     for k in range(300):
@@ -190,10 +199,13 @@ def test_five_joint_arm_uses_the_general_qp(tmp_path):
     rows = "\n".join(
         f"  - {{name: j{i}, type: revolute, theta: 0, d: {0.1 if i == 0 else 0}, a: {0 if i == 0 else 0.1}, "
         f"alpha: {'pi/2' if i == 0 else 0}, limits: {{lower: -2, upper: 2, velocity: 5, effort: 5}}}}"
-        for i in range(5))
+        for i in range(5)
+    )
     path = tmp_path / "arm5.yaml"
-    path.write_text("name: arm5\nparams: {g: 9.81}\nbase: [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]\n"
-                    f"joints:\n{rows}\nbodies:\n" + "  - {mass: 0.1, com: [0, 0, 0]}\n" * 5)
+    path.write_text(
+        "name: arm5\nparams: {g: 9.81}\nbase: [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]\n"
+        f"joints:\n{rows}\nbodies:\n" + "  - {mass: 0.1, com: [0, 0, 0]}\n" * 5
+    )
     robot = toolkit.load_robot(path)
     ik = toolkit.DifferentialIK(robot)
     q = np.array([0.1, 0.4, 0.3, 0.2, 0.1])

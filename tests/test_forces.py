@@ -49,8 +49,9 @@ def test_saturated_force_is_the_nearest_achievable(phantom, weights):
         checked += 1
         assert result.within_limits
         assert np.all(np.abs(result.tau) <= phantom.effort_limit)
-        np.testing.assert_allclose(result.tau, phantom.jacobian(q).T @ result.force + phantom.gravity(q),
-                                   atol=1e-8)
+        np.testing.assert_allclose(
+            result.tau, phantom.jacobian(q).T @ result.force + phantom.gravity(q), atol=1e-8
+        )
         assert _kkt_holds(phantom, q, F, result, W)
     assert checked > 20
 
@@ -78,10 +79,14 @@ def test_contact_form_is_the_same_law(rrpr):
     for q in random_q(rrpr, 20):
         F_env = np.array([2.0, -1.0, 3.0])
         tau = toolkit.contact_torques(rrpr, q, F_env)
-        np.testing.assert_allclose(tau, rrpr.closed_form.gravity(rrpr.params, q)
-                                   - rrpr.closed_form.jacobian(rrpr.params, q).T @ F_env, atol=1e-12)
-        np.testing.assert_allclose(toolkit.allocate_force(rrpr, q, F_env, force_on="robot").tau, tau,
-                                   atol=1e-12)
+        np.testing.assert_allclose(
+            tau,
+            rrpr.closed_form.gravity(rrpr.params, q) - rrpr.closed_form.jacobian(rrpr.params, q).T @ F_env,
+            atol=1e-12,
+        )
+        np.testing.assert_allclose(
+            toolkit.allocate_force(rrpr, q, F_env, force_on="robot").tau, tau, atol=1e-12
+        )
 
 
 def test_gravity_compensation(robot):
@@ -97,10 +102,15 @@ def test_gravity_beyond_limits_is_reported():
     assert np.all(np.abs(result.tau) <= heavy.effort_limit + 1e-9) or not result.within_limits
 
 
-@pytest.mark.parametrize(("kwargs", "field"), [
-    ({"F": [1, 2]}, "F"), ({"F": [1, np.nan, 2]}, "F"), ({"F": [1, 2, 3], "weights": [1, 0, 1]}, "weights"),
-    ({"F": [1, 2, 3], "force_on": "hand"}, "force_on"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"F": [1, 2]}, "F"),
+        ({"F": [1, np.nan, 2]}, "F"),
+        ({"F": [1, 2, 3], "weights": [1, 0, 1]}, "weights"),
+        ({"F": [1, 2, 3], "force_on": "hand"}, "force_on"),
+    ],
+)
 def test_bad_arguments(phantom, kwargs, field):
     with pytest.raises(toolkit.InputError, match=f"^{field}: "):
         toolkit.allocate_force(phantom, [0.1, 0.2, 0.3], **kwargs)

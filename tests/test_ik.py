@@ -18,8 +18,11 @@ def test_ten_thousand_random_reachable_targets(name):
     for qt, q0 in zip(targets, starts):
         p = robot.position(qt)
         result = toolkit.solve_ik(robot, p, q0)
-        ok = result.converged and robot.within_limits(result.q) \
+        ok = (
+            result.converged
+            and robot.within_limits(result.q)
             and np.linalg.norm(robot.position(result.q) - p) <= 1e-9
+        )
         failures += not ok
     assert failures == 0
 
@@ -92,10 +95,16 @@ def test_python_backends_converge(phantom, solver):
         assert result.converged
 
 
-@pytest.mark.parametrize(("kwargs", "field"), [
-    ({"p": [0, 0]}, "p"), ({"p": [0, 0, "a"]}, "p"), ({"p": [0, 0, 0.2], "q0": [0, 0]}, "q0"),
-    ({"p": [0, 0, 0.2], "tol": 0}, "tol"), ({"p": [0, 0, 0.2], "max_iterations": 0}, "max_iterations"),
-])
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"p": [0, 0]}, "p"),
+        ({"p": [0, 0, "a"]}, "p"),
+        ({"p": [0, 0, 0.2], "q0": [0, 0]}, "q0"),
+        ({"p": [0, 0, 0.2], "tol": 0}, "tol"),
+        ({"p": [0, 0, 0.2], "max_iterations": 0}, "max_iterations"),
+    ],
+)
 def test_bad_arguments(phantom, kwargs, field):
     with pytest.raises(toolkit.InputError, match=f"^{field}: "):
         toolkit.solve_ik(phantom, **kwargs)

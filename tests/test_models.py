@@ -61,8 +61,9 @@ def test_casadi_against_pinocchio(robot):
         J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
         np.testing.assert_allclose(robot.fk(q), data.oMf[fid].homogeneous, atol=TOLERANCE)
         np.testing.assert_allclose(robot.jacobian(q), J, atol=TOLERANCE)
-        np.testing.assert_allclose(robot.gravity(q), pin.computeGeneralizedGravity(model, data, q),
-                                   atol=TOLERANCE)
+        np.testing.assert_allclose(
+            robot.gravity(q), pin.computeGeneralizedGravity(model, data, q), atol=TOLERANCE
+        )
 
 
 def test_casadi_against_closed_forms(robot):
@@ -96,8 +97,9 @@ def test_urdf_loads_in_pinocchio_with_same_kinematics_and_limits(robot, tmp_path
     for q in random_q(robot, 100):
         pin.framesForwardKinematics(model, data, q)
         np.testing.assert_allclose(data.oMf[fid].homogeneous, robot.fk(q), atol=TOLERANCE)
-        np.testing.assert_allclose(pin.computeGeneralizedGravity(model, data, q), robot.gravity(q),
-                                   atol=TOLERANCE)
+        np.testing.assert_allclose(
+            pin.computeGeneralizedGravity(model, data, q), robot.gravity(q), atol=TOLERANCE
+        )
 
 
 def test_frames_end_at_the_tool(robot):
@@ -117,6 +119,7 @@ def test_check_consistency_reports_all_gaps_below_tolerance(robot):
 
 # -- the sheet's own results ------------------------------------------------------------
 
+
 def test_seed_phantom_jacobian_at_zero(phantom):
     """Sheet Q4: J(0) = [[−L2−L3, 0, 0], [−L1, 0, 0], [0, L2+L3, L3]]."""
     P = phantom.params
@@ -128,16 +131,18 @@ def test_seed_phantom_jacobian_at_zero(phantom):
 
 def test_seed_phantom_figure_configuration(phantom):
     P = phantom.params
-    np.testing.assert_allclose(phantom.position([0, 0, np.pi / 2]),
-                               [-P["L1"], P["L2"], P["L0"] + P["L3"]], atol=1e-15)
+    np.testing.assert_allclose(
+        phantom.position([0, 0, np.pi / 2]), [-P["L1"], P["L2"], P["L0"] + P["L3"]], atol=1e-15
+    )
 
 
 def test_seed_rrpr_bT4_at_the_figure(rrpr):
     """Sheet Q4: θ1 = 0, θ2 = π/2, θ4 = 0."""
     P = rrpr.params
     for d3 in (0.0, 0.1, 0.37):
-        expected = np.array([[1, 0, 0, -P["L3"] - P["L1"]], [0, -1, 0, P["L2"]],
-                             [0, 0, -1, P["L0"] - d3], [0, 0, 0, 1]])
+        expected = np.array(
+            [[1, 0, 0, -P["L3"] - P["L1"]], [0, -1, 0, P["L2"]], [0, 0, -1, P["L0"] - d3], [0, 0, 0, 1]]
+        )
         np.testing.assert_allclose(rrpr.fk([0, np.pi / 2, d3, 0]), expected, atol=1e-15)
 
 

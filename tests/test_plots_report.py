@@ -20,8 +20,12 @@ def _not_blank(png: Path) -> bool:
 
 
 def test_each_kind_of_plot(tmp_path):
-    for name in ("phantom_workspace", "rrpr_5_unreachable_ball", "phantom_tracking_circle_boundary",
-                 "phantom_6_force_servo"):
+    for name in (
+        "phantom_workspace",
+        "rrpr_5_unreachable_ball",
+        "phantom_tracking_circle_boundary",
+        "phantom_6_force_servo",
+    ):
         result = run_problem(load_problem(ROOT / "problems" / f"{name}.yaml"))
         (png,) = plots.for_result(result, tmp_path)
         assert _not_blank(png), png

@@ -18,8 +18,9 @@ BROKEN = sorted((Path(__file__).parent / "broken_problems").glob("*.yaml"))
 
 
 def toolkit_cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "toolkit", *args], capture_output=True, text=True, timeout=600,
-                          cwd=ROOT)
+    return subprocess.run(
+        [sys.executable, "-m", "toolkit", *args], capture_output=True, text=True, timeout=600, cwd=ROOT
+    )
 
 
 def test_every_bundled_problem_passes_through_the_cli(tmp_path):
@@ -62,7 +63,9 @@ def test_problems_quote_their_question():
 
 def test_a_failing_check_exits_1(tmp_path):
     bad = tmp_path / "wrong.yaml"
-    bad.write_text((PROBLEMS / "phantom_4_jacobian_at_zero.yaml").read_text().replace("[-L1, 0, 0]", "[L1, 0, 0]"))
+    bad.write_text(
+        (PROBLEMS / "phantom_4_jacobian_at_zero.yaml").read_text().replace("[-L1, 0, 0]", "[L1, 0, 0]")
+    )
     result = toolkit_cli("run", str(bad))
     assert result.returncode == 1
     assert "check J == " in result.stdout and "FAILED" in result.stdout
@@ -73,16 +76,27 @@ def test_broken_problem_files_exit_2_naming_file_and_field(path):
     expected = path.read_text().splitlines()[0].removeprefix("# expect: ")
     result = toolkit_cli("run", str(path))
     assert result.returncode == 2, result.stdout + result.stderr
-    assert result.stderr.startswith(f"toolkit: error: {path}: ") or "robot file" in result.stderr \
+    assert (
+        result.stderr.startswith(f"toolkit: error: {path}: ")
+        or "robot file" in result.stderr
         or "no such robot file" in result.stderr
+    )
     assert expected in result.stderr
     assert "Traceback" not in result.stderr and result.stderr.count("\n") == 1
 
 
 def test_broken_corpus_covers_the_mistakes_the_contract_names():
     stems = {p.stem for p in BROKEN}
-    for needed in ("syntax_error", "wrong_type_option", "wrong_length", "nan_input", "unknown_top_key",
-                   "unknown_robot", "missing_robot_file", "string_for_number"):
+    for needed in (
+        "syntax_error",
+        "wrong_type_option",
+        "wrong_length",
+        "nan_input",
+        "unknown_top_key",
+        "unknown_robot",
+        "missing_robot_file",
+        "string_for_number",
+    ):
         assert needed in stems
 
 

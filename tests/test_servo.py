@@ -46,8 +46,9 @@ def test_wall_is_stable_below_the_passivity_bound(phantom):
 
 def test_stiffness_sweep_finds_an_instability_and_reports_the_bounds(phantom):
     p0 = phantom.position(Q0)
-    sweep = toolkit.sweep_wall_stiffness(phantom, Q0, [300, 3000, 30000], p0 - [0, 0, 0.01], [0, 0, 1],
-                                         duration=1.0)
+    sweep = toolkit.sweep_wall_stiffness(
+        phantom, Q0, [300, 3000, 30000], p0 - [0, 0, 0.01], [0, 0, 1], duration=1.0
+    )
     assert sweep.stable[0] and not sweep.stable[-1]
     assert sweep.largest_stable in (300.0, 3000.0)
     assert sweep.passivity_bound > 0 and sweep.nominal_maximum == 700.0

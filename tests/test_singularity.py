@@ -109,9 +109,12 @@ name: elbow3r
 params: {a2: 0.3, a3: 0.25, g: 9.81}
 base: [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
 joints:
-  - {name: q1, type: revolute, theta: 0, d: 0.2, a: 0, alpha: pi/2, limits: {lower: -3, upper: 3, velocity: 1, effort: 5}}
-  - {name: q2, type: revolute, theta: 0, d: 0, a: a2, alpha: 0, limits: {lower: -3, upper: 3, velocity: 1, effort: 5}}
-  - {name: q3, type: revolute, theta: 0, d: 0, a: a3, alpha: 0, limits: {lower: -3, upper: 3, velocity: 1, effort: 5}}
+  - {name: q1, type: revolute, theta: 0, d: 0.2, a: 0, alpha: pi/2,
+     limits: {lower: -3, upper: 3, velocity: 1, effort: 5}}
+  - {name: q2, type: revolute, theta: 0, d: 0, a: a2, alpha: 0,
+     limits: {lower: -3, upper: 3, velocity: 1, effort: 5}}
+  - {name: q3, type: revolute, theta: 0, d: 0, a: a3, alpha: 0,
+     limits: {lower: -3, upper: 3, velocity: 1, effort: 5}}
 bodies: [{mass: 1, com: [0, 0, 0]}, {mass: 1, com: [0, 0, 0]}, {mass: 1, com: [0, 0, 0]}]
 """
     path = tmp_path / "elbow3r.yaml"

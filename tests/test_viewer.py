@@ -19,24 +19,47 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 if CHROMIUM is None and os.environ.get("CI"):
     raise RuntimeError("chromium is missing: .ci/run installs it (apt-get install -y chromium)")
-pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (apt-get install -y chromium)")
+pytestmark = pytest.mark.skipif(
+    CHROMIUM is None, reason="chromium not installed (apt-get install -y chromium)"
+)
 
 
 def screenshot(html: Path, png: Path, profile: Path) -> np.ndarray:
-    subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--use-gl=swiftshader",
-                    "--enable-unsafe-swiftshader", "--virtual-time-budget=5000",
-                    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                    "--no-first-run", f"--user-data-dir={profile}", "--window-size=1200,900",
-                    f"--screenshot={png}", html.resolve().as_uri()],
-                   check=True, capture_output=True, timeout=120)
+    subprocess.run(
+        [
+            CHROMIUM,
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--use-gl=swiftshader",
+            "--enable-unsafe-swiftshader",
+            "--virtual-time-budget=5000",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--no-first-run",
+            f"--user-data-dir={profile}",
+            "--window-size=1200,900",
+            f"--screenshot={png}",
+            html.resolve().as_uri(),
+        ],
+        check=True,
+        capture_output=True,
+        timeout=120,
+    )
     return mpimg.imread(png)[..., :3]
 
 
 @pytest.mark.parametrize("problem", ["phantom_singular_start_ik", "rrpr_7_singularity_d3_zero"])
 def test_static_page_shows_the_arm(tmp_path, problem):
     page = tmp_path / f"{problem}.html"
-    result = subprocess.run([sys.executable, "-m", "toolkit", "view", f"problems/{problem}.yaml", "--html", str(page)],
-                            capture_output=True, text=True, cwd=ROOT, timeout=300)
+    result = subprocess.run(
+        [sys.executable, "-m", "toolkit", "view", f"problems/{problem}.yaml", "--html", str(page)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=300,
+    )
     assert result.returncode == 0, result.stderr
     assert page.stat().st_size > 100_000 and "http" not in page.read_text()[:200]
     empty = tmp_path / "empty.html"

@@ -14,10 +14,36 @@ from .robot import Robot, load_robot
 from .servo import ForceServo, Hand, MotorModel, VirtualWall, simulate_wall, sweep_wall_stiffness
 from .singularity import SingularityReport, SingularSet, singular_set, singularity
 
-__all__ = sorted([
-    "ConsistencyReport", "DifferentialIK", "ForceResult", "ForceServo", "Hand", "IKResult", "InputError",
-    "MotorModel", "Problem", "ProblemFileError", "ProblemResult", "Robot", "RobotFileError", "SingularSet", "SingularityReport",
-    "SolverError", "StepResult", "ToolkitError", "VirtualWall", "allocate_force", "check_consistency",
-    "contact_torques", "gravity_compensation", "load_problem", "load_robot", "run_problem", "simulate_wall", "singular_set", "singularity",
-    "solve_ik", "sweep_wall_stiffness",
-])
+__all__ = [
+    "ConsistencyReport",
+    "DifferentialIK",
+    "ForceResult",
+    "ForceServo",
+    "Hand",
+    "IKResult",
+    "InputError",
+    "MotorModel",
+    "Problem",
+    "ProblemFileError",
+    "ProblemResult",
+    "Robot",
+    "RobotFileError",
+    "SingularSet",
+    "SingularityReport",
+    "SolverError",
+    "StepResult",
+    "ToolkitError",
+    "VirtualWall",
+    "allocate_force",
+    "check_consistency",
+    "contact_torques",
+    "gravity_compensation",
+    "load_problem",
+    "load_robot",
+    "run_problem",
+    "simulate_wall",
+    "singular_set",
+    "singularity",
+    "solve_ik",
+    "sweep_wall_stiffness",
+]

@@ -70,8 +70,10 @@ class _Progress:
         if self.enabled:
             width = 30
             filled = int(width * self.done / self.total)
-            sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] "
-                             f"{self.done}/{self.total} {name[:40]:<40}")
+            sys.stderr.write(
+                f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] "
+                f"{self.done}/{self.total} {name[:40]:<40}"
+            )
             sys.stderr.flush()
 
     def close(self) -> None:
@@ -100,8 +102,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
     passed = sum(r.passed for r in results)
     print(f"{passed} passed, {len(results) - passed} failed")
     if args.json:
-        payload = {"version": JSON_VERSION, "problems": [r.to_json() for r in results],
-                   "summary": {"passed": passed, "failed": len(results) - passed}}
+        payload = {
+            "version": JSON_VERSION,
+            "problems": [r.to_json() for r in results],
+            "summary": {"passed": passed, "failed": len(results) - passed},
+        }
         try:
             Path(args.json).write_text(json.dumps(payload, indent=2, ensure_ascii=False))
         except OSError as exc:
@@ -171,9 +176,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.set_defaults(func=_cmd_check)
 
-    p = sub.add_parser("singularities", help="the symbolic singular set (det J factored), each factor explained")
+    p = sub.add_parser(
+        "singularities", help="the symbolic singular set (det J factored), each factor explained"
+    )
     p.add_argument("robot", help="bundled robot name or path to a robot YAML file")
-    p.add_argument("--at", type=float, nargs="+", metavar="Q", help="also report the Jacobian at these joint values")
+    p.add_argument(
+        "--at", type=float, nargs="+", metavar="Q", help="also report the Jacobian at these joint values"
+    )
     p.add_argument("--tol", type=float, default=1e-6, help="relative σ_min/σ_max below which q is singular")
     p.set_defaults(func=_cmd_singularities)
     return parser

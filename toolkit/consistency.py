@@ -28,8 +28,10 @@ class ConsistencyReport:
 
     def __str__(self) -> str:
         width = max(len(k) for k in self.gaps)
-        lines = [f"consistency of {self.robot!r} over {self.samples} random configurations "
-                 f"(tolerance {self.tolerance:.0e}):"]
+        lines = [
+            f"consistency of {self.robot!r} over {self.samples} random configurations "
+            f"(tolerance {self.tolerance:.0e}):"
+        ]
         for key, gap in self.gaps.items():
             lines.append(f"  {key:<{width}}  {gap:.2e}  {'ok' if gap <= self.tolerance else 'FAILED'}")
         return "\n".join(lines)

@@ -23,7 +23,6 @@ from .errors import RobotFileError
 from .expressions import ExpressionError, evaluate
 
 
-
 def _scalar(value: object) -> object:
     if isinstance(value, bool) or not isinstance(value, (int, float, str)):
         raise ValueError(f"expected a number or an expression string, got {value!r}")
@@ -169,7 +168,8 @@ def first_error(exc: ValidationError) -> tuple[str, str, object]:
     errors = exc.errors()
     err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
     msg = {"extra_forbidden": "unknown key", "missing": "missing field"}.get(
-        err["type"], err["msg"].removeprefix("Value error, "))
+        err["type"], err["msg"].removeprefix("Value error, ")
+    )
     return _field_path(err["loc"]), msg, err.get("input")
 
 
@@ -184,11 +184,12 @@ def find_robot_file(name_or_path: str | Path) -> Path:
     if bundled.is_file():
         return bundled
     known = ", ".join(sorted(p.stem for p in ROBOTS_DIR.glob("*.yaml")))
-    raise RobotFileError(f"unknown robot {str(name_or_path)!r} (bundled: {known}; or give a path to a .yaml file)")
+    raise RobotFileError(
+        f"unknown robot {str(name_or_path)!r} (bundled: {known}; or give a path to a .yaml file)"
+    )
 
 
-def load_description(name_or_path: str | Path,
-                     params: dict[str, float] | None = None) -> RobotDescription:
+def load_description(name_or_path: str | Path, params: dict[str, float] | None = None) -> RobotDescription:
     """Read, validate and resolve a robot file.
 
     Args:
@@ -206,7 +207,9 @@ def load_description(name_or_path: str | Path,
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark else None
-        raise RobotFileError(f"not valid YAML: {getattr(exc, 'problem', exc)}", file=file, field=where) from None
+        raise RobotFileError(
+            f"not valid YAML: {getattr(exc, 'problem', exc)}", file=file, field=where
+        ) from None
     if not isinstance(raw, dict):
         raise RobotFileError("expected a mapping with name, params, base, joints, bodies", file=file)
     try:
@@ -221,13 +224,17 @@ def _resolve(spec: RobotSpec, file: str, overrides: dict[str, float]) -> RobotDe
     params: dict[str, float] = {}
     for key, value in spec.params.items():
         if key == "pi" or not key.isidentifier():
-            raise RobotFileError("a parameter name must be an identifier other than 'pi'",
-                                 file=file, field=f"params.{key}")
+            raise RobotFileError(
+                "a parameter name must be an identifier other than 'pi'", file=file, field=f"params.{key}"
+            )
         params[key] = float(value)
     for key, value in overrides.items():
         if key not in params:
-            raise RobotFileError(f"cannot override unknown parameter (known: {', '.join(params)})",
-                                 file=file, field=f"params.{key}")
+            raise RobotFileError(
+                f"cannot override unknown parameter (known: {', '.join(params)})",
+                file=file,
+                field=f"params.{key}",
+            )
         params[key] = float(value)
     for key, value in params.items():
         if not math.isfinite(value):
@@ -257,46 +264,72 @@ def _resolve(spec: RobotSpec, file: str, overrides: dict[str, float]) -> RobotDe
         lower = num(j.limits.lower, f"{w}.limits.lower")
         upper = num(j.limits.upper, f"{w}.limits.upper")
         if lower > upper:
-            raise RobotFileError(f"lower limit {lower} is above the upper limit {upper}",
-                                 file=file, field=f"{w}.limits.lower", value=j.limits.lower)
+            raise RobotFileError(
+                f"lower limit {lower} is above the upper limit {upper}",
+                file=file,
+                field=f"{w}.limits.lower",
+                value=j.limits.lower,
+            )
         act = j.actuator
-        joints.append(Joint(
-            name=j.name, type=j.type,
-            theta=num(j.theta, f"{w}.theta"), d=num(j.d, f"{w}.d"),
-            a=num(j.a, f"{w}.a"), alpha=num(j.alpha, f"{w}.alpha"),
-            lower=lower, upper=upper,
-            velocity=num(j.limits.velocity, f"{w}.limits.velocity", positive=True),
-            effort=num(j.limits.effort, f"{w}.limits.effort", positive=True),
-            damping=num(j.damping, f"{w}.damping", nonneg=True),
-            torque_constant=None if act is None else num(act.torque_constant, f"{w}.actuator.torque_constant", positive=True),
-            gear_ratio=None if act is None else num(act.gear_ratio, f"{w}.actuator.gear_ratio", positive=True),
-            current_limit=None if act is None else num(act.current_limit, f"{w}.actuator.current_limit", positive=True),
-            expressions={"theta": j.theta, "d": j.d, "a": j.a, "alpha": j.alpha},
-        ))
+        joints.append(
+            Joint(
+                name=j.name,
+                type=j.type,
+                theta=num(j.theta, f"{w}.theta"),
+                d=num(j.d, f"{w}.d"),
+                a=num(j.a, f"{w}.a"),
+                alpha=num(j.alpha, f"{w}.alpha"),
+                lower=lower,
+                upper=upper,
+                velocity=num(j.limits.velocity, f"{w}.limits.velocity", positive=True),
+                effort=num(j.limits.effort, f"{w}.limits.effort", positive=True),
+                damping=num(j.damping, f"{w}.damping", nonneg=True),
+                torque_constant=None
+                if act is None
+                else num(act.torque_constant, f"{w}.actuator.torque_constant", positive=True),
+                gear_ratio=None
+                if act is None
+                else num(act.gear_ratio, f"{w}.actuator.gear_ratio", positive=True),
+                current_limit=None
+                if act is None
+                else num(act.current_limit, f"{w}.actuator.current_limit", positive=True),
+                expressions={"theta": j.theta, "d": j.d, "a": j.a, "alpha": j.alpha},
+            )
+        )
     names = [j.name for j in joints]
     for i, n in enumerate(names):
         if names.index(n) != i:
             raise RobotFileError(f"duplicate joint name {n!r}", file=file, field=f"joints[{i}].name")
     if len(spec.bodies) != len(joints):
-        raise RobotFileError(f"expected one body per joint ({len(joints)}), got {len(spec.bodies)}",
-                             file=file, field="bodies")
+        raise RobotFileError(
+            f"expected one body per joint ({len(joints)}), got {len(spec.bodies)}", file=file, field="bodies"
+        )
     bodies = []
     for i, b in enumerate(spec.bodies):
         w = f"bodies[{i}]"
         if len(b.com) != 3:
             raise RobotFileError(f"expected 3 coordinates, got {len(b.com)}", file=file, field=f"{w}.com")
         if len(b.inertia) != 3:
-            raise RobotFileError(f"expected 3 principal moments, got {len(b.inertia)}", file=file,
-                                 field=f"{w}.inertia")
-        bodies.append(Body(
-            mass=num(b.mass, f"{w}.mass", nonneg=True),
-            com=np.array([num(c, f"{w}.com[{k}]") for k, c in enumerate(b.com)]),
-            inertia=np.array([num(c, f"{w}.inertia[{k}]", nonneg=True) for k, c in enumerate(b.inertia)]),
-            expressions={"mass": b.mass, "com": tuple(b.com)},
-        ))
+            raise RobotFileError(
+                f"expected 3 principal moments, got {len(b.inertia)}", file=file, field=f"{w}.inertia"
+            )
+        bodies.append(
+            Body(
+                mass=num(b.mass, f"{w}.mass", nonneg=True),
+                com=np.array([num(c, f"{w}.com[{k}]") for k, c in enumerate(b.com)]),
+                inertia=np.array([num(c, f"{w}.inertia[{k}]", nonneg=True) for k, c in enumerate(b.inertia)]),
+                expressions={"mass": b.mass, "com": tuple(b.com)},
+            )
+        )
     return RobotDescription(
-        name=spec.name, params=params, base=base, joints=tuple(joints), bodies=tuple(bodies),
-        closed_form=spec.closed_form, source=file, description=spec.description,
+        name=spec.name,
+        params=params,
+        base=base,
+        joints=tuple(joints),
+        bodies=tuple(bodies),
+        closed_form=spec.closed_form,
+        source=file,
+        description=spec.description,
         base_expressions=tuple(tuple(row) for row in spec.base),
     )
 
@@ -309,5 +342,7 @@ def _resolve_base(rows: list[list[object]], file: str, num) -> np.ndarray:
     if not np.allclose(base[3], [0, 0, 0, 1], atol=1e-12):
         raise RobotFileError("last row must be [0, 0, 0, 1]", file=file, field="base[3]")
     if not np.allclose(rot.T @ rot, np.eye(3), atol=1e-9) or np.linalg.det(rot) < 0:
-        raise RobotFileError("the rotation part must be orthonormal with determinant +1", file=file, field="base")
+        raise RobotFileError(
+            "the rotation part must be orthonormal with determinant +1", file=file, field="base"
+        )
     return base

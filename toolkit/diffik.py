@@ -34,13 +34,12 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .boxqp import MAX_ENUMERATED, box_qp
 from .errors import InputError
 from .fast import BufferedFunction, CompileInfo, compiled
-from .boxqp import MAX_ENUMERATED, box_qp
 from .qp_backends import python_backend
 from .robot import Robot
 from .validation import as_positive, as_vector
-
 
 ESCAPE_SIGMA_RATIO = 1e-3
 """σ_min/σ_max at or below which a step looks for a null-motion escape (an exact stall)."""
@@ -81,9 +80,19 @@ class StepOptions:
     levenberg_marquardt: float = 0.0
 
 
-def qp_data_graph(robot: Robot, opts: StepOptions, q: ca.MX, target: ca.MX, dt: ca.MX,
-                  q_posture: ca.MX, v_bias: ca.MX, w_bias: ca.MX, *, newton: bool,
-                  trust: float = np.inf):
+def qp_data_graph(
+    robot: Robot,
+    opts: StepOptions,
+    q: ca.MX,
+    target: ca.MX,
+    dt: ca.MX,
+    q_posture: ca.MX,
+    v_bias: ca.MX,
+    w_bias: ca.MX,
+    *,
+    newton: bool,
+    trust: float = np.inf,
+):
     """Symbolic QP data of one step: H, g, lb, ub, plus p, σ_min, λ².
 
     ``newton=True`` is the full-IK form: dt = 1, no velocity limits, a trust region
@@ -100,8 +109,8 @@ def qp_data_graph(robot: Robot, opts: StepOptions, q: ca.MX, target: ca.MX, dt: 
     if newton:
         lam2 = lam2 + opts.levenberg_marquardt * ca.sumsqr(error)
     v_des = opts.gain * error / dt
-    I = ca.DM.eye(n)
-    H = J.T @ J + (lam2 + opts.regularization) * I + (opts.posture_weight + w_bias) * I
+    eye = ca.DM.eye(n)
+    H = J.T @ J + (lam2 + opts.regularization) * eye + (opts.posture_weight + w_bias) * eye
     g = -J.T @ v_des - opts.posture_weight * opts.posture_gain * (q_posture - q) / dt - w_bias * v_bias
     lo = (ca.DM(robot.lower) - q) / dt
     hi = (ca.DM(robot.upper) - q) / dt
@@ -134,15 +143,18 @@ class StepResult:
     projected: bool = False
 
     def __str__(self) -> str:
-        s = (f"q = {np.array2string(self.q, precision=5)}, error {self.error:.3e} m, "
-             f"σ_min {self.sigma_min:.3e}, λ² {self.damping:.2e}")
+        s = (
+            f"q = {np.array2string(self.q, precision=5)}, error {self.error:.3e} m, "
+            f"σ_min {self.sigma_min:.3e}, λ² {self.damping:.2e}"
+        )
         if self.escape is not None:
             s += f", escape along {np.array2string(self.escape, precision=3)}"
         return s + (", start projected onto the limits" if self.projected else "")
 
 
-def escape_motion(robot: Robot, q: np.ndarray, target: np.ndarray, sigma_ratio: float = 1e-3,
-                  lost_share: float = 0.5) -> tuple[np.ndarray, float] | None:
+def escape_motion(
+    robot: Robot, q: np.ndarray, target: np.ndarray, sigma_ratio: float = 1e-3, lost_share: float = 0.5
+) -> tuple[np.ndarray, float] | None:
     """The null motion that leaves a singularity towards ``target``, or None.
 
     At q with σ_min ≤ ``sigma_ratio`` · σ_max, let u be the lost direction and n the
@@ -204,10 +216,18 @@ class DifferentialIK:
         compile: Compile the step to C when a compiler exists (``solver="casadi"``).
     """
 
-    def __init__(self, robot: Robot, solver: str = "casadi", gain: float = 1.0,
-                 damping: float | None = None, sigma_threshold: float | None = None,
-                 posture=None, posture_weight: float = 0.0, escape: bool = True,
-                 compile: bool = True) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        solver: str = "casadi",
+        gain: float = 1.0,
+        damping: float | None = None,
+        sigma_threshold: float | None = None,
+        posture=None,
+        posture_weight: float = 0.0,
+        escape: bool = True,
+        compile: bool = True,
+    ) -> None:
         self.robot = robot
         n = robot.dof
         L = characteristic_length(robot)
@@ -217,8 +237,9 @@ class DifferentialIK:
         self.options = StepOptions(
             gain=gain,
             damping=0.05 * L if damping is None else as_positive(damping, "damping", allow_zero=True),
-            sigma_threshold=0.05 * L if sigma_threshold is None else as_positive(sigma_threshold,
-                                                                                  "sigma_threshold"),
+            sigma_threshold=0.05 * L
+            if sigma_threshold is None
+            else as_positive(sigma_threshold, "sigma_threshold"),
             regularization=1e-9 * L * L,
             posture_weight=as_positive(posture_weight, "posture_weight", allow_zero=True),
             posture_gain=1.0,
@@ -229,8 +250,9 @@ class DifferentialIK:
         sym = ca.SX.sym if n <= MAX_ENUMERATED else ca.MX.sym
         q, target, dt = sym("q", n), sym("p_target", 3), sym("dt")
         q_post, v_bias, w_bias = sym("q_posture", n), sym("v_bias", n), sym("w_bias")
-        H, g, lb, ub, p, sigma_min, lam2, sigma_max = qp_data_graph(robot, self.options, q, target, dt, q_post,
-                                                                    v_bias, w_bias, newton=False)
+        H, g, lb, ub, p, sigma_min, lam2, sigma_max = qp_data_graph(
+            robot, self.options, q, target, dt, q_post, v_bias, w_bias, newton=False
+        )
         inputs = [q, target, dt, q_post, v_bias, w_bias]
         lower, upper = ca.DM(robot.lower), ca.DM(robot.upper)
         names = ["q", "p_target", "dt", "q_posture", "v_bias", "w_bias"]
@@ -243,8 +265,13 @@ class DifferentialIK:
             f, self.compile_info = compiled(f, compile)
             self._qp = None
         else:
-            f = ca.Function("diffik_qp_data", inputs, [ca.densify(H), g, lb, ub, stats], names,
-                            ["H", "g", "lb", "ub", "stats"])
+            f = ca.Function(
+                "diffik_qp_data",
+                inputs,
+                [ca.densify(H), g, lb, ub, stats],
+                names,
+                ["H", "g", "lb", "ub", "stats"],
+            )
             self.compile_info = CompileInfo(False, f"Python-side QP ({solver})")
             self._qp = python_backend(n, solver)
         self._f = BufferedFunction(f)
@@ -287,15 +314,24 @@ class DifferentialIK:
             found = escape_motion(self.robot, q, target, sigma_ratio=ESCAPE_SIGMA_RATIO)
             if found is not None:
                 direction, needed = found
-                speed = min(self.options.gain * needed / dt,
-                            float(np.min(self.robot.velocity_limit / np.maximum(np.abs(direction), 1e-12))))
+                speed = min(
+                    self.options.gain * needed / dt,
+                    float(np.min(self.robot.velocity_limit / np.maximum(np.abs(direction), 1e-12))),
+                )
                 escape = direction * speed
                 bias, weight = self._f.inputs[4], self._f.inputs[5]
                 bias[:, 0], weight[0, 0] = escape, 1.0
                 q_next, v, stats = self._evaluate(q, target, dt)
                 bias[:, 0], weight[0, 0] = 0.0, 0.0
-        return StepResult(q_next.copy(), v.copy(), float(stats[0]), float(stats[1]), float(stats[2]),
-                          escape, bool(stats[3] > 0))
+        return StepResult(
+            q_next.copy(),
+            v.copy(),
+            float(stats[0]),
+            float(stats[1]),
+            float(stats[2]),
+            escape,
+            bool(stats[3] > 0),
+        )
 
     def step_fast(self, q: np.ndarray, p_target: np.ndarray, dt: float) -> np.ndarray:
         """The hot-path step: no argument checks, no escape, no report.

@@ -12,8 +12,9 @@ class ToolkitError(ValueError):
         value: The offending value, when there is one.
     """
 
-    def __init__(self, message: str, *, file: str | None = None, field: str | None = None,
-                 value: object = None) -> None:
+    def __init__(
+        self, message: str, *, file: str | None = None, field: str | None = None, value: object = None
+    ) -> None:
         self.message = message
         self.file = file
         self.field = field

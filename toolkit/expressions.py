@@ -27,14 +27,25 @@ class ExpressionError(ValueError):
 
 
 MATH_FUNCTIONS: dict[str, Callable[..., float]] = {
-    "sin": math.sin, "cos": math.cos, "tan": math.tan, "sqrt": math.sqrt, "atan2": math.atan2,
-    "acos": math.acos, "asin": math.asin, "atan": math.atan, "abs": abs,
+    "sin": math.sin,
+    "cos": math.cos,
+    "tan": math.tan,
+    "sqrt": math.sqrt,
+    "atan2": math.atan2,
+    "acos": math.acos,
+    "asin": math.asin,
+    "atan": math.atan,
+    "abs": abs,
 }
 """Functions a problem file's expressions may call (robot files allow none)."""
 
 
-def evaluate(text: str | float | int, names: Mapping[str, Any], pi: Any = math.pi,
-             functions: Mapping[str, Callable[..., Any]] | None = None) -> Any:
+def evaluate(
+    text: str | float | int,
+    names: Mapping[str, Any],
+    pi: Any = math.pi,
+    functions: Mapping[str, Callable[..., Any]] | None = None,
+) -> Any:
     """Evaluate ``text`` with ``names`` bound (numbers, or symbols of any algebra).
 
     Args:
@@ -58,8 +69,11 @@ def evaluate(text: str | float | int, names: Mapping[str, Any], pi: Any = math.p
 
 
 def _eval(node: ast.AST, names: Mapping[str, Any], pi: Any, text: str, functions) -> Any:
-    if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) \
-            and not isinstance(node.value, bool):
+    if (
+        isinstance(node, ast.Constant)
+        and isinstance(node.value, (int, float))
+        and not isinstance(node.value, bool)
+    ):
         return float(node.value)
     if isinstance(node, ast.Name):
         if node.id == "pi":
@@ -69,12 +83,17 @@ def _eval(node: ast.AST, names: Mapping[str, Any], pi: Any, text: str, functions
         known = ", ".join(sorted(names)) or "none"
         raise ExpressionError(f"unknown parameter {node.id!r} in {text!r} (known: pi, {known})")
     if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
-        return _BINARY[type(node.op)](_eval(node.left, names, pi, text, functions),
-                                      _eval(node.right, names, pi, text, functions))
+        return _BINARY[type(node.op)](
+            _eval(node.left, names, pi, text, functions), _eval(node.right, names, pi, text, functions)
+        )
     if isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY:
         return _UNARY[type(node.op)](_eval(node.operand, names, pi, text, functions))
-    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in functions \
-            and not node.keywords:
+    if (
+        isinstance(node, ast.Call)
+        and isinstance(node.func, ast.Name)
+        and node.func.id in functions
+        and not node.keywords
+    ):
         args = [_eval(a, names, pi, text, functions) for a in node.args]
         try:
             return functions[node.func.id](*args)

@@ -34,7 +34,8 @@ class CompileInfo:
 def cache_dir() -> Path:
     """Where compiled functions are kept: ``$TOOLKIT_CACHE``, else ``$XDG_CACHE_HOME/toolkit``."""
     root = os.environ.get("TOOLKIT_CACHE") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME", os.path.expanduser("~/.cache")), "toolkit")
+        os.environ.get("XDG_CACHE_HOME", os.path.expanduser("~/.cache")), "toolkit"
+    )
     return Path(root)
 
 
@@ -65,8 +66,12 @@ def compiled(function: ca.Function, enabled: bool = True) -> tuple[ca.Function, 
             try:
                 target.parent.mkdir(parents=True, exist_ok=True)
                 partial = target.with_suffix(f".{os.getpid()}.tmp")
-                subprocess.run([compiler, "-O3", "-fPIC", "-shared", str(source), "-o", str(partial), "-lm"],
-                               check=True, capture_output=True, timeout=120)
+                subprocess.run(
+                    [compiler, "-O3", "-fPIC", "-shared", str(source), "-o", str(partial), "-lm"],
+                    check=True,
+                    capture_output=True,
+                    timeout=120,
+                )
                 partial.replace(target)
             except (OSError, subprocess.SubprocessError) as exc:
                 return function, CompileInfo(False, f"compilation failed ({type(exc).__name__}): interpreted")

@@ -90,9 +90,13 @@ class _Allocator:
         tau = J.T @ F + g
         limit = ca.DM(robot.effort_limit)
         within = ca.mmax(ca.fabs(tau) - limit) <= 0
-        f = ca.Function("statics", [q, F], [ca.densify(tau), ca.densify(J), ca.densify(g),
-                                            ca.vertcat(ratio, within, ca.sum1(tau))],
-                        ["q", "F"], ["tau", "J", "g", "flags"])
+        f = ca.Function(
+            "statics",
+            [q, F],
+            [ca.densify(tau), ca.densify(J), ca.densify(g), ca.vertcat(ratio, within, ca.sum1(tau))],
+            ["q", "F"],
+            ["tau", "J", "g", "flags"],
+        )
         f, _ = compiled(f)
         self.f = BufferedFunction(f)
         self.q_in, self.F_in = (a.reshape(-1) for a in self.f.inputs)
@@ -150,8 +154,9 @@ class _Allocator:
         self.qp_slack.init(self.H_s, self.g_s, None, None, self.C_s, self.l_s, self.u_s, self.lbox, self.ubox)
         self.qp_slack.solve()
         if self.qp_slack.results.info.status != _SOLVED:
-            raise SolverError(f"ProxSuite did not solve the force QP ({self.qp_slack.results.info.status})",
-                              field="F")
+            raise SolverError(
+                f"ProxSuite did not solve the force QP ({self.qp_slack.results.info.status})", field="F"
+            )
         x = self.qp_slack.results.x
         return x[:3].copy(), float(np.max(x[3:]))
 
@@ -176,8 +181,9 @@ class _Allocator:
         return force if np.all(np.abs(tau) <= self.limit * (1 + 1e-12)) else x.copy()
 
 
-def _enumerate_active_sets(J: np.ndarray, g: np.ndarray, F: np.ndarray, w: np.ndarray,
-                           limit: np.ndarray) -> np.ndarray:
+def _enumerate_active_sets(
+    J: np.ndarray, g: np.ndarray, F: np.ndarray, w: np.ndarray, limit: np.ndarray
+) -> np.ndarray:
     """The exact nearest achievable force, by trying every active set of at most three effort
     rows (each at its upper or lower limit) and keeping the one that satisfies the KKT
     conditions: the fallback when ProxSuite fails near a singular configuration."""
@@ -238,8 +244,9 @@ def _allocator(robot: Robot) -> _Allocator:
     return cached
 
 
-def allocate_force(robot: Robot, q, F, weights=None, force_on: str = "environment",
-                   tol: float = DEFAULT_TOL) -> ForceResult:
+def allocate_force(
+    robot: Robot, q, F, weights=None, force_on: str = "environment", tol: float = DEFAULT_TOL
+) -> ForceResult:
     """Joint efforts that make the tool apply ``F`` at ``q``, within the effort limits.
 
     Args:
@@ -309,4 +316,3 @@ def contact_torques(robot: Robot, q, F_env_on_robot) -> np.ndarray:
     q = as_vector(q, robot.dof, "q")
     F = as_vector(F_env_on_robot, 3, "F_env_on_robot")
     return robot.gravity(q) - robot.jacobian(q).T @ F
-

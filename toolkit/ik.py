@@ -31,10 +31,10 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from .boxqp import MAX_ENUMERATED, box_qp
 from .diffik import StepOptions, characteristic_length, escape_motion, qp_data_graph
 from .errors import InputError
 from .fast import BufferedFunction, compiled
-from .boxqp import MAX_ENUMERATED, box_qp
 from .qp_backends import python_backend
 from .robot import Robot
 from .validation import as_positive, as_vector
@@ -76,13 +76,17 @@ class IKResult:
     projected_start: bool = False
 
     def __str__(self) -> str:
-        lines = [f"{self.status}: q = {np.array2string(self.q, precision=6)} after {self.iterations} "
-                 f"iterations, error {self.error:.3e} m"]
+        lines = [
+            f"{self.status}: q = {np.array2string(self.q, precision=6)} after {self.iterations} "
+            f"iterations, error {self.error:.3e} m"
+        ]
         if self.active_limits:
             lines.append(f"  at limits: {', '.join(self.active_limits)}")
         lines += [f"  {e}" for e in self.escapes]
         if self.nearest_point is not None:
-            lines.append(f"  nearest reachable point found: {np.array2string(self.nearest_point, precision=6)}")
+            lines.append(
+                f"  nearest reachable point found: {np.array2string(self.nearest_point, precision=6)}"
+            )
         if self.closed_form is not None:
             lines.append(f"  nearest closed-form solution: {np.array2string(self.closed_form, precision=6)}")
         return "\n".join(lines)
@@ -94,8 +98,15 @@ class _Engine:
     def __init__(self, robot: Robot, solver: str, compile: bool) -> None:
         n = robot.dof
         L = characteristic_length(robot)
-        opts = StepOptions(gain=1.0, damping=0.0, sigma_threshold=1e-300, regularization=1e-9 * L * L,
-                           posture_weight=0.0, posture_gain=0.0, levenberg_marquardt=1.0)
+        opts = StepOptions(
+            gain=1.0,
+            damping=0.0,
+            sigma_threshold=1e-300,
+            regularization=1e-9 * L * L,
+            posture_weight=0.0,
+            posture_gain=0.0,
+            levenberg_marquardt=1.0,
+        )
         self.robot, self.solver = robot, solver
         sx = solver == "casadi" and n <= MAX_ENUMERATED
         sym = ca.SX.sym if sx else ca.MX.sym
@@ -104,8 +115,9 @@ class _Engine:
         trust = 0.5
 
         def data(qk):
-            return qp_data_graph(robot, opts, qk, target, one, zeros, zeros, ca.DM(0.0), newton=True,
-                                 trust=trust)
+            return qp_data_graph(
+                robot, opts, qk, target, one, zeros, zeros, ca.DM(0.0), newton=True, trust=trust
+            )
 
         if solver == "casadi":
             qk = q
@@ -113,14 +125,24 @@ class _Engine:
                 H, g, lb, ub, *_ = data(qk)
                 qk = ca.fmin(ca.fmax(qk + box_qp(H, g, lb, ub), robot.lower), robot.upper)
             p_end = robot.casadi.position(qk)
-            f = ca.Function("ik_iterations", [q, target], [qk, ca.norm_2(target - p_end)],
-                            ["q", "p_target"], ["q_next", "error"])
+            f = ca.Function(
+                "ik_iterations",
+                [q, target],
+                [qk, ca.norm_2(target - p_end)],
+                ["q", "p_target"],
+                ["q_next", "error"],
+            )
             self.iterations_per_call = ITERATIONS_PER_CALL
             self._qp = None
         else:
             H, g, lb, ub, p, *_ = data(q)
-            f = ca.Function("ik_qp_data", [q, target], [ca.densify(H), g, lb, ub, ca.norm_2(target - p)],
-                            ["q", "p_target"], ["H", "g", "lb", "ub", "error"])
+            f = ca.Function(
+                "ik_qp_data",
+                [q, target],
+                [ca.densify(H), g, lb, ub, ca.norm_2(target - p)],
+                ["q", "p_target"],
+                ["H", "g", "lb", "ub", "error"],
+            )
             self.iterations_per_call = 1
             self._qp = python_backend(n, solver)
         f, self.compile_info = compiled(f, compile and solver == "casadi")
@@ -145,7 +167,9 @@ class _Engine:
         if self._qp is None:
             return self._views[0].copy(), float(self._views[1][0])
         H, g, lb, ub, _ = self._views
-        q_next = np.clip(q + self._qp.solve(self._f.outputs[0], g, lb, ub), self.robot.lower, self.robot.upper)
+        q_next = np.clip(
+            q + self._qp.solve(self._f.outputs[0], g, lb, ub), self.robot.lower, self.robot.upper
+        )
         return q_next, self.error(q_next, target)
 
 
@@ -175,9 +199,18 @@ def _kkt_residual(robot: Robot, q: np.ndarray, target: np.ndarray) -> float:
     return float(np.linalg.norm(grad))
 
 
-def solve_ik(robot: Robot, p, q0=None, tol: float = 1e-9, max_iterations: int = 300, solver: str = "casadi",
-             use_closed_form: bool = True, restarts: int = 8, nearest_closed_form: bool = False,
-             compile: bool = True) -> IKResult:
+def solve_ik(
+    robot: Robot,
+    p,
+    q0=None,
+    tol: float = 1e-9,
+    max_iterations: int = 300,
+    solver: str = "casadi",
+    use_closed_form: bool = True,
+    restarts: int = 8,
+    nearest_closed_form: bool = False,
+    compile: bool = True,
+) -> IKResult:
     """Joint values within the limits that put the tool point at ``p``.
 
     Args:
@@ -226,8 +259,10 @@ def solve_ik(robot: Robot, p, q0=None, tol: float = 1e-9, max_iterations: int = 
             null_escapes += 1
             direction, needed = found
             q = np.clip(q + needed * direction, robot.lower, robot.upper)
-            escapes.append(f"singular stall at iteration {iterations}: moved {needed:.4g} along the null "
-                           f"motion {np.array2string(direction, precision=4)}")
+            escapes.append(
+                f"singular stall at iteration {iterations}: moved {needed:.4g} along the null "
+                f"motion {np.array2string(direction, precision=4)}"
+            )
             error = engine.error(q, target)
             continue
         if use_closed_form and robot.closed_form is not None and not tried_closed_form:
@@ -235,12 +270,16 @@ def solve_ik(robot: Robot, p, q0=None, tol: float = 1e-9, max_iterations: int = 
             solutions = robot.ik(target, q_hint=start)
             if not solutions:  # unreachable: go on only to find the nearest point
                 unreachable_by_closed_form = True
-                escapes.append("closed form: no solution within the joint limits; looking for the "
-                               "nearest reachable point")
+                escapes.append(
+                    "closed form: no solution within the joint limits; looking for the "
+                    "nearest reachable point"
+                )
                 continue
             q = min(solutions, key=lambda s: float(np.linalg.norm(s - start)))
-            escapes.append(f"stall at iteration {iterations}: restarted from the closed-form solution "
-                           f"{np.array2string(q, precision=4)}")
+            escapes.append(
+                f"stall at iteration {iterations}: restarted from the closed-form solution "
+                f"{np.array2string(q, precision=4)}"
+            )
             error = engine.error(q, target)
             continue
         if pending is None:
@@ -259,13 +298,25 @@ def solve_ik(robot: Robot, p, q0=None, tol: float = 1e-9, max_iterations: int = 
         status = "unreachable"
     else:
         status = "stalled"
-    at_limit = [robot.joint_names[i] for i in range(robot.dof)
-                if q[i] <= robot.lower[i] + 1e-9 or q[i] >= robot.upper[i] - 1e-9]
+    at_limit = [
+        robot.joint_names[i]
+        for i in range(robot.dof)
+        if q[i] <= robot.lower[i] + 1e-9 or q[i] >= robot.upper[i] - 1e-9
+    ]
     engine.error(q, target)
     position = engine._p_out.copy()
-    result = IKResult(q=q, converged=converged, iterations=iterations, error=error, status=status,
-                      position=position, active_limits=at_limit, escapes=escapes,
-                      nearest_point=None if converged else position, projected_start=projected)
+    result = IKResult(
+        q=q,
+        converged=converged,
+        iterations=iterations,
+        error=error,
+        status=status,
+        position=position,
+        active_limits=at_limit,
+        escapes=escapes,
+        nearest_point=None if converged else position,
+        projected_start=projected,
+    )
     if nearest_closed_form and robot.closed_form is not None:
         solutions = robot.ik(target, q_hint=q)
         if solutions:

@@ -21,12 +21,14 @@ def constant_part(joint) -> np.ndarray:
     """``S = Rz(θ0) Tz(d0) Tx(a) Rx(α)``: DH frame i in the frame of joint i (q = 0)."""
     ct, st = cos_sin(joint.theta)
     cal, sal = cos_sin(joint.alpha)
-    return np.array([
-        [ct, -st * cal, st * sal, joint.a * ct],
-        [st, ct * cal, -ct * sal, joint.a * st],
-        [0.0, sal, cal, joint.d],
-        [0.0, 0.0, 0.0, 1.0],
-    ])
+    return np.array(
+        [
+            [ct, -st * cal, st * sal, joint.a * ct],
+            [st, ct * cal, -ct * sal, joint.a * st],
+            [0.0, sal, cal, joint.d],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
 
 
 def _se3(T: np.ndarray) -> pin.SE3:
@@ -71,31 +73,39 @@ def _origin(T: np.ndarray) -> str:
 
 def to_urdf(desc: RobotDescription) -> str:
     """URDF text of the robot: links ``world``, ``frame0``, ``link1``..``linkN``, ``tool``."""
-    out = [f'<?xml version="1.0"?>', f'<robot name="{desc.name}">', '  <link name="world"/>',
-           '  <link name="frame0"/>',
-           '  <joint name="base" type="fixed"><parent link="world"/><child link="frame0"/>'
-           f'{_origin(desc.base)}</joint>']
+    out = [
+        '<?xml version="1.0"?>',
+        f'<robot name="{desc.name}">',
+        '  <link name="world"/>',
+        '  <link name="frame0"/>',
+        '  <joint name="base" type="fixed"><parent link="world"/><child link="frame0"/>'
+        f"{_origin(desc.base)}</joint>",
+    ]
     parent_link, placement = "frame0", np.eye(4)
     for i, (joint, body) in enumerate(zip(desc.joints, desc.bodies), start=1):
         S = constant_part(joint)
         inertia = _body_inertia(body, S)
-        I = inertia.inertia
+        I_c = inertia.inertia
         out.append(
             f'  <link name="link{i}"><inertial>'
             f'<origin xyz="{" ".join(f"{v:.17g}" for v in inertia.lever)}" rpy="0 0 0"/>'
             f'<mass value="{body.mass:.17g}"/>'
-            f'<inertia ixx="{I[0, 0]:.17g}" ixy="{I[0, 1]:.17g}" ixz="{I[0, 2]:.17g}" '
-            f'iyy="{I[1, 1]:.17g}" iyz="{I[1, 2]:.17g}" izz="{I[2, 2]:.17g}"/></inertial></link>')
+            f'<inertia ixx="{I_c[0, 0]:.17g}" ixy="{I_c[0, 1]:.17g}" ixz="{I_c[0, 2]:.17g}" '
+            f'iyy="{I_c[1, 1]:.17g}" iyz="{I_c[1, 2]:.17g}" izz="{I_c[2, 2]:.17g}"/></inertial></link>'
+        )
         kind = "revolute" if joint.revolute else "prismatic"
         out.append(
             f'  <joint name="{joint.name}" type="{kind}"><parent link="{parent_link}"/>'
             f'<child link="link{i}"/>{_origin(placement)}<axis xyz="0 0 1"/>'
             f'<limit lower="{joint.lower:.17g}" upper="{joint.upper:.17g}" '
             f'effort="{joint.effort:.17g}" velocity="{joint.velocity:.17g}"/>'
-            f'<dynamics damping="{joint.damping:.17g}"/></joint>')
+            f'<dynamics damping="{joint.damping:.17g}"/></joint>'
+        )
         parent_link, placement = f"link{i}", S
     out.append('  <link name="tool"/>')
-    out.append(f'  <joint name="tool_joint" type="fixed"><parent link="{parent_link}"/>'
-               f'<child link="tool"/>{_origin(placement)}</joint>')
+    out.append(
+        f'  <joint name="tool_joint" type="fixed"><parent link="{parent_link}"/>'
+        f'<child link="tool"/>{_origin(placement)}</joint>'
+    )
     out.append("</robot>")
     return "\n".join(out) + "\n"

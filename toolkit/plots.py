@@ -36,13 +36,21 @@ def workspace(result, path: Path) -> Path:
     for ax, (i, j), name in zip(axes, [(1, 2), (0, 1)], ["side view", "top view"]):
         ax.hexbin(pts[:, i], pts[:, j], gridsize=70, cmap="Blues", mincnt=1, bins="log", linewidths=0)
         ax.plot([], [], "s", color="tab:blue", alpha=0.6, label="reachable (sample density)")
-        for r, style, label in ((out["reach_min"], "--", "nearest reachable distance"),
-                                (out["reach_max"], ":", "farthest reachable distance")):
+        for r, style, label in (
+            (out["reach_min"], "--", "nearest reachable distance"),
+            (out["reach_max"], ":", "farthest reachable distance"),
+        ):
             t = np.linspace(0, 2 * np.pi, 200)
             ax.plot(centre[i] + r * np.cos(t), centre[j] + r * np.sin(t), style, color="k", lw=1, label=label)
         for p, ok in zip(s["probes"], s["probe_reachable"]):
-            ax.plot(p[i], p[j], "o" if ok else "x", color="tab:green" if ok else "tab:red", ms=8,
-                    label="probe: reachable" if ok else "probe: not reachable")
+            ax.plot(
+                p[i],
+                p[j],
+                "o" if ok else "x",
+                color="tab:green" if ok else "tab:red",
+                ms=8,
+                label="probe: reachable" if ok else "probe: not reachable",
+            )
         ax.set_aspect("equal")
         ax.set_xlabel("xyz"[i] + " [m]")
         ax.set_ylabel("xyz"[j] + " [m]")
@@ -84,14 +92,22 @@ def sigma_map(robot: Robot, path: Path, resolution: int = 120) -> Path:
     colors = ["tab:red", "white", "tab:orange", "magenta"]
     for f, color in zip(sset.factors, colors):
         expr = f.expression.subs(params)
-        fixed = {sp.Symbol(n, real=True): float(q0) for n, q0 in zip(names, (lo + hi) / 2)
-                 if n not in (names[i], names[k])}
-        fn = sp.lambdify((sp.Symbol(names[i], real=True), sp.Symbol(names[k], real=True)), expr.subs(fixed), "numpy")
+        fixed = {
+            sp.Symbol(n, real=True): float(q0)
+            for n, q0 in zip(names, (lo + hi) / 2)
+            if n not in (names[i], names[k])
+        }
+        fn = sp.lambdify(
+            (sp.Symbol(names[i], real=True), sp.Symbol(names[k], real=True)), expr.subs(fixed), "numpy"
+        )
         Z = np.broadcast_to(np.asarray(fn(A, B), dtype=float), A.shape)
         ax.contour(A, B, Z, levels=[0.0], colors=[color], linewidths=2)
         ax.plot([], [], color=color, lw=2, label=f.equation)
-    ax.add_patch(plt.Rectangle((lo[i], lo[k]), span[i], span[k], fill=False, ls="--", ec="k", lw=1,
-                               label="joint limits"))
+    ax.add_patch(
+        plt.Rectangle(
+            (lo[i], lo[k]), span[i], span[k], fill=False, ls="--", ec="k", lw=1, label="joint limits"
+        )
+    )
     ax.set_xlabel(f"{names[i]} [{'rad' if robot.description.joints[i].revolute else 'm'}]")
     ax.set_ylabel(f"{names[k]} [{'rad' if robot.description.joints[k].revolute else 'm'}]")
     ax.set_title(f"{robot.name}: σ_min over joint space, singular set drawn")
@@ -107,7 +123,7 @@ def tracking(result, path: Path) -> Path:
     axes[0].set_ylabel("tracking error [m]")
     axes[0].set_title(f"{result.problem.spec.title}")
     for j, name in enumerate(robot.joint_names):
-        line, = axes[1].plot(s["t"], s["q"][:, j], label=name)
+        (line,) = axes[1].plot(s["t"], s["q"][:, j], label=name)
         for limit in (robot.lower[j], robot.upper[j]):
             axes[1].axhline(limit, color=line.get_color(), ls="--", lw=0.8)
     axes[1].set_ylabel("joint values [rad | m] (limits dashed)")

@@ -49,10 +49,12 @@ class QPSolversBox:
         import qpsolvers
 
         if solver not in qpsolvers.available_solvers:
-            raise SolverError(f"QP solver {solver!r} is not installed (available: "
-                              f"{', '.join(sorted(qpsolvers.available_solvers))}; "
-                              f"install it with pip, e.g. 'pip install qpsolvers[{solver}]')",
-                              field="solver")
+            raise SolverError(
+                f"QP solver {solver!r} is not installed (available: "
+                f"{', '.join(sorted(qpsolvers.available_solvers))}; "
+                f"install it with pip, e.g. 'pip install qpsolvers[{solver}]')",
+                field="solver",
+            )
         self.solver = solver
         self._solve_qp = qpsolvers.solve_qp
 

@@ -35,28 +35,44 @@ def write_report(problems_path: str | Path, output: str | Path, progress=None) -
     if bar:
         bar.close()
     passed = sum(r.passed for r, _ in results)
-    lines = ["# toolkit report: the exercise sheet, answered by running files", "",
-             f"{passed} of {len(results)} problems passed. Each section quotes the question, prints what "
-             "`toolkit run` prints, and lists the checks (expected values derived from the sheet's formulas, "
-             "corrected where the sheet is wrong).", "",
-             "| problem | source | kind | checks | status |", "|---|---|---|---|---|"]
+    lines = [
+        "# toolkit report: the exercise sheet, answered by running files",
+        "",
+        f"{passed} of {len(results)} problems passed. Each section quotes the question, prints what "
+        "`toolkit run` prints, and lists the checks (expected values derived from the sheet's formulas, "
+        "corrected where the sheet is wrong).",
+        "",
+        "| problem | source | kind | checks | status |",
+        "|---|---|---|---|---|",
+    ]
     for r, _ in results:
         p = r.problem
         anchor = Path(p.file).stem
         ok = sum(c.passed for c in r.checks)
-        lines.append(f"| [{p.spec.title}](#{anchor}) | {p.spec.source} | {p.kind} | {ok}/{len(r.checks)} | "
-                     f"{'✅ passed' if r.passed else '❌ FAILED'} |")
+        lines.append(
+            f"| [{p.spec.title}](#{anchor}) | {p.spec.source} | {p.kind} | {ok}/{len(r.checks)} | "
+            f"{'✅ passed' if r.passed else '❌ FAILED'} |"
+        )
     for r, pngs in results:
         p = r.problem
-        lines += ["", f'<a id="{Path(p.file).stem}"></a>', f"## {p.spec.title}", "",
-                  f"`{p.file}` — {p.spec.source}, robot `{p.robot.name}`, kind `{p.kind}`", ""]
+        lines += [
+            "",
+            f'<a id="{Path(p.file).stem}"></a>',
+            f"## {p.spec.title}",
+            "",
+            f"`{p.file}` — {p.spec.source}, robot `{p.robot.name}`, kind `{p.kind}`",
+            "",
+        ]
         if p.spec.question:
             lines += [f"> {' '.join(p.spec.question.split())}", ""]
         lines += ["```", str(r), "```"]
         for png in pngs:
             lines += ["", f"![{p.spec.title}](figures/{png.name})"]
     (out / "index.md").write_text("\n".join(lines) + "\n")
-    payload = {"version": JSON_VERSION, "problems": [r.to_json() for r, _ in results],
-               "summary": {"passed": passed, "failed": len(results) - passed}}
+    payload = {
+        "version": JSON_VERSION,
+        "problems": [r.to_json() for r, _ in results],
+        "summary": {"passed": passed, "failed": len(results) - passed},
+    }
     (out / "results.json").write_text(json.dumps(payload, indent=2, ensure_ascii=False))
     return out / "index.md", passed, len(results)

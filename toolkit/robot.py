@@ -38,7 +38,8 @@ class Robot:
         self.description = description
         self.casadi: SymbolicModel = build_symbolic(description)
         self._closed_form: ModuleType | None = (
-            _closed_form.FAMILIES[description.closed_form] if description.closed_form else None)
+            _closed_form.FAMILIES[description.closed_form] if description.closed_form else None
+        )
 
     # -- description -----------------------------------------------------------------
     @property
@@ -131,7 +132,7 @@ class Robot:
     def frames(self, q) -> list[np.ndarray]:
         """Every DH frame in world: frame 0 (after the base transform) .. frame n, 4 × 4 each."""
         stacked = self._eval("frames", self._q(q))
-        return [stacked[:, 4 * i:4 * i + 4] for i in range(self.dof + 1)]
+        return [stacked[:, 4 * i : 4 * i + 4] for i in range(self.dof + 1)]
 
     def within_limits(self, q, tol: float = 0.0) -> bool:
         """Whether ``lower − tol ≤ q ≤ upper + tol``."""
@@ -157,8 +158,11 @@ class Robot:
         p = as_vector(p, 3, "p")
         hint = None if q_hint is None else self._q(q_hint, "q_hint")
         if self._closed_form is None:
-            raise InputError(f"robot {self.name!r} has no closed-form IK (set closed_form in its file, "
-                             "or use toolkit.solve_ik)", field="closed_form")
+            raise InputError(
+                f"robot {self.name!r} has no closed-form IK (set closed_form in its file, "
+                "or use toolkit.solve_ik)",
+                field="closed_form",
+            )
         candidates = self._closed_form.ik(self.description.params, p, hint)
         solutions: list[np.ndarray] = []
         for q in candidates:

@@ -96,18 +96,26 @@ class ForceServo:
         compensate_gravity: Add g(q) to τ_d.
     """
 
-    def __init__(self, robot: Robot, torque_loop_gain: float = 20.0, motor: MotorModel | None = None,
-                 compensate_gravity: bool = True) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        torque_loop_gain: float = 20.0,
+        motor: MotorModel | None = None,
+        compensate_gravity: bool = True,
+    ) -> None:
         joints = robot.description.joints
         missing = [j.name for j in joints if j.torque_constant is None]
         if missing:
-            raise InputError(f"joints {missing} have no actuator data in {robot.description.source}",
-                             field="actuator")
+            raise InputError(
+                f"joints {missing} have no actuator data in {robot.description.source}", field="actuator"
+            )
         self.robot = robot
         self.motor = motor or MotorModel()
         self.torque_per_amp = np.array([j.gear_ratio * j.torque_constant for j in joints])  # N·m/A
         self.current_limit = np.array([j.current_limit for j in joints])
-        self.gain = as_positive(torque_loop_gain, "torque_loop_gain") * self.motor.resistance / self.torque_per_amp
+        self.gain = (
+            as_positive(torque_loop_gain, "torque_loop_gain") * self.motor.resistance / self.torque_per_amp
+        )
         self.compensate_gravity = compensate_gravity
 
     def desired_torques(self, q: np.ndarray, F_desired: np.ndarray) -> tuple[np.ndarray, bool]:
@@ -121,8 +129,9 @@ class ForceServo:
         v = self.motor.supply_voltage
         return np.clip(self.gain * (tau_desired - self.torque_per_amp * current), -v, v)
 
-    def current_step(self, tau_desired: np.ndarray, current: np.ndarray, speed: np.ndarray,
-                     h: float) -> tuple[np.ndarray, bool]:
+    def current_step(
+        self, tau_desired: np.ndarray, current: np.ndarray, speed: np.ndarray, h: float
+    ) -> tuple[np.ndarray, bool]:
         """Currents after h [s] under the continuous loop, exactly; and whether u saturated.
 
         Unsaturated: ``L di/dt = k τ_d − (R + k N k_t) i − N k_t q̇``; where the voltage that
@@ -168,12 +177,15 @@ class WallSimulation:
 
     def __str__(self) -> str:
         s = self.summary
-        return (f"wall K = {self.wall.stiffness:g} N/m, B = {self.wall.damping:g} N·s/m: "
-                f"{'stable' if self.stable else 'UNSTABLE'}; max penetration {s['max_penetration'] * 1e3:.2f} mm, "
-                f"final force {s['final_force']:.3f} N (desired {s['final_force_desired']:.3f} N), "
-                f"force error RMS {s['force_error_rms']:.3f} N; "
-                f"saturated periods: force {self.force_saturated}, voltage {self.voltage_saturated}, "
-                f"current {self.current_limited}")
+        return (
+            f"wall K = {self.wall.stiffness:g} N/m, B = {self.wall.damping:g} N·s/m: "
+            f"{'stable' if self.stable else 'UNSTABLE'}; "
+            f"max penetration {s['max_penetration'] * 1e3:.2f} mm, "
+            f"final force {s['final_force']:.3f} N (desired {s['final_force_desired']:.3f} N), "
+            f"force error RMS {s['force_error_rms']:.3f} N; "
+            f"saturated periods: force {self.force_saturated}, voltage {self.voltage_saturated}, "
+            f"current {self.current_limited}"
+        )
 
 
 def tool_damping(robot: Robot, q, normal) -> float:
@@ -192,9 +204,17 @@ def passivity_bound(robot: Robot, q, wall: VirtualWall, period: float = 1e-3) ->
     return 2 * (tool_damping(robot, q, wall.normal) - abs(wall.damping)) / period
 
 
-def simulate_wall(robot: Robot, wall: VirtualWall, q0, duration: float = 1.5, period: float = 1e-3,
-                  substeps: int = 10, hand: Hand | None = None, servo: ForceServo | None = None,
-                  encoder_counts: int | None = 15000) -> WallSimulation:
+def simulate_wall(
+    robot: Robot,
+    wall: VirtualWall,
+    q0,
+    duration: float = 1.5,
+    period: float = 1e-3,
+    substeps: int = 10,
+    hand: Hand | None = None,
+    servo: ForceServo | None = None,
+    encoder_counts: int | None = 15000,
+) -> WallSimulation:
     """Simulate the force servo rendering ``wall`` while the hand pushes into it.
 
     Args:
@@ -258,8 +278,14 @@ def simulate_wall(robot: Robot, wall: VirtualWall, q0, duration: float = 1.5, pe
         sat_u += saturated
         g = pin.computeGeneralizedGravity(model, data, q_meas)
         F_produced = np.linalg.lstsq(J_meas.T, kt_n * i - g, rcond=None)[0]
-        for key, value in (("t", t), ("q", q.copy()), ("p", p_meas), ("depth", depth), ("Fd", F_d),
-                           ("Fp", F_produced)):
+        for key, value in (
+            ("t", t),
+            ("q", q.copy()),
+            ("p", p_meas),
+            ("depth", depth),
+            ("Fd", F_d),
+            ("Fp", F_produced),
+        ):
             rows[key].append(value)
         if not np.all(np.isfinite(q)) or np.max(np.abs(v)) > 1e3:
             break
@@ -303,25 +329,39 @@ class StiffnessSweep:
     runs: list[WallSimulation]
 
     def __str__(self) -> str:
-        rows = "\n".join(f"  K = {k:8.1f} N/m: {'stable' if s else 'UNSTABLE'}"
-                         f"{', force saturated' if r.force_saturated else ''}"
-                         for k, s, r in zip(self.stiffness, self.stable, self.runs))
-        return (f"wall stiffness sweep:\n{rows}\n"
-                f"largest stable K: {self.largest_stable:.1f} N/m; passivity bound 2(b − |B|)/T = "
-                f"{self.passivity_bound:.1f} N/m (b = {self.tool_damping:.4f} N·s/m at the tool); "
-                f"nominal maximum {self.nominal_maximum:.0f} N/m")
+        rows = "\n".join(
+            f"  K = {k:8.1f} N/m: {'stable' if s else 'UNSTABLE'}"
+            f"{', force saturated' if r.force_saturated else ''}"
+            for k, s, r in zip(self.stiffness, self.stable, self.runs)
+        )
+        return (
+            f"wall stiffness sweep:\n{rows}\n"
+            f"largest stable K: {self.largest_stable:.1f} N/m; passivity bound 2(b − |B|)/T = "
+            f"{self.passivity_bound:.1f} N/m (b = {self.tool_damping:.4f} N·s/m at the tool); "
+            f"nominal maximum {self.nominal_maximum:.0f} N/m"
+        )
 
 
-def sweep_wall_stiffness(robot: Robot, q0, stiffnesses, wall_point, wall_normal, damping: float = 0.0,
-                         nominal_maximum: float = 700.0, **simulate_options) -> StiffnessSweep:
+def sweep_wall_stiffness(
+    robot: Robot,
+    q0,
+    stiffnesses,
+    wall_point,
+    wall_normal,
+    damping: float = 0.0,
+    nominal_maximum: float = 700.0,
+    **simulate_options,
+) -> StiffnessSweep:
     """Simulate the wall at each stiffness [N/m] and report the largest stable one."""
     q0 = as_vector(q0, robot.dof, "q0")
     ks = as_vector(stiffnesses, None, "stiffnesses")
     point = as_vector(wall_point, 3, "wall_point")
     normal = as_vector(wall_normal, 3, "wall_normal")
     normal = normal / np.linalg.norm(normal)
-    runs = [simulate_wall(robot, VirtualWall(point, normal, float(k), damping), q0, **simulate_options)
-            for k in ks]
+    runs = [
+        simulate_wall(robot, VirtualWall(point, normal, float(k), damping), q0, **simulate_options)
+        for k in ks
+    ]
     stable = np.array([r.stable for r in runs])
     order = np.argsort(ks)
     largest = 0.0
@@ -330,5 +370,12 @@ def sweep_wall_stiffness(robot: Robot, q0, stiffnesses, wall_point, wall_normal,
             break
         largest = float(ks[k])
     wall = VirtualWall(point, normal, 0.0, damping)
-    return StiffnessSweep(ks, stable, largest, passivity_bound(robot, q0, wall), nominal_maximum,
-                          tool_damping(robot, q0, normal), runs)
+    return StiffnessSweep(
+        ks,
+        stable,
+        largest,
+        passivity_bound(robot, q0, wall),
+        nominal_maximum,
+        tool_damping(robot, q0, normal),
+        runs,
+    )

@@ -46,9 +46,11 @@ class SingularityReport:
     findings: list[str] = field(default_factory=list)
 
     def __str__(self) -> str:
-        lines = [f"q = {np.array2string(self.q, precision=4)}: "
-                 f"{'SINGULAR' if self.singular else 'regular'} (σ = {np.array2string(self.sigma, precision=3)}, "
-                 f"σ_min/σ_max = {self.sigma_min / self.sigma[0]:.2e}, tol {self.tol:.0e})"]
+        lines = [
+            f"q = {np.array2string(self.q, precision=4)}: "
+            f"{'SINGULAR' if self.singular else 'regular'} (σ = {np.array2string(self.sigma, precision=3)}, "
+            f"σ_min/σ_max = {self.sigma_min / self.sigma[0]:.2e}, tol {self.tol:.0e})"
+        ]
         if self.det is not None:
             lines.append(f"  det J = {self.det:.3e}")
         lines.append(f"  manipulability √det(J Jᵀ) = {self.manipulability:.3e}")
@@ -94,15 +96,26 @@ def singularity(robot: Robot, q, tol: float = DEFAULT_TOL) -> SingularityReport:
     for v in null:
         moving = [names[i] for i in np.flatnonzero(np.abs(v) > 1e-9)]
         coupled = " + ".join(f"{c:.4g}·τ[{names[i]}]" for i, c in enumerate(v) if abs(c) > 1e-9)
-        findings.append(f"null motion {_fmt(v)} ({', '.join(moving)}): torques are tied, {coupled} = 0 "
-                        "for every τ = Jᵀ F")
-    return SingularityReport(q=q, singular=bool(small.any() or robot.dof < 3), sigma=sigma,
-                             sigma_min=float(sigma[-1]) if len(sigma) == 3 else 0.0, det=det,
-                             manipulability=manip, lost_directions=lost, null_motions=null,
-                             free_forces=lost.copy(), tol=tol, findings=findings)
+        findings.append(
+            f"null motion {_fmt(v)} ({', '.join(moving)}): torques are tied, {coupled} = 0 for every τ = Jᵀ F"
+        )
+    return SingularityReport(
+        q=q,
+        singular=bool(small.any() or robot.dof < 3),
+        sigma=sigma,
+        sigma_min=float(sigma[-1]) if len(sigma) == 3 else 0.0,
+        det=det,
+        manipulability=manip,
+        lost_directions=lost,
+        null_motions=null,
+        free_forces=lost.copy(),
+        tol=tol,
+        findings=findings,
+    )
 
 
 # -- the symbolic singular set ------------------------------------------------------------
+
 
 @dataclass
 class SingularFactor:
@@ -128,12 +141,17 @@ class SingularSet:
     of: str
 
     def __str__(self) -> str:
-        lines = [f"singular set of {self.robot!r}: {self.of} = {self.determinant}",
-                 "singular where any of these vanishes:"]
+        lines = [
+            f"singular set of {self.robot!r}: {self.of} = {self.determinant}",
+            "singular where any of these vanishes:",
+        ]
         lines += [f"  {f}" for f in self.factors]
         if self.parameter_factors:
-            lines.append("  (and everywhere if a parameter factor is zero: "
-                         + ", ".join(str(p) for p in self.parameter_factors) + ")")
+            lines.append(
+                "  (and everywhere if a parameter factor is zero: "
+                + ", ".join(str(p) for p in self.parameter_factors)
+                + ")"
+            )
         return "\n".join(lines)
 
 
@@ -196,8 +214,11 @@ def singular_set(robot: Robot) -> SingularSet:
     unit = {sp.expand(c**2 + s**2) for _, _, c, s in variables if c is not None}
     _, factor_list = sp.factor_list(det)
     factors, param_factors = [], []
-    joint_symbols = {x for _, x, _, _ in variables} | {c for _, _, c, _ in variables if c is not None} \
+    joint_symbols = (
+        {x for _, x, _, _ in variables}
+        | {c for _, _, c, _ in variables if c is not None}
         | {s for _, _, _, s in variables if s is not None}
+    )
     for base_factor, _power in factor_list:
         if sp.expand(base_factor) in unit:
             continue
@@ -209,8 +230,9 @@ def singular_set(robot: Robot) -> SingularSet:
         if lead.is_number and lead < 0:
             trig = -trig
         trig = sp.simplify(trig)
-        joints = sorted({str(x) for x in trig.free_symbols if str(x) in robot.joint_names},
-                        key=robot.joint_names.index)
+        joints = sorted(
+            {str(x) for x in trig.free_symbols if str(x) in robot.joint_names}, key=robot.joint_names.index
+        )
         factors.append(SingularFactor(trig, f"{trig} = 0", joints, _meaning(robot, trig)))
     factors.sort(key=lambda f: (len(f.joints), f.equation))
     det_trig = sp.factor(sp.trigsimp(sp.factor(det).subs(to_trig)))
@@ -227,7 +249,7 @@ def _meaning(robot: Robot, factor: sp.Expr) -> str:
     samples = rng.uniform(robot.lower, robot.upper, size=(20, robot.dof))
     ours = np.array([float(f(*q)) for q in samples])
     family = robot.closed_form
-    for label, known, meaning in getattr(family, "SINGULAR_FACTORS", ()):
+    for _label, known, meaning in getattr(family, "SINGULAR_FACTORS", ()):
         theirs = np.array([known(params, q) for q in samples])
         scale = np.dot(ours, theirs) / max(np.dot(theirs, theirs), 1e-300)
         if np.allclose(ours, scale * theirs, atol=1e-12 * max(1.0, np.abs(ours).max())):
@@ -236,8 +258,11 @@ def _meaning(robot: Robot, factor: sp.Expr) -> str:
     if q is None:
         return "no configuration within the joint limits was found on this set"
     report = singularity(robot, q, tol=1e-6)
-    return (f"at q = {_fmt(q)} on this set: " + "; ".join(report.findings)) if report.findings \
+    return (
+        (f"at q = {_fmt(q)} on this set: " + "; ".join(report.findings))
+        if report.findings
         else f"at q = {_fmt(q)} on this set"
+    )
 
 
 def _point_on(f, q0: np.ndarray, robot: Robot) -> np.ndarray | None:

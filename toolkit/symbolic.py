@@ -63,8 +63,16 @@ class SymbolicModel:
 
     @property
     def names(self) -> tuple[str, ...]:
-        return ("fk", "position", "jacobian", "jacobian_geometric", "gravity", "potential",
-                "frames", "kinematics")
+        return (
+            "fk",
+            "position",
+            "jacobian",
+            "jacobian_geometric",
+            "gravity",
+            "potential",
+            "frames",
+            "kinematics",
+        )
 
 
 def build_symbolic(desc: RobotDescription) -> SymbolicModel:

@@ -20,9 +20,13 @@ def as_vector(value: object, length: int | None, name: str, check_finite: bool =
         InputError: naming ``name`` when ``value`` is not a sequence of real numbers of
             that length, or holds NaN or an infinity.
     """
-    if type(value) is np.ndarray and value.dtype == np.float64 and value.ndim == 1 \
-            and (length is None or value.shape[0] == length) \
-            and (not check_finite or math.isfinite(value.sum())):
+    if (
+        type(value) is np.ndarray
+        and value.dtype == np.float64
+        and value.ndim == 1
+        and (length is None or value.shape[0] == length)
+        and (not check_finite or math.isfinite(value.sum()))
+    ):
         return value  # the hot path: already a finite float vector of the right length
     if isinstance(value, (str, bytes)) or isinstance(value, bool):
         raise InputError(f"expected a vector of {length or 'some'} numbers, got {value!r}", field=name)
@@ -54,5 +58,7 @@ def as_positive(value: object, name: str, *, allow_zero: bool = False) -> float:
         raise InputError(f"expected a number, got {value!r}", field=name)
     x = float(value)
     if not np.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
-        raise InputError(f"expected a finite number {'>=' if allow_zero else '>'} 0, got {value!r}", field=name)
+        raise InputError(
+            f"expected a finite number {'>=' if allow_zero else '>'} 0, got {value!r}", field=name
+        )
     return x

@@ -15,8 +15,15 @@ import numpy as np
 from .robot import Robot
 from .singularity import singularity
 
-GREY, YELLOW, RED, GREEN, BLUE, MAGENTA, ORANGE = 0x9a9a9a, 0xe0b000, 0xd62828, 0x2a9d3a, 0x1f5fd0, 0xc000c0, \
-    0xf08c00
+GREY, YELLOW, RED, GREEN, BLUE, MAGENTA, ORANGE = (
+    0x9A9A9A,
+    0xE0B000,
+    0xD62828,
+    0x2A9D3A,
+    0x1F5FD0,
+    0xC000C0,
+    0xF08C00,
+)
 
 
 def _align_y(direction: np.ndarray) -> np.ndarray:
@@ -76,8 +83,9 @@ class Scene:
     def sphere(self, name: str, centre, radius: float, color: int, opacity: float = 1.0) -> None:
         import meshcat.geometry as g
 
-        self.vis["world"][name].set_object(g.Sphere(radius), g.MeshLambertMaterial(color=color, opacity=opacity,
-                                                                           transparent=opacity < 1))
+        self.vis["world"][name].set_object(
+            g.Sphere(radius), g.MeshLambertMaterial(color=color, opacity=opacity, transparent=opacity < 1)
+        )
         T = np.eye(4)
         T[:3, 3] = centre
         self.vis["world"][name].set_transform(T)
@@ -93,15 +101,18 @@ class Scene:
         tip = start + vector
         neck = tip - head * vector / length
         self.segment(f"{name}/shaft", start, neck, radius, color)
-        self.vis["world"][f"{name}/head"].set_object(g.Cylinder(head, radiusTop=0.0, radiusBottom=2.5 * radius),
-                                            g.MeshLambertMaterial(color=color))
+        self.vis["world"][f"{name}/head"].set_object(
+            g.Cylinder(head, radiusTop=0.0, radiusBottom=2.5 * radius), g.MeshLambertMaterial(color=color)
+        )
         self.vis["world"][f"{name}/head"].set_transform(_segment_transform(neck, tip))
 
     def polyline(self, name: str, points: np.ndarray, color: int) -> None:
         import meshcat.geometry as g
 
         pts = np.asarray(points, float).T.astype(np.float32)
-        self.vis["world"][name].set_object(g.Line(g.PointsGeometry(pts), g.LineBasicMaterial(color=color, linewidth=2)))
+        self.vis["world"][name].set_object(
+            g.Line(g.PointsGeometry(pts), g.LineBasicMaterial(color=color, linewidth=2))
+        )
 
     def node(self, name: str):
         return self.vis["world"][name]
@@ -124,7 +135,9 @@ def draw_robot(scene: Scene, robot: Robot, q, prefix: str = "robot") -> None:
     origins = [f[:3, 3] for f in frames]
     scale = _scale(robot)
     radius = 0.02 * scale
-    scene.segment(f"{prefix}/pedestal", origins[0] - [0, 0, origins[0][2]], origins[0], 1.6 * radius, 0x555555)
+    scene.segment(
+        f"{prefix}/pedestal", origins[0] - [0, 0, origins[0][2]], origins[0], 1.6 * radius, 0x555555
+    )
     for i in range(robot.dof):
         F = frames[i]
         scene.segment(f"{prefix}/link{i + 1}", origins[i], origins[i + 1], radius, GREY)
@@ -188,7 +201,7 @@ def _animate(scene: Scene, robot: Robot, qs: np.ndarray) -> None:
 def problem_scene(result, live: bool = False) -> Scene:
     """The scene of a problem's result (see the module docstring)."""
     robot = result.problem.robot
-    out, series = result.outcome.results, result.outcome.series
+    series = result.outcome.series
     qs = np.asarray(series.get("q", np.zeros((0, robot.dof))))
     if qs.size == 0:
         qs = ((robot.lower + robot.upper) / 2)[None, :]
@@ -210,8 +223,11 @@ def problem_scene(result, live: bool = False) -> Scene:
         if result.problem.kind == "ik_qp":
             qs = np.linspace(qs[0], qs[-1], 60)
         _animate(scene, robot, qs[:: max(1, len(qs) // 120)])
-    forces = [(k, series[k][-1]) for k in ("force_desired", "force_achieved") if k in series
-              and np.ndim(series[k]) == 2]
+    forces = [
+        (k, series[k][-1])
+        for k in ("force_desired", "force_achieved")
+        if k in series and np.ndim(series[k]) == 2
+    ]
     if forces:
         scale = 0.08 / max(1e-9, max(float(np.linalg.norm(f)) for _, f in forces))
         for (name, f), color in zip(forces, (RED, GREEN)):
@@ -223,8 +239,9 @@ def problem_scene(result, live: bool = False) -> Scene:
         T = np.eye(4)
         T[:3, :3] = _align_y(series["wall_normal"]) @ np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])
         T[:3, 3] = series["wall_point"]
-        scene.node("wall").set_object(g.Box([0.12, 0.12, 0.002]),
-                                     g.MeshLambertMaterial(color=ORANGE, opacity=0.5, transparent=True))
+        scene.node("wall").set_object(
+            g.Box([0.12, 0.12, 0.002]), g.MeshLambertMaterial(color=ORANGE, opacity=0.5, transparent=True)
+        )
         scene.node("wall").set_transform(T)
         desired, produced = series["force_vectors"]
         scale = 0.08 / max(1e-9, float(np.linalg.norm(desired)), float(np.linalg.norm(produced)))

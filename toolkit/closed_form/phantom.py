@@ -47,11 +47,13 @@ def jacobian(P: Mapping[str, float], q) -> np.ndarray:
     c1, s1 = np.cos(q[0]), np.sin(q[0])
     s23, c23 = np.sin(q[1] + q[2]), np.cos(q[1] + q[2])
     L1, L3 = P["L1"], P["L3"]
-    return np.array([
-        [L1 * s1 - A * c1, B * s1, L3 * s23 * s1],
-        [-L1 * c1 - A * s1, -B * c1, -L3 * s23 * c1],
-        [0.0, A, L3 * c23],
-    ])
+    return np.array(
+        [
+            [L1 * s1 - A * c1, B * s1, L3 * s23 * s1],
+            [-L1 * c1 - A * s1, -B * c1, -L3 * s23 * c1],
+            [0.0, A, L3 * c23],
+        ]
+    )
 
 
 def det_jacobian(P: Mapping[str, float], q) -> float:
@@ -100,11 +102,17 @@ def ik(P: Mapping[str, float], p, q_hint=None, tol: float = 1e-9) -> list[np.nda
 # Factors of det J, each with what it means (SPEC §3); matched against the symbolic
 # singular set by value, up to a constant factor.
 SINGULAR_FACTORS = (
-    ("sin(theta3) = 0", lambda P, q: np.sin(q[2]),
-     "θ3 = 0 or π: the elbow stretched or folded; columns 2 and 3 colinear; the tool is on "
-     "the boundary of the reachable domain and cannot move along the arm (the sheet's answer, Q3)"),
-    ("L2 cos(theta2) + L3 cos(theta2 + theta3) = 0", lambda P, q: _arm(P, q)[0],
-     "A = 0: the tool point is on the vertical line through the foot of the shoulder axis "
-     "(distance L1 from the axis of joint 1); the three columns lie in the arm's plane and the "
-     "direction along the shoulder axis is lost (not in the sheet)"),
+    (
+        "sin(theta3) = 0",
+        lambda P, q: np.sin(q[2]),
+        "θ3 = 0 or π: the elbow stretched or folded; columns 2 and 3 colinear; the tool is on "
+        "the boundary of the reachable domain and cannot move along the arm (the sheet's answer, Q3)",
+    ),
+    (
+        "L2 cos(theta2) + L3 cos(theta2 + theta3) = 0",
+        lambda P, q: _arm(P, q)[0],
+        "A = 0: the tool point is on the vertical line through the foot of the shoulder axis "
+        "(distance L1 from the axis of joint 1); the three columns lie in the arm's plane and the "
+        "direction along the shoulder axis is lost (not in the sheet)",
+    ),
 )

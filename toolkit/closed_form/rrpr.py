@@ -17,9 +17,9 @@ def position(P: Mapping[str, float], q) -> np.ndarray:
     t1, t2, d3 = q[0], q[1], q[2]
     c1, s1, c2, s2 = np.cos(t1), np.sin(t1), np.cos(t2), np.sin(t2)
     w = P["L3"] * c2 + d3 * s2
-    return np.array([-P["L1"] - P["L3"] * s2 + d3 * c2,
-                     P["L2"] * c1 + s1 * w,
-                     P["L0"] + P["L2"] * s1 - c1 * w])
+    return np.array(
+        [-P["L1"] - P["L3"] * s2 + d3 * c2, P["L2"] * c1 + s1 * w, P["L0"] + P["L2"] * s1 - c1 * w]
+    )
 
 
 def rotation_b3(q) -> np.ndarray:
@@ -35,11 +35,13 @@ def jacobian(P: Mapping[str, float], q) -> np.ndarray:
     L2, L3 = P["L2"], P["L3"]
     w = L3 * c2 + d3 * s2
     u = d3 * c2 - L3 * s2
-    return np.array([
-        [0.0, -L3 * c2 - d3 * s2, c2, 0.0],
-        [-L2 * s1 + w * c1, s1 * u, s1 * s2, 0.0],
-        [L2 * c1 + w * s1, -c1 * u, -c1 * s2, 0.0],
-    ])
+    return np.array(
+        [
+            [0.0, -L3 * c2 - d3 * s2, c2, 0.0],
+            [-L2 * s1 + w * c1, s1 * u, s1 * s2, 0.0],
+            [L2 * c1 + w * s1, -c1 * u, -c1 * s2, 0.0],
+        ]
+    )
 
 
 def det_jacobian(P: Mapping[str, float], q) -> float:
@@ -56,12 +58,14 @@ def gravity(P: Mapping[str, float], q) -> np.ndarray:
     c1, s1, c2, s2 = np.cos(t1), np.sin(t1), np.cos(t2), np.sin(t2)
     g, L2, L3, m3 = P["g"], P["L2"], P["L3"], P["m3"]
     e = d3 - P["lambda3"]
-    tau = np.array([
-        g * ((P["m2"] * P["lambda2"] + m3 * L2) * c1 + m3 * s1 * (L3 * c2 + e * s2)),
-        m3 * g * c1 * (L3 * s2 - e * c2),
-        -m3 * g * c1 * s2,
-        0.0,
-    ])
+    tau = np.array(
+        [
+            g * ((P["m2"] * P["lambda2"] + m3 * L2) * c1 + m3 * s1 * (L3 * c2 + e * s2)),
+            m3 * g * c1 * (L3 * s2 - e * c2),
+            -m3 * g * c1 * s2,
+            0.0,
+        ]
+    )
     m4 = P.get("m4", 0.0)
     tau += m4 * g * np.array([L2 * c1 + s1 * (L3 * c2 + d3 * s2), c1 * (L3 * s2 - d3 * c2), -c1 * s2, 0.0])
     return tau
@@ -103,10 +107,16 @@ def ik(P: Mapping[str, float], p, q_hint=None, tol: float = 1e-9) -> list[np.nda
 
 
 SINGULAR_FACTORS = (
-    ("d3 = 0", lambda P, q: q[2],
-     "d3 = 0: joint 2 moves O4 along the prismatic axis, columns 2 and 3 colinear, one "
-     "operational direction lost (with L3 = 0, O4 is on the axis of joint 2; the sheet's answer, Q7)"),
-    ("L3 cos(theta2) + d3 sin(theta2) = 0", lambda P, q: P["L3"] * np.cos(q[1]) + q[2] * np.sin(q[1]),
-     "O4 is on the line through O2 parallel to the axis of joint 1; columns 1 and 2 colinear "
-     "(with L3 = 0: θ2 = 0 or π, the prismatic axis parallel to the axis of joint 1; not in the sheet)"),
+    (
+        "d3 = 0",
+        lambda P, q: q[2],
+        "d3 = 0: joint 2 moves O4 along the prismatic axis, columns 2 and 3 colinear, one "
+        "operational direction lost (with L3 = 0, O4 is on the axis of joint 2; the sheet's answer, Q7)",
+    ),
+    (
+        "L3 cos(theta2) + d3 sin(theta2) = 0",
+        lambda P, q: P["L3"] * np.cos(q[1]) + q[2] * np.sin(q[1]),
+        "O4 is on the line through O2 parallel to the axis of joint 1; columns 1 and 2 colinear "
+        "(with L3 = 0: θ2 = 0 or π, the prismatic axis parallel to the axis of joint 1; not in the sheet)",
+    ),
 )

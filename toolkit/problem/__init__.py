@@ -65,13 +65,28 @@ class ProblemResult:
     def to_json(self) -> dict:
         """The stable JSON shape of one problem (see the README)."""
         p = self.problem
-        return {"file": p.file, "title": p.spec.title, "source": p.spec.source, "robot": p.robot.name,
-                "kind": p.kind, "status": self.status,
-                "results": {k: to_jsonable(v) for k, v in self.outcome.results.items()},
-                "units": self.outcome.units,
-                "checks": [{"quantity": c.quantity, "op": c.op, "value": to_jsonable(c.value),
-                            "expected": to_jsonable(c.expected), "tol": c.tol, "passed": c.passed,
-                            "note": c.note} for c in self.checks]}
+        return {
+            "file": p.file,
+            "title": p.spec.title,
+            "source": p.spec.source,
+            "robot": p.robot.name,
+            "kind": p.kind,
+            "status": self.status,
+            "results": {k: to_jsonable(v) for k, v in self.outcome.results.items()},
+            "units": self.outcome.units,
+            "checks": [
+                {
+                    "quantity": c.quantity,
+                    "op": c.op,
+                    "value": to_jsonable(c.value),
+                    "expected": to_jsonable(c.expected),
+                    "tol": c.tol,
+                    "passed": c.passed,
+                    "note": c.note,
+                }
+                for c in self.checks
+            ],
+        }
 
     def __str__(self) -> str:
         return format_result(self)
@@ -79,8 +94,9 @@ class ProblemResult:
 
 def _validation_error(exc: ValidationError, file: str, prefix: str = "") -> ProblemFileError:
     where, msg, value = first_error(exc)
-    return ProblemFileError(msg, file=file, field=f"{prefix}{where}" if where else prefix.rstrip(".") or None,
-                            value=value)
+    return ProblemFileError(
+        msg, file=file, field=f"{prefix}{where}" if where else prefix.rstrip(".") or None, value=value
+    )
 
 
 def load_problem(path: str | Path) -> Problem:
@@ -97,8 +113,11 @@ def load_problem(path: str | Path) -> Problem:
         raw = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
-        raise ProblemFileError(f"not valid YAML: {getattr(exc, 'problem', None) or exc}", file=file,
-                               field=f"line {mark.line + 1}" if mark else None) from None
+        raise ProblemFileError(
+            f"not valid YAML: {getattr(exc, 'problem', None) or exc}",
+            file=file,
+            field=f"line {mark.line + 1}" if mark else None,
+        ) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ProblemFileError(f"cannot read: {exc}", file=file) from None
     if not isinstance(raw, dict):
@@ -108,8 +127,12 @@ def load_problem(path: str | Path) -> Problem:
     except ValidationError as exc:
         raise _validation_error(exc, file) from None
     if spec.kind not in KINDS:
-        raise ProblemFileError(f"unknown kind {spec.kind!r} (known: {', '.join(sorted(KINDS))})", file=file,
-                               field="kind", value=spec.kind)
+        raise ProblemFileError(
+            f"unknown kind {spec.kind!r} (known: {', '.join(sorted(KINDS))})",
+            file=file,
+            field="kind",
+            value=spec.kind,
+        )
     input_model, option_model, _ = KINDS[spec.kind]
     try:
         inputs = input_model.model_validate(spec.inputs)
@@ -150,15 +173,23 @@ def _lookup(problem: Problem, results: dict, quantity: str, where: str):
     m = _PATH.match(quantity)
     if not m or m.group(1) not in results:
         known = ", ".join(sorted(results))
-        raise ProblemFileError(f"unknown quantity {quantity!r} for kind {problem.kind} (known: {known})",
-                               file=problem.file, field=f"{where}.quantity", value=quantity)
+        raise ProblemFileError(
+            f"unknown quantity {quantity!r} for kind {problem.kind} (known: {known})",
+            file=problem.file,
+            field=f"{where}.quantity",
+            value=quantity,
+        )
     value = results[m.group(1)]
     for index in re.findall(r"\[(\d+)\]", m.group(2)):
         try:
             value = value[int(index)]
         except (IndexError, TypeError, KeyError):
-            raise ProblemFileError(f"index [{index}] out of range in {quantity!r}", file=problem.file,
-                                   field=f"{where}.quantity", value=quantity) from None
+            raise ProblemFileError(
+                f"index [{index}] out of range in {quantity!r}",
+                file=problem.file,
+                field=f"{where}.quantity",
+                value=quantity,
+            ) from None
     return value
 
 
@@ -181,8 +212,11 @@ def _resolve(problem: Problem, value, where: str):
             return float(evaluate(value, problem.robot.description.params, functions=MATH_FUNCTIONS))
         except (ExpressionError, ZeroDivisionError, OverflowError):
             return value
-    raise ProblemFileError(f"expected a number, an expression, a list or a boolean, got {value!r}",
-                           file=problem.file, field=where)
+    raise ProblemFileError(
+        f"expected a number, an expression, a list or a boolean, got {value!r}",
+        file=problem.file,
+        field=where,
+    )
 
 
 def _numeric(problem: Problem, actual, expected, quantity: str, where: str) -> tuple[np.ndarray, np.ndarray]:
@@ -190,11 +224,17 @@ def _numeric(problem: Problem, actual, expected, quantity: str, where: str) -> t
         a = np.asarray(actual, dtype=float)
         e = np.asarray(expected, dtype=float)
     except (TypeError, ValueError):
-        raise ProblemFileError(f"{quantity} is not numeric, or the value is not: use op 'is' or 'contains'",
-                               file=problem.file, field=f"{where}.op") from None
+        raise ProblemFileError(
+            f"{quantity} is not numeric, or the value is not: use op 'is' or 'contains'",
+            file=problem.file,
+            field=f"{where}.op",
+        ) from None
     if e.shape != a.shape and e.size != 1:
-        raise ProblemFileError(f"expected a value of shape {a.shape}, got shape {e.shape}", file=problem.file,
-                               field=f"{where}.value")
+        raise ProblemFileError(
+            f"expected a value of shape {a.shape}, got shape {e.shape}",
+            file=problem.file,
+            field=f"{where}.value",
+        )
     return a, e
 
 
@@ -227,6 +267,7 @@ def _check(problem: Problem, outcome: Outcome, spec: CheckSpec, where: str) -> C
 
 # -- output ---------------------------------------------------------------------------------
 
+
 def to_jsonable(value):
     """numpy arrays and scalars to lists and floats, recursively."""
     if isinstance(value, np.ndarray):
@@ -242,7 +283,9 @@ def to_jsonable(value):
 
 def _fmt(value) -> str:
     if isinstance(value, np.ndarray):
-        return np.array2string(value, precision=6, suppress_small=True, max_line_width=100).replace("\n", "\n" + " " * 27)
+        return np.array2string(value, precision=6, suppress_small=True, max_line_width=100).replace(
+            "\n", "\n" + " " * 27
+        )
     if isinstance(value, float):
         return f"{value:.6g}"
     if isinstance(value, list) and value and isinstance(value[0], (np.ndarray, str, list)):
@@ -264,8 +307,10 @@ def format_result(result: ProblemResult) -> str:
     for c in result.checks:
         expected = _fmt(c.expected) if not isinstance(c.expected, str) else repr(c.expected)
         tol = f" (tol {c.tol:g})" if c.op not in ("is",) and not isinstance(c.expected, str) else ""
-        lines.append(f"   check {c.quantity} {c.op} {expected}{tol}: {'ok' if c.passed else 'FAILED'}"
-                     + (f"  ({c.note})" if c.note else ""))
+        lines.append(
+            f"   check {c.quantity} {c.op} {expected}{tol}: {'ok' if c.passed else 'FAILED'}"
+            + (f"  ({c.note})" if c.note else "")
+        )
     n_ok = sum(c.passed for c in result.checks)
     lines.append(f"   {result.status.upper()} ({n_ok}/{len(result.checks)} checks)")
     return "\n".join(lines)
@@ -289,5 +334,13 @@ def problem_files(path: str | Path) -> list[Path]:
     return [path]
 
 
-__all__ = ["CheckResult", "JSON_VERSION", "Problem", "ProblemResult", "load_problem", "problem_files",
-           "run_problem", "to_jsonable"]
+__all__ = [
+    "CheckResult",
+    "JSON_VERSION",
+    "Problem",
+    "ProblemResult",
+    "load_problem",
+    "problem_files",
+    "run_problem",
+    "to_jsonable",
+]

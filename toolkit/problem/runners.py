@@ -41,8 +41,9 @@ class Context:
 
     def vector(self, values, length: int | None, where: str) -> np.ndarray:
         if length is not None and len(values) != length:
-            raise ProblemFileError(f"expected {length} values, got {len(values)}", file=self.file,
-                                   field=where, value=values)
+            raise ProblemFileError(
+                f"expected {length} values, got {len(values)}", file=self.file, field=where, value=values
+            )
         return np.array([self.scalar(v, f"{where}[{k}]") for k, v in enumerate(values)])
 
     def q(self, values, where: str) -> np.ndarray:
@@ -88,16 +89,27 @@ def _jacobian(c: Context) -> Outcome:
     if J.shape[1] >= 3:
         moving = [k for k in range(J.shape[1]) if np.any(J[:, k] != 0)][:3]
         results["det"] = float(np.linalg.det(J[:, moving])) if len(moving) == 3 else 0.0
-    return Outcome(results, {"J": "m/rad, m/m", "J_geometric": "m/rad, m/m", "methods_gap": "m/rad",
-                             "det": "m³"}, {"q": q[None, :]})
+    return Outcome(
+        results,
+        {"J": "m/rad, m/m", "J_geometric": "m/rad, m/m", "methods_gap": "m/rad", "det": "m³"},
+        {"q": q[None, :]},
+    )
 
 
 def _singularity(c: Context) -> Outcome:
     q = c.q(c.inputs.q, "inputs.q")
     rep = singularity(c.robot, q, tol=c.options.tol)
-    results = {"singular": rep.singular, "sigma": rep.sigma, "sigma_min": rep.sigma_min, "det": rep.det,
-               "manipulability": rep.manipulability, "lost_directions": rep.lost_directions,
-               "null_motions": rep.null_motions, "free_forces": rep.free_forces, "findings": rep.findings}
+    results = {
+        "singular": rep.singular,
+        "sigma": rep.sigma,
+        "sigma_min": rep.sigma_min,
+        "det": rep.det,
+        "manipulability": rep.manipulability,
+        "lost_directions": rep.lost_directions,
+        "null_motions": rep.null_motions,
+        "free_forces": rep.free_forces,
+        "findings": rep.findings,
+    }
     if len(rep.lost_directions):
         results["lost_direction"] = rep.lost_directions[0]
     if len(rep.null_motions):
@@ -107,22 +119,35 @@ def _singularity(c: Context) -> Outcome:
 
 def _singular_set(c: Context) -> Outcome:
     s = singular_set(c.robot)
-    return Outcome({"determinant": str(s.determinant), "factors": [f.equation for f in s.factors],
-                    "meanings": [f.meaning for f in s.factors],
-                    "parameter_factors": [str(p) for p in s.parameter_factors]})
+    return Outcome(
+        {
+            "determinant": str(s.determinant),
+            "factors": [f.equation for f in s.factors],
+            "meanings": [f.meaning for f in s.factors],
+            "parameter_factors": [str(p) for p in s.parameter_factors],
+        }
+    )
 
 
 def _ik_closed_form(c: Context) -> Outcome:
     r, i = c.robot, c.inputs
     if (i.p is None) == (i.q is None):
-        raise ProblemFileError("give exactly one of p (a point) or q (whose tool point is the target)",
-                               file=c.file, field="inputs")
+        raise ProblemFileError(
+            "give exactly one of p (a point) or q (whose tool point is the target)",
+            file=c.file,
+            field="inputs",
+        )
     p = c.vector(i.p, 3, "inputs.p") if i.p is not None else r.position(c.q(i.q, "inputs.q"))
     hint = None if i.q_hint is None else c.q(i.q_hint, "inputs.q_hint")
     solutions = r.ik(p, q_hint=hint)
     gaps = [float(np.linalg.norm(r.position(s) - p)) for s in solutions]
-    results = {"p": p, "solutions": solutions, "count": len(solutions), "reachable": bool(solutions),
-               "max_gap": max(gaps, default=0.0)}
+    results = {
+        "p": p,
+        "solutions": solutions,
+        "count": len(solutions),
+        "reachable": bool(solutions),
+        "max_gap": max(gaps, default=0.0),
+    }
     series = {"q": np.array(solutions).reshape(-1, r.dof), "target": p[None, :]}
     return Outcome(results, {"p": "m", "max_gap": "m", "solutions": joint_unit(r)}, series)
 
@@ -133,8 +158,12 @@ def _target_along_lost_direction(c: Context, spec) -> np.ndarray:
     offset = c.scalar(spec.offset, "inputs.target.offset")
     rep = singularity(r, q)
     if not len(rep.lost_directions):
-        raise ProblemFileError("the configuration is not singular: it has no lost direction", file=c.file,
-                               field="inputs.target.q", value=spec.q)
+        raise ProblemFileError(
+            "the configuration is not singular: it has no lost direction",
+            file=c.file,
+            field="inputs.target.q",
+            value=spec.q,
+        )
     p, u = r.position(q), rep.lost_directions[0]
     origin = r.frames(q)[1][:3, 3]
     inward = -u if u @ (p - origin) > 0 else u
@@ -151,24 +180,46 @@ def _ik_qp(c: Context) -> Outcome:
         raise ProblemFileError("give exactly one of p or target", file=c.file, field="inputs")
     p = c.vector(i.p, 3, "inputs.p") if i.p is not None else _target_along_lost_direction(c, i.target)
     q0 = None if i.q0 is None else c.q(i.q0, "inputs.q0")
-    res = solve_ik(r, p, q0, tol=o.tol, solver=o.solver, use_closed_form=o.use_closed_form,
-                   restarts=o.restarts, max_iterations=o.max_iterations, nearest_closed_form=True)
-    results = {"target": p, "status": res.status, "converged": res.converged, "q": res.q, "error": res.error,
-               "iterations": res.iterations, "active_limits": res.active_limits, "escapes": res.escapes,
-               "escaped": bool(res.escapes), "within_limits": r.within_limits(res.q),
-               "nearest_point": res.nearest_point, "closed_form": res.closed_form}
+    res = solve_ik(
+        r,
+        p,
+        q0,
+        tol=o.tol,
+        solver=o.solver,
+        use_closed_form=o.use_closed_form,
+        restarts=o.restarts,
+        max_iterations=o.max_iterations,
+        nearest_closed_form=True,
+    )
+    results = {
+        "target": p,
+        "status": res.status,
+        "converged": res.converged,
+        "q": res.q,
+        "error": res.error,
+        "iterations": res.iterations,
+        "active_limits": res.active_limits,
+        "escapes": res.escapes,
+        "escaped": bool(res.escapes),
+        "within_limits": r.within_limits(res.q),
+        "nearest_point": res.nearest_point,
+        "closed_form": res.closed_form,
+    }
     path = np.array([q0 if q0 is not None else (r.lower + r.upper) / 2, res.q])
-    return Outcome(results, {"target": "m", "error": "m", "nearest_point": "m", "q": joint_unit(r),
-                             "closed_form": joint_unit(r)},
-                   {"q": path, "target": p[None, :]})
+    return Outcome(
+        results,
+        {"target": "m", "error": "m", "nearest_point": "m", "q": joint_unit(r), "closed_form": joint_unit(r)},
+        {"q": path, "target": p[None, :]},
+    )
 
 
 def _tracking(c: Context) -> Outcome:
     r, i, o = c.robot, c.inputs, c.options
     q = c.q(i.q0, "inputs.q0")
     circle = i.circle
-    centre = r.position(c.q(circle.centre_q, "inputs.circle.centre_q")) + c.vector(circle.offset, 3,
-                                                                                   "inputs.circle.offset")
+    centre = r.position(c.q(circle.centre_q, "inputs.circle.centre_q")) + c.vector(
+        circle.offset, 3, "inputs.circle.offset"
+    )
     radius = c.scalar(circle.radius, "inputs.circle.radius")
     normal = c.vector(circle.normal, 3, "inputs.circle.normal")
     if np.linalg.norm(normal) == 0:
@@ -177,16 +228,21 @@ def _tracking(c: Context) -> Outcome:
     e1 = np.cross(normal, [1.0, 0, 0] if abs(normal[0]) < 0.9 else [0, 1.0, 0])
     e1 /= np.linalg.norm(e1)
     e2 = np.cross(normal, e1)
-    period, duration = c.scalar(circle.period, "inputs.circle.period"), c.scalar(i.duration, "inputs.duration")
+    period, duration = (
+        c.scalar(circle.period, "inputs.circle.period"),
+        c.scalar(i.duration, "inputs.duration"),
+    )
     dt = c.scalar(i.dt, "inputs.dt")
     if dt <= 0 or duration <= 0 or period <= 0:
         raise ProblemFileError("dt, duration and period must be > 0", file=c.file, field="inputs")
-    ik = DifferentialIK(r, solver=o.solver, gain=o.gain, damping=o.damping, sigma_threshold=o.sigma_threshold,
-                        escape=o.escape)
+    ik = DifferentialIK(
+        r, solver=o.solver, gain=o.gain, damping=o.damping, sigma_threshold=o.sigma_threshold, escape=o.escape
+    )
     steps = int(round(duration / dt))
     t = np.arange(steps) * dt
-    targets = centre + radius * (np.cos(2 * np.pi * t / period)[:, None] * e1
-                                 + np.sin(2 * np.pi * t / period)[:, None] * e2)
+    targets = centre + radius * (
+        np.cos(2 * np.pi * t / period)[:, None] * e1 + np.sin(2 * np.pi * t / period)[:, None] * e2
+    )
     qs, errors, sigmas = np.zeros((steps, r.dof)), np.zeros(steps), np.zeros(steps)
     for k in range(steps):
         step = ik.step(q, targets[k], dt)
@@ -196,12 +252,21 @@ def _tracking(c: Context) -> Outcome:
         sigmas[k] = step.sigma_min
     at_limit = np.any(np.isclose(qs, r.lower, atol=1e-9) | np.isclose(qs, r.upper, atol=1e-9), axis=1)
     settle = t >= min(0.25 * duration, 0.5)
-    results = {"max_error": float(errors[settle].max()), "rms_error": float(np.sqrt(np.mean(errors[settle] ** 2))),
-               "final_error": float(errors[-1]), "within_limits": bool(np.all((qs >= r.lower) & (qs <= r.upper))),
-               "finite": bool(np.all(np.isfinite(qs))), "limits_active_fraction": float(at_limit.mean()),
-               "min_sigma": float(sigmas.min()), "steps": steps}
-    return Outcome(results, {"max_error": "m", "rms_error": "m", "final_error": "m", "min_sigma": "m/rad"},
-                   {"t": t, "q": qs, "error": errors, "target": targets, "sigma_min": sigmas})
+    results = {
+        "max_error": float(errors[settle].max()),
+        "rms_error": float(np.sqrt(np.mean(errors[settle] ** 2))),
+        "final_error": float(errors[-1]),
+        "within_limits": bool(np.all((qs >= r.lower) & (qs <= r.upper))),
+        "finite": bool(np.all(np.isfinite(qs))),
+        "limits_active_fraction": float(at_limit.mean()),
+        "min_sigma": float(sigmas.min()),
+        "steps": steps,
+    }
+    return Outcome(
+        results,
+        {"max_error": "m", "rms_error": "m", "final_error": "m", "min_sigma": "m/rad"},
+        {"t": t, "q": qs, "error": errors, "target": targets, "sigma_min": sigmas},
+    )
 
 
 def _statics(c: Context) -> Outcome:
@@ -210,12 +275,26 @@ def _statics(c: Context) -> Outcome:
     weights = None if o.weights is None else c.vector(o.weights, 3, "options.weights")
     res = allocate_force(r, q, F, weights=weights, force_on=o.force_on)
     tau = res.tau if o.gravity else res.tau - res.gravity
-    results = {"tau": tau, "tau_requested": res.tau_requested if o.gravity else res.tau_requested - res.gravity,
-               "force_on_environment": res.force, "saturated": res.saturated, "free_force": res.free_force,
-               "gravity": res.gravity, "within_limits": bool(np.all(np.abs(res.tau) <= r.effort_limit))}
-    return Outcome(results, {"tau": effort_unit(c.robot), "tau_requested": effort_unit(c.robot), "force_on_environment": "N", "free_force": "N",
-                             "gravity": effort_unit(c.robot)},
-                   {"q": q[None, :], "force_desired": F[None, :], "force_achieved": res.force[None, :]})
+    results = {
+        "tau": tau,
+        "tau_requested": res.tau_requested if o.gravity else res.tau_requested - res.gravity,
+        "force_on_environment": res.force,
+        "saturated": res.saturated,
+        "free_force": res.free_force,
+        "gravity": res.gravity,
+        "within_limits": bool(np.all(np.abs(res.tau) <= r.effort_limit)),
+    }
+    return Outcome(
+        results,
+        {
+            "tau": effort_unit(c.robot),
+            "tau_requested": effort_unit(c.robot),
+            "force_on_environment": "N",
+            "free_force": "N",
+            "gravity": effort_unit(c.robot),
+        },
+        {"q": q[None, :], "force_desired": F[None, :], "force_achieved": res.force[None, :]},
+    )
 
 
 def _gravity(c: Context) -> Outcome:
@@ -223,8 +302,14 @@ def _gravity(c: Context) -> Outcome:
     r = c.robot
     results = {"tau": r.gravity(q), "potential": float(np.array(r.casadi.potential(q)).item())}
     if r.closed_form is not None:
-        results["closed_form_gap"] = float(np.max(np.abs(r.closed_form.gravity(r.params, q) - results["tau"])))
-    return Outcome(results, {"tau": effort_unit(c.robot), "potential": "J", "closed_form_gap": effort_unit(c.robot)}, {"q": q[None, :]})
+        results["closed_form_gap"] = float(
+            np.max(np.abs(r.closed_form.gravity(r.params, q) - results["tau"]))
+        )
+    return Outcome(
+        results,
+        {"tau": effort_unit(c.robot), "potential": "J", "closed_form_gap": effort_unit(c.robot)},
+        {"q": q[None, :]},
+    )
 
 
 def _force_servo(c: Context) -> Outcome:
@@ -236,33 +321,73 @@ def _force_servo(c: Context) -> Outcome:
         raise ProblemFileError("must not be zero", file=c.file, field="inputs.wall.normal")
     normal = normal / np.linalg.norm(normal)
     point = r.position(q0) + c.vector(w.offset, 3, "inputs.wall.offset")
-    wall = VirtualWall(point, normal, c.scalar(w.stiffness, "inputs.wall.stiffness"),
-                       c.scalar(w.damping, "inputs.wall.damping"))
+    wall = VirtualWall(
+        point,
+        normal,
+        c.scalar(w.stiffness, "inputs.wall.stiffness"),
+        c.scalar(w.damping, "inputs.wall.damping"),
+    )
     h = i.hand
-    hand = Hand(c.scalar(h.stiffness, "inputs.hand.stiffness"), c.scalar(h.damping, "inputs.hand.damping"),
-                tuple(c.vector(h.push, 3, "inputs.hand.push")), c.scalar(h.push_time, "inputs.hand.push_time"))
+    hand = Hand(
+        c.scalar(h.stiffness, "inputs.hand.stiffness"),
+        c.scalar(h.damping, "inputs.hand.damping"),
+        tuple(c.vector(h.push, 3, "inputs.hand.push")),
+        c.scalar(h.push_time, "inputs.hand.push_time"),
+    )
     duration = c.scalar(i.duration, "inputs.duration")
     servo = ForceServo(r, torque_loop_gain=o.torque_loop_gain)
     kwargs = dict(duration=duration, period=o.period, hand=hand, servo=servo, encoder_counts=o.encoder_counts)
     sim = simulate_wall(r, wall, q0, **kwargs)
     n = wall.normal
-    results = {"stable": sim.stable, **sim.summary, "passivity_bound": passivity_bound(r, q0, wall, o.period),
-               "force_saturated_periods": sim.force_saturated, "servo_rate": 1.0 / o.period}
-    series = {"t": sim.t, "q": sim.q, "penetration": sim.penetration, "force_desired": sim.force_desired @ n,
-              "force_produced": sim.force_produced @ n, "wall_point": point, "wall_normal": n,
-              "force_vectors": np.array([sim.force_desired[-1], sim.force_produced[-1]])}
-    units = {"max_penetration": "m", "final_penetration": "m", "final_force": "N", "final_force_desired": "N",
-             "force_error_rms": "N", "penetration_swing_last_0.3s": "m", "passivity_bound": "N/m",
-             "servo_rate": "Hz"}
+    results = {
+        "stable": sim.stable,
+        **sim.summary,
+        "passivity_bound": passivity_bound(r, q0, wall, o.period),
+        "force_saturated_periods": sim.force_saturated,
+        "servo_rate": 1.0 / o.period,
+    }
+    series = {
+        "t": sim.t,
+        "q": sim.q,
+        "penetration": sim.penetration,
+        "force_desired": sim.force_desired @ n,
+        "force_produced": sim.force_produced @ n,
+        "wall_point": point,
+        "wall_normal": n,
+        "force_vectors": np.array([sim.force_desired[-1], sim.force_produced[-1]]),
+    }
+    units = {
+        "max_penetration": "m",
+        "final_penetration": "m",
+        "final_force": "N",
+        "final_force_desired": "N",
+        "force_error_rms": "N",
+        "penetration_swing_last_0.3s": "m",
+        "passivity_bound": "N/m",
+        "servo_rate": "Hz",
+    }
     if o.sweep is not None:
         ks = c.vector(o.sweep, None, "options.sweep")
-        sweep = sweep_wall_stiffness(r, q0, ks, point, normal, damping=wall.damping,
-                                     nominal_maximum=o.nominal_maximum, **kwargs)
-        results.update({"sweep_stiffness": sweep.stiffness, "sweep_stable": sweep.stable,
-                        "largest_stable_stiffness": sweep.largest_stable, "nominal_maximum": sweep.nominal_maximum,
-                        "tool_damping": sweep.tool_damping})
-        units.update({"sweep_stiffness": "N/m", "largest_stable_stiffness": "N/m", "nominal_maximum": "N/m",
-                      "tool_damping": "N·s/m"})
+        sweep = sweep_wall_stiffness(
+            r, q0, ks, point, normal, damping=wall.damping, nominal_maximum=o.nominal_maximum, **kwargs
+        )
+        results.update(
+            {
+                "sweep_stiffness": sweep.stiffness,
+                "sweep_stable": sweep.stable,
+                "largest_stable_stiffness": sweep.largest_stable,
+                "nominal_maximum": sweep.nominal_maximum,
+                "tool_damping": sweep.tool_damping,
+            }
+        )
+        units.update(
+            {
+                "sweep_stiffness": "N/m",
+                "largest_stable_stiffness": "N/m",
+                "nominal_maximum": "N/m",
+                "tool_damping": "N·s/m",
+            }
+        )
         series["sweep_stiffness"], series["sweep_stable"] = sweep.stiffness, sweep.stable
     return Outcome(results, units, series)
 
@@ -278,15 +403,34 @@ def _workspace(c: Context) -> Outcome:
     dist = np.linalg.norm(points - centre, axis=1)
     probes = [c.vector(p, 3, f"inputs.probes[{k}]") for k, p in enumerate(i.probes)]
     reachable = [bool(r.ik(p)) if r.closed_form is not None else solve_ik(r, p).converged for p in probes]
-    results = {"reach_min": float(dist.min()), "reach_max": float(dist.max()), "probe_reachable": reachable,
-               "samples": i.samples}
-    return Outcome(results, {"reach_min": "m", "reach_max": "m"},
-                   {"points": points, "centre": centre, "probes": np.array(probes).reshape(-1, 3),
-                    "probe_reachable": np.array(reachable)})
+    results = {
+        "reach_min": float(dist.min()),
+        "reach_max": float(dist.max()),
+        "probe_reachable": reachable,
+        "samples": i.samples,
+    }
+    return Outcome(
+        results,
+        {"reach_min": "m", "reach_max": "m"},
+        {
+            "points": points,
+            "centre": centre,
+            "probes": np.array(probes).reshape(-1, 3),
+            "probe_reachable": np.array(reachable),
+        },
+    )
 
 
 RUNNERS: dict[str, Callable[[Context], Outcome]] = {
-    "forward_model": _forward_model, "jacobian": _jacobian, "singularity": _singularity,
-    "singular_set": _singular_set, "ik_closed_form": _ik_closed_form, "ik_qp": _ik_qp, "tracking": _tracking,
-    "statics": _statics, "gravity": _gravity, "force_servo": _force_servo, "workspace": _workspace,
+    "forward_model": _forward_model,
+    "jacobian": _jacobian,
+    "singularity": _singularity,
+    "singular_set": _singular_set,
+    "ik_closed_form": _ik_closed_form,
+    "ik_qp": _ik_qp,
+    "tracking": _tracking,
+    "statics": _statics,
+    "gravity": _gravity,
+    "force_servo": _force_servo,
+    "workspace": _workspace,
 }

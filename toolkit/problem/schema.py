@@ -68,6 +68,7 @@ class ProblemSpec(Strict):
 
 # -- per-kind inputs and options ----------------------------------------------------------
 
+
 class QInputs(Strict):
     q: Vector
 
