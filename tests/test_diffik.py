@@ -216,3 +216,22 @@ def test_five_joint_arm_uses_the_general_qp(tmp_path):
     assert np.linalg.norm(robot.position(q) - target) < 1e-6
     result = toolkit.solve_ik(robot, target, q0=np.zeros(5))
     assert result.converged, result
+
+
+def test_posture_acts_in_the_null_space_only(rrpr, phantom):
+    """The RRPR's free θ4 drifts to the posture while the tool point tracks as without it."""
+    with_posture = toolkit.DifferentialIK(rrpr, posture=[0.0, 0.0, 0.0, 1.0])
+    q_a = q_b = np.array([0.3, 0.5, 0.2, 0.0])
+    target = rrpr.position([0.35, 0.55, 0.25, 0.0])
+    for _ in range(2000):
+        q_a = with_posture.step(q_a, target, 1e-3).q
+        q_b = SOLVERS["rrpr"].step(q_b, target, 1e-3).q
+    assert abs(q_a[3] - 1.0) < 1e-6 and q_b[3] == 0.0
+    np.testing.assert_allclose(q_a[:3], q_b[:3], atol=1e-9)
+    # the PHANTOM has no null space away from singularities: the posture changes nothing
+    ph = toolkit.DifferentialIK(phantom, posture=[0.5, 0.5, 0.5], posture_weight=1.0)
+    q = np.array([0.1, 0.6, 0.7])
+    target = phantom.position([0.12, 0.62, 0.68])
+    np.testing.assert_allclose(
+        ph.step(q, target, 1e-3).q, SOLVERS["phantom"].step(q, target, 1e-3).q, atol=1e-9
+    )

@@ -111,3 +111,30 @@ def test_run_problem_api(phantom):
     assert result.passed and result.problem.robot.name == "phantom"
     assert "PASSED (2/2 checks)" in str(result)
     assert isinstance(load_problem(PROBLEMS / "rrpr_5_unreachable_ball.yaml").robot, toolkit.Robot)
+
+
+def test_progress_bar_on_a_terminal_only():
+    """A simulation shows a progress bar when stderr is a terminal (a pty here)."""
+    import os
+
+    master, slave = os.openpty()
+    try:
+        result = subprocess.run(
+            [sys.executable, "-m", "toolkit", "run", "problems/phantom_6_force_servo.yaml", "-q"],
+            stdout=subprocess.PIPE,
+            stderr=slave,
+            cwd=ROOT,
+            timeout=300,
+        )
+        os.set_blocking(master, False)
+        shown = b""
+        try:
+            while chunk := os.read(master, 65536):
+                shown += chunk
+        except BlockingIOError:
+            pass
+    finally:
+        os.close(slave)
+        os.close(master)
+    assert result.returncode == 0
+    assert b"running [" in shown and b"phantom_6_force_servo.yaml" in shown

@@ -63,18 +63,25 @@ class _Progress:
 
     def __init__(self, total: int, label: str) -> None:
         self.total, self.label, self.done = total, label, 0
-        self.enabled = sys.stderr.isatty() and total > 1
+        self.enabled = sys.stderr.isatty()
+
+    def _draw(self, fraction: float, name: str) -> None:
+        width = 30
+        filled = int(width * min(max(fraction, 0.0), 1.0))
+        bar = "#" * filled + "." * (width - filled)
+        sys.stderr.write(f"\r{self.label} [{bar}] {self.done}/{self.total} {name[:40]:<40}")
+        sys.stderr.flush()
+
+    def partial(self, name: str):
+        """A callback for the item now running (fraction of it done, 0..1), or None when piped."""
+        if not self.enabled:
+            return None
+        return lambda fraction: self._draw((self.done + fraction) / self.total, name)
 
     def step(self, name: str) -> None:
         self.done += 1
         if self.enabled:
-            width = 30
-            filled = int(width * self.done / self.total)
-            sys.stderr.write(
-                f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] "
-                f"{self.done}/{self.total} {name[:40]:<40}"
-            )
-            sys.stderr.flush()
+            self._draw(self.done / self.total, name)
 
     def close(self) -> None:
         if self.enabled:
@@ -91,7 +98,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     progress = _Progress(len(problems), "running")
     results = []
     for problem in problems:
-        result = run_problem(problem)
+        result = run_problem(problem, progress=progress.partial(Path(problem.file).name))
         results.append(result)
         progress.step(Path(problem.file).name)
         if not args.quiet:

@@ -110,8 +110,15 @@ def qp_data_graph(
         lam2 = lam2 + opts.levenberg_marquardt * ca.sumsqr(error)
     v_des = opts.gain * error / dt
     eye = ca.DM.eye(n)
-    H = J.T @ J + (lam2 + opts.regularization) * eye + (opts.posture_weight + w_bias) * eye
-    g = -J.T @ v_des - opts.posture_weight * opts.posture_gain * (q_posture - q) / dt - w_bias * v_bias
+    H = J.T @ J + (lam2 + opts.regularization) * eye + w_bias * eye
+    g = -J.T @ v_des - w_bias * v_bias
+    if opts.posture_weight > 0:
+        # posture in the null space of J only: N = I − Jᵀ (J Jᵀ + μ I)⁻¹ J, so it never fights tracking
+        mu = (1e-6 * characteristic_length(robot)) ** 2
+        N = eye - J.T @ ca.solve(J @ J.T + mu * ca.DM.eye(3), J)
+        v_posture = opts.posture_gain * (q_posture - q) / dt
+        H = H + opts.posture_weight * N
+        g = g - opts.posture_weight * (N @ v_posture)
     lo = (ca.DM(robot.lower) - q) / dt
     hi = (ca.DM(robot.upper) - q) / dt
     vmax = ca.DM(robot.velocity_limit if not newton else np.full(n, trust))
@@ -210,8 +217,10 @@ class DifferentialIK:
             arm's characteristic length.
         sigma_threshold: ε, the σ_min below which damping starts [m/rad]; default 5 %
             of the characteristic length.
-        posture: Joint values to drift towards in redundant and null directions.
-        posture_weight: Weight of that posture term (relative to the tracking cost).
+        posture: Joint values to drift towards, in the null space of J only (the RRPR's θ4,
+            or the lost motions at a singularity): it never fights the tracking.
+        posture_weight: Weight of that posture term (relative to the tracking cost; 0 = off,
+            the default unless ``posture`` is given, then 1e-2).
         escape: Leave exact singularities along the null motion (see the module docstring).
         compile: Compile the step to C when a compiler exists (``solver="casadi"``).
     """
@@ -224,7 +233,7 @@ class DifferentialIK:
         damping: float | None = None,
         sigma_threshold: float | None = None,
         posture=None,
-        posture_weight: float = 0.0,
+        posture_weight: float | None = None,
         escape: bool = True,
         compile: bool = True,
     ) -> None:
@@ -241,7 +250,9 @@ class DifferentialIK:
             if sigma_threshold is None
             else as_positive(sigma_threshold, "sigma_threshold"),
             regularization=1e-9 * L * L,
-            posture_weight=as_positive(posture_weight, "posture_weight", allow_zero=True),
+            posture_weight=(0.0 if posture is None else 1e-2)
+            if posture_weight is None
+            else as_positive(posture_weight, "posture_weight", allow_zero=True),
             posture_gain=1.0,
         )
         self.posture = np.zeros(n) if posture is None else as_vector(posture, n, "posture")

@@ -27,7 +27,7 @@ def write_report(problems_path: str | Path, output: str | Path, progress=None) -
     bar = progress(len(problems), "report") if progress else None
     results = []
     for problem in problems:
-        result = run_problem(problem)
+        result = run_problem(problem, progress=bar.partial(Path(problem.file).name) if bar else None)
         pngs = plots.for_result(result, figures)
         results.append((result, pngs))
         if bar:

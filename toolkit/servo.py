@@ -28,6 +28,7 @@ along the wall normal (:func:`tool_damping`).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -214,6 +215,7 @@ def simulate_wall(
     hand: Hand | None = None,
     servo: ForceServo | None = None,
     encoder_counts: int | None = 15000,
+    progress: Callable[[float], None] | None = None,
 ) -> WallSimulation:
     """Simulate the force servo rendering ``wall`` while the hand pushes into it.
 
@@ -227,6 +229,7 @@ def simulate_wall(
         hand: The user's hand model.
         servo: The controller (default :class:`ForceServo` with its defaults).
         encoder_counts: Counts per revolution of the joint encoders, or None for exact angles.
+        progress: Called now and then with the fraction done (0..1).
     """
     q = as_vector(q0, robot.dof, "q0").copy()
     duration, period = as_positive(duration, "duration"), as_positive(period, "period")
@@ -247,6 +250,8 @@ def simulate_wall(
     rows = {k: [] for k in ("t", "q", "p", "depth", "Fd", "Fp")}
     sat_u = sat_i = sat_f = 0
     for k in range(steps):
+        if progress is not None and k % 100 == 0:
+            progress(k / steps)
         t = k * period
         q_meas = q if resolution is None else np.round(q / resolution) * resolution
         v_meas = (q_meas - q_meas_prev) / period if k else np.zeros(robot.dof)
@@ -350,17 +355,27 @@ def sweep_wall_stiffness(
     wall_normal,
     damping: float = 0.0,
     nominal_maximum: float = 700.0,
+    progress: Callable[[float], None] | None = None,
     **simulate_options,
 ) -> StiffnessSweep:
-    """Simulate the wall at each stiffness [N/m] and report the largest stable one."""
+    """Simulate the wall at each stiffness [N/m] and report the largest stable one.
+
+    ``progress``, if given, is called with the fraction of the sweep done (0..1).
+    """
     q0 = as_vector(q0, robot.dof, "q0")
     ks = as_vector(stiffnesses, None, "stiffnesses")
     point = as_vector(wall_point, 3, "wall_point")
     normal = as_vector(wall_normal, 3, "wall_normal")
     normal = normal / np.linalg.norm(normal)
+
+    def part(index: int) -> Callable[[float], None] | None:
+        return None if progress is None else (lambda f: progress((index + f) / len(ks)))
+
     runs = [
-        simulate_wall(robot, VirtualWall(point, normal, float(k), damping), q0, **simulate_options)
-        for k in ks
+        simulate_wall(
+            robot, VirtualWall(point, normal, float(k), damping), q0, progress=part(i), **simulate_options
+        )
+        for i, k in enumerate(ks)
     ]
     stable = np.array([r.stable for r in runs])
     order = np.argsort(ks)

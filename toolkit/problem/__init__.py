@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -155,9 +156,17 @@ def load_problem(path: str | Path) -> Problem:
     return Problem(file=file, spec=spec, inputs=inputs, options=options, robot=robot)
 
 
-def run_problem(problem: Problem) -> ProblemResult:
-    """Run a loaded problem and evaluate its checks."""
-    outcome = RUNNERS[problem.kind](Context(problem.robot, problem.inputs, problem.options, problem.file))
+def run_problem(problem: Problem, progress: Callable[[float], None] | None = None) -> ProblemResult:
+    """Run a loaded problem and evaluate its checks.
+
+    Args:
+        problem: A problem from :func:`load_problem`.
+        progress: Called during long runs (simulations, scans) with the fraction done.
+    """
+    context = Context(problem.robot, problem.inputs, problem.options, problem.file)
+    if progress is not None:
+        context.progress = progress
+    outcome = RUNNERS[problem.kind](context)
     result = ProblemResult(problem, outcome)
     for k, check in enumerate(problem.spec.expect):
         result.checks.append(_check(problem, outcome, check, f"expect[{k}]"))

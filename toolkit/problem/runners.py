@@ -29,6 +29,8 @@ class Context:
     inputs: object
     options: object
     file: str
+    progress: Callable[[float], None] = lambda fraction: None
+    """Called by long runners with the fraction done (0..1): the CLI's progress bar."""
 
     def scalar(self, value, where: str) -> float:
         try:
@@ -245,6 +247,8 @@ def _tracking(c: Context) -> Outcome:
     )
     qs, errors, sigmas = np.zeros((steps, r.dof)), np.zeros(steps), np.zeros(steps)
     for k in range(steps):
+        if k % 200 == 0:
+            c.progress(k / steps)
         step = ik.step(q, targets[k], dt)
         q = step.q
         qs[k] = q
@@ -337,7 +341,8 @@ def _force_servo(c: Context) -> Outcome:
     duration = c.scalar(i.duration, "inputs.duration")
     servo = ForceServo(r, torque_loop_gain=o.torque_loop_gain)
     kwargs = dict(duration=duration, period=o.period, hand=hand, servo=servo, encoder_counts=o.encoder_counts)
-    sim = simulate_wall(r, wall, q0, **kwargs)
+    share = 1.0 / (2 if o.sweep is not None else 1)
+    sim = simulate_wall(r, wall, q0, progress=lambda f: c.progress(share * f), **kwargs)
     n = wall.normal
     results = {
         "stable": sim.stable,
@@ -369,7 +374,15 @@ def _force_servo(c: Context) -> Outcome:
     if o.sweep is not None:
         ks = c.vector(o.sweep, None, "options.sweep")
         sweep = sweep_wall_stiffness(
-            r, q0, ks, point, normal, damping=wall.damping, nominal_maximum=o.nominal_maximum, **kwargs
+            r,
+            q0,
+            ks,
+            point,
+            normal,
+            damping=wall.damping,
+            nominal_maximum=o.nominal_maximum,
+            progress=lambda f: c.progress(0.5 + 0.5 * f),
+            **kwargs,
         )
         results.update(
             {
@@ -399,7 +412,11 @@ def _workspace(c: Context) -> Outcome:
         raise ProblemFileError("must be at least 10", file=c.file, field="inputs.samples", value=i.samples)
     rng = np.random.default_rng(c.options.seed)
     qs = rng.uniform(r.lower, r.upper, size=(i.samples, r.dof))
-    points = np.array([r.position(q) for q in qs])
+    points = np.zeros((len(qs), 3))
+    for k, q in enumerate(qs):
+        if k % 2000 == 0:
+            c.progress(k / len(qs))
+        points[k] = r.position(q)
     dist = np.linalg.norm(points - centre, axis=1)
     probes = [c.vector(p, 3, f"inputs.probes[{k}]") for k, p in enumerate(i.probes)]
     reachable = [bool(r.ik(p)) if r.closed_form is not None else solve_ik(r, p).converged for p in probes]
