@@ -108,3 +108,27 @@ def test_python_backends_converge(phantom, solver):
 def test_bad_arguments(phantom, kwargs, field):
     with pytest.raises(toolkit.InputError, match=f"^{field}: "):
         toolkit.solve_ik(phantom, **kwargs)
+
+
+def test_solve_ik_never_leaves_limits_or_returns_nan():
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    robots = {name: toolkit.load_robot(name) for name in ("phantom", "rrpr")}
+
+    @settings(max_examples=150, deadline=None)
+    @given(
+        st.sampled_from(sorted(robots)),
+        st.tuples(*[st.floats(-3.0, 3.0)] * 3),
+        st.lists(st.floats(-4.0, 4.0), min_size=4, max_size=4),
+    )
+    def check(name, p, q0):
+        robot = robots[name]
+        result = toolkit.solve_ik(robot, np.array(p), np.array(q0[: robot.dof]), max_iterations=60)
+        assert np.all(np.isfinite(result.q)) and robot.within_limits(result.q)
+        assert result.status in ("converged", "unreachable", "stalled")
+        assert np.isfinite(result.error) and result.error == pytest.approx(
+            np.linalg.norm(robot.position(result.q) - np.array(p)), abs=1e-12
+        )
+
+    check()
