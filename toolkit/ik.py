@@ -120,10 +120,13 @@ class _Engine:
             )
 
         if solver == "casadi":
+            moving = moving_joints(robot)  # joints that move the tool point: the RRPR's θ4 does not
             qk = q
             for _ in range(ITERATIONS_PER_CALL):
                 H, g, lb, ub, *_ = data(qk)
-                qk = ca.fmin(ca.fmax(qk + box_qp(H, g, lb, ub), robot.lower), robot.upper)
+                step = box_qp(H[moving, moving], g[moving], lb[moving], ub[moving])
+                full = ca.vertcat(*[step[moving.index(k)] if k in moving else 0 for k in range(n)])
+                qk = ca.fmin(ca.fmax(qk + full, robot.lower), robot.upper)
             p_end = robot.casadi.position(qk)
             f = ca.Function(
                 "ik_iterations",
@@ -171,6 +174,19 @@ class _Engine:
             q + self._qp.solve(self._f.outputs[0], g, lb, ub), self.robot.lower, self.robot.upper
         )
         return q_next, self.error(q_next, target)
+
+
+def _vec(v: np.ndarray) -> str:
+    return "[" + ", ".join(f"{x:.4g}" for x in v) + "]"
+
+
+def moving_joints(robot: Robot, samples: int = 5) -> list[int]:
+    """Indices of the joints whose Jacobian column is not identically zero (checked at random
+    configurations): the others do not move the tool point and need no place in the IK's QP."""
+    rng = np.random.default_rng(0)
+    qs = rng.uniform(robot.lower, robot.upper, size=(samples, robot.dof))
+    norms = sum(np.abs(robot.jacobian(q)).sum(axis=0) for q in qs)
+    return [k for k in range(robot.dof) if norms[k] > 0]
 
 
 def _engine(robot: Robot, solver: str, compile: bool) -> _Engine:
@@ -261,7 +277,7 @@ def solve_ik(
             q = np.clip(q + needed * direction, robot.lower, robot.upper)
             escapes.append(
                 f"singular stall at iteration {iterations}: moved {needed:.4g} along the null "
-                f"motion {np.array2string(direction, precision=4)}"
+                f"motion {_vec(direction)}"
             )
             error = engine.error(q, target)
             continue
@@ -277,8 +293,7 @@ def solve_ik(
                 continue
             q = min(solutions, key=lambda s: float(np.linalg.norm(s - start)))
             escapes.append(
-                f"stall at iteration {iterations}: restarted from the closed-form solution "
-                f"{np.array2string(q, precision=4)}"
+                f"stall at iteration {iterations}: restarted from the closed-form solution {_vec(q)}"
             )
             error = engine.error(q, target)
             continue
@@ -287,7 +302,7 @@ def solve_ik(
         if not pending:
             break
         q = pending.pop(0)
-        escapes.append(f"stall at iteration {iterations}: restart from {np.array2string(q, precision=4)}")
+        escapes.append(f"stall at iteration {iterations}: restart from {_vec(q)}")
         error = engine.error(q, target)
     if error > best_error:
         q, error = best_q, best_error
