@@ -235,7 +235,9 @@ def solve_ik(
         q0: Start (default: the middle of the limits); projected onto the limits if outside.
         tol: Position tolerance [m].
         max_iterations: Budget of QP iterations, all restarts included.
-        solver: ``"casadi"`` (compiled, fastest), ``"proxqp"`` or a qpsolvers name.
+        solver: ``"casadi"`` (compiled, fastest, exact QPs), ``"proxqp"`` or a qpsolvers name
+            (one Python-side QP per iteration; ProxSuite's 1e-9 tolerance limits the final
+            position error to about 1e-8 m, so use ``tol`` ≥ 1e-7 with it).
         use_closed_form: Allow the closed-form restart (arms with a closed form).
         restarts: Restarts from spread configurations after a stall.
         nearest_closed_form: Also report the closed-form solution nearest to the result.
