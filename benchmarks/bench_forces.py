@@ -49,6 +49,9 @@ def main() -> dict:
         f"toolkit allocate_force (saturating: {sat / 10:.0f} % of calls)": cycle(
             lambda q, F: toolkit.allocate_force(robot, q, F), saturating
         ),
+        "toolkit allocate_force (saturating, solver='proxqp')": cycle(
+            lambda q, F: toolkit.allocate_force(robot, q, F, solver="proxqp"), saturating
+        ),
     }
     results = {name: median_us(fn) for name, fn in rows.items()}
     reference = results["Pinocchio FK + frame Jacobian"]

@@ -28,8 +28,8 @@ def _kkt_holds(robot, q, F, result, W):
     """Stationarity W(F* − F) + Σ μ_k s_k J_k = 0 with μ ≥ 0 over the active effort rows."""
     J, g = robot.jacobian(q), robot.gravity(q)
     tau = J.T @ result.force + g
-    assert np.all(np.abs(tau) <= robot.effort_limit + 1e-9)
-    active = np.flatnonzero(np.abs(np.abs(tau) - robot.effort_limit) < 1e-7)
+    assert np.all(np.abs(tau) <= robot.effort_limit * (1 + 1e-9))
+    active = np.flatnonzero(np.abs(np.abs(tau) - robot.effort_limit) < 1e-7 * robot.effort_limit)
     assert active.size > 0
     A = np.array([np.sign(tau[k]) * J[:, k] for k in active]).T  # outward normals of the active rows
     mu, residual = nnls(A, -W @ (result.force - F))
@@ -109,6 +109,7 @@ def test_gravity_beyond_limits_is_reported():
         ({"F": [1, np.nan, 2]}, "F"),
         ({"F": [1, 2, 3], "weights": [1, 0, 1]}, "weights"),
         ({"F": [1, 2, 3], "force_on": "hand"}, "force_on"),
+        ({"F": [1, 2, 3], "solver": "gurobi"}, "solver"),
     ],
 )
 def test_bad_arguments(phantom, kwargs, field):
@@ -132,3 +133,23 @@ def test_near_singular_saturated_allocations_stay_within_limits(phantom):
             checked += 1
             assert _kkt_holds(phantom, q, F, result, np.eye(3))
     assert checked == 200
+
+
+@pytest.mark.parametrize("name", ["phantom", "rrpr"])
+def test_both_saturated_solvers_agree_and_are_optimal(name):
+    """The compiled active-set enumeration and ProxSuite give the same nearest force (KKT holds)."""
+    robot = toolkit.load_robot(name)
+    rng = np.random.default_rng(7)
+    scale = 8.0 if name == "phantom" else 500.0
+    compared = 0
+    for q in random_q(robot, 300, seed=21):
+        F = rng.normal(0, scale, 3)
+        a = toolkit.allocate_force(robot, q, F)
+        b = toolkit.allocate_force(robot, q, F, solver="proxqp")
+        assert a.saturated == b.saturated
+        if a.saturated and a.within_limits:
+            compared += 1
+            np.testing.assert_allclose(a.force, b.force, atol=1e-6 * scale)
+            if compared <= 60:
+                assert _kkt_holds(robot, q, F, a, np.eye(3))
+    assert compared > 100

@@ -76,3 +76,50 @@ def box_qp(H, g, lb, ub):
 
     qp = ca.conic("qp", "qrqp", {"h": ca.Sparsity.dense(n, n), "a": ca.Sparsity(0, n)}, QRQP_OPTIONS)
     return qp(h=H, g=g, lbx=lb, ubx=ub)["x"]
+
+
+def enumerated_projection_qp(w, x0, A, lower, upper, eps: float = 1e-12):
+    """The exact weighted projection ``min ½ (x − x0)ᵀ diag(w) (x − x0)  s.t.  lower ≤ Aᵀ x ≤ upper``
+    for x of size m ≤ 3 (SX or MX arguments; ``A`` is m × k, one column per two-sided row).
+
+    Every active set of at most m rows, each at its upper or its lower bound, is tried:
+    ``x = x0 − W⁻¹ A_S λ`` with ``(A_Sᵀ W⁻¹ A_S) λ = A_Sᵀ x0 − b_S``; the KKT conditions (rows
+    within their bounds, λ ≥ 0 at upper bounds and ≤ 0 at lower ones) are measured and the
+    set violating them least is kept. ``eps`` regularises dependent rows (a singular
+    configuration) so that no candidate is NaN; for them the measure then says "violated".
+    The caller must know the problem feasible (here: the zero force is, when gravity alone
+    is within the limits).
+    """
+    from itertools import combinations
+
+    m, k = A.shape
+    winv = 1 / w
+    lo = ca.vertcat(*[lower[i] for i in range(k)])
+    hi = ca.vertcat(*[upper[i] for i in range(k)])
+    rows_scale = 1 / ca.fmax(ca.fmax(ca.fabs(lo), ca.fabs(hi)), 1e-300)
+    best_x, best_score = None, None
+    for size in range(0, min(m, k) + 1):
+        for rows in combinations(range(k), size):
+            for signs in product((1, -1), repeat=size):
+                if size == 0:
+                    x, dual = x0, []
+                else:
+                    As = ca.horzcat(*[A[:, r] for r in rows])
+                    b = ca.vertcat(*[hi[r] if s > 0 else lo[r] for r, s in zip(rows, signs)])
+                    WA = ca.diag(winv) @ As
+                    M = As.T @ WA
+                    lam = ca.solve(M + eps * ca.trace(M) * ca.DM.eye(size), As.T @ x0 - b)
+                    x = x0 - WA @ lam
+                    scale = ca.norm_2(x0 - x) + 1e-300
+                    dual = [-s * lam[j] * ca.norm_2(As[:, j]) / scale for j, s in enumerate(signs)]
+                tau = A.T @ x
+                primal = [(tau[i] - hi[i]) * rows_scale[i] for i in range(k)]
+                primal += [(lo[i] - tau[i]) * rows_scale[i] for i in range(k)]
+                score = ca.mmax(ca.vertcat(*primal, *dual, 0))
+                if best_x is None:
+                    best_x, best_score = x, score
+                else:
+                    better = score < best_score
+                    best_x = ca.if_else(better, x, best_x)
+                    best_score = ca.if_else(better, score, best_score)
+    return best_x

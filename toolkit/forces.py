@@ -7,16 +7,20 @@ environment on the robot, is the same law: ``τ = g(q) − Jᵀ F_env→robot``
 (``force_on="robot"``).
 
 When τ is within the effort limits it is returned as it is. Otherwise the
-achievable force nearest to F is found by a ProxSuite QP (built once per robot):
+achievable force nearest to F is the solution of
 
-    min_{F*, s}  (F* − F)ᵀ W (F* − F) + ρ Σ s
-    s.t.         −τ_max − s ≤ Jᵀ F* + g(q) ≤ τ_max + s,   s ≥ 0
+    min_{F*}  (F* − F)ᵀ W (F* − F)   s.t.   −τ_max ≤ Jᵀ F* + g(q) ≤ τ_max
 
-with W = diag(weights) (default identity, weights in 1/N²) and a slack s whose
-exact (linear) penalty ρ keeps it at zero whenever some force is achievable;
-s > 0 means that gravity alone exceeds the limits, and the result says so. At a singular configuration
-the part of F along the lost directions costs no torque (the structure carries
-it): it is reported as ``free_force``, and the QP keeps it.
+with W = diag(weights) (default identity, weights in 1/N²). ``solver="casadi"``
+(default) solves it in one compiled call by trying every active set exactly
+(:func:`toolkit.boxqp.enumerated_projection_qp`); ``solver="proxqp"`` uses a
+ProxSuite QP built once per robot, polished on its active set, restarted cold (and
+then enumerated) if a warm start misleads it. When gravity alone exceeds the
+limits, no force is achievable within them: a ProxSuite QP with a slack s per
+joint and the exact penalty ρ Σ s finds the nearest compromise, and the result
+says ``within_limits=False``. At a singular configuration the part of F along the
+lost directions costs no torque (the structure carries it): it is reported as
+``free_force``, and the nearest force keeps it.
 """
 
 from __future__ import annotations
@@ -90,10 +94,16 @@ class _Allocator:
         tau = J.T @ F + g
         limit = ca.DM(robot.effort_limit)
         within = ca.mmax(ca.fabs(tau) - limit) <= 0
+        gravity_ok = ca.mmax(ca.fabs(g) - limit) <= 0
         f = ca.Function(
             "statics",
             [q, F],
-            [ca.densify(tau), ca.densify(J), ca.densify(g), ca.vertcat(ratio, within, ca.sum1(tau))],
+            [
+                ca.densify(tau),
+                ca.densify(J),
+                ca.densify(g),
+                ca.vertcat(ratio, within, ca.sum1(tau), gravity_ok),
+            ],
             ["q", "F"],
             ["tau", "J", "g", "flags"],
         )
@@ -102,12 +112,15 @@ class _Allocator:
         self.q_in, self.F_in = (a.reshape(-1) for a in self.f.inputs)
         self.tau, _, self.g, self.flags = (a.reshape(-1) for a in self.f.outputs)
         self.limit = robot.effort_limit
+        self.limit_max = float(self.limit.max())
+        self.neg_limit = -self.limit
         self.n = n
         # nearest achievable force: 3 variables, n two-sided effort rows (F = 0 is feasible
         # whenever gravity alone is within the limits)
         self.qp = _dense_qp(3, n)
         self.C = np.zeros((n, 3))
         self.initialized = False
+        self._robot, self._compiled = robot, None
         # with a slack per joint, for when gravity alone exceeds the limits
         m = 3 + n
         self.qp_slack = _dense_qp(m, 2 * n, box=True)
@@ -159,6 +172,37 @@ class _Allocator:
             )
         x = self.qp_slack.results.x
         return x[:3].copy(), float(np.max(x[3:]))
+
+    def nearest_compiled(self, q: np.ndarray, F: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The same QP (gravity within the limits) in one compiled call, exact by enumeration:
+        the force and its efforts Jᵀ F* + g."""
+        if self._compiled is None:
+            self._compiled = self._build_compiled()
+        f = self._compiled
+        f.inputs[0][:, 0], f.inputs[1][:, 0], f.inputs[2][:, 0] = q, F, w
+        f._trigger()
+        return f.outputs[0][:, 0].copy(), f.outputs[1][:, 0].copy()
+
+    def _build_compiled(self) -> BufferedFunction:
+        from .boxqp import enumerated_projection_qp
+        from .ik import moving_joints
+
+        robot = self._robot
+        moving = moving_joints(robot)  # a joint that cannot move the tool adds no effort row
+        q, F, w = ca.SX.sym("q", robot.dof), ca.SX.sym("F", 3), ca.SX.sym("w", 3)
+        _, J = robot.casadi.kinematics(q)
+        g = robot.casadi.gravity(q)
+        limit = ca.DM(robot.effort_limit)
+        A = J[:, moving]
+        force = enumerated_projection_qp(w, F, A, (-limit - g)[moving], (limit - g)[moving])
+        f = ca.Function(
+            "nearest_force",
+            [q, F, w],
+            [force, ca.densify(J.T @ force + g)],
+            ["q", "F", "w"],
+            ["force", "tau"],
+        )
+        return BufferedFunction(compiled(f)[0])
 
     def _polish(self, J, g, F, w, x, z) -> np.ndarray:
         """The exact optimum on ProxSuite's active set (ProxSuite's own is 1e-7-accurate):
@@ -245,7 +289,13 @@ def _allocator(robot: Robot) -> _Allocator:
 
 
 def allocate_force(
-    robot: Robot, q, F, weights=None, force_on: str = "environment", tol: float = DEFAULT_TOL
+    robot: Robot,
+    q,
+    F,
+    weights=None,
+    force_on: str = "environment",
+    tol: float = DEFAULT_TOL,
+    solver: str = "casadi",
 ) -> ForceResult:
     """Joint efforts that make the tool apply ``F`` at ``q``, within the effort limits.
 
@@ -257,12 +307,18 @@ def allocate_force(
             (``force_on="robot"``, the sheet's contact form τ = g − Jᵀ F).
         weights: Per-axis weights of the nearest-force cost [1/N²] (default 1, 1, 1).
         tol: Relative σ_min below which the configuration counts as singular.
+        solver: The QP of the saturated case: ``"casadi"`` (one compiled call that tries
+            every active set exactly, :func:`toolkit.boxqp.enumerated_projection_qp`) or
+            ``"proxqp"`` (ProxSuite from Python, polished on its active set). When gravity
+            alone exceeds the limits, both use ProxSuite's slack QP.
 
     Returns:
         A :class:`ForceResult` (forces in it are on the environment).
     """
     if force_on not in ("environment", "robot"):
         raise InputError(f"must be 'environment' or 'robot', got {force_on!r}", field="force_on")
+    if solver not in ("casadi", "proxqp"):
+        raise InputError(f"must be 'casadi' or 'proxqp', got {solver!r}", field="solver")
     q = as_vector(q, robot.dof, "q", check_finite=False)
     F_env = as_vector(F, 3, "F", check_finite=False)
     if force_on == "robot":
@@ -271,7 +327,7 @@ def allocate_force(
     a.q_in[:] = q
     a.F_in[:] = F_env
     a.f._trigger()
-    ratio, within, tau_sum = a.flags
+    ratio, within, tau_sum, gravity_ok = a.flags
     if not math.isfinite(tau_sum):  # NaN or inf in q or F: say which
         as_vector(q, robot.dof, "q")
         as_vector(F_env, 3, "F")
@@ -287,15 +343,21 @@ def allocate_force(
     if within:
         return ForceResult(tau, F_env, F_env, False, g, free, True, tau)
     w = _ONES if weights is None else _weights(weights)
-    J = a.f.outputs[1]
-    force, slack = a.nearest(J, g, F_env, w)
-    tau_new = J.T @ force + g
-    within = slack <= 1e-9 * float(np.max(a.limit))
-    excess = float(np.max(np.abs(tau_new) - a.limit))
-    if within and excess > 1e-9 * float(np.max(a.limit)):
+    if solver == "casadi" and gravity_ok:
+        force, tau_new = a.nearest_compiled(q, F_env, w)
+        slack = 0.0
+    else:
+        J = a.f.outputs[1]
+        force, slack = a.nearest(J, g, F_env, w)
+        tau_new = J.T @ force + g
+    round_off = 1e-9 * a.limit_max
+    within = slack <= round_off
+    excess = float((np.abs(tau_new) - a.limit).max())
+    if within and excess > round_off:
         raise SolverError(f"the force QP returned efforts {excess:.3g} beyond the limits", field="F")
-    if within:
-        tau_new = np.clip(tau_new, -a.limit, a.limit)  # the QP's round-off (≤ 1e-9 of the limit) only
+    if within and excess > 0:  # the QP's round-off (≤ 1e-9 of the limit) only
+        np.minimum(tau_new, a.limit, out=tau_new)
+        np.maximum(tau_new, a.neg_limit, out=tau_new)
     return ForceResult(tau_new, force, F_env, True, g, free, within, tau)
 
 
