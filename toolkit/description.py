@@ -125,7 +125,6 @@ class Body:
     mass: float
     com: np.ndarray
     inertia: np.ndarray
-    expressions: dict[str, object] = field(default_factory=dict, compare=False)
 
 
 @dataclass(frozen=True)
@@ -318,7 +317,6 @@ def _resolve(spec: RobotSpec, file: str, overrides: dict[str, float]) -> RobotDe
                 mass=num(b.mass, f"{w}.mass", nonneg=True),
                 com=np.array([num(c, f"{w}.com[{k}]") for k, c in enumerate(b.com)]),
                 inertia=np.array([num(c, f"{w}.inertia[{k}]", nonneg=True) for k, c in enumerate(b.inertia)]),
-                expressions={"mass": b.mass, "com": tuple(b.com)},
             )
         )
     return RobotDescription(

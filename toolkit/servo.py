@@ -264,7 +264,7 @@ def simulate_wall(
         tau_d, force_saturated = servo.desired_torques(q_meas, F_d)
         sat_f += force_saturated
         limited = saturated = False
-        for _ in range(substeps):
+        for sub in range(substeps):
             i, sat = servo.current_step(tau_d, i, v, h)
             saturated |= sat
             limited |= bool(np.any(np.abs(i) > servo.current_limit))
@@ -274,7 +274,7 @@ def simulate_wall(
             pin.updateFramePlacements(model, data)
             p = data.oMf[fid].translation
             J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
-            p_ref, v_ref = hand.reference(start, t)
+            p_ref, v_ref = hand.reference(start, t + sub * h)
             F_hand = hand.stiffness * (p_ref - p) + hand.damping * (v_ref - J @ v)
             a = pin.aba(model, data, q, v, tau_m - b * v + J.T @ F_hand)
             v = v + h * a
