@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -12,10 +11,10 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
-from toolkit.viewer import Scene
+from toolkit.viewer import Scene, chromium, screenshot
 
 ROOT = Path(__file__).resolve().parent.parent
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+CHROMIUM = chromium()
 
 if CHROMIUM is None and os.environ.get("CI"):
     raise RuntimeError("chromium is missing: .ci/run installs it (apt-get install -y chromium)")
@@ -24,30 +23,8 @@ pytestmark = pytest.mark.skipif(
 )
 
 
-def screenshot(html: Path, png: Path, profile: Path) -> np.ndarray:
-    subprocess.run(
-        [
-            CHROMIUM,
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--use-gl=swiftshader",
-            "--enable-unsafe-swiftshader",
-            "--virtual-time-budget=5000",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            "--no-first-run",
-            f"--user-data-dir={profile}",
-            "--window-size=1200,900",
-            f"--screenshot={png}",
-            html.resolve().as_uri(),
-        ],
-        check=True,
-        capture_output=True,
-        timeout=120,
-    )
-    return mpimg.imread(png)[..., :3]
+def shot(html: Path, png: Path) -> np.ndarray:
+    return mpimg.imread(screenshot(html, png))[..., :3]
 
 
 @pytest.mark.parametrize("problem", ["phantom_singular_start_ik", "rrpr_7_singularity_d3_zero"])
@@ -64,10 +41,10 @@ def test_static_page_shows_the_arm(tmp_path, problem):
     assert page.stat().st_size > 100_000 and "http" not in page.read_text()[:200]
     empty = tmp_path / "empty.html"
     empty.write_text(Scene().static_html())
-    shot = screenshot(page, tmp_path / "scene.png", tmp_path / "profile1")
-    blank = screenshot(empty, tmp_path / "empty.png", tmp_path / "profile2")
-    assert shot.shape == blank.shape == (900, 1200, 3)
-    differ = np.abs(shot - blank).max(axis=2) > 0.1
+    scene = shot(page, tmp_path / "scene.png")
+    blank = shot(empty, tmp_path / "empty.png")
+    assert scene.shape == blank.shape == (900, 1200, 3)
+    differ = np.abs(scene - blank).max(axis=2) > 0.1
     assert differ.sum() > 2000, f"only {differ.sum()} pixels differ from an empty scene"
     # the arm is grey-to-dark and sits in the middle of the view
     middle = differ[200:700, 300:900]

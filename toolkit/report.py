@@ -8,10 +8,34 @@ and ``OUT/results.json`` (the same JSON as ``toolkit run --json``).
 from __future__ import annotations
 
 import json
+import subprocess
 from pathlib import Path
 
 from . import plots
 from .problem import JSON_VERSION, load_problem, problem_files, run_problem
+
+SCENES = (
+    "phantom_singular_start_ik",
+    "phantom_6_force_servo",
+    "phantom_tracking_circle_boundary",
+    "rrpr_7_singularity_d3_zero",
+)
+"""Problems whose meshcat scene the report shows, rendered in headless Chromium when it is installed."""
+
+
+def _scene_picture(result, figures: Path) -> list[Path]:
+    """The problem's meshcat scene as a static page and, where Chromium is, a screenshot of it."""
+    from .viewer import chromium, problem_scene, screenshot
+
+    stem = Path(result.problem.file).stem
+    page = figures / f"{stem}_scene.html"
+    page.write_text(problem_scene(result).static_html())
+    if chromium() is None:
+        return []
+    try:
+        return [screenshot(page, figures / f"{stem}_scene.png")]
+    except (OSError, subprocess.SubprocessError):
+        return []
 
 
 def write_report(problems_path: str | Path, output: str | Path, progress=None) -> tuple[Path, int, int]:
@@ -29,6 +53,8 @@ def write_report(problems_path: str | Path, output: str | Path, progress=None) -
     for problem in problems:
         result = run_problem(problem, progress=bar.partial(Path(problem.file).name) if bar else None)
         pngs = plots.for_result(result, figures)
+        if Path(problem.file).stem in SCENES:
+            pngs += _scene_picture(result, figures)
         results.append((result, pngs))
         if bar:
             bar.step(Path(problem.file).name)
@@ -68,6 +94,9 @@ def write_report(problems_path: str | Path, output: str | Path, progress=None) -
         lines += ["```", str(r), "```"]
         for png in pngs:
             lines += ["", f"![{p.spec.title}](figures/{png.name})"]
+        page = figures / f"{Path(p.file).stem}_scene.html"
+        if page.exists():
+            lines += ["", f"[the meshcat scene, interactive](figures/{page.name})"]
     (out / "index.md").write_text("\n".join(lines) + "\n")
     payload = {
         "version": JSON_VERSION,

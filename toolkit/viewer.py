@@ -255,3 +255,50 @@ def problem_scene(result, live: bool = False) -> Scene:
             extra += [p_tool + 0.08 * u, p_tool - 0.08 * u]
     _aim(scene, robot, [qs[0], q], extra)
     return scene
+
+
+def chromium() -> str | None:
+    """Path of a Chromium binary (Debian's ``chromium``), or None."""
+    import shutil
+
+    return shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+def screenshot(html, png, width: int = 1200, height: int = 900, timeout: float = 120.0):
+    """Render a static scene page in headless Chromium (software WebGL) and save a PNG.
+
+    Raises:
+        FileNotFoundError: when no Chromium is installed (``apt-get install -y chromium``).
+        subprocess.CalledProcessError: when Chromium fails.
+    """
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    binary = chromium()
+    if binary is None:
+        raise FileNotFoundError("chromium is not installed (apt-get install -y chromium)")
+    with tempfile.TemporaryDirectory() as profile:
+        subprocess.run(
+            [
+                binary,
+                "--headless",
+                "--no-sandbox",
+                "--disable-gpu",
+                "--use-gl=swiftshader",
+                "--enable-unsafe-swiftshader",
+                "--virtual-time-budget=5000",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--disable-sync",
+                "--no-first-run",
+                f"--user-data-dir={profile}",
+                f"--window-size={width},{height}",
+                f"--screenshot={Path(png).resolve()}",
+                Path(html).resolve().as_uri(),
+            ],
+            check=True,
+            capture_output=True,
+            timeout=timeout,
+        )
+    return Path(png)
