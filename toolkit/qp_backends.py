@@ -50,9 +50,9 @@ class QPSolversBox:
 
         if solver not in qpsolvers.available_solvers:
             raise SolverError(
-                f"QP solver {solver!r} is not installed (available: "
-                f"{', '.join(sorted(qpsolvers.available_solvers))}; "
-                f"install it with pip, e.g. 'pip install qpsolvers[{solver}]')",
+                f"QP solver {solver!r} is not installed (use 'casadi', or one of qpsolvers' installed "
+                f"backends: {', '.join(sorted(qpsolvers.available_solvers))}; others install with pip, "
+                f"e.g. 'pip install qpsolvers[{solver}]')",
                 field="solver",
             )
         self.solver = solver

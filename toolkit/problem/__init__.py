@@ -12,7 +12,7 @@ import yaml
 from pydantic import BaseModel, ValidationError
 
 from ..description import first_error
-from ..errors import ProblemFileError, RobotFileError
+from ..errors import InputError, ProblemFileError, RobotFileError, SolverError
 from ..expressions import MATH_FUNCTIONS, ExpressionError, evaluate
 from ..robot import Robot, load_robot
 from .runners import RUNNERS, Context, Outcome
@@ -166,7 +166,14 @@ def run_problem(problem: Problem, progress: Callable[[float], None] | None = Non
     context = Context(problem.robot, problem.inputs, problem.options, problem.file)
     if progress is not None:
         context.progress = progress
-    outcome = RUNNERS[problem.kind](context)
+    try:
+        outcome = RUNNERS[problem.kind](context)
+    except (InputError, SolverError) as exc:  # an argument from the file: say which field
+        field_name = exc.field
+        for section in ("options", "inputs"):
+            if field_name in getattr(problem.spec, section):
+                field_name = f"{section}.{field_name}"
+        raise ProblemFileError(exc.message, file=problem.file, field=field_name, value=exc.value) from None
     result = ProblemResult(problem, outcome)
     for k, check in enumerate(problem.spec.expect):
         result.checks.append(_check(problem, outcome, check, f"expect[{k}]"))
