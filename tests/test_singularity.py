@@ -122,3 +122,13 @@ bodies: [{mass: 1, com: [0, 0, 0]}, {mass: 1, com: [0, 0, 0]}, {mass: 1, com: [0
     s = toolkit.singular_set(toolkit.load_robot(path))
     assert "sin(q3) = 0" in [f.equation for f in s.factors]
     assert all("null motion" in f.meaning for f in s.factors)
+
+
+def test_symbolic_determinant_agrees_with_the_casadi_model(robot):
+    """The SymPy det J, at the file's parameter values, against det of the CasADi Jacobian."""
+    s = toolkit.singular_set(robot)
+    subs = {sp.Symbol(k, real=True): v for k, v in robot.params.items()}
+    f = sp.lambdify([sp.Symbol(n, real=True) for n in robot.joint_names], s.determinant.subs(subs), "numpy")
+    for q in random_q(robot, 30):
+        J = robot.jacobian(q)[:, :3]
+        assert np.isclose(float(f(*q)), np.linalg.det(J), atol=1e-14)

@@ -191,6 +191,12 @@ def singular_set(robot: Robot) -> SingularSet:
     that are identically 1 (cos² + sin²) are dropped; factors of parameters only are listed
     apart. Each factor's meaning comes from the arm family's known factors where it
     matches one, else from the Jacobian at a point of the set.
+
+    The expression is built by the same DH code as the CasADi model (:mod:`toolkit.dh`),
+    with SymPy symbols where the CasADi model has numbers: the parameters stay symbolic
+    (the CasADi model bakes their values in), and cos θ, sin θ are polynomial variables,
+    so that det J factors exactly. ``SingularSet.determinant`` agrees with the CasADi
+    Jacobian's determinant at the file's parameter values (tested).
     """
     p, variables, P = _symbolic_position(robot)
     columns, kept = [], []
