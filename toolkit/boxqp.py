@@ -19,6 +19,14 @@ import casadi as ca
 MAX_ENUMERATED = 4
 
 
+def _keep_best(best, x, score):
+    """(x, score) of the candidate with the smaller KKT violation, as a branch-free expression."""
+    if best is None:
+        return x, score
+    better = score < best[1]
+    return ca.if_else(better, x, best[0]), ca.if_else(better, score, best[1])
+
+
 def _solve_candidate(H, g, lb, ub, pattern):
     n = len(pattern)
     free = [i for i, s in enumerate(pattern) if s == 0]
@@ -44,7 +52,7 @@ def enumerated_box_qp(H, g, lb, ub):
     if n > MAX_ENUMERATED:
         raise ValueError(f"enumeration is for n ≤ {MAX_ENUMERATED}, got {n}")
     scale = 1.0 / ca.fmax(ca.trace(H), 1e-300)
-    best_x, best_score = None, None
+    best = None
     for pattern in product((0, -1, 1), repeat=n):
         x = _solve_candidate(H, g, lb, ub, pattern)
         xv = ca.vertcat(*x)
@@ -57,14 +65,8 @@ def enumerated_box_qp(H, g, lb, ub):
                 terms.append(-grad[i] * scale)
             else:
                 terms.append(grad[i] * scale)
-        score = ca.mmax(ca.vertcat(*terms, 0))
-        if best_x is None:
-            best_x, best_score = xv, score
-        else:
-            better = score < best_score
-            best_x = ca.if_else(better, xv, best_x)
-            best_score = ca.if_else(better, score, best_score)
-    return best_x
+        best = _keep_best(best, xv, ca.mmax(ca.vertcat(*terms, 0)))
+    return best[0]
 
 
 def box_qp(H, g, lb, ub):
@@ -97,7 +99,7 @@ def enumerated_projection_qp(w, x0, A, lower, upper, eps: float = 1e-12):
     lo = ca.vertcat(*[lower[i] for i in range(k)])
     hi = ca.vertcat(*[upper[i] for i in range(k)])
     rows_scale = 1 / ca.fmax(ca.fmax(ca.fabs(lo), ca.fabs(hi)), 1e-300)
-    best_x, best_score = None, None
+    best = None
     for size in range(0, min(m, k) + 1):
         for rows in combinations(range(k), size):
             for signs in product((1, -1), repeat=size):
@@ -115,11 +117,5 @@ def enumerated_projection_qp(w, x0, A, lower, upper, eps: float = 1e-12):
                 tau = A.T @ x
                 primal = [(tau[i] - hi[i]) * rows_scale[i] for i in range(k)]
                 primal += [(lo[i] - tau[i]) * rows_scale[i] for i in range(k)]
-                score = ca.mmax(ca.vertcat(*primal, *dual, 0))
-                if best_x is None:
-                    best_x, best_score = x, score
-                else:
-                    better = score < best_score
-                    best_x = ca.if_else(better, x, best_x)
-                    best_score = ca.if_else(better, score, best_score)
-    return best_x
+                best = _keep_best(best, x, ca.mmax(ca.vertcat(*primal, *dual, 0)))
+    return best[0]
