@@ -117,7 +117,8 @@ def test_bad_arguments(phantom, kwargs, field):
         toolkit.allocate_force(phantom, [0.1, 0.2, 0.3], **kwargs)
 
 
-def test_near_singular_saturated_allocations_stay_within_limits(phantom):
+@pytest.mark.parametrize("solver", ["casadi", "proxqp"])
+def test_near_singular_saturated_allocations_stay_within_limits(phantom, solver):
     """Regression: a warm-started ProxSuite once declared these QPs infeasible near θ3 = 0."""
     rng = np.random.default_rng(5)
     checked = 0
@@ -125,7 +126,7 @@ def test_near_singular_saturated_allocations_stay_within_limits(phantom):
         q = rng.uniform(phantom.lower, phantom.upper)
         q[2] = rng.normal(0, 1e-3)
         F = rng.normal(0, 8.0, 3)
-        result = toolkit.allocate_force(phantom, q, F)
+        result = toolkit.allocate_force(phantom, q, F, solver=solver)
         assert np.all(np.abs(result.tau) <= phantom.effort_limit)
         tau = phantom.jacobian(q).T @ result.force + phantom.gravity(q)
         assert np.all(np.abs(tau) <= phantom.effort_limit + 1e-9)

@@ -15,7 +15,7 @@ with W = diag(weights) (default identity, weights in 1/N²). ``solver="casadi"``
 (default) solves it in one compiled call by trying every active set exactly
 (:func:`toolkit.boxqp.enumerated_projection_qp`); ``solver="proxqp"`` uses a
 ProxSuite QP built once per robot, polished on its active set, restarted cold (and
-then enumerated) if a warm start misleads it. When gravity alone exceeds the
+then solved by the enumeration) if a warm start misleads it. When gravity alone exceeds the
 limits, no force is achievable within them: a ProxSuite QP with a slack s per
 joint and the exact penalty ρ Σ s finds the nearest compromise, and the result
 says ``within_limits=False``. At a singular configuration the part of F along the
@@ -135,9 +135,11 @@ class _Allocator:
         self.lbox = np.r_[np.full(3, -1e20), np.zeros(n)]
         self.ubox = np.full(m, 1e20)
 
-    def nearest(self, J: np.ndarray, g: np.ndarray, F: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, float]:
-        """Nearest achievable force (weights ``w``) and the largest slack needed (0 unless gravity
-        alone exceeds the limits)."""
+    def nearest(
+        self, q: np.ndarray, J: np.ndarray, g: np.ndarray, F: np.ndarray, w: np.ndarray
+    ) -> tuple[np.ndarray, float]:
+        """Nearest achievable force (weights ``w``) by ProxSuite, and the largest slack needed
+        (0 unless gravity alone exceeds the limits)."""
         if np.all(np.abs(g) <= self.limit):
             self.C[:] = J.T
             grad = -w * F
@@ -155,7 +157,7 @@ class _Allocator:
                 self.qp.init(np.diag(w), grad, None, None, self.C, -self.limit - g, self.limit - g)
                 self.qp.solve()
                 if self.qp.results.info.status != _SOLVED:  # rare, at singular configurations
-                    return _enumerate_active_sets(J, g, F, w, self.limit), 0.0
+                    return self.nearest_compiled(q, F, w)[0], 0.0
             return self._polish(J, g, F, w, self.qp.results.x, self.qp.results.z), 0.0
         n = self.n
         self.H_s[:3, :3] = np.diag(w)
@@ -223,42 +225,6 @@ class _Allocator:
         force = F - WA @ lam
         tau = J.T @ force + g
         return force if np.all(np.abs(tau) <= self.limit * (1 + 1e-12)) else x.copy()
-
-
-def _enumerate_active_sets(
-    J: np.ndarray, g: np.ndarray, F: np.ndarray, w: np.ndarray, limit: np.ndarray
-) -> np.ndarray:
-    """The exact nearest achievable force, by trying every active set of at most three effort
-    rows (each at its upper or lower limit) and keeping the one that satisfies the KKT
-    conditions: the fallback when ProxSuite fails near a singular configuration."""
-    from itertools import combinations, product
-
-    n = J.shape[1]
-    best, best_cost = None, np.inf
-    for k in range(0, 4):
-        for rows in combinations(range(n), k):
-            for signs in product((1.0, -1.0), repeat=k):
-                rows_ = np.array(rows, dtype=int)
-                sgn = np.array(signs)
-                if k:
-                    A = J[:, rows_]
-                    WA = A / w[:, None]
-                    M = A.T @ WA
-                    if np.linalg.matrix_rank(M) < k:
-                        continue
-                    lam = np.linalg.solve(M, A.T @ F - (sgn * limit[rows_] - g[rows_]))
-                    if np.any(lam * sgn < -1e-12):
-                        continue
-                    force = F - WA @ lam
-                else:
-                    force = F.copy()
-                if np.all(np.abs(J.T @ force + g) <= limit * (1 + 1e-12)):
-                    cost = float(w @ (force - F) ** 2)
-                    if cost < best_cost:
-                        best, best_cost = force, cost
-    if best is None:
-        raise SolverError("no achievable force found", field="F")
-    return best
 
 
 def _solved_status():
@@ -348,7 +314,7 @@ def allocate_force(
         slack = 0.0
     else:
         J = a.f.outputs[1]
-        force, slack = a.nearest(J, g, F_env, w)
+        force, slack = a.nearest(q, J, g, F_env, w)
         tau_new = J.T @ force + g
     round_off = 1e-9 * a.limit_max
     within = slack <= round_off
