@@ -39,32 +39,11 @@ from .errors import InputError
 from .fast import BufferedFunction, CompileInfo, compiled
 from .qp_backends import python_backend
 from .robot import Robot
+from .symbolic import extreme_eigenvalues_sym3
 from .validation import as_positive, as_vector
 
 ESCAPE_SIGMA_RATIO = 1e-3
 """σ_min/σ_max at or below which a step looks for a null-motion escape (an exact stall)."""
-
-
-def characteristic_length(robot: Robot) -> float:
-    """A length scale of the arm [m]: the sum of its DH |a| and |d| and the prismatic strokes."""
-    total = sum(abs(j.a) + abs(j.d) for j in robot.description.joints)
-    total += sum(j.upper - j.lower for j in robot.description.joints if not j.revolute)
-    return total if total > 0 else 1.0
-
-
-def extreme_eigenvalues_sym3(M):
-    """(smallest, largest) eigenvalues of a symmetric 3 × 3 CasADi matrix, in closed form."""
-    p1 = M[0, 1] ** 2 + M[0, 2] ** 2 + M[1, 2] ** 2
-    q = (M[0, 0] + M[1, 1] + M[2, 2]) / 3
-    p2 = (M[0, 0] - q) ** 2 + (M[1, 1] - q) ** 2 + (M[2, 2] - q) ** 2 + 2 * p1
-    p = ca.sqrt(p2 / 6)
-    safe_p = ca.if_else(p > 1e-300, p, 1.0)
-    B = (M - q * ca.DM.eye(3)) / safe_p
-    r = ca.fmin(ca.fmax(ca.det(B) / 2, -1.0), 1.0)
-    phi = ca.acos(r) / 3
-    smallest = ca.if_else(p > 1e-300, q + 2 * safe_p * ca.cos(phi + 2 * np.pi / 3), q)
-    largest = ca.if_else(p > 1e-300, q + 2 * safe_p * ca.cos(phi), q)
-    return smallest, largest
 
 
 @dataclass(frozen=True)
@@ -114,7 +93,7 @@ def qp_data_graph(
     g = -J.T @ v_des - w_bias * v_bias
     if opts.posture_weight > 0:
         # posture in the null space of J only: N = I − Jᵀ (J Jᵀ + μ I)⁻¹ J, so it never fights tracking
-        mu = (1e-6 * characteristic_length(robot)) ** 2
+        mu = (1e-6 * robot.characteristic_length) ** 2
         N = eye - J.T @ ca.solve(J @ J.T + mu * ca.DM.eye(3), J)
         v_posture = opts.posture_gain * (q_posture - q) / dt
         H = H + opts.posture_weight * N
@@ -239,7 +218,7 @@ class DifferentialIK:
     ) -> None:
         self.robot = robot
         n = robot.dof
-        L = characteristic_length(robot)
+        L = robot.characteristic_length
         gain = as_positive(gain, "gain")
         if gain > 1:
             raise InputError(f"must be in (0, 1], got {gain}", field="gain")

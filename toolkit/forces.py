@@ -31,11 +31,11 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .diffik import extreme_eigenvalues_sym3
 from .errors import InputError, SolverError
 from .fast import BufferedFunction, compiled
 from .robot import Robot
 from .singularity import DEFAULT_TOL
+from .symbolic import extreme_eigenvalues_sym3
 from .validation import as_vector
 
 _ONES = np.ones(3)
@@ -187,10 +187,9 @@ class _Allocator:
 
     def _build_compiled(self) -> BufferedFunction:
         from .boxqp import enumerated_projection_qp
-        from .ik import moving_joints
 
         robot = self._robot
-        moving = moving_joints(robot)  # a joint that cannot move the tool adds no effort row
+        moving = list(robot.moving_joints)  # a joint that cannot move the tool adds no effort row
         q, F, w = ca.SX.sym("q", robot.dof), ca.SX.sym("F", 3), ca.SX.sym("w", 3)
         _, J = robot.casadi.kinematics(q)
         g = robot.casadi.gravity(q)

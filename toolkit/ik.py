@@ -32,7 +32,7 @@ import casadi as ca
 import numpy as np
 
 from .boxqp import MAX_ENUMERATED, box_qp
-from .diffik import StepOptions, characteristic_length, escape_motion, qp_data_graph
+from .diffik import StepOptions, escape_motion, qp_data_graph
 from .errors import InputError
 from .fast import BufferedFunction, compiled
 from .qp_backends import python_backend
@@ -97,7 +97,7 @@ class _Engine:
 
     def __init__(self, robot: Robot, solver: str, compile: bool) -> None:
         n = robot.dof
-        L = characteristic_length(robot)
+        L = robot.characteristic_length
         opts = StepOptions(
             gain=1.0,
             damping=0.0,
@@ -108,7 +108,8 @@ class _Engine:
             levenberg_marquardt=1.0,
         )
         self.robot, self.solver = robot, solver
-        sx = solver == "casadi" and n <= MAX_ENUMERATED
+        moving = list(robot.moving_joints)  # the RRPR's θ4 does not move the tool: not in the QP
+        sx = solver == "casadi" and len(moving) <= MAX_ENUMERATED
         sym = ca.SX.sym if sx else ca.MX.sym
         q, target = sym("q", n), sym("p_target", 3)
         one, zeros = ca.DM(1.0), ca.DM.zeros(n)
@@ -120,7 +121,6 @@ class _Engine:
             )
 
         if solver == "casadi":
-            moving = moving_joints(robot)  # joints that move the tool point: the RRPR's θ4 does not
             qk = q
             for _ in range(ITERATIONS_PER_CALL):
                 H, g, lb, ub, *_ = data(qk)
@@ -155,11 +155,15 @@ class _Engine:
         self._q_in, self._t_in = (a.reshape(-1) for a in self._f.inputs)
         self._views = tuple(a.reshape(-1) for a in self._f.outputs)
 
-    def error(self, q: np.ndarray, target: np.ndarray) -> float:
-        """‖p_target − p(q)‖ [m]."""
+    def position(self, q: np.ndarray) -> np.ndarray:
+        """p(q) [m], a view of the buffer (overwritten by the next call)."""
         self._p_in[:] = q
         self._position._trigger()
-        d = target - self._p_out
+        return self._p_out
+
+    def error(self, q: np.ndarray, target: np.ndarray) -> float:
+        """‖p_target − p(q)‖ [m]."""
+        d = target - self.position(q)
         return math.sqrt(d @ d)
 
     def run(self, q: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, float]:
@@ -178,15 +182,6 @@ class _Engine:
 
 def _vec(v: np.ndarray) -> str:
     return "[" + ", ".join(f"{x:.4g}" for x in v) + "]"
-
-
-def moving_joints(robot: Robot, samples: int = 5) -> list[int]:
-    """Indices of the joints whose Jacobian column is not identically zero (checked at random
-    configurations): the others do not move the tool point and need no place in the IK's QP."""
-    rng = np.random.default_rng(0)
-    qs = rng.uniform(robot.lower, robot.upper, size=(samples, robot.dof))
-    norms = sum(np.abs(robot.jacobian(q)).sum(axis=0) for q in qs)
-    return [k for k in range(robot.dof) if norms[k] > 0]
 
 
 def _engine(robot: Robot, solver: str, compile: bool) -> _Engine:
@@ -311,7 +306,7 @@ def solve_ik(
     converged = error <= tol
     if converged:
         status = "converged"
-    elif unreachable_by_closed_form or _kkt_residual(robot, q, target) < 1e-8 * characteristic_length(robot):
+    elif unreachable_by_closed_form or _kkt_residual(robot, q, target) < 1e-8 * robot.characteristic_length:
         status = "unreachable"
     else:
         status = "stalled"
@@ -320,8 +315,7 @@ def solve_ik(
         for i in range(robot.dof)
         if q[i] <= robot.lower[i] + 1e-9 or q[i] >= robot.upper[i] - 1e-9
     ]
-    engine.error(q, target)
-    position = engine._p_out.copy()
+    position = engine.position(q).copy()
     result = IKResult(
         q=q,
         converged=converged,

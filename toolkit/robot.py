@@ -82,6 +82,25 @@ class Robot:
         """Joint effort limits [N·m or N]."""
         return _read_only([j.effort for j in self.description.joints])
 
+    @cached_property
+    def characteristic_length(self) -> float:
+        """A length scale of the arm [m]: the sum of its DH |a| and |d| and prismatic strokes."""
+        joints = self.description.joints
+        total = sum(abs(j.a) + abs(j.d) for j in joints) + sum(
+            j.upper - j.lower for j in joints if not j.revolute
+        )
+        return total if total > 0 else 1.0
+
+    @cached_property
+    def moving_joints(self) -> tuple[int, ...]:
+        """Indices of the joints whose Jacobian column is not identically zero (checked at five
+        random configurations): the others (the RRPR's θ4) do not move the tool point."""
+        rng = np.random.default_rng(0)
+        norms = sum(
+            np.abs(self.jacobian(q)).sum(axis=0) for q in rng.uniform(self.lower, self.upper, (5, self.dof))
+        )
+        return tuple(k for k in range(self.dof) if norms[k] > 0)
+
     @property
     def closed_form(self) -> ModuleType | None:
         """The closed-form module of the arm's family (``robot file: closed_form``), or None."""

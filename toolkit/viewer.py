@@ -154,9 +154,7 @@ AXIS_HALF_LENGTH = 0.12
 
 def _scale(robot: Robot) -> float:
     """The arm's size for drawing [m]: its characteristic length (DH |a| + |d| + strokes)."""
-    from .diffik import characteristic_length
-
-    return max(0.05, characteristic_length(robot))
+    return max(0.05, robot.characteristic_length)
 
 
 def robot_scene(robot: Robot, q) -> Scene:
