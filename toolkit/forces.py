@@ -136,11 +136,11 @@ class _Allocator:
         self.ubox = np.full(m, 1e20)
 
     def nearest(
-        self, q: np.ndarray, J: np.ndarray, g: np.ndarray, F: np.ndarray, w: np.ndarray
+        self, J: np.ndarray, g: np.ndarray, F: np.ndarray, w: np.ndarray, gravity_ok: bool
     ) -> tuple[np.ndarray, float]:
         """Nearest achievable force (weights ``w``) by ProxSuite, and the largest slack needed
-        (0 unless gravity alone exceeds the limits)."""
-        if np.all(np.abs(g) <= self.limit):
+        (0 unless gravity alone exceeds the limits, ``gravity_ok`` False)."""
+        if gravity_ok:
             self.C[:] = J.T
             grad = -w * F
             if not self.initialized:
@@ -157,7 +157,7 @@ class _Allocator:
                 self.qp.init(np.diag(w), grad, None, None, self.C, -self.limit - g, self.limit - g)
                 self.qp.solve()
                 if self.qp.results.info.status != _SOLVED:  # rare, at singular configurations
-                    return self.nearest_compiled(q, F, w)[0], 0.0
+                    return self.nearest_compiled(J, g, F, w)[0], 0.0
             return self._polish(J, g, F, w, self.qp.results.x, self.qp.results.z), 0.0
         n = self.n
         self.H_s[:3, :3] = np.diag(w)
@@ -175,13 +175,16 @@ class _Allocator:
         x = self.qp_slack.results.x
         return x[:3].copy(), float(np.max(x[3:]))
 
-    def nearest_compiled(self, q: np.ndarray, F: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The same QP (gravity within the limits) in one compiled call, exact by enumeration:
-        the force and its efforts Jᵀ F* + g."""
+    def nearest_compiled(
+        self, J: np.ndarray, g: np.ndarray, F: np.ndarray, w: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The same QP (gravity within the limits) in one compiled call, exact by enumeration,
+        from the J and g the statics call already made: the force and its efforts Jᵀ F* + g."""
         if self._compiled is None:
             self._compiled = self._build_compiled()
         f = self._compiled
-        f.inputs[0][:, 0], f.inputs[1][:, 0], f.inputs[2][:, 0] = q, F, w
+        f.inputs[0][:] = J
+        f.inputs[1][:, 0], f.inputs[2][:, 0], f.inputs[3][:, 0] = g, F, w
         f._trigger()
         return f.outputs[0][:, 0].copy(), f.outputs[1][:, 0].copy()
 
@@ -190,17 +193,15 @@ class _Allocator:
 
         robot = self._robot
         moving = list(robot.moving_joints)  # a joint that cannot move the tool adds no effort row
-        q, F, w = ca.SX.sym("q", robot.dof), ca.SX.sym("F", 3), ca.SX.sym("w", 3)
-        _, J = robot.casadi.kinematics(q)
-        g = robot.casadi.gravity(q)
+        J, g = ca.SX.sym("J", 3, robot.dof), ca.SX.sym("g", robot.dof)
+        F, w = ca.SX.sym("F", 3), ca.SX.sym("w", 3)
         limit = ca.DM(robot.effort_limit)
-        A = J[:, moving]
-        force = enumerated_projection_qp(w, F, A, (-limit - g)[moving], (limit - g)[moving])
+        force = enumerated_projection_qp(w, F, J[:, moving], (-limit - g)[moving], (limit - g)[moving])
         f = ca.Function(
             "nearest_force",
-            [q, F, w],
+            [J, g, F, w],
             [force, ca.densify(J.T @ force + g)],
-            ["q", "F", "w"],
+            ["J", "g", "F", "w"],
             ["force", "tau"],
         )
         return BufferedFunction(compiled(f)[0])
@@ -308,12 +309,12 @@ def allocate_force(
     if within:
         return ForceResult(tau, F_env, F_env, False, g, free, True, tau)
     w = _ONES if weights is None else _weights(weights)
+    J = a.f.outputs[1]
     if solver == "casadi" and gravity_ok:
-        force, tau_new = a.nearest_compiled(q, F_env, w)
+        force, tau_new = a.nearest_compiled(J, g, F_env, w)
         slack = 0.0
     else:
-        J = a.f.outputs[1]
-        force, slack = a.nearest(q, J, g, F_env, w)
+        force, slack = a.nearest(J, g, F_env, w, bool(gravity_ok))
         tau_new = J.T @ force + g
     round_off = 1e-9 * a.limit_max
     within = slack <= round_off
