@@ -262,12 +262,16 @@ def chromium() -> str | None:
     return shutil.which("chromium") or shutil.which("chromium-browser")
 
 
-def screenshot(html, png, width: int = 1200, height: int = 900, timeout: float = 120.0):
+def screenshot(html, png, width: int = 1200, height: int = 900, timeout: float = 40.0, attempts: int = 3):
     """Render a static scene page in headless Chromium (software WebGL) and save a PNG.
+
+    A render takes a few seconds; headless Chromium now and then hangs on an animated page
+    (seen here about once in twenty renders), so each attempt has ``timeout`` [s] and a new
+    profile, and up to ``attempts`` are made.
 
     Raises:
         FileNotFoundError: when no Chromium is installed (``apt-get install -y chromium``).
-        subprocess.CalledProcessError: when Chromium fails.
+        subprocess.SubprocessError: when every attempt failed or hung (the last error).
     """
     import subprocess
     import tempfile
@@ -276,27 +280,31 @@ def screenshot(html, png, width: int = 1200, height: int = 900, timeout: float =
     binary = chromium()
     if binary is None:
         raise FileNotFoundError("chromium is not installed (apt-get install -y chromium)")
-    with tempfile.TemporaryDirectory() as profile:
-        subprocess.run(
-            [
-                binary,
-                "--headless",
-                "--no-sandbox",
-                "--disable-gpu",
-                "--use-gl=swiftshader",
-                "--enable-unsafe-swiftshader",
-                "--virtual-time-budget=5000",
-                "--disable-background-networking",
-                "--disable-component-update",
-                "--disable-sync",
-                "--no-first-run",
-                f"--user-data-dir={profile}",
-                f"--window-size={width},{height}",
-                f"--screenshot={Path(png).resolve()}",
-                Path(html).resolve().as_uri(),
-            ],
-            check=True,
-            capture_output=True,
-            timeout=timeout,
-        )
+    flags = [
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--use-gl=swiftshader",
+        "--enable-unsafe-swiftshader",
+        "--virtual-time-budget=5000",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--no-first-run",
+        f"--window-size={width},{height}",
+        f"--screenshot={Path(png).resolve()}",
+    ]
+
+    def render(profile: str) -> None:
+        command = [binary, *flags, f"--user-data-dir={profile}", Path(html).resolve().as_uri()]
+        subprocess.run(command, check=True, capture_output=True, timeout=timeout)
+
+    for attempt in range(max(attempts, 1)):
+        with tempfile.TemporaryDirectory() as profile:
+            try:
+                render(profile)
+                return Path(png)
+            except subprocess.SubprocessError:
+                if attempt >= attempts - 1:
+                    raise
     return Path(png)
