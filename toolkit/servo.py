@@ -119,11 +119,12 @@ class ForceServo:
         )
         self.compensate_gravity = compensate_gravity
 
-    def desired_torques(self, q: np.ndarray, F_desired: np.ndarray) -> tuple[np.ndarray, bool]:
-        """τ_d = Jᵀ F_d (+ g(q)) [N·m] within the effort limits, and whether F_d was saturated."""
+    def desired_torques(self, q: np.ndarray, F_desired: np.ndarray) -> tuple[np.ndarray, bool, np.ndarray]:
+        """τ_d = Jᵀ F_d (+ g(q)) [N·m] within the effort limits, whether F_d was saturated, and
+        g(q) [N·m]."""
         result = allocate_force(self.robot, q, F_desired)
         tau = result.tau if self.compensate_gravity else result.tau - result.gravity
-        return tau, result.saturated
+        return tau, result.saturated, result.gravity
 
     def voltage(self, tau_desired: np.ndarray, current: np.ndarray) -> np.ndarray:
         """Motor voltages ``u = k (τ_d − N k_t i)`` [V], clipped to the supply."""
@@ -256,12 +257,10 @@ def simulate_wall(
         q_meas = q if resolution is None else np.round(q / resolution) * resolution
         v_meas = (q_meas - q_meas_prev) / period if k else np.zeros(robot.dof)
         q_meas_prev = q_meas
-        pin.forwardKinematics(model, data, q_meas)
-        pin.updateFramePlacements(model, data)
-        p_meas = data.oMf[fid].translation.copy()
-        J_meas = pin.computeFrameJacobian(model, data, q_meas, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+        p_meas, J_meas = _tool_kinematics(model, data, fid, q_meas)
+        p_meas = p_meas.copy()
         F_d, depth = wall.force(p_meas, J_meas @ v_meas)
-        tau_d, force_saturated = servo.desired_torques(q_meas, F_d)
+        tau_d, force_saturated, g = servo.desired_torques(q_meas, F_d)
         sat_f += force_saturated
         limited = saturated = False
         for sub in range(substeps):
@@ -270,10 +269,7 @@ def simulate_wall(
             limited |= bool(np.any(np.abs(i) > servo.current_limit))
             i = np.clip(i, -servo.current_limit, servo.current_limit)
             tau_m = kt_n * i
-            pin.forwardKinematics(model, data, q, v)
-            pin.updateFramePlacements(model, data)
-            p = data.oMf[fid].translation
-            J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+            p, J = _tool_kinematics(model, data, fid, q)
             p_ref, v_ref = hand.reference(start, t + sub * h)
             F_hand = hand.stiffness * (p_ref - p) + hand.damping * (v_ref - J @ v)
             a = pin.aba(model, data, q, v, tau_m - b * v + J.T @ F_hand)
@@ -281,7 +277,6 @@ def simulate_wall(
             q = q + h * v
         sat_i += limited
         sat_u += saturated
-        g = pin.computeGeneralizedGravity(model, data, q_meas)
         F_produced = np.linalg.lstsq(J_meas.T, kt_n * i - g, rcond=None)[0]
         for key, value in (
             ("t", t),
@@ -296,6 +291,14 @@ def simulate_wall(
             break
     arrays = {k: np.array(v_) for k, v_ in rows.items()}
     return _summarise(arrays, wall, sat_u, sat_i, sat_f)
+
+
+def _tool_kinematics(model: pin.Model, data: pin.Data, fid: int, q: np.ndarray):
+    """Tool point [m] and position Jacobian (world axes) at q, with one forward pass."""
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+    return data.oMf[fid].translation, J
 
 
 def _summarise(a: dict, wall: VirtualWall, sat_u: int, sat_i: int, sat_f: int) -> WallSimulation:
