@@ -2,12 +2,13 @@
 
 At joint values q, with tool point p(q) and Jacobian J(q), a step solves
 
-    min_v  ‖J v − v_des‖² + (λ² + μ0) ‖v‖² + w_post ‖v − k_post (q_post − q)‖² + w_b ‖v − v_b‖²
+    min_v  ‖J v − v_des‖² + (λ² + μ0) ‖v‖² + w_post ‖N (v − k_post (q_post − q)/dt)‖² + w_b ‖v − v_b‖²
     s.t.   max(−v_max, (q_lower − q)/dt) ≤ v ≤ min(v_max, (q_upper − q)/dt)
 
 with ``v_des = gain · (p_target − p)/dt`` and the singularity-robust damping of
 Nakamura–Hanafusa / Chiaverini, ``λ² = λ_max² (1 − (σ_min/ε)²)`` when σ_min < ε
-(σ_min from the 3 × 3 matrix J Jᵀ in closed form), 0 otherwise. When q starts
+(σ_min from the 3 × 3 matrix J Jᵀ in closed form), 0 otherwise; N is the projector
+on the null space of J, so the optional posture never fights the tracking. When q starts
 outside its limits, those bounds are relaxed towards the limit (both sides
 clipped to ±v_max), so the QP is always feasible; the returned q is projected
 onto the limits and the step says so. Then ``q_next = q + v dt``.
@@ -72,7 +73,7 @@ def qp_data_graph(
     newton: bool,
     trust: float = np.inf,
 ):
-    """Symbolic QP data of one step: H, g, lb, ub, plus p, σ_min, λ².
+    """Symbolic QP data of one step: H, g, lb, ub, plus p, σ_min, λ², σ_max.
 
     ``newton=True`` is the full-IK form: dt = 1, no velocity limits, a trust region
     ``|Δq| ≤ trust`` and a Levenberg–Marquardt term ``levenberg_marquardt · ‖e‖²`` added to λ².

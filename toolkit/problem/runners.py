@@ -48,6 +48,14 @@ class Context:
             )
         return np.array([self.scalar(v, f"{where}[{k}]") for k, v in enumerate(values)])
 
+    def unit(self, values, where: str) -> np.ndarray:
+        """A 3-vector, normalised; a zero vector is refused."""
+        v = self.vector(values, 3, where)
+        norm = float(np.linalg.norm(v))
+        if norm == 0:
+            raise ProblemFileError("must not be zero", file=self.file, field=where, value=values)
+        return v / norm
+
     def q(self, values, where: str) -> np.ndarray:
         return self.vector(values, self.robot.dof, where)
 
@@ -223,10 +231,7 @@ def _tracking(c: Context) -> Outcome:
         circle.offset, 3, "inputs.circle.offset"
     )
     radius = c.scalar(circle.radius, "inputs.circle.radius")
-    normal = c.vector(circle.normal, 3, "inputs.circle.normal")
-    if np.linalg.norm(normal) == 0:
-        raise ProblemFileError("must not be zero", file=c.file, field="inputs.circle.normal")
-    normal = normal / np.linalg.norm(normal)
+    normal = c.unit(circle.normal, "inputs.circle.normal")
     e1 = np.cross(normal, [1.0, 0, 0] if abs(normal[0]) < 0.9 else [0, 1.0, 0])
     e1 /= np.linalg.norm(e1)
     e2 = np.cross(normal, e1)
@@ -320,10 +325,7 @@ def _force_servo(c: Context) -> Outcome:
     r, i, o = c.robot, c.inputs, c.options
     q0 = c.q(i.q0, "inputs.q0")
     w = i.wall
-    normal = c.vector(w.normal, 3, "inputs.wall.normal")
-    if np.linalg.norm(normal) == 0:
-        raise ProblemFileError("must not be zero", file=c.file, field="inputs.wall.normal")
-    normal = normal / np.linalg.norm(normal)
+    normal = c.unit(w.normal, "inputs.wall.normal")
     point = r.position(q0) + c.vector(w.offset, 3, "inputs.wall.offset")
     wall = VirtualWall(
         point,
