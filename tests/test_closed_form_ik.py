@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 import toolkit
-from toolkit.description import ROBOTS_DIR
+from toolkit.bundled import robots_dir
 
 from .conftest import random_q
 
@@ -25,7 +25,7 @@ def test_q_in_ik_of_fk(robot):
 
 
 def _wide_limits(tmp_path: Path, name: str) -> toolkit.Robot:
-    data = yaml.safe_load((ROBOTS_DIR / f"{name}.yaml").read_text())
+    data = yaml.safe_load((robots_dir() / f"{name}.yaml").read_text())
     for j in data["joints"]:
         if j["type"] == "revolute":
             j["limits"]["lower"], j["limits"]["upper"] = "-pi", "pi"

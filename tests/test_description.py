@@ -8,11 +8,11 @@ import pytest
 import yaml
 
 import toolkit
-from toolkit.description import ROBOTS_DIR
+from toolkit.bundled import robots_dir
 
 
 def _write(tmp_path: Path, mutate) -> Path:
-    data = yaml.safe_load((ROBOTS_DIR / "phantom.yaml").read_text())
+    data = yaml.safe_load((robots_dir() / "phantom.yaml").read_text())
     mutate(data)
     path = tmp_path / "broken.yaml"
     path.write_text(yaml.safe_dump(data))

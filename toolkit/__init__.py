@@ -4,11 +4,12 @@ Built on Pinocchio, CasADi, ProxSuite, qpsolvers and meshcat. Start with
 ``toolkit.load_robot("phantom")``; see the README for a tour.
 """
 
+from .bundled import bundled_problems, bundled_robots
 from .consistency import ConsistencyReport, check_consistency
-from .diffik import DifferentialIK, StepResult
 from .errors import InputError, ProblemFileError, RobotFileError, SolverError, ToolkitError
 from .forces import ForceResult, allocate_force, contact_torques, gravity_compensation
-from .ik import IKResult, solve_ik
+from .ik import DifferentialIK, IKResult, StepResult, solve_ik
+from .ik.limits import LinearJointLimit
 from .problem import Problem, ProblemResult, load_problem, run_problem
 from .robot import Robot, load_robot
 from .servo import ForceServo, Hand, MotorModel, VirtualWall, simulate_wall, sweep_wall_stiffness
@@ -22,6 +23,7 @@ __all__ = [
     "Hand",
     "IKResult",
     "InputError",
+    "LinearJointLimit",
     "MotorModel",
     "Problem",
     "ProblemFileError",
@@ -35,6 +37,8 @@ __all__ = [
     "ToolkitError",
     "VirtualWall",
     "allocate_force",
+    "bundled_problems",
+    "bundled_robots",
     "check_consistency",
     "contact_torques",
     "gravity_compensation",

@@ -19,6 +19,7 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, PlainValidator, StrictStr, ValidationError
 
+from .bundled import bundled_robots, robots_dir
 from .errors import RobotFileError
 from .expressions import ExpressionError, evaluate
 
@@ -38,9 +39,6 @@ def _number(value: object) -> float:
 Scalar = Annotated[Any, PlainValidator(_scalar)]
 """A number, or an expression string over the file's parameters."""
 Number = Annotated[float, PlainValidator(_number)]
-
-ROBOTS_DIR = Path(__file__).resolve().parent.parent / "robots"
-"""The bundled robot files (the repository's ``robots/``; the project installs editable)."""
 
 
 class _Strict(BaseModel):
@@ -179,10 +177,10 @@ def find_robot_file(name_or_path: str | Path) -> Path:
         if not candidate.is_file():
             raise RobotFileError("no such robot file", file=str(candidate))
         return candidate
-    bundled = ROBOTS_DIR / f"{name_or_path}.yaml"
+    bundled = robots_dir() / f"{name_or_path}.yaml"
     if bundled.is_file():
         return bundled
-    known = ", ".join(sorted(p.stem for p in ROBOTS_DIR.glob("*.yaml")))
+    known = ", ".join(bundled_robots())
     raise RobotFileError(
         f"unknown robot {str(name_or_path)!r} (bundled: {known}; or give a path to a .yaml file)"
     )

@@ -13,7 +13,7 @@ achievable force nearest to F is the solution of
 
 with W = diag(weights) (default identity, weights in 1/N²). ``solver="casadi"``
 (default) solves it in one compiled call by trying every active set exactly
-(:func:`toolkit.boxqp.enumerated_projection_qp`); ``solver="proxqp"`` uses a
+(:func:`toolkit.qp.boxqp.enumerated_projection_qp`); ``solver="proxqp"`` uses a
 ProxSuite QP built once per robot, polished on its active set, restarted cold (and
 then solved by the enumeration) if a warm start misleads it. When gravity alone exceeds the
 limits, no force is achievable within them: a ProxSuite QP with a slack s per
@@ -189,7 +189,7 @@ class _Allocator:
         return f.outputs[0][:, 0].copy(), f.outputs[1][:, 0].copy()
 
     def _build_compiled(self) -> BufferedFunction:
-        from .boxqp import enumerated_projection_qp
+        from .qp.boxqp import enumerated_projection_qp
 
         robot = self._robot
         moving = list(robot.moving_joints)  # a joint that cannot move the tool adds no effort row
@@ -274,7 +274,7 @@ def allocate_force(
         weights: Per-axis weights of the nearest-force cost [1/N²] (default 1, 1, 1).
         tol: Relative σ_min below which the configuration counts as singular.
         solver: The QP of the saturated case: ``"casadi"`` (one compiled call that tries
-            every active set exactly, :func:`toolkit.boxqp.enumerated_projection_qp`) or
+            every active set exactly, :func:`toolkit.qp.boxqp.enumerated_projection_qp`) or
             ``"proxqp"`` (ProxSuite from Python, polished on its active set). When gravity
             alone exceeds the limits, both use ProxSuite's slack QP.
 

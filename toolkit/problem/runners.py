@@ -13,11 +13,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..diffik import DifferentialIK
 from ..errors import ProblemFileError
 from ..expressions import MATH_FUNCTIONS, ExpressionError, evaluate
 from ..forces import allocate_force
-from ..ik import solve_ik
+from ..ik import DifferentialIK, solve_ik
 from ..robot import Robot
 from ..servo import ForceServo, Hand, VirtualWall, passivity_bound, simulate_wall, sweep_wall_stiffness
 from ..singularity import singular_set, singularity

@@ -22,7 +22,7 @@ and reports it.
 
 The whole step — kinematics, damping, bounds and the QP — is one CasADi function
 with the QP inside (solved exactly by enumerating its active sets for up to four
-joints, :mod:`toolkit.boxqp`; CasADi's ``qrqp`` beyond), compiled to C where a
+joints, :mod:`toolkit.qp.boxqp`; CasADi's ``qrqp`` beyond), compiled to C where a
 compiler exists and called through preallocated buffers: one call per step, no
 allocation (see :mod:`toolkit.fast`).
 """
@@ -35,13 +35,13 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .boxqp import MAX_ENUMERATED, box_qp
-from .errors import InputError
-from .fast import BufferedFunction, CompileInfo, compiled
-from .qp_backends import python_backend
-from .robot import Robot
-from .symbolic import extreme_eigenvalues_sym3
-from .validation import as_positive, as_vector
+from ..errors import InputError
+from ..fast import BufferedFunction, CompileInfo, compiled
+from ..qp.backends import python_backend
+from ..qp.boxqp import MAX_ENUMERATED, box_qp
+from ..robot import Robot
+from ..symbolic import extreme_eigenvalues_sym3
+from ..validation import as_positive, as_vector
 
 ESCAPE_SIGMA_RATIO = 1e-3
 """σ_min/σ_max at or below which a step looks for a null-motion escape (an exact stall)."""

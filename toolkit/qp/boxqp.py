@@ -74,7 +74,7 @@ def box_qp(H, g, lb, ub):
     n = H.shape[0]
     if n <= MAX_ENUMERATED:
         return enumerated_box_qp(H, g, lb, ub)
-    from .qp_backends import QRQP_OPTIONS
+    from .backends import QRQP_OPTIONS
 
     qp = ca.conic("qp", "qrqp", {"h": ca.Sparsity.dense(n, n), "a": ca.Sparsity(0, n)}, QRQP_OPTIONS)
     return qp(h=H, g=g, lbx=lb, ubx=ub)["x"]

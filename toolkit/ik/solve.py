@@ -31,13 +31,13 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from .boxqp import MAX_ENUMERATED, box_qp
+from ..errors import InputError
+from ..fast import BufferedFunction, compiled
+from ..qp.backends import python_backend
+from ..qp.boxqp import MAX_ENUMERATED, box_qp
+from ..robot import Robot
+from ..validation import as_positive, as_vector
 from .diffik import StepOptions, escape_motion, qp_data_graph
-from .errors import InputError
-from .fast import BufferedFunction, compiled
-from .qp_backends import python_backend
-from .robot import Robot
-from .validation import as_positive, as_vector
 
 ITERATIONS_PER_CALL = 6
 MAX_NULL_ESCAPES = 2
