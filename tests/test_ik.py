@@ -54,13 +54,15 @@ def test_stretched_phantom_reaches_the_nearer_target_and_reports_the_escape(phan
 
 
 def test_stretched_at_zero_the_limits_exclude_every_solution(phantom):
-    """From θ = 0 the nearer point at the same height needs θ2 < 0 or θ3 < −0.81: unreachable."""
+    """From θ = 0 the nearer point at the same height needs θ2 < 0 or θ3 < −0.81: unreachable, which
+    only the closed form proves (the target is inside the reach shell); without it, not_found."""
     q0 = np.zeros(3)
     target = _lost_target(phantom, q0)
     assert phantom.ik(target) == []
     for use_closed_form in (True, False):
         result = toolkit.solve_ik(phantom, target, q0, use_closed_form=use_closed_form)
-        assert result.status == "unreachable" and not result.converged
+        assert result.status == ("unreachable" if use_closed_form else "not_found")
+        assert not result.converged
         assert result.nearest_point is not None
         np.testing.assert_allclose(result.nearest_point, phantom.position(result.q), atol=1e-15)
         assert "theta3" in result.active_limits  # pinned at its lower limit
@@ -126,7 +128,7 @@ def test_solve_ik_never_leaves_limits_or_returns_nan():
         robot = robots[name]
         result = toolkit.solve_ik(robot, np.array(p), np.array(q0[: robot.dof]), max_iterations=60)
         assert np.all(np.isfinite(result.q)) and robot.within_limits(result.q)
-        assert result.status in ("converged", "unreachable", "stalled")
+        assert result.status in ("converged", "unreachable", "not_found")
         assert np.isfinite(result.error) and result.error == pytest.approx(
             np.linalg.norm(robot.position(result.q) - np.array(p)), abs=1e-12
         )

@@ -14,6 +14,9 @@ from pathlib import Path
 
 from .errors import ToolkitError
 
+MAX_CHECK_SAMPLES = 100_000
+"""Most configurations ``toolkit check`` compares (about 20 s)."""
+
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # argparse's own mistakes: exit 2, one line
@@ -40,6 +43,10 @@ def _cmd_check(args: argparse.Namespace) -> int:
     from .consistency import check_consistency
     from .robot import load_robot
 
+    if not 1 <= args.samples <= MAX_CHECK_SAMPLES:
+        raise ToolkitError(
+            f"must be between 1 and {MAX_CHECK_SAMPLES:,}, got {args.samples}", field="--samples"
+        )
     report = check_consistency(load_robot(args.robot), samples=args.samples, seed=args.seed)
     print(report)
     return 0 if report.ok else 1
@@ -134,14 +141,21 @@ def _cmd_view(args: argparse.Namespace) -> int:
             raise ToolkitError(f"cannot write: {exc.strerror}", file=args.html) from None
         print(f"wrote {args.html} (self-contained meshcat page)")
         return 0
-    print(f"meshcat scene of {args.file} at {scene.url()}  (Ctrl-C to stop)")
-    try:
-        import time
+    print(f"meshcat scene of {args.file} at {scene.url()}  (Ctrl-C to stop)", flush=True)
+    import signal
+    import time
 
+    def stop(signum, frame):  # SIGTERM: leave through the same path as Ctrl-C
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, stop)  # the CLI owns this process; the library never does this
+    try:
         while True:
             time.sleep(1.0)
     except KeyboardInterrupt:
         return 0
+    finally:
+        scene.close()
 
 
 def _cmd_report(args: argparse.Namespace) -> int:

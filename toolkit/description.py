@@ -16,12 +16,12 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-import yaml
 from pydantic import BaseModel, ConfigDict, PlainValidator, StrictStr, ValidationError
 
 from .bundled import bundled_robots, robots_dir
 from .errors import RobotFileError
 from .expressions import ExpressionError, evaluate
+from .yamlio import load_yaml
 
 
 def _scalar(value: object) -> object:
@@ -39,6 +39,11 @@ def _number(value: object) -> float:
 Scalar = Annotated[Any, PlainValidator(_scalar)]
 """A number, or an expression string over the file's parameters."""
 Number = Annotated[float, PlainValidator(_number)]
+
+
+MAX_MAGNITUDE = 1e6
+"""Largest magnitude of any number in a robot file (SI units): beyond it, the squares and
+products of the models overflow or lose all precision; no small arm needs it."""
 
 
 class _Strict(BaseModel):
@@ -199,14 +204,7 @@ def load_description(name_or_path: str | Path, params: dict[str, float] | None =
     """
     path = find_robot_file(name_or_path)
     file = str(path)
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark else None
-        raise RobotFileError(
-            f"not valid YAML: {getattr(exc, 'problem', exc)}", file=file, field=where
-        ) from None
+    raw = load_yaml(path, RobotFileError)
     if not isinstance(raw, dict):
         raise RobotFileError("expected a mapping with name, params, base, joints, bodies", file=file)
     try:
@@ -234,8 +232,12 @@ def _resolve(spec: RobotSpec, file: str, overrides: dict[str, float]) -> RobotDe
             )
         params[key] = float(value)
     for key, value in params.items():
-        if not math.isfinite(value):
-            raise RobotFileError(f"must be a finite number, got {value}", file=file, field=f"params.{key}")
+        if not math.isfinite(value) or abs(value) > MAX_MAGNITUDE:
+            raise RobotFileError(
+                f"must be a finite number within ±{MAX_MAGNITUDE:g}, got {value}",
+                file=file,
+                field=f"params.{key}",
+            )
     if "g" not in params:
         raise RobotFileError("missing parameter 'g' (gravity [m/s²])", file=file, field="params.g")
 
@@ -244,8 +246,13 @@ def _resolve(spec: RobotSpec, file: str, overrides: dict[str, float]) -> RobotDe
             value = float(evaluate(expr, params))
         except (ExpressionError, ZeroDivisionError, OverflowError) as exc:
             raise RobotFileError(str(exc), file=file, field=where, value=expr) from None
-        if not math.isfinite(value):
-            raise RobotFileError(f"must be finite, got {value}", file=file, field=where, value=expr)
+        if not math.isfinite(value) or abs(value) > MAX_MAGNITUDE:
+            raise RobotFileError(
+                f"must be finite and within ±{MAX_MAGNITUDE:g} (SI units), got {value}",
+                file=file,
+                field=where,
+                value=expr,
+            )
         if positive and value <= 0:
             raise RobotFileError(f"must be > 0, got {value}", file=file, field=where, value=expr)
         if nonneg and value < 0:

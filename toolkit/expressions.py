@@ -22,6 +22,12 @@ _BINARY: dict[type, Callable[[Any, Any], Any]] = {
 _UNARY: dict[type, Callable[[Any], Any]] = {ast.USub: lambda a: -a, ast.UAdd: lambda a: a}
 
 
+MAX_LENGTH = 2000
+"""Longest expression accepted [characters]."""
+MAX_DEPTH = 100
+"""Deepest nesting of operations accepted (``1+1+…+1`` of 1,000 terms is 1,000 deep)."""
+
+
 class ExpressionError(ValueError):
     """An expression uses something other than numbers, names and + - * / **."""
 
@@ -61,11 +67,37 @@ def evaluate(
         raise ExpressionError(f"expected a number or an expression, got {text!r}")
     if isinstance(text, (int, float)):
         return float(text)
+    if len(text) > MAX_LENGTH:
+        raise ExpressionError(f"expression too long ({len(text):,} characters; at most {MAX_LENGTH:,})")
     try:
         tree = ast.parse(text.strip(), mode="eval")
-    except SyntaxError as exc:
-        raise ExpressionError(f"cannot parse expression {text!r}") from exc
-    return _eval(tree.body, names, pi, text, functions or {})
+    except (SyntaxError, RecursionError, MemoryError, ValueError):
+        raise ExpressionError(f"cannot parse expression {_short(text)}") from None
+    if _depth(tree.body) > MAX_DEPTH:
+        raise ExpressionError(f"expression nested too deeply (at most {MAX_DEPTH} levels): {_short(text)}")
+    try:
+        value = _eval(tree.body, names, pi, text, functions or {})
+    except OverflowError:
+        raise ExpressionError(f"the value of {_short(text)} is too large") from None
+    except ZeroDivisionError:
+        raise ExpressionError(f"division by zero in {_short(text)}") from None
+    if isinstance(value, complex):
+        raise ExpressionError(f"the value of {_short(text)} is not a real number")
+    return value
+
+
+def _short(text: str) -> str:
+    return repr(text) if len(text) <= 60 else repr(text[:57] + "...")
+
+
+def _depth(node: ast.AST) -> int:
+    """Nesting depth of an expression tree, without recursion (so any tree can be measured)."""
+    deepest, stack = 0, [(node, 1)]
+    while stack:
+        current, level = stack.pop()
+        deepest = max(deepest, level)
+        stack.extend((child, level + 1) for child in ast.iter_child_nodes(current))
+    return deepest
 
 
 def _eval(node: ast.AST, names: Mapping[str, Any], pi: Any, text: str, functions) -> Any:
@@ -97,7 +129,7 @@ def _eval(node: ast.AST, names: Mapping[str, Any], pi: Any, text: str, functions
         args = [_eval(a, names, pi, text, functions) for a in node.args]
         try:
             return functions[node.func.id](*args)
-        except (ValueError, TypeError) as exc:
+        except (ValueError, TypeError, OverflowError) as exc:
             raise ExpressionError(f"{node.func.id}() in {text!r}: {exc}") from None
     allowed = "numbers, parameter names, pi and + - * / **"
     if functions:

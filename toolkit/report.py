@@ -12,6 +12,7 @@ import subprocess
 from pathlib import Path
 
 from . import plots
+from .errors import ToolkitError
 from .problem import JSON_VERSION, load_problem, problem_files, run_problem
 
 SCENES = (
@@ -29,7 +30,11 @@ def _scene_picture(result, figures: Path) -> list[Path]:
 
     stem = Path(result.problem.file).stem
     page = figures / f"{stem}_scene.html"
-    page.write_text(problem_scene(result).static_html())
+    scene = problem_scene(result)
+    try:
+        page.write_text(scene.static_html())
+    finally:
+        scene.close()
     if chromium() is None:
         return []
     try:
@@ -46,7 +51,12 @@ def write_report(problems_path: str | Path, output: str | Path, progress=None) -
     """
     out = Path(output)
     figures = out / "figures"
-    figures.mkdir(parents=True, exist_ok=True)
+    try:
+        figures.mkdir(parents=True, exist_ok=True)
+        (out / ".write-test").write_text("")
+        (out / ".write-test").unlink()
+    except OSError as exc:
+        raise ToolkitError(f"cannot write the report there: {exc.strerror or exc}", file=str(out)) from None
     problems = [load_problem(f) for f in problem_files(problems_path)]
     bar = progress(len(problems), "report") if progress else None
     results = []

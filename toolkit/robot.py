@@ -15,8 +15,8 @@ import numpy as np
 
 from . import closed_form as _closed_form
 from .description import RobotDescription, load_description
-from .errors import InputError
-from .fast import BufferedFunction
+from .errors import InputError, RobotFileError
+from .fast import BufferedFunction, Memo, PerThread
 from .pinocchio_bridge import build_pinocchio, to_urdf
 from .symbolic import SymbolicModel, build_symbolic
 from .validation import as_vector
@@ -32,14 +32,55 @@ class Robot:
     Frames and units: the world frame is the base frame of the figure (z up); the
     tool point is the origin of the last DH frame; Jacobians are 3 × dof, of the
     tool point, in world axes [m/rad or m/m].
+
+    Thread-safe: a ``Robot`` may be shared by threads (each thread evaluates through its
+    own buffers; the solvers' engines built on it are shared, built once, and keep
+    per-thread buffers too).
     """
 
     def __init__(self, description: RobotDescription) -> None:
         self.description = description
         self.casadi: SymbolicModel = build_symbolic(description)
+        self.memo = Memo()
+        """Objects built once per robot by the solvers (engines, compiled steps), by key."""
+        self._buffers: PerThread[dict[str, BufferedFunction]] = PerThread(dict)
         self._closed_form: ModuleType | None = (
             _closed_form.FAMILIES[description.closed_form] if description.closed_form else None
         )
+        self._check_finite()
+
+    def _check_finite(self) -> None:
+        """Refuse a file whose models give NaN or inf (finite but absurd numbers) at the limits,
+        the middle of the limits and a few random configurations."""
+        rng = np.random.default_rng(0)
+        samples = [self.lower, self.upper, (self.lower + self.upper) / 2]
+        samples += list(rng.uniform(self.lower, self.upper, (3, self.dof)))
+        for q in samples:
+            for name in ("fk", "jacobian", "gravity"):
+                if not np.all(np.isfinite(self._eval(name, q))):
+                    raise RobotFileError(
+                        f"the model's {name} is not finite at q = {np.array2string(q, precision=4)}: "
+                        "are some numbers absurdly large?",
+                        file=self.description.source,
+                    )
+        if self._closed_form is not None:
+            for name in ("position", "jacobian", "gravity"):
+                try:
+                    getattr(self._closed_form, name)(self.description.params, samples[2])
+                except KeyError as exc:
+                    raise RobotFileError(
+                        f"the closed form {self.description.closed_form!r} needs the parameter {exc}",
+                        file=self.description.source,
+                        field="closed_form",
+                    ) from None
+                except (IndexError, ValueError) as exc:
+                    raise RobotFileError(
+                        f"the closed form {self.description.closed_form!r} does not fit this arm ({exc})",
+                        file=self.description.source,
+                        field="closed_form",
+                    ) from None
+        if not np.isfinite(self.characteristic_length**2):
+            raise RobotFileError("the arm's lengths are absurdly large", file=self.description.source)
 
     # -- description -----------------------------------------------------------------
     @property
@@ -114,13 +155,13 @@ class Robot:
         return as_vector(q, self.dof, name)
 
     def _eval(self, name: str, q: np.ndarray) -> np.ndarray:
-        """Output of the CasADi function ``name`` at q (validated), through a cached buffer."""
-        buffers = self.__dict__.setdefault("_buffers", {})
+        """Output of the CasADi function ``name`` at q (validated), through this thread's buffer."""
+        buffers = self._buffers.get()
         f = buffers.get(name)
         if f is None:
             f = buffers[name] = BufferedFunction(self.casadi[name])
-        f.inputs[0][:, 0] = q
-        f._trigger()
+        f.flat_inputs[0][:] = q
+        f.evaluate()
         return f.outputs[0].copy()
 
     def fk(self, q) -> np.ndarray:

@@ -37,7 +37,29 @@ import pinocchio as pin
 from .errors import InputError
 from .forces import allocate_force
 from .robot import Robot
-from .validation import as_positive, as_vector
+from .validation import as_count, as_positive, as_vector
+
+MIN_PERIOD = 1e-6
+"""Shortest servo period accepted [s] (1 MHz)."""
+MAX_PERIODS = 1_000_000
+"""Most servo periods one simulation may ask for (1,000 s at 1 kHz)."""
+
+
+def servo_periods(duration: float, period: float) -> int:
+    """The number of servo periods in ``duration`` [s], checked against the bounds above."""
+    if period < MIN_PERIOD:
+        raise InputError(f"must be at least {MIN_PERIOD:g} s, got {period:g}", field="period")
+    steps = round(duration / period)
+    if steps < 1:
+        raise InputError(
+            f"must be at least one servo period ({period:g} s), got {duration:g}", field="duration"
+        )
+    if steps > MAX_PERIODS:
+        raise InputError(
+            f"asks for {steps:,} servo periods; at most {MAX_PERIODS:,} (shorten it or lengthen the period)",
+            field="duration",
+        )
+    return int(steps)
 
 
 @dataclass(frozen=True)
@@ -234,6 +256,8 @@ def simulate_wall(
     """
     q = as_vector(q0, robot.dof, "q0").copy()
     duration, period = as_positive(duration, "duration"), as_positive(period, "period")
+    steps = servo_periods(duration, period)
+    substeps = as_count(substeps, "substeps", minimum=1, maximum=1000)
     hand = hand or Hand()
     servo = servo or ForceServo(robot)
     model = robot.pinocchio()
@@ -243,7 +267,6 @@ def simulate_wall(
     kt_n = servo.torque_per_amp
     h = period / substeps
     resolution = None if encoder_counts is None else 2 * np.pi / encoder_counts
-    steps = int(round(duration / period))
     v = np.zeros(robot.dof)
     i = np.zeros(robot.dof)
     start = robot.position(q)

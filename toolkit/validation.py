@@ -62,3 +62,13 @@ def as_positive(value: object, name: str, *, allow_zero: bool = False) -> float:
             f"expected a finite number {'>=' if allow_zero else '>'} 0, got {value!r}", field=name
         )
     return x
+
+
+def as_count(value: object, name: str, *, minimum: int = 0, maximum: int) -> int:
+    """``value`` as an int in ``[minimum, maximum]``: bounds on the work a caller may ask for."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise InputError(f"expected a whole number, got {value!r}", field=name)
+    count = int(value)
+    if count < minimum or count > maximum:
+        raise InputError(f"must be between {minimum} and {maximum:,}, got {count:,}", field=name)
+    return count

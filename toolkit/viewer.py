@@ -45,7 +45,8 @@ def _segment_transform(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 class Scene:
-    """A meshcat visualizer holding one scene (its server starts on 127.0.0.1).
+    """A meshcat visualizer holding one scene, with a server of its own that listens on
+    127.0.0.1 only and ends with this process (:mod:`toolkit.meshcat_server`).
 
     Everything is drawn under the node ``world``, which :meth:`look_at` shifts so that the
     point looked at is at meshcat's origin: its orbit camera always looks at the origin.
@@ -57,14 +58,21 @@ class Scene:
 
         import meshcat
 
-        with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL on start
-            self.vis = meshcat.Visualizer()
+        from .meshcat_server import start
+
+        self.server = start()  # on 127.0.0.1 only; ends with this process
+        with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL on connecting
+            self.vis = meshcat.Visualizer(zmq_url=self.server.zmq_url)
         self.vis["/Background"].set_property("top_color", [0.97, 0.97, 0.97])
         self.vis["/Background"].set_property("bottom_color", [0.85, 0.87, 0.9])
         self.vis["/Axes"].set_property("visible", False)
 
     def url(self) -> str:
         return self.vis.url()
+
+    def close(self) -> None:
+        """Stop this scene's server."""
+        self.server.stop()
 
     def static_html(self) -> str:
         return self.vis.static_html()

@@ -36,12 +36,15 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError
-from ..fast import BufferedFunction, CompileInfo, compiled
+from ..fast import BufferedFunction, CompileInfo, PerThread, compiled
 from ..qp.backends import python_backend
 from ..qp.boxqp import MAX_ENUMERATED, box_qp
 from ..robot import Robot
 from ..symbolic import extreme_eigenvalues_sym3
 from ..validation import as_positive, as_vector
+
+MIN_DT = 1e-9
+"""The shortest step accepted by :meth:`DifferentialIK.step` [s] (shorter ones overflow the QP)."""
 
 ESCAPE_SIGMA_RATIO = 1e-3
 """σ_min/σ_max at or below which a step looks for a null-motion escape (an exact stall)."""
@@ -203,6 +206,10 @@ class DifferentialIK:
             the default unless ``posture`` is given, then 1e-2).
         escape: Leave exact singularities along the null motion (see the module docstring).
         compile: Compile the step to C when a compiler exists (``solver="casadi"``).
+
+    Thread-safe: one ``DifferentialIK`` may serve several threads; each thread steps through
+    its own buffers (and its own QP for Python-side solvers), so results are those of a
+    single thread, bit for bit.
     """
 
     def __init__(
@@ -251,10 +258,11 @@ class DifferentialIK:
         stats = ca.vertcat(ca.norm_2(target - p), sigma_min, lam2, outside, sigma_max)
         if solver == "casadi":
             v = box_qp(H, g, lb, ub)
-            q_next = ca.fmin(ca.fmax(q + v * dt, lower), upper)
+            # NaN or inf anywhere in the inputs stays NaN in q_next (fmin/fmax would hide it)
+            finite = ca.fabs(ca.sum1(q) + ca.sum1(target) + dt + ca.sum1(v)) < ca.inf
+            q_next = ca.if_else(finite, ca.fmin(ca.fmax(q + v * dt, lower), upper), np.nan)
             f = ca.Function("diffik_step", inputs, [q_next, v, stats], names, ["q_next", "v", "stats"])
             f, self.compile_info = compiled(f, compile)
-            self._qp = None
         else:
             f = ca.Function(
                 "diffik_qp_data",
@@ -264,24 +272,26 @@ class DifferentialIK:
                 ["H", "g", "lb", "ub", "stats"],
             )
             self.compile_info = CompileInfo(False, f"Python-side QP ({solver})")
-            self._qp = python_backend(n, solver)
-        self._f = BufferedFunction(f)
-        self._f.inputs[3][:, 0] = self.posture
-        self._q_next = np.zeros(n)
-        self._q_in, self._target_in, self._dt_in = (a.reshape(-1) for a in self._f.inputs[:3])
-        self._views = tuple(a.reshape(-1) for a in self._f.outputs)
+            python_backend(n, solver)  # fail now, not in a thread, if the backend is missing
+        self._function = f
+        self._workspaces = PerThread(self._new_workspace)
 
-    def _evaluate(self, q: np.ndarray, target: np.ndarray, dt: float):
-        self._q_in[:] = q
-        self._target_in[:] = target
-        self._dt_in[0] = dt
-        self._f._trigger()
-        if self._qp is None:
-            return self._views
-        H, g, lb, ub, stats = self._views
-        v = self._qp.solve(self._f.outputs[0], g, lb, ub)
-        np.clip(q + v * dt, self.robot.lower, self.robot.upper, out=self._q_next)
-        return self._q_next, v, stats
+    def _new_workspace(self) -> _Workspace:
+        return _Workspace(self._function, self.posture, None if self.solver == "casadi" else self.solver)
+
+    def _evaluate(self, w: _Workspace, q: np.ndarray, target: np.ndarray, dt: float):
+        w.q_in[:] = q
+        w.target_in[:] = target
+        w.dt_in[0] = dt
+        w.f.evaluate()
+        if w.qp is None:
+            return w.views
+        H, g, lb, ub, stats = w.views
+        v = w.qp.solve(w.f.outputs[0], g, lb, ub)
+        np.clip(q + v * dt, self.robot.lower, self.robot.upper, out=w.q_next)
+        if not np.all(np.isfinite(v)):
+            w.q_next[:] = np.nan
+        return w.q_next, v, stats
 
     def step(self, q, p_target, dt: float) -> StepResult:
         """One step from ``q`` towards ``p_target`` [m, world] over ``dt`` [s].
@@ -295,8 +305,11 @@ class DifferentialIK:
         q = as_vector(q, self.robot.dof, "q", check_finite=False)
         target = as_vector(p_target, 3, "p_target", check_finite=False)
         dt = as_positive(dt, "dt")
-        q_next, v, stats = self._evaluate(q, target, dt)
-        if not math.isfinite(stats[0]):  # NaN or inf in q or p_target: say which
+        if dt < MIN_DT:
+            raise InputError(f"must be at least {MIN_DT:g} s, got {dt!r}", field="dt")
+        w = self._workspaces.get()
+        q_next, v, stats = self._evaluate(w, q, target, dt)
+        if not (math.isfinite(stats[0]) and math.isfinite(q_next.sum())):  # NaN or inf: say which
             as_vector(q, self.robot.dof, "q")
             as_vector(target, 3, "p_target")
             raise InputError("the step's result is not finite (values too large?)", field="q")
@@ -310,10 +323,10 @@ class DifferentialIK:
                     float(np.min(self.robot.velocity_limit / np.maximum(np.abs(direction), 1e-12))),
                 )
                 escape = direction * speed
-                bias, weight = self._f.inputs[4], self._f.inputs[5]
-                bias[:, 0], weight[0, 0] = escape, 1.0
-                q_next, v, stats = self._evaluate(q, target, dt)
-                bias[:, 0], weight[0, 0] = 0.0, 0.0
+                bias, weight = w.f.flat_inputs[4], w.f.flat_inputs[5]
+                bias[:], weight[0] = escape, 1.0
+                q_next, v, stats = self._evaluate(w, q, target, dt)
+                bias[:], weight[0] = 0.0, 0.0
         return StepResult(
             q_next.copy(),
             v.copy(),
@@ -327,7 +340,23 @@ class DifferentialIK:
     def step_fast(self, q: np.ndarray, p_target: np.ndarray, dt: float) -> np.ndarray:
         """The hot-path step: no argument checks, no escape, no report.
 
-        ``q`` and ``p_target`` must be float arrays of the right lengths. The returned array
-        is an internal buffer, overwritten by the next call: copy it to keep it.
+        ``q`` and ``p_target`` must be float arrays of the right lengths and ``dt`` ≥ 1e-9 s:
+        nothing is checked. A NaN or an infinity in them gives a q of NaN (never a valid-looking
+        q). The returned array is this thread's buffer, overwritten by its next call: copy it to
+        keep it.
         """
-        return self._evaluate(q, p_target, dt)[0]
+        return self._evaluate(self._workspaces.get(), q, p_target, dt)[0]
+
+
+class _Workspace:
+    """One thread's buffers of a :class:`DifferentialIK`: the step function's inputs and
+    outputs, and its Python-side QP (for ``solver`` other than ``"casadi"``)."""
+
+    def __init__(self, function: ca.Function, posture: np.ndarray, solver: str | None) -> None:
+        n = posture.shape[0]
+        self.f = BufferedFunction(function)
+        self.f.flat_inputs[3][:] = posture
+        self.q_in, self.target_in, self.dt_in = self.f.flat_inputs[:3]
+        self.views = tuple(self.f.flat_outputs)
+        self.q_next = np.zeros(n)
+        self.qp = None if solver is None else python_backend(n, solver)

@@ -19,8 +19,10 @@ When the error stops decreasing before the tolerance (a stall), in this order:
 3. *restarts* from spread configurations within the limits (the best point of all
    runs is kept: for an unreachable target, the nearest point found).
 
-The status is ``converged``; ``unreachable`` (no solution within the limits; the
-nearest point found is reported); or ``stalled`` (the iterations ran out).
+The status is ``converged``; ``unreachable`` only with a proof (the closed form has no
+solution within the limits, or the target lies outside the reach shell,
+:func:`toolkit.reach.reach_shell`), the nearest point found reported; or ``not_found``
+(the iterations and restarts ran out: a solution may exist; the best point is reported).
 """
 
 from __future__ import annotations
@@ -32,15 +34,19 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError
-from ..fast import BufferedFunction, compiled
+from ..fast import BufferedFunction, PerThread, compiled
 from ..qp.backends import python_backend
 from ..qp.boxqp import MAX_ENUMERATED, box_qp
+from ..reach import reach_shell
 from ..robot import Robot
-from ..validation import as_positive, as_vector
+from ..validation import as_count, as_positive, as_vector
 from .diffik import StepOptions, escape_motion, qp_data_graph
 
 ITERATIONS_PER_CALL = 6
 MAX_NULL_ESCAPES = 2
+MAX_ITERATIONS = 100_000
+MAX_RESTARTS = 1_000
+"""Bounds on the work one call may ask for."""
 STALL_RATIO = 0.9
 """A call of ITERATIONS_PER_CALL iterations that does not cut the error by 10 % is a stall."""
 
@@ -54,13 +60,17 @@ class IKResult:
         converged: ``error <= tol``.
         iterations: QP iterations done.
         error: ‖p(q) − p_target‖ [m].
-        status: ``converged``, ``unreachable`` or ``stalled``.
+        status: ``converged``; ``unreachable``, only with a proof (the closed form has no
+            solution within the limits, or the target is outside the reach shell of
+            :func:`toolkit.reach.reach_shell`); else ``not_found`` (a solution may exist: the
+            iterations and restarts ran out).
         position: p(q) [m, world].
         active_limits: Names of the joints at a limit at the end.
         escapes: What was done to leave stalls, in order.
-        nearest_point: For ``unreachable``: the nearest reachable point found [m].
+        nearest_point: Unless converged: the point nearest to the target found [m].
         closed_form: On request, the closed-form solution nearest to q (or None).
         projected_start: q0 was outside the limits and was projected onto them.
+        restarts: Restarts from spread configurations tried.
     """
 
     q: np.ndarray
@@ -74,6 +84,7 @@ class IKResult:
     nearest_point: np.ndarray | None = None
     closed_form: np.ndarray | None = None
     projected_start: bool = False
+    restarts: int = 0
 
     def __str__(self) -> str:
         lines = [
@@ -136,7 +147,7 @@ class _Engine:
                 ["q_next", "error"],
             )
             self.iterations_per_call = ITERATIONS_PER_CALL
-            self._qp = None
+            qp_in_graph = True
         else:
             H, g, lb, ub, p, *_ = data(q)
             f = ca.Function(
@@ -147,19 +158,19 @@ class _Engine:
                 ["H", "g", "lb", "ub", "error"],
             )
             self.iterations_per_call = 1
-            self._qp = python_backend(n, solver)
+            qp_in_graph = False
+            python_backend(n, solver)  # fail now if the backend is missing
         f, self.compile_info = compiled(f, compile and solver == "casadi")
-        self._f = BufferedFunction(f)
-        self._position = BufferedFunction(compiled(robot.casadi.position, compile)[0])
-        self._p_in, self._p_out = self._position.inputs[0].reshape(-1), self._position.outputs[0].reshape(-1)
-        self._q_in, self._t_in = (a.reshape(-1) for a in self._f.inputs)
-        self._views = tuple(a.reshape(-1) for a in self._f.outputs)
+        position, _ = compiled(robot.casadi.position, compile)
+        python_qp = None if qp_in_graph else solver
+        self._workspaces = PerThread(lambda: _EngineWorkspace(f, position, python_qp, n))
 
     def position(self, q: np.ndarray) -> np.ndarray:
-        """p(q) [m], a view of the buffer (overwritten by the next call)."""
-        self._p_in[:] = q
-        self._position._trigger()
-        return self._p_out
+        """p(q) [m], a view of this thread's buffer (overwritten by its next call)."""
+        w = self._workspaces.get()
+        w.p_in[:] = q
+        w.position.evaluate()
+        return w.p_out
 
     def error(self, q: np.ndarray, target: np.ndarray) -> float:
         """‖p_target − p(q)‖ [m]."""
@@ -168,16 +179,27 @@ class _Engine:
 
     def run(self, q: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, float]:
         """One call: ``iterations_per_call`` iterations from q; returns (q, error after)."""
-        self._q_in[:] = q
-        self._t_in[:] = target
-        self._f._trigger()
-        if self._qp is None:
-            return self._views[0].copy(), float(self._views[1][0])
-        H, g, lb, ub, _ = self._views
-        q_next = np.clip(
-            q + self._qp.solve(self._f.outputs[0], g, lb, ub), self.robot.lower, self.robot.upper
-        )
+        w = self._workspaces.get()
+        w.q_in[:] = q
+        w.t_in[:] = target
+        w.f.evaluate()
+        if w.qp is None:
+            return w.views[0].copy(), float(w.views[1][0])
+        H, g, lb, ub, _ = w.views
+        q_next = np.clip(q + w.qp.solve(w.f.outputs[0], g, lb, ub), self.robot.lower, self.robot.upper)
         return q_next, self.error(q_next, target)
+
+
+class _EngineWorkspace:
+    """One thread's buffers of an :class:`_Engine`."""
+
+    def __init__(self, f: ca.Function, position: ca.Function, solver: str | None, n: int) -> None:
+        self.f = BufferedFunction(f)
+        self.position = BufferedFunction(position)
+        self.p_in, self.p_out = self.position.flat_inputs[0], self.position.flat_outputs[0]
+        self.q_in, self.t_in = self.f.flat_inputs
+        self.views = tuple(self.f.flat_outputs)
+        self.qp = None if solver is None else python_backend(n, solver)
 
 
 def _vec(v: np.ndarray) -> str:
@@ -185,29 +207,17 @@ def _vec(v: np.ndarray) -> str:
 
 
 def _engine(robot: Robot, solver: str, compile: bool) -> _Engine:
-    cache = robot.__dict__.setdefault("_ik_engines", {})
-    key = (solver, compile)
-    if key not in cache:
-        cache[key] = _Engine(robot, solver, compile)
-    return cache[key]
+    return robot.memo.get(("ik_engine", solver, compile), lambda: _Engine(robot, solver, compile))
 
 
 def _spread_starts(robot: Robot, count: int) -> list[np.ndarray]:
     """Deterministic starts spread over the limits (uniform draws of a fixed seed), cached."""
-    cache = robot.__dict__.setdefault("_ik_starts", {})
-    if count not in cache:
+
+    def draw() -> tuple[np.ndarray, ...]:
         rng = np.random.default_rng(12345)
-        cache[count] = list(rng.uniform(robot.lower, robot.upper, size=(count, robot.dof)))
-    return list(cache[count])
+        return tuple(rng.uniform(robot.lower, robot.upper, size=(count, robot.dof)))
 
-
-def _kkt_residual(robot: Robot, q: np.ndarray, target: np.ndarray) -> float:
-    """Projected gradient of ½‖p(q) − target‖² in the box [m²/rad]: 0 at a constrained minimum."""
-    grad = -robot.jacobian(q).T @ (target - robot.position(q))
-    at_lower = (q <= robot.lower + 1e-12) & (grad > 0)
-    at_upper = (q >= robot.upper - 1e-12) & (grad < 0)
-    grad[at_lower | at_upper] = 0.0
-    return float(np.linalg.norm(grad))
+    return list(robot.memo.get(("ik_starts", count), draw))
 
 
 def solve_ik(
@@ -240,11 +250,19 @@ def solve_ik(
 
     Returns:
         An :class:`IKResult`.
+
+    Thread-safe: calls from several threads on one robot share its compiled engine (built
+    once) and each evaluate through their own buffers.
+
+    Raises:
+        InputError: for a bad target, start or option (``restarts`` and ``max_iterations``
+            are bounded by ``MAX_RESTARTS`` and ``MAX_ITERATIONS``).
     """
     target = as_vector(p, 3, "p")
     tol = as_positive(tol, "tol")
-    if isinstance(max_iterations, bool) or not isinstance(max_iterations, int) or max_iterations < 1:
-        raise InputError(f"expected a positive integer, got {max_iterations!r}", field="max_iterations")
+    max_iterations = as_count(max_iterations, "max_iterations", minimum=1, maximum=MAX_ITERATIONS)
+    restarts = as_count(restarts, "restarts", maximum=MAX_RESTARTS)
+    outside_shell = reach_shell(robot).excludes(target, margin=tol)
     start = (robot.lower + robot.upper) / 2 if q0 is None else as_vector(q0, robot.dof, "q0")
     q = np.clip(start, robot.lower, robot.upper)
     projected = bool(np.any(q != start))
@@ -257,6 +275,7 @@ def solve_ik(
     pending: list[np.ndarray] | None = None
     tried_closed_form = False
     unreachable_by_closed_form = False
+    restarts_tried = 0
     while error > tol and iterations < max_iterations:
         q_new, new_error = engine.run(q, target)
         iterations += engine.iterations_per_call
@@ -299,6 +318,7 @@ def solve_ik(
         if not pending:
             break
         q = pending.pop(0)
+        restarts_tried += 1
         escapes.append(f"stall at iteration {iterations}: restart from {_vec(q)}")
         error = engine.error(q, target)
     if error > best_error:
@@ -306,10 +326,10 @@ def solve_ik(
     converged = error <= tol
     if converged:
         status = "converged"
-    elif unreachable_by_closed_form or _kkt_residual(robot, q, target) < 1e-8 * robot.characteristic_length:
+    elif unreachable_by_closed_form or outside_shell:
         status = "unreachable"
     else:
-        status = "stalled"
+        status = "not_found"
     at_limit = [
         robot.joint_names[i]
         for i in range(robot.dof)
@@ -327,6 +347,7 @@ def solve_ik(
         escapes=escapes,
         nearest_point=None if converged else position,
         projected_start=projected,
+        restarts=restarts_tried,
     )
     if nearest_closed_form and robot.closed_form is not None:
         solutions = robot.ik(target, q_hint=q)

@@ -8,13 +8,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yaml
 from pydantic import BaseModel, ValidationError
 
 from ..description import first_error
 from ..errors import InputError, ProblemFileError, RobotFileError, SolverError
 from ..expressions import MATH_FUNCTIONS, ExpressionError, evaluate
 from ..robot import Robot, load_robot
+from ..yamlio import load_yaml
 from .runners import RUNNERS, Context, Outcome
 from .schema import KINDS, CheckSpec, ProblemSpec
 
@@ -110,17 +110,7 @@ def load_problem(path: str | Path) -> Problem:
     file = str(path)
     if not path.is_file():
         raise ProblemFileError("no such problem file", file=file)
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        raise ProblemFileError(
-            f"not valid YAML: {getattr(exc, 'problem', None) or exc}",
-            file=file,
-            field=f"line {mark.line + 1}" if mark else None,
-        ) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ProblemFileError(f"cannot read: {exc}", file=file) from None
+    raw = load_yaml(path, ProblemFileError)
     if not isinstance(raw, dict):
         raise ProblemFileError("expected a mapping with title, robot, kind, inputs, expect", file=file)
     try:
@@ -149,10 +139,14 @@ def load_problem(path: str | Path) -> Problem:
     try:
         robot = load_robot(robot_ref, params=spec.params or None)
     except RobotFileError as exc:
+        if exc.file is not None and not Path(exc.file).is_file():  # the file named by `robot`
+            raise ProblemFileError(
+                f"no such robot file: {exc.file}", file=file, field="robot", value=spec.robot
+            ) from None
         if exc.file is None or "params." in (exc.field or ""):
             field_name = "params" + (exc.field or "").removeprefix("params") if exc.field else "robot"
             raise ProblemFileError(exc.message, file=file, field=field_name, value=spec.robot) from None
-        raise
+        raise ProblemFileError(str(exc), file=file, field="robot", value=spec.robot) from None  # inside it
     return Problem(file=file, spec=spec, inputs=inputs, options=options, robot=robot)
 
 

@@ -17,9 +17,13 @@ from ..errors import ProblemFileError
 from ..expressions import MATH_FUNCTIONS, ExpressionError, evaluate
 from ..forces import allocate_force
 from ..ik import DifferentialIK, solve_ik
+from ..ik.diffik import MIN_DT
 from ..robot import Robot
 from ..servo import ForceServo, Hand, VirtualWall, passivity_bound, simulate_wall, sweep_wall_stiffness
 from ..singularity import singular_set, singularity
+
+MAX_TRACKING_STEPS = 1_000_000
+"""Most steps a tracking problem may ask for (duration / dt)."""
 
 
 @dataclass
@@ -241,6 +245,15 @@ def _tracking(c: Context) -> Outcome:
     dt = c.scalar(i.dt, "inputs.dt")
     if dt <= 0 or duration <= 0 or period <= 0:
         raise ProblemFileError("dt, duration and period must be > 0", file=c.file, field="inputs")
+    if dt < MIN_DT:
+        raise ProblemFileError(f"must be at least {MIN_DT:g} s", file=c.file, field="inputs.dt", value=dt)
+    if not 1 <= round(duration / dt) <= MAX_TRACKING_STEPS:
+        raise ProblemFileError(
+            f"gives {round(duration / dt):,} steps of dt; between 1 and {MAX_TRACKING_STEPS:,} are allowed",
+            file=c.file,
+            field="inputs.duration",
+            value=duration,
+        )
     ik = DifferentialIK(
         r, solver=o.solver, gain=o.gain, damping=o.damping, sigma_threshold=o.sigma_threshold, escape=o.escape
     )
@@ -409,8 +422,6 @@ def _force_servo(c: Context) -> Outcome:
 def _workspace(c: Context) -> Outcome:
     r, i = c.robot, c.inputs
     centre = c.vector(i.centre, 3, "inputs.centre")
-    if i.samples < 10:
-        raise ProblemFileError("must be at least 10", file=c.file, field="inputs.samples", value=i.samples)
     rng = np.random.default_rng(c.options.seed)
     qs = rng.uniform(r.lower, r.upper, size=(i.samples, r.dof))
     points = np.zeros((len(qs), 3))

@@ -110,8 +110,8 @@ class IKOptions(Strict):
     tol: Annotated[float, Field(gt=0)] = 1e-9
     solver: StrictStr = "casadi"
     use_closed_form: StrictBool = True
-    restarts: Annotated[int, Field(ge=0)] = 8
-    max_iterations: Annotated[int, Field(ge=1)] = 300
+    restarts: Annotated[int, Field(ge=0, le=1000)] = 8
+    max_iterations: Annotated[int, Field(ge=1, le=100_000)] = 300
 
 
 class CircleSpec(Strict):
@@ -179,7 +179,7 @@ class ServoOptions(Strict):
 
 class WorkspaceInputs(Strict):
     centre: Vector
-    samples: StrictInt = 20000
+    samples: Annotated[StrictInt, Field(ge=10, le=1_000_000)] = 20000
     probes: list[Vector] = []
 
 

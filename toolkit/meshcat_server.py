@@ -1,0 +1,132 @@
+"""A meshcat server that listens on the loopback interface only and dies with its parent.
+
+meshcat's own server (``meshcat.servers.zmqserver``) serves its page on every interface
+(``0.0.0.0`` and ``[::]``) and outlives a parent killed by a signal. This one binds
+127.0.0.1 for both the web page and the ZeroMQ socket, and ends when its parent does (the
+kernel's parent-death signal on Linux, and a watchdog that polls the parent's pid).
+
+Run by :func:`start` as ``python -m toolkit.meshcat_server --parent PID``; it prints
+``zmq_url=…`` and ``web_url=…`` lines, as meshcat's server does.
+"""
+
+from __future__ import annotations
+
+import atexit
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass
+
+LOOPBACK = "127.0.0.1"
+
+
+@dataclass
+class Server:
+    """A running loopback meshcat server: its process and URLs."""
+
+    process: subprocess.Popen
+    zmq_url: str
+    web_url: str
+
+    def stop(self) -> None:
+        """End the server and wait for it (idempotent)."""
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        _RUNNING.discard(self)
+
+    def __hash__(self) -> int:
+        return id(self)
+
+
+_RUNNING: set[Server] = set()
+
+
+@atexit.register
+def _stop_all() -> None:
+    for server in list(_RUNNING):
+        server.stop()
+
+
+def start(timeout: float = 20.0) -> Server:
+    """Start a server as a child process; returns once it listens.
+
+    Raises:
+        RuntimeError: if it does not start within ``timeout`` seconds.
+    """
+    process = subprocess.Popen(
+        [sys.executable, "-u", "-m", "toolkit.meshcat_server", "--parent", str(os.getpid())],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    urls: dict[str, str] = {}
+    deadline = time.monotonic() + timeout
+    while len(urls) < 2:
+        line = process.stdout.readline()
+        if not line:
+            if process.poll() is not None or time.monotonic() > deadline:
+                process.kill()
+                raise RuntimeError(f"the meshcat server did not start: {process.stderr.read().strip()}")
+            continue
+        key, _, value = line.strip().partition("=")
+        if key in ("zmq_url", "web_url"):
+            urls[key] = value
+    server = Server(process, urls["zmq_url"], urls["web_url"])
+    _RUNNING.add(server)
+    return server
+
+
+def _die_with_parent(parent: int) -> None:
+    try:  # Linux: the kernel sends SIGTERM when the parent exits, however it exits
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        PR_SET_PDEATHSIG = 1
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (OSError, AttributeError):
+        pass
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(0)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(0)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
+def main(argv: list[str] | None = None) -> None:
+    import argparse
+
+    from meshcat.servers.zmqserver import ZMQWebSocketBridge
+
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--parent", type=int, required=True, help="pid whose exit ends the server")
+    args = parser.parse_args(argv)
+    _die_with_parent(args.parent)
+    signal.signal(signal.SIGTERM, lambda *_: os._exit(0))
+
+    class LoopbackBridge(ZMQWebSocketBridge):
+        def make_app(self):
+            app = super().make_app()
+            listen = app.listen
+            app.listen = lambda port, **kwargs: listen(port, address=LOOPBACK, **kwargs)
+            return app
+
+    bridge = LoopbackBridge(host=LOOPBACK)
+    print(f"zmq_url={bridge.zmq_url}")
+    print(f"web_url={bridge.web_url}")
+    bridge.run()
+
+
+if __name__ == "__main__":
+    main()
