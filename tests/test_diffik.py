@@ -70,8 +70,12 @@ def test_tracking_converges_to_a_reachable_target(phantom):
     ik = SOLVERS["phantom"]
     for q0, qt in zip(random_q(phantom, 10, seed=5), random_q(phantom, 10, seed=6)):
         q, target = q0, phantom.position(qt)
-        for _ in range(3000):
+        # targets next to a singularity (θ3 near 0 or π, inside the limits) converge more slowly
+        # under the damping: iterate until converged, or stopped, within 20 s of steps
+        for _ in range(20_000):
             q = ik.step(q, target, 1e-3).q
+            if np.linalg.norm(phantom.position(q) - target) < 1e-9:
+                break
         # reached, or stopped at a limit (the target's branch may be on the other side)
         err = np.linalg.norm(phantom.position(q) - target)
         assert err < 1e-9 or np.any(np.isclose(q, phantom.lower) | np.isclose(q, phantom.upper))

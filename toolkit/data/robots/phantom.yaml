@@ -63,7 +63,10 @@ joints:
     d: 0
     a: L3
     alpha: 0
-    limits: {lower: -0.81, upper: 1.25, velocity: 10.0, effort: 0.200}
+    # upper π, not the Omni's 1.25: the sheet's figure θ3 = π/2 (Q1) and its singular θ3 = 0
+    # and π (Q3) must be inside; the sheet uses no θ3 < 0, so the lower limit stays the URDF's.
+    # The real device's elbow range belongs to the `omni` robot.
+    limits: {lower: -0.81, upper: pi, velocity: 10.0, effort: 0.200}
     actuator: {torque_constant: kt, gear_ratio: 11.2, current_limit: 0.200 / (kt * 11.2)}
     damping: 0.002
 bodies:
