@@ -162,6 +162,13 @@ class WallSimulation:
         voltage_saturated / current_limited / force_saturated: Periods where u, i or the
             desired force hit their limits.
         stable: The contact settled (no growing or sustained oscillation).
+        signals: What the servo read, computed and commanded at each tick (the start of
+            each period), one row per tick: ``q_measured`` (encoder angles [rad]),
+            ``jacobian`` (J at q_measured, (ticks, 3, dof) [m/rad]), ``gravity`` (g at
+            q_measured [N·m]), ``tau_desired`` (τ_d [N·m]), ``current`` (motor currents i
+            [A]), ``tau_measured`` (N k_t i, the torque measured through the current
+            [N·m]) and ``voltage`` (the command u = k (τ_d − τ_measured), clipped to the
+            supply [V]).
     """
 
     t: np.ndarray
@@ -176,6 +183,7 @@ class WallSimulation:
     stable: bool
     wall: VirtualWall
     summary: dict = field(default_factory=dict)
+    signals: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __str__(self) -> str:
         s = self.summary
@@ -248,7 +256,11 @@ def simulate_wall(
     i = np.zeros(robot.dof)
     start = robot.position(q)
     q_meas_prev = q.copy()
-    rows = {k: [] for k in ("t", "q", "p", "depth", "Fd", "Fp")}
+    rows = {
+        k: []
+        for k in ("t", "q", "p", "depth", "Fd", "Fp")
+        + ("q_measured", "jacobian", "gravity", "tau_desired", "current", "tau_measured", "voltage")
+    }
     sat_u = sat_i = sat_f = 0
     for k in range(steps):
         if progress is not None and k % 100 == 0:
@@ -262,6 +274,15 @@ def simulate_wall(
         F_d, depth = wall.force(p_meas, J_meas @ v_meas)
         tau_d, force_saturated, g = servo.desired_torques(q_meas, F_d)
         sat_f += force_saturated
+        tick = {  # recorded as the servo sees them at the tick; the physics does not use these
+            "q_measured": q_meas.copy(),
+            "jacobian": J_meas.copy(),
+            "gravity": g.copy(),
+            "tau_desired": tau_d.copy(),
+            "current": i.copy(),
+            "tau_measured": kt_n * i,
+            "voltage": servo.voltage(tau_d, i),
+        }
         limited = saturated = False
         for sub in range(substeps):
             i, sat = servo.current_step(tau_d, i, v, h)
@@ -285,6 +306,7 @@ def simulate_wall(
             ("depth", depth),
             ("Fd", F_d),
             ("Fp", F_produced),
+            *tick.items(),
         ):
             rows[key].append(value)
         if not np.all(np.isfinite(q)) or np.max(np.abs(v)) > 1e3:
@@ -302,6 +324,10 @@ def _tool_kinematics(model: pin.Model, data: pin.Data, fid: int, q: np.ndarray):
 
 
 def _summarise(a: dict, wall: VirtualWall, sat_u: int, sat_i: int, sat_f: int) -> WallSimulation:
+    signals = {
+        k: a[k]
+        for k in ("q_measured", "jacobian", "gravity", "tau_desired", "current", "tau_measured", "voltage")
+    }
     t, depth, Fd, Fp = a["t"], a["depth"], a["Fd"], a["Fp"]
     n = wall.normal
     fn_d, fn_p = Fd @ n, Fp @ n
@@ -321,7 +347,9 @@ def _summarise(a: dict, wall: VirtualWall, sat_u: int, sat_i: int, sat_f: int) -
         "force_error_rms": float(np.sqrt(np.mean(err**2))),
         "penetration_swing_last_0.3s": swing,
     }
-    return WallSimulation(t, a["q"], a["p"], depth, Fd, Fp, sat_u, sat_i, sat_f, stable, wall, summary)
+    return WallSimulation(
+        t, a["q"], a["p"], depth, Fd, Fp, sat_u, sat_i, sat_f, stable, wall, summary, signals
+    )
 
 
 @dataclass

@@ -13,7 +13,7 @@ from pydantic import BaseModel, ValidationError
 
 from ..description import first_error
 from ..errors import InputError, ProblemFileError, RobotFileError, SolverError
-from ..expressions import MATH_FUNCTIONS, ExpressionError, evaluate
+from ..expressions import ExpressionError, evaluate
 from ..robot import Robot, load_robot
 from .runners import RUNNERS, Context, Outcome
 from .schema import KINDS, CheckSpec, ProblemSpec
@@ -23,13 +23,22 @@ JSON_VERSION = 1
 
 @dataclass
 class Problem:
-    """A validated problem file, its robot loaded."""
+    """A validated problem file, its robot loaded.
+
+    ``runs`` holds the inputs of each run: one per entry of ``configurations`` (each merged
+    over ``inputs``), or ``[inputs]`` when the file has none.
+    """
 
     file: str
     spec: ProblemSpec
     inputs: BaseModel
     options: BaseModel
     robot: Robot
+    runs: list[BaseModel] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if not self.runs:
+            self.runs = [self.inputs]
 
     @property
     def kind(self) -> str:
@@ -45,15 +54,35 @@ class CheckResult:
     tol: float
     passed: bool
     note: str = ""
+    failed_configurations: list[int] = field(default_factory=list)
+    """Indices of the configurations where the check failed (several configurations only)."""
 
 
 @dataclass
 class ProblemResult:
-    """What running a problem gave: results, units, series for plots, and the checks."""
+    """What running a problem gave: one :class:`Outcome` per configuration, and the checks.
+
+    ``outcome`` is the one outcome, or, for several configurations, their results stacked
+    (each result a list over the configurations, ``configurations`` the inputs of each) with
+    the first one's series (its ``q`` the configurations' q stacked).
+    """
 
     problem: Problem
-    outcome: Outcome
+    outcomes: list[Outcome]
     checks: list[CheckResult] = field(default_factory=list)
+
+    @property
+    def outcome(self) -> Outcome:
+        if len(self.outcomes) == 1:
+            return self.outcomes[0]
+        first = self.outcomes[0]
+        keys = list(dict.fromkeys(k for o in self.outcomes for k in o.results))
+        results = {"configurations": [run.model_dump() for run in self.problem.runs]}
+        results.update({k: [o.results.get(k) for o in self.outcomes] for k in keys})
+        series = dict(first.series)
+        if all("q" in o.series for o in self.outcomes):
+            series["q"] = np.concatenate([np.asarray(o.series["q"]) for o in self.outcomes])
+        return Outcome(results, first.units, series)
 
     @property
     def passed(self) -> bool:
@@ -100,6 +129,21 @@ def _validation_error(exc: ValidationError, file: str, prefix: str = "") -> Prob
     )
 
 
+def _inputs(model: type[BaseModel], inputs: dict, configuration: dict | None, k: int, file: str) -> BaseModel:
+    """The inputs of one run: ``inputs``, with configuration k's keys replacing its own. An
+    error names ``configurations[k].…`` for a key the configuration set, ``inputs.…`` otherwise."""
+    merged = inputs if configuration is None else {**inputs, **configuration}
+    try:
+        return model.model_validate(merged)
+    except ValidationError as exc:
+        where, _, _ = first_error(exc)
+        top = re.split(r"[.\[]", where or "")[0]
+        in_configuration = configuration is not None and (top in configuration or top not in inputs)
+        raise _validation_error(
+            exc, file, f"configurations[{k}]." if in_configuration else "inputs."
+        ) from None
+
+
 def load_problem(path: str | Path) -> Problem:
     """Read and validate a problem file, and load its robot.
 
@@ -136,13 +180,11 @@ def load_problem(path: str | Path) -> Problem:
         )
     input_model, option_model, _ = KINDS[spec.kind]
     try:
-        inputs = input_model.model_validate(spec.inputs)
-    except ValidationError as exc:
-        raise _validation_error(exc, file, "inputs.") from None
-    try:
         options = option_model.model_validate(spec.options)
     except ValidationError as exc:
         raise _validation_error(exc, file, "options.") from None
+    runs = [_inputs(input_model, spec.inputs, c, k, file) for k, c in enumerate(spec.configurations)]
+    inputs = runs[0] if runs else _inputs(input_model, spec.inputs, None, 0, file)
     robot_ref = spec.robot
     if robot_ref.endswith((".yaml", ".yml")) and not Path(robot_ref).is_absolute():
         robot_ref = str(path.parent / robot_ref)
@@ -153,49 +195,117 @@ def load_problem(path: str | Path) -> Problem:
             field_name = "params" + (exc.field or "").removeprefix("params") if exc.field else "robot"
             raise ProblemFileError(exc.message, file=file, field=field_name, value=spec.robot) from None
         raise
-    return Problem(file=file, spec=spec, inputs=inputs, options=options, robot=robot)
+    return Problem(file=file, spec=spec, inputs=inputs, options=options, robot=robot, runs=runs)
 
 
 def run_problem(problem: Problem, progress: Callable[[float], None] | None = None) -> ProblemResult:
-    """Run a loaded problem and evaluate its checks.
+    """Run a loaded problem (once per configuration) and evaluate its checks.
 
     Args:
         problem: A problem from :func:`load_problem`.
         progress: Called during long runs (simulations, scans) with the fraction done.
     """
-    context = Context(problem.robot, problem.inputs, problem.options, problem.file)
-    if progress is not None:
-        context.progress = progress
-    try:
-        outcome = RUNNERS[problem.kind](context)
-    except (InputError, SolverError) as exc:  # an argument from the file: say which field
-        field_name = exc.field
-        for section in ("options", "inputs"):
-            if field_name in getattr(problem.spec, section):
-                field_name = f"{section}.{field_name}"
-        raise ProblemFileError(exc.message, file=problem.file, field=field_name, value=exc.value) from None
-    result = ProblemResult(problem, outcome)
+    outcomes = []
+    n = len(problem.runs)
+    for k, inputs in enumerate(problem.runs):
+        context = Context(problem.robot, inputs, problem.options, problem.file)
+        if progress is not None:
+            context.progress = lambda f, k=k: progress((k + f) / n)
+        outcomes.append(_run_one(problem, context, k))
+    result = ProblemResult(problem, outcomes)
     for k, check in enumerate(problem.spec.expect):
-        result.checks.append(_check(problem, outcome, check, f"expect[{k}]"))
+        result.checks.append(_check(problem, outcomes, check, f"expect[{k}]"))
     return result
+
+
+def _run_one(problem: Problem, context: Context, k: int) -> Outcome:
+    """One run; a field of ``inputs`` that configuration k set is named ``configurations[k].…``."""
+    overrides = problem.spec.configurations[k] if problem.spec.configurations else {}
+    try:
+        try:
+            return RUNNERS[problem.kind](context)
+        except (InputError, SolverError) as exc:  # an argument from the file: say which field
+            field_name = exc.field
+            for section in ("options", "inputs"):
+                if field_name in getattr(problem.spec, section):
+                    field_name = f"{section}.{field_name}"
+            raise ProblemFileError(
+                exc.message, file=problem.file, field=field_name, value=exc.value
+            ) from None
+    except ProblemFileError as exc:
+        key = re.match(r"inputs\.([A-Za-z_0-9]+)", exc.field or "")
+        if key and key.group(1) in overrides:
+            exc = ProblemFileError(
+                exc.message,
+                file=exc.file,
+                field=f"configurations[{k}]." + exc.field.removeprefix("inputs."),
+                value=exc.value,
+            )
+        raise exc from None
 
 
 # -- checks ---------------------------------------------------------------------------------
 
 _PATH = re.compile(r"^([A-Za-z_][A-Za-z0-9_.]*)((?:\[\d+\])*)$")
+_INDEXED = re.compile(r"\b[A-Za-z_][A-Za-z0-9_]*(?:\[\d+\])+")
 
 
-def _lookup(problem: Problem, results: dict, quantity: str, where: str):
+def _numpy_function(f: Callable, name: str) -> Callable:
+    def call(*args):
+        with np.errstate(invalid="raise", divide="raise", over="raise"):
+            try:
+                return f(*args)
+            except FloatingPointError as exc:
+                raise ValueError(f"{name}: {exc}") from None
+
+    return call
+
+
+def _matvec(A, x):
+    return np.einsum("...ij,...j->...i", np.asarray(A, dtype=float), np.asarray(x, dtype=float))
+
+
+CHECK_FUNCTIONS: dict[str, Callable] = {
+    name: _numpy_function(f, name)
+    for name, f in {
+        "sin": np.sin,
+        "cos": np.cos,
+        "tan": np.tan,
+        "sqrt": np.sqrt,
+        "atan2": np.arctan2,
+        "acos": np.arccos,
+        "asin": np.arcsin,
+        "atan": np.arctan,
+        "abs": np.abs,
+        "max": np.max,
+        "min": np.min,
+        "norm": lambda x: np.linalg.norm(x, axis=-1),
+        "transpose": lambda A: np.swapaxes(np.asarray(A, dtype=float), -1, -2),
+        "matvec": _matvec,
+    }.items()
+}
+"""Functions the checks' expressions may call: those of the inputs, element-wise over arrays
+(a variable may be an array over servo ticks), and ``max``, ``min``, ``norm`` (last axis),
+``transpose(A)`` (last two axes) and ``matvec(A, x)`` (A x, per leading index)."""
+
+
+def _names(problem: Problem, outcome: Outcome) -> dict[str, object]:
+    return {**problem.robot.description.params, **outcome.variables}
+
+
+def _lookup(problem: Problem, outcome: Outcome, quantity: str, where: str):
+    """A result (or a variable) by name, indexed: ``frames[3]``, ``solutions[0][2]``."""
     m = _PATH.match(quantity)
-    if not m or m.group(1) not in results:
-        known = ", ".join(sorted(results))
+    table = {**outcome.variables, **outcome.results}
+    if not m or m.group(1) not in table:
+        known = ", ".join(sorted(outcome.results))
         raise ProblemFileError(
             f"unknown quantity {quantity!r} for kind {problem.kind} (known: {known})",
             file=problem.file,
             field=f"{where}.quantity",
             value=quantity,
         )
-    value = results[m.group(1)]
+    value = table[m.group(1)]
     for index in re.findall(r"\[(\d+)\]", m.group(2)):
         try:
             value = value[int(index)]
@@ -209,25 +319,78 @@ def _lookup(problem: Problem, results: dict, quantity: str, where: str):
     return value
 
 
-def _resolve(problem: Problem, value, where: str):
-    """Numbers and expressions → floats (lists → arrays); booleans and other strings as they are."""
+def _quantity(problem: Problem, outcome: Outcome, quantity: str, where: str):
+    """A result path, or an expression over results, variables and parameters
+    (``position[0]**2 + position[1]**2``)."""
+    if _PATH.match(quantity):
+        return _lookup(problem, outcome, quantity, where)
+    picked: dict[str, object] = {}
+
+    def pick(match: re.Match) -> str:
+        name = f"_quantity{len(picked)}"
+        picked[name] = _lookup(problem, outcome, match.group(0), where)
+        return name
+
+    text = _INDEXED.sub(pick, quantity)
+    numeric = {k: v for k, v in outcome.results.items() if isinstance(v, (float, int, np.ndarray))}
+    try:
+        return evaluate(text, {**_names(problem, outcome), **numeric, **picked}, functions=CHECK_FUNCTIONS)
+    except (ExpressionError, ZeroDivisionError, OverflowError, TypeError) as exc:
+        raise ProblemFileError(
+            f"cannot evaluate quantity {quantity!r}: {exc} "
+            f"(known results: {', '.join(sorted(outcome.results))})",
+            file=problem.file,
+            field=f"{where}.quantity",
+            value=quantity,
+        ) from None
+
+
+def _leaves(value, where: str, problem: Problem) -> tuple[tuple[int, ...], list]:
+    """The shape of a nested list and its leaves in order; ragged lists are refused."""
+    if not isinstance(value, list):
+        return (), [value]
+    parts = [_leaves(v, f"{where}[{k}]", problem) for k, v in enumerate(value)]
+    shapes = {shape for shape, _ in parts}
+    if len(shapes) > 1:
+        raise ProblemFileError("rows of different lengths", file=problem.file, field=where)
+    inner = shapes.pop() if shapes else ()
+    return (len(value), *inner), [leaf for _, leaves in parts for leaf in leaves]
+
+
+def _resolve(problem: Problem, value, where: str, names: dict, strict: bool = False):
+    """Numbers and expressions → floats (lists → arrays), other strings and booleans as they are.
+
+    A list whose entries are arrays (over servo ticks, say) becomes an array whose leading axes
+    are those of the entries and whose last axes are the list's: ``[0, cos(theta2)]`` over
+    1,500 ticks is (1500, 2). ``strict``: a string that is not an expression is an error.
+    """
+    if isinstance(value, list):
+        shape, leaves = _leaves(value, where, problem)
+        items = [_resolve(problem, v, f"{where}[{k}]", names, strict) for k, v in enumerate(leaves)]
+        if not all(isinstance(i, (float, np.ndarray)) and not isinstance(i, bool) for i in items):
+            return [_resolve(problem, v, f"{where}[{k}]", names, strict) for k, v in enumerate(value)]
+        if not items:
+            return np.zeros(shape)
+        arrays = np.broadcast_arrays(*[np.asarray(i, dtype=float) for i in items])
+        stacked = np.stack(arrays).reshape(shape + arrays[0].shape)
+        return np.moveaxis(stacked, range(len(shape)), range(-len(shape), 0)) if arrays[0].ndim else stacked
     if isinstance(value, bool) or value is None:
         return value
-    if isinstance(value, list):
-        items = [_resolve(problem, v, f"{where}[{k}]") for k, v in enumerate(value)]
-        if all(isinstance(i, (float, np.ndarray)) for i in items):
-            try:
-                return np.array(items, dtype=float)
-            except ValueError:
-                raise ProblemFileError("rows of different lengths", file=problem.file, field=where) from None
-        return items
     if isinstance(value, (int, float)):
         return float(value)
     if isinstance(value, str):
         try:
-            return float(evaluate(value, problem.robot.description.params, functions=MATH_FUNCTIONS))
-        except (ExpressionError, ZeroDivisionError, OverflowError):
+            x = evaluate(value, names, functions=CHECK_FUNCTIONS)
+        except (ExpressionError, ZeroDivisionError, OverflowError, TypeError) as exc:
+            if strict:
+                raise ProblemFileError(
+                    f"cannot evaluate {value!r}: {exc}", file=problem.file, field=where
+                ) from None
             return value
+        x = np.asarray(x, dtype=float)
+        if not np.all(np.isfinite(x)):
+            raise ProblemFileError(f"{value!r} is not finite", file=problem.file, field=where, value=value)
+        return float(x) if x.ndim == 0 else x
     raise ProblemFileError(
         f"expected a number, an expression, a list or a boolean, got {value!r}",
         file=problem.file,
@@ -254,10 +417,15 @@ def _numeric(problem: Problem, actual, expected, quantity: str, where: str) -> t
     return a, e
 
 
-def _check(problem: Problem, outcome: Outcome, spec: CheckSpec, where: str) -> CheckResult:
-    actual = _lookup(problem, outcome.results, spec.quantity, where)
-    expected = _resolve(problem, spec.value, f"{where}.value")
+def _holds(problem: Problem, outcome: Outcome, spec: CheckSpec, where: str) -> tuple[object, object, bool]:
+    """(value, expected value, passed) of one check on one outcome."""
+    actual = _quantity(problem, outcome, spec.quantity, where)
     op, tol = spec.op, spec.tol
+    if op in ("is", "contains") and isinstance(spec.value, str):
+        expected = spec.value  # a literal: a status, a joint name, a substring
+    else:
+        strict = op not in ("is", "contains")
+        expected = _resolve(problem, spec.value, f"{where}.value", _names(problem, outcome), strict)
     if op == "is":
         passed = bool(actual == expected) if not isinstance(actual, np.ndarray) else False
     elif op == "contains":
@@ -278,7 +446,26 @@ def _check(problem: Problem, outcome: Outcome, spec: CheckSpec, where: str) -> C
         else:  # parallel
             na, ne = np.linalg.norm(a), np.linalg.norm(e)
             passed = bool(na > 0 and ne > 0 and abs(a.ravel() @ e.ravel()) >= (1 - tol) * na * ne)
-    return CheckResult(spec.quantity, op, expected, actual, tol, passed, spec.note)
+    return actual, expected, passed
+
+
+def _check(problem: Problem, outcomes: list[Outcome], spec: CheckSpec, where: str) -> CheckResult:
+    """A check at every configuration: it passes when it holds at each."""
+    held = [_holds(problem, o, spec, where) for o in outcomes]
+    if len(held) == 1:
+        actual, expected, passed = held[0]
+        return CheckResult(spec.quantity, spec.op, expected, actual, spec.tol, passed, spec.note)
+    failed = [k for k, (_, _, ok) in enumerate(held) if not ok]
+    return CheckResult(
+        spec.quantity,
+        spec.op,
+        [e for _, e, _ in held],
+        [a for a, _, _ in held],
+        spec.tol,
+        not failed,
+        spec.note,
+        failed,
+    )
 
 
 # -- output ---------------------------------------------------------------------------------
@@ -310,23 +497,45 @@ def _fmt(value) -> str:
     return str(value)
 
 
+def _format_results(outcome: Outcome, lines: list[str]) -> None:
+    for key, value in outcome.results.items():
+        if key == "frames" or value is None:
+            continue
+        unit = outcome.units.get(key, "")
+        lines.append(f"   {key:<22} {_fmt(value)}{('  [' + unit + ']') if unit else ''}")
+
+
+def _inputs_line(inputs: BaseModel) -> str:
+    return ", ".join(f"{k} = {v}" for k, v in inputs.model_dump(exclude_defaults=True).items())
+
+
 def format_result(result: ProblemResult) -> str:
     p = result.problem
     lines = [f"== {p.file}: {p.spec.title}  [{p.kind}, robot {p.robot.name}]"]
     if p.spec.question:
         lines.append(f"   question: {' '.join(p.spec.question.split())}")
-    for key, value in result.outcome.results.items():
-        if key == "frames" or value is None:
-            continue
-        unit = result.outcome.units.get(key, "")
-        lines.append(f"   {key:<22} {_fmt(value)}{('  [' + unit + ']') if unit else ''}")
+    n = len(result.outcomes)
+    for k, outcome in enumerate(result.outcomes):
+        if n > 1:
+            lines.append(f"   -- configuration {k + 1} of {n}: {_inputs_line(p.runs[k])}")
+        _format_results(outcome, lines)
     for c in result.checks:
-        expected = _fmt(c.expected) if not isinstance(c.expected, str) else repr(c.expected)
         tol = f" (tol {c.tol:g})" if c.op not in ("is",) and not isinstance(c.expected, str) else ""
-        lines.append(
-            f"   check {c.quantity} {c.op} {expected}{tol}: {'ok' if c.passed else 'FAILED'}"
-            + (f"  ({c.note})" if c.note else "")
-        )
+        status = "ok" if c.passed else "FAILED"
+        if n > 1:
+            lines.append(
+                f"   check {c.quantity} {c.op} its expected value at each of {n} configurations"
+                f"{tol}: {status}"
+            )
+            for k in c.failed_configurations:
+                lines.append(
+                    f"      at configuration {k + 1}: {_fmt(c.value[k])}, expected {_fmt(c.expected[k])}"
+                )
+        else:
+            expected = _fmt(c.expected) if not isinstance(c.expected, str) else repr(c.expected)
+            lines.append(f"   check {c.quantity} {c.op} {expected}{tol}: {status}")
+        if c.note:
+            lines[-1 - (len(c.failed_configurations) if n > 1 else 0)] += f"  ({c.note})"
     n_ok = sum(c.passed for c in result.checks)
     lines.append(f"   {result.status.upper()} ({n_ok}/{len(result.checks)} checks)")
     return "\n".join(lines)

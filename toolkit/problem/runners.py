@@ -2,8 +2,18 @@
 
 A runner gets a :class:`Context` (the robot, the validated inputs and options, and a
 resolver that turns numbers and expressions into floats, naming the field on error)
-and returns a :class:`Outcome`: ``results`` (what checks may name), ``units``, and
-``series`` (time series and samples for plots, not printed).
+and returns a :class:`Outcome`: ``results`` (what checks may name), ``units``,
+``series`` (time series and samples for plots, not printed) and ``variables`` (names that
+a check's expected value may use, and that checks may name too, not printed):
+
+- kinds with a configuration ``q``: the joint names (``theta1``, ``d3``, ...) [rad, m];
+- ``statics``: also ``Fx, Fy, Fz`` [N], the force of the file;
+- ``ik_closed_form``: ``px, py, pz`` [m], the target point;
+- ``force_servo``: the servo's own signals, one row per servo tick (see
+  :func:`_force_servo`), and its constants.
+
+A configuration outside the robot's joint limits is refused (``ProblemFileError`` naming the
+field and the joint) unless the file sets ``options: {outside_limits: true}``.
 """
 
 from __future__ import annotations
@@ -31,6 +41,9 @@ class Context:
     progress: Callable[[float], None] = lambda fraction: None
     """Called by long runners with the fraction done (0..1): the CLI's progress bar."""
 
+    LIMIT_TOL = 1e-12
+    """Slack on the joint limits [rad, m]: a limit written ``pi`` and a value written ``pi``."""
+
     def scalar(self, value, where: str) -> float:
         try:
             x = float(evaluate(value, self.robot.description.params, functions=MATH_FUNCTIONS))
@@ -56,7 +69,38 @@ class Context:
         return v / norm
 
     def q(self, values, where: str) -> np.ndarray:
-        return self.vector(values, self.robot.dof, where)
+        """A configuration, within the joint limits unless ``options.outside_limits``."""
+        q = self.vector(values, self.robot.dof, where)
+        if not getattr(self.options, "outside_limits", False):
+            r = self.robot
+            for k, name in enumerate(r.joint_names):
+                if not r.lower[k] - self.LIMIT_TOL <= q[k] <= r.upper[k] + self.LIMIT_TOL:
+                    raise ProblemFileError(
+                        f"{name} = {q[k]:.6g} is outside its joint limits [{r.lower[k]:.6g}, "
+                        f"{r.upper[k]:.6g}] of robot {r.name!r} (options: {{outside_limits: true}} "
+                        "runs it anyway)",
+                        file=self.file,
+                        field=f"{where}[{k}]",
+                        value=values[k],
+                    )
+        return q
+
+    def bind(self, names: list[str], values, what: str) -> dict[str, object]:
+        """Variables for the checks' expressions; a name that is also a parameter is refused."""
+        clash = sorted(set(names) & set(self.robot.params))
+        if clash:
+            raise ProblemFileError(
+                f"{what} {clash} are also parameter names of robot {self.robot.name!r}: an expected "
+                "value could not tell them apart",
+                file=self.file,
+                field="expect",
+            )
+        return dict(zip(names, values))
+
+    def joint_variables(self, q) -> dict[str, object]:
+        """The joint names bound to q (floats, or arrays over servo ticks)."""
+        q = np.asarray(q)
+        return self.bind(self.robot.joint_names, [q[..., k] for k in range(self.robot.dof)], "joint names")
 
 
 def effort_unit(robot: Robot) -> str:
@@ -73,14 +117,35 @@ class Outcome:
     results: dict[str, object]
     units: dict[str, str] = field(default_factory=dict)
     series: dict[str, np.ndarray] = field(default_factory=dict)
+    variables: dict[str, object] = field(default_factory=dict)
+
+
+def _inverse(T: np.ndarray) -> np.ndarray:
+    """Inverse of a rigid transform, ``[[Rᵀ, −Rᵀ p], [0, 1]]``."""
+    out = np.eye(4)
+    out[:3, :3] = T[:3, :3].T
+    out[:3, 3] = -T[:3, :3].T @ T[:3, 3]
+    return out
 
 
 def _forward_model(c: Context) -> Outcome:
+    """Tool transform and every DH transform: ``T_world_0`` (the fixed base), ``T_{i-1}_{i}``
+    (one per row), ``T_0_{i}`` and ``R_0_{i}`` (products from frame 0) [m]."""
     q = c.q(c.inputs.q, "inputs.q")
     r = c.robot
     T = r.fk(q)
-    results = {"T": T, "position": T[:3, 3].copy(), "rotation": T[:3, :3].copy(), "frames": r.frames(q)}
-    units = {"T": "m", "position": "m", "frames": "m"}
+    frames = r.frames(q)
+    results = {"T": T, "position": T[:3, 3].copy(), "rotation": T[:3, :3].copy(), "frames": frames}
+    results["T_world_0"] = frames[0]
+    units = {"T": "m", "position": "m", "frames": "m", "T_world_0": "m"}
+    to_0 = _inverse(frames[0])
+    for i in range(1, r.dof + 1):
+        results[f"T_{i - 1}_{i}"] = _inverse(frames[i - 1]) @ frames[i]
+        T_0_i = to_0 @ frames[i]
+        if i > 1:
+            results[f"T_0_{i}"] = T_0_i
+        results[f"R_0_{i}"] = T_0_i[:3, :3].copy()
+        units[f"T_{i - 1}_{i}"] = units[f"T_0_{i}"] = "m"
     cf = r.closed_form
     if cf is not None:
         results["closed_form_gap"] = float(np.max(np.abs(cf.position(r.params, q) - T[:3, 3])))
@@ -88,7 +153,7 @@ def _forward_model(c: Context) -> Outcome:
         if hasattr(cf, "position_vector_loop"):
             results["vector_loop_position"] = cf.position_vector_loop(r.params, q)
             units["vector_loop_position"] = "m"
-    return Outcome(results, units, {"q": q[None, :]})
+    return Outcome(results, units, {"q": q[None, :]}, c.joint_variables(q))
 
 
 def _jacobian(c: Context) -> Outcome:
@@ -102,6 +167,7 @@ def _jacobian(c: Context) -> Outcome:
         results,
         {"J": "m/rad, m/m", "J_geometric": "m/rad, m/m", "methods_gap": "m/rad", "det": "m³"},
         {"q": q[None, :]},
+        c.joint_variables(q),
     )
 
 
@@ -123,7 +189,12 @@ def _singularity(c: Context) -> Outcome:
         results["lost_direction"] = rep.lost_directions[0]
     if len(rep.null_motions):
         results["null_motion"] = rep.null_motions[0]
-    return Outcome(results, {"sigma": "m/rad", "sigma_min": "m/rad", "det": "m³"}, {"q": q[None, :]})
+    return Outcome(
+        results,
+        {"sigma": "m/rad", "sigma_min": "m/rad", "det": "m³"},
+        {"q": q[None, :]},
+        c.joint_variables(q),
+    )
 
 
 def _singular_set(c: Context) -> Outcome:
@@ -146,7 +217,11 @@ def _ik_closed_form(c: Context) -> Outcome:
             file=c.file,
             field="inputs",
         )
-    p = c.vector(i.p, 3, "inputs.p") if i.p is not None else r.position(c.q(i.q, "inputs.q"))
+    q = None if i.q is None else c.q(i.q, "inputs.q")
+    p = c.vector(i.p, 3, "inputs.p") if q is None else r.position(q)
+    variables = c.bind(["px", "py", "pz"], p, "the target's px, py, pz")
+    if q is not None:
+        variables.update(c.joint_variables(q))
     hint = None if i.q_hint is None else c.q(i.q_hint, "inputs.q_hint")
     solutions = r.ik(p, q_hint=hint)
     gaps = [float(np.linalg.norm(r.position(s) - p)) for s in solutions]
@@ -158,7 +233,7 @@ def _ik_closed_form(c: Context) -> Outcome:
         "max_gap": max(gaps, default=0.0),
     }
     series = {"q": np.array(solutions).reshape(-1, r.dof), "target": p[None, :]}
-    return Outcome(results, {"p": "m", "max_gap": "m", "solutions": joint_unit(r)}, series)
+    return Outcome(results, {"p": "m", "max_gap": "m", "solutions": joint_unit(r)}, series, variables)
 
 
 def _target_along_lost_direction(c: Context, spec) -> np.ndarray:
@@ -302,25 +377,57 @@ def _statics(c: Context) -> Outcome:
             "gravity": effort_unit(c.robot),
         },
         {"q": q[None, :], "force_desired": F[None, :], "force_achieved": res.force[None, :]},
+        {**c.joint_variables(q), **c.bind(["Fx", "Fy", "Fz"], F, "the force's Fx, Fy, Fz")},
     )
 
 
 def _gravity(c: Context) -> Outcome:
+    """g(q) = ∂V/∂q, V, and each body's centre of mass (``com_positions``, world) and its
+    height ``com_heights`` (the sheet's hG1, hG2, ...) [m], from the DH frames and the file's
+    centres of mass (independent of the gravity model)."""
     q = c.q(c.inputs.q, "inputs.q")
     r = c.robot
-    results = {"tau": r.gravity(q), "potential": float(np.array(r.casadi.potential(q)).item())}
+    frames = r.frames(q)
+    coms = np.array(
+        [frames[k + 1][:3, :3] @ b.com + frames[k + 1][:3, 3] for k, b in enumerate(r.description.bodies)]
+    )
+    results = {
+        "tau": r.gravity(q),
+        "potential": float(np.array(r.casadi.potential(q)).item()),
+        "com_positions": coms,
+        "com_heights": coms[:, 2].copy(),
+    }
     if r.closed_form is not None:
         results["closed_form_gap"] = float(
             np.max(np.abs(r.closed_form.gravity(r.params, q) - results["tau"]))
         )
     return Outcome(
         results,
-        {"tau": effort_unit(c.robot), "potential": "J", "closed_form_gap": effort_unit(c.robot)},
+        {
+            "tau": effort_unit(c.robot),
+            "potential": "J",
+            "closed_form_gap": effort_unit(c.robot),
+            "com_positions": "m",
+            "com_heights": "m",
+        },
         {"q": q[None, :]},
+        c.joint_variables(q),
     )
 
 
 def _force_servo(c: Context) -> Outcome:
+    """The 1 kHz wall (:func:`toolkit.simulate_wall`), its summary, and its signals.
+
+    Variables for the checks, one row per servo tick (the servo's own records):
+    ``t`` [s], ``penetration`` [m], ``F_desired`` [N], ``q_measured`` and the joint names
+    (its columns) [rad], ``J`` [m/rad], ``gravity`` [N·m], ``tau_desired`` [N·m],
+    ``current`` [A], ``tau_measured`` [N·m], ``voltage`` [V]; constants: ``gear_ratio``
+    and ``torque_constant`` [N·m/A] (per joint, from the robot file), ``resistance`` [Ω]
+    and ``supply_voltage`` [V] (the motor model), ``torque_loop_gain`` (options),
+    ``wall_stiffness`` [N/m], ``wall_damping`` [N·s/m], ``hand_stiffness`` [N/m],
+    ``hand_damping`` [N·s/m] (inputs). Expressions over them may use ``transpose(A)`` and
+    ``matvec(A, x)`` (per tick), ``max``, ``min`` and ``norm``.
+    """
     r, i, o = c.robot, c.inputs, c.options
     q0 = c.q(i.q0, "inputs.q0")
     w = i.wall
@@ -345,12 +452,66 @@ def _force_servo(c: Context) -> Outcome:
     share = 1.0 / (2 if o.sweep is not None else 1)
     sim = simulate_wall(r, wall, q0, progress=lambda f: c.progress(share * f), **kwargs)
     n = wall.normal
+    ticks = len(sim.t)
     results = {
         "stable": sim.stable,
         **sim.summary,
         "passivity_bound": passivity_bound(r, q0, wall, o.period),
         "force_saturated_periods": sim.force_saturated,
-        "servo_rate": 1.0 / o.period,
+        "voltage_saturated_periods": sim.voltage_saturated,
+        "current_limited_periods": sim.current_limited,
+        "ticks": ticks,
+        "servo_rate": (ticks - 1) / (sim.t[-1] - sim.t[0]) if ticks > 1 else 0.0,
+    }
+    joints = r.description.joints
+    sig = sim.signals
+    variables = {
+        **c.joint_variables(sig["q_measured"]),
+        **c.bind(
+            [
+                "t",
+                "penetration",
+                "F_desired",
+                "q_measured",
+                "J",
+                "gravity",
+                "tau_desired",
+                "current",
+                "tau_measured",
+                "voltage",
+                "gear_ratio",
+                "torque_constant",
+                "resistance",
+                "supply_voltage",
+                "torque_loop_gain",
+                "wall_stiffness",
+                "wall_damping",
+                "hand_stiffness",
+                "hand_damping",
+            ],
+            [
+                sim.t,
+                sim.penetration,
+                sim.force_desired,
+                sig["q_measured"],
+                sig["jacobian"],
+                sig["gravity"],
+                sig["tau_desired"],
+                sig["current"],
+                sig["tau_measured"],
+                sig["voltage"],
+                np.array([j.gear_ratio for j in joints]),
+                np.array([j.torque_constant for j in joints]),
+                servo.motor.resistance,
+                servo.motor.supply_voltage,
+                o.torque_loop_gain,
+                wall.stiffness,
+                wall.damping,
+                hand.stiffness,
+                hand.damping,
+            ],
+            "the servo's signal names",
+        ),
     }
     series = {
         "t": sim.t,
@@ -403,7 +564,7 @@ def _force_servo(c: Context) -> Outcome:
             }
         )
         series["sweep_stiffness"], series["sweep_stable"] = sweep.stiffness, sweep.stable
-    return Outcome(results, units, series)
+    return Outcome(results, units, series, variables)
 
 
 def _workspace(c: Context) -> Outcome:
@@ -427,6 +588,8 @@ def _workspace(c: Context) -> Outcome:
         "probe_reachable": reachable,
         "samples": i.samples,
     }
+    if i.boundary_q:
+        results.update(_boundary(c, centre))
     return Outcome(
         results,
         {"reach_min": "m", "reach_max": "m"},
@@ -437,6 +600,31 @@ def _workspace(c: Context) -> Outcome:
             "probe_reachable": np.array(reachable),
         },
     )
+
+
+def _boundary(c: Context, centre: np.ndarray) -> dict[str, object]:
+    """Distance of each ``boundary_q`` tool point from ``centre`` [m], and whether the points
+    ``boundary_step`` farther and nearer along the radius have any closed-form solution (limits
+    not applied: the model's own domain)."""
+    r, i = c.robot, c.inputs
+    if r.closed_form is None:
+        raise ProblemFileError(
+            f"robot {r.name!r} has no closed form to test boundary points with",
+            file=c.file,
+            field="inputs.boundary_q",
+        )
+    step = c.scalar(i.boundary_step, "inputs.boundary_step")
+    if step <= 0:
+        raise ProblemFileError("must be > 0", file=c.file, field="inputs.boundary_step", value=step)
+    distance, farther, nearer = [], [], []
+    for k, values in enumerate(i.boundary_q):
+        p = r.position(c.q(values, f"inputs.boundary_q[{k}]"))
+        d = float(np.linalg.norm(p - centre))
+        u = (p - centre) / d
+        distance.append(d)
+        farther.append(bool(r.closed_form.ik(r.params, centre + (d + step) * u)))
+        nearer.append(bool(r.closed_form.ik(r.params, centre + (d - step) * u)))
+    return {"boundary_distance": np.array(distance), "farther_reachable": farther, "nearer_reachable": nearer}
 
 
 RUNNERS: dict[str, Callable[[Context], Outcome]] = {

@@ -15,6 +15,21 @@ A problem file (YAML)::
 
 Numbers anywhere may be expressions over the robot's parameters (``pi/2``, ``L2 + L3``,
 ``L2*cos(0.5)``). Unknown keys are errors, in every section.
+
+A general formula is checked at several configurations with ``configurations``: a list of
+mappings, each merged over ``inputs`` (its keys replace those of ``inputs``); the problem is
+run once per configuration and every check must hold at each. Expected values may then be
+written over the inputs' variables: the joint names (``theta1``, ``d3``...) bound to ``q``,
+``Fx, Fy, Fz`` to a force ``F``, ``px, py, pz`` to a point ``p``, and the recorded signals of
+a force servo (see :mod:`toolkit.problem.runners`)::
+
+    configurations: [{q: [0, 0, pi/2]}, {q: [0.3, 0.5, 0.4]}, {q: [-0.4, 1.1, 2.0]}]
+    expect:
+      - {quantity: "T_0_1[0][2]", value: sin(theta1)}
+
+A ``quantity`` may itself be an expression over the results (``position[0]**2 +
+position[1]**2``). Configurations outside the joint limits are refused unless
+``options: {outside_limits: true}``.
 """
 
 from __future__ import annotations
@@ -63,6 +78,7 @@ class ProblemSpec(Strict):
     kind: StrictStr
     inputs: dict[StrictStr, Any] = {}
     options: dict[StrictStr, Any] = {}
+    configurations: list[dict[StrictStr, Any]] = []
     expect: list[CheckSpec] = []
 
 
@@ -77,11 +93,21 @@ class NoInputs(Strict):
     pass
 
 
-class NoOptions(Strict):
+class CommonOptions(Strict):
+    """Options every kind takes.
+
+    ``outside_limits``: run configurations outside the robot's joint limits (refused
+    otherwise, naming the field and the joint).
+    """
+
+    outside_limits: StrictBool = False
+
+
+class NoOptions(CommonOptions):
     pass
 
 
-class SingularityOptions(Strict):
+class SingularityOptions(CommonOptions):
     tol: Annotated[float, Field(gt=0)] = 1e-6
 
 
@@ -106,7 +132,7 @@ class IKInputs(Strict):
     q0: Vector | None = None
 
 
-class IKOptions(Strict):
+class IKOptions(CommonOptions):
     tol: Annotated[float, Field(gt=0)] = 1e-9
     solver: StrictStr = "casadi"
     use_closed_form: StrictBool = True
@@ -129,7 +155,7 @@ class TrackingInputs(Strict):
     dt: Scalar = 0.001
 
 
-class DIKOptions(Strict):
+class DIKOptions(CommonOptions):
     solver: StrictStr = "casadi"
     gain: Annotated[float, Field(gt=0, le=1)] = 1.0
     damping: Annotated[float, Field(ge=0)] | None = None
@@ -142,7 +168,7 @@ class StaticsInputs(Strict):
     F: Vector
 
 
-class StaticsOptions(Strict):
+class StaticsOptions(CommonOptions):
     force_on: Literal["environment", "robot"] = "environment"
     weights: Vector | None = None
     gravity: StrictBool = True
@@ -169,7 +195,7 @@ class ServoInputs(Strict):
     duration: Scalar = 1.5
 
 
-class ServoOptions(Strict):
+class ServoOptions(CommonOptions):
     torque_loop_gain: Annotated[float, Field(gt=0)] = 20.0
     encoder_counts: Annotated[int, Field(gt=0)] | None = 15000
     period: Annotated[float, Field(gt=0)] = 1e-3
@@ -178,12 +204,19 @@ class ServoOptions(Strict):
 
 
 class WorkspaceInputs(Strict):
+    """Sampled domain about ``centre``; ``probes`` (points) tested for reachability;
+    ``boundary_q`` (configurations) whose tool points are tested as boundary points: their
+    distance from ``centre``, and whether the points ``boundary_step`` [m] farther from and
+    nearer to ``centre`` have a closed-form solution (joint limits not applied)."""
+
     centre: Vector
     samples: StrictInt = 20000
     probes: list[Vector] = []
+    boundary_q: list[Vector] = []
+    boundary_step: Scalar = 1e-4
 
 
-class WorkspaceOptions(Strict):
+class WorkspaceOptions(CommonOptions):
     seed: StrictInt = 0
 
 
