@@ -16,7 +16,8 @@ params:
   m1: 4.0        # [kg]
   m2: 2.0        # [kg]
   m3: 1.5        # [kg]
-  m4: 0.3        # [kg] wrist and tool, centre of mass at O4
+  m4: 0.0        # [kg] wrist and tool, centre of mass at O4: 0, the sheet's three bodies
+                 # (Q9-Q11); a problem or load_robot(..., params={"m4": 0.3}) adds a wrist
   lambda2: 0.10  # [m] centre of mass of body 2, from O1 towards O2
   lambda3: 0.15  # [m] centre of mass of body 3, behind O4 along the prismatic axis
 base: [[0, 0, 1, 0], [0, -1, 0, 0], [1, 0, 0, L0], [0, 0, 0, 1]]
@@ -61,4 +62,4 @@ bodies:
   - {mass: m1, com: [0, 0, 0], inertia: [0.02, 0.02, 0.01]}            # on the axis of joint 1
   - {mass: m2, com: [0, L2 - lambda2, 0], inertia: [0.008, 0.002, 0.008]}  # on O1O2 (y2 = -z1)
   - {mass: m3, com: [0, 0, -lambda3], inertia: [0.01, 0.01, 0.001]}    # on the prismatic axis
-  - {mass: m4, com: [0, 0, 0], inertia: [0.0004, 0.0004, 0.0002]}
+  - {mass: m4, com: [0, 0, 0], inertia: [0.0004, 0.0004, 0.0002]}  # wrist: m4 = 0 by default, inertia kept for θ4
