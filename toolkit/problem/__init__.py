@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -333,12 +334,24 @@ def _quantity(problem: Problem, outcome: Outcome, quantity: str, where: str):
 
     text = _INDEXED.sub(pick, quantity)
     numeric = {k: v for k, v in outcome.results.items() if isinstance(v, (float, int, np.ndarray))}
+    names = {**_names(problem, outcome), **numeric, **picked}
     try:
-        return evaluate(text, {**_names(problem, outcome), **numeric, **picked}, functions=CHECK_FUNCTIONS)
+        unknown = sorted(
+            {n.id for n in ast.walk(ast.parse(text, mode="eval")) if isinstance(n, ast.Name)}
+            - set(names)
+            - set(CHECK_FUNCTIONS)
+            - {"pi"}
+        )
+    except SyntaxError:
+        unknown = []
+    try:
+        if unknown:
+            raise ExpressionError(f"unknown name {unknown[0]!r}")
+        return evaluate(text, names, functions=CHECK_FUNCTIONS)
     except (ExpressionError, ZeroDivisionError, OverflowError, TypeError) as exc:
+        message = str(exc).replace(text, quantity) if not unknown else str(exc)
         raise ProblemFileError(
-            f"cannot evaluate quantity {quantity!r}: {exc} "
-            f"(known results: {', '.join(sorted(outcome.results))})",
+            f"cannot evaluate quantity {quantity!r}: {message} (results: {', '.join(sorted(numeric))})",
             file=problem.file,
             field=f"{where}.quantity",
             value=quantity,
