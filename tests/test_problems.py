@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import toolkit
@@ -138,3 +139,185 @@ def test_progress_bar_on_a_terminal_only():
         os.close(master)
     assert result.returncode == 0
     assert b"running [" in shown and b"phantom_6_force_servo.yaml" in shown
+
+
+# -- several configurations, formulas over the inputs, quantity expressions, limits ------------
+
+
+def _problem(tmp_path, text: str, name: str = "p.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_a_wrong_formula_fails_only_where_it_is_wrong(tmp_path):
+    """⁰T₂[0][3] with the sign of L1 S1 flipped: right at θ1 = 0 (configurations 1-2), wrong at
+    the general ones (3-4); the printout names those, and the exit code is 1."""
+    text = (PROBLEMS / "phantom_1_dh_transforms.yaml").read_text()
+    wrong = text.replace(
+        "L2*cos(theta2)*cos(theta1) - L1*sin(theta1)]", "L2*cos(theta2)*cos(theta1) + L1*sin(theta1)]"
+    )
+    assert wrong != text
+    result = toolkit_cli("run", str(_problem(tmp_path, wrong)))
+    assert result.returncode == 1
+    assert (
+        "check T_0_2 == its expected value at each of 4 configurations (tol 1e-15): FAILED" in result.stdout
+    )
+    assert "at configuration 3:" in result.stdout and "at configuration 4:" in result.stdout
+    assert "at configuration 1:" not in result.stdout and "at configuration 2:" not in result.stdout
+    failed = run_problem(load_problem(_problem(tmp_path, wrong)))
+    (check,) = [c for c in failed.checks if not c.passed]
+    assert check.failed_configurations == [2, 3]
+
+
+def test_configurations_merge_over_inputs_and_stack_in_json(tmp_path):
+    path = _problem(
+        tmp_path,
+        """# t
+title: t
+question: q
+robot: phantom
+kind: statics
+inputs: {q: [0, 0, 0], F: [0.3, -0.2, 0.5]}
+configurations: [{F: [0.3, -0.2, 0.5]}, {q: [0.3, 0.5, 0.4]}, {F: [0, 0, 1]}]
+options: {gravity: false}
+expect:
+  - quantity: "tau[2]"
+    value: "L3*cos(theta2 + theta3)*Fz
+            + L3*sin(theta2 + theta3)*(sin(theta1)*Fx - cos(theta1)*Fy)"
+""",
+    )
+    result = run_problem(load_problem(path))
+    assert result.passed
+    runs = result.problem.runs
+    assert [r.q for r in runs] == [[0, 0, 0], [0.3, 0.5, 0.4], [0, 0, 0]]
+    assert [r.F for r in runs] == [[0.3, -0.2, 0.5], [0.3, -0.2, 0.5], [0, 0, 1]]
+    payload = result.to_json()
+    assert len(payload["results"]["configurations"]) == 3 and len(payload["results"]["tau"]) == 3
+    (check,) = payload["checks"]
+    L3 = result.problem.robot.params["L3"]
+    # independent: τ3 = L3 Fz at θ = 0; at (0.3, 0.5, 0.4) the Jacobian's third column, by hand
+    np.testing.assert_allclose(check["expected"][0], L3 * 0.5, atol=1e-15)
+    np.testing.assert_allclose(check["expected"][2], L3, atol=1e-15)
+    col3 = L3 * np.array([np.sin(0.9) * np.sin(0.3), -np.sin(0.9) * np.cos(0.3), np.cos(0.9)])
+    np.testing.assert_allclose(check["expected"][1], col3 @ [0.3, -0.2, 0.5], atol=1e-15)
+
+
+def test_outside_the_limits_only_when_asked(tmp_path):
+    text = """# t
+title: t
+question: q
+robot: phantom
+kind: forward_model
+inputs: {q: [0, 0, 3.5]}
+{options}expect:
+  - {quantity: position, value: ["-L1", "L2 + L3*cos(3.5)", "L0 + L3*sin(3.5)"], tol: 1e-15}
+"""
+    refused = toolkit_cli("run", str(_problem(tmp_path, text.replace("{options}", ""), "a.yaml")))
+    assert (
+        refused.returncode == 2 and "inputs.q[2]: theta3 = 3.5 is outside its joint limits" in refused.stderr
+    )
+    asked = _problem(tmp_path, text.replace("{options}", "options: {outside_limits: true}\n"), "b.yaml")
+    assert toolkit_cli("run", str(asked)).returncode == 0
+
+
+def test_every_bundled_configuration_is_within_the_limits():
+    """No bundled problem asks for outside_limits: the sheet's configurations are all inside."""
+    for f in problem_files(PROBLEMS):
+        problem = load_problem(f)
+        assert not problem.options.outside_limits, f
+        for run in problem.runs:
+            for key in ("q", "q0"):
+                if getattr(run, key, None) is not None:
+                    q = [
+                        float(
+                            toolkit.expressions.evaluate(
+                                v, problem.robot.params, functions=toolkit.expressions.MATH_FUNCTIONS
+                            )
+                        )
+                        for v in getattr(run, key)
+                    ]
+                    assert problem.robot.within_limits(q, tol=1e-12), (f, q)
+
+
+def test_a_variable_named_like_a_parameter_is_refused(tmp_path):
+    robot_text = (
+        (ROOT / "robots" / "phantom.yaml").read_text().replace("params:\n", "params:\n  theta1: 0.0\n", 1)
+    )
+    (tmp_path / "r.yaml").write_text(robot_text)
+    path = _problem(
+        tmp_path,
+        "# t\ntitle: t\nrobot: r.yaml\nkind: jacobian\ninputs: {q: [0, 0.2, 0.3]}\n"
+        "expect:\n  - {quantity: det, value: 0}\n",
+    )
+    result = toolkit_cli("run", str(path))
+    assert result.returncode == 2
+    assert "['theta1'] are also parameter names" in result.stderr and result.stderr.count("\n") == 1
+
+
+def test_quantity_expressions_and_indexing(tmp_path):
+    """|O1O3|² = L1² + L2² + L3² + 2 L2 L3 cos θ3 (law of cosines in the arm's plane, plus the
+    L1 offset along the shoulder axis), as a quantity expression over position."""
+    path = _problem(
+        tmp_path,
+        """# t
+title: t
+robot: phantom
+kind: forward_model
+configurations: [{q: [0.3, 0.5, 0.4]}, {q: [-0.7, 1.2, 2.5]}, {q: [0.1, 0.2, -0.6]}]
+expect:
+  - {quantity: "position[0]**2 + position[1]**2 + (position[2] - L0)**2",
+     value: "L1**2 + L2**2 + L3**2 + 2*L2*L3*cos(theta3)", tol: 1e-15}
+  - {quantity: "T_0_3[2][3] - T_0_2[2][3]", value: "L3*sin(theta2 + theta3)", tol: 1e-15}
+""",
+    )
+    assert run_problem(load_problem(path)).passed
+
+
+def test_stacking_of_formulas_over_arrays():
+    """A list of formulas over ticks becomes (ticks, ...) with the list's axes last."""
+    from toolkit.problem import _resolve
+
+    problem = load_problem(PROBLEMS / "phantom_4_statics.yaml")
+    x = np.linspace(0, 1, 5)
+    vector = _resolve(problem, [0, "cos(a)", "2*a"], "v", {"a": x})
+    np.testing.assert_array_equal(vector, np.stack([0 * x, np.cos(x), 2 * x], axis=-1))
+    matrix = _resolve(problem, [["a", 0], [1, "-a"]], "m", {"a": x})
+    assert matrix.shape == (5, 2, 2)
+    np.testing.assert_array_equal(matrix[:, 0, 0], x)
+    np.testing.assert_array_equal(matrix[:, 1, 1], -x)
+    np.testing.assert_array_equal(matrix[:, 0, 1], 0)
+    np.testing.assert_array_equal(matrix[:, 1, 0], 1)
+    np.testing.assert_array_equal(_resolve(problem, [[1, 2], [3, 4]], "m", {}), [[1, 2], [3, 4]])
+
+
+def test_boundary_points_are_told_from_interior_ones(tmp_path):
+    """θ3 = 0.5 is not on a boundary: both neighbours along the radius are reachable."""
+    path = _problem(
+        tmp_path,
+        """# t
+title: t
+robot: phantom
+kind: workspace
+inputs: {centre: [0, 0, L0], samples: 10, boundary_q: [[0.3, 0.5, 0.5], [0.3, 0.5, 0]]}
+expect:
+  - {quantity: farther_reachable, op: is, value: [true, false]}
+  - {quantity: nearer_reachable, op: is, value: [true, true]}
+  - quantity: boundary_distance
+    value: ["sqrt(L1**2 + L2**2 + L3**2 + 2*L2*L3*cos(0.5))", "sqrt(L1**2 + (L2 + L3)**2)"]
+    tol: 1e-15
+""",
+    )
+    assert run_problem(load_problem(path)).passed
+
+
+def test_the_servo_law_check_fails_when_the_law_is_written_wrong(tmp_path):
+    """The tick-by-tick checks can fail: k written with G + 1 instead of G."""
+    text = (PROBLEMS / "phantom_6_force_servo.yaml").read_text()
+    wrong = text.replace(
+        'value: "torque_loop_gain*resistance/', 'value: "(torque_loop_gain + 1)*resistance/', 1
+    )
+    assert wrong != text
+    result = run_problem(load_problem(_problem(tmp_path, wrong)))
+    failed = [c.quantity for c in result.checks if not c.passed]
+    assert failed == ["voltage"]

@@ -53,3 +53,55 @@ def test_stiffness_sweep_finds_an_instability_and_reports_the_bounds(phantom):
     assert sweep.largest_stable in (300.0, 3000.0)
     assert sweep.passivity_bound > 0 and sweep.nominal_maximum == 700.0
     assert "passivity bound" in str(sweep)
+
+
+def test_recorded_signals_obey_the_sheets_law_tick_by_tick(phantom):
+    """Sheet Q6 on the servo's own records: u = k (τᵈ − τ_measured) with k = G R/(N kt) from the
+    robot file, τ_measured = N kt i, τᵈ = Jᵀ Fᵈ + g with J and g from the CasADi model at the
+    measured angles (the servo uses Pinocchio's), q_measured on the encoder grid."""
+    G = 20.0
+    servo = toolkit.ForceServo(phantom, torque_loop_gain=G)
+    p0 = phantom.position(Q0)
+    wall = toolkit.VirtualWall(p0 - [0, 0, 0.01], np.array([0.0, 0.0, 1.0]), 400.0)
+    sim = toolkit.simulate_wall(phantom, wall, Q0, duration=0.8, servo=servo)
+    s = sim.signals
+    ticks = len(sim.t)
+    assert ticks == 800 and all(len(v) == ticks for v in s.values())
+    joints = phantom.description.joints
+    N = np.array([j.gear_ratio for j in joints])
+    kt = np.array([j.torque_constant for j in joints])
+    np.testing.assert_array_equal(kt, phantom.params["kt"])
+    k = G * servo.motor.resistance / (N * kt)
+    np.testing.assert_allclose(s["tau_measured"], N * kt * s["current"], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(s["voltage"], k * (s["tau_desired"] - s["tau_measured"]), rtol=0, atol=1e-12)
+    assert np.max(np.abs(s["voltage"])) < servo.motor.supply_voltage  # the law unclipped
+    assert np.max(np.abs(s["current"])) > 0  # the motors did work
+    resolution = 2 * np.pi / 15000
+    np.testing.assert_allclose(
+        s["q_measured"] / resolution, np.round(s["q_measured"] / resolution), atol=1e-6
+    )
+    assert sim.force_saturated == 0
+    for n in range(0, ticks, 37):
+        q = s["q_measured"][n]
+        J, g = phantom.jacobian(q), phantom.gravity(q)
+        np.testing.assert_allclose(s["jacobian"][n], J, atol=1e-15)
+        np.testing.assert_allclose(s["gravity"][n], g, atol=1e-15)
+        np.testing.assert_allclose(s["tau_desired"][n], J.T @ sim.force_desired[n] + g, atol=1e-15)
+    # the wall's Fᵈ = K δ n while δ > 0
+    np.testing.assert_allclose(sim.force_desired[:, 2], 400.0 * np.maximum(sim.penetration, 0), atol=1e-12)
+    assert np.any(sim.penetration > 0)
+
+
+def test_the_current_follows_the_loop_between_ticks(phantom):
+    """The amplifier's loop settles in L / (R (1 + G)) ≈ 6 µs, far within a period: the current
+    recorded at tick n + 1 makes G/(1+G) of tick n's τᵈ, less the back-EMF's N kt q̇ / (R (1+G))
+    per N kt, small at rest in the wall (the last 0.3 s)."""
+    servo = toolkit.ForceServo(phantom)
+    m = servo.motor
+    assert m.inductance / (m.resistance * 21) < 1e-5
+    wall = toolkit.VirtualWall(phantom.position(Q0) - [0, 0, 0.01], np.array([0.0, 0.0, 1.0]), 400.0)
+    sim = toolkit.simulate_wall(phantom, wall, Q0, duration=1.5, servo=servo)
+    s = sim.signals
+    tail = slice(-300, None)
+    later, now = s["tau_measured"][1:][tail], s["tau_desired"][:-1][tail]
+    np.testing.assert_allclose(later, 20 / 21 * now, atol=1e-3 * np.max(np.abs(now)))
