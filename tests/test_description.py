@@ -60,7 +60,7 @@ BROKEN = [
     ("joints.1.a", [1, 2], "joints[1].a", ""),
     ("joints.1.type", "spherical", "joints[1].type", "revolute"),
     ("params.L2", float("nan"), "params.L2", "finite"),
-    ("joints.2.limits.lower", 2.0, "joints[2].limits.lower", "above the upper"),
+    ("joints.2.limits.lower", 4.0, "joints[2].limits.lower", "above the upper"),  # upper: π
     ("joints.1.d", "-L9", "joints[1].d", "unknown parameter 'L9'"),
     ("joints.1.d", "__import__('os')", "joints[1].d", "only numbers"),
     ("joints.0.limits.effort", -1.0, "joints[0].limits.effort", "> 0"),
