@@ -138,8 +138,8 @@ def test_without_escape_the_step_goes_the_wrong_way(phantom):
     [
         (([0, 0], [0, 0, 0], 1e-3), "q"),
         (([0, 0, np.nan], [0, 0, 0], 1e-3), "q"),
-        (([0, 0, 0], [0, "x", 0], 1e-3), "p_target"),
-        (([0, 0, 0], [0, 0, np.inf], 1e-3), "p_target"),
+        (([0, 0, 0], [0, "x", 0], 1e-3), "target"),
+        (([0, 0, 0], [0, 0, np.inf], 1e-3), "target"),
         (([0, 0, 0], [0, 0, 0], 0.0), "dt"),
         (([0, 0, 0], [0, 0, 0], float("nan")), "dt"),
     ],

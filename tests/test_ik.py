@@ -100,11 +100,11 @@ def test_python_backends_converge(phantom, solver):
 @pytest.mark.parametrize(
     ("kwargs", "field"),
     [
-        ({"p": [0, 0]}, "p"),
-        ({"p": [0, 0, "a"]}, "p"),
-        ({"p": [0, 0, 0.2], "q0": [0, 0]}, "q0"),
-        ({"p": [0, 0, 0.2], "tol": 0}, "tol"),
-        ({"p": [0, 0, 0.2], "max_iterations": 0}, "max_iterations"),
+        ({"target": [0, 0]}, "target"),
+        ({"target": [0, 0, "a"]}, "target"),
+        ({"target": [0, 0, 0.2], "q0": [0, 0]}, "q0"),
+        ({"target": [0, 0, 0.2], "tol": 0}, "tol"),
+        ({"target": [0, 0, 0.2], "max_iterations": 0}, "max_iterations"),
     ],
 )
 def test_bad_arguments(phantom, kwargs, field):

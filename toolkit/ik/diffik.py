@@ -1,47 +1,42 @@
-"""QP differential IK: one QP per step for the joint velocity.
+"""QP differential IK: one QP per step for the joint velocity, from tasks and constraints.
 
-At joint values q, with tool point p(q) and Jacobian J(q), a step solves
+``DifferentialIK(robot, tasks, constraints, solver)`` builds the step once: the QP of
+:mod:`toolkit.ik.qp` (tasks of :mod:`toolkit.ik.tasks`, constraints of
+:mod:`toolkit.ik.limits`), its solver inside the same CasADi function where it can be,
+compiled to C where a compiler exists and called through preallocated per-thread buffers:
+one call per step, no allocation (see :mod:`toolkit.fast`). Then ``q_next = q + v dt``.
 
-    min_v  ‖J v − v_des‖² + (λ² + μ0) ‖v‖² + w_post ‖N (v − k_post (q_post − q)/dt)‖² + w_b ‖v − v_b‖²
-    s.t.   max(−v_max, (q_lower − q)/dt) ≤ v ≤ min(v_max, (q_upper − q)/dt)
+The default is the tool point's position task with the robot's joint limits, velocity
+limits and the file's coupled limits (``joint_constraints``), as the toolkit always did.
 
-with ``v_des = gain · (p_target − p)/dt`` and the singularity-robust damping of
-Nakamura–Hanafusa / Chiaverini, ``λ² = λ_max² (1 − (σ_min/ε)²)`` when σ_min < ε
-(σ_min from the 3 × 3 matrix J Jᵀ in closed form), 0 otherwise; N is the projector
-on the null space of J, so the optional posture never fights the tracking. When q starts
-outside its limits, those bounds are relaxed towards the limit (both sides
-clipped to ±v_max), so the QP is always feasible; the returned q is projected
-onto the limits and the step says so. Then ``q_next = q + v dt``.
+``solver="auto"`` picks the exact enumeration of the box's active sets when the QP is
+box-only and has at most four variables, else CasADi's ``qrqp`` in the graph on the
+always-feasible slack form (constraints that cannot hold are relaxed and reported); any
+other name (``"proxqp"``, a qpsolvers backend) solves the same QP from Python. Every solve
+is checked: a failed one gives ``status="failed"`` with q held, never a silent zero step.
 
-At an exact singularity the error along the lost direction has no gradient and a
-damped step stalls there. When σ_min ≤ 10⁻³ σ_max, the error is mostly along the lost
-direction and moving along the null motion would reduce it (second-order, from
-the curvature of p along that motion), the step adds a bias ``v_b`` along the null
-motion, on the side with room enough in the joint limits (see :func:`escape_motion`)
-and reports it.
-
-The whole step — kinematics, damping, bounds and the QP — is one CasADi function
-with the QP inside (solved exactly by enumerating its active sets for up to four
-joints, :mod:`toolkit.qp.boxqp`; CasADi's ``qrqp`` beyond), compiled to C where a
-compiler exists and called through preallocated buffers: one call per step, no
-allocation (see :mod:`toolkit.fast`).
+At an exact singularity of a position task (σ_min ≤ 10⁻³ σ_max) whose error lies along the
+lost direction, the step adds a bias along the null motion, on the side with room in the
+joint limits (:mod:`toolkit.ik.escape`), and reports it.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 
 from ..errors import InputError
 from ..fast import BufferedFunction, CompileInfo, PerThread, compiled
-from ..qp.backends import python_backend
-from ..qp.boxqp import MAX_ENUMERATED, box_qp
 from ..robot import Robot
-from ..symbolic import extreme_eigenvalues_sym3
 from ..validation import as_positive, as_vector
+from .escape import escape_motion
+from .limits import Constraint, default_constraints
+from .qp import RESIDUAL_TOL, Formulation, PythonQP, StepSettings, data_function, step_function
+from .tasks import PositionTask, PostureTask, Task, frame_function
 
 MIN_DT = 1e-9
 """The shortest step accepted by :meth:`DifferentialIK.step` [s] (shorter ones overflow the QP)."""
@@ -49,65 +44,7 @@ MIN_DT = 1e-9
 ESCAPE_SIGMA_RATIO = 1e-3
 """σ_min/σ_max at or below which a step looks for a null-motion escape (an exact stall)."""
 
-
-@dataclass(frozen=True)
-class StepOptions:
-    """Options of a step; lengths in m, angles in rad."""
-
-    gain: float
-    damping: float
-    sigma_threshold: float
-    regularization: float
-    posture_weight: float
-    posture_gain: float
-    levenberg_marquardt: float = 0.0
-
-
-def qp_data_graph(
-    robot: Robot,
-    opts: StepOptions,
-    q: ca.MX,
-    target: ca.MX,
-    dt: ca.MX,
-    q_posture: ca.MX,
-    v_bias: ca.MX,
-    w_bias: ca.MX,
-    *,
-    newton: bool,
-    trust: float = np.inf,
-):
-    """Symbolic QP data of one step: H, g, lb, ub, plus p, σ_min, λ², σ_max.
-
-    ``newton=True`` is the full-IK form: dt = 1, no velocity limits, a trust region
-    ``|Δq| ≤ trust`` and a Levenberg–Marquardt term ``levenberg_marquardt · ‖e‖²`` added to λ².
-    """
-    n = robot.dof
-    p, J = robot.casadi.kinematics(q)
-    smallest, largest = extreme_eigenvalues_sym3(J @ J.T)
-    sigma_min = ca.sqrt(ca.fmax(smallest, 0.0))
-    sigma_max = ca.sqrt(ca.fmax(largest, 0.0))
-    eps, lam = opts.sigma_threshold, opts.damping
-    lam2 = ca.if_else(sigma_min < eps, lam**2 * (1 - (sigma_min / eps) ** 2), 0.0)
-    error = target - p
-    if newton:
-        lam2 = lam2 + opts.levenberg_marquardt * ca.sumsqr(error)
-    v_des = opts.gain * error / dt
-    eye = ca.DM.eye(n)
-    H = J.T @ J + (lam2 + opts.regularization) * eye + w_bias * eye
-    g = -J.T @ v_des - w_bias * v_bias
-    if opts.posture_weight > 0:
-        # posture in the null space of J only: N = I − Jᵀ (J Jᵀ + μ I)⁻¹ J, so it never fights tracking
-        mu = (1e-6 * robot.characteristic_length) ** 2
-        N = eye - J.T @ ca.solve(J @ J.T + mu * ca.DM.eye(3), J)
-        v_posture = opts.posture_gain * (q_posture - q) / dt
-        H = H + opts.posture_weight * N
-        g = g - opts.posture_weight * (N @ v_posture)
-    lo = (ca.DM(robot.lower) - q) / dt
-    hi = (ca.DM(robot.upper) - q) / dt
-    vmax = ca.DM(robot.velocity_limit if not newton else np.full(n, trust))
-    lb = ca.fmin(ca.fmax(lo, -vmax), vmax)
-    ub = ca.fmin(ca.fmax(hi, -vmax), vmax)
-    return H, g, lb, ub, p, sigma_min, lam2, sigma_max
+IN_GRAPH = ("auto", "casadi", "enumerate", "qrqp")
 
 
 @dataclass
@@ -117,11 +54,16 @@ class StepResult:
     Attributes:
         q: Next joint values, within the limits [rad or m].
         v: Joint velocity of the step [rad/s or m/s].
-        error: ‖p_target − p(q)‖ before the step [m].
-        sigma_min: Smallest singular value of J at the start [m/rad].
-        damping: λ² used [m²/rad²].
+        error: The first task's error before the step (‖p* − p‖ [m] for a position task).
+        sigma_min: Smallest singular value of the tasks' stacked Jacobian at the start.
+        damping: λ² used.
         escape: Null-motion bias added to leave a singularity, or None.
-        projected: The start was outside the limits and q was projected onto them.
+        projected: The start was outside the joint limits and q was projected onto them.
+        errors: Each task's error before the step, in task order.
+        status: ``ok``; ``relaxed`` (a constraint could not hold this step, from outside it:
+            the step moves back as far as it can); ``failed`` (the QP solve failed its check:
+            q is held).
+        slack: The largest relaxation of a constraint row [its units per s].
     """
 
     q: np.ndarray
@@ -131,6 +73,14 @@ class StepResult:
     damping: float
     escape: np.ndarray | None = None
     projected: bool = False
+    errors: list[float] = field(default_factory=list)
+    status: str = "ok"
+    slack: float = 0.0
+
+    @property
+    def error_before(self) -> float:
+        """The first task's error before the step (the same as ``error``)."""
+        return self.error
 
     def __str__(self) -> str:
         s = (
@@ -139,73 +89,61 @@ class StepResult:
         )
         if self.escape is not None:
             s += f", escape along {np.array2string(self.escape, precision=3)}"
+        if self.status != "ok":
+            s += f", {self.status.upper()}" + (
+                f" (slack {self.slack:.2e})" if self.status == "relaxed" else ""
+            )
         return s + (", start projected onto the limits" if self.projected else "")
 
 
-def escape_motion(
-    robot: Robot, q: np.ndarray, target: np.ndarray, sigma_ratio: float = 1e-3, lost_share: float = 0.5
-) -> tuple[np.ndarray, float] | None:
-    """The null motion that leaves a singularity towards ``target``, or None.
+@dataclass(frozen=True)
+class QP:
+    """A step's QP in numpy: minimise ½ vᵀ H v + gᵀ v subject to ``lower_A ≤ A v ≤ upper_A``
+    and ``lower ≤ v ≤ upper`` (±inf allowed)."""
 
-    At q with σ_min ≤ ``sigma_ratio`` · σ_max, let u be the lost direction and n the
-    null motion. Along n the tool moves to second order only: p(q + s n) ≈ p + ½ s² c,
-    c = ∂²p/∂s². If the error e = target − p is mostly along u (|uᵀe| ≥ lost_share ‖e‖)
-    and uᵀe · uᵀc > 0, moving by |s| = √(2 uᵀe / uᵀc) along ±n removes it. The sign
-    is the one with room enough in the joint limits (the larger room if neither).
+    H: np.ndarray
+    g: np.ndarray
+    A: np.ndarray
+    lower_A: np.ndarray
+    upper_A: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
 
-    Returns:
-        (unit null motion n with its sign, the needed |s|) or None when no escape applies.
-    """
-    p, J = robot.position(q), robot.jacobian(q)
-    U, sigma, Vt = np.linalg.svd(J)
-    if sigma[-1] > sigma_ratio * sigma[0]:
-        return None
-    u = U[:, 2]
-    error = target - p
-    along = float(u @ error)
-    if abs(along) < lost_share * np.linalg.norm(error) or abs(along) < 1e-15:
-        return None
-    candidates = Vt[2:] if robot.dof > 3 else Vt[2:3]
-    best = None
-    for n in candidates:
-        h = 1e-4
-        curvature = (robot.position(q + h * n) - 2 * p + robot.position(q - h * n)) / h**2
-        uc = float(u @ curvature)
-        if along * uc <= 0:
-            continue
-        needed = np.sqrt(2 * along / uc)
-        for sign in (1.0, -1.0):
-            d = sign * n
-            with np.errstate(divide="ignore", invalid="ignore"):
-                room_up = np.where(d > 1e-12, (robot.upper - q) / d, np.inf)
-                room_down = np.where(d < -1e-12, (robot.lower - q) / d, np.inf)
-            room = float(min(room_up.min(), room_down.min()))
-            score = (room >= needed, room)
-            if best is None or score > best[0]:
-                best = (score, d, needed)
-    if best is None or best[0][1] <= 1e-12:
-        return None
-    return best[1], best[2]
+
+def _legacy_tasks(robot: Robot, gain: float, posture, posture_weight) -> list[Task]:
+    tasks: list[Task] = [PositionTask("tool", gain=gain)]
+    if posture is not None or (posture_weight is not None and posture_weight > 0):
+        weight = (
+            1e-2 if posture_weight is None else as_positive(posture_weight, "posture_weight", allow_zero=True)
+        )
+        if weight > 0:
+            q_ref = None if posture is None else as_vector(posture, robot.dof, "posture")
+            tasks.append(PostureTask(q_ref=q_ref, weight=weight, null_space=True))
+    return tasks
 
 
 class DifferentialIK:
-    """QP differential IK of the tool point, built once per robot.
+    """QP differential IK, built once per robot and set of tasks.
 
     Args:
         robot: The arm.
-        solver: ``"casadi"`` (the QP inside one compiled CasADi function; fastest),
-            ``"proxqp"`` (ProxSuite, warm-started) or any qpsolvers name.
-        gain: Fraction of the position error to remove per step (0 < gain ≤ 1).
-        damping: λ_max of the singularity-robust damping [m/rad]; default 5 % of the
-            arm's characteristic length.
-        sigma_threshold: ε, the σ_min below which damping starts [m/rad]; default 5 %
-            of the characteristic length.
-        posture: Joint values to drift towards, in the null space of J only (the RRPR's θ4,
-            or the lost motions at a singularity): it never fights the tracking.
-        posture_weight: Weight of that posture term (relative to the tracking cost; 0 = off,
-            the default unless ``posture`` is given, then 1e-2).
-        escape: Leave exact singularities along the null motion (see the module docstring).
-        compile: Compile the step to C when a compiler exists (``solver="casadi"``).
+        tasks: The tasks (:mod:`toolkit.ik.tasks`), the first one's target is a step's
+            default ``target``. Default: ``[PositionTask("tool", gain=gain)]`` (plus a
+            null-space ``PostureTask`` when ``posture`` is given).
+        constraints: The constraints (:mod:`toolkit.ik.limits`), used as given. Default:
+            :func:`~toolkit.ik.limits.default_constraints` (joint limits, velocity limits and
+            the robot file's ``joint_constraints``).
+        solver: ``"auto"`` (or ``"casadi"``), ``"enumerate"``, ``"qrqp"`` (the QP inside one
+            compiled CasADi function), ``"proxqp"`` or any qpsolvers name (Python-side).
+        gain: Gain of the default position task, in (0, 1].
+        damping: λ_max of the singularity-robust damping; default 5 % of the arm's
+            characteristic length.
+        sigma_threshold: ε, the σ_min below which damping starts; default 5 % of the
+            characteristic length.
+        posture: With the default tasks: joint values to drift towards in the null space.
+        posture_weight: Weight of that posture term (default 1e-2 when ``posture`` is given).
+        escape: Leave exact singularities of a position task along the null motion.
+        compile: Compile the step to C when a compiler exists (in-graph solvers).
 
     Thread-safe: one ``DifferentialIK`` may serve several threads; each thread steps through
     its own buffers (and its own QP for Python-side solvers), so results are those of a
@@ -215,7 +153,9 @@ class DifferentialIK:
     def __init__(
         self,
         robot: Robot,
-        solver: str = "casadi",
+        tasks: Sequence[Task] | None = None,
+        constraints: Sequence[Constraint] | None = None,
+        solver: str = "auto",
         gain: float = 1.0,
         damping: float | None = None,
         sigma_threshold: float | None = None,
@@ -225,138 +165,223 @@ class DifferentialIK:
         compile: bool = True,
     ) -> None:
         self.robot = robot
-        n = robot.dof
         L = robot.characteristic_length
         gain = as_positive(gain, "gain")
         if gain > 1:
             raise InputError(f"must be in (0, 1], got {gain}", field="gain")
-        self.options = StepOptions(
-            gain=gain,
+        if tasks is None:
+            tasks = _legacy_tasks(robot, gain, posture, posture_weight)
+        elif posture is not None:
+            raise InputError("give a PostureTask among the tasks instead", field="posture")
+        constraints = default_constraints(robot) if constraints is None else list(constraints)
+        settings = StepSettings(
             damping=0.05 * L if damping is None else as_positive(damping, "damping", allow_zero=True),
             sigma_threshold=0.05 * L
             if sigma_threshold is None
             else as_positive(sigma_threshold, "sigma_threshold"),
             regularization=1e-9 * L * L,
-            posture_weight=(0.0 if posture is None else 1e-2)
-            if posture_weight is None
-            else as_positive(posture_weight, "posture_weight", allow_zero=True),
-            posture_gain=1.0,
         )
-        self.posture = np.zeros(n) if posture is None else as_vector(posture, n, "posture")
+        self.form = Formulation(robot, list(tasks), constraints, settings)
+        self.tasks, self.constraints = self.form.tasks, self.form.constraints
         self.escape = bool(escape)
+        if not isinstance(solver, str):
+            raise InputError(f"expected a solver name, got {solver!r}", field="solver")
         self.solver = solver
-        sym = ca.SX.sym if n <= MAX_ENUMERATED else ca.MX.sym
-        q, target, dt = sym("q", n), sym("p_target", 3), sym("dt")
-        q_post, v_bias, w_bias = sym("q_posture", n), sym("v_bias", n), sym("w_bias")
-        H, g, lb, ub, p, sigma_min, lam2, sigma_max = qp_data_graph(
-            robot, self.options, q, target, dt, q_post, v_bias, w_bias, newton=False
-        )
-        inputs = [q, target, dt, q_post, v_bias, w_bias]
-        lower, upper = ca.DM(robot.lower), ca.DM(robot.upper)
-        names = ["q", "p_target", "dt", "q_posture", "v_bias", "w_bias"]
-        outside = ca.sum1(ca.fmax(lower - q, 0) + ca.fmax(q - upper, 0))
-        stats = ca.vertcat(ca.norm_2(target - p), sigma_min, lam2, outside, sigma_max)
-        if solver == "casadi":
-            v = box_qp(H, g, lb, ub)
-            # NaN or inf anywhere in the inputs stays NaN in q_next (fmin/fmax would hide it)
-            finite = ca.fabs(ca.sum1(q) + ca.sum1(target) + dt + ca.sum1(v)) < ca.inf
-            q_next = ca.if_else(finite, ca.fmin(ca.fmax(q + v * dt, lower), upper), np.nan)
-            f = ca.Function("diffik_step", inputs, [q_next, v, stats], names, ["q_next", "v", "stats"])
-            f, self.compile_info = compiled(f, compile)
-        else:
-            f = ca.Function(
-                "diffik_qp_data",
-                inputs,
-                [ca.densify(H), g, lb, ub, stats],
-                names,
-                ["H", "g", "lb", "ub", "stats"],
+        if solver in IN_GRAPH:
+            kind = (
+                solver
+                if solver in ("enumerate", "qrqp")
+                else ("enumerate" if self.form.enumerable() else "qrqp")
             )
+            if kind == "enumerate" and not self.form.enumerable():
+                raise InputError(
+                    "the enumeration needs box constraints only and at most 4 joints (use 'auto')",
+                    field="solver",
+                )
+            self.qp_solver = kind
+            f, self.compile_info = compiled(step_function(self.form, kind, "diffik_step"), compile)
+            python_qp = None
+        else:
+            self.qp_solver = solver
+            f = data_function(self.form)
             self.compile_info = CompileInfo(False, f"Python-side QP ({solver})")
-            python_backend(n, solver)  # fail now, not in a thread, if the backend is missing
+            python_qp = solver
+            PythonQP(self.form.n, self.form.k, solver)  # fail now, not in a thread, if it is missing
         self._function = f
-        self._workspaces = PerThread(self._new_workspace)
+        defaults = self.form.default_targets()
+        self._workspaces = PerThread(lambda: _Workspace(f, defaults, python_qp, self.form))
+        self._escape_task = self._find_escape_task()
+        self._single_position = len(self.tasks) == 1 and isinstance(self.tasks[0], PositionTask)
 
-    def _new_workspace(self) -> _Workspace:
-        return _Workspace(self._function, self.posture, None if self.solver == "casadi" else self.solver)
+    def _find_escape_task(self):
+        first = self.tasks[0]
+        if not (self.escape and isinstance(first, PositionTask) and first.axes == "xyz"):
+            return None
+        if first.frame == "tool":
+            return self.robot.position, self.robot.jacobian
+        T = frame_function(self.robot, first.frame)
+        q = ca.SX.sym("q", self.robot.dof)
+        J = ca.Function("J", [q], [ca.jacobian(T(q)[:3, 3], q)])
+        return (lambda x: np.asarray(T(x))[:3, 3]), (lambda x: np.asarray(J(x)))
 
-    def _evaluate(self, w: _Workspace, q: np.ndarray, target: np.ndarray, dt: float):
+    # -- targets -----------------------------------------------------------------------
+    def _write_targets(self, w: _Workspace, target) -> None:
+        """Write the step's target(s) into the buffer (the first task's, or one per task)."""
+        form = self.form
+        tasks = form.tasks
+        if self._single_position:
+            w.targets[:3] = as_vector(target, 3, "target")
+            return
+        per_task = (
+            isinstance(target, (list, tuple))
+            and len(target) == len(tasks)
+            and all(t is None or not np.isscalar(t) for t in target)
+        )
+        entries = list(target) if per_task else [target] + [None] * (len(tasks) - 1)
+        w.targets[:] = w.defaults
+        for k, (task, value, s) in enumerate(zip(tasks, entries, form.target_slices)):
+            if value is None:
+                if task.needs_target:
+                    raise InputError(f"task {k} ({task.label}) needs a target", field="target")
+                continue
+            w.targets[s] = task.parse_target(self.robot, value, f"target[{k}]" if per_task else "target")
+
+    # -- the step ----------------------------------------------------------------------
+    def _evaluate(self, w: _Workspace, q: np.ndarray, dt: float):
         w.q_in[:] = q
-        w.target_in[:] = target
         w.dt_in[0] = dt
         w.f.evaluate()
         if w.qp is None:
-            return w.views
-        H, g, lb, ub, stats = w.views
-        v = w.qp.solve(w.f.outputs[0], g, lb, ub)
-        np.clip(q + v * dt, self.robot.lower, self.robot.upper, out=w.q_next)
+            return w.q_next, w.v, w.stats
+        H, g, A, lA, uA, lb, ub, errors, base = w.f.outputs
+        try:
+            v, slack = w.qp.solve(H, g.ravel(), A, lA.ravel(), uA.ravel(), lb.ravel(), ub.ravel())
+            residual = 0.0
+        except Exception:  # noqa: BLE001 (a backend's failure is reported as the step's status)
+            v, slack, residual = np.zeros(self.form.n), 0.0, np.inf
+        np.copyto(w.v_py, v)
+        np.clip(q + v * dt, self.robot.lower, self.robot.upper, out=w.q_py)
         if not np.all(np.isfinite(v)):
-            w.q_next[:] = np.nan
-        return w.q_next, v, stats
+            w.q_py[:] = np.nan
+        w.stats_py[:4] = base.ravel()
+        w.stats_py[4], w.stats_py[5] = slack, residual
+        w.errors_py[:] = errors.ravel()
+        return w.q_py, w.v_py, w.stats_py
 
-    def step(self, q, p_target, dt: float) -> StepResult:
-        """One step from ``q`` towards ``p_target`` [m, world] over ``dt`` [s].
+    def step(self, q, target=None, dt: float = 1e-3) -> StepResult:
+        """One step from ``q`` towards ``target`` over ``dt`` [s].
+
+        Args:
+            q: Joint values [rad or m].
+            target: The first task's target (a point [m, world] for a position task, a 3 × 3
+                rotation, a 4 × 4 transform), or a sequence with one entry per task (None for
+                tasks without one).
+            dt: Step duration [s], ≥ 1e-9.
 
         Returns:
             A :class:`StepResult`; its ``q`` is within the joint limits and finite.
 
         Raises:
-            InputError: for a q or target of the wrong length or not finite, or dt ≤ 0.
+            InputError: for a q or target of the wrong shape or not finite, or a bad dt.
         """
         q = as_vector(q, self.robot.dof, "q", check_finite=False)
-        target = as_vector(p_target, 3, "p_target", check_finite=False)
         dt = as_positive(dt, "dt")
         if dt < MIN_DT:
             raise InputError(f"must be at least {MIN_DT:g} s, got {dt!r}", field="dt")
         w = self._workspaces.get()
-        q_next, v, stats = self._evaluate(w, q, target, dt)
+        self._write_targets(w, target)
+        q_next, v, stats = self._evaluate(w, q, dt)
         if not (math.isfinite(stats[0]) and math.isfinite(q_next.sum())):  # NaN or inf: say which
             as_vector(q, self.robot.dof, "q")
-            as_vector(target, 3, "p_target")
             raise InputError("the step's result is not finite (values too large?)", field="q")
         escape = None
-        if self.escape and stats[1] <= ESCAPE_SIGMA_RATIO * stats[4]:
-            found = escape_motion(self.robot, q, target, sigma_ratio=ESCAPE_SIGMA_RATIO)
+        if self._escape_task is not None and stats[0] <= ESCAPE_SIGMA_RATIO * stats[3]:
+            position, jacobian = self._escape_task
+            found = escape_motion(
+                self.robot, q, w.targets[:3].copy(), ESCAPE_SIGMA_RATIO, position=position, jacobian=jacobian
+            )
             if found is not None:
                 direction, needed = found
                 speed = min(
-                    self.options.gain * needed / dt,
+                    self.tasks[0].gain * needed / dt,
                     float(np.min(self.robot.velocity_limit / np.maximum(np.abs(direction), 1e-12))),
                 )
                 escape = direction * speed
-                bias, weight = w.f.flat_inputs[4], w.f.flat_inputs[5]
-                bias[:], weight[0] = escape, 1.0
-                q_next, v, stats = self._evaluate(w, q, target, dt)
-                bias[:], weight[0] = 0.0, 0.0
+                w.v_bias[:], w.w_bias[0] = escape, 1.0
+                q_next, v, stats = self._evaluate(w, q, dt)
+                w.v_bias[:], w.w_bias[0] = 0.0, 0.0
+        status = "ok"
+        if not stats[5] <= RESIDUAL_TOL:
+            status, q_next, v = "failed", q, np.zeros_like(v)
+        elif stats[4] > 0:
+            status = "relaxed"
+        errors = w.errors_out.tolist()
         return StepResult(
             q_next.copy(),
             v.copy(),
+            errors[0],
             float(stats[0]),
             float(stats[1]),
-            float(stats[2]),
             escape,
-            bool(stats[3] > 0),
+            bool(stats[2] > 0),
+            errors,
+            status,
+            float(stats[4]),
         )
 
-    def step_fast(self, q: np.ndarray, p_target: np.ndarray, dt: float) -> np.ndarray:
-        """The hot-path step: no argument checks, no escape, no report.
+    def step_fast(self, q: np.ndarray, target: np.ndarray, dt: float) -> np.ndarray:
+        """The hot-path step for a single position task: no argument checks, no escape, no report.
 
-        ``q`` and ``p_target`` must be float arrays of the right lengths and ``dt`` ≥ 1e-9 s:
+        ``q`` and ``target`` must be float arrays of the right lengths and ``dt`` ≥ 1e-9 s:
         nothing is checked. A NaN or an infinity in them gives a q of NaN (never a valid-looking
         q). The returned array is this thread's buffer, overwritten by its next call: copy it to
-        keep it.
+        keep it. A failed QP solve (in-graph solvers check each one) holds q.
         """
-        return self._evaluate(self._workspaces.get(), q, p_target, dt)[0]
+        w = self._workspaces.get()
+        w.targets[:3] = target
+        q_next, _, stats = self._evaluate(w, q, dt)
+        if stats[5] > RESIDUAL_TOL:
+            q_next[:] = q
+        return q_next
+
+    def qp(self, q, target=None, dt: float = 1e-3) -> QP:
+        """The QP that :meth:`step` solves at ``q`` (without its escape bias), in numpy."""
+        q = as_vector(q, self.robot.dof, "q")
+        dt = as_positive(dt, "dt")
+        w = self._workspaces.get()
+        self._write_targets(w, target)
+        data = w.data()
+        data.flat_inputs[0][:] = q
+        data.flat_inputs[1][:] = w.targets
+        data.flat_inputs[2][0] = dt
+        data.evaluate()
+        H, g, A, lA, uA, lb, ub = (o.copy() for o in data.outputs[:7])
+        return QP(H, g.ravel(), A, lA.ravel(), uA.ravel(), lb.ravel(), ub.ravel())
 
 
 class _Workspace:
     """One thread's buffers of a :class:`DifferentialIK`: the step function's inputs and
-    outputs, and its Python-side QP (for ``solver`` other than ``"casadi"``)."""
+    outputs, and its Python-side QP (for solvers outside the graph)."""
 
-    def __init__(self, function: ca.Function, posture: np.ndarray, solver: str | None) -> None:
-        n = posture.shape[0]
+    def __init__(self, function: ca.Function, defaults: np.ndarray, solver: str | None, form: Formulation):
+        self.form = form
         self.f = BufferedFunction(function)
-        self.f.flat_inputs[3][:] = posture
-        self.q_in, self.target_in, self.dt_in = self.f.flat_inputs[:3]
-        self.views = tuple(self.f.flat_outputs)
-        self.q_next = np.zeros(n)
-        self.qp = None if solver is None else python_backend(n, solver)
+        self.q_in, self.targets, self.dt_in, self.v_bias, self.w_bias = self.f.flat_inputs
+        self.targets[:] = defaults
+        self.defaults = defaults
+        self._data: BufferedFunction | None = None
+        n = form.n
+        if solver is None:
+            self.qp = None
+            self.q_next, self.v, self.errors_out, self.stats = self.f.flat_outputs
+        else:
+            self.qp = PythonQP(n, form.k, solver)
+            self.q_py, self.v_py = np.zeros(n), np.zeros(n)
+            self.stats_py, self.errors_py = np.zeros(6), np.zeros(len(form.tasks))
+            self.errors_out = self.errors_py
+
+    def data(self) -> BufferedFunction:
+        """The QP-data function's buffers (built on first use)."""
+        if self._data is None:
+            self._data = BufferedFunction(data_function(self.form))
+        return self._data

@@ -1,19 +1,79 @@
 """Constraints of the IK QPs, as objects.
 
-``LinearJointLimit(G, lower, upper)``: ``lower ≤ G q ≤ upper``, one row per coupled limit
-(a parallelogram ties two joints of the PHANTOM Omni). A robot file's ``joint_constraints``
-rows become these (``Robot.joint_constraints``); every solver honours them by default.
+A step moves q to ``q + v dt`` (differential IK) or ``q + Δ`` (each iteration of the full
+IK, ``dt = 1``). Each constraint gives either bounds on v (a box) or rows ``lower_A ≤ A v ≤
+upper_A``, as CasADi expressions of q and dt:
+
+=========================  ===========================================================
+constraint                 what it keeps
+=========================  ===========================================================
+``JointLimits()``          ``lower ≤ q ≤ upper`` (the robot file's limits): a box
+``VelocityLimits(scale)``  ``|v| ≤ scale · v_max``: a box (differential IK only)
+``LinearJointLimit``       ``lower ≤ G q ≤ upper``: rows (coupled joints, parallelograms)
+``HalfSpace``              ``normal · p_frame(q) ≤ offset``: a row, linearised per step
+=========================  ===========================================================
+
+From outside a constraint the rows ask to come back within one step; what cannot hold
+(with the box) is relaxed by the QP and reported (:mod:`toolkit.ik.qp`), so a step moves
+back and never further out. A robot file's ``joint_constraints`` rows are
+``LinearJointLimit`` objects (``Robot.joint_constraints``), honoured by every solver by
+default (:func:`default_constraints`).
 """
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 
 from ..errors import InputError
-from ..validation import as_vector
+from ..validation import as_positive, as_vector
+from .tasks import Keyed, check_frame, frame_function, frame_transform
 
 
-class LinearJointLimit:
+class Constraint(Keyed):
+    """Base of the constraints: a box on v, or rows of ``lower_A ≤ A v ≤ upper_A``."""
+
+    name: str = "constraint"
+    row_count: int = 0
+
+    def bind(self, robot) -> None:
+        """Check the constraint against ``robot``; raise InputError if it does not fit."""
+
+    def rows(self, robot, q, dt, displacement: bool):
+        """(A, lower_A, upper_A) as CasADi expressions, or None for a box constraint."""
+        return None
+
+    def violation(self, robot, q) -> float:
+        """How far q is outside the constraint (0 inside) [rad, m]."""
+        return 0.0
+
+
+class JointLimits(Constraint):
+    """``lower ≤ q ≤ upper``: the robot file's joint position limits (a box on v)."""
+
+    name = "joint limits"
+
+    def violation(self, robot, q) -> float:
+        q = np.asarray(q, dtype=float)
+        return float(max(0.0, np.max(robot.lower - q), np.max(q - robot.upper)))
+
+    def __repr__(self) -> str:
+        return "JointLimits()"
+
+
+class VelocityLimits(Constraint):
+    """``|v| ≤ scale · v_max``: the robot file's joint speed limits, scaled (a box on v)."""
+
+    name = "velocity limits"
+
+    def __init__(self, scale: float = 1.0) -> None:
+        self.scale = as_positive(scale, "scale")
+
+    def __repr__(self) -> str:
+        return f"VelocityLimits(scale={self.scale})"
+
+
+class LinearJointLimit(Constraint):
     """``lower ≤ G q ≤ upper`` on the joint values q [rad or m].
 
     Args:
@@ -38,24 +98,99 @@ class LinearJointLimit:
             raise InputError(f"row {bad}: lower {lower[bad]} is above upper {upper[bad]}", field="lower")
         if np.any(lower == np.inf) or np.any(upper == -np.inf):
             raise InputError("a lower bound of +inf or an upper bound of -inf can never hold", field="lower")
+        if np.any(np.all(G == 0, axis=1)):
+            raise InputError("a row of G is zero: it constrains nothing", field="G")
         for array in (G, lower, upper):
             array.setflags(write=False)
         self.G, self.lower, self.upper = G, lower, upper
         self.name = name or "linear joint limit"
         self.source = source
+        self.row_count = k
 
     @property
     def dof(self) -> int:
         return self.G.shape[1]
 
+    def bind(self, robot) -> None:
+        if self.dof != robot.dof:
+            raise InputError(
+                f"{self.name}: G has {self.dof} columns, the robot {robot.dof} joints", field="G"
+            )
+
     def values(self, q) -> np.ndarray:
         """``G q`` at joint values q."""
         return self.G @ np.asarray(q, dtype=float)
 
-    def violation(self, q) -> float:
-        """How far q is outside the limit (0 inside) [rad or m]."""
+    def violation(self, robot, q) -> float:
         v = self.values(q)
         return float(max(0.0, np.max(self.lower - v), np.max(v - self.upper)))
 
+    def rows(self, robot, q, dt, displacement: bool):
+        G = ca.DM(self.G)
+        Gq = G @ q
+        return G, (ca.DM(self.lower) - Gq) / dt, (ca.DM(self.upper) - Gq) / dt
+
     def __repr__(self) -> str:
         return f"LinearJointLimit({self.name!r}, G={self.G.tolist()}, lower={self.lower}, upper={self.upper})"
+
+
+class HalfSpace(Constraint):
+    """``normal · p_frame(q) ≤ offset`` [m, world]: a keep-out plane or a virtual fixture.
+
+    Linearised per step, ``normal · (p + J v dt) ≤ offset − margin``. In the differential
+    IK, the margin ``½ (dt Σ v_max)² L`` (L the arm's characteristic length, a bound on the
+    curvature of p) covers the linearisation error, so the true p never crosses the plane;
+    in the full IK the margin is 0 and the constraint is met at convergence.
+
+    Args:
+        frame: A frame name (``tool`` by default).
+        normal: Outward normal of the forbidden side (need not be unit; it is normalised).
+        offset: The plane's offset along the unit normal [m].
+        name: A label for reports.
+    """
+
+    row_count = 1
+
+    def __init__(self, frame: str = "tool", normal=(0.0, 0.0, 1.0), offset: float = 0.0, name=None) -> None:
+        n = as_vector(normal, 3, "normal")
+        norm = float(np.linalg.norm(n))
+        if norm == 0:
+            raise InputError("must not be zero", field="normal")
+        if isinstance(offset, bool) or not np.isfinite(float(offset)):
+            raise InputError(f"expected a finite number, got {offset!r}", field="offset")
+        self.frame = frame
+        self.normal = n / norm
+        self.offset = float(offset) / norm
+        self.name = name or f"half-space of {frame}"
+
+    def bind(self, robot) -> None:
+        check_frame(robot, self.frame)
+
+    def _point(self, robot, q):
+        return frame_transform(robot, self.frame, q)[:3, 3]
+
+    def rows(self, robot, q, dt, displacement: bool):
+        p = self._point(robot, q)
+        n = ca.DM(self.normal)
+        a = n.T @ ca.jacobian(p, q)
+        margin = 0.0
+        if not displacement:
+            margin = 0.5 * (dt * float(np.sum(robot.velocity_limit))) ** 2 * robot.characteristic_length
+        return a, -ca.inf * ca.DM.ones(1), (self.offset - n.T @ p - margin) / dt
+
+    def value(self, robot, q) -> float:
+        """``normal · p_frame(q) − offset`` [m]: ≤ 0 inside."""
+        T = frame_function(robot, self.frame)(np.asarray(q, dtype=float))
+        return float(self.normal @ np.asarray(T)[:3, 3] - self.offset)
+
+    def violation(self, robot, q) -> float:
+        return max(0.0, self.value(robot, q))
+
+    def __repr__(self) -> str:
+        return f"HalfSpace({self.frame!r}, normal={self.normal.tolist()}, offset={self.offset})"
+
+
+def default_constraints(robot) -> list[Constraint]:
+    """What every solver honours unless told otherwise: the joint limits, the velocity limits,
+    and the robot file's ``joint_constraints``."""
+    return [JointLimits(), VelocityLimits(), *getattr(robot, "joint_constraints", [])]

@@ -1,22 +1,26 @@
 """Full IK: iterated QP steps to a tolerance, with stall detection and escapes.
 
-Each iteration solves the box-constrained Levenberg–Marquardt QP
+Each iteration solves the Levenberg–Marquardt QP of :mod:`toolkit.ik.qp` in its
+displacement form: for the tasks' errors e_t and Jacobians J_t,
 
-    min_Δ ‖J Δ − e‖² + (μ ‖e‖² + μ0) ‖Δ‖²   s.t.  q_lower ≤ q + Δ ≤ q_upper,  |Δ| ≤ trust
+    min_Δ Σ_t w_t ‖J_t Δ − e_t‖² + (μ ‖e‖² + μ0) ‖Δ‖²
+    s.t.  q_lower ≤ q + Δ ≤ q_upper,  |Δ| ≤ trust,  the constraints' rows
 
-(e = p_target − p(q); the μ‖e‖² damping of Yamashita–Fukushima keeps quadratic
-convergence and vanishes at the solution, so singular solutions on the boundary
-are reached too). Several iterations run inside one compiled CasADi call.
+(the μ‖e‖² damping of Yamashita–Fukushima keeps quadratic convergence and vanishes at the
+solution, so singular solutions on the boundary are reached too). Several iterations run
+inside one compiled CasADi call. A 3-vector target is a position task of the tool, a 4 × 4
+transform a pose task; ``tasks=`` gives any others, ``constraints=`` any constraints (by
+default the robot's limits and its file's coupled limits).
 
 When the error stops decreasing before the tolerance (a stall), in this order:
 
-1. *null-motion escape*: at a singular configuration whose lost direction carries
-   the error, move along the null motion to the side with room in the limits
-   (:func:`toolkit.diffik.escape_motion`);
-2. *closed-form restart* (arms with a closed form): start again from the
-   closed-form solution nearest to the start; if there is none within the limits,
+1. *null-motion escape* (a position task of the tool): at a singular configuration whose
+   lost direction carries the error, move along the null motion to the side with room in
+   the limits (:func:`toolkit.ik.escape.escape_motion`);
+2. *closed-form restart* (arms with a closed form, position task of the tool): start again
+   from the closed-form solution nearest to the start; if there is none within the limits,
    the target is unreachable;
-3. *restarts* from spread configurations within the limits (the best point of all
+3. *restarts* from spread configurations within the constraints (the best point of all
    runs is kept: for an unreachable target, the nearest point found).
 
 The status is ``converged``; ``unreachable`` only with a proof (the closed form has no
@@ -28,19 +32,20 @@ solution within the limits, or the target lies outside the reach shell,
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-import casadi as ca
 import numpy as np
 
 from ..errors import InputError
-from ..fast import BufferedFunction, PerThread, compiled
-from ..qp.backends import python_backend
-from ..qp.boxqp import MAX_ENUMERATED, box_qp
+from ..fast import BufferedFunction, CompileInfo, PerThread, compiled
 from ..reach import reach_shell
 from ..robot import Robot
 from ..validation import as_count, as_positive, as_vector
-from .diffik import StepOptions, escape_motion, qp_data_graph
+from .escape import escape_motion
+from .limits import Constraint, default_constraints
+from .qp import RESIDUAL_TOL, Formulation, PythonQP, StepSettings, iterations_function, measure_function
+from .tasks import PoseTask, PositionTask, PostureTask, Task
 
 ITERATIONS_PER_CALL = 6
 MAX_NULL_ESCAPES = 2
@@ -49,6 +54,10 @@ MAX_RESTARTS = 1_000
 """Bounds on the work one call may ask for."""
 STALL_RATIO = 0.9
 """A call of ITERATIONS_PER_CALL iterations that does not cut the error by 10 % is a stall."""
+CONSTRAINT_TOL = 1e-10
+"""Largest violation of a row constraint a solution may have [rad, m]."""
+TRUST = 0.5
+"""Bound on each |Δq| of an iteration [rad or m]."""
 
 
 @dataclass
@@ -56,21 +65,26 @@ class IKResult:
     """Result of :func:`solve_ik`.
 
     Attributes:
-        q: Joint values found, within the limits.
-        converged: ``error <= tol``.
+        q: Joint values found, within the limits and the constraints (when converged).
+        converged: every task error within its tolerance, every constraint held.
         iterations: QP iterations done.
-        error: ‖p(q) − p_target‖ [m].
+        error: The first task's position error [m] (‖p(q) − p_target‖ for a position task).
         status: ``converged``; ``unreachable``, only with a proof (the closed form has no
             solution within the limits, or the target is outside the reach shell of
             :func:`toolkit.reach.reach_shell`); else ``not_found`` (a solution may exist: the
             iterations and restarts ran out).
-        position: p(q) [m, world].
+        position: p(q) of the tool [m, world].
         active_limits: Names of the joints at a limit at the end.
         escapes: What was done to leave stalls, in order.
-        nearest_point: Unless converged: the point nearest to the target found [m].
+        nearest_point: Unless converged: the tool point found nearest to the target [m].
         closed_form: On request, the closed-form solution nearest to q (or None).
         projected_start: q0 was outside the limits and was projected onto them.
         restarts: Restarts from spread configurations tried.
+        orientation_error: The first task's rotation error [rad] (orientation and pose
+            tasks), else None.
+        violation: The largest violation of a row constraint at q [rad or m].
+        path: Every iterate, (k, dof): the start, then q after each compiled call, escape
+            and restart, in order (for drawing the solver's real path).
     """
 
     q: np.ndarray
@@ -85,15 +99,21 @@ class IKResult:
     closed_form: np.ndarray | None = None
     projected_start: bool = False
     restarts: int = 0
+    orientation_error: float | None = None
+    violation: float = 0.0
+    path: np.ndarray | None = None
 
     def __str__(self) -> str:
+        rot = "" if self.orientation_error is None else f", {self.orientation_error:.3e} rad"
         lines = [
             f"{self.status}: q = {np.array2string(self.q, precision=6)} after {self.iterations} "
-            f"iterations, error {self.error:.3e} m"
+            f"iterations, error {self.error:.3e} m{rot}"
         ]
         if self.active_limits:
             lines.append(f"  at limits: {', '.join(self.active_limits)}")
         lines += [f"  {e}" for e in self.escapes]
+        if self.violation > CONSTRAINT_TOL:
+            lines.append(f"  a constraint is violated by {self.violation:.3e}")
         if self.nearest_point is not None:
             lines.append(
                 f"  nearest reachable point found: {np.array2string(self.nearest_point, precision=6)}"
@@ -104,189 +124,231 @@ class IKResult:
 
 
 class _Engine:
-    """Compiled LM-QP iterations for one robot and solver, built once and cached on the robot."""
+    """Compiled LM-QP iterations for one robot, tasks, constraints and solver, built once and
+    shared (``robot.memo``); per-thread buffers."""
 
-    def __init__(self, robot: Robot, solver: str, compile: bool) -> None:
-        n = robot.dof
+    def __init__(self, robot: Robot, tasks, constraints, solver: str, compile: bool) -> None:
         L = robot.characteristic_length
-        opts = StepOptions(
-            gain=1.0,
+        settings = StepSettings(
             damping=0.0,
             sigma_threshold=1e-300,
             regularization=1e-9 * L * L,
-            posture_weight=0.0,
-            posture_gain=0.0,
             levenberg_marquardt=1.0,
+            trust=TRUST,
+            displacement=True,
         )
-        self.robot, self.solver = robot, solver
+        form = Formulation(robot, list(tasks), list(constraints), settings)
+        self.robot, self.form, self.solver = robot, form, solver
+        self.parts = form.error_parts
+        tool_positions = all(isinstance(t, PositionTask) and t.frame == "tool" for t in form.tasks)
         moving = list(robot.moving_joints)  # the RRPR's θ4 does not move the tool: not in the QP
-        sx = solver == "casadi" and len(moving) <= MAX_ENUMERATED
-        sym = ca.SX.sym if sx else ca.MX.sym
-        q, target = sym("q", n), sym("p_target", 3)
-        one, zeros = ca.DM(1.0), ca.DM.zeros(n)
-        trust = 0.5
-
-        def data(qk):
-            return qp_data_graph(
-                robot, opts, qk, target, one, zeros, zeros, ca.DM(0.0), newton=True, trust=trust
-            )
-
-        if solver == "casadi":
-            qk = q
-            for _ in range(ITERATIONS_PER_CALL):
-                H, g, lb, ub, *_ = data(qk)
-                step = box_qp(H[moving, moving], g[moving], lb[moving], ub[moving])
-                full = ca.vertcat(*[step[moving.index(k)] if k in moving else 0 for k in range(n)])
-                qk = ca.fmin(ca.fmax(qk + full, robot.lower), robot.upper)
-            p_end = robot.casadi.position(qk)
-            f = ca.Function(
-                "ik_iterations",
-                [q, target],
-                [qk, ca.norm_2(target - p_end)],
-                ["q", "p_target"],
-                ["q_next", "error"],
-            )
+        variables = moving if tool_positions and len(moving) < form.n else None
+        if solver in ("auto", "casadi", "enumerate", "qrqp"):
+            kind = "enumerate" if form.enumerable(variables) and solver != "qrqp" else "qrqp"
+            f = iterations_function(form, kind, ITERATIONS_PER_CALL, variables, "ik_iterations")
+            f, self.compile_info = compiled(f, compile)
             self.iterations_per_call = ITERATIONS_PER_CALL
-            qp_in_graph = True
+            python_qp = None
         else:
-            H, g, lb, ub, p, *_ = data(q)
-            f = ca.Function(
-                "ik_qp_data",
-                [q, target],
-                [ca.densify(H), g, lb, ub, ca.norm_2(target - p)],
-                ["q", "p_target"],
-                ["H", "g", "lb", "ub", "error"],
-            )
+            PythonQP(form.n, form.k, solver)  # fail now if the backend is missing
+            f, self.compile_info = None, CompileInfo(False, f"Python-side QP ({solver})")
             self.iterations_per_call = 1
-            qp_in_graph = False
-            python_backend(n, solver)  # fail now if the backend is missing
-        f, self.compile_info = compiled(f, compile and solver == "casadi")
+            python_qp = solver
+        evaluate, _ = compiled(measure_function(form), compile)
         position, _ = compiled(robot.casadi.position, compile)
-        python_qp = None if qp_in_graph else solver
-        self._workspaces = PerThread(lambda: _EngineWorkspace(f, position, python_qp, n))
+        self._workspaces = PerThread(lambda: _EngineWorkspace(f, evaluate, position, python_qp, form))
 
     def position(self, q: np.ndarray) -> np.ndarray:
-        """p(q) [m], a view of this thread's buffer (overwritten by its next call)."""
+        """p(q) of the tool [m], a view of this thread's buffer (overwritten by its next call)."""
         w = self._workspaces.get()
         w.p_in[:] = q
         w.position.evaluate()
         return w.p_out
 
-    def error(self, q: np.ndarray, target: np.ndarray) -> float:
-        """‖p_target − p(q)‖ [m]."""
-        d = target - self.position(q)
-        return math.sqrt(d @ d)
-
-    def run(self, q: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, float]:
-        """One call: ``iterations_per_call`` iterations from q; returns (q, error after)."""
+    def measure(self, q: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, float]:
+        """(the tasks' error norms, the largest constraint violation) at q."""
         w = self._workspaces.get()
-        w.q_in[:] = q
-        w.t_in[:] = target
-        w.f.evaluate()
+        e = w.evaluate
+        e.flat_inputs[0][:] = q
+        e.flat_inputs[1][:] = targets
+        e.evaluate()
+        return e.flat_outputs[0].copy(), float(e.flat_outputs[1][0])
+
+    def run(self, q: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """One call from q: (q after it, the errors there, the violation there)."""
+        w = self._workspaces.get()
         if w.qp is None:
-            return w.views[0].copy(), float(w.views[1][0])
-        H, g, lb, ub, _ = w.views
-        q_next = np.clip(q + w.qp.solve(w.f.outputs[0], g, lb, ub), self.robot.lower, self.robot.upper)
-        return q_next, self.error(q_next, target)
+            f = w.f
+            f.flat_inputs[0][:] = q
+            f.flat_inputs[1][:] = targets
+            f.evaluate()
+            q_next, errors, violation, residual = f.flat_outputs
+            if not residual[0] <= RESIDUAL_TOL:  # a failed solve: no progress from it
+                return q.copy(), *self.measure(q, targets)
+            return q_next.copy(), errors.copy(), float(violation[0])
+        data = w.data
+        data.flat_inputs[0][:] = q
+        data.flat_inputs[1][:] = targets
+        data.flat_inputs[2][0] = 1.0
+        data.evaluate()
+        H, g, A, lA, uA, lb, ub = data.outputs[:7]
+        try:
+            delta, _ = w.qp.solve(H, g.ravel(), A, lA.ravel(), uA.ravel(), lb.ravel(), ub.ravel())
+        except Exception:  # noqa: BLE001 (a backend's failure: no progress from it)
+            delta = np.zeros_like(q)
+        q_next = np.clip(q + delta, self.robot.lower, self.robot.upper)
+        return (q_next, *self.measure(q_next, targets))
 
 
 class _EngineWorkspace:
     """One thread's buffers of an :class:`_Engine`."""
 
-    def __init__(self, f: ca.Function, position: ca.Function, solver: str | None, n: int) -> None:
-        self.f = BufferedFunction(f)
+    def __init__(self, f, evaluate, position, solver: str | None, form: Formulation) -> None:
+        self.f = None if f is None else BufferedFunction(f)
+        self.evaluate = BufferedFunction(evaluate)
         self.position = BufferedFunction(position)
         self.p_in, self.p_out = self.position.flat_inputs[0], self.position.flat_outputs[0]
-        self.q_in, self.t_in = self.f.flat_inputs
-        self.views = tuple(self.f.flat_outputs)
-        self.qp = None if solver is None else python_backend(n, solver)
+        self.qp = None if solver is None else PythonQP(form.n, form.k, solver)
+        self.data = None if solver is None else BufferedFunction(form.data())
 
 
 def _vec(v: np.ndarray) -> str:
     return "[" + ", ".join(f"{x:.4g}" for x in v) + "]"
 
 
-def _engine(robot: Robot, solver: str, compile: bool) -> _Engine:
-    return robot.memo.get(("ik_engine", solver, compile), lambda: _Engine(robot, solver, compile))
+def _engine(robot: Robot, tasks, constraints, solver: str, compile: bool) -> _Engine:
+    key = ("ik_engine", tuple(t.key() for t in tasks), tuple(c.key() for c in constraints), solver, compile)
+    return robot.memo.get(key, lambda: _Engine(robot, tasks, constraints, solver, compile))
 
 
-def _spread_starts(robot: Robot, count: int) -> list[np.ndarray]:
-    """Deterministic starts spread over the limits (uniform draws of a fixed seed), cached."""
+def _spread_starts(robot: Robot, count: int, constraints) -> list[np.ndarray]:
+    """Deterministic starts spread over the limits, inside the constraints where a few draws
+    find such points (uniform draws of a fixed seed), cached."""
 
     def draw() -> tuple[np.ndarray, ...]:
         rng = np.random.default_rng(12345)
-        return tuple(rng.uniform(robot.lower, robot.upper, size=(count, robot.dof)))
+        starts = []
+        for q in rng.uniform(robot.lower, robot.upper, size=(20 * count + 20, robot.dof)):
+            if all(c.violation(robot, q) <= 0 for c in constraints):
+                starts.append(q)
+            if len(starts) == count:
+                break
+        fill = rng.uniform(robot.lower, robot.upper, size=(count - len(starts), robot.dof))
+        return tuple(starts) + tuple(fill)
 
-    return list(robot.memo.get(("ik_starts", count), draw))
+    key = ("ik_starts", count, tuple(c.key() for c in constraints))
+    return list(robot.memo.get(key, draw))
+
+
+def _tasks_for(robot: Robot, target, tasks) -> tuple[list[Task], np.ndarray | None]:
+    """(tasks, the tool position target if the first task is the tool's position task)."""
+    if tasks is not None:
+        tasks = list(tasks)
+        return tasks, None
+    if isinstance(target, str):
+        raise InputError(f"expected a point or a 4 × 4 transform, got {target!r}", field="target")
+    shape = np.shape(target)
+    if shape == (4, 4):
+        return [PoseTask("tool")], None
+    return [PositionTask("tool")], as_vector(target, 3, "target")
 
 
 def solve_ik(
     robot: Robot,
-    p,
+    target,
     q0=None,
     tol: float = 1e-9,
     max_iterations: int = 300,
-    solver: str = "casadi",
+    solver: str = "auto",
     use_closed_form: bool = True,
     restarts: int = 8,
     nearest_closed_form: bool = False,
     compile: bool = True,
+    tasks: Sequence[Task] | None = None,
+    constraints: Sequence[Constraint] | None = None,
+    tol_rotation: float = 1e-8,
 ) -> IKResult:
-    """Joint values within the limits that put the tool point at ``p``.
+    """Joint values within the limits and constraints that reach ``p``.
 
     Args:
         robot: The arm.
-        p: Target tool point [m, world].
+        target: A tool point [m, world] (a position task), a 4 × 4 world ← tool
+            transform (a pose task), or with ``tasks``: the first task's target, or one per
+            task (None for tasks without one).
         q0: Start (default: the middle of the limits); projected onto the limits if outside.
         tol: Position tolerance [m].
         max_iterations: Budget of QP iterations, all restarts included.
-        solver: ``"casadi"`` (compiled, fastest, exact QPs), ``"proxqp"`` or a qpsolvers name
-            (one Python-side QP per iteration; ProxSuite's 1e-9 tolerance limits the final
-            position error to about 1e-8 m, so use ``tol`` ≥ 1e-7 with it).
+        solver: ``"auto"`` (compiled; exact enumeration for box-only QPs of ≤ 4 joints, else
+            CasADi's qrqp), ``"proxqp"`` or a qpsolvers name (one Python-side QP per
+            iteration; ProxSuite's tolerance limits the final position error to about 1e-8 m,
+            so use ``tol`` ≥ 1e-7 with it).
         use_closed_form: Allow the closed-form restart (arms with a closed form).
         restarts: Restarts from spread configurations after a stall.
         nearest_closed_form: Also report the closed-form solution nearest to the result.
         compile: Compile the iterations to C when a compiler exists.
+        tasks: The tasks (default: from ``p``).
+        constraints: The constraints (default: the joint limits and the robot file's
+            ``joint_constraints``).
+        tol_rotation: Rotation tolerance [rad] of orientation and pose tasks.
 
     Returns:
         An :class:`IKResult`.
 
     Thread-safe: calls from several threads on one robot share its compiled engine (built
-    once) and each evaluate through their own buffers.
+    once per set of tasks and constraints) and each evaluate through their own buffers.
 
     Raises:
         InputError: for a bad target, start or option (``restarts`` and ``max_iterations``
             are bounded by ``MAX_RESTARTS`` and ``MAX_ITERATIONS``).
     """
-    target = as_vector(p, 3, "p")
+    task_list, tool_target = _tasks_for(robot, target, tasks)
     tol = as_positive(tol, "tol")
+    tol_rotation = as_positive(tol_rotation, "tol_rotation")
     max_iterations = as_count(max_iterations, "max_iterations", minimum=1, maximum=MAX_ITERATIONS)
     restarts = as_count(restarts, "restarts", maximum=MAX_RESTARTS)
-    outside_shell = reach_shell(robot).excludes(target, margin=tol)
+    constraint_list = default_constraints(robot) if constraints is None else list(constraints)
+    engine = _engine(robot, task_list, constraint_list, solver, compile)
+    targets = _targets(engine.form, target, tasks is not None)
+    tolerances = np.array(
+        [{"position": tol, "rotation": tol_rotation}.get(kind, np.inf) for _, kind in engine.parts]
+    )
+    first_position = engine.form.tasks[0]
+    position_target = None
+    if isinstance(first_position, (PositionTask, PoseTask)) and first_position.frame == "tool":
+        position_target = targets[9:12] if isinstance(first_position, PoseTask) else targets[:3]
+    outside_shell = position_target is not None and reach_shell(robot).excludes(position_target, margin=tol)
+
+    def merit(errors: np.ndarray, violation: float) -> float:
+        """≤ 1 when every task is within its tolerance and every constraint holds."""
+        return float(max(np.max(errors / tolerances), violation / CONSTRAINT_TOL))
+
     start = (robot.lower + robot.upper) / 2 if q0 is None else as_vector(q0, robot.dof, "q0")
     q = np.clip(start, robot.lower, robot.upper)
     projected = bool(np.any(q != start))
-    engine = _engine(robot, solver, compile)
     escapes: list[str] = []
-    error = engine.error(q, target)
-    null_escapes = 0
-    best_q, best_error = q.copy(), error
-    iterations = 0
+    errors, violation = engine.measure(q, targets)
+    value = merit(errors, violation)
+    path = [q.copy()]
+    best = (value, q.copy(), errors, violation)
+    iterations, null_escapes, restarts_tried = 0, 0, 0
     pending: list[np.ndarray] | None = None
-    tried_closed_form = False
-    unreachable_by_closed_form = False
-    restarts_tried = 0
-    while error > tol and iterations < max_iterations:
-        q_new, new_error = engine.run(q, target)
+    tried_closed_form = unreachable_by_closed_form = False
+    escape_ok = tool_target is not None
+    while value > 1 and iterations < max_iterations:
+        q_new, errors, violation = engine.run(q, targets)
         iterations += engine.iterations_per_call
-        if new_error < best_error:
-            best_q, best_error = q_new.copy(), new_error
-        progress = new_error < STALL_RATIO * error
-        q, error = q_new, new_error
-        if error <= tol or progress:
+        new_value = merit(errors, violation)
+        if new_value < best[0]:
+            best = (new_value, q_new.copy(), errors, violation)
+        progress = new_value < STALL_RATIO * value
+        q, value = q_new, new_value
+        path.append(q.copy())
+        if value <= 1 or progress:
             continue
         # stalled: escape
-        found = escape_motion(robot, q, target) if null_escapes < MAX_NULL_ESCAPES else None
+        found = None
+        if escape_ok and null_escapes < MAX_NULL_ESCAPES:
+            found = escape_motion(robot, q, tool_target)
         if found is not None:
             null_escapes += 1
             direction, needed = found
@@ -295,11 +357,13 @@ def solve_ik(
                 f"singular stall at iteration {iterations}: moved {needed:.4g} along the null "
                 f"motion {_vec(direction)}"
             )
-            error = engine.error(q, target)
+            errors, violation = engine.measure(q, targets)
+            value = merit(errors, violation)
+            path.append(q.copy())
             continue
-        if use_closed_form and robot.closed_form is not None and not tried_closed_form:
+        if escape_ok and use_closed_form and robot.closed_form is not None and not tried_closed_form:
             tried_closed_form = True
-            solutions = robot.ik(target, q_hint=start)
+            solutions = [s for s in robot.ik(tool_target, q_hint=start) if _holds(robot, s, constraint_list)]
             if not solutions:  # unreachable: go on only to find the nearest point
                 unreachable_by_closed_form = True
                 escapes.append(
@@ -311,19 +375,22 @@ def solve_ik(
             escapes.append(
                 f"stall at iteration {iterations}: restarted from the closed-form solution {_vec(q)}"
             )
-            error = engine.error(q, target)
+            errors, violation = engine.measure(q, targets)
+            value = merit(errors, violation)
+            path.append(q.copy())
             continue
         if pending is None:
-            pending = _spread_starts(robot, restarts)
+            pending = _spread_starts(robot, restarts, constraint_list)
         if not pending:
             break
         q = pending.pop(0)
         restarts_tried += 1
         escapes.append(f"stall at iteration {iterations}: restart from {_vec(q)}")
-        error = engine.error(q, target)
-    if error > best_error:
-        q, error = best_q, best_error
-    converged = error <= tol
+        errors, violation = engine.measure(q, targets)
+        value = merit(errors, violation)
+        path.append(q.copy())
+    best_value, q, errors, violation = best if best[0] < value else (value, q, errors, violation)
+    converged = best_value <= 1
     if converged:
         status = "converged"
     elif unreachable_by_closed_form or outside_shell:
@@ -336,11 +403,18 @@ def solve_ik(
         if q[i] <= robot.lower[i] + 1e-9 or q[i] >= robot.upper[i] - 1e-9
     ]
     position = engine.position(q).copy()
+    parts = engine.parts
+    first_position_error = next(
+        (errors[i] for i, (k, kind) in enumerate(parts) if k == 0 and kind == "position"), None
+    )
+    first_rotation_error = next(
+        (errors[i] for i, (k, kind) in enumerate(parts) if k == 0 and kind == "rotation"), None
+    )
     result = IKResult(
         q=q,
         converged=converged,
         iterations=iterations,
-        error=error,
+        error=float(first_position_error if first_position_error is not None else errors[0]),
         status=status,
         position=position,
         active_limits=at_limit,
@@ -348,11 +422,44 @@ def solve_ik(
         nearest_point=None if converged else position,
         projected_start=projected,
         restarts=restarts_tried,
+        orientation_error=None if first_rotation_error is None else float(first_rotation_error),
+        violation=float(violation),
+        path=np.array(path),
     )
-    if nearest_closed_form and robot.closed_form is not None:
-        solutions = robot.ik(target, q_hint=q)
+    if nearest_closed_form and robot.closed_form is not None and tool_target is not None:
+        solutions = robot.ik(tool_target, q_hint=q)
         if solutions:
             result.closed_form = min(solutions, key=lambda s: float(np.linalg.norm(s - q)))
     if not math.isfinite(result.error):
-        raise InputError("IK produced a non-finite result", field="p")
+        raise InputError("IK produced a non-finite result", field="target")
     return result
+
+
+def _holds(robot: Robot, q: np.ndarray, constraints) -> bool:
+    return all(c.violation(robot, q) <= CONSTRAINT_TOL for c in constraints)
+
+
+def _targets(form: Formulation, target, explicit_tasks: bool) -> np.ndarray:
+    """The flat target vector of ``form``'s tasks from ``target`` (see :func:`solve_ik`)."""
+    flat = form.default_targets()
+    tasks = form.tasks
+    per_task = (
+        explicit_tasks
+        and isinstance(target, (list, tuple))
+        and len(target) == len(tasks)
+        and all(t is None or not np.isscalar(t) for t in target)
+        and len(tasks) > 1
+    )
+    entries = list(target) if per_task else [target] + [None] * (len(tasks) - 1)
+    for k, (task, value, s) in enumerate(zip(tasks, entries, form.target_slices)):
+        if value is None:
+            if task.needs_target:
+                raise InputError(f"task {k} ({task.label}) needs a target", field="target")
+            continue
+        flat[s] = task.parse_target(form.robot, value, "target" if not per_task else f"target[{k}]")
+    if not any(t.needs_target for t in tasks) and not any(isinstance(t, PostureTask) for t in tasks):
+        raise InputError("no task has a target", field="tasks")
+    return flat
+
+
+__all__ = ["IKResult", "solve_ik"]

@@ -1,0 +1,73 @@
+"""Leaving an exact singularity of a position task along its null motion.
+
+At an exact singularity the position error along the lost direction has no gradient, and a
+damped step stalls there. At q with σ_min ≤ ``sigma_ratio`` · σ_max, let u be the lost
+direction and n a null motion. Along n the point moves to second order only:
+p(q + s n) ≈ p + ½ s² c, c = ∂²p/∂s². If the error e = target − p is mostly along u
+(|uᵀe| ≥ ``lost_share`` ‖e‖) and uᵀe · uᵀc > 0, moving by |s| = √(2 uᵀe / uᵀc) along ±n
+removes it; the sign is the one with room enough in the joint limits (the larger room if
+neither).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+
+def escape_motion(
+    robot,
+    q: np.ndarray,
+    target: np.ndarray,
+    sigma_ratio: float = 1e-3,
+    lost_share: float = 0.5,
+    position: Callable[[np.ndarray], np.ndarray] | None = None,
+    jacobian: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> tuple[np.ndarray, float] | None:
+    """The null motion that leaves a singularity towards ``target``, or None.
+
+    Args:
+        robot: The arm (its joint limits bound the motion).
+        q: Joint values.
+        target: The point the task wants [m, world].
+        sigma_ratio: σ_min/σ_max at or below which q counts as singular.
+        lost_share: Share of the error that must lie along the lost direction.
+        position: p(q) of the task's point (default: the tool point).
+        jacobian: Its 3 × dof Jacobian (default: the tool's).
+
+    Returns:
+        (unit null motion n with its sign, the needed |s|) or None when no escape applies.
+    """
+    position = position or robot.position
+    jacobian = jacobian or robot.jacobian
+    p, J = position(q), jacobian(q)
+    U, sigma, Vt = np.linalg.svd(J)
+    if sigma[-1] > sigma_ratio * sigma[0]:
+        return None
+    u = U[:, len(sigma) - 1]
+    error = target - p
+    along = float(u @ error)
+    if abs(along) < lost_share * np.linalg.norm(error) or abs(along) < 1e-15:
+        return None
+    candidates = Vt[len(sigma) - 1 :]
+    best = None
+    for n in candidates:
+        h = 1e-4
+        curvature = (position(q + h * n) - 2 * p + position(q - h * n)) / h**2
+        uc = float(u @ curvature)
+        if along * uc <= 0:
+            continue
+        needed = np.sqrt(2 * along / uc)
+        for sign in (1.0, -1.0):
+            d = sign * n
+            with np.errstate(divide="ignore", invalid="ignore"):
+                room_up = np.where(d > 1e-12, (robot.upper - q) / d, np.inf)
+                room_down = np.where(d < -1e-12, (robot.lower - q) / d, np.inf)
+            room = float(min(room_up.min(), room_down.min()))
+            score = (room >= needed, room)
+            if best is None or score > best[0]:
+                best = (score, d, needed)
+    if best is None or best[0][1] <= 1e-12:
+        return None
+    return best[1], best[2]

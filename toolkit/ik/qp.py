@@ -1,0 +1,509 @@
+"""The QP of one IK step, assembled from tasks and constraints, and the ways to solve it.
+
+At joint values q, with tasks t (error e_t, Jacobian J_t, weight w_t, gain k_t) and
+constraints, a differential-IK step solves for the joint velocity v
+
+    min_v  ½ vᵀ H v + gᵀ v
+    s.t.   lower_A ≤ A v ≤ upper_A,   lower ≤ v ≤ upper
+
+    H = Σ_t w_t J_tᵀ J_t + (λ² + μ0) I + w_b I       g = −Σ_t w_t J_tᵀ k_t e_t / dt − w_b v_b
+
+(a posture task in the null space adds ``w N`` and ``−w N v_post`` with N the projector
+on the null space of the other tasks' stacked Jacobian). λ² is the singularity-robust
+damping of Nakamura–Hanafusa / Chiaverini, ``λ² = λ_max² (1 − (σ_min/ε)²)`` when σ_min < ε,
+σ_min the smallest of the min(m, n) singular values of the stacked weighted Jacobian of the
+tasks that have targets (closed forms up to 3, Jacobi sweeps beyond: :mod:`toolkit.linalg`).
+The box comes from the velocity limits and from the joint limits (``(lower − q)/dt …``),
+the latter clipped into the former so that a start outside its limits moves back at the
+largest allowed speed. The rows come from linear joint limits and half-spaces.
+
+The full IK (``displacement=True``) solves the same QP for Δ = v with dt = 1: no velocity
+limits but a trust region ``|Δ| ≤ trust``, and the Levenberg–Marquardt damping
+``λ² = μ ‖e‖²`` (Yamashita–Fukushima) instead of Chiaverini's.
+
+Solving (``solver``):
+
+- ``"enumerate"``: box-only QPs of at most ``MAX_ENUMERATED`` variables, exactly, by trying
+  every active set (:mod:`toolkit.qp.boxqp`) — straight-line code;
+- ``"qrqp"``: CasADi's active-set ``qrqp`` inside the same compiled function, on the QP
+  with one slack s ≥ 0 per row (``lower_A ≤ A v + s``, ``A v − s ≤ upper_A``) at the exact
+  penalty ρ Σ s (ρ above any multiplier): the QP is always feasible, and when the hard QP
+  is feasible its solution is the hard one (s = 0); a positive slack is a relaxed
+  constraint, reported. Every solve is checked in the graph by its KKT conditions
+  (stationarity, feasibility, signs of the multipliers): the ``residual`` output;
+- a Python-side backend by name (``"proxqp"`` or any qpsolvers name) on the same slack
+  QP, its status checked (:class:`PythonQP`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..errors import InputError, SolverError
+from ..linalg import singular_value_range
+from ..qp.boxqp import MAX_ENUMERATED, enumerated_box_qp
+from .limits import Constraint, JointLimits, VelocityLimits
+from .tasks import PostureTask, Task
+
+BIG = 1e20
+"""Stands for an infinite bound where an exact enumeration needs finite numbers."""
+QRQP_OPTIONS = {
+    "print_iter": False,
+    "print_header": False,
+    "print_info": False,
+    "error_on_fail": False,
+    "constr_viol_tol": 1e-13,
+    "dual_inf_tol": 1e-13,
+    "max_iter": 200,
+}
+RESIDUAL_TOL = 1e-7
+"""Largest relative KKT residual of a solve that counts as solved."""
+STAT_NAMES = ("sigma_min", "damping", "outside", "sigma_max", "slack", "residual")
+
+
+@dataclass(frozen=True)
+class StepSettings:
+    """Numbers of a step's QP; lengths in m, angles in rad.
+
+    Attributes:
+        damping: λ_max of the singularity-robust damping (differential IK).
+        sigma_threshold: ε, the σ_min below which that damping starts.
+        regularization: μ0, added to H's diagonal (strict convexity).
+        levenberg_marquardt: μ of the full IK's damping μ ‖e‖².
+        trust: Bound on each |Δq| of a full-IK iteration [rad or m].
+        displacement: The full-IK form (dt = 1, no velocity limits, LM damping).
+    """
+
+    damping: float
+    sigma_threshold: float
+    regularization: float
+    levenberg_marquardt: float = 0.0
+    trust: float = np.inf
+    displacement: bool = False
+
+
+class Formulation:
+    """Tasks and constraints bound to one robot: the QP's CasADi expressions.
+
+    Args:
+        robot: The arm.
+        tasks: The tasks, first one first (its target is a step's default target).
+        constraints: The constraints.
+        settings: The QP's numbers.
+    """
+
+    def __init__(
+        self, robot, tasks: list[Task], constraints: list[Constraint], settings: StepSettings
+    ) -> None:
+        if not tasks:
+            raise InputError("at least one task is needed", field="tasks")
+        for t in tasks:
+            if not isinstance(t, Task):
+                raise InputError(f"not a task: {t!r} (use PositionTask, PoseTask, …)", field="tasks")
+            t.bind(robot)
+        for c in constraints:
+            if not isinstance(c, Constraint):
+                raise InputError(
+                    f"not a constraint: {c!r} (use JointLimits, LinearJointLimit, HalfSpace, …)",
+                    field="constraints",
+                )
+            c.bind(robot)
+        self.robot, self.tasks, self.constraints, self.settings = (
+            robot,
+            list(tasks),
+            list(constraints),
+            settings,
+        )
+        self.n = robot.dof
+        offsets = np.cumsum([0] + [t.target_size for t in tasks])
+        self.target_slices = [slice(int(a), int(b)) for a, b in zip(offsets[:-1], offsets[1:])]
+        self.target_size = int(offsets[-1])
+        self.row_constraints = [c for c in constraints if c.row_count > 0]
+        self.k = sum(c.row_count for c in self.row_constraints)
+        self.joint_limits = any(isinstance(c, JointLimits) for c in constraints)
+        scales = [c.scale for c in constraints if isinstance(c, VelocityLimits)]
+        self.velocity_scale = min(scales) if scales and not settings.displacement else None
+        self._data: ca.Function | None = None
+        self._functions: dict[str, ca.Function] = {}
+        self._keys: list[str] = []
+
+    @property
+    def box_only(self) -> bool:
+        return self.k == 0
+
+    @property
+    def error_parts(self) -> list[tuple[int, str]]:
+        """(task index, kind) of each entry of the ``errors`` output, in order."""
+        return [(k, part) for k, t in enumerate(self.tasks) for part in t.parts]
+
+    def error_expressions(self, q, targets):
+        """The tasks' error norms at q (see ``error_parts``), a column."""
+        return self._function("errors")(q, targets)
+
+    def violation_expression(self, q):
+        """The largest violation of the row constraints at q [their units], 0 inside."""
+        return self._function("violation")(q)
+
+    def _function(self, which: str) -> ca.Function:
+        """CasADi Functions of symbolic q, built once: the residuals need ∂/∂q of symbols,
+        and these can then be called on any expression (an iterate of the full IK)."""
+        if which not in self._functions:
+            q, targets = ca.SX.sym("q", self.n), ca.SX.sym("targets", self.target_size)
+            if which == "errors":
+                out = []
+                for task, s in zip(self.tasks, self.target_slices):
+                    e, _ = task.residual(self.robot, q, targets[s])
+                    out.extend(task.error_norms(e))
+                f = ca.Function("errors", [q, targets], [ca.vertcat(*out)])
+            elif which == "violation":
+                if self.row_constraints:
+                    _, lA, uA = self._rows(q, ca.DM(1.0), displacement=True)
+                    value = ca.mmax(ca.vertcat(lA, -uA, 0))
+                else:
+                    value = ca.DM(0.0) + 0 * q[0]
+                f = ca.Function("violation", [q], [value])
+            else:
+                dt, v_bias, w_bias = ca.SX.sym("dt"), ca.SX.sym("v_bias", self.n), ca.SX.sym("w_bias")
+                d = self._build(q, dt, targets, v_bias, w_bias)
+                self._keys = list(d)
+                f = ca.Function("expressions", [q, dt, targets, v_bias, w_bias], [d[k] for k in self._keys])
+            self._functions[which] = f
+        return self._functions[which]
+
+    def enumerable(self, variables: list[int] | None = None) -> bool:
+        """Whether the exact enumeration applies: box-only and at most MAX_ENUMERATED variables."""
+        return self.box_only and (self.n if variables is None else len(variables)) <= MAX_ENUMERATED
+
+    def data(self) -> ca.Function:
+        """The QP-data Function of :func:`data_function`, built once."""
+        if self._data is None:
+            self._data = data_function(self)
+        return self._data
+
+    def default_targets(self) -> np.ndarray:
+        """The flat target vector with each task's default (zeros where a task needs one)."""
+        flat = np.zeros(self.target_size)
+        for task, s in zip(self.tasks, self.target_slices):
+            default = task.default_target(self.robot)
+            if default is not None:
+                flat[s] = default
+        return flat
+
+    def expressions(self, q, dt, targets, v_bias, w_bias) -> dict:
+        """The QP's CasADi expressions at any (SX or MX) arguments; see the module docstring."""
+        values = self._function("expressions")(q, dt, targets, v_bias, w_bias)
+        return dict(zip(self._keys, values))
+
+    def _build(self, q, dt, targets, v_bias, w_bias) -> dict:
+        """The QP's expressions at symbolic arguments."""
+        robot, st, n = self.robot, self.settings, self.n
+        eye = ca.DM.eye(n)
+        H = (st.regularization + w_bias) * eye
+        g = -w_bias * v_bias
+        primary, errors, posture = [], [], []
+        for task, s in zip(self.tasks, self.target_slices):
+            e, J = task.residual(robot, q, targets[s])
+            errors.extend(task.error_norms(e))
+            if isinstance(task, PostureTask) and task.null_space:
+                posture.append((task, e))
+                continue
+            w, k = task.weight, task.gain
+            H = H + w * (J.T @ J)
+            g = g - w * (J.T @ (k * e / dt))
+            if task.needs_target:
+                primary.append((np.sqrt(w) * J, e))
+        if primary:
+            J_s = ca.vertcat(*[J for J, _ in primary])
+            sigma_min, sigma_max = singular_value_range(J_s)
+        else:
+            J_s, sigma_min, sigma_max = None, ca.DM(0.0), ca.DM(0.0)
+        if st.displacement:
+            lam2 = (
+                st.levenberg_marquardt * ca.sumsqr(ca.vertcat(*[e for _, e in primary])) if primary else 0.0
+            )
+        else:
+            eps, lam = st.sigma_threshold, st.damping
+            lam2 = ca.if_else(sigma_min < eps, lam**2 * (1 - (sigma_min / eps) ** 2), 0.0)
+        H = H + lam2 * eye
+        for task, e in posture:
+            if J_s is None:
+                N = eye
+            else:
+                mu = (1e-6 * robot.characteristic_length) ** 2
+                N = eye - J_s.T @ ca.solve(J_s @ J_s.T + mu * ca.DM.eye(J_s.shape[0]), J_s)
+            H = H + task.weight * N
+            g = g - task.weight * (N @ (task.gain * e / dt))
+        lb, ub = self._box(q, dt)
+        A, lA, uA = self._rows(q, dt)
+        lower, upper = ca.DM(robot.lower), ca.DM(robot.upper)
+        outside = ca.sum1(ca.fmax(lower - q, 0) + ca.fmax(q - upper, 0))
+        return {
+            "H": H,
+            "g": g,
+            "A": A,
+            "lA": lA,
+            "uA": uA,
+            "lb": lb,
+            "ub": ub,
+            "errors": ca.vertcat(*errors),
+            "sigma_min": sigma_min,
+            "sigma_max": sigma_max,
+            "damping": lam2,
+            "outside": outside,
+        }
+
+    def _box(self, q, dt):
+        robot, st, n = self.robot, self.settings, self.n
+        if st.displacement:
+            vmax = ca.DM(np.full(n, st.trust))
+        elif self.velocity_scale is not None:
+            vmax = ca.DM(self.velocity_scale * np.asarray(robot.velocity_limit))
+        else:
+            vmax = ca.DM(np.full(n, np.inf))
+        if not self.joint_limits:
+            return -vmax, vmax
+        lo = (ca.DM(robot.lower) - q) / dt
+        hi = (ca.DM(robot.upper) - q) / dt
+        # clipped into the speed box: from outside the limits, move back as fast as allowed
+        return ca.fmin(ca.fmax(lo, -vmax), vmax), ca.fmin(ca.fmax(hi, -vmax), vmax)
+
+    def _rows(self, q, dt, displacement: bool | None = None):
+        if not self.row_constraints:
+            return ca.DM.zeros(0, self.n), ca.DM.zeros(0, 1), ca.DM.zeros(0, 1)
+        mode = self.settings.displacement if displacement is None else displacement
+        parts = [c.rows(self.robot, q, dt, mode) for c in self.row_constraints]
+        return tuple(ca.vertcat(*[p[i] for p in parts]) for i in range(3))
+
+
+def _finite(x):
+    return ca.fmin(ca.fmax(x, -BIG), BIG)
+
+
+def slack_qp(data: dict):
+    """The always-feasible QP with one slack per row, in the variables x = [v; s]: returns
+    (H, g, A, lower_A, upper_A, lower_x, upper_x) as CasADi expressions."""
+    H, g, A, lA, uA, lb, ub = (data[k] for k in ("H", "g", "A", "lA", "uA", "lb", "ub"))
+    n, k = H.shape[0], A.shape[0]
+    scale = (
+        1 + ca.mmax(ca.fabs(g)) + ca.mmax(ca.fabs(H)) * (1 + ca.mmax(ca.fabs(_finite(ca.vertcat(lb, ub)))))
+    )
+    rho = 1e6 * scale
+    mu_s = 1e-9 * ca.trace(H) / n
+    H_aug = ca.blockcat([[H, ca.DM.zeros(n, k)], [ca.DM.zeros(k, n), mu_s * ca.DM.eye(k)]])
+    g_aug = ca.vertcat(g, rho * ca.DM.ones(k))
+    eye = ca.DM.eye(k)
+    A_aug = ca.vertcat(ca.horzcat(A, eye), ca.horzcat(A, -eye))
+    inf = np.inf * ca.DM.ones(k)
+    l_aug = ca.vertcat(lA, -inf)
+    u_aug = ca.vertcat(inf, uA)
+    lx = ca.vertcat(lb, ca.DM.zeros(k))
+    ux = ca.vertcat(ub, inf)
+    return H_aug, g_aug, A_aug, l_aug, u_aug, lx, ux
+
+
+def kkt_residual(H, g, A, lA, uA, lx, ux, x, lam_a, lam_x):
+    """Relative KKT residual of (x, λ) for ``min ½xᵀHx + gᵀx, lA ≤ Ax ≤ uA, lx ≤ x ≤ ux``
+    with CasADi's sign convention (λ > 0 at an upper bound, < 0 at a lower one): the worst
+    of stationarity, primal feasibility and complementarity (with the multipliers' signs)."""
+    ax = A @ x
+    stationarity = H @ x + g + A.T @ lam_a + lam_x
+    scale = 1 + ca.mmax(ca.fabs(g)) + ca.mmax(ca.fabs(H @ x))
+    bound_scale = 1 + ca.mmax(ca.fabs(_finite(ca.vertcat(lx, ux, x))))
+    primal = ca.vertcat(lA - ax, ax - uA, lx - x, x - ux, 0)
+    comp = ca.vertcat(
+        ca.fmax(lam_a, 0) * ca.fmin(ca.fabs(uA - ax), BIG),
+        ca.fmax(-lam_a, 0) * ca.fmin(ca.fabs(ax - lA), BIG),
+        ca.fmax(lam_x, 0) * ca.fmin(ca.fabs(ux - x), BIG),
+        ca.fmax(-lam_x, 0) * ca.fmin(ca.fabs(x - lx), BIG),
+        0,
+    )
+    return ca.fmax(
+        ca.fmax(ca.mmax(ca.fabs(stationarity)) / scale, ca.mmax(primal) / bound_scale),
+        ca.mmax(comp) / (scale * bound_scale),
+    )
+
+
+def _symbols(form: Formulation, sym):
+    n = form.n
+    return sym("q", n), sym("targets", form.target_size), sym("dt"), sym("v_bias", n), sym("w_bias")
+
+
+INPUT_NAMES = ["q", "targets", "dt", "v_bias", "w_bias"]
+
+
+def data_function(form: Formulation) -> ca.Function:
+    """q, targets, dt, v_bias, w_bias → H, g, A, lower_A, upper_A, lower, upper, errors, stats."""
+    q, targets, dt, v_bias, w_bias = _symbols(form, ca.SX.sym)
+    d = form.expressions(q, dt, targets, v_bias, w_bias)
+    stats = ca.vertcat(d["sigma_min"], d["damping"], d["outside"], d["sigma_max"])
+    outputs = [ca.densify(d[k]) for k in ("H", "g", "A", "lA", "uA", "lb", "ub", "errors")] + [stats]
+    names = ["H", "g", "A", "lower_A", "upper_A", "lower", "upper", "errors", "stats"]
+    return ca.Function("ik_qp_data", [q, targets, dt, v_bias, w_bias], outputs, INPUT_NAMES, names)
+
+
+def _finish(form: Formulation, q, v, dt):
+    """q_next from v: clipped onto the joint limits (round-off), NaN if anything was not finite."""
+    lower, upper = ca.DM(form.robot.lower), ca.DM(form.robot.upper)
+    finite = ca.fabs(ca.sum1(q) + ca.sum1(v) + dt) < ca.inf
+    stepped = q + v * dt
+    if form.joint_limits:
+        stepped = ca.fmin(ca.fmax(stepped, lower), upper)
+    return ca.if_else(finite, stepped, np.nan)
+
+
+def _scatter(v_sub, variables: list[int], n: int):
+    return ca.vertcat(*[v_sub[variables.index(k)] if k in variables else 0 for k in range(n)])
+
+
+def _solve(form: Formulation, solver: str, q, targets, dt, v_bias, w_bias, variables, name: str):
+    """One QP in the graph: (v, slack, residual, base stats, errors). ``q`` and the others are
+    SX for ``"enumerate"``, MX for ``"qrqp"``; ``variables`` restricts the QP to some joints."""
+    n = form.n
+    sub = variables if variables is not None else list(range(n))
+    if solver == "enumerate":
+        d = form.expressions(q, dt, targets, v_bias, w_bias)
+        H, g, lb, ub = d["H"][sub, sub], d["g"][sub], _finite(d["lb"][sub]), _finite(d["ub"][sub])
+        v = _scatter(enumerated_box_qp(H, g, lb, ub), sub, n)
+        base = ca.vertcat(d["sigma_min"], d["damping"], d["outside"], d["sigma_max"])
+        return v, ca.DM(0.0), ca.DM(0.0), base, d["errors"]
+    H, g, A, lA, uA, lb, ub, errors, base = form.data()(q, targets, dt, v_bias, w_bias)
+    d = {"H": H[sub, sub], "g": g[sub], "A": A[:, sub], "lA": lA, "uA": uA, "lb": lb[sub], "ub": ub[sub]}
+    Ha, ga, Aa, la, ua, lx, ux = slack_qp(d)
+    N, M = Ha.shape[0], Aa.shape[0]
+    conic = ca.conic(
+        f"{name}_qp", "qrqp", {"h": ca.Sparsity.dense(N, N), "a": ca.Sparsity.dense(M, N)}, QRQP_OPTIONS
+    )
+    sol = conic(h=Ha, g=ga, a=Aa, lba=la, uba=ua, lbx=lx, ubx=ux)
+    x, lam_a, lam_x = sol["x"], sol["lam_a"], sol["lam_x"]
+    m = len(sub)
+    v = _scatter(x[:m], sub, n) if variables is not None else x[:m]
+    slack = ca.mmax(ca.vertcat(x[m:], 0))
+    residual = kkt_residual(Ha, ga, Aa, la, ua, lx, ux, x, lam_a, lam_x)
+    return v, slack, residual, base, errors
+
+
+def _in_graph_symbols(form: Formulation, solver: str, variables: list[int] | None = None):
+    if solver not in ("enumerate", "qrqp"):
+        raise ValueError(f"unknown in-graph solver {solver!r}")
+    if solver == "enumerate" and not form.enumerable(variables):
+        raise ValueError("the enumeration needs a box-only QP of at most 4 variables")
+    return _symbols(form, ca.SX.sym if solver == "enumerate" else ca.MX.sym)
+
+
+def step_function(form: Formulation, solver: str, name: str = "ik_step") -> ca.Function:
+    """q, targets, dt, v_bias, w_bias → q_next, v, errors, stats (see STAT_NAMES), one Function
+    with the QP inside: ``solver`` is ``"enumerate"`` or ``"qrqp"``."""
+    q, targets, dt, v_bias, w_bias = _in_graph_symbols(form, solver)
+    v, slack, residual, base, errors = _solve(form, solver, q, targets, dt, v_bias, w_bias, None, name)
+    q_next = _finish(form, q, v, dt)
+    return ca.Function(
+        name,
+        [q, targets, dt, v_bias, w_bias],
+        [q_next, v, errors, ca.vertcat(base, slack, residual)],
+        INPUT_NAMES,
+        ["q_next", "v", "errors", "stats"],
+    )
+
+
+def iterations_function(
+    form: Formulation, solver: str, iterations: int, variables: list[int] | None = None, name: str = "ik_iter"
+) -> ca.Function:
+    """q, targets → q after ``iterations`` full-IK iterations (``form`` in displacement form),
+    the tasks' error norms there (see ``Formulation.error_parts``), the row constraints'
+    largest violation there, and the largest KKT residual of the solves."""
+    q, targets, _, _, _ = _in_graph_symbols(form, solver, variables)
+    one, zeros = ca.DM(1.0), ca.DM.zeros(form.n)
+    qk, worst = q, ca.DM(0.0)
+    for _ in range(iterations):
+        v, _, residual, _, _ = _solve(form, solver, qk, targets, one, zeros, ca.DM(0.0), variables, name)
+        qk = _finish(form, qk, v, one)
+        worst = ca.fmax(worst, residual)
+    errors = form.error_expressions(qk, targets)
+    return ca.Function(
+        name,
+        [q, targets],
+        [qk, errors, form.violation_expression(qk), worst],
+        ["q", "targets"],
+        ["q_next", "errors", "violation", "residual"],
+    )
+
+
+def measure_function(form: Formulation, name: str = "ik_measure") -> ca.Function:
+    """q, targets → the tasks' error norms at q and the row constraints' largest violation."""
+    q, targets = ca.SX.sym("q", form.n), ca.SX.sym("targets", form.target_size)
+    errors = form.error_expressions(q, targets)
+    return ca.Function(
+        name, [q, targets], [errors, form.violation_expression(q)], ["q", "targets"], ["errors", "violation"]
+    )
+
+
+class PythonQP:
+    """The slack QP (:func:`slack_qp`) solved from Python by ProxSuite (``"proxqp"``) or by any
+    qpsolvers backend, its status checked. One per thread (it keeps a warm start)."""
+
+    def __init__(self, n: int, k: int, solver: str) -> None:
+        self.n, self.k, self.solver = n, k, solver
+        N = n + k
+        if solver == "proxqp":
+            import proxsuite
+
+            self.qp = proxsuite.proxqp.dense.QP(N, 0, 2 * k, box_constraints=True)
+            self.qp.settings.eps_abs = 1e-10
+            self.qp.settings.eps_rel = 0.0
+            self.qp.settings.max_iter = 10_000
+            self.qp.settings.verbose = False
+            self.qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            self._solved = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+            self._initialized = False
+        else:
+            import qpsolvers
+
+            if solver not in qpsolvers.available_solvers:
+                raise SolverError(
+                    f"QP solver {solver!r} is not installed (use 'auto', 'casadi', 'proxqp' or one of "
+                    f"qpsolvers' installed backends: {', '.join(sorted(qpsolvers.available_solvers))}; "
+                    f"others install with pip, e.g. 'pip install qpsolvers[{solver}]')",
+                    field="solver",
+                )
+            self._solve_qp = qpsolvers.solve_qp
+
+    def solve(self, H, g, A, lA, uA, lb, ub) -> tuple[np.ndarray, float]:
+        """(v, largest slack) of the slack QP built from the hard QP's data."""
+        n, k = self.n, self.k
+        Ha, ga, Aa, la, ua, lx, ux = _numpy_slack_qp(H, g, A, lA, uA, lb, ub)
+        if self.solver == "proxqp":
+            big = lambda a: np.clip(a, -BIG, BIG)  # noqa: E731 (ProxSuite wants finite bounds)
+            if not self._initialized:
+                self.qp.init(Ha, ga, None, None, Aa, big(la), big(ua), big(lx), big(ux))
+                self._initialized = True
+            else:
+                self.qp.update(H=Ha, g=ga, C=Aa, l=big(la), u=big(ua), l_box=big(lx), u_box=big(ux))
+            self.qp.solve()
+            if self.qp.results.info.status != self._solved:
+                raise SolverError(f"ProxSuite did not solve the step's QP ({self.qp.results.info.status})")
+            x = self.qp.results.x
+        else:
+            kwargs = {"eps_abs": 1e-10, "eps_rel": 0.0} if self.solver in ("proxqp", "osqp") else {}
+            G = np.vstack([-Aa[:k], Aa[k:]]) if k else None
+            h = np.concatenate([-la[:k], ua[k:]]) if k else None
+            x = self._solve_qp(Ha, ga, G, h, lb=lx, ub=ux, solver=self.solver, **kwargs)
+            if x is None:
+                raise SolverError(f"QP solver {self.solver!r} found no solution", field="solver")
+        return x[:n].copy(), float(max(0.0, x[n:].max())) if k else 0.0
+
+
+def _numpy_slack_qp(H, g, A, lA, uA, lb, ub):
+    n, k = H.shape[0], A.shape[0]
+    scale = 1 + np.abs(g).max() + np.abs(H).max() * (1 + np.abs(np.clip(np.r_[lb, ub], -BIG, BIG)).max())
+    rho, mu_s = 1e6 * scale, 1e-9 * np.trace(H) / n
+    Ha = np.zeros((n + k, n + k))
+    Ha[:n, :n] = H
+    Ha[n:, n:] = mu_s * np.eye(k)
+    ga = np.r_[g, np.full(k, rho)]
+    Aa = np.block([[A, np.eye(k)], [A, -np.eye(k)]]) if k else np.zeros((0, n))
+    la = np.r_[lA, np.full(k, -np.inf)]
+    ua = np.r_[np.full(k, np.inf), uA]
+    return Ha, ga, Aa, la, ua, np.r_[lb, np.zeros(k)], np.r_[ub, np.full(k, np.inf)]

@@ -1,0 +1,306 @@
+"""Tasks of the IK QPs, as objects: a residual and its Jacobian as CasADi expressions.
+
+A task at joint values q has an error e(q, target) of ``rows`` entries (what is left to do,
+in world axes) and a Jacobian J(q) (rows × dof) with ``ė = −J q̇`` to first order. The
+differential-IK step asks ``J v ≈ gain · e / dt``; the cost of a task is
+``weight · ‖J v − gain · e / dt‖²`` (see :mod:`toolkit.ik.qp`).
+
+=====================  ====  ==========================================  =================
+task                   rows  error                                       target
+=====================  ====  ==========================================  =================
+``PositionTask``       1–3   p* − p_frame(q) (the chosen axes)           3-vector [m]
+``OrientationTask``    3     log(R* R(q)ᵀ), world axes                   3 × 3 rotation
+``PoseTask``           6     both, the rotation rows × √orientation_w    4 × 4 transform
+``PostureTask``        dof   q_ref − q                                   q_ref (optional)
+=====================  ====  ==========================================  =================
+
+Frames by name: ``tool`` and every DH frame ``frame0`` … ``frameN`` (``Robot.frame_names``
+where the robot defines it); an unknown name is an error that lists them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..errors import InputError
+from ..linalg import angular_jacobian, rotation_log
+from ..validation import as_positive, as_vector
+
+AXES = "xyz"
+
+
+def frame_names(robot) -> list[str]:
+    """The frames a task or a constraint may name on ``robot``."""
+    names = getattr(robot, "frame_names", None)
+    if names is not None:
+        return list(names)
+    return [f"frame{i}" for i in range(robot.dof + 1)] + ["tool"]
+
+
+def check_frame(robot, frame: str) -> str:
+    """``frame`` if ``robot`` has it, else an :class:`InputError` listing the valid names."""
+    names = frame_names(robot)
+    if not isinstance(frame, str) or frame not in names:
+        raise InputError(f"unknown frame {frame!r} (frames: {', '.join(names)})", field="frame")
+    return frame
+
+
+def frame_transform(robot, frame: str, q):
+    """``T_world_frame(q)`` (4 × 4) as a CasADi expression of q (SX or MX)."""
+    check_frame(robot, frame)
+    if hasattr(robot.casadi, "frame"):
+        return robot.casadi.frame(frame)(q)
+    if frame == "tool":
+        return robot.casadi.fk(q)
+    i = int(frame.removeprefix("frame"))
+    return robot.casadi.frames(q)[:, 4 * i : 4 * i + 4]
+
+
+def frame_function(robot, frame: str) -> ca.Function:
+    """``T_world_frame`` as a CasADi ``Function`` of q (built once per robot and frame)."""
+
+    def build() -> ca.Function:
+        q = ca.SX.sym("q", robot.dof)
+        return ca.Function(f"T_{frame}", [q], [frame_transform(robot, frame, q)], ["q"], ["T"])
+
+    check_frame(robot, frame)
+    return robot.memo.get(("frame_function", frame), build)
+
+
+def _gain_weight(weight: float, gain: float) -> tuple[float, float]:
+    weight = as_positive(weight, "weight", allow_zero=True)
+    gain = as_positive(gain, "gain")
+    if gain > 1:
+        raise InputError(f"must be in (0, 1], got {gain}", field="gain")
+    return weight, gain
+
+
+def _rotation(value, name: str) -> np.ndarray:
+    R = np.asarray(value, dtype=float) if not isinstance(value, str) else None
+    if R is None or R.shape != (3, 3) or not np.all(np.isfinite(R)):
+        raise InputError("expected a 3 × 3 rotation matrix of finite numbers", field=name)
+    if not np.allclose(R.T @ R, np.eye(3), atol=1e-9) or np.linalg.det(R) < 0:
+        raise InputError("not a rotation: Rᵀ R must be I and det R = +1 (to 1e-9)", field=name)
+    return R
+
+
+def freeze(value):
+    """A hashable copy of a task's or constraint's parameter (arrays as tuples)."""
+    if isinstance(value, np.ndarray):
+        return (value.shape, tuple(value.ravel().tolist()))
+    if isinstance(value, (list, tuple)):
+        return tuple(freeze(v) for v in value)
+    return value
+
+
+class Keyed:
+    """Objects that say what they are: ``key()`` is equal for equal settings (a cache key)."""
+
+    def key(self) -> tuple:
+        items = sorted((k, freeze(v)) for k, v in vars(self).items() if not k.startswith("_"))
+        return (type(self).__name__, *items)
+
+
+class Task(Keyed):
+    """Base of the tasks: ``rows``, ``target_size``, the CasADi residual and the target parser."""
+
+    rows: int
+    target_size: int
+    weight: float
+    gain: float
+    needs_target: bool = True
+    null_space: bool = False
+    label: str = "task"
+    parts: tuple[str, ...] = ("position",)
+    """What each of :meth:`error_norms` measures: ``position`` [m], ``rotation`` [rad] or
+    ``posture`` (the tolerances of the full IK apply to the first two)."""
+
+    def error_norms(self, e) -> list:
+        """The norms of the error's parts (see ``parts``), CasADi expressions."""
+        return [ca.norm_2(e)]
+
+    def residual(self, robot, q, target):
+        """(e, J): the error (rows,) and its Jacobian (rows × dof) at q, CasADi expressions."""
+        raise NotImplementedError
+
+    def parse_target(self, robot, value, name: str) -> np.ndarray:
+        """The target as the flat parameter vector the compiled step takes."""
+        raise NotImplementedError
+
+    def default_target(self, robot) -> np.ndarray | None:
+        """The target used when none is given (None: one must be given)."""
+        return None
+
+    def bind(self, robot) -> None:
+        """Check the task against ``robot`` (frame names, sizes); raise InputError if it does not fit."""
+
+    def position_of(self):
+        """(frame, axes) when the task is a position task (the singular escape applies), else None."""
+        return None
+
+
+@dataclass(eq=False)
+class PositionTask(Task):
+    """The origin of ``frame`` towards a point [m, world]: ``weight · ‖J v − gain (p* − p)/dt‖²``.
+
+    Args:
+        frame: A frame name (``tool`` by default).
+        weight: Weight of the cost [1/m²·s²].
+        gain: Fraction of the error to remove per step, in (0, 1].
+        axes: The world axes to track, a subset of ``"xyz"`` (``"xy"``: a planar task of 2 rows).
+    """
+
+    frame: str = "tool"
+    weight: float = 1.0
+    gain: float = 1.0
+    axes: str = "xyz"
+
+    def __post_init__(self) -> None:
+        self.weight, self.gain = _gain_weight(self.weight, self.gain)
+        if not self.axes or any(a not in AXES for a in self.axes) or len(set(self.axes)) != len(self.axes):
+            raise InputError(f"expected distinct letters of 'xyz', got {self.axes!r}", field="axes")
+        self._rows = [AXES.index(a) for a in self.axes]
+        self.rows = len(self._rows)
+        self.target_size = 3
+        self.label = f"position of {self.frame}" + ("" if self.axes == AXES else f" ({self.axes})")
+
+    def bind(self, robot) -> None:
+        check_frame(robot, self.frame)
+
+    def residual(self, robot, q, target):
+        p = frame_transform(robot, self.frame, q)[:3, 3]
+        J = ca.jacobian(p, q)
+        return (target - p)[self._rows], J[self._rows, :]
+
+    def parse_target(self, robot, value, name: str) -> np.ndarray:
+        return as_vector(value, 3, name)
+
+    def position_of(self):
+        return self.frame, self.axes
+
+
+@dataclass(eq=False)
+class OrientationTask(Task):
+    """The rotation of ``frame`` towards R* (3 × 3): error ``log(R* Rᵀ)`` in world axes [rad].
+
+    Args:
+        frame: A frame name (``tool`` by default).
+        weight: Weight of the cost [1/rad²·s²].
+        gain: Fraction of the error to remove per step, in (0, 1].
+    """
+
+    frame: str = "tool"
+    weight: float = 1.0
+    gain: float = 1.0
+
+    def __post_init__(self) -> None:
+        self.weight, self.gain = _gain_weight(self.weight, self.gain)
+        self.rows, self.target_size = 3, 9
+        self.label = f"orientation of {self.frame}"
+        self.parts = ("rotation",)
+
+    def bind(self, robot) -> None:
+        check_frame(robot, self.frame)
+
+    def residual(self, robot, q, target):
+        R = frame_transform(robot, self.frame, q)[:3, :3]
+        R_target = ca.reshape(target, 3, 3)
+        return rotation_log(R_target @ R.T), angular_jacobian(R, q)
+
+    def parse_target(self, robot, value, name: str) -> np.ndarray:
+        return _rotation(value, name).reshape(-1, order="F")
+
+
+@dataclass(eq=False)
+class PoseTask(Task):
+    """Position and rotation of ``frame`` towards a 4 × 4 transform: 6 rows, the rotation rows
+    weighted by ``orientation_weight`` [m²/rad²] relative to the position rows.
+
+    Args:
+        frame: A frame name (``tool`` by default).
+        weight: Weight of the cost.
+        gain: Fraction of the error to remove per step, in (0, 1].
+        orientation_weight: Relative weight of the rotation error.
+    """
+
+    frame: str = "tool"
+    weight: float = 1.0
+    gain: float = 1.0
+    orientation_weight: float = 1.0
+
+    def __post_init__(self) -> None:
+        self.weight, self.gain = _gain_weight(self.weight, self.gain)
+        self.orientation_weight = as_positive(self.orientation_weight, "orientation_weight")
+        self.rows, self.target_size = 6, 12
+        self.label = f"pose of {self.frame}"
+        self.parts = ("position", "rotation")
+
+    def error_norms(self, e) -> list:
+        return [ca.norm_2(e[:3]), ca.norm_2(e[3:]) / float(np.sqrt(self.orientation_weight))]
+
+    def bind(self, robot) -> None:
+        check_frame(robot, self.frame)
+
+    def residual(self, robot, q, target):
+        T = frame_transform(robot, self.frame, q)
+        R, p = T[:3, :3], T[:3, 3]
+        R_target, p_target = ca.reshape(target[:9], 3, 3), target[9:12]
+        s = float(np.sqrt(self.orientation_weight))
+        e = ca.vertcat(p_target - p, s * rotation_log(R_target @ R.T))
+        J = ca.vertcat(ca.jacobian(p, q), s * angular_jacobian(R, q))
+        return e, J
+
+    def parse_target(self, robot, value, name: str) -> np.ndarray:
+        T = np.asarray(value, dtype=float) if not isinstance(value, str) else None
+        if T is None or T.shape != (4, 4) or not np.all(np.isfinite(T)):
+            raise InputError("expected a 4 × 4 homogeneous transform of finite numbers", field=name)
+        if not np.allclose(T[3], [0, 0, 0, 1], atol=1e-12):
+            raise InputError("the last row of a transform must be [0, 0, 0, 1]", field=name)
+        return np.r_[_rotation(T[:3, :3], name).reshape(-1, order="F"), T[:3, 3]]
+
+
+@dataclass(eq=False)
+class PostureTask(Task):
+    """A pull of the joints towards ``q_ref`` (default: the middle of the limits).
+
+    By default a *weighted* term, ``weight · ‖v − gain (q_ref − q)/dt‖²``, that trades off
+    against the other tasks by its weight (keep it small, 1e-3 … 1e-2). With
+    ``null_space=True`` it acts in the null space of the other tasks' Jacobians only, so it
+    never changes what they get (the RRPR's θ4, the motions a singularity leaves free).
+
+    Args:
+        q_ref: Joint values to pull towards [rad or m]; a step's target for this task, when
+            given, replaces it.
+        weight: Weight of the term.
+        gain: Fraction of the gap to close per step, in (0, 1].
+        null_space: Act in the null space of the other tasks only.
+    """
+
+    q_ref: object = None
+    weight: float = 1e-2
+    gain: float = 1.0
+    null_space: bool = False
+
+    def __post_init__(self) -> None:
+        self.weight, self.gain = _gain_weight(self.weight, self.gain)
+        self.needs_target = False
+        self.label = "posture" + (" (null space)" if self.null_space else "")
+        self.parts = ("posture",)
+        self.rows = self.target_size = -1  # known once bound to a robot
+
+    def bind(self, robot) -> None:
+        self.rows = self.target_size = robot.dof
+        if self.q_ref is not None:
+            self.q_ref = as_vector(self.q_ref, robot.dof, "q_ref").copy()
+
+    def residual(self, robot, q, target):
+        return target - q, ca.DM.eye(robot.dof)
+
+    def parse_target(self, robot, value, name: str) -> np.ndarray:
+        return as_vector(value, robot.dof, name)
+
+    def default_target(self, robot) -> np.ndarray:
+        return (robot.lower + robot.upper) / 2 if self.q_ref is None else np.asarray(self.q_ref)

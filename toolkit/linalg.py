@@ -1,0 +1,131 @@
+"""Symbolic linear algebra for the compiled steps (CasADi SX): branch-free, no iterations
+to convergence, so that it compiles into straight-line code.
+
+- :func:`extreme_eigenvalues`: smallest and largest eigenvalue of a symmetric matrix of any
+  size (closed forms up to 3 × 3, cyclic Jacobi sweeps beyond);
+- :func:`rotation_log`: the rotation vector of a rotation matrix (the log map), robust at
+  0 and at π;
+- :func:`angular_jacobian`: the world-axes angular-velocity Jacobian of a rotation R(q).
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+
+JACOBI_SWEEPS = 6
+"""Cyclic Jacobi sweeps for matrices larger than 3 × 3 (quadratic convergence: six sweeps
+reach round-off for the 4 × 4 to 6 × 6 Gram matrices of arm Jacobians)."""
+
+
+def _sym2(M):
+    a, b, d = M[0, 0], M[0, 1], M[1, 1]
+    mean = (a + d) / 2
+    radius = ca.sqrt(((a - d) / 2) ** 2 + b**2)
+    return mean - radius, mean + radius
+
+
+def _sym3(M):
+    p1 = M[0, 1] ** 2 + M[0, 2] ** 2 + M[1, 2] ** 2
+    q = (M[0, 0] + M[1, 1] + M[2, 2]) / 3
+    p2 = (M[0, 0] - q) ** 2 + (M[1, 1] - q) ** 2 + (M[2, 2] - q) ** 2 + 2 * p1
+    p = ca.sqrt(p2 / 6)
+    safe_p = ca.if_else(p > 1e-300, p, 1.0)
+    B = (M - q * ca.DM.eye(3)) / safe_p
+    r = ca.fmin(ca.fmax(ca.det(B) / 2, -1.0), 1.0)
+    phi = ca.acos(r) / 3
+    smallest = ca.if_else(p > 1e-300, q + 2 * safe_p * ca.cos(phi + 2 * math.pi / 3), q)
+    largest = ca.if_else(p > 1e-300, q + 2 * safe_p * ca.cos(phi), q)
+    return smallest, largest
+
+
+def _jacobi(M):
+    n = M.shape[0]
+    A = [[M[i, j] for j in range(n)] for i in range(n)]
+    for _ in range(JACOBI_SWEEPS):
+        for p in range(n - 1):
+            for r in range(p + 1, n):
+                apq = A[p][r]
+                small = ca.fabs(apq) < 1e-300
+                tau = (A[r][r] - A[p][p]) / (2 * ca.if_else(small, 1.0, apq))
+                t = ca.sign(tau) / (ca.fabs(tau) + ca.sqrt(1 + tau**2))
+                t = ca.if_else(small, 0.0, ca.if_else(tau == 0, 1.0, t))
+                c = 1 / ca.sqrt(1 + t**2)
+                s = t * c
+                for k in range(n):  # columns p, r
+                    akp, akr = A[k][p], A[k][r]
+                    A[k][p], A[k][r] = c * akp - s * akr, s * akp + c * akr
+                for k in range(n):  # rows p, r
+                    apk, ark = A[p][k], A[r][k]
+                    A[p][k], A[r][k] = c * apk - s * ark, s * apk + c * ark
+    diagonal = ca.vertcat(*[A[i][i] for i in range(n)])
+    return ca.mmin(diagonal), ca.mmax(diagonal)
+
+
+def extreme_eigenvalues(M):
+    """(smallest, largest) eigenvalue of a symmetric CasADi matrix of any size."""
+    n = M.shape[0]
+    if n == 1:
+        return M[0, 0], M[0, 0]
+    if n == 2:
+        return _sym2(M)
+    if n == 3:
+        return _sym3(M)
+    return _jacobi(M)
+
+
+def singular_value_range(J):
+    """(σ_min, σ_max) over the min(m, n) singular values of an m × n matrix (SX or MX)."""
+    m, n = J.shape
+    gram = J @ J.T if m <= n else J.T @ J
+    smallest, largest = extreme_eigenvalues(gram)
+    return ca.sqrt(ca.fmax(smallest, 0.0)), ca.sqrt(ca.fmax(largest, 0.0))
+
+
+def vee(S):
+    """The vector of the skew-symmetric part of a 3 × 3 matrix: ``(S − Sᵀ)/2 = [ω]×``."""
+    return ca.vertcat(S[2, 1] - S[1, 2], S[0, 2] - S[2, 0], S[1, 0] - S[0, 1]) / 2
+
+
+def rotation_log(M):
+    """The rotation vector ω of a rotation matrix M (``M = exp([ω]×)``, |ω| ≤ π) [rad].
+
+    ``θ = atan2(‖vee(M)‖, (tr M − 1)/2)`` and ω = θ/sin θ · vee(M), with the series
+    θ/sin θ ≈ 1 + θ²/6 near 0; near π, where vee(M) vanishes, the axis comes from the
+    symmetric part ``(M + Mᵀ)/2 = cos θ I + (1 − cos θ) a aᵀ``, its sign from vee(M).
+    """
+    s_vec = vee(M)
+    s = ca.norm_2(s_vec)
+    c = ca.fmin(ca.fmax((M[0, 0] + M[1, 1] + M[2, 2] - 1) / 2, -1.0), 1.0)
+    theta = ca.atan2(s, c)
+    ratio = ca.if_else(theta < 1e-4, 1 + theta**2 / 6, theta / ca.if_else(s > 1e-300, s, 1.0))
+    regular = ratio * s_vec
+    # near π: axis from the symmetric part, the largest diagonal entry first
+    B = (M + M.T) / 2
+    one_minus_c = ca.fmax(1 - c, 1e-300)
+    squares = [ca.fmax((B[k, k] - c) / one_minus_c, 0.0) for k in range(3)]
+    axes = []
+    for k in range(3):
+        ak = ca.sqrt(squares[k])
+        safe = ca.if_else(ak > 1e-12, ak, 1.0)
+        axis = [B[k, j] / (one_minus_c * safe) if j != k else ak for j in range(3)]
+        axes.append(ca.vertcat(*axis))
+    pick01 = ca.if_else(squares[0] >= squares[1], axes[0], axes[1])
+    best01 = ca.fmax(squares[0], squares[1])
+    axis = ca.if_else(best01 >= squares[2], pick01, axes[2])
+    axis = ca.if_else(ca.dot(axis, s_vec) < 0, -axis, axis)
+    near_pi = theta * axis
+    return ca.if_else(c < -0.99, near_pi, regular)
+
+
+def angular_jacobian(R, q):
+    """World-axes angular-velocity Jacobian (3 × n) of a rotation R(q): column i is
+    ``vee(∂R/∂q_i · Rᵀ)``."""
+    n = q.shape[0]
+    dR = ca.jacobian(ca.vec(R), q)
+    columns = []
+    for i in range(n):
+        dRi = ca.reshape(dR[:, i], 3, 3)
+        columns.append(vee(dRi @ R.T))
+    return ca.horzcat(*columns)
