@@ -113,7 +113,7 @@ def test_gravity_beyond_limits_is_reported():
     ],
 )
 def test_bad_arguments(phantom, kwargs, field):
-    with pytest.raises(toolkit.InputError, match=f"^{field}: "):
+    with pytest.raises(toolkit.ToolkitError, match=f"^{field}: "):
         toolkit.allocate_force(phantom, [0.1, 0.2, 0.3], **kwargs)
 
 

@@ -6,24 +6,26 @@ world axes [N]; the joint efforts that produce it and hold the arm are
 environment on the robot, is the same law: ``τ = g(q) − Jᵀ F_env→robot``
 (``force_on="robot"``).
 
-When τ is within the effort limits it is returned as it is. Otherwise, by default, the
-achievable force nearest to F is the solution of
+The efforts must keep the effort limits ``|τ| ≤ τ_max`` and any linear limits on them
+(``effort_constraints``: ``LinearJointLimit`` rows on τ, such as a total-current budget
+``Σ |τ_k| / (N_k k_t,k) ≤ I``, written as rows). When τ keeps them it is returned as it is.
+Otherwise, by default, the achievable force nearest to F is the solution of
 
-    min_{F*}  (F* − F)ᵀ W (F* − F)   s.t.   −τ_max ≤ Jᵀ F* + g(q) ≤ τ_max
+    min_{F*}  (F* − F)ᵀ W (F* − F)   s.t.   every row holds at τ = Jᵀ F* + g(q)
 
-with W = diag(weights) (default identity, weights in 1/N²). ``solver="casadi"``
-(default) solves it in one compiled call by trying every active set exactly
-(:func:`toolkit.qp.boxqp.enumerated_projection_qp`); ``solver="proxqp"`` uses ProxSuite,
-polished on its active set, restarted cold if a warm start misleads it. With
+with W = diag(weights) (default identity, weights in 1/N²). ``solver="auto"`` (or
+``"casadi"``) solves it in one compiled call by trying every active set exactly
+(:func:`toolkit.qp.boxqp.enumerated_projection_qp`); ``"proxqp"`` or any qpsolvers name
+solves it from Python (ProxSuite's answer polished on its active set). With
 ``keep_direction=True`` the force is instead scaled down, ``α F`` with the largest
-α ∈ [0, 1] within the limits (exact, a ratio per joint): what a haptic device does when it
+α ∈ [0, 1] within the rows (exact, a ratio per row): what a haptic device does when it
 saturates, so the user feels the direction asked for.
 
-When gravity alone exceeds the limits, no force is achievable within them: a ProxSuite
-QP with a slack s per joint and the exact penalty ρ Σ s finds the nearest compromise,
-and the result says ``within_limits=False``. At a singular configuration the part of F
-along the lost directions costs no torque (the structure carries it): it is reported as
-``free_force``, and the nearest force keeps it.
+When gravity alone breaks a row, no force is achievable within them: a ProxSuite QP with
+a slack s per row and the exact penalty ρ Σ s finds the nearest compromise, and the result
+says ``within_limits=False``. At a singular configuration the part of F along the lost
+directions costs no torque (the structure carries it): it is reported as ``free_force``,
+and the nearest force keeps it.
 
 Round-off: a force far beyond the limits (up to 1e12 N) is projected from a distance of
 the same order, so the projection is made again from its answer, nearer the feasible set,
@@ -36,6 +38,7 @@ Thread-safe: each thread evaluates through its own buffers and QPs.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import casadi as ca
@@ -43,14 +46,16 @@ import numpy as np
 
 from .errors import InputError, SolverError
 from .fast import BufferedFunction, PerThread, compiled
+from .ik.limits import LinearJointLimit
+from .linalg import singular_value_range
+from .qp.backends import DenseQP, check_solver
 from .robot import Robot
 from .singularity import DEFAULT_TOL
-from .symbolic import extreme_eigenvalues_sym3
 from .validation import as_positive, as_vector
 
 SLACK_PENALTY = 1e6
 """ρ [N per N·m]: above any multiplier of the effort limits, so the slack is exact."""
-SOLVERS = ("casadi", "proxqp")
+IN_GRAPH = ("auto", "casadi")
 MAX_REFINEMENTS = 6
 """Projections again from the last answer, at most, when round-off left it beyond the limits
 (forces far beyond the feasible set, near-singular configurations)."""
@@ -65,12 +70,12 @@ class ForceResult:
         tau: Joint efforts to apply, within the effort limits [N·m or N].
         force: Force the tool actually applies on the environment [N, world].
         requested: Force asked for [N, world] (on the environment).
-        saturated: The request needed more than the effort limits; ``force`` is the
-            nearest achievable one (or the request scaled by ``scale``).
+        saturated: The request needed more than the limits; ``force`` is the nearest
+            achievable one (or the request scaled by ``scale``).
         gravity: g(q), included in ``tau`` [N·m or N].
         free_force: Part of the request along directions the structure holds at no
             torque (nonzero at singular configurations only) [N].
-        within_limits: False only when gravity alone exceeds the effort limits.
+        within_limits: False only when gravity alone breaks a limit.
         tau_requested: Jᵀ F + g(q) for the request itself [N·m or N].
         scale: With ``keep_direction=True``: α, the force is α × the request (1 if not
             saturated); None otherwise.
@@ -100,19 +105,36 @@ class ForceResult:
 
 
 class _Allocator:
-    """The compiled functions of one robot's statics, built once and shared by threads."""
+    """The compiled statics of one robot and set of effort rows, built once and shared by threads.
 
-    def __init__(self, robot: Robot) -> None:
+    The rows are ``lower_R ≤ R τ ≤ upper_R``: first the effort limits (R = I, ±τ_max), then
+    each effort constraint's rows.
+    """
+
+    def __init__(self, robot: Robot, constraints: Sequence[LinearJointLimit]) -> None:
         n = robot.dof
+        limit = np.asarray(robot.effort_limit, dtype=float)
+        self.R = np.vstack([np.eye(n)] + [c.G for c in constraints])
+        self.lower_R = np.concatenate([-limit] + [c.lower for c in constraints])
+        self.upper_R = np.concatenate([limit] + [c.upper for c in constraints])
+        self.k = self.R.shape[0]
+        self.robot, self.limit = robot, limit
+        self.limit_max = float(limit.max())
+        self.row_scale = np.maximum(
+            np.abs(np.where(np.isfinite(self.lower_R), self.lower_R, 0)),
+            np.abs(np.where(np.isfinite(self.upper_R), self.upper_R, 0)),
+        )
+        self.row_scale[self.row_scale == 0] = self.limit_max
         q, F = ca.SX.sym("q", n), ca.SX.sym("F", 3)
-        p, J = robot.casadi.kinematics(q)
+        _, J = robot.casadi.kinematics(q)
         g = robot.casadi.gravity(q)
-        lo, hi = extreme_eigenvalues_sym3(J @ J.T)
-        ratio = ca.sqrt(ca.fmax(lo, 0)) / ca.fmax(ca.sqrt(ca.fmax(hi, 0)), 1e-300)
+        sigma_min, sigma_max = singular_value_range(J)
+        # fewer than 3 joints: a direction is always lost
+        ratio = ca.DM(0.0) if n < 3 else sigma_min / ca.fmax(sigma_max, 1e-300)
         tau = J.T @ F + g
-        limit = ca.DM(robot.effort_limit)
-        within = ca.mmax(ca.fabs(tau) - limit) <= 0
-        gravity_ok = ca.mmax(ca.fabs(g) - limit) <= 0
+        R, lo, hi = ca.DM(self.R), ca.DM(self.lower_R), ca.DM(self.upper_R)
+        within = ca.mmax(ca.vertcat(lo - R @ tau, R @ tau - hi)) <= 0
+        gravity_ok = ca.mmax(ca.vertcat(lo - R @ g, R @ g - hi)) <= 0
         statics = ca.Function(
             "statics",
             [q, F],
@@ -126,203 +148,143 @@ class _Allocator:
             ["tau", "J", "g", "flags"],
         )
         self.statics, _ = compiled(statics)
-        self.robot = robot
-        self.limit = robot.effort_limit
-        self.limit_max = float(self.limit.max())
+        self._key = tuple(c.key() for c in constraints)
         self.workspaces = PerThread(lambda: _Workspace(self))
 
     def nearest_function(self) -> ca.Function:
         """The compiled exact enumeration of the nearest-force QP (built on first use)."""
-        return self.robot.memo.get(("nearest_force",), self._build_nearest)
+        return self.robot.memo.get(("nearest_force", self._key), self._build_nearest)
 
     def _build_nearest(self) -> ca.Function:
         from .qp.boxqp import enumerated_projection_qp
 
         robot = self.robot
         moving = list(robot.moving_joints)  # a joint that cannot move the tool adds no effort row
+        keep = [i for i in range(self.k) if i >= robot.dof or i in moving]
         J, g = ca.SX.sym("J", 3, robot.dof), ca.SX.sym("g", robot.dof)
         F, w = ca.SX.sym("F", 3), ca.SX.sym("w", 3)
-        limit = ca.DM(robot.effort_limit)
-        force = enumerated_projection_qp(w, F, J[:, moving], (-limit - g)[moving], (limit - g)[moving])
-        f = ca.Function(
-            "nearest_force",
-            [J, g, F, w],
-            [force, ca.densify(J.T @ force + g)],
-            ["J", "g", "F", "w"],
-            ["force", "tau"],
-        )
+        R = ca.DM(self.R[keep])
+        Rg = R @ g
+        A = J @ R.T  # one column per row: lower ≤ Aᵀ F ≤ upper
+        lower = ca.DM(np.clip(self.lower_R[keep], -1e20, 1e20)) - Rg
+        upper = ca.DM(np.clip(self.upper_R[keep], -1e20, 1e20)) - Rg
+        force = enumerated_projection_qp(w, F, A, lower, upper)
+        f = ca.Function("nearest_force", [J, g, F, w], [force], ["J", "g", "F", "w"], ["force"])
         return compiled(f)[0]
+
+    def excess(self, J: np.ndarray, g: np.ndarray, force: np.ndarray) -> float:
+        """The largest excess of a row at τ = Jᵀ force + g, relative to its scale (≤ 0 inside)."""
+        r = self.R @ (J.T @ force + g)
+        return float(np.max(np.maximum(self.lower_R - r, r - self.upper_R) / self.row_scale))
 
 
 class _Workspace:
-    """One thread's buffers of an :class:`_Allocator`, and its ProxSuite QPs (made on first use)."""
+    """One thread's buffers of an :class:`_Allocator`, and its Python-side QPs (made on first use)."""
 
     def __init__(self, allocator: _Allocator) -> None:
-        self.allocator = allocator
+        self.a = allocator
         self.f = BufferedFunction(allocator.statics)
         self.q_in, self.F_in = self.f.flat_inputs
         self.tau, _, self.g, self.flags = self.f.flat_outputs
         self.J = self.f.outputs[1]
         self._nearest: BufferedFunction | None = None
-        self._prox: _ProxForceQP | None = None
+        self._qps: dict[str, DenseQP] = {}
 
     def nearest_compiled(self, J: np.ndarray, g: np.ndarray, F: np.ndarray, w: np.ndarray) -> np.ndarray:
-        """The nearest-force QP (gravity within the limits) in one compiled call, exact by
+        """The nearest-force QP (gravity within the rows) in one compiled call, exact by
         enumeration, from the J and g the statics call made."""
         if self._nearest is None:
-            self._nearest = BufferedFunction(self.allocator.nearest_function())
+            self._nearest = BufferedFunction(self.a.nearest_function())
         f = self._nearest
         f.inputs[0][:] = J
         f.flat_inputs[1][:], f.flat_inputs[2][:], f.flat_inputs[3][:] = g, F, w
         f.evaluate()
         return f.flat_outputs[0].copy()
 
-    def prox(self) -> _ProxForceQP:
-        if self._prox is None:
-            self._prox = _ProxForceQP(self.allocator.limit)
-        return self._prox
+    def qp(self, name: str, n: int, m: int, solver: str) -> DenseQP:
+        if name not in self._qps:
+            self._qps[name] = DenseQP(n, m, solver)
+        return self._qps[name]
 
-    def nearest_prox(self, J: np.ndarray, g: np.ndarray, F: np.ndarray, w: np.ndarray) -> np.ndarray:
-        """The nearest-force QP by ProxSuite; where ProxSuite fails (rare, at singular
-        configurations, reported by its status), the exact enumeration answers instead."""
-        force_scale = self.allocator.limit_max / max(float(np.linalg.norm(J, 2)), 1e-300)
-        try:
-            return self.prox().nearest(J, g, F, w, force_scale)
-        except SolverError:
-            return self.nearest_compiled(J, g, F, w)
-
-
-class _ProxForceQP:
-    """The nearest-force QPs solved by ProxSuite (one thread's), allocated once."""
-
-    def __init__(self, limit: np.ndarray) -> None:
-        n = limit.shape[0]
-        self.limit, self.n = limit, n
-        # nearest achievable force: 3 variables, n two-sided effort rows (F = 0 is feasible
-        # whenever gravity alone is within the limits)
-        self.qp = _dense_qp(3, n)
-        self.C = np.zeros((n, 3))
-        self.initialized = False
-        self.H = np.zeros((3, 3))
-        # with a slack per joint, for when gravity alone exceeds the limits
-        m = 3 + n
-        self.qp_slack = _dense_qp(m, 2 * n, box=True)
-        self.H_s = np.zeros((m, m))
-        self.H_s[3:, 3:] = 1e-9 * np.eye(n)  # strictly convex; the slack cost itself is linear
-        self.g_s = np.full(m, SLACK_PENALTY)
-        self.C_s = np.zeros((2 * n, m))
-        self.C_s[:n, 3:] = -np.eye(n)
-        self.C_s[n:, 3:] = np.eye(n)
-        self.l_s = np.full(2 * n, -1e20)
-        self.u_s = np.full(2 * n, 1e20)
-        self.lbox = np.r_[np.full(3, -1e20), np.zeros(n)]
-        self.ubox = np.full(m, 1e20)
-
-    def nearest(
-        self, J: np.ndarray, g: np.ndarray, F: np.ndarray, w: np.ndarray, force_scale: float
-    ) -> np.ndarray:
-        """Nearest achievable force (weights ``w``, gravity within the limits).
-
-        The cost is divided by ``max(1, ‖F‖/force_scale)`` so that the multipliers, and with
-        them ProxSuite's stopping test, stay of the order of the feasible set's forces however
-        far F is; the answer is then polished on ProxSuite's active set.
-        """
+    def nearest_python(self, J, g, F, w, solver: str) -> np.ndarray:
+        """The nearest-force QP by a Python-side solver. Its cost is divided by
+        ``max(1, ‖F‖/force_scale)`` so that the multipliers, and with them the stopping test,
+        stay of the order of the feasible set's forces however far F is; ProxSuite's answer is
+        polished on its active set. Where ProxSuite fails (rare, at singular configurations,
+        reported by its status), the exact enumeration answers instead."""
+        a = self.a
+        force_scale = a.limit_max / max(float(np.linalg.norm(J, 2)), 1e-300)
         c = 1.0 / max(1.0, float(np.linalg.norm(F)) / force_scale)
-        self.C[:] = J.T
-        np.copyto(self.H, np.diag(c * w))
-        grad = -c * w * F
-        lower, upper = -self.limit - g, self.limit - g
-        if not self.initialized:
-            self.qp.init(self.H, grad, None, None, self.C, lower, upper)
-            self.initialized = True
-        else:
-            self.qp.update(H=self.H, g=grad, C=self.C, l=lower, u=upper)
-        self.qp.solve()
-        if self.qp.results.info.status != _SOLVED:
-            # a warm start near a singular configuration can mislead ProxSuite: start cold
-            self.qp.init(self.H, grad, None, None, self.C, lower, upper)
-            self.qp.solve()
-            if self.qp.results.info.status != _SOLVED:
-                raise SolverError(
-                    f"ProxSuite did not solve the force QP ({self.qp.results.info.status})", field="F"
-                )
-        return _polish(J, g, F, w, self.limit, self.qp.results.x, self.qp.results.z)
+        C = a.R @ J.T
+        Rg = a.R @ g
+        qp = self.qp("nearest", 3, a.k, solver)
+        inf = np.full(3, np.inf)
+        try:
+            x = qp.solve(np.diag(c * w), -c * w * F, C, a.lower_R - Rg, a.upper_R - Rg, -inf, inf)
+        except SolverError:
+            if solver != "proxqp":
+                raise
+            return self.nearest_compiled(J, g, F, w)
+        if solver != "proxqp":
+            return x
+        return _polish(C, a.lower_R - Rg, a.upper_R - Rg, F, w, x, qp.multipliers)
 
-    def nearest_with_slack(
-        self, J: np.ndarray, g: np.ndarray, F: np.ndarray, w: np.ndarray
-    ) -> tuple[np.ndarray, float]:
-        """When gravity alone exceeds the limits: the nearest compromise and its largest slack."""
-        n = self.n
-        self.H_s[:3, :3] = np.diag(w)
-        self.g_s[:3] = -w * F
-        self.C_s[:n, :3] = J.T
-        self.C_s[n:, :3] = J.T
-        self.u_s[:n] = self.limit - g
-        self.l_s[n:] = -self.limit - g
-        self.qp_slack.init(self.H_s, self.g_s, None, None, self.C_s, self.l_s, self.u_s, self.lbox, self.ubox)
-        self.qp_slack.solve()
-        if self.qp_slack.results.info.status != _SOLVED:
-            raise SolverError(
-                f"ProxSuite did not solve the force QP ({self.qp_slack.results.info.status})", field="F"
-            )
-        x = self.qp_slack.results.x
+    def nearest_with_slack(self, J, g, F, w) -> tuple[np.ndarray, float]:
+        """When gravity alone breaks a row: the nearest compromise (ProxSuite, a slack per row
+        at the exact penalty) and its largest slack."""
+        a = self.a
+        k, m = a.k, 3 + a.k
+        C = a.R @ J.T
+        Rg = a.R @ g
+        H = np.zeros((m, m))
+        H[:3, :3] = np.diag(w)
+        H[3:, 3:] = 1e-9 * np.eye(k)  # strictly convex; the slack cost itself is linear
+        grad = np.r_[-w * F, np.full(k, SLACK_PENALTY)]
+        A = np.block([[C, np.eye(k)], [C, -np.eye(k)]])
+        lower_A = np.r_[a.lower_R - Rg, np.full(k, -np.inf)]
+        upper_A = np.r_[np.full(k, np.inf), a.upper_R - Rg]
+        lower = np.r_[np.full(3, -np.inf), np.zeros(k)]
+        x = self.qp("slack", m, 2 * k, "proxqp").solve(
+            H, grad, A, lower_A, upper_A, lower, np.full(m, np.inf)
+        )
         return x[:3].copy(), float(np.max(x[3:]))
 
 
-def _polish(J, g, F, w, limit, x, z) -> np.ndarray:
+def _polish(C, lower, upper, F, w, x, z) -> np.ndarray:
     """The exact optimum on ProxSuite's active set (ProxSuite's own is 1e-7-accurate):
-    ``F* = F − W⁻¹A (Aᵀ W⁻¹ A)⁻¹ (Aᵀ F − b)``; ProxSuite's answer is kept if this one
-    leaves the limits."""
+    ``F* = F − W⁻¹A (Aᵀ W⁻¹ A)⁻¹ (Aᵀ F − b)`` with A the active rows of C (as columns);
+    ProxSuite's answer is kept if this one leaves the rows."""
     active = np.flatnonzero(np.abs(z) > 1e-12 * max(1.0, float(np.abs(z).max())))
     if active.size == 0 or active.size > 3:
-        return x.copy()
-    A = J[:, active]
-    b = np.sign(z[active]) * limit[active] - g[active]
+        return x
+    A = C[active].T
+    b = np.where(z[active] > 0, upper[active], lower[active])
     WA = A / w[:, None]
     try:
         lam = np.linalg.solve(A.T @ WA, A.T @ F - b)
     except np.linalg.LinAlgError:
-        return x.copy()
+        return x
     if np.any(lam * np.sign(z[active]) < 0):  # not the active set of the optimum after all
-        return x.copy()
+        return x
     force = F - WA @ lam
-    tau = J.T @ force + g
-    return force if np.all(np.abs(tau) <= limit * (1 + 1e-12)) else x.copy()
+    r = C @ force
+    slack = 1e-12 * np.maximum(np.abs(np.nan_to_num(lower)), np.abs(np.nan_to_num(upper)))
+    return force if np.all((r >= lower - slack) & (r <= upper + slack)) else x
 
 
-def _solved_status():
-    import proxsuite
-
-    return proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
-
-
-_SOLVED = _solved_status()
+def _allocator(robot: Robot, constraints: Sequence[LinearJointLimit]) -> _Allocator:
+    key = ("allocator", tuple(c.key() for c in constraints))
+    return robot.memo.get(key, lambda: _Allocator(robot, constraints))
 
 
-def _dense_qp(n: int, n_in: int, box: bool = False):
-    import proxsuite
-
-    qp = proxsuite.proxqp.dense.QP(n, 0, n_in, box_constraints=box)
-    qp.settings.eps_abs = 1e-10
-    qp.settings.eps_rel = 0.0
-    qp.settings.max_iter = 2000
-    qp.settings.verbose = False
-    qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-    return qp
-
-
-def _allocator(robot: Robot) -> _Allocator:
-    return robot.memo.get(("allocator",), lambda: _Allocator(robot))
-
-
-def _largest_scale(tau_force: np.ndarray, g: np.ndarray, limit: np.ndarray) -> float:
-    """The largest α ∈ [0, 1] with −τ_max ≤ α Jᵀ F + g ≤ τ_max (gravity within the limits)."""
+def _largest_scale(C_F: np.ndarray, Rg: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:
+    """The largest α ∈ [0, 1] with lower ≤ α C F + R g ≤ upper (gravity within the rows)."""
     alpha = 1.0
-    for a, gk, lim in zip(tau_force, g, limit):
-        if a > 0:
-            alpha = min(alpha, (lim - gk) / a)
-        elif a < 0:
-            alpha = min(alpha, (-lim - gk) / a)
+    for a, rg, lo, hi in zip(C_F, Rg, lower, upper):
+        if a > 0 and np.isfinite(hi):
+            alpha = min(alpha, (hi - rg) / a)
+        elif a < 0 and np.isfinite(lo):
+            alpha = min(alpha, (lo - rg) / a)
     return max(alpha, 0.0)
 
 
@@ -333,6 +295,19 @@ def round_off_tolerance(J: np.ndarray, g: np.ndarray, force: np.ndarray, limit: 
     )
 
 
+def _effort_constraints(robot: Robot, constraints) -> list[LinearJointLimit]:
+    if constraints is None:
+        return []
+    out = list(constraints)
+    for k, c in enumerate(out):
+        if not isinstance(c, LinearJointLimit):
+            raise InputError(
+                f"expected LinearJointLimit rows on τ, got {c!r}", field=f"effort_constraints[{k}]"
+            )
+        c.bind(robot)
+    return out
+
+
 def allocate_force(
     robot: Robot,
     q,
@@ -340,8 +315,9 @@ def allocate_force(
     weights=None,
     force_on: str = "environment",
     tol: float = DEFAULT_TOL,
-    solver: str = "casadi",
+    solver: str = "auto",
     keep_direction: bool = False,
+    effort_constraints: Sequence[LinearJointLimit] | None = None,
 ) -> ForceResult:
     """Joint efforts that make the tool apply ``F`` at ``q``, within the effort limits.
 
@@ -353,12 +329,13 @@ def allocate_force(
             (``force_on="robot"``, the sheet's contact form τ = g − Jᵀ F).
         weights: Per-axis weights of the nearest-force cost [1/N²] (default 1, 1, 1).
         tol: Relative σ_min below which the configuration counts as singular.
-        solver: The QP of the saturated case: ``"casadi"`` (one compiled call that tries
-            every active set exactly, :func:`toolkit.qp.boxqp.enumerated_projection_qp`) or
-            ``"proxqp"`` (ProxSuite from Python, polished on its active set). When gravity
-            alone exceeds the limits, both use ProxSuite's slack QP.
+        solver: The QP of the saturated case: ``"auto"``/``"casadi"`` (one compiled call that
+            tries every active set exactly), ``"proxqp"`` or any qpsolvers name (from Python).
+            When gravity alone breaks a limit, ProxSuite's slack QP answers.
         keep_direction: Saturate by scaling: the largest α ∈ [0, 1] with α F achievable
             (``ForceResult.scale``), instead of the nearest achievable force.
+        effort_constraints: Linear limits on τ (``LinearJointLimit`` rows, G applied to τ),
+            kept besides the effort limits.
 
     Returns:
         A :class:`ForceResult` (forces in it are on the environment). Thread-safe.
@@ -369,14 +346,16 @@ def allocate_force(
     """
     if force_on not in ("environment", "robot"):
         raise InputError(f"must be 'environment' or 'robot', got {force_on!r}", field="force_on")
-    if solver not in SOLVERS:
-        raise InputError(f"must be one of {', '.join(map(repr, SOLVERS))}, got {solver!r}", field="solver")
+    if not isinstance(solver, str):
+        raise InputError(f"expected a solver name, got {solver!r}", field="solver")
+    if solver not in IN_GRAPH:
+        check_solver(solver)
     tol = as_positive(tol, "tol")
     q = as_vector(q, robot.dof, "q", check_finite=False)
     F_env = as_vector(F, 3, "F", check_finite=False)
     if force_on == "robot":
         F_env = -F_env
-    a = _allocator(robot)
+    a = _allocator(robot, _effort_constraints(robot, effort_constraints))
     ws = a.workspaces.get()
     ws.q_in[:] = q
     ws.F_in[:] = F_env
@@ -399,30 +378,34 @@ def allocate_force(
     w = np.ones(3) if weights is None else _weights(weights)
     slack, scale = 0.0, None
     if not gravity_ok:
-        force, slack = ws.prox().nearest_with_slack(J, g, F_env, w)
+        force, slack = ws.nearest_with_slack(J, g, F_env, w)
     elif keep_direction:
-        scale = _largest_scale(tau - g, g, a.limit)
+        scale = _largest_scale(a.R @ (tau - g), a.R @ g, a.lower_R, a.upper_R)
         force = scale * F_env
     else:
-        project = ws.nearest_compiled if solver == "casadi" else ws.nearest_prox
-        force = project(J, g, F_env, w)
+
+        def project(start: np.ndarray) -> np.ndarray:
+            if solver in IN_GRAPH:
+                return ws.nearest_compiled(J, g, start, w)
+            return ws.nearest_python(J, g, start, w, solver)
+
+        force = project(F_env)
         for _ in range(MAX_REFINEMENTS):  # from far away: project again, from the last answer
-            if _excess(J, g, force, a.limit) <= 1e-12 * a.limit_max:
+            if a.excess(J, g, force) <= 1e-12:
                 break
-            force = project(J, g, force, w)
+            force = project(force)
     tau_new = J.T @ force + g
     round_off = round_off_tolerance(J, g, force, a.limit)
     within = slack <= round_off
     if within:
-        excess = float((np.abs(tau_new) - a.limit).max())
-        if excess > round_off:
-            raise SolverError(f"the force QP returned efforts {excess:.3g} beyond the limits", field="F")
+        excess = float(np.max(np.abs(tau_new) - a.limit))
+        rows = a.excess(J, g, force) * float(a.row_scale.max())
+        if max(excess, rows) > round_off:
+            raise SolverError(
+                f"the force QP returned efforts {max(excess, rows):.3g} beyond the limits", field="F"
+            )
         np.clip(tau_new, -a.limit, a.limit, out=tau_new)  # round-off only (≤ the tolerance above)
     return ForceResult(tau_new, force, F_env, True, g, free, within, tau, scale)
-
-
-def _excess(J: np.ndarray, g: np.ndarray, force: np.ndarray, limit: np.ndarray) -> float:
-    return float((np.abs(J.T @ force + g) - limit).max())
 
 
 def _weights(weights) -> np.ndarray:

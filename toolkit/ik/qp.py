@@ -42,8 +42,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..errors import InputError, SolverError
+from ..errors import InputError
 from ..linalg import singular_value_range
+from ..qp.backends import DenseQP
 from ..qp.boxqp import MAX_ENUMERATED, enumerated_box_qp
 from .limits import Constraint, JointLimits, VelocityLimits
 from .tasks import PostureTask, Task
@@ -442,57 +443,21 @@ def measure_function(form: Formulation, name: str = "ik_measure") -> ca.Function
 
 class PythonQP:
     """The slack QP (:func:`slack_qp`) solved from Python by ProxSuite (``"proxqp"``) or by any
-    qpsolvers backend, its status checked. One per thread (it keeps a warm start)."""
+    qpsolvers backend (:class:`toolkit.qp.backends.DenseQP`), its status checked. One per
+    thread (it keeps a warm start)."""
 
     def __init__(self, n: int, k: int, solver: str) -> None:
-        self.n, self.k, self.solver = n, k, solver
-        N = n + k
-        if solver == "proxqp":
-            import proxsuite
-
-            self.qp = proxsuite.proxqp.dense.QP(N, 0, 2 * k, box_constraints=True)
-            self.qp.settings.eps_abs = 1e-10
-            self.qp.settings.eps_rel = 0.0
-            self.qp.settings.max_iter = 10_000
-            self.qp.settings.verbose = False
-            self.qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-            self._solved = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
-            self._initialized = False
-        else:
-            import qpsolvers
-
-            if solver not in qpsolvers.available_solvers:
-                raise SolverError(
-                    f"QP solver {solver!r} is not installed (use 'auto', 'casadi', 'proxqp' or one of "
-                    f"qpsolvers' installed backends: {', '.join(sorted(qpsolvers.available_solvers))}; "
-                    f"others install with pip, e.g. 'pip install qpsolvers[{solver}]')",
-                    field="solver",
-                )
-            self._solve_qp = qpsolvers.solve_qp
+        self.n, self.k = n, k
+        self.qp = DenseQP(n + k, 2 * k, solver)
 
     def solve(self, H, g, A, lA, uA, lb, ub) -> tuple[np.ndarray, float]:
-        """(v, largest slack) of the slack QP built from the hard QP's data."""
-        n, k = self.n, self.k
-        Ha, ga, Aa, la, ua, lx, ux = _numpy_slack_qp(H, g, A, lA, uA, lb, ub)
-        if self.solver == "proxqp":
-            big = lambda a: np.clip(a, -BIG, BIG)  # noqa: E731 (ProxSuite wants finite bounds)
-            if not self._initialized:
-                self.qp.init(Ha, ga, None, None, Aa, big(la), big(ua), big(lx), big(ux))
-                self._initialized = True
-            else:
-                self.qp.update(H=Ha, g=ga, C=Aa, l=big(la), u=big(ua), l_box=big(lx), u_box=big(ux))
-            self.qp.solve()
-            if self.qp.results.info.status != self._solved:
-                raise SolverError(f"ProxSuite did not solve the step's QP ({self.qp.results.info.status})")
-            x = self.qp.results.x
-        else:
-            kwargs = {"eps_abs": 1e-10, "eps_rel": 0.0} if self.solver in ("proxqp", "osqp") else {}
-            G = np.vstack([-Aa[:k], Aa[k:]]) if k else None
-            h = np.concatenate([-la[:k], ua[k:]]) if k else None
-            x = self._solve_qp(Ha, ga, G, h, lb=lx, ub=ux, solver=self.solver, **kwargs)
-            if x is None:
-                raise SolverError(f"QP solver {self.solver!r} found no solution", field="solver")
-        return x[:n].copy(), float(max(0.0, x[n:].max())) if k else 0.0
+        """(v, largest slack) of the slack QP built from the hard QP's data.
+
+        Raises:
+            SolverError: when the backend fails.
+        """
+        x = self.qp.solve(*_numpy_slack_qp(H, g, A, lA, uA, lb, ub))
+        return x[: self.n].copy(), float(max(0.0, x[self.n :].max())) if self.k else 0.0
 
 
 def _numpy_slack_qp(H, g, A, lA, uA, lb, ub):

@@ -1,11 +1,9 @@
-"""QP backends by name, for box-constrained QPs ``min ½ xᵀHx + gᵀx, lb ≤ x ≤ ub``.
+"""Dense QPs solved from Python by name: ProxSuite (``"proxqp"``) or any qpsolvers backend.
 
-- ``"casadi"`` (default of the solvers): the QP is inside the step's CasADi graph
-  (exact active-set enumeration up to four variables, CasADi's ``qrqp`` beyond), compiled
-  to C when a compiler exists.
-- ``"proxqp"``: a ProxSuite dense QP built once with box constraints, then
-  ``update`` + ``solve``, warm-started, at ``eps_abs = 1e-9``.
-- any other name: ``qpsolvers.solve_qp(..., solver=name)`` (``daqp``, ``osqp``, …).
+``min ½ xᵀ H x + gᵀ x  s.t.  lower_A ≤ A x ≤ upper_A,  lower ≤ x ≤ upper`` (±inf allowed).
+ProxSuite's dense QP is allocated once and warm-started from the previous solution (one
+object per thread: it keeps that state); its status is checked after every solve, and a
+misled warm start is retried cold. Other names go through ``qpsolvers.solve_qp``.
 """
 
 from __future__ import annotations
@@ -14,58 +12,95 @@ import numpy as np
 
 from ..errors import SolverError
 
-QRQP_OPTIONS = {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": False}
+BIG = 1e20
+"""Stands for an infinite bound where ProxSuite needs finite numbers."""
 
 
-class ProxQPBox:
-    """A ProxSuite dense QP with n variables and box constraints only, allocated once."""
+def check_solver(solver: str) -> None:
+    """Raise a :class:`SolverError` that says what to install if ``solver`` is not available."""
+    if solver == "proxqp":
+        return
+    import qpsolvers
 
-    def __init__(self, n: int, eps_abs: float = 1e-9) -> None:
-        import proxsuite
+    if solver not in qpsolvers.available_solvers:
+        raise SolverError(
+            f"QP solver {solver!r} is not installed (use 'auto', 'casadi', 'proxqp' or one of "
+            f"qpsolvers' installed backends: {', '.join(sorted(qpsolvers.available_solvers))}; "
+            f"others install with pip, e.g. 'pip install qpsolvers[{solver}]')",
+            field="solver",
+        )
 
-        self.qp = proxsuite.proxqp.dense.QP(n, 0, 0, box_constraints=True)
-        self.qp.settings.eps_abs = eps_abs
-        self.qp.settings.eps_rel = 0.0
-        self.qp.settings.verbose = False
-        self.qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-        self._initialized = False
-        self._empty = np.zeros((0, n))
-        self._none = np.zeros(0)
 
-    def solve(self, H: np.ndarray, g: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
+class DenseQP:
+    """A dense QP of ``n`` variables and ``m`` two-sided rows solved by ``solver``, built once.
+
+    Args:
+        n: Variables.
+        m: Rows of A.
+        solver: ``"proxqp"`` or a qpsolvers backend name.
+        eps_abs: Absolute tolerance (ProxSuite, OSQP).
+    """
+
+    def __init__(self, n: int, m: int, solver: str, eps_abs: float = 1e-10) -> None:
+        check_solver(solver)
+        self.n, self.m, self.solver, self.eps_abs = n, m, solver, eps_abs
+        self.multipliers = np.zeros(m)
+        """The rows' multipliers of the last solve (ProxSuite: z, > 0 at an upper bound)."""
+        if solver == "proxqp":
+            import proxsuite
+
+            self._proxsuite = proxsuite
+            self.qp = self._new()
+            self._initialized = False
+        else:
+            import qpsolvers
+
+            self._solve_qp = qpsolvers.solve_qp
+
+    def _new(self):
+        p = self._proxsuite
+        qp = p.proxqp.dense.QP(self.n, 0, self.m, box_constraints=True)
+        qp.settings.eps_abs = self.eps_abs
+        qp.settings.eps_rel = 0.0
+        qp.settings.max_iter = 10_000
+        qp.settings.verbose = False
+        qp.settings.initial_guess = p.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        return qp
+
+    def solve(self, H, g, A, lower_A, upper_A, lower, upper) -> np.ndarray:
+        """The solution x (a new array).
+
+        Raises:
+            SolverError: when the backend does not solve the QP (its status is checked).
+        """
+        if self.solver == "proxqp":
+            return self._solve_prox(H, g, A, lower_A, upper_A, lower, upper)
+        kwargs = {"eps_abs": self.eps_abs, "eps_rel": 0.0} if self.solver in ("osqp",) else {}
+        rows_l, rows_u = np.isfinite(lower_A), np.isfinite(upper_A)
+        G = np.vstack([-A[rows_l], A[rows_u]]) if self.m else None
+        h = np.concatenate([-lower_A[rows_l], upper_A[rows_u]]) if self.m else None
+        if G is not None and G.shape[0] == 0:
+            G = h = None
+        x = self._solve_qp(H, g, G, h, lb=lower, ub=upper, solver=self.solver, **kwargs)
+        if x is None or not np.all(np.isfinite(x)):
+            raise SolverError(f"QP solver {self.solver!r} found no solution", field="solver")
+        return np.asarray(x, dtype=float)
+
+    def _solve_prox(self, H, g, A, lower_A, upper_A, lower, upper) -> np.ndarray:
+        solved = self._proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+        c = lambda a: np.clip(a, -BIG, BIG)  # noqa: E731 (ProxSuite wants finite bounds)
+        args = (H, g, None, None, A if self.m else None, c(lower_A), c(upper_A), c(lower), c(upper))
         if not self._initialized:
-            self.qp.init(H, g, self._empty, self._none, self._empty, self._none, self._none, lb, ub)
+            self.qp.init(*args)
             self._initialized = True
         else:
-            self.qp.update(H=H, g=g, l_box=lb, u_box=ub)
+            self.qp.update(H=H, g=g, C=args[4], l=args[5], u=args[6], l_box=args[7], u_box=args[8])
         self.qp.solve()
-        return self.qp.results.x
-
-
-class QPSolversBox:
-    """``qpsolvers.solve_qp`` with a named solver."""
-
-    def __init__(self, n: int, solver: str) -> None:
-        import qpsolvers
-
-        if solver not in qpsolvers.available_solvers:
-            raise SolverError(
-                f"QP solver {solver!r} is not installed (use 'casadi', or one of qpsolvers' installed "
-                f"backends: {', '.join(sorted(qpsolvers.available_solvers))}; others install with pip, "
-                f"e.g. 'pip install qpsolvers[{solver}]')",
-                field="solver",
-            )
-        self.solver = solver
-        self._solve_qp = qpsolvers.solve_qp
-
-    def solve(self, H: np.ndarray, g: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
-        kwargs = {"eps_abs": 1e-9, "eps_rel": 0.0} if self.solver in ("proxqp", "osqp") else {}
-        x = self._solve_qp(H, g, lb=lb, ub=ub, solver=self.solver, **kwargs)
-        if x is None:
-            raise SolverError(f"QP solver {self.solver!r} found no solution", field="solver")
-        return x
-
-
-def python_backend(n: int, solver: str):
-    """The Python-side QP for ``solver`` (``"proxqp"`` or a qpsolvers name)."""
-    return ProxQPBox(n) if solver == "proxqp" else QPSolversBox(n, solver)
+        if self.qp.results.info.status != solved:  # a warm start can mislead ProxSuite: start cold
+            self.qp = self._new()
+            self.qp.init(*args)
+            self.qp.solve()
+            if self.qp.results.info.status != solved:
+                raise SolverError(f"ProxSuite did not solve the QP ({self.qp.results.info.status})")
+        self.multipliers = self.qp.results.z[: self.m].copy()
+        return self.qp.results.x.copy()

@@ -7,7 +7,7 @@ solve ``H_ff x_f = −g_f − H_fa x_a``, and the KKT conditions are measured (f
 within their bounds, gradient ``Hx + g`` ≥ 0 at lower bounds and ≤ 0 at upper ones). The
 set that violates them least is the solution, exactly (to round-off): no iterations, no
 tolerances, no branches, so the whole differential-IK step compiles to a few microseconds
-of C. Larger problems use CasADi's active-set ``qrqp`` instead (:func:`box_qp`).
+of C. Larger problems use CasADi's active-set ``qrqp`` instead (:mod:`toolkit.ik.qp`).
 """
 
 from __future__ import annotations
@@ -67,17 +67,6 @@ def enumerated_box_qp(H, g, lb, ub):
                 terms.append(grad[i] * scale)
         best = _keep_best(best, xv, ca.mmax(ca.vertcat(*terms, 0)))
     return best[0]
-
-
-def box_qp(H, g, lb, ub):
-    """Solution of the box QP: enumerated for n ≤ 4 (exact), CasADi's qrqp otherwise (MX only)."""
-    n = H.shape[0]
-    if n <= MAX_ENUMERATED:
-        return enumerated_box_qp(H, g, lb, ub)
-    from .backends import QRQP_OPTIONS
-
-    qp = ca.conic("qp", "qrqp", {"h": ca.Sparsity.dense(n, n), "a": ca.Sparsity(0, n)}, QRQP_OPTIONS)
-    return qp(h=H, g=g, lbx=lb, ubx=ub)["x"]
 
 
 def enumerated_projection_qp(w, x0, A, lower, upper, eps: float = 1e-12):
