@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from .errors import InputError
 from .robot import Robot
 
 TOLERANCE = 1e-10
@@ -38,9 +39,26 @@ class ConsistencyReport:
 
 
 def random_configurations(robot: Robot, samples: int, seed: int = 0) -> np.ndarray:
-    """``samples`` configurations drawn uniformly within the joint limits, (samples, dof)."""
+    """``samples`` configurations drawn uniformly within the joint limits and the joint
+    constraints (by rejection), (samples, dof).
+
+    Raises:
+        InputError: when hardly any configuration of the box meets the joint constraints.
+    """
     rng = np.random.default_rng(seed)
-    return rng.uniform(robot.lower, robot.upper, size=(samples, robot.dof))
+    if not robot.joint_constraints:
+        return rng.uniform(robot.lower, robot.upper, size=(samples, robot.dof))
+    kept: list[np.ndarray] = []
+    for _ in range(1000):
+        batch = rng.uniform(robot.lower, robot.upper, size=(max(samples, 64), robot.dof))
+        kept += [q for q in batch if robot.within_limits(q)]
+        if len(kept) >= samples:
+            return np.array(kept[:samples]).reshape(samples, robot.dof)
+    raise InputError(
+        f"fewer than {samples} of {1000 * max(samples, 64)} random configurations of {robot.name!r} meet its "
+        "joint constraints",
+        field="joint_constraints",
+    )
 
 
 def _pinocchio_values(model: pin.Model, data: pin.Data, q: np.ndarray):
@@ -48,16 +66,29 @@ def _pinocchio_values(model: pin.Model, data: pin.Data, q: np.ndarray):
     pin.forwardKinematics(model, data, q)
     pin.updateFramePlacements(model, data)
     T = data.oMf[fid].homogeneous
-    J = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+    J6 = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
     g = pin.computeGeneralizedGravity(model, data, q)
-    return T, J, g
+    return T, J6[:3], g, J6
+
+
+def _frame_ids(model: pin.Model, names: list[str]) -> dict[str, int]:
+    """Pinocchio's frame of each named frame (a URDF link is a BODY frame; ours are OP_FRAMEs)."""
+    ids = {}
+    for name in names:
+        for kind in (pin.FrameType.OP_FRAME, pin.FrameType.BODY):
+            if model.existFrame(name, kind):
+                ids[name] = model.getFrameId(name, kind)
+                break
+    return ids
 
 
 def check_consistency(robot: Robot, samples: int = 300, seed: int = 0) -> ConsistencyReport:
     """Compare every model of ``robot`` at ``samples`` random configurations within its limits.
 
-    Comparisons: CasADi tool transform, Jacobian and gravity against Pinocchio's
-    (built directly, and from the exported URDF); analytic against geometric Jacobian;
+    Comparisons: CasADi tool transform, position and pose Jacobians, gravity and every named
+    frame against Pinocchio's (built from the same file: from the chain for a DH file, by
+    Pinocchio's own URDF parser for a URDF), and Pinocchio's against the exported URDF's;
+    analytic against geometric Jacobian;
     against the arm family's closed forms (position, Jacobian, gravity, the PHANTOM's
     vector loop); closed-form IK round trips ``q ∈ ik(fk(q))``.
     """
@@ -72,13 +103,17 @@ def check_consistency(robot: Robot, samples: int = 300, seed: int = 0) -> Consis
         gaps[key] = max(gaps.get(key, 0.0), float(np.max(np.abs(np.asarray(a) - np.asarray(b)))))
 
     cf, P = robot.closed_form, robot.description.params
+    frames = _frame_ids(model, robot.frame_names)
     for q in random_configurations(robot, samples, seed):
         T, J, g = robot.fk(q), robot.jacobian(q), robot.gravity(q)
-        T_pin, J_pin, g_pin = _pinocchio_values(model, data, q)
-        T_urdf, J_urdf, g_urdf = _pinocchio_values(urdf_model, urdf_data, q)
+        T_pin, J_pin, g_pin, J6_pin = _pinocchio_values(model, data, q)
+        T_urdf, J_urdf, g_urdf, _ = _pinocchio_values(urdf_model, urdf_data, q)
         record("fk: casadi vs pinocchio", T, T_pin)
         record("jacobian: casadi vs pinocchio", J, J_pin)
+        record("pose jacobian: casadi vs pinocchio", robot.jacobian_pose(q), J6_pin)
         record("gravity: casadi vs pinocchio", g, g_pin)
+        for name, fid in frames.items():
+            record("named frames: casadi vs pinocchio", robot.frame(name, q), data.oMf[fid].homogeneous)
         record("fk: pinocchio vs URDF", T_pin, T_urdf)
         record("jacobian: pinocchio vs URDF", J_pin, J_urdf)
         record("gravity: pinocchio vs URDF", g_pin, g_urdf)

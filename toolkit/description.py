@@ -1,11 +1,22 @@
-"""Robot description files: schema, validation and resolution to numbers.
+"""Robot description files: schema, validation and resolution to one general chain.
 
-A robot file (``robots/NAME.yaml``) holds named parameters, a fixed base
-transform, one standard-DH row per joint and one body per joint. Every number
-field may be an expression over the parameters (see :mod:`toolkit.expressions`).
-Loading validates the whole file and resolves it to a :class:`RobotDescription`
-of plain floats; any problem raises :class:`~toolkit.errors.RobotFileError`
-naming the file and the field.
+A robot is either
+
+- a **DH file** (``robots/NAME.yaml``): named parameters, a fixed base transform, one DH row
+  per joint (``convention: dh``, standard, the default; or ``mdh``, modified DH after Craig),
+  one body per joint, an optional ``tool`` transform; every number may be an expression over
+  the parameters (see :mod:`toolkit.expressions`);
+- a **URDF** (``load_robot("arm.urdf", tool="link")``), read by :mod:`toolkit.urdf`;
+- a **YAML that points at a URDF** (``urdf: arm.urdf``, ``tool: link``) and adds what a URDF
+  lacks: named parameters, per-joint limits, actuators and damping, ``joint_constraints``,
+  ``closed_form``.
+
+Any of them may declare ``joint_constraints`` (rows ``{name, coefficients, lower, upper,
+source}``: ``lower ≤ coefficients · q ≤ upper``). Loading validates the whole file and
+resolves it to a :class:`RobotDescription`: the joints of the general chain of
+:mod:`toolkit.chain` (placement before the joint, axis, type), the bodies and named frames on
+its links. Any problem raises :class:`~toolkit.errors.RobotFileError` naming the file and
+the field (or the URDF element).
 """
 
 from __future__ import annotations
@@ -20,8 +31,15 @@ import yaml
 from pydantic import BaseModel, ConfigDict, PlainValidator, StrictStr, ValidationError
 
 from .bundled import bundled_robots, robots_dir
+from .chain import IDENTITY_PLACEMENT, Placement, Step, float_algebra
+from .dh import row_steps
 from .errors import RobotFileError
 from .expressions import ExpressionError, evaluate
+
+URDF_SUFFIXES = (".urdf",)
+YAML_SUFFIXES = (".yaml", ".yml")
+DEFAULT_GRAVITY = 9.81
+"""[m/s²] for a URDF loaded on its own (a robot YAML gives ``g``)."""
 
 
 def _scalar(value: object) -> object:
@@ -76,38 +94,82 @@ class BodySpec(_Strict):
     inertia: list[Scalar] = [0.0, 0.0, 0.0]
 
 
+class ConstraintSpec(_Strict):
+    name: StrictStr
+    coefficients: list[Scalar] | dict[StrictStr, Scalar]
+    lower: Scalar
+    upper: Scalar
+    source: StrictStr = ""
+
+
 class RobotSpec(_Strict):
+    """A DH file."""
+
     name: StrictStr
     description: StrictStr = ""
-    closed_form: Literal["phantom", "rrpr"] | None = None
+    closed_form: StrictStr | None = None
+    convention: Literal["dh", "mdh"] = "dh"
     params: dict[StrictStr, Number]
     base: list[list[Scalar]]
+    tool: list[list[Scalar]] | None = None
     joints: list[JointSpec]
     bodies: list[BodySpec]
+    joint_constraints: list[ConstraintSpec] = []
 
 
-@dataclass(frozen=True)
+class LimitsOverride(_Strict):
+    lower: Scalar | None = None
+    upper: Scalar | None = None
+    velocity: Scalar | None = None
+    effort: Scalar | None = None
+
+
+class UrdfJointSpec(_Strict):
+    limits: LimitsOverride | None = None
+    actuator: ActuatorSpec | None = None
+    damping: Scalar | None = None
+
+
+class UrdfRobotSpec(_Strict):
+    """A YAML that points at a URDF."""
+
+    name: StrictStr
+    description: StrictStr = ""
+    closed_form: StrictStr | None = None
+    urdf: StrictStr
+    tool: StrictStr | None = None
+    params: dict[StrictStr, Number] = {}
+    joints: dict[StrictStr, UrdfJointSpec] = {}
+    joint_constraints: list[ConstraintSpec] = []
+
+
+@dataclass(frozen=True, eq=False)
 class Joint:
-    """One joint: its standard-DH row and limits, resolved to numbers.
+    """One joint of the chain, resolved to numbers.
 
-    ``theta`` [rad] and ``d`` [m] are the row's constant offsets; the joint value
-    adds to ``theta`` (revolute) or ``d`` (prismatic).
+    ``placement`` is the joint's frame in the frame of the link before it (link 0 is the base
+    frame); the joint turns about, or slides along, the unit ``axis`` of that frame. For a DH
+    file ``theta`` [rad], ``d``, ``a`` [m] and ``alpha`` [rad] are its row (the joint value adds
+    to ``theta`` or ``d``); they are None for a URDF joint.
     """
 
     name: str
     type: str
-    theta: float
-    d: float
-    a: float
-    alpha: float
     lower: float
     upper: float
     velocity: float
     effort: float
+    placement: Placement = IDENTITY_PLACEMENT
+    axis: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]), compare=False)
     damping: float = 0.0
     torque_constant: float | None = None
     gear_ratio: float | None = None
     current_limit: float | None = None
+    theta: float | None = None
+    d: float | None = None
+    a: float | None = None
+    alpha: float | None = None
+    continuous: bool = False
     expressions: dict[str, str | float] = field(default_factory=dict, compare=False)
 
     @property
@@ -115,19 +177,53 @@ class Joint:
         return self.type == "revolute"
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Body:
-    """The body moved by a joint: mass [kg], centre of mass in that joint's DH frame [m],
-    principal moments of inertia about the centre of mass along the frame's axes [kg·m²]."""
+    """The mass carried by chain link ``joint`` (1..n; 0 is the base, which nothing moves):
+    mass [kg], centre of mass in that link's frame [m], inertia about the centre of mass in
+    the link's axes (3 × 3) [kg·m²]. For a DH file, link i is joint i's DH frame (the file's
+    ``com`` is in DH frame i, turned into link i's frame here)."""
 
     mass: float
     com: np.ndarray
     inertia: np.ndarray
+    joint: int = 0
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
+class NamedFrame:
+    """A frame a task may name: rigid on chain link ``joint`` (0 = base frame) at ``placement``."""
+
+    name: str
+    joint: int
+    placement: Placement
+
+
+@dataclass(frozen=True, eq=False)
+class ConstraintRow:
+    """``lower ≤ coefficients · q ≤ upper`` (±inf allowed), with its citation."""
+
+    name: str
+    coefficients: np.ndarray
+    lower: float
+    upper: float
+    source: str = ""
+
+
+@dataclass(frozen=True, eq=False)
 class RobotDescription:
-    """A robot file, validated and resolved to numbers (SI units)."""
+    """A robot file, validated and resolved to the general chain (SI units).
+
+    Attributes:
+        base: World ← link 0 (4 × 4).
+        joints: The chain's joints, in order.
+        bodies: Masses on the chain's links.
+        tool_placement: Tool frame in the last link's frame.
+        frames: Named frames (DH frames, or URDF links), ``tool`` not included.
+        convention: ``dh``, ``mdh`` or ``urdf``.
+        urdf_text: The URDF's text, for a robot read from one (Pinocchio parses it itself).
+        locked: URDF joints off the chain, held at zero.
+    """
 
     name: str
     params: dict[str, float]
@@ -137,7 +233,15 @@ class RobotDescription:
     closed_form: str | None
     source: str
     description: str = ""
-    base_expressions: tuple[tuple[object, ...], ...] = ()
+    convention: str = "dh"
+    base_placement: Placement = IDENTITY_PLACEMENT
+    tool_placement: Placement = IDENTITY_PLACEMENT
+    frames: tuple[NamedFrame, ...] = ()
+    joint_constraints: tuple[ConstraintRow, ...] = ()
+    urdf_text: str | None = None
+    urdf_file: str | None = None
+    tool_link: str | None = None
+    locked: tuple[str, ...] = ()
 
     @property
     def dof(self) -> int:
@@ -167,13 +271,15 @@ def first_error(exc: ValidationError) -> tuple[str, str, object]:
     msg = {"extra_forbidden": "unknown key", "missing": "missing field"}.get(
         err["type"], err["msg"].removeprefix("Value error, ")
     )
-    return _field_path(err["loc"]), msg, err.get("input")
+    # a union (list or mapping of coefficients) adds its member's name to the path: drop it
+    loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith(("list[", "dict["))))
+    return _field_path(loc), msg, err.get("input")
 
 
 def find_robot_file(name_or_path: str | Path) -> Path:
-    """Path of a bundled robot by name (``"phantom"``), or of a given YAML file."""
+    """Path of a bundled robot by name (``"phantom"``), or of a given YAML or URDF file."""
     candidate = Path(name_or_path)
-    if candidate.suffix in (".yaml", ".yml") or candidate.exists():
+    if candidate.suffix in YAML_SUFFIXES + URDF_SUFFIXES or candidate.exists():
         if not candidate.is_file():
             raise RobotFileError("no such robot file", file=str(candidate))
         return candidate
@@ -182,25 +288,38 @@ def find_robot_file(name_or_path: str | Path) -> Path:
         return bundled
     known = ", ".join(bundled_robots())
     raise RobotFileError(
-        f"unknown robot {str(name_or_path)!r} (bundled: {known}; or give a path to a .yaml file)"
+        f"unknown robot {str(name_or_path)!r} (bundled: {known}; or give a path to a .yaml or .urdf file)"
     )
 
 
-def load_description(name_or_path: str | Path, params: dict[str, float] | None = None) -> RobotDescription:
-    """Read, validate and resolve a robot file.
+def _read_text(path: Path, file: str) -> str:
+    try:
+        return path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RobotFileError(f"cannot read: {getattr(exc, 'strerror', None) or exc}", file=file) from None
+
+
+def load_description(
+    name_or_path: str | Path, params: dict[str, float] | None = None, tool: str | None = None
+) -> RobotDescription:
+    """Read, validate and resolve a robot file (DH YAML, URDF, or a YAML pointing at a URDF).
 
     Args:
-        name_or_path: A bundled robot's name or the path to a robot YAML file.
+        name_or_path: A bundled robot's name or the path to a ``.yaml`` or ``.urdf`` file.
         params: Parameter values overriding the file's (e.g. ``{"L1": 0.0}``); each
-            name must already exist in the file.
+            name must already exist in the file (a URDF on its own has only ``g``).
+        tool: For a URDF (or a YAML pointing at one): the link that ends the chain.
 
     Raises:
         RobotFileError: naming the file and field of the first problem found.
     """
     path = find_robot_file(name_or_path)
     file = str(path)
+    if path.suffix in URDF_SUFFIXES:
+        params_ = _params({"g": DEFAULT_GRAVITY}, params or {}, file)
+        return _from_urdf(_read_text(path, file), file, tool, params_, name=None, spec=None, yaml_file=None)
     try:
-        raw = yaml.safe_load(path.read_text())
+        raw = yaml.safe_load(_read_text(path, file))
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark else None
@@ -209,17 +328,37 @@ def load_description(name_or_path: str | Path, params: dict[str, float] | None =
         ) from None
     if not isinstance(raw, dict):
         raise RobotFileError("expected a mapping with name, params, base, joints, bodies", file=file)
+    if "urdf" in raw:
+        try:
+            uspec = UrdfRobotSpec.model_validate(raw)
+        except ValidationError as exc:
+            where, msg, value = first_error(exc)
+            raise RobotFileError(msg, file=file, field=where, value=value) from None
+        params_ = _params(uspec.params, params or {}, file)
+        urdf_path = (
+            (path.parent / uspec.urdf).resolve() if not Path(uspec.urdf).is_absolute() else Path(uspec.urdf)
+        )
+        if not urdf_path.is_file():
+            raise RobotFileError(
+                f"no such URDF file {uspec.urdf!r}", file=file, field="urdf", value=uspec.urdf
+            )
+        text = _read_text(urdf_path, str(urdf_path))
+        return _from_urdf(text, str(urdf_path), tool or uspec.tool, params_, uspec.name, uspec, file)
+    if tool is not None:
+        raise RobotFileError(
+            "tool= is for URDF robots (a DH file's tool is its `tool:` transform)", file=file
+        )
     try:
         spec = RobotSpec.model_validate(raw)
     except ValidationError as exc:
         where, msg, value = first_error(exc)
         raise RobotFileError(msg, file=file, field=where, value=value) from None
-    return _resolve(spec, file, params or {})
+    return _resolve_dh(spec, file, _params(spec.params, params or {}, file))
 
 
-def _resolve(spec: RobotSpec, file: str, overrides: dict[str, float]) -> RobotDescription:
+def _params(declared: dict[str, float], overrides: dict[str, float], file: str) -> dict[str, float]:
     params: dict[str, float] = {}
-    for key, value in spec.params.items():
+    for key, value in declared.items():
         if key == "pi" or not key.isidentifier():
             raise RobotFileError(
                 "a parameter name must be an identifier other than 'pi'", file=file, field=f"params.{key}"
@@ -238,23 +377,64 @@ def _resolve(spec: RobotSpec, file: str, overrides: dict[str, float]) -> RobotDe
             raise RobotFileError(f"must be a finite number, got {value}", file=file, field=f"params.{key}")
     if "g" not in params:
         raise RobotFileError("missing parameter 'g' (gravity [m/s²])", file=file, field="params.g")
+    return params
 
-    def num(expr: object, where: str, *, positive: bool = False, nonneg: bool = False) -> float:
+
+class _Numbers:
+    """Numbers and expressions of one file → floats, naming the field on error."""
+
+    def __init__(self, file: str, params: dict[str, float]) -> None:
+        self.file, self.params = file, params
+
+    def __call__(
+        self,
+        expr: object,
+        where: str,
+        *,
+        positive: bool = False,
+        nonneg: bool = False,
+        infinite: bool = False,
+    ) -> float:
         try:
-            value = float(evaluate(expr, params))
+            value = float(evaluate(expr, self.params))
         except (ExpressionError, ZeroDivisionError, OverflowError) as exc:
-            raise RobotFileError(str(exc), file=file, field=where, value=expr) from None
-        if not math.isfinite(value):
-            raise RobotFileError(f"must be finite, got {value}", file=file, field=where, value=expr)
+            raise RobotFileError(str(exc), file=self.file, field=where, value=expr) from None
+        if math.isnan(value) or (not infinite and not math.isfinite(value)):
+            raise RobotFileError(f"must be finite, got {value}", file=self.file, field=where, value=expr)
         if positive and value <= 0:
-            raise RobotFileError(f"must be > 0, got {value}", file=file, field=where, value=expr)
+            raise RobotFileError(f"must be > 0, got {value}", file=self.file, field=where, value=expr)
         if nonneg and value < 0:
-            raise RobotFileError(f"must be >= 0, got {value}", file=file, field=where, value=expr)
+            raise RobotFileError(f"must be >= 0, got {value}", file=self.file, field=where, value=expr)
         return value
 
-    base = _resolve_base(spec.base, file, num)
+
+def _closed_form(name: str | None, params: dict[str, float], file: str) -> str | None:
+    if name is None:
+        return None
+    from .closed_form import family
+
+    try:
+        fam = family(name)
+    except KeyError as exc:
+        raise RobotFileError(exc.args[0], file=file, field="closed_form", value=name) from None
+    missing = [p for p in fam.parameters if p not in params]
+    if missing:
+        raise RobotFileError(
+            f"the {name!r} closed forms need the parameters {', '.join(missing)}", file=file, field="params"
+        )
+    return name
+
+
+def _resolve_dh(spec: RobotSpec, file: str, params: dict[str, float]) -> RobotDescription:
+    num = _Numbers(file, params)
+    algebra = float_algebra(params)
+    base = _resolve_transform(spec.base, file, num, "base")
+    if spec.tool is not None:
+        _resolve_transform(spec.tool, file, num, "tool")
     if not spec.joints:
         raise RobotFileError("a robot needs at least one joint", file=file, field="joints")
+    conv = spec.convention
+    rows: list[tuple[Step, ...]] = []
     joints = []
     for i, j in enumerate(spec.joints):
         w = f"joints[{i}]"
@@ -267,78 +447,249 @@ def _resolve(spec: RobotSpec, file: str, overrides: dict[str, float]) -> RobotDe
                 field=f"{w}.limits.lower",
                 value=j.limits.lower,
             )
-        act = j.actuator
+        row = {k: num(getattr(j, k), f"{w}.{k}") for k in ("theta", "d", "a", "alpha")}
+        rows.append(row_steps(conv, j.theta, j.d, j.a, j.alpha))
         joints.append(
-            Joint(
+            dict(
                 name=j.name,
                 type=j.type,
-                theta=num(j.theta, f"{w}.theta"),
-                d=num(j.d, f"{w}.d"),
-                a=num(j.a, f"{w}.a"),
-                alpha=num(j.alpha, f"{w}.alpha"),
                 lower=lower,
                 upper=upper,
                 velocity=num(j.limits.velocity, f"{w}.limits.velocity", positive=True),
                 effort=num(j.limits.effort, f"{w}.limits.effort", positive=True),
                 damping=num(j.damping, f"{w}.damping", nonneg=True),
-                torque_constant=None
-                if act is None
-                else num(act.torque_constant, f"{w}.actuator.torque_constant", positive=True),
-                gear_ratio=None
-                if act is None
-                else num(act.gear_ratio, f"{w}.actuator.gear_ratio", positive=True),
-                current_limit=None
-                if act is None
-                else num(act.current_limit, f"{w}.actuator.current_limit", positive=True),
+                **_actuator(j.actuator, num, w),
+                **row,
                 expressions={"theta": j.theta, "d": j.d, "a": j.a, "alpha": j.alpha},
             )
         )
-    names = [j.name for j in joints]
-    for i, n in enumerate(names):
-        if names.index(n) != i:
-            raise RobotFileError(f"duplicate joint name {n!r}", file=file, field=f"joints[{i}].name")
-    if len(spec.bodies) != len(joints):
+    _unique_names([j["name"] for j in joints], file)
+    n = len(joints)
+    # placements before each z-axis joint, the tool in the last link, DH frame k on link k
+    if conv == "dh":
+        before = [()] + rows[:-1]
+        dh_frames = [rows[k - 1] if k else () for k in range(n + 1)]
+        tool_steps = rows[-1]
+    else:
+        before = rows
+        dh_frames = [() for _ in range(n + 1)]
+        tool_steps = ()
+    if spec.tool is not None:
+        tool_steps = tool_steps + (("M", tuple(tuple(r) for r in spec.tool)),)
+    placements = [Placement.of(steps, algebra) for steps in before]
+    resolved = tuple(Joint(placement=placements[i], **joints[i]) for i in range(n))
+    frames = tuple(NamedFrame(f"frame{k}", k, Placement.of(dh_frames[k], algebra)) for k in range(n + 1))
+    if len(spec.bodies) != n:
         raise RobotFileError(
-            f"expected one body per joint ({len(joints)}), got {len(spec.bodies)}", file=file, field="bodies"
+            f"expected one body per joint ({n}), got {len(spec.bodies)}", file=file, field="bodies"
         )
     bodies = []
     for i, b in enumerate(spec.bodies):
         w = f"bodies[{i}]"
         if len(b.com) != 3:
             raise RobotFileError(f"expected 3 coordinates, got {len(b.com)}", file=file, field=f"{w}.com")
-        if len(b.inertia) != 3:
+        if len(b.inertia) not in (3, 6):
             raise RobotFileError(
-                f"expected 3 principal moments, got {len(b.inertia)}", file=file, field=f"{w}.inertia"
+                "expected 3 principal moments or 6 entries (ixx, iyy, izz, ixy, iyz, ixz), "
+                f"got {len(b.inertia)}",
+                file=file,
+                field=f"{w}.inertia",
             )
+        com = np.array([num(c, f"{w}.com[{k}]") for k, c in enumerate(b.com)])
+        entries = [num(c, f"{w}.inertia[{k}]", nonneg=k < 3) for k, c in enumerate(b.inertia)]
+        xx, yy, zz, xy, yz, xz = entries if len(entries) == 6 else [*entries, 0.0, 0.0, 0.0]
+        inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+        S = frames[i + 1].placement.matrix  # DH frame i+1 in link i+1
+        R = S[:3, :3]
         bodies.append(
             Body(
                 mass=num(b.mass, f"{w}.mass", nonneg=True),
-                com=np.array([num(c, f"{w}.com[{k}]") for k, c in enumerate(b.com)]),
-                inertia=np.array([num(c, f"{w}.inertia[{k}]", nonneg=True) for k, c in enumerate(b.inertia)]),
+                com=R @ com + S[:3, 3],
+                inertia=R @ inertia @ R.T,
+                joint=i + 1,
             )
         )
+    names = [j.name for j in resolved]
     return RobotDescription(
         name=spec.name,
         params=params,
         base=base,
-        joints=tuple(joints),
+        joints=resolved,
         bodies=tuple(bodies),
-        closed_form=spec.closed_form,
+        closed_form=_closed_form(spec.closed_form, params, file),
         source=file,
         description=spec.description,
-        base_expressions=tuple(tuple(row) for row in spec.base),
+        convention=conv,
+        base_placement=Placement.of((("M", tuple(tuple(r) for r in spec.base)),), algebra),
+        tool_placement=Placement.of(tool_steps, algebra),
+        frames=frames,
+        joint_constraints=_constraints(spec.joint_constraints, names, num, file),
     )
 
 
-def _resolve_base(rows: list[list[object]], file: str, num) -> np.ndarray:
+def _actuator(act: ActuatorSpec | None, num: _Numbers, w: str) -> dict[str, float | None]:
+    if act is None:
+        return {"torque_constant": None, "gear_ratio": None, "current_limit": None}
+    return {
+        "torque_constant": num(act.torque_constant, f"{w}.actuator.torque_constant", positive=True),
+        "gear_ratio": num(act.gear_ratio, f"{w}.actuator.gear_ratio", positive=True),
+        "current_limit": num(act.current_limit, f"{w}.actuator.current_limit", positive=True),
+    }
+
+
+def _unique_names(names: list[str], file: str) -> None:
+    for i, n in enumerate(names):
+        if names.index(n) != i:
+            raise RobotFileError(f"duplicate joint name {n!r}", file=file, field=f"joints[{i}].name")
+
+
+def _constraints(
+    rows: list[ConstraintSpec], names: list[str], num: _Numbers, file: str
+) -> tuple[ConstraintRow, ...]:
+    out = []
+    for i, row in enumerate(rows):
+        w = f"joint_constraints[{i}]"
+        if isinstance(row.coefficients, dict):
+            unknown = [k for k in row.coefficients if k not in names]
+            if unknown:
+                raise RobotFileError(
+                    f"no joint named {unknown[0]!r} (joints: {', '.join(names)})",
+                    file=file,
+                    field=f"{w}.coefficients.{unknown[0]}",
+                )
+            coefficients = np.array(
+                [num(row.coefficients.get(n, 0.0), f"{w}.coefficients.{n}") for n in names], dtype=float
+            )
+        else:
+            if len(row.coefficients) != len(names):
+                raise RobotFileError(
+                    f"expected {len(names)} coefficients (one per joint: {', '.join(names)}), "
+                    f"got {len(row.coefficients)}",
+                    file=file,
+                    field=f"{w}.coefficients",
+                )
+            coefficients = np.array(
+                [num(c, f"{w}.coefficients[{k}]") for k, c in enumerate(row.coefficients)], dtype=float
+            )
+        if not np.any(coefficients):
+            raise RobotFileError(
+                "the coefficients must not all be zero", file=file, field=f"{w}.coefficients"
+            )
+        lower = num(row.lower, f"{w}.lower", infinite=True)
+        upper = num(row.upper, f"{w}.upper", infinite=True)
+        if lower > upper or lower == math.inf or upper == -math.inf:
+            raise RobotFileError(
+                f"lower bound {lower} and upper bound {upper} admit no joint values",
+                file=file,
+                field=f"{w}.lower",
+            )
+        coefficients.setflags(write=False)
+        out.append(ConstraintRow(row.name, coefficients, lower, upper, row.source))
+    return tuple(out)
+
+
+def _resolve_transform(rows: list[list[object]], file: str, num, name: str) -> np.ndarray:
     if len(rows) != 4 or any(len(r) != 4 for r in rows):
-        raise RobotFileError("expected a 4 × 4 homogeneous transform", file=file, field="base")
-    base = np.array([[num(v, f"base[{i}][{k}]") for k, v in enumerate(r)] for i, r in enumerate(rows)])
-    rot = base[:3, :3]
-    if not np.allclose(base[3], [0, 0, 0, 1], atol=1e-12):
-        raise RobotFileError("last row must be [0, 0, 0, 1]", file=file, field="base[3]")
+        raise RobotFileError("expected a 4 × 4 homogeneous transform", file=file, field=name)
+    T = np.array([[num(v, f"{name}[{i}][{k}]") for k, v in enumerate(r)] for i, r in enumerate(rows)])
+    rot = T[:3, :3]
+    if not np.allclose(T[3], [0, 0, 0, 1], atol=1e-12):
+        raise RobotFileError("last row must be [0, 0, 0, 1]", file=file, field=f"{name}[3]")
     if not np.allclose(rot.T @ rot, np.eye(3), atol=1e-9) or np.linalg.det(rot) < 0:
         raise RobotFileError(
-            "the rotation part must be orthonormal with determinant +1", file=file, field="base"
+            "the rotation part must be orthonormal with determinant +1", file=file, field=name
         )
-    return base
+    return T
+
+
+def _from_urdf(
+    text: str,
+    urdf_file: str,
+    tool: str | None,
+    params: dict[str, float],
+    name: str | None,
+    spec: UrdfRobotSpec | None,
+    yaml_file: str | None,
+) -> RobotDescription:
+    from .urdf import read_urdf
+
+    chain = read_urdf(text, urdf_file, tool)
+    if not chain.joints:
+        raise RobotFileError(
+            f"no movable joint between the root link {chain.root!r} and {chain.tool!r}",
+            file=urdf_file,
+            field="tool",
+        )
+    file = yaml_file or urdf_file
+    num = _Numbers(file, params)
+    names = [j.name for j in chain.joints]
+    overrides = {} if spec is None else spec.joints
+    for key in overrides:
+        if key not in names:
+            raise RobotFileError(
+                f"no joint named {key!r} on the chain to {chain.tool!r} (joints: {', '.join(names)})",
+                file=file,
+                field=f"joints.{key}",
+            )
+    joints = []
+    for uj in chain.joints:
+        over = overrides.get(uj.name)
+        w = f"joints.{uj.name}"
+        lim = over.limits if over is not None and over.limits is not None else LimitsOverride()
+        values = {}
+        for key in ("lower", "upper", "velocity", "effort"):
+            given = getattr(lim, key)
+            if given is not None:
+                values[key] = num(given, f"{w}.limits.{key}", positive=key in ("velocity", "effort"))
+            else:
+                values[key] = getattr(uj, key)
+            if values[key] is None:
+                raise RobotFileError(
+                    f"the URDF gives no {key} > 0 for joint {uj.name!r}: give it in its <limit> or in a "
+                    "robot "
+                    f"YAML ({w}.limits.{key})",
+                    file=urdf_file if yaml_file is None else file,
+                    field=f"joint[{uj.name}].limit.{key}" if yaml_file is None else f"{w}.limits.{key}",
+                )
+        if values["lower"] > values["upper"]:
+            raise RobotFileError(
+                f"lower limit {values['lower']} is above the upper limit {values['upper']}",
+                file=file,
+                field=f"{w}.limits.lower",
+            )
+        damping = uj.damping
+        if over is not None and over.damping is not None:
+            damping = num(over.damping, f"{w}.damping", nonneg=True)
+        joints.append(
+            Joint(
+                name=uj.name,
+                type=uj.type,
+                placement=uj.placement,
+                axis=uj.axis,
+                damping=damping,
+                continuous=uj.continuous,
+                **values,
+                **_actuator(None if over is None else over.actuator, num, w),
+            )
+        )
+    bodies = tuple(Body(b.mass, b.com, b.inertia, b.joint) for b in chain.bodies)
+    frames = tuple(NamedFrame(f.name, f.joint, f.placement) for f in chain.frames)
+    constraints = () if spec is None else _constraints(spec.joint_constraints, names, num, file)
+    return RobotDescription(
+        name=name or chain.name,
+        params=params,
+        base=np.eye(4),
+        joints=tuple(joints),
+        bodies=bodies,
+        closed_form=_closed_form(None if spec is None else spec.closed_form, params, file),
+        source=file,
+        description="" if spec is None else spec.description,
+        convention="urdf",
+        tool_placement=chain.tool_placement,
+        frames=frames,
+        joint_constraints=constraints,
+        urdf_text=text,
+        urdf_file=urdf_file,
+        tool_link=chain.tool,
+        locked=chain.locked,
+    )

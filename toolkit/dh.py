@@ -1,9 +1,13 @@
-"""Standard Denavit–Hartenberg chains, written once for any scalar algebra.
+"""Denavit–Hartenberg rows, standard and modified, as special cases of the general chain.
 
-``T(i-1, i) = Rz(θi) · Tz(di) · Tx(ai) · Rx(αi)``. The functions here work on
-4 × 4 nested lists whose entries are floats, CasADi ``SX`` scalars or SymPy
-expressions alike: the CasADi model, the SymPy singular set and the Pinocchio
-bridge all use this one definition.
+- **Standard DH** (distal): ``T(i-1, i) = Rz(θi) · Tz(di) · Tx(ai) · Rx(αi)``.
+- **Modified DH** (Craig, proximal): ``T(i-1, i) = Rx(α_(i−1)) · Tx(a_(i−1)) · Rz(θi) · Tz(di)``;
+  row i of a file holds α_(i−1), a_(i−1), θi, di.
+
+A revolute row varies θ, a prismatic row varies d; the joint value adds to the row's
+constant. :mod:`toolkit.chain` says how either becomes placements before z-axis joints
+(:func:`row_steps`). The functions here work on 4 × 4 nested lists whose entries are floats,
+CasADi ``SX`` scalars or SymPy expressions alike.
 """
 
 from __future__ import annotations
@@ -11,9 +15,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-import numpy as np
+from .chain import Matrix, Step, cos_sin, matmul, transform_point
 
-Matrix = list[list[Any]]
+__all__ = ["CONVENTIONS", "chain", "cos_sin", "dh_transform", "matmul", "row_steps", "transform_point"]
+
+CONVENTIONS = ("dh", "mdh")
+"""``dh``: standard (distal) DH; ``mdh``: modified DH (Craig)."""
 
 
 def dh_transform(cos_theta: Any, sin_theta: Any, d: Any, a: Any, cos_alpha: Any, sin_alpha: Any) -> Matrix:
@@ -27,14 +34,18 @@ def dh_transform(cos_theta: Any, sin_theta: Any, d: Any, a: Any, cos_alpha: Any,
     ]
 
 
-def matmul(left: Matrix, right: Matrix) -> Matrix:
-    """Product of two 4 × 4 nested lists."""
-    return [[sum(left[i][k] * right[k][j] for k in range(4)) for j in range(4)] for i in range(4)]
+def row_steps(convention: str, theta: Any, d: Any, a: Any, alpha: Any) -> tuple[Step, ...]:
+    """The constant part of one row as placement steps (see :mod:`toolkit.chain`).
 
-
-def transform_point(T: Matrix, point: Sequence[Any]) -> list[Any]:
-    """``T · (point, 1)``, the first three coordinates."""
-    return [T[i][0] * point[0] + T[i][1] * point[1] + T[i][2] * point[2] + T[i][3] for i in range(3)]
+    Standard DH: ``Rz(θ) Tz(d) Tx(a) Rx(α)``, which *follows* the row's joint (the joint's
+    motion Rz(q) or Tz(q) comes first). Modified DH: ``Rx(α) Tx(a) Rz(θ) Tz(d)``, which
+    *precedes* it.
+    """
+    if convention == "dh":
+        return (("Rz", theta), ("Tz", d), ("Tx", a), ("Rx", alpha))
+    if convention == "mdh":
+        return (("Rx", alpha), ("Tx", a), ("Rz", theta), ("Tz", d))
+    raise ValueError(f"unknown DH convention {convention!r} (use one of {', '.join(CONVENTIONS)})")
 
 
 def chain(base: Matrix, rows: Sequence[Matrix]) -> list[Matrix]:
@@ -43,16 +54,3 @@ def chain(base: Matrix, rows: Sequence[Matrix]) -> list[Matrix]:
     for row in rows:
         frames.append(matmul(frames[-1], row))
     return frames
-
-
-def cos_sin(angle: float) -> tuple[float, float]:
-    """Cosine and sine of a constant angle [rad], exact at multiples of π/2.
-
-    ``pi/2`` in a file is rounded to a double, whose cosine is 6e-17, not 0; a DH
-    twist of a quarter turn must give exact zeros (the sheet's matrices have them).
-    """
-    quarter = angle / (np.pi / 2)
-    k = round(quarter)
-    if abs(quarter - k) < 1e-14:
-        return ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))[k % 4]
-    return float(np.cos(angle)), float(np.sin(angle))

@@ -1,111 +1,199 @@
 """Pinocchio model and URDF export from the same robot description.
 
-Pinocchio puts each joint's motion at the joint frame. For a standard-DH row,
-``Rz(θ0 + q) Tz(d) Tx(a) Rx(α) = Rz(q) · [Rz(θ0) Tz(d) Tx(a) Rx(α)]`` (and
-``Tz(d0 + q) = Tz(q) Tz(d0)`` commutes with ``Rz(θ)``), so joint i is a
-``RZ`` or ``PZ`` joint placed at DH frame i−1, and the row's constant part
-``S_i`` is the placement of DH frame i in joint i. The ``tool`` frame is DH
-frame n; frames ``frame1``..``frameN`` are the DH frames.
+Pinocchio puts each joint's motion at the joint frame, after its placement in the parent
+joint's frame: that is the general chain of :mod:`toolkit.chain` as it is (for the first
+joint, the placement follows the ``base`` transform). A joint along ±x, ±y or ±z is an
+``RX``/``RY``/``RZ`` (``PX``/…) joint, any other axis an unaligned one. Each named frame
+(DH frames ``frame0``..``frameN``, or the URDF's links) and ``tool`` is an operational frame.
+
+A robot read from a URDF gets its Pinocchio model from Pinocchio's own URDF parser (the
+independent check of ours): the joints off the chain are locked at zero with
+``buildReducedModel``, continuous joints on the chain are given to it as revolute ones (one
+coordinate each), and the limits, damping and gravity are the robot file's.
 """
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
+
 import numpy as np
 import pinocchio as pin
 
+from .chain import is_basis_axis
 from .description import RobotDescription
-from .dh import cos_sin
 
-
-def constant_part(joint) -> np.ndarray:
-    """``S = Rz(θ0) Tz(d0) Tx(a) Rx(α)``: DH frame i in the frame of joint i (q = 0)."""
-    ct, st = cos_sin(joint.theta)
-    cal, sal = cos_sin(joint.alpha)
-    return np.array(
-        [
-            [ct, -st * cal, st * sal, joint.a * ct],
-            [st, ct * cal, -ct * sal, joint.a * st],
-            [0.0, sal, cal, joint.d],
-            [0.0, 0.0, 0.0, 1.0],
-        ]
-    )
+TOOL = "tool"
 
 
 def _se3(T: np.ndarray) -> pin.SE3:
     return pin.SE3(np.array(T[:3, :3]), np.array(T[:3, 3]))
 
 
-def _body_inertia(body, S: np.ndarray) -> pin.Inertia:
-    R = S[:3, :3]
-    lever = S[:3, :3] @ body.com + S[:3, 3]
-    I_com = R @ np.diag(body.inertia) @ R.T
-    return pin.Inertia(body.mass, lever, I_com)
+def _joint_model(joint) -> pin.JointModel:
+    k = is_basis_axis(joint.axis)
+    if joint.revolute:
+        if k is not None:
+            return (pin.JointModelRX, pin.JointModelRY, pin.JointModelRZ)[k]()
+        return pin.JointModelRevoluteUnaligned(np.asarray(joint.axis, dtype=float))
+    if k is not None:
+        return (pin.JointModelPX, pin.JointModelPY, pin.JointModelPZ)[k]()
+    return pin.JointModelPrismaticUnaligned(np.asarray(joint.axis, dtype=float))
 
 
-def build_pinocchio(desc: RobotDescription) -> pin.Model:
-    """A Pinocchio model of the robot, with its ``tool`` frame and limits."""
-    model = pin.Model()
-    model.name = desc.name
+def _set_limits(model: pin.Model, desc: RobotDescription) -> None:
     model.gravity.linear = np.array([0.0, 0.0, -desc.gravity])
-    parent = 0
-    placement = desc.base
-    for joint, body in zip(desc.joints, desc.bodies):
-        jmodel = pin.JointModelRZ() if joint.revolute else pin.JointModelPZ()
-        parent = model.addJoint(parent, jmodel, _se3(placement), joint.name)
-        S = constant_part(joint)
-        model.appendBodyToJoint(parent, _body_inertia(body, S), pin.SE3.Identity())
-        model.addFrame(pin.Frame(f"frame{parent}", parent, _se3(S), pin.FrameType.OP_FRAME))
-        placement = S
-    model.addFrame(pin.Frame("tool", parent, _se3(placement), pin.FrameType.OP_FRAME))
     model.lowerPositionLimit = np.array([j.lower for j in desc.joints])
     model.upperPositionLimit = np.array([j.upper for j in desc.joints])
     model.velocityLimit = np.array([j.velocity for j in desc.joints])
     model.effortLimit = np.array([j.effort for j in desc.joints])
     model.damping = np.array([j.damping for j in desc.joints])
+
+
+def build_pinocchio(desc: RobotDescription) -> pin.Model:
+    """A Pinocchio model of the robot, with its named frames, ``tool`` frame and limits."""
+    if desc.urdf_text is not None:
+        return _from_urdf(desc)
+    model = pin.Model()
+    model.name = desc.name
+    for k, joint in enumerate(desc.joints, start=1):
+        placement = joint.placement.matrix if k > 1 else desc.base @ joint.placement.matrix
+        model.addJoint(k - 1, _joint_model(joint), _se3(placement), joint.name)
+    for body in desc.bodies:
+        inertia = pin.Inertia(body.mass, np.array(body.com), np.array(body.inertia))
+        if body.joint == 0:
+            continue  # carried by the world: no effect on the joints
+        model.appendBodyToJoint(body.joint, inertia, pin.SE3.Identity())
+    for frame in desc.frames:
+        placement = frame.placement.matrix if frame.joint else desc.base @ frame.placement.matrix
+        model.addFrame(pin.Frame(frame.name, frame.joint, _se3(placement), pin.FrameType.OP_FRAME))
+    model.addFrame(pin.Frame(TOOL, desc.dof, _se3(desc.tool_placement.matrix), pin.FrameType.OP_FRAME))
+    _set_limits(model, desc)
+    return model
+
+
+def _from_urdf(desc: RobotDescription) -> pin.Model:
+    root = ET.fromstring(desc.urdf_text)
+    chain = {j.name: j for j in desc.joints}
+    for element in root.findall("joint"):
+        joint = chain.get(element.get("name"))
+        if joint is not None and element.get("type") == "continuous":
+            element.set("type", "revolute")
+            limit = element.find("limit")
+            if limit is None:
+                limit = ET.SubElement(element, "limit")
+            limit.set("lower", repr(joint.lower))
+            limit.set("upper", repr(joint.upper))
+            limit.set("effort", repr(joint.effort))
+            limit.set("velocity", repr(joint.velocity))
+    full = pin.buildModelFromXML(ET.tostring(root, encoding="unicode"))
+    lock = [jid for jid in range(1, full.njoints) if full.names[jid] not in chain]
+    model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
+    model.name = desc.name
+    tool_id = model.getFrameId(desc.tool_link, pin.FrameType.BODY)
+    if not model.existFrame(TOOL):
+        tool = model.frames[tool_id]
+        model.addFrame(pin.Frame(TOOL, tool.parentJoint, tool.placement, pin.FrameType.OP_FRAME))
+    _set_limits(model, desc)
     return model
 
 
 def _origin(T: np.ndarray) -> str:
     xyz = " ".join(f"{v:.17g}" for v in T[:3, 3])
-    rpy = " ".join(f"{v:.17g}" for v in pin.rpy.matrixToRpy(T[:3, :3]))
+    rpy = " ".join(f"{v:.17g}" for v in pin.rpy.matrixToRpy(np.array(T[:3, :3])))
     return f'<origin xyz="{xyz}" rpy="{rpy}"/>'
 
 
+def _unique(name: str, taken: set[str]) -> str:
+    out, k = name, 1
+    while out in taken:
+        out, k = f"{name}_{k}", k + 1
+    taken.add(out)
+    return out
+
+
+def _inertial(mass: float, com: np.ndarray, inertia: np.ndarray) -> str:
+    I = inertia  # noqa: E741
+    return (
+        f'<inertial><origin xyz="{" ".join(f"{v:.17g}" for v in com)}" rpy="0 0 0"/>'
+        f'<mass value="{mass:.17g}"/>'
+        f'<inertia ixx="{I[0, 0]:.17g}" ixy="{I[0, 1]:.17g}" ixz="{I[0, 2]:.17g}" '
+        f'iyy="{I[1, 1]:.17g}" iyz="{I[1, 2]:.17g}" izz="{I[2, 2]:.17g}"/></inertial>'
+    )
+
+
 def to_urdf(desc: RobotDescription) -> str:
-    """URDF text of the robot: links ``world``, ``frame0``, ``link1``..``linkN``, ``tool``."""
+    """URDF text of the robot: root ``world``, one link per chain link, the named frames as
+    fixed child links, and ``tool``.
+
+    Chain link k is named after a named frame that coincides with it (``frame0``, a URDF's
+    links), else ``link{k}``; loading the text back with ``tool="tool"`` gives the same chain.
+    """
+    n = desc.dof
+    taken: set[str] = {"world", TOOL}
+    link_names: list[str] = []
+    on_link: set[str] = set()
+    for k in range(n + 1):
+        same = [
+            f.name for f in desc.frames if f.joint == k and f.placement.is_identity and f.name not in taken
+        ]
+        name = same[0] if same else _unique(f"link{k}" if k else "frame0", taken)
+        taken.add(name)
+        on_link.add(name)
+        link_names.append(name)
+    masses: dict[int, list] = {k: [] for k in range(n + 1)}
+    for body in desc.bodies:
+        masses[body.joint].append(body)
     out = [
         '<?xml version="1.0"?>',
-        f'<robot name="{desc.name}">',
+        f'<robot name="{_escape(desc.name)}">',
         '  <link name="world"/>',
-        '  <link name="frame0"/>',
-        '  <joint name="base" type="fixed"><parent link="world"/><child link="frame0"/>'
+        f'  <joint name="base" type="fixed"><parent link="world"/><child link="{_escape(link_names[0])}"/>'
         f"{_origin(desc.base)}</joint>",
     ]
-    parent_link, placement = "frame0", np.eye(4)
-    for i, (joint, body) in enumerate(zip(desc.joints, desc.bodies), start=1):
-        S = constant_part(joint)
-        inertia = _body_inertia(body, S)
-        I_c = inertia.inertia
-        out.append(
-            f'  <link name="link{i}"><inertial>'
-            f'<origin xyz="{" ".join(f"{v:.17g}" for v in inertia.lever)}" rpy="0 0 0"/>'
-            f'<mass value="{body.mass:.17g}"/>'
-            f'<inertia ixx="{I_c[0, 0]:.17g}" ixy="{I_c[0, 1]:.17g}" ixz="{I_c[0, 2]:.17g}" '
-            f'iyy="{I_c[1, 1]:.17g}" iyz="{I_c[1, 2]:.17g}" izz="{I_c[2, 2]:.17g}"/></inertial></link>'
-        )
+    for k, name in enumerate(link_names):
+        out.append(f'  <link name="{_escape(name)}">{_lumped(masses[k])}</link>')
+        if k == 0:
+            continue
+        joint = desc.joints[k - 1]
         kind = "revolute" if joint.revolute else "prismatic"
+        axis = " ".join(f"{v:.17g}" for v in joint.axis)
         out.append(
-            f'  <joint name="{joint.name}" type="{kind}"><parent link="{parent_link}"/>'
-            f'<child link="link{i}"/>{_origin(placement)}<axis xyz="0 0 1"/>'
+            f'  <joint name="{_escape(joint.name)}" type="{kind}">'
+            f'<parent link="{_escape(link_names[k - 1])}"/>'
+            f'<child link="{_escape(name)}"/>{_origin(joint.placement.matrix)}<axis xyz="{axis}"/>'
             f'<limit lower="{joint.lower:.17g}" upper="{joint.upper:.17g}" '
             f'effort="{joint.effort:.17g}" velocity="{joint.velocity:.17g}"/>'
             f'<dynamics damping="{joint.damping:.17g}"/></joint>'
         )
-        parent_link, placement = f"link{i}", S
-    out.append('  <link name="tool"/>')
+    for frame in desc.frames:
+        if frame.name in on_link or frame.name in ("world", TOOL):
+            continue
+        name = _unique(frame.name, taken)
+        out.append(f'  <link name="{_escape(name)}"/>')
+        out.append(
+            f'  <joint name="{_escape(_unique(name + "_joint", taken))}" type="fixed">'
+            f'<parent link="{_escape(link_names[frame.joint])}"/><child link="{_escape(name)}"/>'
+            f"{_origin(frame.placement.matrix)}</joint>"
+        )
+    out.append(f'  <link name="{TOOL}"/>')
     out.append(
-        f'  <joint name="tool_joint" type="fixed"><parent link="{parent_link}"/>'
-        f'<child link="tool"/>{_origin(placement)}</joint>'
+        f'  <joint name="{_unique("tool_joint", taken)}" type="fixed">'
+        f'<parent link="{_escape(link_names[n])}"/>'
+        f'<child link="{TOOL}"/>{_origin(desc.tool_placement.matrix)}</joint>'
     )
     out.append("</robot>")
     return "\n".join(out) + "\n"
+
+
+def _lumped(bodies: list) -> str:
+    """One inertial element for the bodies on one link (masses, centre of mass, parallel axes)."""
+    if not bodies:
+        return ""
+    total = pin.Inertia.Zero()
+    for b in bodies:
+        total += pin.Inertia(b.mass, np.array(b.com), np.array(b.inertia))
+    return _inertial(total.mass, np.array(total.lever), np.array(total.inertia))
+
+
+def _escape(text: str) -> str:
+    return text.replace("&", "&amp;").replace('"', "&quot;").replace("<", "&lt;").replace(">", "&gt;")

@@ -7,19 +7,23 @@ are kept as independent checks (:mod:`toolkit.consistency`).
 
 from __future__ import annotations
 
+import threading
 from functools import cached_property
 from pathlib import Path
-from types import ModuleType
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import closed_form as _closed_form
+from .closed_form import ClosedForm, family
 from .description import RobotDescription, load_description
 from .errors import InputError
 from .fast import BufferedFunction
 from .pinocchio_bridge import build_pinocchio, to_urdf
 from .symbolic import SymbolicModel, build_symbolic
 from .validation import as_vector
+
+if TYPE_CHECKING:
+    from .ik.limits import LinearJointLimit
 
 LIMIT_SNAP = 1e-10
 """Closed-form solutions this close outside a joint limit [rad or m] are put on the limit
@@ -29,16 +33,18 @@ LIMIT_SNAP = 1e-10
 class Robot:
     """A serial arm: description, CasADi model, Pinocchio model, closed forms.
 
-    Frames and units: the world frame is the base frame of the figure (z up); the
-    tool point is the origin of the last DH frame; Jacobians are 3 × dof, of the
-    tool point, in world axes [m/rad or m/m].
+    Frames and units: the world frame is the base frame of the figure (z up), or a URDF's
+    root link; the tool point is the origin of the ``tool`` frame (the last DH frame, times
+    the file's ``tool`` transform if it has one; or the URDF's tool link); Jacobians are
+    3 × dof, of the tool point, in world axes [m/rad or m/m].
     """
 
     def __init__(self, description: RobotDescription) -> None:
         self.description = description
         self.casadi: SymbolicModel = build_symbolic(description)
-        self._closed_form: ModuleType | None = (
-            _closed_form.FAMILIES[description.closed_form] if description.closed_form else None
+        self._local = threading.local()  # each thread's evaluation buffers
+        self._closed_form: ClosedForm | None = (
+            family(description.closed_form) if description.closed_form else None
         )
 
     # -- description -----------------------------------------------------------------
@@ -84,11 +90,17 @@ class Robot:
 
     @cached_property
     def characteristic_length(self) -> float:
-        """A length scale of the arm [m]: the sum of its DH |a| and |d| and prismatic strokes."""
+        """A length scale of the arm [m]: the sum of its DH |a| and |d| (of a URDF: of its joint
+        offsets and the tool's) and prismatic strokes."""
         joints = self.description.joints
-        total = sum(abs(j.a) + abs(j.d) for j in joints) + sum(
-            j.upper - j.lower for j in joints if not j.revolute
-        )
+        if all(j.a is not None for j in joints):
+            links = sum(abs(j.a) + abs(j.d) for j in joints)
+        else:
+            offsets = [j.placement.matrix[:3, 3] for j in joints[1:]] + [
+                self.description.tool_placement.matrix[:3, 3]
+            ]
+            links = sum(float(np.linalg.norm(t)) for t in offsets)
+        total = links + sum(j.upper - j.lower for j in joints if not j.revolute)
         return total if total > 0 else 1.0
 
     @cached_property
@@ -102,9 +114,34 @@ class Robot:
         return tuple(k for k in range(self.dof) if norms[k] > 0)
 
     @property
-    def closed_form(self) -> ModuleType | None:
-        """The closed-form module of the arm's family (``robot file: closed_form``), or None."""
+    def closed_form(self) -> ClosedForm | None:
+        """The closed forms of the arm's family (``robot file: closed_form``), or None."""
         return self._closed_form
+
+    @property
+    def frame_names(self) -> list[str]:
+        """Every frame a task may name: the DH frames ``frame0``..``frameN`` (or the URDF's
+        links), then ``tool``."""
+        return list(self.casadi.frame_names)
+
+    def frame(self, name: str, q) -> np.ndarray:
+        """``T_world_<name>`` (4 × 4) of a named frame at joint values ``q``.
+
+        Raises:
+            InputError: for an unknown frame name (the message lists the valid ones) or a bad q.
+        """
+        f = self.casadi.frame(name)
+        return np.array(f(self._q(q)), dtype=float)
+
+    @cached_property
+    def joint_constraints(self) -> list[LinearJointLimit]:
+        """The file's coupled joint limits (``joint_constraints:``), each ``lower ≤ G q ≤ upper``."""
+        from .ik.limits import LinearJointLimit
+
+        return [
+            LinearJointLimit(row.coefficients, row.lower, row.upper, name=row.name, source=row.source)
+            for row in self.description.joint_constraints
+        ]
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, dof={self.dof}, joints={self.joint_names})"
@@ -114,13 +151,14 @@ class Robot:
         return as_vector(q, self.dof, name)
 
     def _eval(self, name: str, q: np.ndarray) -> np.ndarray:
-        """Output of the CasADi function ``name`` at q (validated), through a cached buffer."""
-        buffers = self.__dict__.setdefault("_buffers", {})
+        """Output of the CasADi function ``name`` at q (validated), through a buffer of this thread."""
+        buffers = getattr(self._local, "buffers", None)
+        if buffers is None:
+            buffers = self._local.buffers = {}
         f = buffers.get(name)
         if f is None:
             f = buffers[name] = BufferedFunction(self.casadi[name])
-        f.inputs[0][:, 0] = q
-        f._trigger()
+        f(q)
         return f.outputs[0].copy()
 
     def fk(self, q) -> np.ndarray:
@@ -144,6 +182,11 @@ class Robot:
             raise InputError(f"unknown method {method!r} (use 'analytic' or 'geometric')", field="method")
         return self._eval(functions[method].name(), self._q(q))
 
+    def jacobian_pose(self, q) -> np.ndarray:
+        """Jacobian of the tool frame, (6, dof): the tool point's velocity then the angular
+        velocity, both in world axes (Pinocchio's ``LOCAL_WORLD_ALIGNED``) [m/rad, rad/rad or m/m]."""
+        return self._eval("jacobian_pose", self._q(q))
+
     def gravity(self, q) -> np.ndarray:
         """Gravity torques ``g(q) = ∂V/∂q``, shape (dof,) [N·m or N]."""
         return self._eval("gravity", self._q(q)).reshape(self.dof)
@@ -154,9 +197,11 @@ class Robot:
         return [stacked[:, 4 * i : 4 * i + 4] for i in range(self.dof + 1)]
 
     def within_limits(self, q, tol: float = 0.0) -> bool:
-        """Whether ``lower − tol ≤ q ≤ upper + tol``."""
+        """Whether ``lower − tol ≤ q ≤ upper + tol`` and every joint constraint holds within ``tol``."""
         q = self._q(q)
-        return bool(np.all(q >= self.lower - tol) and np.all(q <= self.upper + tol))
+        if not (np.all(q >= self.lower - tol) and np.all(q <= self.upper + tol)):
+            return False
+        return all(c.violation(q) <= tol for c in self.joint_constraints)
 
     # -- closed-form inverse kinematics ------------------------------------------------
     def ik(self, p, q_hint=None) -> list[np.ndarray]:
@@ -182,11 +227,15 @@ class Robot:
                 "or use toolkit.solve_ik)",
                 field="closed_form",
             )
-        candidates = self._closed_form.ik(self.description.params, p, hint)
+        candidates = self._closed_form.solve(self.description.params, p, hint)
         solutions: list[np.ndarray] = []
         for q in candidates:
             q = self._into_limits(q)
-            if q is None or np.linalg.norm(self.position(q) - p) > 1e-9:
+            if (
+                q is None
+                or np.linalg.norm(self.position(q) - p) > 1e-9
+                or not self.within_limits(q, LIMIT_SNAP)
+            ):
                 continue
             if not any(np.allclose(q, s, atol=1e-9) for s in solutions):
                 solutions.append(q)
@@ -205,7 +254,8 @@ class Robot:
 
     # -- other models of the same file -------------------------------------------------
     def pinocchio(self):
-        """A new Pinocchio ``Model`` of the same file, with frames ``tool`` and ``frame1..N``."""
+        """A new Pinocchio ``Model`` of the same file, with its named frames and ``tool``
+        (for a URDF robot: Pinocchio's own reading of the URDF)."""
         return build_pinocchio(self.description)
 
     def to_urdf(self) -> str:
@@ -219,14 +269,17 @@ def _read_only(values) -> np.ndarray:
     return array
 
 
-def load_robot(name_or_path: str | Path, params: dict[str, float] | None = None) -> Robot:
-    """Load a bundled robot by name (``"phantom"``, ``"rrpr"``) or a robot YAML file.
+def load_robot(
+    name_or_path: str | Path, params: dict[str, float] | None = None, tool: str | None = None
+) -> Robot:
+    """Load a bundled robot by name (see :func:`toolkit.bundled_robots`), a robot YAML file or a URDF.
 
     Args:
-        name_or_path: Bundled name or path to a ``.yaml`` file.
+        name_or_path: Bundled name, or path to a ``.yaml`` or ``.urdf`` file.
         params: Parameter overrides, e.g. ``{"L1": 0.0, "L3": 0.0}``.
+        tool: For a URDF: the link that ends the chain (default: its only leaf link).
 
     Raises:
-        RobotFileError: naming the file and the field when the file is not valid.
+        RobotFileError: naming the file and the field (or URDF element) when the file is not valid.
     """
-    return Robot(load_description(name_or_path, params))
+    return Robot(load_description(name_or_path, params, tool))

@@ -1,4 +1,4 @@
-"""The CasADi model of a robot, built once from its DH description.
+"""The CasADi model of a robot, built once from its general chain (:mod:`toolkit.chain`).
 
 Functions (each named, with named inputs and outputs, for users' own problems):
 
@@ -8,41 +8,72 @@ name                      input                  output
 ``fk``                    ``q`` (dof)            ``T_world_tool`` (4 × 4)
 ``position``              ``q``                  ``p_world`` (3) [m]
 ``jacobian``              ``q``                  ``J`` (3 × dof), ∂p/∂q by differentiation
-``jacobian_geometric``    ``q``                  ``J`` (3 × dof), z_{i−1} × O_{i−1}O_n / z_{i−1}
+``jacobian_geometric``    ``q``                  ``J`` (3 × dof), z_k × (p − o_k) / z_k
+``jacobian_pose``         ``q``                  ``J`` (6 × dof): tool point velocity, then
+                                                 angular velocity, world axes
 ``gravity``               ``q``                  ``g`` (dof) = ∂V/∂q [N·m or N]
 ``potential``             ``q``                  ``V`` [J]
-``frames``                ``q``                  every DH frame 0..n, 4 × 4(n+1) side by side
+``frames``                ``q``                  the drawing frames, 4 × 4(n+1) side by side
 ``kinematics``            ``q``                  ``p_world``, ``J`` (the hot path's one call)
 ========================  =====================  ===========================================
+
+``frame(name)`` gives the ``T_world_<name>`` function of any named frame (see
+:attr:`SymbolicModel.frame_names`). The *drawing frames* are, for each joint k, its frame
+with z along its axis and origin on it (for standard DH: DH frame k−1), then the tool frame.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import casadi as ca
 import numpy as np
 
-from . import dh
+from .chain import Matrix, axis_alignment, matmul, motion, transform_point
 from .description import RobotDescription
+from .errors import InputError
+
+TOOL = "tool"
+"""The name of the tool frame, in every robot."""
 
 
-def _to_sx(matrix: dh.Matrix) -> ca.SX:
+def _to_sx(matrix: Matrix) -> ca.SX:
     return ca.vertcat(*[ca.horzcat(*row) for row in matrix])
 
 
-def dh_rows_casadi(desc: RobotDescription, q: ca.SX) -> list[dh.Matrix]:
-    """The DH transforms ``T(i-1, i)(q)`` as nested lists of SX scalars."""
-    rows = []
+def _floats(T: np.ndarray) -> Matrix:
+    return [[float(v) for v in row] for row in T]
+
+
+@dataclass(frozen=True)
+class ChainFrames:
+    """The chain evaluated in CasADi at symbolic q.
+
+    Attributes:
+        links: World ← link k, k = 0..n.
+        joints: World ← the frame of joint k (placed, before its motion), k = 1..n.
+        tool: World ← tool.
+    """
+
+    links: list[Matrix]
+    joints: list[Matrix]
+    tool: Matrix
+
+
+def chain_frames(desc: RobotDescription, q: ca.SX) -> ChainFrames:
+    """Every link frame of the chain as nested lists of SX scalars."""
+    links = [_floats(desc.base)]
+    placed = []
     for i, joint in enumerate(desc.joints):
-        theta = joint.theta + q[i] if joint.revolute else joint.theta
-        d = joint.d + q[i] if not joint.revolute else joint.d
-        if joint.revolute:
-            cos_t, sin_t = ca.cos(theta), ca.sin(theta)
-        else:
-            cos_t, sin_t = (c + 0 * q[i] for c in dh.cos_sin(theta))
-        rows.append(dh.dh_transform(cos_t, sin_t, d + 0 * q[i], joint.a, *dh.cos_sin(joint.alpha)))
-    return rows
+        F = matmul(links[-1], _floats(joint.placement.matrix))
+        placed.append(F)
+        value = (ca.cos(q[i]), ca.sin(q[i])) if joint.revolute else q[i]
+        links.append(matmul(F, motion(joint.type, [float(a) for a in joint.axis], value)))
+    tool = matmul(links[-1], _floats(desc.tool_placement.matrix))
+    return ChainFrames(links, placed, tool)
 
 
 @dataclass(frozen=True)
@@ -58,6 +89,8 @@ class SymbolicModel:
     frames: ca.Function
     kinematics: ca.Function
     q: ca.SX
+    jacobian_pose: ca.Function | None = None
+    frame_functions: Mapping[str, ca.Function] = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> ca.Function:
         return getattr(self, name)
@@ -69,11 +102,30 @@ class SymbolicModel:
             "position",
             "jacobian",
             "jacobian_geometric",
+            "jacobian_pose",
             "gravity",
             "potential",
             "frames",
             "kinematics",
         )
+
+    @property
+    def frame_names(self) -> tuple[str, ...]:
+        """Every named frame: DH frames ``frame0``..``frameN`` or the URDF's links, and ``tool``."""
+        return tuple(self.frame_functions)
+
+    def frame(self, name: str) -> ca.Function:
+        """``T_world_<name>(q)`` (4 × 4) of a named frame.
+
+        Raises:
+            InputError: for an unknown name, listing the valid ones.
+        """
+        try:
+            return self.frame_functions[name]
+        except (KeyError, TypeError):
+            raise InputError(
+                f"unknown frame {name!r} (frames: {', '.join(self.frame_functions)})", field="frame"
+            ) from None
 
 
 def extreme_eigenvalues_sym3(M):
@@ -92,30 +144,55 @@ def extreme_eigenvalues_sym3(M):
     return smallest, largest
 
 
+def _function_name(frame: str) -> str:
+    return "frame_" + re.sub(r"\W", "_", frame)
+
+
 def build_symbolic(desc: RobotDescription) -> SymbolicModel:
     """Build every CasADi ``Function`` of the robot from its description."""
     n = desc.dof
     q = ca.SX.sym("q", n)
-    base = [[float(v) for v in row] for row in desc.base]
-    frames = dh.chain(base, dh_rows_casadi(desc, q))
-    T_tool = _to_sx(frames[-1])
+    chain = chain_frames(desc, q)
+    T_tool = _to_sx(chain.tool)
     p = T_tool[:3, 3]
     J = ca.jacobian(p, q)
-    columns = []
+    linear, angular = [], []
     for i, joint in enumerate(desc.joints):
-        F = _to_sx(frames[i])
-        z, origin = F[:3, 2], F[:3, 3]
-        columns.append(ca.cross(z, p - origin) if joint.revolute else z)
-    J_geo = ca.horzcat(*columns)
+        F = _to_sx(chain.joints[i])
+        z = F[:3, :3] @ ca.DM(np.asarray(joint.axis, dtype=float))
+        origin = F[:3, 3]
+        if joint.revolute:
+            linear.append(ca.cross(z, p - origin))
+            angular.append(z)
+        else:
+            linear.append(z)
+            angular.append(ca.SX.zeros(3, 1))
+    J_geo = ca.horzcat(*linear)
+    J_pose = ca.vertcat(J_geo, ca.horzcat(*angular))
     V = 0
-    for i, body in enumerate(desc.bodies):
-        com = dh.transform_point(frames[i + 1], [float(c) for c in body.com])
+    for body in desc.bodies:
+        com = transform_point(chain.links[body.joint], [float(c) for c in body.com])
         V = V + body.mass * desc.gravity * com[2]
     V = V + 0 * q[0]
     g = ca.gradient(V, q)
-    all_frames = ca.horzcat(*[_to_sx(f) for f in frames])
+    drawing = []
+    for i, joint in enumerate(desc.joints):
+        align = np.eye(4)
+        align[:3, :3] = axis_alignment(joint.axis)
+        drawing.append(_to_sx(chain.joints[i]) @ ca.DM(align))
+    drawing.append(T_tool)
+    all_frames = ca.horzcat(*drawing)
     qn = ["q"]
-    T_tool, p, J, J_geo, g, all_frames = (ca.densify(x) for x in (T_tool, p, J, J_geo, g, all_frames))
+    T_tool, p, J, J_geo, J_pose, g, all_frames = (
+        ca.densify(x) for x in (T_tool, p, J, J_geo, J_pose, g, all_frames)
+    )
+    named: dict[str, ca.Function] = {}
+    for frame in desc.frames:
+        if frame.name == TOOL:
+            continue
+        T = ca.densify(_to_sx(matmul(chain.links[frame.joint], _floats(frame.placement.matrix))))
+        named[frame.name] = ca.Function(_function_name(frame.name), [q], [T], qn, ["T_world_frame"])
+    named[TOOL] = ca.Function(_function_name(TOOL), [q], [T_tool], qn, ["T_world_frame"])
     return SymbolicModel(
         fk=ca.Function("fk", [q], [T_tool], qn, ["T_world_tool"]),
         position=ca.Function("position", [q], [p], qn, ["p_world"]),
@@ -126,4 +203,6 @@ def build_symbolic(desc: RobotDescription) -> SymbolicModel:
         frames=ca.Function("frames", [q], [all_frames], qn, ["frames"]),
         kinematics=ca.Function("kinematics", [q], [p, J], qn, ["p_world", "J"]),
         q=q,
+        jacobian_pose=ca.Function("jacobian_pose", [q], [J_pose], qn, ["J"]),
+        frame_functions=MappingProxyType(named),
     )

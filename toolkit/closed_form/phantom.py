@@ -11,6 +11,10 @@ from collections.abc import Mapping
 
 import numpy as np
 
+name = "phantom"
+parameters = ("L0", "L1", "L2", "L3", "m2", "m3", "d2", "d3", "g")
+"""The parameters the formulas read."""
+
 
 def _arm(P: Mapping[str, float], q) -> tuple[float, float]:
     t2, t3 = q[1], q[2]
@@ -69,7 +73,7 @@ def gravity(P: Mapping[str, float], q) -> np.ndarray:
     return np.array([0.0, g * (P["m2"] * P["d2"] + P["m3"] * P["L2"]) * c2 + tau3, tau3])
 
 
-def ik(P: Mapping[str, float], p, q_hint=None, tol: float = 1e-9) -> list[np.ndarray]:
+def solve(P: Mapping[str, float], p, q_hint=None, tol: float = 1e-9) -> list[np.ndarray]:
     """Every (θ1, θ2, θ3) with ``position = p``, limits not applied: up to four.
 
     Two shoulder branches ``A = ±√(x² + y² − L1²)``, two elbows ``θ3 = ±acos(...)``.
@@ -101,7 +105,7 @@ def ik(P: Mapping[str, float], p, q_hint=None, tol: float = 1e-9) -> list[np.nda
 
 # Factors of det J, each with what it means (SPEC §3); matched against the symbolic
 # singular set by value, up to a constant factor.
-SINGULAR_FACTORS = (
+singular_factors = (
     (
         "sin(theta3) = 0",
         lambda P, q: np.sin(q[2]),
@@ -116,3 +120,7 @@ SINGULAR_FACTORS = (
         "direction along the shoulder axis is lost (not in the sheet)",
     ),
 )
+
+
+ik = solve
+"""Alias of :func:`solve`."""

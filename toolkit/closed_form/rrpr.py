@@ -11,6 +11,10 @@ from collections.abc import Mapping
 
 import numpy as np
 
+name = "rrpr"
+parameters = ("L0", "L1", "L2", "L3", "m2", "m3", "lambda2", "lambda3", "g")
+"""The parameters the formulas read."""
+
 
 def position(P: Mapping[str, float], q) -> np.ndarray:
     """Tool point O4 in the base frame R_b [m] (sheet Q3)."""
@@ -71,7 +75,7 @@ def gravity(P: Mapping[str, float], q) -> np.ndarray:
     return tau
 
 
-def ik(P: Mapping[str, float], p, q_hint=None, tol: float = 1e-9) -> list[np.ndarray]:
+def solve(P: Mapping[str, float], p, q_hint=None, tol: float = 1e-9) -> list[np.ndarray]:
     """Every (θ1, θ2, d3, θ4) with ``position = p``, limits not applied.
 
     ``X = px + L1, Y = py, Z = pz − L0``; ``d3 = ±√(X² + Y² + Z² − L2² − L3²)``;
@@ -106,7 +110,7 @@ def ik(P: Mapping[str, float], p, q_hint=None, tol: float = 1e-9) -> list[np.nda
     return out
 
 
-SINGULAR_FACTORS = (
+singular_factors = (
     (
         "d3 = 0",
         lambda P, q: q[2],
@@ -120,3 +124,7 @@ SINGULAR_FACTORS = (
         "(with L3 = 0: θ2 = 0 or π, the prismatic axis parallel to the axis of joint 1; not in the sheet)",
     ),
 )
+
+
+ik = solve
+"""Alias of :func:`solve`."""

@@ -1,0 +1,589 @@
+"""The symbolic singular set: where the tool point's Jacobian loses rank, over the joint space.
+
+The tool position is built by the same chain code as the CasADi model
+(:mod:`toolkit.chain`), with SymPy symbols where the CasADi model has numbers: the
+parameters stay symbols, floats become exact (a float within round-off of a multiple of
+π/2 is that multiple of π), and cos q, sin q of each revolute joint are polynomial
+variables, so that everything factors exactly. Columns that are identically zero (joints
+that do not move the tool point, like the RRPR's θ4 or a wrist) are left out.
+
+J (3 × n) has a generic rank r (3 for most arms; n for a 2-joint arm). It drops below r
+exactly where every r × r minor vanishes. With one minor (n = r = 3) that is det J. With
+several (a 2R arm; a 6R arm whose wrist moves the tool point), the factors common to all
+minors (their gcd) are the hypersurfaces of the set; the minors divided by the gcd may also
+vanish together on a smaller set, which is reported apart (``residual``).
+
+Each factor carries ``.example``: a configuration within the joint limits (and joint
+constraints) on it, found by a bracketed root search along each of its joints from many
+starts and checked singular by :func:`~toolkit.singularity.singularity`; or None when the
+search finds none. "On it" is judged with a tolerance scaled to the factor's coefficients.
+
+The work has a time budget (``budget`` [s]): past it, or when a minor would be too big to
+expand, :class:`~toolkit.errors.SolverError` says so in one line.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from itertools import combinations
+
+import numpy as np
+import sympy as sp
+
+from .chain import Algebra, compose, matmul, motion, quarter_turns
+from .errors import SolverError
+from .expressions import evaluate
+from .robot import Robot
+
+DEFAULT_BUDGET = 10.0
+"""Seconds the symbolic work may take before it is refused."""
+MAX_PRODUCT_TERMS = 3_000_000
+"""A minor whose expansion would multiply more terms than this is refused (it would take minutes)."""
+MAX_FACTOR_TERMS = 4000
+"""A polynomial with more terms than this is not factored (SymPy would take minutes)."""
+ON_FACTOR_TOL = 1e-10
+"""|f(q)| ≤ this × (sum of |coefficients| of f) counts as on the factor."""
+SEARCH_STARTS = 48
+SEARCH_GRID = 97
+
+
+@dataclass
+class SingularFactor:
+    """One factor of det J (or common to all maximal minors of J) that vanishes on a part of the set.
+
+    Attributes:
+        expression: The factor, in the joint names and parameters (SymPy).
+        equation: ``expression = 0`` as text.
+        joints: The joints it involves.
+        meaning: What it means (the family's own words, or what the Jacobian says at the example).
+        example: A configuration within the limits on the factor, singular; or None.
+    """
+
+    expression: sp.Expr
+    equation: str
+    joints: list[str]
+    meaning: str
+    example: np.ndarray | None = None
+
+    def __str__(self) -> str:
+        out = f"{self.equation}  [{', '.join(self.joints)}]\n    {self.meaning}"
+        if self.example is None:
+            return (
+                out
+                if "no configuration" in self.meaning
+                else out + "\n    no configuration within the limits found on it"
+            )
+        return out + f"\n    example within the limits: q = {_fmt(self.example)}"
+
+
+@dataclass
+class SingularSet:
+    """The singular set of a robot's tool point (parameters kept as symbols).
+
+    Attributes:
+        robot: The robot's name.
+        determinant: det J (square J), or the gcd of the maximal minors, in trigonometric form.
+        factors: Its factors with joints, each explained.
+        parameter_factors: Factors of parameters only (singular everywhere if one is zero).
+        of: What ``determinant`` is (``det J``, ``gcd of the 3 × 3 minors of J (3 × 6)``).
+        rank: The generic rank of J.
+        residual: Where J loses rank off the factors, in words (the minors divided by the gcd,
+            all zero together: a smaller set), or "" when J is square.
+        residual_example: A configuration within the limits there, if one was found.
+        everywhere: Set when J is rank-deficient at every configuration (why).
+    """
+
+    robot: str
+    determinant: sp.Expr
+    factors: list[SingularFactor]
+    parameter_factors: list[sp.Expr]
+    of: str
+    rank: int = 3
+    residual: str = ""
+    residual_example: np.ndarray | None = None
+    everywhere: str = ""
+
+    def __str__(self) -> str:
+        lines = [f"singular set of {self.robot!r}: {self.of} = {self.determinant}"]
+        if self.everywhere:
+            lines.append(f"  {self.everywhere}")
+        if self.factors:
+            lines.append(
+                "singular where any of these vanishes:"
+                if self.rank == 3
+                else f"J loses rank (below {self.rank}) where any of these vanishes:"
+            )
+            lines += [f"  {f}" for f in self.factors]
+        if self.residual:
+            where = (
+                f"e.g. q = {_fmt(self.residual_example)}"
+                if self.residual_example is not None
+                else "no configuration within the limits found"
+            )
+            lines.append(f"  and {self.residual} (a smaller set; {where})")
+        if self.parameter_factors:
+            lines.append(
+                "  (and everywhere if a parameter factor is zero: "
+                + ", ".join(str(p) for p in self.parameter_factors)
+                + ")"
+            )
+        return "\n".join(lines)
+
+
+def _fmt(q: np.ndarray) -> str:
+    return "(" + ", ".join(f"{x:.6g}" for x in q) + ")"
+
+
+class _Clock:
+    def __init__(self, robot: Robot, budget: float) -> None:
+        self.robot, self.budget = robot, budget
+        self.deadline = time.monotonic() + budget
+
+    def refuse(self, why: str) -> SolverError:
+        return SolverError(
+            f"singular set of {self.robot.name!r}: {why}; use singularity() at configurations instead",
+            field="singular_set",
+        )
+
+    def check(self, stage: str) -> None:
+        if time.monotonic() > self.deadline:
+            raise self.refuse(f"the symbolic work passed its {self.budget:g} s budget ({stage})")
+
+
+# -- the symbolic chain -------------------------------------------------------------------
+
+_SPECIAL_ANGLES = 12
+"""A float angle within round-off of k·π/12 is written k·π/12 (π/2 multiples first)."""
+
+
+def _exact_number(value: float) -> sp.Expr:
+    return sp.nsimplify(value, rational=True) if value != int(value) else sp.Integer(int(value))
+
+
+def _exact_angle(value: object) -> sp.Expr:
+    if isinstance(value, float):
+        k = quarter_turns(value)
+        if k is not None:
+            return sp.pi * k / 2
+        twelfths = value / (math.pi / _SPECIAL_ANGLES)
+        j = round(twelfths)
+        if j and abs(twelfths - j) < 1e-13 * max(1.0, abs(twelfths)):
+            return sp.pi * j / _SPECIAL_ANGLES
+        return _exact_number(value)
+    return _exact(value)
+
+
+def _exact(value: object) -> sp.Expr:
+    if isinstance(value, float):
+        return _exact_number(value)
+    if isinstance(value, sp.Basic):
+        floats = value.atoms(sp.Float)
+        return value.xreplace({f: _exact_number(float(f)) for f in floats}) if floats else value
+    return sp.sympify(value)
+
+
+def _algebra(P: dict[str, sp.Symbol]) -> Algebra:
+    def value(v):
+        return _exact(evaluate(v, P, pi=sp.pi))
+
+    def angle(v):
+        return _exact_angle(evaluate(v, P, pi=sp.pi))
+
+    return Algebra(value=value, cos_sin=lambda a: (sp.cos(a), sp.sin(a)), angle=angle)
+
+
+def _expand(T):
+    return [[sp.expand(v) for v in row] for row in T]
+
+
+@dataclass
+class _Variable:
+    index: int
+    name: str
+    revolute: bool
+    symbol: sp.Symbol  # the joint's display symbol
+    c: sp.Symbol | None
+    s: sp.Symbol | None
+    x: sp.Symbol | None
+
+
+def _symbolic_position(robot: Robot, clock: _Clock):
+    """Tool position as polynomials in (c_i, s_i) of revolute joints and the prismatic values."""
+    desc = robot.description
+    P = {k: sp.Symbol(k, real=True) for k in desc.params}
+    alg = _algebra(P)
+    T = _expand(compose(desc.base_placement.steps, alg))
+    variables = []
+    for i, joint in enumerate(desc.joints, start=1):
+        T = _expand(matmul(T, compose(joint.placement.steps, alg)))
+        name = joint.name if joint.name not in P else f"{joint.name}_q"
+        display = sp.Symbol(name, real=True)
+        axis = [_exact(float(a)) for a in joint.axis]
+        if joint.revolute:
+            c, s = sp.symbols(f"_c{i} _s{i}", real=True)
+            variables.append(_Variable(i - 1, joint.name, True, display, c, s, None))
+            T = _expand(matmul(T, motion("revolute", axis, (c, s))))
+        else:
+            x = sp.Symbol(f"_x{i}", real=True)
+            variables.append(_Variable(i - 1, joint.name, False, display, None, None, x))
+            T = _expand(matmul(T, motion("prismatic", axis, x)))
+        clock.check(f"the forward model, joint {i} of {desc.dof}")
+    T = matmul(T, compose(desc.tool_placement.steps, alg))
+    return [sp.expand(T[k][3]) for k in range(3)], variables, P
+
+
+def _trivial(poly: sp.Poly, units: set) -> bool:
+    """Whether ``poly`` is a constant times powers of cos² + sin² (checked when it is small)."""
+    if poly.is_ground:
+        return True
+    if len(poly.terms()) > 64:
+        return False
+    _, factors = sp.factor_list(poly.as_expr())
+    return all(f.is_number or sp.expand(f) in units for f, _ in factors)
+
+
+def _det(M: list[list[sp.Poly]]) -> sp.Poly:
+    r = len(M)
+    if r == 1:
+        return M[0][0]
+    if r == 2:
+        return M[0][0] * M[1][1] - M[0][1] * M[1][0]
+    a, b, c = M[0]
+    d, e, f = M[1]
+    g, h, i = M[2]
+    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+
+
+def _product_terms(M: list[list[sp.Poly]]) -> int:
+    """An upper bound of the term products the expansion of det M makes."""
+    from itertools import permutations
+
+    r = len(M)
+    sizes = [[max(1, len(p.terms())) for p in row] for row in M]
+    return sum(math.prod(sizes[k][perm[k]] for k in range(r)) for perm in permutations(range(r)))
+
+
+def _generic_rank(robot: Robot, columns: list[int]) -> int:
+    rng = np.random.default_rng(12345)
+    best = 0
+    for q in rng.uniform(robot.lower, robot.upper, size=(6, robot.dof)):
+        J = robot.jacobian(q)[:, columns]
+        s = np.linalg.svd(J, compute_uv=False)
+        if s.size and s[0] > 0:
+            best = max(best, int(np.sum(s > 1e-9 * s[0])))
+    return best
+
+
+def singular_set(robot: Robot, budget: float = DEFAULT_BUDGET) -> SingularSet:
+    """Derive where the tool point's Jacobian loses rank, symbolically, each factor explained.
+
+    Args:
+        robot: Any arm.
+        budget: Seconds the symbolic work may take [s].
+
+    Returns:
+        The factors of det J (square J) or of the gcd of the maximal minors, each with its
+        meaning and an example within the limits; the residual set of a non-square J.
+
+    Raises:
+        SolverError: past the budget, or when a minor is too big to expand (one line).
+    """
+    from .validation import as_positive
+
+    clock = _Clock(robot, as_positive(budget, "budget"))
+    p, variables, P = _symbolic_position(robot, clock)
+    columns, kept = [], []
+    for v in variables:
+        if v.revolute:
+            col = [sp.expand(-v.s * sp.diff(pk, v.c) + v.c * sp.diff(pk, v.s)) for pk in p]
+        else:
+            col = [sp.expand(sp.diff(pk, v.x)) for pk in p]
+        if any(e != 0 for e in col):
+            columns.append(col)
+            kept.append(v)
+    clock.check("the Jacobian")
+    joints = _Joints.of(robot, variables)
+    to_trig = joints.to_trig
+    n = len(kept)
+    rank = _generic_rank(robot, [v.index for v in kept]) if n else 0
+    shape = f"J (3 × {n})" if n == robot.dof else f"J (3 × {n} moving joints of {robot.dof})"
+    if rank == 0:
+        return SingularSet(
+            robot.name, sp.Integer(0), [], [], "J", rank=0, everywhere="the tool point never moves: J = 0"
+        )
+    everywhere = ""
+    if rank < 3:
+        everywhere = (
+            f"J has rank {rank} at most (fewer than 3 independent columns): the tool point cannot move "
+            f"along {3 - rank} direction{'s' if 3 - rank > 1 else ''} anywhere; below, where the rank "
+            "drops further"
+        )
+    if rank == 3 and n == 3:
+        of = "det J"
+    else:
+        of = f"gcd of the {rank} × {rank} minors of {shape}"
+    entries = [columns[k][i] for i in range(3) for k in range(n)]
+    try:
+        polys, _opt = sp.parallel_poly_from_expr(entries)
+    except sp.PolificationFailed:  # constant entries only (a Cartesian arm)
+        polys, _opt = sp.parallel_poly_from_expr(entries, sp.Dummy("unused"))
+    Jp = [[polys[i * n + k] for k in range(n)] for i in range(3)]
+    units = {sp.expand(v.c**2 + v.s**2) for v in variables if v.revolute}
+    candidates = []
+    for rows in combinations(range(3), rank):
+        for cols in combinations(range(n), rank):
+            M = [[Jp[i][k] for k in cols] for i in rows]
+            candidates.append((_product_terms(M), M))
+    candidates.sort(key=lambda c: c[0])  # the smallest minors first: their gcd is the cheapest bound
+    total = len(candidates)
+    gcd, computed = None, 0
+    for size, M in candidates:
+        if size > MAX_PRODUCT_TERMS:
+            raise clock.refuse(
+                f"a {rank} × {rank} minor of {shape} would expand to more than "
+                f"{MAX_PRODUCT_TERMS:,} term products"
+            )
+        d = _det(M)
+        computed += 1
+        clock.check(f"minor {computed} of {total}")
+        if d.is_zero:
+            continue
+        gcd = d if gcd is None else gcd.gcd(d)
+        clock.check(f"the gcd of {computed} of the {total} minors")
+        if computed < total and _trivial(gcd, units):
+            break  # no factor common to all of them (but cos² + sin² = 1)
+    if gcd is None:
+        raise clock.refuse(
+            f"every {rank} × {rank} minor of {shape} is zero, yet J has rank {rank} numerically"
+        )
+    if len(gcd.terms()) > MAX_FACTOR_TERMS:
+        raise clock.refuse(f"{of} has {len(gcd.terms())} terms, too many to factor")
+    _, factor_list = sp.factor_list(gcd.as_expr())
+    clock.check("factoring")
+    joint_symbols = set(to_trig)
+    factors, param_factors = [], []
+    for base_factor, _power in factor_list:
+        if sp.expand(base_factor) in units:
+            continue
+        if not (base_factor.free_symbols & joint_symbols):
+            if base_factor.free_symbols & set(P.values()):
+                param_factors.append(base_factor)
+            continue
+        factors.append(_factor(robot, base_factor, joints, P, clock, rank))
+    factors.sort(key=lambda f: (len(f.joints), f.equation))
+    det_trig = sp.factor(sp.trigsimp(sp.factor(gcd.as_expr()).subs(to_trig)))
+    residual, residual_example = "", None
+    if total > 1:
+        residual = (
+            f"where all {total} of the {rank} × {rank} minors vanish together"
+            if not factors
+            else f"where all {total} of the {rank} × {rank} minors divided by the gcd vanish together"
+        )
+        residual_example = _rank_drop_example(robot, rank, clock)
+    return SingularSet(
+        robot.name, det_trig, factors, param_factors, of, rank, residual, residual_example, everywhere
+    )
+
+
+@dataclass
+class _Joints:
+    """The polynomial variables of the joints and how to read them."""
+
+    variables: list[_Variable]
+    to_trig: dict
+    bounds: dict
+    index_of: dict
+
+    @staticmethod
+    def of(robot: Robot, variables: list[_Variable]) -> _Joints:
+        to_trig, bounds, index_of = {}, {}, {}
+        for v in variables:
+            if v.revolute:
+                to_trig[v.c], to_trig[v.s] = sp.cos(v.symbol), sp.sin(v.symbol)
+                bounds[v.c] = bounds[v.s] = 1.0
+                index_of[v.c] = index_of[v.s] = v.index
+            else:
+                to_trig[v.x] = v.symbol
+                bounds[v.x] = max(1.0, abs(robot.lower[v.index]), abs(robot.upper[v.index]))
+                index_of[v.x] = v.index
+        return _Joints(variables, to_trig, bounds, index_of)
+
+    def scale(self, poly_expr: sp.Expr) -> float:
+        """Σ |coefficient| × the largest value of its monomial within the limits: the factor's size."""
+        gens = [g for g in self.to_trig if g in poly_expr.free_symbols]
+        if not gens:
+            return abs(float(poly_expr)) or 1.0
+        total = 0.0
+        for monom, coeff in sp.Poly(poly_expr, *gens).terms():
+            total += abs(float(coeff)) * math.prod(self.bounds[g] ** e for g, e in zip(gens, monom))
+        return total or 1.0
+
+    def function(self, numeric: sp.Expr):
+        """``numeric`` (in the polynomial variables) as a numpy function of all joint values."""
+        return sp.lambdify(
+            [v.symbol for v in self.variables], numeric.subs(self.to_trig), "numpy", dummify=True
+        )
+
+    def involved(self, expr: sp.Expr) -> list[int]:
+        return sorted({self.index_of[g] for g in expr.free_symbols if g in self.index_of})
+
+
+def _factor(
+    robot: Robot, base_factor: sp.Expr, joints: _Joints, P: dict, clock: _Clock, rank: int
+) -> SingularFactor:
+    trig = sp.simplify(sp.trigsimp(base_factor.subs(joints.to_trig)))
+    if trig.could_extract_minus_sign():
+        trig = -trig
+    involved = joints.involved(base_factor)
+    numeric = base_factor.subs({P[k]: _exact(v) for k, v in robot.description.params.items()})
+    example = _example(robot, numeric, joints, involved, rank, clock)
+    clock.check("the examples")
+    names = [robot.joint_names[i] for i in involved]
+    return SingularFactor(trig, f"{trig} = 0", names, _meaning(robot, numeric, joints, example), example)
+
+
+def _example(
+    robot: Robot, numeric: sp.Expr, joints: _Joints, involved: list[int], rank: int, clock: _Clock
+) -> np.ndarray | None:
+    """A configuration within the limits on the factor, checked singular; None if none is found."""
+    from .singularity import singularity
+
+    if not involved:
+        return None
+    f = joints.function(numeric)
+    tol = ON_FACTOR_TOL * joints.scale(numeric)
+    lo, hi = robot.lower, robot.upper
+    rng = np.random.default_rng(2024)
+    starts = np.vstack([(lo + hi) / 2, rng.uniform(lo, hi, size=(SEARCH_STARTS, robot.dof))])
+    grid = np.linspace(0.0, 1.0, SEARCH_GRID)
+
+    def value(Q: np.ndarray) -> np.ndarray:
+        out = f(*Q.T)
+        return np.broadcast_to(np.asarray(out, dtype=float), (Q.shape[0],))
+
+    def valid(q: np.ndarray) -> bool:
+        if abs(float(value(q[None, :])[0])) > tol or not robot.within_limits(q):
+            return False
+        return singularity(robot, q).rank < rank
+
+    def accept(q: np.ndarray) -> bool:
+        clean = np.where(np.abs(q) < 1e-12, 0.0, q)  # round-off of a zero, for the reader
+        if valid(clean):
+            q[:] = clean
+            return True
+        return valid(q)
+
+    for q0 in starts:
+        for k in involved:
+            Q = np.repeat(q0[None, :], SEARCH_GRID, axis=0)
+            Q[:, k] = lo[k] + grid * (hi[k] - lo[k])
+            F = value(Q)
+            for j in np.flatnonzero(F == 0):
+                if accept(Q[j]):
+                    return Q[j]
+            for j in np.flatnonzero(np.sign(F[:-1]) * np.sign(F[1:]) < 0):
+                q = _bisect(value, Q[j], Q[j + 1], F[j])
+                if accept(q):
+                    return q
+            q = _golden(value, Q, int(np.argmin(np.abs(F))))  # a touching zero (no sign change)
+            if accept(q):
+                return q
+        clock.check("the search for examples")
+    return None
+
+
+def _bisect(value, a: np.ndarray, b: np.ndarray, fa: float) -> np.ndarray:
+    for _ in range(80):
+        m = (a + b) / 2
+        fm = float(value(m[None, :])[0])
+        if fm == 0 or np.array_equal(m, a) or np.array_equal(m, b):
+            return m
+        if np.sign(fm) == np.sign(fa):
+            a, fa = m, fm
+        else:
+            b = m
+    return (a + b) / 2
+
+
+def _golden(value, Q: np.ndarray, j: int) -> np.ndarray:
+    a = Q[max(j - 1, 0)].copy()
+    b = Q[min(j + 1, len(Q) - 1)].copy()
+    ratio = (math.sqrt(5) - 1) / 2
+    for _ in range(80):
+        c = b - ratio * (b - a)
+        d = a + ratio * (b - a)
+        if abs(float(value(c[None, :])[0])) < abs(float(value(d[None, :])[0])):
+            b = d
+        else:
+            a = c
+    return (a + b) / 2
+
+
+def _rank_drop_example(robot: Robot, rank: int, clock: _Clock) -> np.ndarray | None:
+    """A configuration within the limits where J's rank is below ``rank``: Levenberg–Marquardt
+    on the vector of its ``rank`` × ``rank`` minors from random starts, kept in the box; checked
+    by :func:`~toolkit.singularity.singularity`. None if none is found."""
+    from .singularity import singularity
+
+    rng = np.random.default_rng(7)
+    lo, hi = robot.lower, robot.upper
+    moving = list(robot.moving_joints)
+    subsets = [(r, c) for r in combinations(range(3), rank) for c in combinations(range(len(moving)), rank)]
+
+    def minors(q: np.ndarray) -> np.ndarray:
+        J = robot.jacobian(q)[:, moving]
+        return np.array([np.linalg.det(J[np.ix_(r, c)]) for r, c in subsets])
+
+    for start in rng.uniform(lo, hi, size=(16, robot.dof)):
+        q, damping = start.copy(), 1e-3
+        r = minors(q)
+        for _ in range(40):
+            if robot.within_limits(q) and singularity(robot, q).rank < rank:
+                return q
+            h = 1e-7
+            A = np.empty((len(r), len(moving)))
+            for j, k in enumerate(moving):
+                e = np.zeros(robot.dof)
+                e[k] = h if q[k] + h <= hi[k] else -h
+                A[:, j] = (minors(q + e) - r) / e[k]
+            step = np.linalg.solve(A.T @ A + damping * np.eye(len(moving)), -A.T @ r)
+            trial = q.copy()
+            trial[moving] = np.clip(q[moving] + step, lo[moving], hi[moving])
+            r_trial = minors(trial)
+            if np.linalg.norm(r_trial) < np.linalg.norm(r):
+                q, r, damping = trial, r_trial, max(damping / 10, 1e-12)
+            else:
+                damping *= 10
+        clock.check("the search for a residual example")
+    return None
+
+
+def _meaning(robot: Robot, numeric: sp.Expr, joints: _Joints, example: np.ndarray | None) -> str:
+    from .singularity import fmt_vector, singularity
+
+    params = robot.description.params
+    family = robot.closed_form
+    if family is not None:
+        f = joints.function(numeric)
+        rng = np.random.default_rng(0)
+        samples = rng.uniform(robot.lower, robot.upper, size=(20, robot.dof))
+        ours = np.array([float(f(*q)) for q in samples])
+        for _label, known, meaning in family.singular_factors:
+            theirs = np.array([known(params, q) for q in samples])
+            scale = np.dot(ours, theirs) / max(np.dot(theirs, theirs), 1e-300)
+            if np.allclose(ours, scale * theirs, atol=1e-12 * max(1.0, np.abs(ours).max())):
+                return meaning
+    if example is None:
+        return "no configuration within the joint limits was found on this set"
+    report = singularity(robot, example)
+    moving = set(robot.moving_joints)
+    said = [
+        f"lost direction (world) {fmt_vector(u)}, a force along it costs no torque"
+        for u in report.lost_directions
+    ]
+    for v in report.null_motions:
+        if set(np.flatnonzero(np.abs(v) > 1e-9)) & moving:
+            said.append(f"null motion {fmt_vector(v)}")
+    return f"at q = {fmt_vector(example)} on this set: " + "; ".join(said)
