@@ -100,7 +100,7 @@ def test_not_yaml_and_missing_files(tmp_path):
         toolkit.load_robot(bad)
     with pytest.raises(toolkit.RobotFileError, match="no such robot file"):
         toolkit.load_robot(tmp_path / "absent.yaml")
-    with pytest.raises(toolkit.RobotFileError, match="unknown robot 'puma'.*phantom, rrpr"):
+    with pytest.raises(toolkit.RobotFileError, match="unknown robot 'puma'.*omni, phantom, puma560, rrpr"):
         toolkit.load_robot("puma")
 
 
