@@ -14,6 +14,9 @@ from pathlib import Path
 
 from .errors import ToolkitError
 
+ROBOT_HELP = "bundled robot name (see toolkit.bundled_robots()), or a robot .yaml or .urdf file"
+TOOL_HELP = "for a URDF: the link that ends the chain (default: its only leaf link)"
+
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # argparse's own mistakes: exit 2, one line
@@ -23,7 +26,7 @@ class _Parser(argparse.ArgumentParser):
 def _cmd_export_urdf(args: argparse.Namespace) -> int:
     from .robot import load_robot
 
-    robot = load_robot(args.robot)
+    robot = load_robot(args.robot, tool=args.tool)
     text = robot.to_urdf()
     if args.output == "-":
         sys.stdout.write(text)
@@ -40,7 +43,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
     from .consistency import check_consistency
     from .robot import load_robot
 
-    report = check_consistency(load_robot(args.robot), samples=args.samples, seed=args.seed)
+    report = check_consistency(load_robot(args.robot, tool=args.tool), samples=args.samples, seed=args.seed)
     print(report)
     return 0 if report.ok else 1
 
@@ -48,13 +51,14 @@ def _cmd_check(args: argparse.Namespace) -> int:
 def _cmd_singularities(args: argparse.Namespace) -> int:
     from .robot import load_robot
     from .singularity import singular_set, singularity
+    from .validation import as_positive, as_vector
 
-    robot = load_robot(args.robot)
-    print(singular_set(robot))
-    if args.at is not None:
-        from .validation import as_vector
-
-        print(singularity(robot, as_vector(args.at, robot.dof, "--at"), tol=args.tol))
+    robot = load_robot(args.robot, tool=args.tool)
+    q = None if args.at is None else as_vector(args.at, robot.dof, "--at")
+    tol = as_positive(args.tol, "--tol")
+    print(singular_set(robot, budget=as_positive(args.budget, "--budget")))
+    if q is not None:
+        print(singularity(robot, q, tol=tol, task=args.task))
     return 0
 
 
@@ -173,12 +177,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_report)
 
     p = sub.add_parser("export-urdf", help="write the URDF of a robot file (end frame 'tool')")
-    p.add_argument("robot", help="bundled robot name (phantom, rrpr) or path to a robot YAML file")
+    p.add_argument("robot", help=ROBOT_HELP)
+    p.add_argument("--tool", help=TOOL_HELP)
     p.add_argument("-o", "--output", required=True, help="URDF file to write, or - for stdout")
     p.set_defaults(func=_cmd_export_urdf)
 
     p = sub.add_parser("check", help="CasADi vs Pinocchio vs URDF vs closed forms, worst gaps")
-    p.add_argument("robot", help="bundled robot name or path to a robot YAML file")
+    p.add_argument("robot", help=ROBOT_HELP)
+    p.add_argument("--tool", help=TOOL_HELP)
     p.add_argument("--samples", type=int, default=300, help="random configurations (default 300)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.set_defaults(func=_cmd_check)
@@ -186,11 +192,16 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "singularities", help="the symbolic singular set (det J factored), each factor explained"
     )
-    p.add_argument("robot", help="bundled robot name or path to a robot YAML file")
+    p.add_argument("robot", help=ROBOT_HELP)
+    p.add_argument("--tool", help=TOOL_HELP)
     p.add_argument(
         "--at", type=float, nargs="+", metavar="Q", help="also report the Jacobian at these joint values"
     )
     p.add_argument("--tol", type=float, default=1e-6, help="relative σ_min/σ_max below which q is singular")
+    p.add_argument("--task", choices=("position", "pose"), default="position", help="the Jacobian at --at")
+    p.add_argument(
+        "--budget", type=float, default=10.0, help="seconds the symbolic work may take (default 10)"
+    )
     p.set_defaults(func=_cmd_singularities)
     return parser
 

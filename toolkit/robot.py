@@ -192,7 +192,10 @@ class Robot:
         return self._eval("gravity", self._q(q)).reshape(self.dof)
 
     def frames(self, q) -> list[np.ndarray]:
-        """Every DH frame in world: frame 0 (after the base transform) .. frame n, 4 × 4 each."""
+        """The frames to draw the arm, in world, 4 × 4 each: for each joint k its frame, z along its
+        axis and origin on it, then the tool frame (dof + 1 frames). For standard DH these are the
+        DH frames 0..n; for modified DH, frames 1..n (turned by their joint) and the tool; any
+        named frame is :meth:`frame`."""
         stacked = self._eval("frames", self._q(q))
         return [stacked[:, 4 * i : 4 * i + 4] for i in range(self.dof + 1)]
 

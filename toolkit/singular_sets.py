@@ -144,7 +144,7 @@ class _Clock:
     def refuse(self, why: str) -> SolverError:
         return SolverError(
             f"singular set of {self.robot.name!r}: {why}; use singularity() at configurations instead",
-            field="singular_set",
+            file=self.robot.description.source,
         )
 
     def check(self, stage: str) -> None:

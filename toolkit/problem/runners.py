@@ -19,7 +19,7 @@ from ..forces import allocate_force
 from ..ik import DifferentialIK, solve_ik
 from ..robot import Robot
 from ..servo import ForceServo, Hand, VirtualWall, passivity_bound, simulate_wall, sweep_wall_stiffness
-from ..singularity import singular_set, singularity
+from ..singularity import DEFAULT_TOL, analyse, singular_set, singularity
 
 
 @dataclass
@@ -94,10 +94,11 @@ def _forward_model(c: Context) -> Outcome:
 def _jacobian(c: Context) -> Outcome:
     q = c.q(c.inputs.q, "inputs.q")
     J, Jg = c.robot.jacobian(q), c.robot.jacobian(q, "geometric")
-    results = {"J": J, "J_geometric": Jg, "methods_gap": float(np.max(np.abs(J - Jg)))}
-    if J.shape[1] >= 3:
-        moving = [k for k in range(J.shape[1]) if np.any(J[:, k] != 0)][:3]
-        results["det"] = float(np.linalg.det(J[:, moving])) if len(moving) == 3 else 0.0
+    _, rank, _, _ = analyse(J, DEFAULT_TOL)
+    results = {"J": J, "J_geometric": Jg, "methods_gap": float(np.max(np.abs(J - Jg))), "rank": rank}
+    moving = [k for k in range(J.shape[1]) if np.any(J[:, k] != 0)]
+    if len(moving) == 3:  # det of the columns that move the tool point (a 3 × 3 Jacobian)
+        results["det"] = float(np.linalg.det(J[:, moving]))
     return Outcome(
         results,
         {"J": "m/rad, m/m", "J_geometric": "m/rad, m/m", "methods_gap": "m/rad", "det": "m³"},
@@ -118,6 +119,7 @@ def _singularity(c: Context) -> Outcome:
         "null_motions": rep.null_motions,
         "free_forces": rep.free_forces,
         "findings": rep.findings,
+        "rank": rep.rank,
     }
     if len(rep.lost_directions):
         results["lost_direction"] = rep.lost_directions[0]
@@ -128,13 +130,20 @@ def _singularity(c: Context) -> Outcome:
 
 def _singular_set(c: Context) -> Outcome:
     s = singular_set(c.robot)
+    examples = [f.example for f in s.factors if f.example is not None]
     return Outcome(
         {
             "determinant": str(s.determinant),
+            "of": s.of,
+            "rank": s.rank,
             "factors": [f.equation for f in s.factors],
             "meanings": [f.meaning for f in s.factors],
+            "examples": [None if f.example is None else f.example for f in s.factors],
             "parameter_factors": [str(p) for p in s.parameter_factors],
-        }
+            "residual": s.residual,
+        },
+        {"examples": joint_unit(c.robot)},
+        {"q": np.array(examples).reshape(-1, c.robot.dof)},
     )
 
 
