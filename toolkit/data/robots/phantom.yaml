@@ -1,3 +1,16 @@
+# THE SHEET'S ARM, NOT THE REAL DEVICE. This file is the exercise sheet's PHANTOM model; the real
+# PHANTOM Omni, read from its URDF, is robots/omni.yaml. How the two differ:
+# - Joint values: here the sheet's theta1..3, theta3 relative to the upper arm with theta3 = 0
+#   stretched; the Omni's q is its URDF's (waist, shoulder, elbow) with theta1 = waist,
+#   theta2 = shoulder, theta3 = elbow - 1.5 rad (the URDF's elbow origin rpy -1.5).
+# - Tool point: here L1 = 7.5 mm along the shoulder axis; the URDF has two 7.5 mm offsets that
+#   cancel at its tip, so this file's tool point is 7.5 mm off the Omni's gimbal centre (they agree
+#   with L1 = 0: problems/phantom_vs_omni_tool_point.yaml, problems/omni_vs_phantom_tool_point.yaml).
+# - Elbow range: the Omni's -0.81..1.25 rad bounds shoulder + elbow (the parallelogram), a
+#   joint_constraints row of robots/omni.yaml; this file's limits are boxes that hold the sheet's
+#   configurations, not the device's range.
+# - Inertias, motors, torque clamps: the same stand-ins and figures as robots/omni.yaml.
+#
 # PHANTOM haptic interface (3 revolute joints), exercise sheet "Interface haptique PHANTOM",
 # "2e méthode" DH table (the table's D is 0, as the sheet's own 0T1 shows) and base transform.
 #
