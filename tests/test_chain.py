@@ -157,3 +157,29 @@ def test_a_closed_form_family_needs_its_parameters(tmp_path):
         toolkit.RobotFileError, match="no_l1.yaml: params: the 'rrpr' closed forms need the parameters"
     ):
         toolkit.load_robot(path)
+
+
+def test_a_robot_shared_by_threads_gives_the_single_threaded_results():
+    from concurrent.futures import ThreadPoolExecutor
+
+    robot = toolkit.load_robot("omni")
+    Q = random_q(robot, 400, seed=3)
+
+    def work(rows):
+        return [
+            (
+                robot.position(q),
+                robot.jacobian(q),
+                robot.gravity(q),
+                robot.frame("upper_arm", q),
+                robot.within_limits(q),
+            )
+            for q in rows
+        ]
+
+    alone = work(Q)
+    with ThreadPoolExecutor(4) as pool:
+        shared = [r for part in pool.map(work, np.array_split(Q, 8)) for r in part]
+    for a, b in zip(alone, shared):
+        for x, y in zip(a, b):
+            np.testing.assert_array_equal(x, y)

@@ -304,3 +304,15 @@ def test_broken_yaml_over_a_urdf(tree, tmp_path, text, field, words):
 def test_tool_argument_is_for_urdf_robots():
     with pytest.raises(toolkit.RobotFileError, match="tool= is for URDF robots"):
         toolkit.load_robot("phantom", tool="frame2")
+
+
+def test_to_urdf_keeps_a_root_called_world(tmp_path):
+    path = tmp_path / "world.urdf"
+    path.write_text(TREE.replace('"base"', '"world"'))
+    robot = toolkit.load_robot(path, tool="tip")
+    assert robot.frame_names[0] == "world"
+    again = tmp_path / "again.urdf"
+    again.write_text(robot.to_urdf())
+    back = toolkit.load_robot(again, tool="tool")
+    assert set(robot.frame_names) <= set(back.frame_names)
+    _equal_robots(robot, back, samples=50)

@@ -126,30 +126,38 @@ def to_urdf(desc: RobotDescription) -> str:
     fixed child links, and ``tool``.
 
     Chain link k is named after a named frame that coincides with it (``frame0``, a URDF's
-    links), else ``link{k}``; loading the text back with ``tool="tool"`` gives the same chain.
+    links), else ``link{k}``; loading the text back with ``tool="tool"`` gives the same chain,
+    every named frame included. Names are kept unique across links and joints.
     """
     n = desc.dof
-    taken: set[str] = {"world", TOOL}
+    frame_names = {f.name for f in desc.frames}
+    root_is_link0 = bool(np.array_equal(desc.base, np.eye(4))) and any(
+        f.name == "world" and f.joint == 0 and f.placement.is_identity for f in desc.frames
+    )  # a URDF whose root link is called world
+    taken: set[str] = {"world", TOOL} | {j.name for j in desc.joints}
     link_names: list[str] = []
-    on_link: set[str] = set()
     for k in range(n + 1):
+        if k == 0 and root_is_link0:
+            link_names.append("world")
+            continue
         same = [
             f.name for f in desc.frames if f.joint == k and f.placement.is_identity and f.name not in taken
         ]
-        name = same[0] if same else _unique(f"link{k}" if k else "frame0", taken)
+        name = same[0] if same else _unique(f"link{k}" if k else "frame0", taken | frame_names)
         taken.add(name)
-        on_link.add(name)
         link_names.append(name)
     masses: dict[int, list] = {k: [] for k in range(n + 1)}
     for body in desc.bodies:
         masses[body.joint].append(body)
-    out = [
-        '<?xml version="1.0"?>',
-        f'<robot name="{_escape(desc.name)}">',
-        '  <link name="world"/>',
-        f'  <joint name="base" type="fixed"><parent link="world"/><child link="{_escape(link_names[0])}"/>'
-        f"{_origin(desc.base)}</joint>",
-    ]
+    out = ['<?xml version="1.0"?>', f'<robot name="{_escape(desc.name)}">']
+    if not root_is_link0:
+        base_joint = _unique("base", taken | frame_names)
+        taken.add(base_joint)
+        out.append('  <link name="world"/>')
+        out.append(
+            f'  <joint name="{_escape(base_joint)}" type="fixed"><parent link="world"/>'
+            f'<child link="{_escape(link_names[0])}"/>{_origin(desc.base)}</joint>'
+        )
     for k, name in enumerate(link_names):
         out.append(f'  <link name="{_escape(name)}">{_lumped(masses[k])}</link>')
         if k == 0:
@@ -166,19 +174,21 @@ def to_urdf(desc: RobotDescription) -> str:
             f'<dynamics damping="{joint.damping:.17g}"/></joint>'
         )
     for frame in desc.frames:
-        if frame.name in on_link or frame.name in ("world", TOOL):
+        if frame.name in link_names or frame.name == TOOL:
             continue
         name = _unique(frame.name, taken)
+        joint_name = _unique(name + "_joint", taken | frame_names)
+        taken.add(joint_name)
         out.append(f'  <link name="{_escape(name)}"/>')
         out.append(
-            f'  <joint name="{_escape(_unique(name + "_joint", taken))}" type="fixed">'
+            f'  <joint name="{_escape(joint_name)}" type="fixed">'
             f'<parent link="{_escape(link_names[frame.joint])}"/><child link="{_escape(name)}"/>'
             f"{_origin(frame.placement.matrix)}</joint>"
         )
+    tool_joint = _unique("tool_joint", taken | frame_names)
     out.append(f'  <link name="{TOOL}"/>')
     out.append(
-        f'  <joint name="{_unique("tool_joint", taken)}" type="fixed">'
-        f'<parent link="{_escape(link_names[n])}"/>'
+        f'  <joint name="{_escape(tool_joint)}" type="fixed"><parent link="{_escape(link_names[n])}"/>'
         f'<child link="{TOOL}"/>{_origin(desc.tool_placement.matrix)}</joint>'
     )
     out.append("</robot>")
