@@ -363,7 +363,7 @@ def singular_set(robot: Robot, budget: float = DEFAULT_BUDGET) -> SingularSet:
     _, factor_list = sp.factor_list(gcd.as_expr())
     clock.check("factoring")
     joint_symbols = set(to_trig)
-    factors, param_factors = [], []
+    joint_factors, param_factors = [], []
     for base_factor, _power in factor_list:
         if sp.expand(base_factor) in units:
             continue
@@ -371,7 +371,11 @@ def singular_set(robot: Robot, budget: float = DEFAULT_BUDGET) -> SingularSet:
             if base_factor.free_symbols & set(P.values()):
                 param_factors.append(base_factor)
             continue
-        factors.append(_factor(robot, base_factor, joints, P, clock, rank))
+        joint_factors.append(base_factor)
+    on = [_on(joints, _numeric(robot, f, P)) for f in joint_factors]
+    factors = [
+        _factor(robot, f, joints, P, clock, rank, on[:i] + on[i + 1 :]) for i, f in enumerate(joint_factors)
+    ]
     factors.sort(key=lambda f: (len(f.joints), f.equation))
     det_trig = sp.factor(sp.trigsimp(sp.factor(gcd.as_expr()).subs(to_trig)))
     residual, residual_example = "", None
@@ -431,40 +435,61 @@ class _Joints:
 
 
 def _factor(
-    robot: Robot, base_factor: sp.Expr, joints: _Joints, P: dict, clock: _Clock, rank: int
+    robot: Robot, base_factor: sp.Expr, joints: _Joints, P: dict, clock: _Clock, rank: int, others: list
 ) -> SingularFactor:
     trig = sp.simplify(sp.trigsimp(base_factor.subs(joints.to_trig)))
     if trig.could_extract_minus_sign():
         trig = -trig
     involved = joints.involved(base_factor)
-    numeric = base_factor.subs({P[k]: _exact(v) for k, v in robot.description.params.items()})
-    example = _example(robot, numeric, joints, involved, rank, clock)
+    numeric = _numeric(robot, base_factor, P)
+    # an example on this factor alone says most; one where others vanish too will do
+    example = _example(robot, numeric, joints, involved, rank, clock, others)
+    if example is None and others:
+        example = _example(robot, numeric, joints, involved, rank, clock, [])
     clock.check("the examples")
     names = [robot.joint_names[i] for i in involved]
     return SingularFactor(trig, f"{trig} = 0", names, _meaning(robot, numeric, joints, example), example)
 
 
+def _numeric(robot: Robot, base_factor: sp.Expr, P: dict) -> sp.Expr:
+    """The factor at the file's parameter values (exact)."""
+    return base_factor.subs({P[k]: _exact(v) for k, v in robot.description.params.items()})
+
+
+def _on(joints: _Joints, numeric: sp.Expr, tol: float = ON_FACTOR_TOL):
+    """(f, tolerance) of a factor: q is on it when |f(q)| ≤ tolerance."""
+    return joints.function(numeric), tol * joints.scale(numeric)
+
+
 def _example(
-    robot: Robot, numeric: sp.Expr, joints: _Joints, involved: list[int], rank: int, clock: _Clock
+    robot: Robot,
+    numeric: sp.Expr,
+    joints: _Joints,
+    involved: list[int],
+    rank: int,
+    clock: _Clock,
+    others: list,
 ) -> np.ndarray | None:
-    """A configuration within the limits on the factor, checked singular; None if none is found."""
+    """A configuration within the limits on the factor (and on none of ``others``, a list of
+    (f, tolerance)), checked singular; None if none is found."""
     from .singularity import singularity
 
     if not involved:
         return None
-    f = joints.function(numeric)
-    tol = ON_FACTOR_TOL * joints.scale(numeric)
+    f, tol = _on(joints, numeric)
     lo, hi = robot.lower, robot.upper
     rng = np.random.default_rng(2024)
     starts = np.vstack([(lo + hi) / 2, rng.uniform(lo, hi, size=(SEARCH_STARTS, robot.dof))])
     grid = np.linspace(0.0, 1.0, SEARCH_GRID)
 
-    def value(Q: np.ndarray) -> np.ndarray:
-        out = f(*Q.T)
+    def value(Q: np.ndarray, fun=f) -> np.ndarray:
+        out = fun(*Q.T)
         return np.broadcast_to(np.asarray(out, dtype=float), (Q.shape[0],))
 
     def valid(q: np.ndarray) -> bool:
         if abs(float(value(q[None, :])[0])) > tol or not robot.within_limits(q):
+            return False
+        if any(abs(float(value(q[None, :], g)[0])) <= 1e3 * g_tol for g, g_tol in others):
             return False
         return singularity(robot, q).rank < rank
 
