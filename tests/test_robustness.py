@@ -366,5 +366,5 @@ def test_a_robot_that_evaluates_to_nan_is_refused_at_load(tmp_path):
     huge.write_text(text.replace("upper: 0.40", "upper: 1.0e308", 1))
     with pytest.raises(toolkit.RobotFileError, match="within ±1e"):
         toolkit.load_robot(huge)
-    with pytest.raises(toolkit.RobotFileError, match="needs the parameter 'L1'"):
+    with pytest.raises(toolkit.RobotFileError, match="closed forms need the parameters L1"):
         toolkit.load_robot(TEST_ROBOTS / "phantom_without_L1.yaml")

@@ -71,13 +71,7 @@ class Robot:
             for name in ("position", "jacobian", "gravity"):
                 try:
                     getattr(self._closed_form, name)(self.description.params, samples[2])
-                except KeyError as exc:
-                    raise RobotFileError(
-                        f"the closed form {self.description.closed_form!r} needs the parameter {exc}",
-                        file=self.description.source,
-                        field="closed_form",
-                    ) from None
-                except (IndexError, ValueError) as exc:
+                except (IndexError, ValueError, KeyError) as exc:
                     raise RobotFileError(
                         f"the closed form {self.description.closed_form!r} does not fit this arm ({exc})",
                         file=self.description.source,
@@ -229,6 +223,10 @@ class Robot:
         """Gravity torques ``g(q) = ∂V/∂q``, shape (dof,) [N·m or N]."""
         return self._eval("gravity", self._q(q)).reshape(self.dof)
 
+    def com_positions(self, q) -> np.ndarray:
+        """Each body's centre of mass in world axes, (bodies, 3) [m]."""
+        return self._eval("com_positions", self._q(q)).T.copy()
+
     def frames(self, q) -> list[np.ndarray]:
         """The frames to draw the arm, in world, 4 × 4 each: for each joint k its frame, z along its
         axis and origin on it, then the tool frame (dof + 1 frames). For standard DH these are the
@@ -242,7 +240,7 @@ class Robot:
         q = self._q(q)
         if not (np.all(q >= self.lower - tol) and np.all(q <= self.upper + tol)):
             return False
-        return all(c.violation(q) <= tol for c in self.joint_constraints)
+        return all(c.violation(self, q) <= tol for c in self.joint_constraints)
 
     # -- closed-form inverse kinematics ------------------------------------------------
     def ik(self, p, q_hint=None) -> list[np.ndarray]:

@@ -91,6 +91,8 @@ class SymbolicModel:
     q: ca.SX
     jacobian_pose: ca.Function | None = None
     frame_functions: Mapping[str, ca.Function] = field(default_factory=dict)
+    com_positions: ca.Function | None = None
+    """The bodies' centres of mass in world, 3 × (bodies) [m]."""
 
     def __getitem__(self, name: str) -> ca.Function:
         return getattr(self, name)
@@ -170,10 +172,13 @@ def build_symbolic(desc: RobotDescription) -> SymbolicModel:
     J_geo = ca.horzcat(*linear)
     J_pose = ca.vertcat(J_geo, ca.horzcat(*angular))
     V = 0
+    coms = []
     for body in desc.bodies:
         com = transform_point(chain.links[body.joint], [float(c) for c in body.com])
+        coms.append(ca.vertcat(*com))
         V = V + body.mass * desc.gravity * com[2]
     V = V + 0 * q[0]
+    com_positions = ca.densify(ca.horzcat(*coms) + 0 * q[0]) if coms else ca.DM.zeros(3, 0)
     g = ca.gradient(V, q)
     drawing = []
     for i, joint in enumerate(desc.joints):
@@ -205,4 +210,5 @@ def build_symbolic(desc: RobotDescription) -> SymbolicModel:
         q=q,
         jacobian_pose=ca.Function("jacobian_pose", [q], [J_pose], qn, ["J"]),
         frame_functions=MappingProxyType(named),
+        com_positions=ca.Function("com_positions", [q], [com_positions], qn, ["com_world"]),
     )

@@ -1,4 +1,4 @@
-# expect: closed_form: the closed form 'phantom' needs the parameter 'L1'
+# expect: params: the 'phantom' closed forms need the parameters L1
 title: t
 robot: ../robots/phantom_without_L1.yaml
 kind: jacobian

@@ -165,8 +165,8 @@ def _jacobian(c: Context) -> Outcome:
     J, Jg = c.robot.jacobian(q), c.robot.jacobian(q, "geometric")
     _, rank, _, _ = analyse(J, DEFAULT_TOL)
     results = {"J": J, "J_geometric": Jg, "methods_gap": float(np.max(np.abs(J - Jg))), "rank": rank}
-    moving = [k for k in range(J.shape[1]) if np.any(J[:, k] != 0)]
-    if len(moving) == 3:  # det of the columns that move the tool point (a 3 × 3 Jacobian)
+    moving = list(c.robot.moving_joints)  # the joints that can move the tool point at all
+    if len(moving) == 3:  # det of their columns (a 3 × 3 Jacobian; 0 where one vanishes)
         results["det"] = float(np.linalg.det(J[:, moving]))
     return Outcome(
         results,
@@ -405,14 +405,11 @@ def _statics(c: Context) -> Outcome:
 
 def _gravity(c: Context) -> Outcome:
     """g(q) = ∂V/∂q, V, and each body's centre of mass (``com_positions``, world) and its
-    height ``com_heights`` (the sheet's hG1, hG2, ...) [m], from the DH frames and the file's
-    centres of mass (independent of the gravity model)."""
+    height ``com_heights`` (the sheet's hG1, hG2, ...) [m], from the chain's link frames and
+    the file's centres of mass."""
     q = c.q(c.inputs.q, "inputs.q")
     r = c.robot
-    frames = r.frames(q)
-    coms = np.array(
-        [frames[k + 1][:3, :3] @ b.com + frames[k + 1][:3, 3] for k, b in enumerate(r.description.bodies)]
-    )
+    coms = r.com_positions(q)
     results = {
         "tau": r.gravity(q),
         "potential": float(np.array(r.casadi.potential(q)).item()),
