@@ -181,7 +181,7 @@ def test_enumerated_box_qp_is_exact(n):
     import casadi as ca
     import qpsolvers
 
-    from toolkit.qp.boxqp import enumerated_box_qp
+    from toolkit.qp.enumeration import enumerated_box_qp
 
     H, g, lb, ub = (
         ca.SX.sym(k, *s) for k, s in (("H", (n, n)), ("g", (n, 1)), ("lb", (n, 1)), ("ub", (n, 1)))

@@ -15,7 +15,7 @@ Otherwise, by default, the achievable force nearest to F is the solution of
 
 with W = diag(weights) (default identity, weights in 1/N²). ``solver="auto"`` (or
 ``"casadi"``) solves it in one compiled call by trying every active set exactly
-(:func:`toolkit.qp.boxqp.enumerated_projection_qp`); ``"proxqp"`` or any qpsolvers name
+(:func:`toolkit.qp.enumeration.enumerated_projection_qp`); ``"proxqp"`` or any qpsolvers name
 solves it from Python (ProxSuite's answer polished on its active set). With
 ``keep_direction=True`` the force is instead scaled down, ``α F`` with the largest
 α ∈ [0, 1] within the rows (exact, a ratio per row): what a haptic device does when it
@@ -156,7 +156,7 @@ class _Allocator:
         return self.robot.memo.get(("nearest_force", self._key), self._build_nearest)
 
     def _build_nearest(self) -> ca.Function:
-        from .qp.boxqp import enumerated_projection_qp
+        from .qp.enumeration import enumerated_projection_qp
 
         robot = self.robot
         moving = list(robot.moving_joints)  # a joint that cannot move the tool adds no effort row

@@ -14,8 +14,8 @@ import math
 
 import casadi as ca
 
-JACOBI_SWEEPS = 6
-"""Cyclic Jacobi sweeps for matrices larger than 3 × 3 (quadratic convergence: six sweeps
+JACOBI_SWEEPS = 5
+"""Cyclic Jacobi sweeps for matrices larger than 3 × 3 (quadratic convergence: five sweeps
 reach round-off for the 4 × 4 to 6 × 6 Gram matrices of arm Jacobians)."""
 
 

@@ -44,7 +44,12 @@ def _length_range(a: float, d_low: float, d_high: float) -> tuple[float, float]:
 
 
 def reach_shell(robot: Robot) -> ReachShell:
-    """The spherical shell about the origin of DH frame 0 that holds every reachable tool point."""
+    """The spherical shell about the origin of DH frame 0 that holds every reachable tool point
+    (computed once per robot)."""
+    return robot.memo.get(("reach_shell",), lambda: _reach_shell(robot))
+
+
+def _reach_shell(robot: Robot) -> ReachShell:
     lows, highs = [], []
     for joint in robot.description.joints:
         if joint.revolute:

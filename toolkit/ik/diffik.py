@@ -29,13 +29,13 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, SolverError
 from ..fast import BufferedFunction, CompileInfo, PerThread, compiled
 from ..robot import Robot
 from ..validation import as_positive, as_vector
 from .escape import escape_motion
 from .limits import Constraint, default_constraints
-from .qp import RESIDUAL_TOL, Formulation, PythonQP, StepSettings, data_function, step_function
+from .qp import RESIDUAL_TOL, STAT_NAMES, Formulation, PythonQP, StepSettings, data_function, step_function
 from .tasks import PositionTask, PostureTask, Task, frame_function
 
 MIN_DT = 1e-9
@@ -45,9 +45,10 @@ ESCAPE_SIGMA_RATIO = 1e-3
 """σ_min/σ_max at or below which a step looks for a null-motion escape (an exact stall)."""
 
 IN_GRAPH = ("auto", "casadi", "enumerate", "qrqp")
+_SHAPE3 = (3,)
 
 
-@dataclass
+@dataclass(slots=True)
 class StepResult:
     """One differential-IK step.
 
@@ -212,6 +213,7 @@ class DifferentialIK:
         self._workspaces = PerThread(lambda: _Workspace(f, defaults, python_qp, self.form))
         self._escape_task = self._find_escape_task()
         self._single_position = len(self.tasks) == 1 and isinstance(self.tasks[0], PositionTask)
+        self._q_shape = (robot.dof,)
 
     def _find_escape_task(self):
         first = self.tasks[0]
@@ -226,12 +228,16 @@ class DifferentialIK:
 
     # -- targets -----------------------------------------------------------------------
     def _write_targets(self, w: _Workspace, target) -> None:
-        """Write the step's target(s) into the buffer (the first task's, or one per task)."""
+        """Write the step's target(s) into the buffer (the first task's, or one per task).
+        Finiteness is checked by the compiled step (its ``finite`` flag), not here."""
+        if self._single_position:
+            if type(target) is np.ndarray and target.shape == _SHAPE3 and target.dtype == np.float64:
+                w.targets[:3] = target  # the hot path
+            else:
+                w.targets[:3] = as_vector(target, 3, "target")
+            return
         form = self.form
         tasks = form.tasks
-        if self._single_position:
-            w.targets[:3] = as_vector(target, 3, "target")
-            return
         per_task = (
             isinstance(target, (list, tuple))
             and len(target) == len(tasks)
@@ -248,24 +254,43 @@ class DifferentialIK:
 
     # -- the step ----------------------------------------------------------------------
     def _evaluate(self, w: _Workspace, q: np.ndarray, dt: float):
-        w.q_in[:] = q
-        w.dt_in[0] = dt
-        w.f.evaluate()
-        if w.qp is None:
-            return w.q_next, w.v, w.stats
-        H, g, A, lA, uA, lb, ub, errors, base = w.f.outputs
+        """One compiled evaluation; returns this thread's (q_next, v, stats) buffers. When the
+        compiled solve fails its check (the enumeration finds the hard QP infeasible: a start
+        outside a row; or qrqp does not converge), ProxSuite solves the slack form instead."""
+        if w.in_graph:
+            w.q_in[:] = q
+            w.dt_in[0] = dt
+            w.stats[6] = np.nan  # not written if the compiled function fails
+            w.f.evaluate()
+            if w.stats[5] <= RESIDUAL_TOL:  # False for NaN too
+                return w.q_next, w.v, w.stats
+            if w.stats[6] == 0.0:  # evaluated, but an input was not finite
+                return w.q_next, w.v, w.stats
+        return self._python_step(w, q, dt)
+
+    def _python_step(self, w: _Workspace, q: np.ndarray, dt: float):
+        """The step with the QP solved from Python (its data from the compiled data function)."""
+        data = w.data()
+        data.flat_inputs[0][:] = q
+        data.flat_inputs[1][:] = w.targets
+        data.flat_inputs[2][0] = dt
+        data.flat_inputs[3][:] = w.v_bias
+        data.flat_inputs[4][0] = w.w_bias[0]
+        data.evaluate()
+        H, g, A, lA, uA, lb, ub, errors, base = data.outputs
         try:
-            v, slack = w.qp.solve(H, g.ravel(), A, lA.ravel(), uA.ravel(), lb.ravel(), ub.ravel())
+            v, slack = w.python_qp().solve(H, g.ravel(), A, lA.ravel(), uA.ravel(), lb.ravel(), ub.ravel())
             residual = 0.0
-        except Exception:  # noqa: BLE001 (a backend's failure is reported as the step's status)
+        except SolverError:  # the backend's failure is reported as the step's status
             v, slack, residual = np.zeros(self.form.n), 0.0, np.inf
         np.copyto(w.v_py, v)
         np.clip(q + v * dt, self.robot.lower, self.robot.upper, out=w.q_py)
-        if not np.all(np.isfinite(v)):
+        finite = bool(np.all(np.isfinite(v)) and np.all(np.isfinite(w.q_py)))
+        if not finite:
             w.q_py[:] = np.nan
         w.stats_py[:4] = base.ravel()
-        w.stats_py[4], w.stats_py[5] = slack, residual
-        w.errors_py[:] = errors.ravel()
+        w.stats_py[4], w.stats_py[5], w.stats_py[6] = slack, residual, float(finite)
+        w.stats_py[7:] = errors.ravel()
         return w.q_py, w.v_py, w.stats_py
 
     def step(self, q, target=None, dt: float = 1e-3) -> StepResult:
@@ -284,50 +309,54 @@ class DifferentialIK:
         Raises:
             InputError: for a q or target of the wrong shape or not finite, or a bad dt.
         """
-        q = as_vector(q, self.robot.dof, "q", check_finite=False)
-        dt = as_positive(dt, "dt")
-        if dt < MIN_DT:
-            raise InputError(f"must be at least {MIN_DT:g} s, got {dt!r}", field="dt")
+        if not (type(q) is np.ndarray and q.shape == self._q_shape and q.dtype == np.float64):
+            q = as_vector(q, self.form.n, "q", check_finite=False)
+        if not (type(dt) is float and MIN_DT <= dt < math.inf):
+            dt = as_positive(dt, "dt")
+            if dt < MIN_DT:
+                raise InputError(f"must be at least {MIN_DT:g} s, got {dt!r}", field="dt")
         w = self._workspaces.get()
         self._write_targets(w, target)
         q_next, v, stats = self._evaluate(w, q, dt)
-        if not (math.isfinite(stats[0]) and math.isfinite(q_next.sum())):  # NaN or inf: say which
-            as_vector(q, self.robot.dof, "q")
+        info = stats.tolist()
+        if info[6] != 1.0:  # NaN or inf somewhere: say which
+            as_vector(q, self.form.n, "q")
+            as_vector(w.targets, None, "target")
             raise InputError("the step's result is not finite (values too large?)", field="q")
         escape = None
-        if self._escape_task is not None and stats[0] <= ESCAPE_SIGMA_RATIO * stats[3]:
-            position, jacobian = self._escape_task
-            found = escape_motion(
-                self.robot, q, w.targets[:3].copy(), ESCAPE_SIGMA_RATIO, position=position, jacobian=jacobian
-            )
-            if found is not None:
-                direction, needed = found
-                speed = min(
-                    self.tasks[0].gain * needed / dt,
-                    float(np.min(self.robot.velocity_limit / np.maximum(np.abs(direction), 1e-12))),
-                )
-                escape = direction * speed
-                w.v_bias[:], w.w_bias[0] = escape, 1.0
+        if self._escape_task is not None and info[0] <= ESCAPE_SIGMA_RATIO * info[3]:
+            escape = self._escape(w, q, dt)
+            if escape is not None:
                 q_next, v, stats = self._evaluate(w, q, dt)
                 w.v_bias[:], w.w_bias[0] = 0.0, 0.0
-        status = "ok"
-        if not stats[5] <= RESIDUAL_TOL:
-            status, q_next, v = "failed", q, np.zeros_like(v)
-        elif stats[4] > 0:
-            status = "relaxed"
-        errors = w.errors_out.tolist()
+                info = stats.tolist()
+        if info[5] <= RESIDUAL_TOL:
+            status = "relaxed" if info[4] > 0 else "ok"
+            q_next, v = q_next.copy(), v.copy()
+        else:
+            status, q_next, v = "failed", q.copy(), np.zeros(self.form.n)
+        errors = info[7:]
         return StepResult(
-            q_next.copy(),
-            v.copy(),
-            errors[0],
-            float(stats[0]),
-            float(stats[1]),
-            escape,
-            bool(stats[2] > 0),
-            errors,
-            status,
-            float(stats[4]),
+            q_next, v, errors[0], info[0], info[1], escape, info[2] > 0, errors, status, info[4]
         )
+
+    def _escape(self, w: _Workspace, q: np.ndarray, dt: float) -> np.ndarray | None:
+        """The null-motion bias at an exact singularity (see :mod:`toolkit.ik.escape`), set into
+        the buffers, or None."""
+        position, jacobian = self._escape_task
+        found = escape_motion(
+            self.robot, q, w.targets[:3].copy(), ESCAPE_SIGMA_RATIO, position=position, jacobian=jacobian
+        )
+        if found is None:
+            return None
+        direction, needed = found
+        speed = min(
+            self.tasks[0].gain * needed / dt,
+            float(np.min(self.robot.velocity_limit / np.maximum(np.abs(direction), 1e-12))),
+        )
+        escape = direction * speed
+        w.v_bias[:], w.w_bias[0] = escape, 1.0
+        return escape
 
     def step_fast(self, q: np.ndarray, target: np.ndarray, dt: float) -> np.ndarray:
         """The hot-path step for a single position task: no argument checks, no escape, no report.
@@ -361,7 +390,8 @@ class DifferentialIK:
 
 class _Workspace:
     """One thread's buffers of a :class:`DifferentialIK`: the step function's inputs and
-    outputs, and its Python-side QP (for solvers outside the graph)."""
+    outputs, and the Python-side QP (the configured backend, or ProxSuite as the fallback of
+    the compiled solve), made on first use."""
 
     def __init__(self, function: ca.Function, defaults: np.ndarray, solver: str | None, form: Formulation):
         self.form = form
@@ -369,19 +399,25 @@ class _Workspace:
         self.q_in, self.targets, self.dt_in, self.v_bias, self.w_bias = self.f.flat_inputs
         self.targets[:] = defaults
         self.defaults = defaults
+        self.in_graph = solver is None
+        self.solver = solver or "proxqp"
+        self.qp = None if solver is None else PythonQP(form.n, form.k, solver)
         self._data: BufferedFunction | None = None
         n = form.n
         if solver is None:
-            self.qp = None
-            self.q_next, self.v, self.errors_out, self.stats = self.f.flat_outputs
-        else:
-            self.qp = PythonQP(n, form.k, solver)
-            self.q_py, self.v_py = np.zeros(n), np.zeros(n)
-            self.stats_py, self.errors_py = np.zeros(6), np.zeros(len(form.tasks))
-            self.errors_out = self.errors_py
+            self.q_next, self.v, self.stats = self.f.flat_outputs
+        self.q_py, self.v_py = np.zeros(n), np.zeros(n)
+        self.stats_py = np.zeros(len(STAT_NAMES) + len(form.error_parts))
+
+    def python_qp(self) -> PythonQP:
+        if self.qp is None:
+            self.qp = PythonQP(self.form.n, self.form.k, self.solver)
+        return self.qp
 
     def data(self) -> BufferedFunction:
         """The QP-data function's buffers (built on first use)."""
+        if not self.in_graph:  # the configured function is the data function itself
+            return self.f
         if self._data is None:
-            self._data = BufferedFunction(data_function(self.form))
+            self._data = BufferedFunction(self.form.data())
         return self._data

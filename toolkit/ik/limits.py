@@ -192,5 +192,9 @@ class HalfSpace(Constraint):
 
 def default_constraints(robot) -> list[Constraint]:
     """What every solver honours unless told otherwise: the joint limits, the velocity limits,
-    and the robot file's ``joint_constraints``."""
-    return [JointLimits(), VelocityLimits(), *getattr(robot, "joint_constraints", [])]
+    and the robot file's ``joint_constraints`` (the same objects each time, built once)."""
+    made = robot.memo.get(
+        ("default_constraints",),
+        lambda: (JointLimits(), VelocityLimits(), *getattr(robot, "joint_constraints", [])),
+    )
+    return list(made)

@@ -24,7 +24,7 @@ limits but a trust region ``|Δ| ≤ trust``, and the Levenberg–Marquardt damp
 Solving (``solver``):
 
 - ``"enumerate"``: box-only QPs of at most ``MAX_ENUMERATED`` variables, exactly, by trying
-  every active set (:mod:`toolkit.qp.boxqp`) — straight-line code;
+  every active set (:mod:`toolkit.qp.enumeration`) — straight-line code;
 - ``"qrqp"``: CasADi's active-set ``qrqp`` inside the same compiled function, on the QP
   with one slack s ≥ 0 per row (``lower_A ≤ A v + s``, ``A v − s ≤ upper_A``) at the exact
   penalty ρ Σ s (ρ above any multiplier): the QP is always feasible, and when the hard QP
@@ -42,10 +42,16 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, SolverError
 from ..linalg import singular_value_range
 from ..qp.backends import DenseQP
-from ..qp.boxqp import MAX_ENUMERATED, enumerated_box_qp
+from ..qp.enumeration import (
+    MAX_ENUMERATED,
+    active_set_box_qp,
+    enumerated_box_qp,
+    enumerated_qp,
+    enumerated_qp_size,
+)
 from .limits import Constraint, JointLimits, VelocityLimits
 from .tasks import PostureTask, Task
 
@@ -56,13 +62,19 @@ QRQP_OPTIONS = {
     "print_header": False,
     "print_info": False,
     "error_on_fail": False,
-    "constr_viol_tol": 1e-13,
-    "dual_inf_tol": 1e-13,
+    "constr_viol_tol": 1e-10,
+    "dual_inf_tol": 1e-10,
     "max_iter": 200,
 }
+IK_PASSES = 3
+"""Primal-dual active-set passes per full-IK iteration (:func:`toolkit.qp.enumeration.active_set_box_qp`)."""
+MAX_CANDIDATES = 250
+"""Most active sets the enumeration tries with rows (3 joints and 2 rows: 131): beyond, the
+generated code grows past what pays (measured in ``benchmarks/bench_open_core.py``)."""
 RESIDUAL_TOL = 1e-7
 """Largest relative KKT residual of a solve that counts as solved."""
-STAT_NAMES = ("sigma_min", "damping", "outside", "sigma_max", "slack", "residual")
+STAT_NAMES = ("sigma_min", "damping", "outside", "sigma_max", "slack", "residual", "finite")
+"""The entries of a step's ``stats`` output, before the tasks' errors (``Formulation.error_parts``)."""
 
 
 @dataclass(frozen=True)
@@ -175,8 +187,12 @@ class Formulation:
         return self._functions[which]
 
     def enumerable(self, variables: list[int] | None = None) -> bool:
-        """Whether the exact enumeration applies: box-only and at most MAX_ENUMERATED variables."""
-        return self.box_only and (self.n if variables is None else len(variables)) <= MAX_ENUMERATED
+        """Whether the exact enumeration applies: at most MAX_ENUMERATED variables, and box-only
+        or few enough active sets with the rows (``MAX_CANDIDATES``)."""
+        n = self.n if variables is None else len(variables)
+        if n > MAX_ENUMERATED:
+            return False
+        return self.box_only or enumerated_qp_size(n, self.k) <= MAX_CANDIDATES
 
     def data(self) -> ca.Function:
         """The QP-data Function of :func:`data_function`, built once."""
@@ -216,11 +232,11 @@ class Formulation:
             g = g - w * (J.T @ (k * e / dt))
             if task.needs_target:
                 primary.append((np.sqrt(w) * J, e))
-        if primary:
-            J_s = ca.vertcat(*[J for J, _ in primary])
+        J_s = ca.vertcat(*[J for J, _ in primary]) if primary else None
+        if primary and not st.displacement:  # the full IK damps by its error, not by σ_min
             sigma_min, sigma_max = singular_value_range(J_s)
         else:
-            J_s, sigma_min, sigma_max = None, ca.DM(0.0), ca.DM(0.0)
+            sigma_min, sigma_max = ca.DM(0.0), ca.DM(0.0)
         if st.displacement:
             lam2 = (
                 st.levenberg_marquardt * ca.sumsqr(ca.vertcat(*[e for _, e in primary])) if primary else 0.0
@@ -285,21 +301,30 @@ def _finite(x):
 
 def slack_qp(data: dict):
     """The always-feasible QP with one slack per row, in the variables x = [v; s]: returns
-    (H, g, A, lower_A, upper_A, lower_x, upper_x) as CasADi expressions."""
+    (H, g, A, lower_A, upper_A, lower_x, upper_x) as CasADi expressions.
+
+    Rows (made unit first, so the penalty bounds every multiplier): hard, ``min(lower_A, 0) ≤
+    A v ≤ max(upper_A, 0)`` — a row that holds at q holds after the step, a row broken at q
+    gets no worse; soft, ``lower_A ≤ A v + s`` and ``A v − s ≤ upper_A`` at the cost ρ Σ s —
+    a broken row comes back as far as the others allow. v = 0 meets the hard rows, so the QP
+    is feasible whenever the box holds 0 (q within its joint limits)."""
     H, g, A, lA, uA, lb, ub = (data[k] for k in ("H", "g", "A", "lA", "uA", "lb", "ub"))
     n, k = H.shape[0], A.shape[0]
+    if k:
+        norms = ca.fmax(ca.sqrt(ca.sum2(A * A)), 1e-12)
+        A, lA, uA = A / ca.repmat(norms, 1, n), lA / norms, uA / norms
     scale = (
         1 + ca.mmax(ca.fabs(g)) + ca.mmax(ca.fabs(H)) * (1 + ca.mmax(ca.fabs(_finite(ca.vertcat(lb, ub)))))
     )
-    rho = 1e6 * scale
-    mu_s = 1e-9 * ca.trace(H) / n
+    rho = 1e3 * scale
+    mu_s = 1e-6 * ca.trace(H) / n
     H_aug = ca.blockcat([[H, ca.DM.zeros(n, k)], [ca.DM.zeros(k, n), mu_s * ca.DM.eye(k)]])
     g_aug = ca.vertcat(g, rho * ca.DM.ones(k))
-    eye = ca.DM.eye(k)
-    A_aug = ca.vertcat(ca.horzcat(A, eye), ca.horzcat(A, -eye))
+    eye, zeros = ca.DM.eye(k), ca.DM.zeros(k, k)
+    A_aug = ca.vertcat(ca.horzcat(A, zeros), ca.horzcat(A, eye), ca.horzcat(A, -eye))
     inf = np.inf * ca.DM.ones(k)
-    l_aug = ca.vertcat(lA, -inf)
-    u_aug = ca.vertcat(inf, uA)
+    l_aug = ca.vertcat(ca.fmin(lA, 0), lA, -inf)
+    u_aug = ca.vertcat(ca.fmax(uA, 0), inf, uA)
     lx = ca.vertcat(lb, ca.DM.zeros(k))
     ux = ca.vertcat(ub, inf)
     return H_aug, g_aug, A_aug, l_aug, u_aug, lx, ux
@@ -367,9 +392,31 @@ def _solve(form: Formulation, solver: str, q, targets, dt, v_bias, w_bias, varia
     if solver == "enumerate":
         d = form.expressions(q, dt, targets, v_bias, w_bias)
         H, g, lb, ub = d["H"][sub, sub], d["g"][sub], _finite(d["lb"][sub]), _finite(d["ub"][sub])
-        v = _scatter(enumerated_box_qp(H, g, lb, ub), sub, n)
         base = ca.vertcat(d["sigma_min"], d["damping"], d["outside"], d["sigma_max"])
-        return v, ca.DM(0.0), ca.DM(0.0), base, d["errors"]
+        if form.box_only:
+            return (
+                _scatter(enumerated_box_qp(H, g, lb, ub), sub, n),
+                ca.DM(0.0),
+                ca.DM(0.0),
+                base,
+                d["errors"],
+            )
+        lA, uA = _finite(d["lA"]), _finite(d["uA"])
+        x, measure = enumerated_qp(H, g, lb, ub, d["A"][:, sub], lA, uA)
+        # relative to the bounds' size; ~0 when the hard QP is feasible, positive when it is not
+        # (from outside a constraint): the caller then solves the slack form instead
+        bound_scale = 1 + ca.mmax(ca.fmin(ca.fabs(ca.vertcat(lb, ub, lA, uA)), 1e6))
+        residual = measure / bound_scale
+        return _scatter(x, sub, n), ca.DM(0.0), residual, base, d["errors"]
+    if solver == "active_set":
+        d = form.expressions(q, dt, targets, v_bias, w_bias)
+        H, g, lb, ub = d["H"][sub, sub], d["g"][sub], _finite(d["lb"][sub]), _finite(d["ub"][sub])
+        base = ca.vertcat(d["sigma_min"], d["damping"], d["outside"], d["sigma_max"])
+        # the full IK iterates anyway: three passes (a rare miss is flagged and re-solved); a
+        # differential-IK step takes n + 2
+        x, measure = active_set_box_qp(H, g, lb, ub, IK_PASSES if form.settings.displacement else None)
+        residual = measure / (1 + ca.mmax(ca.fmin(ca.fabs(ca.vertcat(lb, ub)), 1e6)))
+        return _scatter(x, sub, n), ca.DM(0.0), residual, base, d["errors"]
     H, g, A, lA, uA, lb, ub, errors, base = form.data()(q, targets, dt, v_bias, w_bias)
     d = {"H": H[sub, sub], "g": g[sub], "A": A[:, sub], "lA": lA, "uA": uA, "lb": lb[sub], "ub": ub[sub]}
     Ha, ga, Aa, la, ua, lx, ux = slack_qp(d)
@@ -386,26 +433,41 @@ def _solve(form: Formulation, solver: str, q, targets, dt, v_bias, w_bias, varia
     return v, slack, residual, base, errors
 
 
+IN_GRAPH_SOLVERS = ("enumerate", "active_set", "qrqp")
+
+
+def in_graph_solver(form: Formulation, variables: list[int] | None = None) -> str:
+    """What ``solver="auto"`` compiles: the exact enumeration where it applies, the
+    primal-dual active-set passes for larger box-only QPs, qrqp otherwise."""
+    if form.enumerable(variables):
+        return "enumerate"
+    return "active_set" if form.box_only else "qrqp"
+
+
 def _in_graph_symbols(form: Formulation, solver: str, variables: list[int] | None = None):
-    if solver not in ("enumerate", "qrqp"):
+    if solver not in IN_GRAPH_SOLVERS:
         raise ValueError(f"unknown in-graph solver {solver!r}")
     if solver == "enumerate" and not form.enumerable(variables):
-        raise ValueError("the enumeration needs a box-only QP of at most 4 variables")
-    return _symbols(form, ca.SX.sym if solver == "enumerate" else ca.MX.sym)
+        raise ValueError("the enumeration needs at most 4 variables and few rows")
+    if solver == "active_set" and not form.box_only:
+        raise ValueError("the active-set passes are for box-only QPs")
+    return _symbols(form, ca.MX.sym if solver == "qrqp" else ca.SX.sym)
 
 
 def step_function(form: Formulation, solver: str, name: str = "ik_step") -> ca.Function:
-    """q, targets, dt, v_bias, w_bias → q_next, v, errors, stats (see STAT_NAMES), one Function
-    with the QP inside: ``solver`` is ``"enumerate"`` or ``"qrqp"``."""
+    """q, targets, dt, v_bias, w_bias → q_next, v, stats: one Function with the QP inside
+    (``solver`` is ``"enumerate"`` or ``"qrqp"``). ``stats`` holds STAT_NAMES (``finite`` is 1
+    when q_next is finite, 0 when any input was not), then the tasks' errors before the step."""
     q, targets, dt, v_bias, w_bias = _in_graph_symbols(form, solver)
     v, slack, residual, base, errors = _solve(form, solver, q, targets, dt, v_bias, w_bias, None, name)
     q_next = _finish(form, q, v, dt)
+    finite = ca.fabs(ca.sum1(q_next) + ca.sum1(errors) + ca.sum1(base)) < ca.inf
     return ca.Function(
         name,
         [q, targets, dt, v_bias, w_bias],
-        [q_next, v, errors, ca.vertcat(base, slack, residual)],
+        [q_next, v, ca.vertcat(base, slack, residual, finite, errors)],
         INPUT_NAMES,
-        ["q_next", "v", "errors", "stats"],
+        ["q_next", "v", "stats"],
     )
 
 
@@ -448,7 +510,7 @@ class PythonQP:
 
     def __init__(self, n: int, k: int, solver: str) -> None:
         self.n, self.k = n, k
-        self.qp = DenseQP(n + k, 2 * k, solver)
+        self.qp = DenseQP(n + k, 3 * k, solver)
 
     def solve(self, H, g, A, lA, uA, lb, ub) -> tuple[np.ndarray, float]:
         """(v, largest slack) of the slack QP built from the hard QP's data.
@@ -456,19 +518,33 @@ class PythonQP:
         Raises:
             SolverError: when the backend fails.
         """
-        x = self.qp.solve(*_numpy_slack_qp(H, g, A, lA, uA, lb, ub))
+        Ha, ga, Aa, la, ua, lx, ux = _numpy_slack_qp(H, g, A, lA, uA, lb, ub)
+        x = self.qp.solve(Ha, ga, Aa, la, ua, lx, ux)
+        scale = 1 + np.abs(np.clip(np.r_[lx, ux, la, ua], -1e6, 1e6)).max()
+        ax = Aa @ x
+        primal = max(
+            0.0, np.max(lx - x), np.max(x - ux), np.max(la - ax, initial=0), np.max(ax - ua, initial=0)
+        )
+        if not np.all(np.isfinite(x)) or primal > 1e-8 * scale:  # checked, not trusted
+            raise SolverError(f"the {self.qp.solver} solution breaks its constraints by {primal:.2e}")
         return x[: self.n].copy(), float(max(0.0, x[self.n :].max())) if self.k else 0.0
 
 
 def _numpy_slack_qp(H, g, A, lA, uA, lb, ub):
+    """:func:`slack_qp` in numpy."""
     n, k = H.shape[0], A.shape[0]
+    if k:
+        norms = np.maximum(np.linalg.norm(A, axis=1), 1e-12)
+        A, lA, uA = A / norms[:, None], lA / norms, uA / norms
     scale = 1 + np.abs(g).max() + np.abs(H).max() * (1 + np.abs(np.clip(np.r_[lb, ub], -BIG, BIG)).max())
-    rho, mu_s = 1e6 * scale, 1e-9 * np.trace(H) / n
+    rho, mu_s = 1e3 * scale, 1e-6 * np.trace(H) / n
     Ha = np.zeros((n + k, n + k))
     Ha[:n, :n] = H
     Ha[n:, n:] = mu_s * np.eye(k)
     ga = np.r_[g, np.full(k, rho)]
-    Aa = np.block([[A, np.eye(k)], [A, -np.eye(k)]]) if k else np.zeros((0, n))
-    la = np.r_[lA, np.full(k, -np.inf)]
-    ua = np.r_[np.full(k, np.inf), uA]
-    return Ha, ga, Aa, la, ua, np.r_[lb, np.zeros(k)], np.r_[ub, np.full(k, np.inf)]
+    eye, zeros = np.eye(k), np.zeros((k, k))
+    Aa = np.block([[A, zeros], [A, eye], [A, -eye]]) if k else np.zeros((0, n))
+    inf = np.full(k, np.inf)
+    la = np.r_[np.minimum(lA, 0), lA, -inf]
+    ua = np.r_[np.maximum(uA, 0), inf, uA]
+    return Ha, ga, Aa, la, ua, np.r_[lb, np.zeros(k)], np.r_[ub, inf]

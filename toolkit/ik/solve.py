@@ -37,14 +37,22 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, SolverError
 from ..fast import BufferedFunction, CompileInfo, PerThread, compiled
 from ..reach import reach_shell
 from ..robot import Robot
 from ..validation import as_count, as_positive, as_vector
 from .escape import escape_motion
 from .limits import Constraint, default_constraints
-from .qp import RESIDUAL_TOL, Formulation, PythonQP, StepSettings, iterations_function, measure_function
+from .qp import (
+    RESIDUAL_TOL,
+    Formulation,
+    PythonQP,
+    StepSettings,
+    in_graph_solver,
+    iterations_function,
+    measure_function,
+)
 from .tasks import PoseTask, PositionTask, PostureTask, Task
 
 ITERATIONS_PER_CALL = 6
@@ -56,8 +64,12 @@ STALL_RATIO = 0.9
 """A call of ITERATIONS_PER_CALL iterations that does not cut the error by 10 % is a stall."""
 CONSTRAINT_TOL = 1e-10
 """Largest violation of a row constraint a solution may have [rad, m]."""
-TRUST = 0.5
+TRUST = 1.0
 """Bound on each |Δq| of an iteration [rad or m]."""
+LEVENBERG_MARQUARDT = 0.1
+"""μ of the damping μ ‖e‖² (Yamashita–Fukushima); 0.1 and a trust region of 1 rad beat 1 and 0.5
+on the Puma's pose IK (more first-attempt successes, fewer iterations) and keep the PHANTOM's
+and RRPR's 100 % (benchmarks/bench_ik.py)."""
 
 
 @dataclass
@@ -133,7 +145,7 @@ class _Engine:
             damping=0.0,
             sigma_threshold=1e-300,
             regularization=1e-9 * L * L,
-            levenberg_marquardt=1.0,
+            levenberg_marquardt=LEVENBERG_MARQUARDT,
             trust=TRUST,
             displacement=True,
         )
@@ -143,8 +155,8 @@ class _Engine:
         tool_positions = all(isinstance(t, PositionTask) and t.frame == "tool" for t in form.tasks)
         moving = list(robot.moving_joints)  # the RRPR's θ4 does not move the tool: not in the QP
         variables = moving if tool_positions and len(moving) < form.n else None
-        if solver in ("auto", "casadi", "enumerate", "qrqp"):
-            kind = "enumerate" if form.enumerable(variables) and solver != "qrqp" else "qrqp"
+        if solver in ("auto", "casadi", "enumerate", "active_set", "qrqp"):
+            kind = in_graph_solver(form, variables) if solver in ("auto", "casadi") else solver
             f = iterations_function(form, kind, ITERATIONS_PER_CALL, variables, "ik_iterations")
             f, self.compile_info = compiled(f, compile)
             self.iterations_per_call = ITERATIONS_PER_CALL
@@ -177,27 +189,32 @@ class _Engine:
     def run(self, q: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """One call from q: (q after it, the errors there, the violation there)."""
         w = self._workspaces.get()
-        if w.qp is None:
+        if w.f is not None:
             f = w.f
             f.flat_inputs[0][:] = q
             f.flat_inputs[1][:] = targets
+            f.flat_outputs[3][0] = np.nan  # not written if the compiled function fails
             f.evaluate()
             q_next, errors, violation, residual = f.flat_outputs
-            if not residual[0] <= RESIDUAL_TOL:  # a failed solve: no progress from it
-                return q.copy(), *self.measure(q, targets)
-            return q_next.copy(), errors.copy(), float(violation[0])
-        data = w.data
-        data.flat_inputs[0][:] = q
-        data.flat_inputs[1][:] = targets
-        data.flat_inputs[2][0] = 1.0
-        data.evaluate()
-        H, g, A, lA, uA, lb, ub = data.outputs[:7]
-        try:
-            delta, _ = w.qp.solve(H, g.ravel(), A, lA.ravel(), uA.ravel(), lb.ravel(), ub.ravel())
-        except Exception:  # noqa: BLE001 (a backend's failure: no progress from it)
-            delta = np.zeros_like(q)
-        q_next = np.clip(q + delta, self.robot.lower, self.robot.upper)
-        return (q_next, *self.measure(q_next, targets))
+            if residual[0] <= RESIDUAL_TOL:
+                return q_next.copy(), errors.copy(), float(violation[0])
+            # the compiled solve failed its check (the enumeration finds the QP infeasible from
+            # outside a row; qrqp did not converge): as many iterations by ProxSuite instead
+        for _ in range(self.iterations_per_call):
+            data = w.data
+            data.flat_inputs[0][:] = q
+            data.flat_inputs[1][:] = targets
+            data.flat_inputs[2][0] = 1.0
+            data.evaluate()
+            H, g, A, lA, uA, lb, ub = data.outputs[:7]
+            try:
+                delta, _ = w.python_qp().solve(
+                    H, g.ravel(), A, lA.ravel(), uA.ravel(), lb.ravel(), ub.ravel()
+                )
+            except SolverError:  # the backend's failure: no progress from it
+                break
+            q = np.clip(q + delta, self.robot.lower, self.robot.upper)
+        return (q, *self.measure(q, targets))
 
 
 class _EngineWorkspace:
@@ -208,8 +225,22 @@ class _EngineWorkspace:
         self.evaluate = BufferedFunction(evaluate)
         self.position = BufferedFunction(position)
         self.p_in, self.p_out = self.position.flat_inputs[0], self.position.flat_outputs[0]
+        self.form, self.solver = form, solver or "proxqp"
         self.qp = None if solver is None else PythonQP(form.n, form.k, solver)
-        self.data = None if solver is None else BufferedFunction(form.data())
+        self._data: BufferedFunction | None = None
+
+    @property
+    def data(self) -> BufferedFunction:
+        """The QP-data function's buffers (made on first use)."""
+        if self._data is None:
+            self._data = BufferedFunction(self.form.data())
+        return self._data
+
+    def python_qp(self) -> PythonQP:
+        """The Python-side QP: the configured backend, or ProxSuite as the compiled one's fallback."""
+        if self.qp is None:
+            self.qp = PythonQP(self.form.n, self.form.k, self.solver)
+        return self.qp
 
 
 def _vec(v: np.ndarray) -> str:
@@ -261,7 +292,7 @@ def solve_ik(
     max_iterations: int = 300,
     solver: str = "auto",
     use_closed_form: bool = True,
-    restarts: int = 8,
+    restarts: int = 50,
     nearest_closed_form: bool = False,
     compile: bool = True,
     tasks: Sequence[Task] | None = None,
@@ -318,9 +349,14 @@ def solve_ik(
         position_target = targets[9:12] if isinstance(first_position, PoseTask) else targets[:3]
     outside_shell = position_target is not None and reach_shell(robot).excludes(position_target, margin=tol)
 
+    tolerance_list = tolerances.tolist()
+
     def merit(errors: np.ndarray, violation: float) -> float:
         """≤ 1 when every task is within its tolerance and every constraint holds."""
-        return float(max(np.max(errors / tolerances), violation / CONSTRAINT_TOL))
+        worst = violation / CONSTRAINT_TOL
+        for e, t in zip(errors.tolist(), tolerance_list):
+            worst = max(worst, e / t)
+        return worst
 
     start = (robot.lower + robot.upper) / 2 if q0 is None else as_vector(q0, robot.dof, "q0")
     q = np.clip(start, robot.lower, robot.upper)
@@ -397,11 +433,8 @@ def solve_ik(
         status = "unreachable"
     else:
         status = "not_found"
-    at_limit = [
-        robot.joint_names[i]
-        for i in range(robot.dof)
-        if q[i] <= robot.lower[i] + 1e-9 or q[i] >= robot.upper[i] - 1e-9
-    ]
+    at = (q <= robot.lower + 1e-9) | (q >= robot.upper - 1e-9)
+    at_limit = [robot.joint_names[i] for i in np.flatnonzero(at)]
     position = engine.position(q).copy()
     parts = engine.parts
     first_position_error = next(

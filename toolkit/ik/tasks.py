@@ -20,6 +20,7 @@ where the robot defines it); an unknown name is an error that lists them.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import casadi as ca
@@ -59,6 +60,14 @@ def frame_transform(robot, frame: str, q):
     return robot.casadi.frames(q)[:, 4 * i : 4 * i + 4]
 
 
+def frame_angular_jacobian(robot, frame: str, q, R):
+    """World-axes angular-velocity Jacobian (3 × dof) of ``frame`` at q: the joint axes for the
+    tool (from the model's pose Jacobian: cheap), else by differentiating R(q)."""
+    if frame == "tool" and getattr(robot.casadi, "jacobian_pose", None) is not None:
+        return robot.casadi.jacobian_pose(q)[3:, :]
+    return angular_jacobian(R, q)
+
+
 def frame_function(robot, frame: str) -> ca.Function:
     """``T_world_frame`` as a CasADi ``Function`` of q (built once per robot and frame)."""
 
@@ -78,12 +87,20 @@ def _gain_weight(weight: float, gain: float) -> tuple[float, float]:
     return weight, gain
 
 
+_EYE3 = np.eye(3)
+
+
 def _rotation(value, name: str) -> np.ndarray:
     R = np.asarray(value, dtype=float) if not isinstance(value, str) else None
-    if R is None or R.shape != (3, 3) or not np.all(np.isfinite(R)):
+    if R is None or R.shape != (3, 3):
         raise InputError("expected a 3 × 3 rotation matrix of finite numbers", field=name)
-    if not np.allclose(R.T @ R, np.eye(3), atol=1e-9) or np.linalg.det(R) < 0:
-        raise InputError("not a rotation: Rᵀ R must be I and det R = +1 (to 1e-9)", field=name)
+    gap = float(np.abs(R.T @ R - _EYE3).max())  # NaN for a NaN entry: refused below too
+    (a, b, c), (d, e, f), (g, h, i) = R.tolist()
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    if not (gap <= 1e-9 and det > 0):
+        raise InputError(
+            "not a rotation of finite numbers: Rᵀ R must be I and det R = +1 (to 1e-9)", field=name
+        )
     return R
 
 
@@ -100,8 +117,12 @@ class Keyed:
     """Objects that say what they are: ``key()`` is equal for equal settings (a cache key)."""
 
     def key(self) -> tuple:
-        items = sorted((k, freeze(v)) for k, v in vars(self).items() if not k.startswith("_"))
-        return (type(self).__name__, *items)
+        """Computed once (the settings do not change after construction and binding)."""
+        cached = self.__dict__.get("_key")
+        if cached is None:
+            items = sorted((k, freeze(v)) for k, v in vars(self).items() if not k.startswith("_"))
+            cached = self.__dict__["_key"] = (type(self).__name__, *items)
+        return cached
 
 
 class Task(Keyed):
@@ -208,7 +229,7 @@ class OrientationTask(Task):
     def residual(self, robot, q, target):
         R = frame_transform(robot, self.frame, q)[:3, :3]
         R_target = ca.reshape(target, 3, 3)
-        return rotation_log(R_target @ R.T), angular_jacobian(R, q)
+        return rotation_log(R_target @ R.T), frame_angular_jacobian(robot, self.frame, q, R)
 
     def parse_target(self, robot, value, name: str) -> np.ndarray:
         return _rotation(value, name).reshape(-1, order="F")
@@ -250,16 +271,19 @@ class PoseTask(Task):
         R_target, p_target = ca.reshape(target[:9], 3, 3), target[9:12]
         s = float(np.sqrt(self.orientation_weight))
         e = ca.vertcat(p_target - p, s * rotation_log(R_target @ R.T))
-        J = ca.vertcat(ca.jacobian(p, q), s * angular_jacobian(R, q))
+        J = ca.vertcat(ca.jacobian(p, q), s * frame_angular_jacobian(robot, self.frame, q, R))
         return e, J
 
     def parse_target(self, robot, value, name: str) -> np.ndarray:
         T = np.asarray(value, dtype=float) if not isinstance(value, str) else None
-        if T is None or T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        if T is None or T.shape != (4, 4):
             raise InputError("expected a 4 × 4 homogeneous transform of finite numbers", field=name)
-        if not np.allclose(T[3], [0, 0, 0, 1], atol=1e-12):
-            raise InputError("the last row of a transform must be [0, 0, 0, 1]", field=name)
-        return np.r_[_rotation(T[:3, :3], name).reshape(-1, order="F"), T[:3, 3]]
+        p, last = T[:3, 3], T[3].tolist()
+        if not (last == [0.0, 0.0, 0.0, 1.0] and math.isfinite(p.sum())):
+            raise InputError(
+                "expected a 4 × 4 homogeneous transform (last row [0, 0, 0, 1]) of finite numbers", field=name
+            )
+        return np.concatenate((_rotation(T[:3, :3], name).reshape(-1, order="F"), p))
 
 
 @dataclass(eq=False)

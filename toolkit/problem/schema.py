@@ -136,7 +136,7 @@ class IKOptions(CommonOptions):
     tol: Annotated[float, Field(gt=0)] = 1e-9
     solver: StrictStr = "casadi"
     use_closed_form: StrictBool = True
-    restarts: Annotated[int, Field(ge=0, le=1000)] = 8
+    restarts: Annotated[int, Field(ge=0, le=1000)] = 50
     max_iterations: Annotated[int, Field(ge=1, le=100_000)] = 300
 
 

@@ -1,0 +1,269 @@
+"""Exact QPs for a handful of variables, as straight-line CasADi code.
+
+``min ½ xᵀHx + gᵀx  s.t.  lb ≤ x ≤ ub`` with H positive definite has one solution, and
+one active set: each variable free, at its lower bound or at its upper bound. For n ≤ 4
+all 3ⁿ active sets (27 for n = 3, 81 for n = 4) can be tried: for each, the free variables
+solve ``H_ff x_f = −g_f − H_fa x_a``, and the KKT conditions are measured (free variables
+within their bounds, gradient ``Hx + g`` ≥ 0 at lower bounds and ≤ 0 at upper ones). The
+set that violates them least is the solution, exactly (to round-off): no iterations, no
+tolerances, no branches, so the whole differential-IK step compiles to a few microseconds
+of C. Larger problems use CasADi's active-set ``qrqp`` instead (:mod:`toolkit.ik.qp`).
+"""
+
+from __future__ import annotations
+
+from itertools import product
+
+import casadi as ca
+
+MAX_ENUMERATED = 4
+
+
+def _keep_best(best, x, score):
+    """(x, score) of the candidate with the smaller KKT violation, as a branch-free expression."""
+    if best is None:
+        return x, score
+    better = score < best[1]
+    return ca.if_else(better, x, best[0]), ca.if_else(better, score, best[1])
+
+
+def _solve_candidate(H, g, lb, ub, pattern):
+    n = len(pattern)
+    free = [i for i, s in enumerate(pattern) if s == 0]
+    x = [None] * n
+    for i, s in enumerate(pattern):
+        if s < 0:
+            x[i] = lb[i]
+        elif s > 0:
+            x[i] = ub[i]
+    if free:
+        bound = [i for i in range(n) if pattern[i] != 0]
+        Hff = ca.vertcat(*[ca.horzcat(*[H[i, j] for j in free]) for i in free])
+        rhs = ca.vertcat(*[-g[i] - sum((H[i, j] * x[j] for j in bound), 0) for i in free])
+        xf = ca.solve(Hff, rhs)
+        for k, i in enumerate(free):
+            x[i] = xf[k]
+    return x
+
+
+def enumerated_box_qp(H, g, lb, ub):
+    """The exact solution of the box QP (SX or MX arguments, n ≤ 4), see the module docstring."""
+    n = H.shape[0]
+    if n > MAX_ENUMERATED:
+        raise ValueError(f"enumeration is for n ≤ {MAX_ENUMERATED}, got {n}")
+    scale = 1.0 / ca.fmax(ca.trace(H), 1e-300)
+    best = None
+    for pattern in product((0, -1, 1), repeat=n):
+        x = _solve_candidate(H, g, lb, ub, pattern)
+        xv = ca.vertcat(*x)
+        grad = H @ xv + g
+        terms = []
+        for i, s in enumerate(pattern):
+            if s == 0:
+                terms += [lb[i] - x[i], x[i] - ub[i]]
+            elif s < 0:
+                terms.append(-grad[i] * scale)
+            else:
+                terms.append(grad[i] * scale)
+        best = _keep_best(best, xv, ca.mmax(ca.vertcat(*terms, 0)))
+    return best[0]
+
+
+def enumerated_qp_size(n: int, k: int) -> int:
+    """How many active sets :func:`enumerated_qp` tries for n variables and k rows."""
+    from math import comb
+
+    return sum(
+        comb(n, f) * 2 ** (n - f) * sum(comb(k, s) * 2**s for s in range(min(f, k) + 1)) for f in range(n + 1)
+    )
+
+
+def enumerated_qp(H, g, lb, ub, C, lo, hi, eps: float = 1e-12):
+    """The exact solution of ``min ½ xᵀHx + gᵀx  s.t.  lb ≤ x ≤ ub,  lo ≤ C x ≤ hi`` (SX or MX
+    arguments; H positive definite, n ≤ 4 variables, a few rows), and its KKT measure.
+
+    Every active set is tried: each variable free, at its lower or its upper bound, and as many
+    rows as there are free variables, each at its lower or upper bound. For each, the free
+    variables solve the equality-constrained QP by its Schur complement, ``x_f = −H_ff⁻¹ (r +
+    C_Sᵀ μ)`` with ``(C_S H_ff⁻¹ C_Sᵀ) μ = −b_S − C_S H_ff⁻¹ r`` (``eps`` regularises dependent
+    rows so that no candidate is NaN); the KKT conditions are measured (primal: free
+    variables within their box, inactive rows within their bounds; dual: μ ≥ 0 at an upper
+    bound, ≤ 0 at a lower one, and the box multipliers' signs), in units of x. The set that
+    violates them least is returned with its measure: ~0 (round-off) when the QP is feasible,
+    positive when it is not (then the answer is no solution and the caller must relax).
+
+    Returns:
+        (x, measure).
+    """
+    from itertools import combinations
+
+    n, k = H.shape[0], C.shape[0]
+    if n > MAX_ENUMERATED:
+        raise ValueError(f"enumeration is for n ≤ {MAX_ENUMERATED}, got {n}")
+    scale = 1.0 / ca.fmax(ca.trace(H), 1e-300)
+    row_norm = [ca.norm_2(C[r, :]) + 1e-300 for r in range(k)]
+    best = None
+    for pattern in product((0, -1, 1), repeat=n):
+        free = [i for i, s in enumerate(pattern) if s == 0]
+        bound = [i for i in range(n) if pattern[i] != 0]
+        xa = {i: (lb[i] if pattern[i] < 0 else ub[i]) for i in bound}
+        for size in range(min(len(free), k) + 1):
+            for rows in combinations(range(k), size):
+                for sides in product((-1, 1), repeat=size):
+                    x = [None] * n
+                    for i in bound:
+                        x[i] = xa[i]
+                    mu = []
+                    if free:
+                        Hff = ca.vertcat(*[ca.horzcat(*[H[i, j] for j in free]) for i in free])
+                        r = ca.vertcat(*[g[i] + sum((H[i, j] * xa[j] for j in bound), 0) for i in free])
+                        if size:
+                            Cs = ca.vertcat(*[ca.horzcat(*[C[row, j] for j in free]) for row in rows])
+                            b = ca.vertcat(
+                                *[
+                                    (hi[row] if side > 0 else lo[row])
+                                    - sum((C[row, j] * xa[j] for j in bound), 0)
+                                    for row, side in zip(rows, sides)
+                                ]
+                            )
+                            Hinv_r = ca.solve(Hff, r)
+                            Hinv_Ct = ca.solve(Hff, Cs.T)
+                            M = Cs @ Hinv_Ct
+                            mu_v = ca.solve(M + eps * ca.trace(M) * ca.DM.eye(size), -b - Cs @ Hinv_r)
+                            xf = -Hinv_r - Hinv_Ct @ mu_v
+                            mu = [mu_v[j] for j in range(size)]
+                        else:
+                            xf = -ca.solve(Hff, r)
+                        for m, i in enumerate(free):
+                            x[i] = xf[m]
+                    elif size:
+                        continue
+                    xv = ca.vertcat(*x)
+                    stationary = H @ xv + g
+                    for row, m in zip(rows, mu):
+                        stationary = stationary + C[row, :].T * m
+                    terms = []
+                    for i, s in enumerate(pattern):
+                        if s == 0:
+                            terms += [lb[i] - x[i], x[i] - ub[i]]
+                        elif s < 0:
+                            terms.append(-stationary[i] * scale)
+                        else:
+                            terms.append(stationary[i] * scale)
+                    cx = C @ xv
+                    active = dict(zip(rows, sides))
+                    for row in range(k):
+                        if row in active:
+                            target = hi[row] if active[row] > 0 else lo[row]
+                            terms.append(ca.fabs(cx[row] - target) / row_norm[row])
+                        else:
+                            terms += [
+                                (lo[row] - cx[row]) / row_norm[row],
+                                (cx[row] - hi[row]) / row_norm[row],
+                            ]
+                    for (row, side), m in zip(active.items(), mu):
+                        terms.append(-side * m * row_norm[row] * scale)
+                    best = _keep_best(best, xv, ca.mmax(ca.vertcat(*terms, 0)))
+    return best
+
+
+def enumerated_projection_qp(w, x0, A, lower, upper, eps: float = 1e-12):
+    """The exact weighted projection ``min ½ (x − x0)ᵀ diag(w) (x − x0)  s.t.  lower ≤ Aᵀ x ≤ upper``
+    for x of size m ≤ 3 (SX or MX arguments; ``A`` is m × k, one column per two-sided row).
+
+    Every active set of at most m rows, each at its upper or its lower bound, is tried:
+    ``x = x0 − W⁻¹ A_S λ`` with ``(A_Sᵀ W⁻¹ A_S) λ = A_Sᵀ x0 − b_S``; the KKT conditions (rows
+    within their bounds, λ ≥ 0 at upper bounds and ≤ 0 at lower ones) are measured and the
+    set violating them least is kept. ``eps`` regularises dependent rows (a singular
+    configuration) so that no candidate is NaN; for them the measure then says "violated".
+    The caller must know the problem feasible (here: the zero force is, when gravity alone
+    is within the limits).
+    """
+    from itertools import combinations
+
+    m, k = A.shape
+    winv = 1 / w
+    lo = ca.vertcat(*[lower[i] for i in range(k)])
+    hi = ca.vertcat(*[upper[i] for i in range(k)])
+    rows_scale = 1 / ca.fmax(ca.fmax(ca.fabs(lo), ca.fabs(hi)), 1e-300)
+    best = None
+    for size in range(0, min(m, k) + 1):
+        for rows in combinations(range(k), size):
+            for signs in product((1, -1), repeat=size):
+                if size == 0:
+                    x, dual = x0, []
+                else:
+                    As = ca.horzcat(*[A[:, r] for r in rows])
+                    b = ca.vertcat(*[hi[r] if s > 0 else lo[r] for r, s in zip(rows, signs)])
+                    WA = ca.diag(winv) @ As
+                    M = As.T @ WA
+                    lam = ca.solve(M + eps * ca.trace(M) * ca.DM.eye(size), As.T @ x0 - b)
+                    x = x0 - WA @ lam
+                    scale = ca.norm_2(x0 - x) + 1e-300
+                    dual = [-s * lam[j] * ca.norm_2(As[:, j]) / scale for j, s in enumerate(signs)]
+                tau = A.T @ x
+                primal = [(tau[i] - hi[i]) * rows_scale[i] for i in range(k)]
+                primal += [(lo[i] - tau[i]) * rows_scale[i] for i in range(k)]
+                best = _keep_best(best, x, ca.mmax(ca.vertcat(*primal, *dual, 0)))
+    return best[0]
+
+
+def spd_solve(M, b):
+    """``M⁻¹ b`` for a symmetric positive definite M (SX or MX), by an unrolled LDLᵀ
+    factorisation: about n³/6 products, no square roots, branch-free."""
+    n = M.shape[0]
+    L = [[None] * n for _ in range(n)]
+    D = [None] * n
+    for j in range(n):
+        d = M[j, j] - sum((L[j][k] * L[j][k] * D[k] for k in range(j)), 0)
+        D[j] = d
+        for i in range(j + 1, n):
+            L[i][j] = (M[i, j] - sum((L[i][k] * L[j][k] * D[k] for k in range(j)), 0)) / d
+    y = [None] * n
+    for i in range(n):
+        y[i] = b[i] - sum((L[i][k] * y[k] for k in range(i)), 0)
+    z = [y[i] / D[i] for i in range(n)]
+    x = [None] * n
+    for i in reversed(range(n)):
+        x[i] = z[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), 0)
+    return ca.vertcat(*x)
+
+
+def active_set_box_qp(H, g, lb, ub, passes: int | None = None):
+    """``min ½ xᵀHx + gᵀx  s.t.  lb ≤ x ≤ ub`` for H positive definite of any size, by a fixed
+    number of primal-dual active-set passes (Hintermüller, Ito & Kunisch 2002) as straight-line
+    code, and its KKT measure (as in :func:`enumerated_qp`: ~0 when x is the solution).
+
+    Each pass guesses the active bounds from the last x and the gradient ν = Hx + g
+    (``x − c ν`` below lb: at lb; above ub: at ub; else free, c = n / trace H), then solves for
+    the free variables with the others on their bounds. The guess is exact after a few passes
+    for the QPs of an IK step (default ``n + 2`` passes); when it is not, the measure says so.
+
+    Returns:
+        (x, measure).
+    """
+    n = H.shape[0]
+    passes = n + 2 if passes is None else passes
+    c = n / ca.fmax(ca.trace(H), 1e-300)
+    scale = 1.0 / ca.fmax(ca.trace(H), 1e-300)
+    x = ca.fmin(ca.fmax(-spd_solve(H, g), lb), ub)
+    for _ in range(passes):
+        nu = H @ x + g
+        trial = x - c * nu
+        at_lb = trial <= lb
+        at_ub = trial >= ub
+        bound = ca.fmax(at_lb, at_ub)
+        free = 1 - bound
+        xa = at_lb * lb + at_ub * ub
+        M = ca.diag(free) @ H @ ca.diag(free) + ca.diag(bound)
+        rhs = free * (-g - H @ xa) + xa
+        x = spd_solve(M, rhs)
+    nu = H @ x + g
+    lower_gap, upper_gap = x - lb, ub - x
+    # each variable: free with ν = 0, or at lb with ν ≥ 0, or at ub with ν ≤ 0 (in units of x)
+    dual = ca.fmin(
+        ca.fabs(nu) * scale,
+        ca.fmin(lower_gap + ca.fmax(-nu, 0) * scale, upper_gap + ca.fmax(nu, 0) * scale),
+    )
+    measure = ca.mmax(ca.vertcat(-lower_gap, -upper_gap, dual, 0))
+    return x, measure
