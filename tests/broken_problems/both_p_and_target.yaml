@@ -1,4 +1,4 @@
-# expect: inputs: give exactly one of p or target
+# expect: inputs: give exactly one of p, T or target
 title: t
 robot: phantom
 kind: ik_qp

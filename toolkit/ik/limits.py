@@ -169,13 +169,16 @@ class HalfSpace(Constraint):
     def _point(self, robot, q):
         return frame_transform(robot, self.frame, q)[:3, 3]
 
+    @staticmethod
+    def margin(robot, dt) -> object:
+        """The distance kept from the plane in the differential IK, ``½ (dt Σ v_max)² L`` [m]."""
+        return 0.5 * (dt * float(np.sum(robot.velocity_limit))) ** 2 * robot.characteristic_length
+
     def rows(self, robot, q, dt, displacement: bool):
         p = self._point(robot, q)
         n = ca.DM(self.normal)
         a = n.T @ ca.jacobian(p, q)
-        margin = 0.0
-        if not displacement:
-            margin = 0.5 * (dt * float(np.sum(robot.velocity_limit))) ** 2 * robot.characteristic_length
+        margin = 0.0 if displacement else self.margin(robot, dt)
         return a, -ca.inf * ca.DM.ones(1), (self.offset - n.T @ p - margin) / dt
 
     def value(self, robot, q) -> float:

@@ -244,7 +244,9 @@ class _EngineWorkspace:
 
 
 def _vec(v: np.ndarray) -> str:
-    return "[" + ", ".join(f"{x:.4g}" for x in v) + "]"
+    """A short print of a vector, round-off (|x| < 1e-12 of its largest entry) as 0."""
+    big = float(np.abs(v).max()) if len(v) else 0.0
+    return "[" + ", ".join(f"{0.0 if abs(x) < 1e-12 * big else x:.4g}" for x in v) + "]"
 
 
 def _engine(robot: Robot, tasks, constraints, solver: str, compile: bool) -> _Engine:

@@ -28,6 +28,7 @@ from ..expressions import MATH_FUNCTIONS, ExpressionError, evaluate
 from ..forces import allocate_force
 from ..ik import DifferentialIK, solve_ik
 from ..ik.diffik import MIN_DT
+from ..ik.limits import HalfSpace, LinearJointLimit, default_constraints
 from ..robot import Robot
 from ..servo import ForceServo, Hand, VirtualWall, passivity_bound, simulate_wall, sweep_wall_stiffness
 from ..singularity import DEFAULT_TOL, analyse, singular_set, singularity
@@ -271,22 +272,77 @@ def _target_along_lost_direction(c: Context, spec) -> np.ndarray:
     return p + offset * (inward if spec.side == "inward" else -inward)
 
 
+def _bound(c: Context, value, where: str) -> float:
+    """A bound of a constraint row: a number, an expression, or ±inf (``.inf``, ``"inf"``)."""
+    if isinstance(value, float) and np.isinf(value):
+        return value
+    if isinstance(value, str) and value.strip() in ("inf", "+inf", "-inf"):
+        return -np.inf if value.strip().startswith("-") else np.inf
+    return c.scalar(value, where)
+
+
+def _file_constraints(c: Context) -> list:
+    """The robot's own limits (``default_constraints``) and the file's ``options.constraints``."""
+    made = []
+    for k, spec in enumerate(c.options.constraints):
+        where = f"options.constraints[{k}]"
+        if spec.type == "linear_joint_limit":
+            G = c.vector(spec.coefficients, c.robot.dof, f"{where}.coefficients")
+            lower, upper = _bound(c, spec.lower, f"{where}.lower"), _bound(c, spec.upper, f"{where}.upper")
+            made.append(LinearJointLimit(G, lower, upper, name=spec.name or f"constraints[{k}]"))
+        else:
+            normal = c.unit(spec.normal, f"{where}.normal")
+            offset = c.scalar(spec.offset, f"{where}.offset")
+            made.append(HalfSpace(spec.frame, normal, offset, name=spec.name or f"constraints[{k}]"))
+    return default_constraints(c.robot) + made
+
+
+def _constraint_results(c: Context, constraints, qs: np.ndarray, dt: float | None = None) -> dict:
+    """For checks: the largest violation of each row constraint (the robot file's
+    ``joint_constraints``, then the problem file's ``options.constraints``) over the iterates
+    qs (k, dof), and the fraction of them on its boundary (within 1e-6 of it; for a half-space
+    in the differential IK, within twice the margin the step keeps from it)."""
+    extra = [con for con in constraints if isinstance(con, (LinearJointLimit, HalfSpace))]
+    worst, active = [], []
+    for con in extra:
+        if isinstance(con, LinearJointLimit):
+            values = qs @ con.G.T
+            gap = np.maximum(con.lower - values, values - con.upper).max(axis=1)
+            near = np.min(np.abs(np.concatenate([values - con.lower, values - con.upper], axis=1)), axis=1)
+        else:
+            values = np.array([con.value(c.robot, q) for q in qs])
+            band = 1e-6 + (0.0 if dt is None else 2 * HalfSpace.margin(c.robot, dt))
+            gap, near = values, np.abs(values) / band * 1e-6
+        worst.append(float(max(gap.max(), 0.0)))
+        active.append(float(np.mean(near <= 1e-6)))
+    return {"constraint_violation": worst, "constraint_active_fraction": active} if extra else {}
+
+
 def _ik_qp(c: Context) -> Outcome:
     r, i, o = c.robot, c.inputs, c.options
-    if (i.p is None) == (i.target is None):
-        raise ProblemFileError("give exactly one of p or target", file=c.file, field="inputs")
-    p = c.vector(i.p, 3, "inputs.p") if i.p is not None else _target_along_lost_direction(c, i.target)
+    if sum(x is not None for x in (i.p, i.T, i.target)) != 1:
+        raise ProblemFileError("give exactly one of p, T or target", file=c.file, field="inputs")
+    if i.T is not None:
+        rows = [c.vector(row, 4, f"inputs.T[{k}]") for k, row in enumerate(i.T)]
+        if len(rows) != 4:
+            raise ProblemFileError(f"expected 4 rows, got {len(rows)}", file=c.file, field="inputs.T")
+        p = np.array(rows)
+    else:
+        p = c.vector(i.p, 3, "inputs.p") if i.p is not None else _target_along_lost_direction(c, i.target)
     q0 = None if i.q0 is None else c.q(i.q0, "inputs.q0")
+    constraints = _file_constraints(c)
     res = solve_ik(
         r,
         p,
         q0,
         tol=o.tol,
+        tol_rotation=o.tol_rotation,
         solver=o.solver,
         use_closed_form=o.use_closed_form,
         restarts=o.restarts,
         max_iterations=o.max_iterations,
         nearest_closed_form=True,
+        constraints=constraints,
     )
     results = {
         "target": p,
@@ -301,13 +357,21 @@ def _ik_qp(c: Context) -> Outcome:
         "within_limits": r.within_limits(res.q),
         "nearest_point": res.nearest_point,
         "closed_form": res.closed_form,
+        **_constraint_results(c, constraints, res.q[None, :]),
     }
-    path = np.array([q0 if q0 is not None else (r.lower + r.upper) / 2, res.q])
-    return Outcome(
-        results,
-        {"target": "m", "error": "m", "nearest_point": "m", "q": joint_unit(r), "closed_form": joint_unit(r)},
-        {"q": path, "target": p[None, :]},
-    )
+    units = {
+        "target": "m",
+        "error": "m",
+        "nearest_point": "m",
+        "q": joint_unit(r),
+        "closed_form": joint_unit(r),
+    }
+    if res.orientation_error is not None:
+        results["orientation_error"] = res.orientation_error
+        results["pose"] = r.fk(res.q)
+        units.update({"orientation_error": "rad", "pose": "m"})
+    target_point = p[:3, 3] if p.shape == (4, 4) else p
+    return Outcome(results, units, {"q": res.path, "target": target_point[None, :]})
 
 
 def _tracking(c: Context) -> Outcome:
@@ -338,8 +402,15 @@ def _tracking(c: Context) -> Outcome:
             field="inputs.duration",
             value=duration,
         )
+    constraints = _file_constraints(c)
     ik = DifferentialIK(
-        r, solver=o.solver, gain=o.gain, damping=o.damping, sigma_threshold=o.sigma_threshold, escape=o.escape
+        r,
+        constraints=constraints,
+        solver=o.solver,
+        gain=o.gain,
+        damping=o.damping,
+        sigma_threshold=o.sigma_threshold,
+        escape=o.escape,
     )
     steps = int(round(duration / dt))
     t = np.arange(steps) * dt
@@ -347,6 +418,7 @@ def _tracking(c: Context) -> Outcome:
         np.cos(2 * np.pi * t / period)[:, None] * e1 + np.sin(2 * np.pi * t / period)[:, None] * e2
     )
     qs, errors, sigmas = np.zeros((steps, r.dof)), np.zeros(steps), np.zeros(steps)
+    statuses: dict[str, int] = {}
     for k in range(steps):
         if k % 200 == 0:
             c.progress(k / steps)
@@ -355,6 +427,7 @@ def _tracking(c: Context) -> Outcome:
         qs[k] = q
         errors[k] = np.linalg.norm(r.position(q) - targets[k])
         sigmas[k] = step.sigma_min
+        statuses[step.status] = statuses.get(step.status, 0) + 1
     at_limit = np.any(np.isclose(qs, r.lower, atol=1e-9) | np.isclose(qs, r.upper, atol=1e-9), axis=1)
     settle = t >= min(0.25 * duration, 0.5)
     results = {
@@ -366,6 +439,9 @@ def _tracking(c: Context) -> Outcome:
         "limits_active_fraction": float(at_limit.mean()),
         "min_sigma": float(sigmas.min()),
         "steps": steps,
+        "failed_steps": statuses.get("failed", 0),
+        "relaxed_steps": statuses.get("relaxed", 0),
+        **_constraint_results(c, constraints, qs, dt),
     }
     return Outcome(
         results,
@@ -378,7 +454,9 @@ def _statics(c: Context) -> Outcome:
     r, i, o = c.robot, c.inputs, c.options
     q, F = c.q(i.q, "inputs.q"), c.vector(i.F, 3, "inputs.F")
     weights = None if o.weights is None else c.vector(o.weights, 3, "options.weights")
-    res = allocate_force(r, q, F, weights=weights, force_on=o.force_on)
+    res = allocate_force(
+        r, q, F, weights=weights, force_on=o.force_on, keep_direction=o.keep_direction, solver=o.solver
+    )
     tau = res.tau if o.gravity else res.tau - res.gravity
     results = {
         "tau": tau,
@@ -389,6 +467,8 @@ def _statics(c: Context) -> Outcome:
         "gravity": res.gravity,
         "within_limits": bool(np.all(np.abs(res.tau) <= r.effort_limit)),
     }
+    if res.scale is not None:
+        results["scale"] = res.scale
     return Outcome(
         results,
         {

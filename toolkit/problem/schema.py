@@ -126,15 +126,42 @@ class TargetSpec(Strict):
     side: Literal["inward", "outward", "reachable"] = "inward"
 
 
+class LinearJointLimitSpec(Strict):
+    """``lower ≤ Σ coefficients · q ≤ upper`` (a ``LinearJointLimit`` row; ±inf as ``.inf``)."""
+
+    type: Literal["linear_joint_limit"]
+    coefficients: Vector
+    lower: Scalar = "-inf"
+    upper: Scalar = "inf"
+    name: StrictStr | None = None
+
+
+class HalfSpaceSpec(Strict):
+    """``normal · p_frame ≤ offset`` [m, world] (a ``HalfSpace``: a keep-out plane)."""
+
+    type: Literal["half_space"]
+    frame: StrictStr = "tool"
+    normal: Vector
+    offset: Scalar
+    name: StrictStr | None = None
+
+
+ConstraintSpec = Annotated[LinearJointLimitSpec | HalfSpaceSpec, Field(discriminator="type")]
+"""Constraints a file adds to the robot's own limits (``options.constraints``)."""
+
+
 class IKInputs(Strict):
     p: Vector | None = None
+    T: list[Vector] | None = None
     target: TargetSpec | None = None
     q0: Vector | None = None
 
 
 class IKOptions(CommonOptions):
     tol: Annotated[float, Field(gt=0)] = 1e-9
-    solver: StrictStr = "casadi"
+    tol_rotation: Annotated[float, Field(gt=0)] = 1e-8
+    constraints: list[ConstraintSpec] = []
+    solver: StrictStr = "auto"
     use_closed_form: StrictBool = True
     restarts: Annotated[int, Field(ge=0, le=1000)] = 50
     max_iterations: Annotated[int, Field(ge=1, le=100_000)] = 300
@@ -156,7 +183,8 @@ class TrackingInputs(Strict):
 
 
 class DIKOptions(CommonOptions):
-    solver: StrictStr = "casadi"
+    constraints: list[ConstraintSpec] = []
+    solver: StrictStr = "auto"
     gain: Annotated[float, Field(gt=0, le=1)] = 1.0
     damping: Annotated[float, Field(ge=0)] | None = None
     sigma_threshold: Annotated[float, Field(gt=0)] | None = None
@@ -172,6 +200,8 @@ class StaticsOptions(CommonOptions):
     force_on: Literal["environment", "robot"] = "environment"
     weights: Vector | None = None
     gravity: StrictBool = True
+    keep_direction: StrictBool = False
+    solver: StrictStr = "auto"
 
 
 class WallSpec(Strict):
