@@ -7,7 +7,9 @@ Built on Pinocchio, CasADi, ProxSuite, qpsolvers and meshcat. Start with
 from .bundled import bundled_problems, bundled_robots
 from .consistency import ConsistencyReport, check_consistency
 from .errors import InputError, ProblemFileError, RobotFileError, SolverError, ToolkitError
+from . import haptics
 from .forces import ForceResult, allocate_force, contact_torques, gravity_compensation
+from .haptics import ForceCapability, HapticLoop, SimulatedDevice, force_capability
 from .ik import DifferentialIK, IKResult, StepResult, solve_ik
 from .ik.limits import LinearJointLimit
 from .problem import Problem, ProblemResult, load_problem, run_problem
@@ -18,9 +20,11 @@ from .singularity import SingularityReport, SingularSet, singular_set, singulari
 __all__ = [
     "ConsistencyReport",
     "DifferentialIK",
+    "ForceCapability",
     "ForceResult",
     "ForceServo",
     "Hand",
+    "HapticLoop",
     "IKResult",
     "InputError",
     "LinearJointLimit",
@@ -30,6 +34,7 @@ __all__ = [
     "ProblemResult",
     "Robot",
     "RobotFileError",
+    "SimulatedDevice",
     "SingularSet",
     "SingularityReport",
     "SolverError",
@@ -41,7 +46,9 @@ __all__ = [
     "bundled_robots",
     "check_consistency",
     "contact_torques",
+    "force_capability",
     "gravity_compensation",
+    "haptics",
     "load_problem",
     "load_robot",
     "run_problem",

@@ -1,0 +1,331 @@
+"""Haptic devices: the interface a driver implements, a simulated PHANTOM, and an OpenHaptics stub.
+
+A :class:`Device` is what the servo loop talks to: ``read() → q, dq`` (joint values [rad]
+and speeds [rad/s] as the device measures them), ``command(tau)`` (joint torques [N·m],
+held until the next command) and ``advance(dt)`` (let dt [s] of the device's time pass: a
+simulation integrates its model, a real device has nothing to do, its time is the wall
+clock). ``robot`` is the arm's model, for the Jacobian and gravity.
+
+:class:`SimulatedDevice` is the PHANTOM (or any arm of a robot file with ``actuator`` data)
+and its user:
+
+- the arm: Pinocchio's ABA (``pinocchio.aba``) with the joints' viscous damping b from the
+  robot file, integrated with semi-implicit Euler steps of at most ``substep`` [s];
+- the motors and amplifiers: the sheet's torque loop (:class:`toolkit.servo.ForceServo`:
+  ``u = k (τ_d − N k_t i)`` with the supply voltage's saturation, the motors' circuit
+  ``L di/dt = u − R i − N k_t q̇`` integrated exactly), each amplifier's current limit
+  (the torque constants k_t, gear ratios N and current limits of the robot file);
+- the encoders: ``encoder_counts`` per revolution (15,000 on the Omni, SPEC §8), angles
+  rounded to the count; speeds by differences of successive readings over the period,
+  optionally low-passed (first order, ``velocity_cutoff`` [Hz]);
+- the user's hand (:class:`UserHand`): a mass carried with the stylus and a spring–damper
+  pulling it towards a reference path; the hand's weight is carried by the user's arm.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import InputError, SolverError
+from ..fast import BufferedFunction
+from ..robot import Robot
+from ..servo import ForceServo, MotorModel
+from ..validation import as_count, as_positive, as_vector
+
+MAX_SUBSTEP = 1e-3
+"""Longest integration step accepted [s]."""
+MAX_ADVANCE = 1.0
+"""Longest single ``advance`` [s] (a servo period is a millisecond)."""
+MAX_WAYPOINTS = 10_000
+"""Most waypoints a hand path may have."""
+
+
+@runtime_checkable
+class Device(Protocol):
+    """What a haptic device driver provides to :class:`toolkit.haptics.HapticLoop`."""
+
+    robot: Robot
+
+    def read(self) -> tuple[np.ndarray, np.ndarray]:
+        """Joint values q [rad] and speeds dq [rad/s], as measured now."""
+        ...
+
+    def command(self, tau: np.ndarray) -> None:
+        """Joint torques to apply [N·m], held until the next command."""
+        ...
+
+    def advance(self, dt: float) -> None:
+        """Let ``dt`` [s] of the device's time pass (a no-op on a real device)."""
+        ...
+
+    def close(self) -> None:
+        """Stop applying torques and release the device."""
+        ...
+
+
+@dataclass(frozen=True)
+class UserHand:
+    """The user's hand on the stylus: a mass-spring-damper (Hogan's impedance model of a limb,
+    as in Colgate & Schenkel 1997's analysis of haptic passivity).
+
+    The hand's ``mass`` [kg] moves with the tool point; a spring ``stiffness`` [N/m] and a
+    damper ``damping`` [N·s/m] pull it towards a reference that follows ``path``: waypoints
+    ``(t [s], dx, dy, dz [m])`` relative to where the tool starts, linear in between and held
+    after the last (default: hold still). Values of the order of a relaxed grip (our choice,
+    the same as :class:`toolkit.servo.Hand`).
+    """
+
+    mass: float = 0.1
+    stiffness: float = 300.0
+    damping: float = 3.0
+    path: tuple[tuple[float, float, float, float], ...] = ((0.0, 0.0, 0.0, 0.0),)
+    _times: np.ndarray = field(init=False, repr=False, compare=False)
+    _offsets: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        as_positive(self.mass, "hand.mass", allow_zero=True)
+        as_positive(self.stiffness, "hand.stiffness", allow_zero=True)
+        as_positive(self.damping, "hand.damping", allow_zero=True)
+        P = np.asarray(self.path, dtype=float)
+        if P.ndim != 2 or P.shape[1] != 4 or len(P) == 0 or not np.all(np.isfinite(P)):
+            raise InputError("expected waypoints (t, dx, dy, dz), finite", field="hand.path")
+        if len(P) > MAX_WAYPOINTS:
+            raise InputError(f"at most {MAX_WAYPOINTS:,} waypoints, got {len(P):,}", field="hand.path")
+        if P[0, 0] < 0 or np.any(np.diff(P[:, 0]) <= 0):
+            raise InputError("waypoint times must start at ≥ 0 and increase", field="hand.path")
+        object.__setattr__(self, "_times", P[:, 0].copy())
+        object.__setattr__(self, "_offsets", P[:, 1:].copy())
+
+    def reference(self, start: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The reference position [m] and velocity [m/s] at time t [s]."""
+        times, offsets = self._times, self._offsets
+        if t <= times[0]:
+            return start + offsets[0], np.zeros(3)
+        if t >= times[-1]:
+            return start + offsets[-1], np.zeros(3)
+        k = int(np.searchsorted(times, t, side="right")) - 1
+        span = times[k + 1] - times[k]
+        s = (t - times[k]) / span
+        velocity = (offsets[k + 1] - offsets[k]) / span
+        return start + offsets[k] + s * (offsets[k + 1] - offsets[k]), velocity
+
+
+class SimulatedDevice:
+    """A simulated haptic arm and its user (see the module docstring); implements :class:`Device`.
+
+    Args:
+        robot: The arm; every joint needs ``actuator`` data in its file.
+        q0: Start configuration [rad] (at rest); default the middle of the limits.
+        hand: The user's hand (default :class:`UserHand`); None leaves the stylus free.
+        encoder_counts: Counts per revolution, or None for exact angles.
+        velocity_cutoff: Cut-off of the first-order filter on the speeds [Hz], or None for
+            plain differences.
+        substep: Longest integration step [s].
+        torque_loop_gain, motor: The amplifiers' torque loop (:class:`toolkit.servo.ForceServo`).
+        gravity: Simulate gravity (the loop compensates it).
+
+    Not shared by threads: a device belongs to one servo loop.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        q0=None,
+        hand: UserHand | None = UserHand(),
+        encoder_counts: int | None = 15000,
+        velocity_cutoff: float | None = None,
+        substep: float = 2.5e-4,
+        torque_loop_gain: float = 20.0,
+        motor: MotorModel | None = None,
+        gravity: bool = True,
+    ) -> None:
+        self.robot = robot
+        self.servo = ForceServo(robot, torque_loop_gain=torque_loop_gain, motor=motor)
+        self.hand = hand
+        if hand is not None and not isinstance(hand, UserHand):
+            raise InputError(f"expected a UserHand or None, got {hand!r}", field="hand")
+        self.counts = None
+        if encoder_counts is not None:
+            self.counts = as_count(encoder_counts, "encoder_counts", minimum=1, maximum=10**9)
+        self.cutoff = None if velocity_cutoff is None else as_positive(velocity_cutoff, "velocity_cutoff")
+        self.substep = as_positive(substep, "substep")
+        if self.substep > MAX_SUBSTEP:
+            raise InputError(f"must be at most {MAX_SUBSTEP:g} s, got {substep:g}", field="substep")
+        self.model = robot.pinocchio()
+        if not gravity:
+            self.model.gravity.linear[:] = 0.0
+        self.tool = self.model.getFrameId("tool")
+        self.hand_mass = 0.0 if hand is None else float(hand.mass)
+        if self.hand_mass > 0:  # the hand's mass rides on the tool point
+            frame = self.model.frames[self.tool]
+            joint = frame.parentJoint
+            self.model.inertias[joint] = self.model.inertias[joint] + pin.Inertia(
+                self.hand_mass, frame.placement.translation.copy(), np.zeros((3, 3))
+            )
+        self.data = self.model.createData()
+        self._tool_function = BufferedFunction(robot.casadi.kinematics)
+        self._circuit = None
+        self.b = np.array([j.damping for j in robot.description.joints])
+        self.weight = -self.hand_mass * np.asarray(self.model.gravity.linear)  # carried by the user
+        self.reset(q0)
+
+    # -- state ---------------------------------------------------------------------------
+    def reset(self, q0=None) -> None:
+        """At rest at ``q0`` (default the middle of the limits), time 0, no current, no command."""
+        r = self.robot
+        q = (r.lower + r.upper) / 2 if q0 is None else as_vector(q0, r.dof, "q0").copy()
+        self.q = q.astype(float)
+        self.v = np.zeros(r.dof)
+        self.current = np.zeros(r.dof)
+        self.tau_command = np.zeros(r.dof)
+        self.t = 0.0
+        self.start = self.tool_position()
+        self.q_measured = self._quantise(self.q)
+        self.dq_measured = np.zeros(r.dof)
+        self.voltage_saturated = self.current_limited = 0
+
+    def _quantise(self, q: np.ndarray) -> np.ndarray:
+        if self.counts is None:
+            return q.copy()
+        resolution = 2 * math.pi / self.counts
+        return np.round(q / resolution) * resolution
+
+    def _kinematics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        J = pin.getFrameJacobian(model, data, self.tool, pin.LOCAL_WORLD_ALIGNED)[:3]
+        return data.oMf[self.tool].translation.copy(), J
+
+    def tool_position(self) -> np.ndarray:
+        """The true tool point [m, world] (not quantised)."""
+        return self._kinematics(self.q)[0]
+
+    # -- the Device interface ------------------------------------------------------------
+    def read(self) -> tuple[np.ndarray, np.ndarray]:
+        """Encoder angles [rad] and their speed by differences [rad/s] (filtered if asked)."""
+        return self.q_measured.copy(), self.dq_measured.copy()
+
+    def command(self, tau) -> None:
+        """Joint torques [N·m] for the amplifiers' torque loop, held until the next command."""
+        tau = as_vector(tau, self.robot.dof, "tau")
+        self.tau_command = tau.copy()
+
+    def advance(self, dt: float) -> None:
+        """Integrate the arm, motors and hand over ``dt`` [s], then read the encoders.
+
+        The hand's reference is taken at the middle of ``dt``; each substep updates the
+        currents exactly (:meth:`_currents`), the hand's force from the tool point and its
+        velocity, then ABA and a semi-implicit Euler step.
+
+        Raises:
+            SolverError: when the simulation diverges (speeds above 10⁴ rad/s).
+        """
+        dt = as_positive(dt, "dt")
+        if dt > MAX_ADVANCE:
+            raise InputError(f"must be at most {MAX_ADVANCE:g} s, got {dt:g}", field="dt")
+        steps = max(1, math.ceil(dt / self.substep - 1e-9))
+        h = dt / steps
+        kn, b, tau_d = self.servo.torque_per_amp, self.b, self.tau_command
+        q, v, i = self.q, self.v, self.current
+        hand = self.hand
+        if hand is not None:
+            p_ref, v_ref = hand.reference(self.start, self.t + dt / 2)
+            k_h, b_h = hand.stiffness, hand.damping
+            pull = k_h * p_ref + b_h * v_ref + self.weight
+        kin = self._tool_function
+        q_in, p_out, J_out = kin.flat_inputs[0], kin.flat_outputs[0], kin.outputs[1]
+        for _ in range(steps):
+            i = self._currents(tau_d, i, v, h)
+            tau = kn * i - b * v
+            if hand is not None:
+                q_in[:] = q
+                kin.evaluate()
+                tau += J_out.T @ (pull - k_h * p_out - b_h * (J_out @ v))
+            a = pin.aba(self.model, self.data, q, v, tau)
+            v = v + h * a
+            q = q + h * v
+        self.t += dt
+        if not (np.all(np.isfinite(v)) and np.max(np.abs(v)) < 1e4):
+            raise SolverError(f"the simulation diverged at t = {self.t:.4f} s (speeds {v})", field="device")
+        self.q, self.v, self.current = q, v, i
+        q_new = self._quantise(q)
+        dq = (q_new - self.q_measured) / dt
+        if self.cutoff is not None:
+            alpha = 1.0 - math.exp(-2 * math.pi * self.cutoff * dt)
+            dq = self.dq_measured + alpha * (dq - self.dq_measured)
+        self.q_measured, self.dq_measured = q_new, dq
+
+    def _currents(self, tau_d: np.ndarray, i: np.ndarray, v: np.ndarray, h: float) -> np.ndarray:
+        """The currents after h [s] under the torque loop, exactly (as
+        :meth:`toolkit.servo.ForceServo.current_step`, whose saturated branch is used when the
+        supply voltage limits), then clipped to the amplifiers' current limits."""
+        c = self._circuit
+        if c is None or c[0] != h:
+            s = self.servo
+            r_loop = s.motor.resistance + s.gain * s.torque_per_amp
+            c = self._circuit = (h, r_loop, np.exp(-r_loop / s.motor.inductance * h))
+        _, r_loop, decay = c
+        s = self.servo
+        i_ss = (s.gain * tau_d - s.torque_per_amp * v) / r_loop
+        u_ss = s.gain * (tau_d - s.torque_per_amp * i_ss)
+        if np.max(np.abs(u_ss)) > s.motor.supply_voltage:
+            i, _ = s.current_step(tau_d, i, v, h)
+            self.voltage_saturated += 1
+        else:
+            i = i_ss + (i - i_ss) * decay
+        limit = s.current_limit
+        if np.max(np.abs(i) - limit) > 0:
+            self.current_limited += 1
+            i = np.clip(i, -limit, limit)
+        return i
+
+    def close(self) -> None:
+        """Command zero torque."""
+        self.tau_command = np.zeros(self.robot.dof)
+
+    def __repr__(self) -> str:
+        return f"SimulatedDevice({self.robot.name!r}, t = {self.t:.4f} s, encoder_counts={self.counts})"
+
+
+class OpenHapticsDevice:
+    """A PHANTOM driven through 3D Systems' OpenHaptics HD API: a stub, not available here.
+
+    Plugging one in means implementing :class:`Device` on the HD API (OpenHaptics 3.x,
+    ``HD/hd.h``), for example through a Python binding of it such as pyOpenHaptics:
+
+    - open: ``hHD = hdInitDevice(HD_DEFAULT_DEVICE)``, ``hdEnable(HD_FORCE_OUTPUT)``,
+      ``hdStartScheduler()``; the HD scheduler then runs its own 1 kHz servo thread;
+    - ``read``: inside a frame (``hdBeginFrame(hHD)`` … ``hdEndFrame(hHD)``),
+      ``hdGetDoublev(HD_CURRENT_JOINT_ANGLES, q)``; speeds by differences as here (or
+      ``HD_CURRENT_VELOCITY``, Cartesian [mm/s], through J⁻¹). Map the angles to the robot
+      file's q: for ``omni``, shoulder = joint 2 and elbow = joint 3 − joint 2 (OpenHaptics'
+      joint 3 is the parallelogram's angle, see ``robots/omni.yaml``), waist = ± joint 1
+      (check each sign on the device: a driver's notes flip joint 1 against the URDF);
+    - ``command``: ``hdSetDoublev(HD_CURRENT_JOINT_TORQUE, tau)`` in **mN·m**, mapped back
+      through the same change of variables (its transpose, for torques);
+    - ``advance``: nothing (the device's time is the wall clock); with the HD scheduler,
+      run the tick from an ``hdScheduleAsynchronous`` callback instead of
+      :class:`HapticLoop`'s own thread, or disable the scheduler's force output and call
+      ``hdBeginFrame``/``hdEndFrame`` from the loop's tick;
+    - ``close``: ``hdStopScheduler()``, ``hdDisableDevice(hHD)``.
+
+    OpenHaptics' own examples clamp the joint torques at 200/350/200 mN·m (the effort limits
+    of ``robots/omni.yaml``); CHAI3D's ``CPhantomDevices.cpp`` gives the Omni's 3.3 N peak
+    force, 700 N/m stiffness and 5 N·s/m damping.
+
+    Raises:
+        SolverError: always here (no OpenHaptics runtime on this machine).
+    """
+
+    def __init__(self, robot: Robot, device_name: str = "Default Device") -> None:
+        raise SolverError(
+            "OpenHaptics is not available here: install the OpenHaptics SDK and its device driver, "
+            "then implement toolkit.haptics.Device on the HD API (see OpenHapticsDevice's docstring)",
+            field="device",
+        )
