@@ -4,10 +4,10 @@ Built on Pinocchio, CasADi, ProxSuite, qpsolvers and meshcat. Start with
 ``toolkit.load_robot("phantom")``; see the README for a tour.
 """
 
+from . import haptics
 from .bundled import bundled_problems, bundled_robots
 from .consistency import ConsistencyReport, check_consistency
 from .errors import InputError, ProblemFileError, RobotFileError, SolverError, ToolkitError
-from . import haptics
 from .forces import ForceResult, allocate_force, contact_torques, gravity_compensation
 from .haptics import ForceCapability, HapticLoop, SimulatedDevice, force_capability
 from .ik import DifferentialIK, IKResult, StepResult, solve_ik

@@ -129,7 +129,7 @@ class LoopResult:
         velocity: (k, 3) its velocity [m/s]. penetration: (k,) ‖x_f − x_d‖ [m].
         scale: (k,) α of the saturation (1: not saturated). contacts: (k,) active shapes.
         energy: (k,) the passivity observer's W [J] (0 without a controller).
-        pc_damping: (k,) the controller's α [N·s/m].
+        pc_damping: (k,) the controller's α [N·s/m]. q: (k, dof) measured joint values [rad].
         timing: :class:`LoopTiming` of a realtime run, else None.
         stopped: The run was stopped before its last tick.
     """
@@ -145,6 +145,7 @@ class LoopResult:
     contacts: np.ndarray
     energy: np.ndarray
     pc_damping: np.ndarray
+    q: np.ndarray
     timing: LoopTiming | None = None
     stopped: bool = False
 
@@ -161,6 +162,7 @@ class LoopResult:
 @dataclass
 class _Record:
     n: int
+    dof: int
     arrays: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -170,6 +172,7 @@ class _Record:
         for name in ("t", "penetration", "energy", "pc_damping", "start", "end"):
             self.arrays[name] = np.zeros(n)
         self.arrays["scale"] = np.ones(n)
+        self.arrays["q"] = np.zeros((n, self.dof))
         self.arrays["contacts"] = np.zeros(n, dtype=int)
 
 
@@ -307,15 +310,10 @@ class HapticLoop:
                 pass
 
     def _ticks(self, n: int, realtime: bool) -> LoopResult:
-        record = _Record(n)
+        robot = self.robot
+        record = _Record(n, robot.dof)
         a = record.arrays
-        device, proxy, pc, callback, robot = (
-            self.device,
-            self.proxy,
-            self.passivity,
-            self.callback,
-            self.robot,
-        )
+        device, proxy, pc, callback = self.device, self.proxy, self.passivity, self.callback
         T = self.period
         clock = time.perf_counter
         kin = _kinematics_function(robot).get()
@@ -358,7 +356,7 @@ class HapticLoop:
                 a["energy"][k], a["pc_damping"][k] = pc.energy, pc.damping
             a["t"][k] = getattr(device, "t", k * T)
             a["forces"][k], a["force_desired"][k] = result.force, F
-            a["proxy"][k], a["position"][k], a["velocity"][k] = contact.proxy, p, v
+            a["proxy"][k], a["position"][k], a["velocity"][k], a["q"][k] = contact.proxy, p, v, q
             a["penetration"][k] = contact.penetration
             a["scale"][k] = 1.0 if result.scale is None else result.scale
             a["contacts"][k] = len(contact.shapes)
@@ -400,6 +398,7 @@ class HapticLoop:
             keep["contacts"],
             keep["energy"],
             keep["pc_damping"],
+            keep["q"],
             timing,
             stopped=done < n,
         )

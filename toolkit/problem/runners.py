@@ -644,6 +644,306 @@ def _boundary(c: Context, centre: np.ndarray) -> dict[str, object]:
     return {"boundary_distance": np.array(distance), "farther_reachable": farther, "nearer_reachable": nearer}
 
 
+MAX_HAPTIC_TICKS = 200_000
+"""Most servo ticks a haptic problem may simulate, sweep included (200 s at 1 kHz)."""
+
+
+def _force_capability(c: Context) -> Outcome:
+    """:func:`toolkit.force_capability` at q: the polytope (vertices, half-spaces), the largest
+    force along each of ``directions`` (``max_force``, in order; 1e300 stands for unbounded,
+    along a lost direction), the isotropic and (when bounded) peak forces,
+    the force ellipsoid's radii; with ``slice``, the isotropic force's map (its largest and
+    smallest value over the reachable points, and the reachable fraction). Variables: the
+    joint names."""
+    from ..haptics import capability_map, force_capability
+
+    r, i = c.robot, c.inputs
+    q = c.q(i.q, "inputs.q")
+    cap = force_capability(r, q)
+    directions = [c.unit(d, f"inputs.directions[{k}]") for k, d in enumerate(i.directions)]
+    finite = lambda x: float(x) if np.isfinite(x) else 1e300  # noqa: E731 - JSON has no inf: 1e300 is ∞
+    results = {
+        "isotropic": cap.isotropic,
+        "bounded": cap.bounded,
+        "vertex_count": len(cap.vertices),
+        "vertices": cap.vertices,
+        "halfspace_A": cap.halfspaces[0],
+        "halfspace_b": cap.halfspaces[1],
+        "max_force": np.array([finite(cap.max_force(d)) for d in directions]),
+        "lost_directions": cap.lost_directions,
+        "ellipsoid_radii": np.array([finite(x) for x in cap.ellipsoid.radii]),
+        "holds_itself": cap.holds_itself,
+        "gravity": cap.gravity,
+        "tau_max": cap.tau_max,
+        "position": r.position(q),
+    }
+    if cap.bounded:  # the farthest vertex; an unbounded set has none
+        results["peak"] = cap.peak
+    units = {k: "N" for k in ("isotropic", "peak", "vertices", "max_force", "ellipsoid_radii")}
+    units.update({"gravity": effort_unit(r), "tau_max": effort_unit(r), "position": "m"})
+    series = {"q": q[None, :], "capability_vertices": cap.vertices, "capability_position": r.position(q)}
+    if i.slice is not None:
+        sl = i.slice
+        where = "inputs.slice"
+        m = capability_map(
+            r,
+            r.position(q) + c.vector(sl.offset, 3, f"{where}.offset"),
+            c.unit(sl.axis_u, f"{where}.axis_u"),
+            c.unit(sl.axis_v, f"{where}.axis_v"),
+            c.scalar(sl.extent, f"{where}.extent"),
+            sl.resolution,
+            q_ref=q,
+        )
+        reach = m.reachable
+        results.update(
+            {
+                "map_isotropic_max": float(m.isotropic[reach].max()) if reach.any() else 0.0,
+                "map_isotropic_min": float(m.isotropic[reach].min()) if reach.any() else 0.0,
+                "map_reachable_fraction": float(reach.mean()),
+            }
+        )
+        units.update({"map_isotropic_max": "N", "map_isotropic_min": "N"})
+        series["capability_map"] = m
+    return Outcome(results, units, series, c.joint_variables(q))
+
+
+def _haptic_items(c: Context, start: np.ndarray) -> tuple[list, list]:
+    """The scene's items from the file (positions from the start tool point), and the open-core
+    half-spaces among them (for the violation check)."""
+    from ..haptics import Box, GuidanceLine, GuidancePath, Plane, Sphere
+    from ..ik.limits import HalfSpace
+
+    items, half_spaces = [], []
+    for k, spec in enumerate(c.inputs.scene):
+        where = f"inputs.scene[{k}]"
+
+        def need(name: str, length: int | None = 3, spec=spec, where=where):
+            value = getattr(spec, name)
+            if value is None:
+                raise ProblemFileError(f"a {spec.type} needs {name}", file=c.file, field=f"{where}.{name}")
+            return (
+                c.vector(value, length, f"{where}.{name}") if length else c.scalar(value, f"{where}.{name}")
+            )
+
+        material = {
+            "stiffness": c.scalar(spec.stiffness, f"{where}.stiffness"),
+            "damping": c.scalar(spec.damping, f"{where}.damping"),
+        }
+        name = {"name": spec.name or f"{spec.type} {k}"}
+        t = spec.type
+        if t in ("plane", "half_space"):
+            normal = c.unit(need("normal"), f"{where}.normal")
+            point = start + (c.vector(spec.offset, 3, f"{where}.offset") if spec.offset is not None else 0.0)
+            friction = c.scalar(spec.friction, f"{where}.friction")
+            if t == "plane":
+                items.append(Plane(normal, float(normal @ point), friction=friction, **material, **name))
+            else:
+                h = HalfSpace("tool", normal, float(normal @ point), name=name["name"])
+                half_spaces.append(h)
+                items.append(Plane.from_half_space(h, friction=friction, **material))
+        elif t == "sphere":
+            items.append(
+                Sphere(
+                    start + need("centre"),
+                    need("radius", None),
+                    friction=c.scalar(spec.friction, f"{where}.friction"),
+                    **material,
+                    **name,
+                )
+            )
+        elif t == "box":
+            items.append(
+                Box(
+                    start + need("centre"),
+                    need("half_sizes"),
+                    friction=c.scalar(spec.friction, f"{where}.friction"),
+                    **material,
+                    **name,
+                )
+            )
+        elif t == "guidance_line":
+            cap = c.scalar(spec.max_force, f"{where}.max_force")
+            items.append(
+                GuidanceLine(start + need("point"), need("direction"), max_force=cap, **material, **name)
+            )
+        else:
+            if not spec.points:
+                raise ProblemFileError("a guidance_path needs points", file=c.file, field=f"{where}.points")
+            points = [start + c.vector(p, 3, f"{where}.points[{j}]") for j, p in enumerate(spec.points)]
+            cap = c.scalar(spec.max_force, f"{where}.max_force")
+            items.append(GuidancePath(points, max_force=cap, **material, **name))
+    return items, half_spaces
+
+
+def build_haptic_loop(c: Context, rate: float | None = None):
+    """The device, scene and loop a ``haptic_rendering`` problem describes: (loop, half-spaces).
+
+    Raises:
+        ProblemFileError: naming the field of a bad shape, hand or option.
+    """
+    from ..errors import InputError
+    from ..haptics import HapticLoop, PassivityController, Scene, SimulatedDevice, UserHand
+
+    r, i, o = c.robot, c.inputs, c.options
+    q0 = c.q(i.q0, "inputs.q0")
+    start = r.position(q0)
+    h = i.hand
+    path = tuple(tuple(c.vector(w, 4, f"inputs.hand.path[{k}]")) for k, w in enumerate(h.path))
+    try:
+        hand = UserHand(
+            c.scalar(h.mass, "inputs.hand.mass"),
+            c.scalar(h.stiffness, "inputs.hand.stiffness"),
+            c.scalar(h.damping, "inputs.hand.damping"),
+            path,
+        )
+        items, half_spaces = _haptic_items(c, start)
+        device = SimulatedDevice(
+            r,
+            q0,
+            hand=hand,
+            encoder_counts=o.encoder_counts,
+            velocity_cutoff=o.velocity_cutoff,
+            substep=o.substep,
+        )
+        rate = o.rate if rate is None else rate
+        pc = PassivityController(1.0 / rate, max_damping=o.max_damping) if o.passivity else None
+        loop = HapticLoop(device, Scene(items), rate=rate, passivity=pc)
+    except InputError as exc:
+        field_name = exc.field or ""
+        where = "inputs.hand" if field_name.startswith("hand") else "inputs.scene"
+        raise ProblemFileError(
+            exc.message, file=c.file, field=f"{where}: {field_name}", value=exc.value
+        ) from None
+    return loop, half_spaces
+
+
+def _haptic_rendering(c: Context) -> Outcome:
+    """The scene rendered for ``duration`` (non-realtime: deterministic), and with
+    ``options.sweep`` the largest stable wall without and with the passivity controller.
+
+    Results: ``proxy_min_distance`` (the proxy's smallest distance from any shape over the run
+    [m]; ≥ 0: never inside), ``max_penetration`` [m], ``max_contacts`` (shapes touched at once:
+    2 on an edge between shapes, 3 in a corner), ``touched`` (their names), ``spring_law_error``
+    (over the ticks touching one undamped, frictionless shape, without a passivity controller, the largest
+    ‖F − K (proxy − device)‖ [N]; ``spring_law_ticks`` of them), ``half_space_violation``
+    (largest ``normal · proxy − offset`` of the open-core half-spaces [m]; ≤ 0: kept),
+    ``fixture_distance`` (the device's final distance from the nearest guidance curve [m]),
+    ``final_force`` [N], ``max_force`` [N], ``saturated_ticks``, ``energy_min`` [J] (the
+    passivity observer, with ``passivity``), ``ticks``."""
+    r, i, o = c.robot, c.inputs, c.options
+    duration = c.scalar(i.duration, "inputs.duration")
+    ticks = round(duration * o.rate)
+    sweep_ks = None if o.sweep is None else c.vector(o.sweep, None, "options.sweep")
+    total = ticks + (0 if sweep_ks is None else 2 * len(sweep_ks) * round(1.5 * o.rate))
+    if duration <= 0 or total > MAX_HAPTIC_TICKS:
+        raise ProblemFileError(
+            f"asks for {total:,} servo ticks (duration × rate, and 1.5 s twice per swept stiffness); "
+            f"between 1 and {MAX_HAPTIC_TICKS:,} are allowed",
+            file=c.file,
+            field="inputs.duration",
+            value=i.duration,
+        )
+    loop, half_spaces = build_haptic_loop(c)
+    scene = loop.scene
+    run = loop.run(duration, realtime=False)
+    shapes = scene.shapes
+    distances = np.array([min((s.support(x)[2] for s in shapes), default=np.inf) for x in run.proxy])
+    touched: set[str] = set()
+    errors = []
+    plain = loop.passivity is None  # the spring law holds for the proxy's own force
+    proxy = loop.proxy
+    # the active shapes per tick, again from the recorded proxy (the loop records only their count)
+    for k in range(len(run.t)):
+        if run.contacts[k] == 0:
+            continue
+        near = [s for s in shapes if s.support(run.proxy[k])[2] <= 10 * proxy.skin]
+        touched.update(s.name for s in near)
+        if len(near) == 1 and near[0].damping == 0 and near[0].friction == 0 and not scene.fixtures and plain:
+            law = near[0].stiffness * (run.proxy[k] - run.position[k])
+            errors.append(float(np.linalg.norm(run.force_desired[k] - law)))
+    results = {
+        "proxy_min_distance": float(distances.min()) if shapes else 0.0,
+        "max_penetration": float(run.penetration.max()),
+        "max_contacts": int(run.contacts.max()),
+        "touched": sorted(touched),
+        "spring_law_error": max(errors, default=0.0),
+        "spring_law_ticks": len(errors),
+        "final_force": run.forces[-1],
+        "max_force": float(np.linalg.norm(run.forces, axis=1).max()),
+        "saturated_ticks": int(np.sum(run.scale < 1)),
+        "ticks": len(run.t),
+    }
+    units = {
+        "proxy_min_distance": "m",
+        "max_penetration": "m",
+        "spring_law_error": "N",
+        "final_force": "N",
+        "max_force": "N",
+    }
+    if half_spaces:
+        results["half_space_violation"] = max(
+            float(np.max(run.proxy @ h.normal - h.offset)) for h in half_spaces
+        )
+        units["half_space_violation"] = "m"
+    if scene.fixtures:
+        p = run.position[-1]
+        results["fixture_distance"] = min(float(np.linalg.norm(f.nearest(p)[0] - p)) for f in scene.fixtures)
+        units["fixture_distance"] = "m"
+    if loop.passivity is not None:
+        results["energy_min"] = float(run.energy.min())
+        results["pc_max_damping"] = float(run.pc_damping.max())
+        units.update({"energy_min": "J", "pc_max_damping": "N·s/m"})
+    series = {
+        "t": run.t,
+        "q": run.q[:: max(1, len(run.t) // 200)],
+        "haptic_scene": scene,
+        "proxy_path": run.proxy,
+        "device_path": run.position,
+        "haptic_force": run.force_desired,
+        "haptic_penetration": run.penetration,
+        "haptic_contacts": run.contacts,
+    }
+    if sweep_ks is not None:
+        from ..haptics import UserHand, stiffness_sweep
+
+        sweep = stiffness_sweep(
+            r,
+            c.q(i.q0, "inputs.q0"),
+            sweep_ks,
+            rate=o.rate,
+            hand=UserHand(
+                c.scalar(i.hand.mass, "inputs.hand.mass"),
+                c.scalar(i.hand.stiffness, "inputs.hand.stiffness"),
+                c.scalar(i.hand.damping, "inputs.hand.damping"),
+            ),
+            max_damping=o.max_damping,
+            encoder_counts=o.encoder_counts,
+            velocity_cutoff=o.velocity_cutoff,
+            substep=o.substep,
+            progress=c.progress,
+        )
+        results.update(
+            {
+                "sweep_stiffness": sweep.stiffness,
+                "sweep_stable": [bool(x) for x in sweep.stable],
+                "sweep_stable_with_pc": [bool(x) for x in sweep.stable_with_pc],
+                "largest_stable_stiffness": sweep.largest_stable,
+                "largest_stable_stiffness_with_pc": sweep.largest_stable_with_pc,
+                "passivity_bound": sweep.passivity_bound,
+            }
+        )
+        units.update(
+            {
+                "sweep_stiffness": "N/m",
+                "largest_stable_stiffness": "N/m",
+                "largest_stable_stiffness_with_pc": "N/m",
+                "passivity_bound": "N/m",
+            }
+        )
+        series["sweep"] = sweep
+    return Outcome(results, units, series, c.joint_variables(run.q[0]))
+
+
 RUNNERS: dict[str, Callable[[Context], Outcome]] = {
     "forward_model": _forward_model,
     "jacobian": _jacobian,
@@ -656,4 +956,6 @@ RUNNERS: dict[str, Callable[[Context], Outcome]] = {
     "gravity": _gravity,
     "force_servo": _force_servo,
     "workspace": _workspace,
+    "force_capability": _force_capability,
+    "haptic_rendering": _haptic_rendering,
 }

@@ -220,6 +220,80 @@ class WorkspaceOptions(CommonOptions):
     seed: StrictInt = 0
 
 
+class SliceSpec(Strict):
+    """A square slice of the workspace for the capability map: centred ``offset`` [m] from the
+    tool point at ``q``, spanned by ``axis_u`` and ``axis_v``, ``extent`` [m] each side."""
+
+    offset: Vector = [0, 0, 0]
+    axis_u: Vector = [0, 1, 0]
+    axis_v: Vector = [0, 0, 1]
+    extent: Scalar = 0.08
+    resolution: Annotated[StrictInt, Field(ge=2, le=200)] = 31
+
+
+class CapabilityInputs(Strict):
+    """``directions``: unit directions (normalised) for ``max_force``; ``slice``: a map."""
+
+    q: Vector
+    directions: list[Vector] = []
+    slice: SliceSpec | None = None
+
+
+class HapticShapeSpec(Strict):
+    """One item of a haptic scene. Positions are offsets [m] from the tool point at ``q0``
+    (world axes): ``plane`` (normal, offset: its point), ``sphere`` (centre, radius), ``box``
+    (centre, half_sizes), ``half_space`` (the open core's HalfSpace: normal of the forbidden
+    side, offset: a point on its plane; rendered as a plane), ``guidance_line`` (point,
+    direction), ``guidance_path`` (points)."""
+
+    type: Literal["plane", "sphere", "box", "half_space", "guidance_line", "guidance_path"]
+    name: StrictStr | None = None
+    normal: Vector | None = None
+    offset: Vector | None = None
+    centre: Vector | None = None
+    radius: Scalar | None = None
+    half_sizes: Vector | None = None
+    point: Vector | None = None
+    direction: Vector | None = None
+    points: list[Vector] | None = None
+    stiffness: Scalar = 700.0
+    damping: Scalar = 0.0
+    friction: Scalar = 0.0
+    max_force: Scalar = 1.0
+
+
+class HapticHandSpec(Strict):
+    """The user's hand: mass [kg], stiffness [N/m], damping [N·s/m], and its reference path,
+    waypoints ``[t, dx, dy, dz]`` [s, m] from the start tool point."""
+
+    mass: Scalar = 0.1
+    stiffness: Scalar = 300.0
+    damping: Scalar = 3.0
+    path: list[Vector] = [[0, 0, 0, 0]]
+
+
+class HapticInputs(Strict):
+    q0: Vector
+    scene: list[HapticShapeSpec] = []
+    hand: HapticHandSpec = HapticHandSpec()
+    duration: Scalar = 1.0
+
+
+class HapticOptions(CommonOptions):
+    """The loop and the simulated device. ``sweep``: stiffnesses [N/m] of a horizontal wall
+    (:func:`toolkit.haptics.stiffness_sweep`, the protocol of its docstring) run with and
+    without the passivity controller; ``seconds``: the realtime run of ``toolkit haptics``."""
+
+    rate: Annotated[float, Field(ge=1, le=20_000)] = 1000.0
+    encoder_counts: Annotated[int, Field(gt=0)] | None = 15000
+    velocity_cutoff: Annotated[float, Field(gt=0)] | None = None
+    substep: Annotated[float, Field(gt=0, le=1e-3)] = 2.5e-4
+    passivity: StrictBool = False
+    max_damping: Annotated[float, Field(gt=0)] = 5.0
+    sweep: Vector | None = None
+    seconds: Annotated[float, Field(gt=0, le=600)] = 10.0
+
+
 KINDS: dict[str, tuple[type[Strict], type[Strict], str]] = {
     "forward_model": (QInputs, NoOptions, "tool transform, DH frames, and the closed forms"),
     "jacobian": (QInputs, NoOptions, "Jacobian by differentiation and by the geometric rule"),
@@ -232,4 +306,10 @@ KINDS: dict[str, tuple[type[Strict], type[Strict], str]] = {
     "gravity": (QInputs, NoOptions, "gravity torques and potential energy"),
     "force_servo": (ServoInputs, ServoOptions, "1 kHz force servo rendering a virtual wall"),
     "workspace": (WorkspaceInputs, WorkspaceOptions, "reachable and non-reachable domain"),
+    "force_capability": (CapabilityInputs, NoOptions, "the exact polytope of forces the tool can apply"),
+    "haptic_rendering": (
+        HapticInputs,
+        HapticOptions,
+        "a scene rendered by the proxy on the simulated device",
+    ),
 }
