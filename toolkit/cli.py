@@ -169,6 +169,36 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0 if passed == total else 1
 
 
+def _cmd_haptics(args: argparse.Namespace) -> int:
+    from .haptics.loop import MAX_RATE, MAX_SECONDS
+    from .problem import load_problem
+    from .problem.runners import Context, build_haptic_loop
+
+    problem = load_problem(args.file)
+    if problem.kind != "haptic_rendering":
+        raise ToolkitError(
+            f"toolkit haptics runs a haptic_rendering problem, not {problem.kind!r}",
+            file=args.file,
+            field="kind",
+        )
+    seconds = problem.options.seconds if args.seconds is None else args.seconds
+    if not 0 < seconds <= MAX_SECONDS:
+        raise ToolkitError(f"must be in (0, {MAX_SECONDS:g}] s, got {seconds:g}", field="--seconds")
+    if args.rate is not None and not 1 <= args.rate <= MAX_RATE:
+        raise ToolkitError(f"must be between 1 and {MAX_RATE:g} Hz, got {args.rate:g}", field="--rate")
+    loop, _ = build_haptic_loop(
+        Context(problem.robot, problem.inputs, problem.options, problem.file), args.rate
+    )
+    realtime = not args.simulated_time
+    mode = "realtime" if realtime else "as fast as it goes (not realtime)"
+    print(
+        f"{args.file}: {problem.spec.title}\nrunning {seconds:g} s at {loop.rate:g} Hz, {mode}...", flush=True
+    )
+    result = loop.run(seconds, realtime=realtime)
+    print(result)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="toolkit", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -188,6 +218,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("path", metavar="DIR", nargs="?", default="problems", help="problems directory")
     p.add_argument("-o", "--output", default="report", help="report folder (default: report)")
     p.set_defaults(func=_cmd_report)
+
+    p = sub.add_parser("haptics", help="run a haptic_rendering problem's loop in real time, print its timing")
+    p.add_argument("file", metavar="FILE", help="a problem file of kind haptic_rendering")
+    p.add_argument("--seconds", type=float, help="how long to run (default: the file's options.seconds, 10)")
+    p.add_argument("--rate", type=float, help="loop rate [Hz] (default: the file's options.rate)")
+    p.add_argument(
+        "--simulated-time", action="store_true", help="run the ticks as fast as they go (no timing table)"
+    )
+    p.set_defaults(func=_cmd_haptics)
 
     p = sub.add_parser("export-urdf", help="write the URDF of a robot file (end frame 'tool')")
     p.add_argument("robot", help=ROBOT_HELP)

@@ -170,4 +170,8 @@ def for_result(result, folder: Path) -> list[Path]:
         return [wall(result, folder / f"{stem}.png")]
     if kind == "singular_set":
         return [sigma_map(result.problem.robot, folder / f"{stem}.png")]
+    if kind in ("haptic_rendering", "force_capability"):
+        from .haptics.plots import for_result as haptics_figures
+
+        return haptics_figures(result, folder)
     return []

@@ -253,6 +253,10 @@ def problem_scene(result, live: bool = False) -> Scene:
         scale = 0.08 / max(1e-9, float(np.linalg.norm(desired)), float(np.linalg.norm(produced)))
         scene.arrow("forces/desired", p_tool, scale * desired, RED)
         scene.arrow("forces/produced", p_tool, scale * produced, GREEN)
+    if result.problem.kind in ("haptic_rendering", "force_capability"):
+        from .haptics.draw import draw_haptic_scene
+
+        extra += draw_haptic_scene(scene, series)
     rep = singularity(robot, q)
     if rep.singular:
         for k, u in enumerate(rep.lost_directions):
