@@ -14,7 +14,8 @@ and its user:
 - the motors and amplifiers: the sheet's torque loop (:class:`toolkit.servo.ForceServo`:
   ``u = k (τ_d − N k_t i)`` with the supply voltage's saturation, the motors' circuit
   ``L di/dt = u − R i − N k_t q̇`` integrated exactly), each amplifier's current limit
-  (the torque constants k_t, gear ratios N and current limits of the robot file);
+  (the torque constants k_t, gear ratios N and current limits of the robot file); at rest
+  the motors make ``G/(1+G)`` of the command (G the loop gain, 20 by default: 95 %);
 - the encoders: ``encoder_counts`` per revolution (15,000 on the Omni, SPEC §8), angles
   rounded to the count; speeds by differences of successive readings over the period,
   optionally low-passed (first order, ``velocity_cutoff`` [Hz]);

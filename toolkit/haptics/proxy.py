@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -62,6 +62,8 @@ class Contact:
         depths: (k,) λ_i, the spring's extension along each normal [m].
         force: The force on the hand [N, world] (springs, dampers, friction, fixtures).
         sticking: Friction holds the proxy.
+        path: The proxy's way this tick, from its last position to ``proxy``: straight
+            segments, each outside every shape.
     """
 
     proxy: np.ndarray
@@ -72,6 +74,7 @@ class Contact:
     depths: np.ndarray
     force: np.ndarray
     sticking: bool = False
+    path: list = field(default_factory=list)
 
     @property
     def penetration(self) -> float:
@@ -172,8 +175,9 @@ class Proxy:
             return np.zeros((0, 3)), np.zeros(0), []
         return np.array(rows), np.array(offsets), which
 
-    def _slide(self, start: np.ndarray, goal: np.ndarray):
-        """Steps 1–3 from ``start`` towards ``goal``: (position, shape indices, normals, λ)."""
+    def _slide(self, start: np.ndarray, goal: np.ndarray, path: list):
+        """Steps 1–3 from ``start`` towards ``goal``: (position, shape indices, normals, λ); the
+        points it goes through are appended to ``path``."""
         x = start
         shapes = self.scene.shapes
         active, normals, lam = (), np.zeros((0, 3)), np.zeros(0)
@@ -187,6 +191,7 @@ class Proxy:
             active, normals = tuple(which[i] for i in S), N[list(S)] if S else np.zeros((0, 3))
             moved = math.sqrt(float((y - x) @ (y - x)))
             x = y
+            path.append(y)
             if not S or moved < 1e-12 or all(shapes[i].flat for i in active):
                 break  # free, still, or on planes only (their linearisation is exact)
         return x, active, normals, lam
@@ -208,7 +213,8 @@ class Proxy:
         goal = as_vector(goal, 3, "goal")
         v = np.zeros(3) if velocity is None else as_vector(velocity, 3, "velocity")
         previous = self.position
-        x_f, active, normals, lam = self._slide(previous, goal)
+        path = [previous]
+        x_f, active, normals, lam = self._slide(previous, goal, path)
         shapes = self.scene.shapes
         proxy, sticking = x_f, False
         if active:
@@ -218,19 +224,21 @@ class Proxy:
                 anchor = previous if self.in_contact else self._first_touch(previous, goal)
                 offset = anchor - x_f
                 distance = math.sqrt(float(offset @ offset))
+                path = [previous] if anchor is previous else [previous, anchor]  # x_f was a trial
                 if distance <= mu * depth:
                     proxy, sticking = anchor, True
                 else:
                     target = x_f + offset * (mu * depth / distance)
-                    proxy = self._slide(anchor, target)[0]
+                    proxy = self._slide(anchor, target, path)[0]
             # outside by construction (planes with a skin of 1e-9 m against round-off of 1e-16);
             # should that ever fail, keep the previous position, which is outside
             if any(s.support(proxy)[2] < 0 for s in shapes):
                 proxy, sticking = previous, True
+                path.append(previous)
         self.position = proxy
         self.in_contact = bool(active)
         force = self._force(proxy, x_f, goal, v, active, normals, lam)
-        return Contact(proxy.copy(), x_f.copy(), goal.copy(), active, normals, lam, force, sticking)
+        return Contact(proxy.copy(), x_f.copy(), goal.copy(), active, normals, lam, force, sticking, path)
 
     def _force(self, proxy, x_f, goal, v, active, normals, lam) -> np.ndarray:
         shapes = self.scene.shapes

@@ -710,69 +710,78 @@ def _force_capability(c: Context) -> Outcome:
 def _haptic_items(c: Context, start: np.ndarray) -> tuple[list, list]:
     """The scene's items from the file (positions from the start tool point), and the open-core
     half-spaces among them (for the violation check)."""
-    from ..haptics import Box, GuidanceLine, GuidancePath, Plane, Sphere
-    from ..ik.limits import HalfSpace
+    from ..errors import InputError
 
     items, half_spaces = [], []
     for k, spec in enumerate(c.inputs.scene):
         where = f"inputs.scene[{k}]"
-
-        def need(name: str, length: int | None = 3, spec=spec, where=where):
-            value = getattr(spec, name)
-            if value is None:
-                raise ProblemFileError(f"a {spec.type} needs {name}", file=c.file, field=f"{where}.{name}")
-            return (
-                c.vector(value, length, f"{where}.{name}") if length else c.scalar(value, f"{where}.{name}")
-            )
-
-        material = {
-            "stiffness": c.scalar(spec.stiffness, f"{where}.stiffness"),
-            "damping": c.scalar(spec.damping, f"{where}.damping"),
-        }
-        name = {"name": spec.name or f"{spec.type} {k}"}
-        t = spec.type
-        if t in ("plane", "half_space"):
-            normal = c.unit(need("normal"), f"{where}.normal")
-            point = start + (c.vector(spec.offset, 3, f"{where}.offset") if spec.offset is not None else 0.0)
-            friction = c.scalar(spec.friction, f"{where}.friction")
-            if t == "plane":
-                items.append(Plane(normal, float(normal @ point), friction=friction, **material, **name))
-            else:
-                h = HalfSpace("tool", normal, float(normal @ point), name=name["name"])
-                half_spaces.append(h)
-                items.append(Plane.from_half_space(h, friction=friction, **material))
-        elif t == "sphere":
-            items.append(
-                Sphere(
-                    start + need("centre"),
-                    need("radius", None),
-                    friction=c.scalar(spec.friction, f"{where}.friction"),
-                    **material,
-                    **name,
-                )
-            )
-        elif t == "box":
-            items.append(
-                Box(
-                    start + need("centre"),
-                    need("half_sizes"),
-                    friction=c.scalar(spec.friction, f"{where}.friction"),
-                    **material,
-                    **name,
-                )
-            )
-        elif t == "guidance_line":
-            cap = c.scalar(spec.max_force, f"{where}.max_force")
-            items.append(
-                GuidanceLine(start + need("point"), need("direction"), max_force=cap, **material, **name)
-            )
-        else:
-            if not spec.points:
-                raise ProblemFileError("a guidance_path needs points", file=c.file, field=f"{where}.points")
-            points = [start + c.vector(p, 3, f"{where}.points[{j}]") for j, p in enumerate(spec.points)]
-            cap = c.scalar(spec.max_force, f"{where}.max_force")
-            items.append(GuidancePath(points, max_force=cap, **material, **name))
+        try:
+            _haptic_item(c, spec, where, k, start, items, half_spaces)
+        except InputError as exc:
+            raise ProblemFileError(
+                exc.message, file=c.file, field=f"{where}.{exc.field}", value=exc.value
+            ) from None
     return items, half_spaces
+
+
+def _haptic_item(c: Context, spec, where: str, k: int, start, items: list, half_spaces: list) -> None:
+    """One scene item from the file, appended to ``items`` (and ``half_spaces``)."""
+    from ..haptics import Box, GuidanceLine, GuidancePath, Plane, Sphere
+    from ..ik.limits import HalfSpace
+
+    def need(name: str, length: int | None = 3, spec=spec, where=where):
+        value = getattr(spec, name)
+        if value is None:
+            raise ProblemFileError(f"a {spec.type} needs {name}", file=c.file, field=f"{where}.{name}")
+        return c.vector(value, length, f"{where}.{name}") if length else c.scalar(value, f"{where}.{name}")
+
+    material = {
+        "stiffness": c.scalar(spec.stiffness, f"{where}.stiffness"),
+        "damping": c.scalar(spec.damping, f"{where}.damping"),
+    }
+    name = {"name": spec.name or f"{spec.type} {k}"}
+    t = spec.type
+    if t in ("plane", "half_space"):
+        normal = c.unit(need("normal"), f"{where}.normal")
+        point = start + (c.vector(spec.offset, 3, f"{where}.offset") if spec.offset is not None else 0.0)
+        friction = c.scalar(spec.friction, f"{where}.friction")
+        if t == "plane":
+            items.append(Plane(normal, float(normal @ point), friction=friction, **material, **name))
+        else:
+            h = HalfSpace("tool", normal, float(normal @ point), name=name["name"])
+            half_spaces.append(h)
+            items.append(Plane.from_half_space(h, friction=friction, **material))
+    elif t == "sphere":
+        items.append(
+            Sphere(
+                start + need("centre"),
+                need("radius", None),
+                friction=c.scalar(spec.friction, f"{where}.friction"),
+                **material,
+                **name,
+            )
+        )
+    elif t == "box":
+        items.append(
+            Box(
+                start + need("centre"),
+                need("half_sizes"),
+                friction=c.scalar(spec.friction, f"{where}.friction"),
+                **material,
+                **name,
+            )
+        )
+    elif t == "guidance_line":
+        cap = c.scalar(spec.max_force, f"{where}.max_force")
+        items.append(
+            GuidanceLine(start + need("point"), need("direction"), max_force=cap, **material, **name)
+        )
+    else:
+        if not spec.points:
+            raise ProblemFileError("a guidance_path needs points", file=c.file, field=f"{where}.points")
+        points = [start + c.vector(p, 3, f"{where}.points[{j}]") for j, p in enumerate(spec.points)]
+        cap = c.scalar(spec.max_force, f"{where}.max_force")
+        items.append(GuidancePath(points, max_force=cap, **material, **name))
 
 
 def build_haptic_loop(c: Context, rate: float | None = None):
