@@ -13,6 +13,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
 
+import bench_capability  # noqa: E402
 import bench_diffik  # noqa: E402
 import bench_forces  # noqa: E402
 import bench_ik  # noqa: E402
@@ -43,6 +44,8 @@ def main() -> None:
     results.update(bench_ik.main(n))
     print()
     results.update(bench_forces.main())
+    print()
+    results.update(bench_capability.main())
     out = Path(__file__).parent / "results"
     out.mkdir(exist_ok=True)
     (out / "latest.json").write_text(json.dumps(results, indent=2))
