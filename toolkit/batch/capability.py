@@ -1,0 +1,111 @@
+"""Force capability over many configurations: the isotropic force, the largest force along a direction.
+
+At q the tool can apply the forces F with ``|Jᵀ F + g(q)| ≤ τ_max`` (each joint's effort
+limit), the half-spaces ``±J_iᵀ F ≤ τ_max,i ∓ g_i`` (J_i the column of joint i). Then, in closed
+form (this module's own computation, exact, vectorised over configurations):
+
+- the **isotropic force**, the radius of the largest ball of forces about 0 inside the set:
+  ``min_i (τ_max,i − |g_i|) / ‖J_i‖`` over the joints that move the tool point (0 when
+  gravity alone needs more than some joint's limit, the set then not holding F = 0);
+- the **largest force along a unit direction u**: the largest α ≥ 0 with
+  ``|α J_iᵀ u + g_i| ≤ τ_max,i`` for all i (infinite along a direction the structure holds at no
+  torque, as at a singularity).
+
+These are the definitions of SPEC §9.4's ``force_capability(robot, q)``
+(``.isotropic``, ``.max_force(u)``); until that function is merged, this module computes them
+itself. ``capability_map(..., measure=fn)`` evaluates any per-configuration function
+``fn(robot, q) → float`` in the same batch machinery instead (e.g.
+``lambda robot, q: force_capability(robot, q).isotropic``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from ..errors import InputError
+from ..robot import Robot
+from ..validation import as_vector
+from .chunks import as_rows
+from .kinematics import evaluate_rows, row_map
+
+
+def isotropic_forces(J: np.ndarray, g: np.ndarray, effort: np.ndarray) -> np.ndarray:
+    """The isotropic force [N] of each configuration of a stack: J (N, 3, n), g (N, n), τ_max (n,)."""
+    norms = np.linalg.norm(J, axis=1)  # (N, n): ‖J_i‖
+    room = effort - np.abs(g)  # (N, n)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(norms > 0, room / np.where(norms > 0, norms, 1.0), np.inf)
+    radius = ratio.min(axis=1)
+    return np.where(np.all(room >= 0, axis=1), radius, 0.0)
+
+
+def max_forces(J: np.ndarray, g: np.ndarray, effort: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """The largest force [N] along the unit ``direction`` at each configuration of a stack."""
+    c = np.einsum("kmi,m->ki", J, direction)  # J_iᵀ u, (N, n)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        up = np.where(c > 0, (effort - g) / np.where(c > 0, c, 1.0), np.inf)
+        down = np.where(c < 0, (effort + g) / np.where(c < 0, -c, 1.0), np.inf)
+    alpha = np.minimum(up, down).min(axis=1)
+    feasible = np.all(np.abs(g) <= effort, axis=1)
+    return np.where(feasible, alpha, 0.0)
+
+
+def _capability_task(robot: Robot, q: np.ndarray, direction, measure, compile: bool) -> dict:
+    J, g = evaluate_rows(robot, ("jacobian", "gravity"), q, compile)
+    effort = np.asarray(robot.effort_limit)
+    out = {
+        "isotropic": isotropic_forces(J, g, effort),
+        "feasible": np.all(np.abs(g) <= effort, axis=1),
+    }
+    if direction is not None:
+        out["max_force"] = max_forces(J, g, effort, direction)
+    if measure is not None:
+        out["measure"] = np.array([float(measure(robot, row)) for row in q])
+    return out
+
+
+def capability_map(
+    robot: Robot,
+    q,
+    direction=None,
+    measure: Callable[[Robot, np.ndarray], float] | None = None,
+    *,
+    workers: int | None = None,
+    client: object = None,
+    memory_budget: int | None = None,
+    compile: bool = True,
+) -> dict[str, np.ndarray]:
+    """Force capability at every row of ``q`` (N, dof), gravity included.
+
+    Args:
+        robot: The arm (its effort limits bound the joint torques).
+        q: Joint values, (N, dof).
+        direction: A direction in world axes for ``max_force`` (normalised here), or None.
+        measure: Any ``fn(robot, q) → float`` evaluated at each row too (``measure`` output).
+        workers, client, memory_budget, compile: as :func:`toolkit.batch.kinematics_batch`.
+
+    Returns:
+        ``isotropic`` (N,) [N], ``feasible`` (N,) (gravity within every effort limit), and
+        ``max_force`` (N,) [N] with a direction, ``measure`` (N,) with a measure.
+
+    Raises:
+        InputError: for a bad q or direction.
+    """
+    q = as_rows(q, robot.dof, "q")
+    if direction is not None:
+        direction = as_vector(direction, 3, "direction")
+        norm = float(np.linalg.norm(direction))
+        if norm == 0:
+            raise InputError("the direction must not be zero", field="direction")
+        direction = direction / norm
+    return row_map(
+        robot,
+        _capability_task,
+        [q],
+        (direction, measure, compile),
+        workers=workers,
+        client=client,
+        memory_budget=memory_budget,
+    )

@@ -1,0 +1,181 @@
+"""Many configurations per compiled call: CasADi functions mapped over fixed-size chunks.
+
+:class:`MappedFunction` maps a per-configuration CasADi ``Function`` over ``chunk`` items
+(``Function.map(chunk, "serial")``), turns the map into C with :func:`toolkit.fast.compiled`
+(one library per function and chunk size, cached on disk) and evaluates it through a
+per-thread buffer: one compiled call per chunk, the last chunk padded. Items are rows of
+numpy arrays, ``(m, *item_shape)``.
+
+Why a compiled serial map over a pool of Python threads, not ``map(N, "thread")``: the
+compiled call releases the GIL (two threads run two chunks at once), and the map compiled as
+one C loop costs 89 ns per PHANTOM position + Jacobian against 215 ns for CasADi's map of the
+compiled single function (measured here, one core; ``benchmarks/bench_batch.py`` measures both).
+
+Chunked, ordered evaluation: :func:`ordered` runs ``work(k)`` for k = 0..count−1 on a thread
+pool with at most ``window`` chunks in flight, and yields the results in chunk order, so a
+reduction over them is the same whatever the number of threads.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
+from typing import TypeVar
+
+import casadi as ca
+import numpy as np
+
+from ..errors import InputError
+from ..fast import PerThreadFunction, compiled
+from ..validation import as_count
+
+T = TypeVar("T")
+
+DEFAULT_CHUNK = 1024
+"""Items per compiled call."""
+DEFAULT_MEMORY_BUDGET = 512 * 2**20
+"""Bytes the chunks in flight and the results of a batch call may hold [B]."""
+MAX_ITEMS = 10**9
+"""Most configurations, targets or samples one call may ask for."""
+
+
+def default_workers() -> int:
+    """Threads to use: the cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def as_workers(workers: int | None) -> int:
+    """``workers`` checked (None: :func:`default_workers`)."""
+    return default_workers() if workers is None else as_count(workers, "workers", minimum=1, maximum=256)
+
+
+def as_budget(memory_budget: int | None) -> int:
+    """``memory_budget`` checked [B] (None: DEFAULT_MEMORY_BUDGET)."""
+    if memory_budget is None:
+        return DEFAULT_MEMORY_BUDGET
+    return as_count(memory_budget, "memory_budget", minimum=2**20, maximum=2**50)
+
+
+def as_rows(value: object, width: int, name: str) -> np.ndarray:
+    """``value`` as a finite float array (m, width), C-contiguous.
+
+    Raises:
+        InputError: naming ``name`` for another shape, a non-number, NaN or an infinity.
+    """
+    if isinstance(value, (str, bytes)):
+        raise InputError(f"expected an array of shape (N, {width}), got {value!r}", field=name)
+    try:
+        array = np.ascontiguousarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"expected an array of numbers of shape (N, {width})", field=name) from None
+    if array.ndim == 1 and array.shape[0] == width:
+        array = array.reshape(1, width)
+    if array.ndim != 2 or array.shape[1] != width:
+        raise InputError(f"expected shape (N, {width}), got {array.shape}", field=name)
+    if array.shape[0] > MAX_ITEMS:
+        raise InputError(f"at most {MAX_ITEMS:,} rows, got {array.shape[0]:,}", field=name)
+    if not np.all(np.isfinite(array)):
+        row = int(np.flatnonzero(~np.all(np.isfinite(array), axis=1))[0])
+        raise InputError(f"row {row} is not finite: {array[row]}", field=name)
+    return array
+
+
+def check_output_bytes(n_bytes: int, budget: int, what: str) -> None:
+    """Refuse results larger than the memory budget (their size and the budget named).
+
+    Raises:
+        InputError: when ``n_bytes`` > ``budget``.
+    """
+    if n_bytes > budget:
+        raise InputError(
+            f"the results would take {n_bytes / 2**20:,.0f} MiB, more than the memory budget of "
+            f"{budget / 2**20:,.0f} MiB: ask in parts, raise memory_budget, or use a streaming map "
+            "(workspace_map)",
+            field=what,
+        )
+
+
+class MappedFunction:
+    """A per-item CasADi ``Function`` evaluated ``chunk`` items per compiled call.
+
+    Args:
+        function: The per-item function (inputs and outputs of any fixed shape).
+        chunk: Items per call.
+        compile: Compile the map to C when a compiler exists (else CasADi interprets it).
+
+    Thread-safe: each thread evaluates through its own buffer.
+    """
+
+    def __init__(self, function: ca.Function, chunk: int = DEFAULT_CHUNK, compile: bool = True) -> None:
+        self.item = function
+        self.chunk = chunk
+        self.function, self.compile_info = compiled(function.map(chunk, "serial"), compile)
+        self._in_shapes = [function.size_in(k) for k in range(function.n_in())]
+        self._out_shapes = [function.size_out(k) for k in range(function.n_out())]
+        self._buffers = PerThreadFunction(self.function)
+
+    def __call__(self, *inputs: np.ndarray) -> list[np.ndarray]:
+        """The outputs for up to ``chunk`` items.
+
+        Args:
+            inputs: One array per input, ``(m, rows)`` for a column input, ``(m, rows, cols)``
+                for a matrix, the same m for all, 1 ≤ m ≤ chunk.
+
+        Returns:
+            One new array per output, ``(m, rows)`` or ``(m, rows, cols)``.
+        """
+        buffer = self._buffers.get()
+        m = inputs[0].shape[0]
+        for flat, value, (r, c) in zip(buffer.flat_inputs, inputs, self._in_shapes):
+            items = value if c == 1 else np.swapaxes(value, 1, 2)  # CasADi stores columns first
+            size = r * c
+            flat[: m * size] = items.reshape(-1)
+            if m < self.chunk:  # pad with the first item: a valid input, results unused
+                flat[m * size :] = np.tile(flat[:size], self.chunk - m)
+        buffer.evaluate()
+        out = []
+        for flat, (r, c) in zip(buffer.flat_outputs, self._out_shapes):
+            items = flat[: m * r * c].reshape(m, c, r)
+            out.append(items[:, 0, :].copy() if c == 1 else np.swapaxes(items, 1, 2).copy())
+        return out
+
+    def rows(self, *inputs: np.ndarray) -> list[np.ndarray]:
+        """The outputs for any number of items (several calls of ``chunk`` items)."""
+        n = inputs[0].shape[0]
+        parts = [self(*(x[a : a + self.chunk] for x in inputs)) for a in range(0, n, self.chunk)]
+        if not parts:
+            return [np.zeros((0, r) if c == 1 else (0, r, c)) for r, c in self._out_shapes]
+        return [np.concatenate(p) for p in zip(*parts)]
+
+
+def mapped(robot, key: object, function: Callable[[], ca.Function], chunk: int, compile: bool):
+    """The robot's :class:`MappedFunction` of ``function()`` by ``key``, built once (``robot.memo``)."""
+    return robot.memo.get(
+        ("batch_mapped", key, chunk, compile), lambda: MappedFunction(function(), chunk, compile)
+    )
+
+
+def ordered(work: Callable[[int], T], count: int, workers: int, window: int | None = None) -> Iterator[T]:
+    """``work(k)`` for k in 0..count−1 on ``workers`` threads, at most ``window`` in flight,
+    yielded in the order of k (the pool is shut down when the iteration ends)."""
+    if workers <= 1 or count <= 1:
+        for k in range(count):
+            yield work(k)
+        return
+    window = max(1, window or 2 * workers)
+    pending: dict[int, Future] = {}
+    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="toolkit-batch") as pool:
+        submitted = 0
+        try:
+            for k in range(count):
+                while submitted < count and submitted < k + window:
+                    pending[submitted] = pool.submit(work, submitted)
+                    submitted += 1
+                yield pending.pop(k).result()
+        finally:
+            for future in pending.values():
+                future.cancel()

@@ -1,0 +1,298 @@
+"""Full IK of many targets: ``solve_ik_batch``, whose answers are :func:`toolkit.solve_ik`'s.
+
+``solve_ik`` runs compiled calls of ITERATIONS_PER_CALL LM-QP iterations from the start
+until every tolerance holds, and escapes a stall (a call that does not cut the merit by 10 %)
+by a null motion, the closed form or restarts. The batch does the same in two parts:
+
+1. *the common path, vectorised*: the same compiled iteration function, mapped over chunks of
+   targets (one C call per chunk; threads run chunks at once, the calls releasing the GIL),
+   each target stepping exactly as ``solve_ik`` steps it, the merit and stall test computed on
+   arrays with the same floating-point operations. A target done within its tolerance before
+   any stall is finished: its q, error and iteration count are ``solve_ik``'s.
+2. *the stragglers*: a target that stalls, whose QP solve fails its KKT check, or that runs out
+   of iterations is solved again by ``solve_ik`` itself from its start (same escapes,
+   restarts and statuses), so its answer is ``solve_ik``'s by construction.
+
+The targets are split into blocks (one thread or Dask task each); with ``client=`` the blocks
+run on a Dask cluster, each worker rebuilding the robot from its description.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from ..ik import solve as _solve
+from ..ik.limits import default_constraints
+from ..ik.qp import RESIDUAL_TOL, iterations_function, measure_function
+from ..ik.tasks import PoseTask, PositionTask
+from ..robot import Robot
+from ..validation import as_count, as_positive
+from .chunks import MAX_ITEMS, as_rows, mapped
+from .kinematics import evaluate_rows, row_map
+
+STATUS_NAMES = ("converged", "not_found", "unreachable")
+"""``status`` codes of :class:`IKBatchResult`: index into this tuple."""
+STATUS_CODES = {name: code for code, name in enumerate(STATUS_NAMES)}
+BLOCK = 4096
+"""Targets per task (one thread, or one Dask task)."""
+CHUNKS = (128, 8)
+"""Items per compiled call: full chunks of the first size, the rest in chunks of the second."""
+
+
+@dataclass
+class IKBatchResult:
+    """Results of :func:`solve_ik_batch`, row k for target k.
+
+    Attributes:
+        q: Joint values found, (N, dof).
+        converged: (N,) every tolerance held, within the limits and constraints.
+        error: (N,) the position error ‖p(q) − p_target‖ [m].
+        status: (N,) codes into ``STATUS_NAMES`` (converged, not_found, unreachable), as
+            ``solve_ik``'s ``status``.
+        iterations: (N,) QP iterations done.
+        position: (N, 3) tool points at q [m, world].
+        escaped: (N,) the target stalled and was solved by ``solve_ik`` with its escapes.
+    """
+
+    q: np.ndarray
+    converged: np.ndarray
+    error: np.ndarray
+    status: np.ndarray
+    iterations: np.ndarray
+    position: np.ndarray
+    escaped: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.q.shape[0])
+
+    def status_names(self) -> list[str]:
+        """``status`` as names."""
+        return [STATUS_NAMES[c] for c in self.status]
+
+    def __str__(self) -> str:
+        n = len(self)
+        counts = ", ".join(f"{int((self.status == c).sum()):,} {s}" for c, s in enumerate(STATUS_NAMES))
+        worst = float(self.error[self.converged].max()) if self.converged.any() else float("nan")
+        return (
+            f"{n:,} targets: {counts} ({100 * self.converged.mean() if n else 0:.2f} % converged, worst "
+            f"converged error {worst:.2e} m); {int(self.escaped.sum()):,} needed solve_ik's escapes"
+        )
+
+
+def _engine_and_functions(robot: Robot, pose: bool, solver: str, compile: bool):
+    """The engine ``solve_ik`` uses for these targets, and its iteration and measure functions
+    mapped over chunks (the iteration function built as the engine builds it)."""
+    tasks = [PoseTask("tool") if pose else PositionTask("tool")]
+    engine = _solve._engine(robot, tasks, default_constraints(robot), solver, compile)
+    form = engine.form
+    # as toolkit.ik.solve._Engine chooses them (hook wanted there: expose kind and variables)
+    tool_positions = all(isinstance(t, PositionTask) and t.frame == "tool" for t in form.tasks)
+    moving = list(robot.moving_joints)
+    variables = moving if tool_positions and len(moving) < form.n else None
+    kind = "enumerate" if form.enumerable(variables) and solver != "qrqp" else "qrqp"
+    key = ("ik_batch", pose, solver, kind)
+
+    def iterate():
+        return iterations_function(form, kind, _solve.ITERATIONS_PER_CALL, variables, "ik_iterations")
+
+    runs = [mapped(robot, key + ("run",), iterate, c, compile) for c in CHUNKS]
+    measures = [mapped(robot, key + ("measure",), lambda: measure_function(form), c, compile) for c in CHUNKS]
+    return engine, runs, measures
+
+
+def _ladder(functions, *inputs: np.ndarray) -> list[np.ndarray]:
+    """Rows through full chunks of the larger map, the rest through the smaller (less padding)."""
+    big, small = functions
+    n = inputs[0].shape[0]
+    cut = n - n % big.chunk
+    parts = [big(*(x[a : a + big.chunk] for x in inputs)) for a in range(0, cut, big.chunk)]
+    parts += [small(*(x[a : a + small.chunk] for x in inputs)) for a in range(cut, n, small.chunk)]
+    return [np.concatenate(p) for p in zip(*parts)]
+
+
+def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -> dict:
+    """Solve one block of targets (N, 3) or (N, 4, 4) from starts (N, dof)."""
+    pose = targets.ndim == 3
+    solver, compile = options["solver"], options["compile"]
+    n = targets.shape[0]
+    out_q = np.empty((n, robot.dof))
+    out = {
+        "q": out_q,
+        "converged": np.zeros(n, bool),
+        "error": np.empty(n),
+        "status": np.zeros(n, np.int8),
+        "iterations": np.zeros(n, np.int32),
+        "position": np.empty((n, 3)),
+        "escaped": np.zeros(n, bool),
+    }
+    straggler = np.zeros(n, bool)
+    if solver in ("auto", "casadi", "enumerate", "qrqp") and n:
+        engine, runs, measures = _engine_and_functions(robot, pose, solver, compile)
+        flat = np.array([_solve._targets(engine.form, t, False) for t in targets]) if pose else targets
+        tolerances = np.array(
+            [
+                {"position": options["tol"], "rotation": options["tol_rotation"]}.get(kind, np.inf)
+                for _, kind in engine.parts
+            ]
+        )
+
+        def merit(errors: np.ndarray, violation: np.ndarray) -> np.ndarray:
+            return np.maximum(np.max(errors / tolerances, axis=1), violation / _solve.CONSTRAINT_TOL)
+
+        q = np.clip(q0, robot.lower, robot.upper)
+        errors, violation = _ladder(measures, q, flat)
+        violation = violation[:, 0]
+        value = merit(errors, violation)
+        iterations = np.zeros(n, np.int32)
+        active = value > 1
+        while active.any():
+            idx = np.flatnonzero(active)
+            spent = iterations[idx] >= options["max_iterations"]
+            straggler[idx[spent]] = True
+            idx = idx[~spent]
+            if not len(idx):
+                break
+            q_next, e_next, v_next, residual = _ladder(runs, q[idx], flat[idx])
+            v_next = v_next[:, 0]
+            iterations[idx] += _solve.ITERATIONS_PER_CALL
+            new_value = merit(e_next, v_next)
+            failed = ~(residual[:, 0] <= RESIDUAL_TOL)
+            progress = new_value < _solve.STALL_RATIO * value[idx]
+            q[idx], errors[idx], violation[idx], value[idx] = q_next, e_next, v_next, new_value
+            done = (new_value <= 1) & ~failed
+            straggler[idx[~done & (failed | ~progress)]] = True
+            active[:] = False
+            active[idx[~done & ~failed & progress]] = True
+        parts = engine.parts
+        first = next((i for i, (k, kind) in enumerate(parts) if k == 0 and kind == "position"), 0)
+        fast = ~straggler
+        out_q[fast] = q[fast]
+        out["converged"][fast] = True
+        out["error"][fast] = errors[fast, first]
+        out["iterations"][fast] = iterations[fast]
+        if fast.any():
+            (out["position"][fast],) = evaluate_rows(robot, ("position",), q[fast], compile)
+    else:
+        straggler[:] = True
+    for k in np.flatnonzero(straggler):
+        result = _solve.solve_ik(
+            robot,
+            targets[k],
+            q0[k],
+            tol=options["tol"],
+            max_iterations=options["max_iterations"],
+            solver=solver,
+            use_closed_form=options["use_closed_form"],
+            restarts=options["restarts"],
+            compile=compile,
+            tol_rotation=options["tol_rotation"],
+        )
+        out_q[k] = result.q
+        out["converged"][k] = result.converged
+        out["error"][k] = result.error
+        out["status"][k] = STATUS_CODES[result.status]
+        out["iterations"][k] = result.iterations
+        out["position"][k] = result.position
+        out["escaped"][k] = True
+    return out
+
+
+def _as_targets(targets) -> np.ndarray:
+    try:
+        shape = np.shape(targets)
+    except (TypeError, ValueError):
+        shape = ()
+    if len(shape) == 3 and shape[1:] == (4, 4):
+        array = np.ascontiguousarray(targets, dtype=float)
+        if not np.all(np.isfinite(array)):
+            raise InputError("every entry must be finite", field="targets")
+        if shape[0] > MAX_ITEMS:
+            raise InputError(f"at most {MAX_ITEMS:,} targets, got {shape[0]:,}", field="targets")
+        return array
+    return as_rows(targets, 3, "targets")
+
+
+def solve_ik_batch(
+    robot: Robot,
+    targets,
+    q0s=None,
+    client: object = None,
+    *,
+    tol: float = 1e-9,
+    max_iterations: int = 300,
+    solver: str = "auto",
+    use_closed_form: bool = True,
+    restarts: int = 8,
+    compile: bool = True,
+    tol_rotation: float = 1e-8,
+    workers: int | None = None,
+    memory_budget: int | None = None,
+) -> IKBatchResult:
+    """Full IK of many targets, each answer that of ``solve_ik(robot, targets[k], q0s[k], ...)``.
+
+    Args:
+        robot: The arm.
+        targets: Tool points (N, 3) [m, world], or world ← tool transforms (N, 4, 4).
+        q0s: Starts (N, dof), one start (dof,) for all, or None (the middle of the limits).
+        client: None (threads of this process), a ``distributed.Client``, a scheduler address
+            (``"tcp://host:8786"``) or ``"local"`` (a LocalCluster for this call).
+        tol, max_iterations, solver, use_closed_form, restarts, compile, tol_rotation: as
+            :func:`toolkit.solve_ik`.
+        workers: In-process threads (default: one per core).
+        memory_budget: Bytes the results may take [B] (default 512 MiB).
+
+    Returns:
+        An :class:`IKBatchResult` of arrays.
+
+    Raises:
+        InputError: for bad targets, starts or options (one line naming the argument).
+    """
+    targets = _as_targets(targets)
+    n = targets.shape[0]
+    if q0s is None:
+        q0 = np.broadcast_to((robot.lower + robot.upper) / 2, (n, robot.dof)).copy()
+    elif np.ndim(q0s) == 1:
+        q0 = np.broadcast_to(as_rows(q0s, robot.dof, "q0s")[0], (n, robot.dof)).copy()
+    else:
+        q0 = as_rows(q0s, robot.dof, "q0s")
+        if q0.shape[0] != n:
+            raise InputError(f"expected {n} starts (one per target), got {q0.shape[0]}", field="q0s")
+    options = {
+        "tol": as_positive(tol, "tol"),
+        "tol_rotation": as_positive(tol_rotation, "tol_rotation"),
+        "max_iterations": as_count(
+            max_iterations, "max_iterations", minimum=1, maximum=_solve.MAX_ITERATIONS
+        ),
+        "restarts": as_count(restarts, "restarts", maximum=_solve.MAX_RESTARTS),
+        "solver": str(solver),
+        "use_closed_form": bool(use_closed_form),
+        "compile": bool(compile),
+    }
+    if n:  # a bad solver name fails here, in one line, before any work is shipped
+        _solve.solve_ik(robot, targets[0], q0[0], **{k: v for k, v in options.items()})
+    out = row_map(
+        robot,
+        _ik_task,
+        [targets, q0],
+        (options,),
+        workers=workers,
+        client=client,
+        memory_budget=memory_budget,
+        task_rows=BLOCK,
+        what="targets",
+    )
+    if not out:
+        z = np.zeros(0)
+        return IKBatchResult(
+            np.zeros((0, robot.dof)),
+            z.astype(bool),
+            z,
+            z.astype(np.int8),
+            z.astype(np.int32),
+            np.zeros((0, 3)),
+            z.astype(bool),
+        )
+    return IKBatchResult(**out)
