@@ -4,6 +4,7 @@ Built on Pinocchio, CasADi, ProxSuite, qpsolvers and meshcat. Start with
 ``toolkit.load_robot("phantom")``; see the README for a tour.
 """
 
+from .batch import IKBatchResult, solve_ik_batch
 from .bundled import bundled_problems, bundled_robots
 from .consistency import ConsistencyReport, check_consistency
 from .errors import InputError, ProblemFileError, RobotFileError, SolverError, ToolkitError
@@ -21,6 +22,7 @@ __all__ = [
     "ForceResult",
     "ForceServo",
     "Hand",
+    "IKBatchResult",
     "IKResult",
     "InputError",
     "LinearJointLimit",
@@ -49,5 +51,6 @@ __all__ = [
     "singular_set",
     "singularity",
     "solve_ik",
+    "solve_ik_batch",
     "sweep_wall_stiffness",
 ]

@@ -169,6 +169,33 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0 if passed == total else 1
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .batch.sweep import load_sweep, plot_sweep, run_sweep, write_table
+    from .validation import as_count
+
+    sweep = load_sweep(args.file)  # the whole file valid before any work
+    workers = None if args.workers is None else as_count(args.workers, "--workers", minimum=1, maximum=256)
+    progress = _Progress(len(sweep.designs), "sweep")
+    result = run_sweep(
+        sweep,
+        client=args.scheduler,
+        workers=workers,
+        progress=lambda done, total: progress.step(f"design {done}/{total}"),
+    )
+    progress.close()
+    out = Path(args.output)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ToolkitError(f"cannot create: {exc.strerror}", file=str(out)) from None
+    stem = Path(args.file).stem
+    table = write_table(result, out / f"{stem}.{args.format}")
+    figure = plot_sweep(result, out / f"{stem}.png")
+    print(result)
+    print(f"wrote {table} and {figure}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="toolkit", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -216,6 +243,22 @@ def build_parser() -> argparse.ArgumentParser:
         "--budget", type=float, default=10.0, help="seconds the symbolic work may take (default 10)"
     )
     p.set_defaults(func=_cmd_singularities)
+
+    p = sub.add_parser("sweep", help="a design sweep (parameters, criterion, samples) from a YAML file")
+    p.add_argument("file", metavar="FILE", help="a sweep file (see toolkit.batch.sweep)")
+    p.add_argument(
+        "-o", "--output", default="sweep", help="folder for the table and the plot (default: sweep)"
+    )
+    p.add_argument(
+        "--format", choices=("csv", "parquet"), default="csv", help="table format (parquet: pyarrow)"
+    )
+    p.add_argument("--workers", type=int, help="threads in this process (default: one per core)")
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on a Dask cluster: tcp://host:8786, or 'local' for a LocalCluster",
+    )
+    p.set_defaults(func=_cmd_sweep)
     return parser
 
 
