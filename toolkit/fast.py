@@ -132,6 +132,13 @@ def compiled(function: ca.Function, enabled: bool = True) -> tuple[ca.Function, 
         return function, CompileInfo(False, f"loading {library} failed ({exc}): interpreted")
 
 
+def function_buffer(function: ca.Function):
+    """``function.buffer()`` (a CasADi ``FunctionBuffer`` and its trigger), made under the lock
+    that guards CasADi's construction paths. One buffer belongs to one thread."""
+    with _BUILD_LOCK:
+        return function.buffer()
+
+
 class BufferedFunction:
     """A CasADi ``Function`` bound to preallocated numpy inputs and outputs, for one thread.
 

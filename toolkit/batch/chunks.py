@@ -27,7 +27,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError
-from ..fast import PerThreadFunction, compiled
+from ..fast import PerThread, PerThreadFunction, compiled, function_buffer
 from ..validation import as_count
 
 T = TypeVar("T")
@@ -117,6 +117,7 @@ class MappedFunction:
         self._in_shapes = [function.size_in(k) for k in range(function.n_in())]
         self._out_shapes = [function.size_out(k) for k in range(function.n_out())]
         self._buffers = PerThreadFunction(self.function)
+        self._raw = PerThread(lambda: function_buffer(self.function))
 
     def __call__(self, *inputs: np.ndarray) -> list[np.ndarray]:
         """The outputs for up to ``chunk`` items.
@@ -144,12 +145,32 @@ class MappedFunction:
         return out
 
     def rows(self, *inputs: np.ndarray) -> list[np.ndarray]:
-        """The outputs for any number of items (several calls of ``chunk`` items)."""
+        """The outputs for any number of items, as :meth:`__call__` gives them.
+
+        Full chunks of C-contiguous column inputs are evaluated in place: the compiled code
+        reads the rows and writes the results where they end up (no copy); the rest goes
+        through :meth:`__call__`. Matrix outputs are views ``(m, rows, cols)`` of arrays stored
+        ``(m, cols, rows)``, CasADi's layout.
+        """
         n = inputs[0].shape[0]
-        parts = [self(*(x[a : a + self.chunk] for x in inputs)) for a in range(0, n, self.chunk)]
-        if not parts:
-            return [np.zeros((0, r) if c == 1 else (0, r, c)) for r, c in self._out_shapes]
-        return [np.concatenate(p) for p in zip(*parts)]
+        stored = [np.empty((n, c, r)) for r, c in self._out_shapes]
+        direct = all(c == 1 for _, c in self._in_shapes) and all(x.flags.c_contiguous for x in inputs)
+        full = n - n % self.chunk if direct else 0
+        if full:
+            buffer, trigger = self._raw.get()
+            for a in range(0, full, self.chunk):
+                for k, x in enumerate(inputs):
+                    buffer.set_arg(k, memoryview(x[a : a + self.chunk].reshape(-1)))
+                for k, y in enumerate(stored):
+                    buffer.set_res(k, memoryview(y[a : a + self.chunk].reshape(-1)))
+                trigger()
+        for a in range(full, n, self.chunk):
+            parts = self(*(x[a : a + self.chunk] for x in inputs))
+            for y, part, (r, c) in zip(stored, parts, self._out_shapes):
+                y[a : a + part.shape[0]] = (
+                    part.reshape(part.shape[0], r)[:, None, :] if c == 1 else np.swapaxes(part, 1, 2)
+                )
+        return [y[:, 0, :] if c == 1 else np.swapaxes(y, 1, 2) for y, (r, c) in zip(stored, self._out_shapes)]
 
 
 def mapped(robot, key: object, function: Callable[[], ca.Function], chunk: int, compile: bool):

@@ -99,10 +99,17 @@ def row_map(
         if not out:
             per_row = sum(v[:1].nbytes for v in part.values())
             check_output_bytes(per_row * n, budget, what)
-            out = {key: np.empty((n, *v.shape[1:]), dtype=v.dtype) for key, v in part.items()}
+            out = {key: _like(v, n) for key, v in part.items()}
         for key, value in part.items():
             out[key][k * task_rows : k * task_rows + value.shape[0]] = value
     return out
+
+
+def _like(value: np.ndarray, n: int) -> np.ndarray:
+    """An array of n rows laid out as ``value`` (a matrix output is a view of (n, cols, rows))."""
+    if value.ndim == 3 and not value.flags.c_contiguous:
+        return np.swapaxes(np.empty((n, value.shape[2], value.shape[1]), dtype=value.dtype), 1, 2)
+    return np.empty((n, *value.shape[1:]), dtype=value.dtype)
 
 
 def kinematics_batch(
