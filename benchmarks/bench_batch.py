@@ -7,8 +7,9 @@ Run (full size, on a quiet machine)::
         --dask 1000000 --workspace 100000000 --budget-mib 256
 
 Small sizes check that it runs (``--ik 2000 --kinematics 100000 --dask 100000 --workspace 1000000``).
-Each part prints one line; ``--json OUT`` writes them. Peak memory: the process's resident peak
-(``ru_maxrss``) before and after the workspace map, and the map's own bound (grid + chunks in flight).
+Each part prints one line; ``--json OUT`` writes them. Peak memory of the workspace map (run first):
+the peak of the arrays it allocates (tracemalloc), the process's resident peak (``ru_maxrss``)
+before and after it, and the map's own bound (grid + chunks in flight).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import argparse
 import json
 import resource
 import time
+import tracemalloc
 
 import numpy as np
 
@@ -136,10 +138,14 @@ def bench_dask(robot, n: int) -> dict:
 
 
 def bench_workspace(robot, n: int, budget_mib: int, workers: int | None) -> dict:
+    workspace_map(robot, 10, voxel=0.005, workers=1)  # build and compile once
     before = _rss_mib()
+    tracemalloc.start()  # numpy's arrays are traced: the map's own peak
     t = time.perf_counter()
     m = workspace_map(robot, n, voxel=0.005, memory_budget=budget_mib * 2**20, workers=workers)
     dt = time.perf_counter() - t
+    traced = tracemalloc.get_traced_memory()[1] / 2**20
+    tracemalloc.stop()
     after = _rss_mib()
     row = {
         "samples": n,
@@ -148,13 +154,14 @@ def bench_workspace(robot, n: int, budget_mib: int, workers: int | None) -> dict
         "volume_m3": m.volume,
         "budget_mib": budget_mib,
         "bound_mib": m.peak_bytes / 2**20,
+        "traced_peak_mib": traced,
         "rss_peak_before_mib": before,
         "rss_peak_after_mib": after,
     }
     print(
         f"workspace map, {n:,} samples: {dt:.1f} s ({n / dt:,.3g}/s), volume {1e6 * m.volume:,.1f} cm³; "
-        f"budget {budget_mib} MiB, bound {row['bound_mib']:.0f} MiB, "
-        f"process peak RSS {before:.0f} → {after:.0f} MiB"
+        f"budget {budget_mib} MiB, bound {row['bound_mib']:.0f} MiB, peak of its arrays {traced:.0f} MiB "
+        f"(tracemalloc), process peak RSS {before:.0f} → {after:.0f} MiB"
     )
     return row
 
@@ -175,12 +182,14 @@ def main() -> None:
     args = parser.parse_args()
     robot = toolkit.load_robot("phantom")
     results = {
+        "workspace": bench_workspace(robot, args.workspace, args.budget_mib, args.workers)
+    }  # first: RSS
+    results |= {
         "ik": bench_ik(robot, args.ik, args.workers),
         "kinematics": bench_kinematics(robot, args.kinematics, args.workers),
     }
     if args.dask:
         results["dask"] = bench_dask(robot, args.dask)
-    results["workspace"] = bench_workspace(robot, args.workspace, args.budget_mib, args.workers)
     if args.json:
         with open(args.json, "w") as handle:
             json.dump(results, handle, indent=2)

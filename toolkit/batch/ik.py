@@ -30,14 +30,15 @@ from ..ik.qp import RESIDUAL_TOL, iterations_function, measure_function
 from ..ik.tasks import PoseTask, PositionTask
 from ..robot import Robot
 from ..validation import as_count, as_positive
-from .chunks import MAX_ITEMS, as_rows, mapped
+from .chunks import MAX_ITEMS, as_rows, as_workers, mapped
 from .kinematics import evaluate_rows, row_map
 
 STATUS_NAMES = ("converged", "not_found", "unreachable")
 """``status`` codes of :class:`IKBatchResult`: index into this tuple."""
 STATUS_CODES = {name: code for code, name in enumerate(STATUS_NAMES)}
 BLOCK = 4096
-"""Targets per task (one thread, or one Dask task)."""
+"""Most targets per task (one thread, or one Dask task); fewer when there are few targets, so that
+every thread gets some (the answers do not depend on it)."""
 CHUNKS = (128, 8)
 """Items per compiled call: full chunks of the first size, the rest in chunks of the second."""
 
@@ -281,7 +282,7 @@ def solve_ik_batch(
         workers=workers,
         client=client,
         memory_budget=memory_budget,
-        task_rows=BLOCK,
+        task_rows=max(64, min(BLOCK, -(-n // (2 * as_workers(workers))))),  # every thread gets work
         what="targets",
     )
     if not out:

@@ -397,7 +397,8 @@ class SweepResult:
         return int(np.argmax(self.criterion))
 
     def __str__(self) -> str:
-        s, unit = self.sweep, UNITS[self.sweep.criterion]
+        s = self.sweep
+        unit = f" {UNITS[s.criterion]}" if UNITS[s.criterion] else ""
         b = self.best
 
         def named(design) -> str:
@@ -407,9 +408,9 @@ class SweepResult:
         ratio = self.criterion[b] / ref_value if ref_value > 0 else float("inf")
         return (
             f"{s.title or s.file}: {len(self.criterion):,} designs, criterion {s.criterion}\n"
-            f"  best: {named(self.designs[b])}: {self.criterion[b]:.5g} {unit} "
+            f"  best: {named(self.designs[b])}: {self.criterion[b]:.5g}{unit} "
             f"(detail {self.detail[b]:.3g})\n"
-            f"  the robot file's design: {named(ref_design)}: {ref_value:.5g} {unit}"
+            f"  the robot file's design: {named(ref_design)}: {ref_value:.5g}{unit}"
             f" (best / file = {ratio:.3g})"
         )
 
