@@ -5,6 +5,7 @@ Built on Pinocchio, CasADi, ProxSuite, qpsolvers and meshcat. Start with
 """
 
 from . import haptics
+from .batch import IKBatchResult, solve_ik_batch
 from .bundled import bundled_problems, bundled_robots
 from .consistency import ConsistencyReport, check_consistency
 from .errors import InputError, ProblemFileError, RobotFileError, SolverError, ToolkitError
@@ -25,6 +26,7 @@ __all__ = [
     "ForceServo",
     "Hand",
     "HapticLoop",
+    "IKBatchResult",
     "IKResult",
     "InputError",
     "LinearJointLimit",
@@ -56,5 +58,6 @@ __all__ = [
     "singular_set",
     "singularity",
     "solve_ik",
+    "solve_ik_batch",
     "sweep_wall_stiffness",
 ]
