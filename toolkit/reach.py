@@ -1,20 +1,21 @@
 """Bounds of the reachable set that prove a target out of reach.
 
-The tool point is ``p = O0 + Σ_i (O_i − O_{i−1})`` (O_i the origin of DH frame i, O0 fixed in
-the world). For a standard-DH row the vector ``O_{i−1}O_i`` is ``(a cos θ, a sin θ, d)`` in
-frame i−1, of length ``ℓ_i = √(a_i² + d_i²)``: constant for a revolute joint, within
-``[ℓ_min, ℓ_max]`` for a prismatic one over its stroke. By the triangle inequality every
-reachable point satisfies
+In the chain (:mod:`toolkit.chain`), joint k's frame is placed by a constant transform in the
+link before it, and its motion turns about, or slides along, an axis through that frame's
+origin O_k. The tool point is ``p = O_1 + Σ_k (O_{k+1} − O_k)`` (O_{n+1} the tool point, O_1
+fixed in the world), and ``O_{k+1} − O_k`` is the next placement's offset t, turned by joint k
+(a revolute joint: length |t|) or moved along its axis a by q_k (a prismatic joint: length
+|q_k a + t| over its stroke). By the triangle inequality every reachable point satisfies
 
-    max(0, max_k (ℓ_k,min − Σ_{j≠k} ℓ_j,max))  ≤  |p − O0|  ≤  Σ_i ℓ_i,max
+    max(0, max_k (ℓ_k,min − Σ_{j≠k} ℓ_j,max))  ≤  |p − O_1|  ≤  Σ_k ℓ_k,max
 
 so a target outside this spherical shell is unreachable, whatever the joint limits: a
-proof, which :func:`toolkit.solve_ik` needs before it answers ``unreachable``.
+proof, which :func:`toolkit.solve_ik` needs before it answers ``unreachable``. (For a
+standard-DH row, |t| = √(a² + d²).)
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,11 +37,13 @@ class ReachShell:
         return r > self.r_max + margin or r < self.r_min - margin
 
 
-def _length_range(a: float, d_low: float, d_high: float) -> tuple[float, float]:
-    """Range of √(a² + d²) for d in [d_low, d_high]."""
-    nearest = 0.0 if d_low <= 0.0 <= d_high else min(abs(d_low), abs(d_high))
-    farthest = max(abs(d_low), abs(d_high))
-    return math.hypot(a, nearest), math.hypot(a, farthest)
+def _length_range(axis: np.ndarray, offset: np.ndarray, low: float, high: float) -> tuple[float, float]:
+    """Range of |q a + t| for q in [low, high] (a a unit axis): a convex function of q."""
+    ends = [float(np.linalg.norm(q * axis + offset)) for q in (low, high) if np.isfinite(q)]
+    if len(ends) < 2:
+        return 0.0, np.inf
+    q_star = float(np.clip(-axis @ offset, low, high))  # the nearest point of the line, in the stroke
+    return float(np.linalg.norm(q_star * axis + offset)), max(ends)
 
 
 def reach_shell(robot: Robot) -> ReachShell:
@@ -50,15 +53,19 @@ def reach_shell(robot: Robot) -> ReachShell:
 
 
 def _reach_shell(robot: Robot) -> ReachShell:
+    desc = robot.description
+    joints = desc.joints
+    offsets = [j.placement.matrix[:3, 3] for j in joints[1:]] + [desc.tool_placement.matrix[:3, 3]]
     lows, highs = [], []
-    for joint in robot.description.joints:
+    for joint, t in zip(joints, offsets):
         if joint.revolute:
-            length = math.hypot(joint.a, joint.d)
-            low = high = length
+            low = high = float(np.linalg.norm(t))
         else:
-            low, high = _length_range(joint.a, joint.d + joint.lower, joint.d + joint.upper)
+            axis = np.asarray(joint.axis, dtype=float) / float(np.linalg.norm(joint.axis))
+            low, high = _length_range(axis, np.asarray(t, dtype=float), joint.lower, joint.upper)
         lows.append(low)
         highs.append(high)
     total = float(sum(highs))
     inner = max([0.0] + [lows[k] - (total - highs[k]) for k in range(len(lows))])
-    return ReachShell(centre=np.array(robot.description.base[:3, 3], dtype=float), r_min=inner, r_max=total)
+    first = desc.base @ joints[0].placement.matrix
+    return ReachShell(centre=np.array(first[:3, 3], dtype=float), r_min=inner, r_max=total)

@@ -26,7 +26,7 @@ import numpy as np
 from ..errors import InputError
 from ..ik import solve as _solve
 from ..ik.limits import default_constraints
-from ..ik.qp import RESIDUAL_TOL, iterations_function, measure_function
+from ..ik.qp import RESIDUAL_TOL, measure_function
 from ..ik.tasks import PoseTask, PositionTask
 from ..robot import Robot
 from ..validation import as_count, as_positive
@@ -89,15 +89,8 @@ def _engine_and_functions(robot: Robot, pose: bool, solver: str, compile: bool):
     tasks = [PoseTask("tool") if pose else PositionTask("tool")]
     engine = _solve._engine(robot, tasks, default_constraints(robot), solver, compile)
     form = engine.form
-    # as toolkit.ik.solve._Engine chooses them (hook wanted there: expose kind and variables)
-    tool_positions = all(isinstance(t, PositionTask) and t.frame == "tool" for t in form.tasks)
-    moving = list(robot.moving_joints)
-    variables = moving if tool_positions and len(moving) < form.n else None
-    kind = "enumerate" if form.enumerable(variables) and solver != "qrqp" else "qrqp"
-    key = ("ik_batch", pose, solver, kind)
-
-    def iterate():
-        return iterations_function(form, kind, _solve.ITERATIONS_PER_CALL, variables, "ik_iterations")
+    key = ("ik_batch", pose, solver, engine.kind)
+    iterate = engine.iterations_function
 
     runs = [mapped(robot, key + ("run",), iterate, c, compile) for c in CHUNKS]
     measures = [mapped(robot, key + ("measure",), lambda: measure_function(form), c, compile) for c in CHUNKS]
@@ -130,7 +123,7 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
         "escaped": np.zeros(n, bool),
     }
     straggler = np.zeros(n, bool)
-    if solver in ("auto", "casadi", "enumerate", "qrqp") and n:
+    if solver in ("auto", "casadi", "enumerate", "active_set", "qrqp") and n:
         engine, runs, measures = _engine_and_functions(robot, pose, solver, compile)
         flat = np.array([_solve._targets(engine.form, t, False) for t in targets]) if pose else targets
         tolerances = np.array(
@@ -226,7 +219,7 @@ def solve_ik_batch(
     max_iterations: int = 300,
     solver: str = "auto",
     use_closed_form: bool = True,
-    restarts: int = 8,
+    restarts: int = _solve.DEFAULT_RESTARTS,
     compile: bool = True,
     tol_rotation: float = 1e-8,
     workers: int | None = None,

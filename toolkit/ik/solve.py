@@ -60,6 +60,9 @@ MAX_NULL_ESCAPES = 2
 MAX_ITERATIONS = 100_000
 MAX_RESTARTS = 1_000
 """Bounds on the work one call may ask for."""
+DEFAULT_RESTARTS = 50
+"""Restarts from spread configurations after a stall, by default (the Puma's pose IK needs up
+to about 10 in 300 random targets; they cost nothing when not needed)."""
 STALL_RATIO = 0.9
 """A call of ITERATIONS_PER_CALL iterations that does not cut the error by 10 % is a stall."""
 CONSTRAINT_TOL = 1e-10
@@ -155,9 +158,13 @@ class _Engine:
         tool_positions = all(isinstance(t, PositionTask) and t.frame == "tool" for t in form.tasks)
         moving = list(robot.moving_joints)  # the RRPR's θ4 does not move the tool: not in the QP
         variables = moving if tool_positions and len(moving) < form.n else None
+        self.variables = variables
+        """The joints the QP solves for (None: all), as the compiled iterations have them."""
+        self.kind: str | None = None
+        """The in-graph solver of the compiled iterations, or None for a Python-side one."""
         if solver in ("auto", "casadi", "enumerate", "active_set", "qrqp"):
-            kind = in_graph_solver(form, variables) if solver in ("auto", "casadi") else solver
-            f = iterations_function(form, kind, ITERATIONS_PER_CALL, variables, "ik_iterations")
+            self.kind = in_graph_solver(form, variables) if solver in ("auto", "casadi") else solver
+            f = self.iterations_function()
             f, self.compile_info = compiled(f, compile)
             self.iterations_per_call = ITERATIONS_PER_CALL
             python_qp = None
@@ -169,6 +176,11 @@ class _Engine:
         evaluate, _ = compiled(measure_function(form), compile)
         position, _ = compiled(robot.casadi.position, compile)
         self._workspaces = PerThread(lambda: _EngineWorkspace(f, evaluate, position, python_qp, form))
+
+    def iterations_function(self):
+        """The (uncompiled) CasADi function of ITERATIONS_PER_CALL iterations that ``run`` calls:
+        q, targets → q_next, errors, violation, residual (for batch forms of the same solve)."""
+        return iterations_function(self.form, self.kind, ITERATIONS_PER_CALL, self.variables, "ik_iterations")
 
     def position(self, q: np.ndarray) -> np.ndarray:
         """p(q) of the tool [m], a view of this thread's buffer (overwritten by its next call)."""
@@ -294,7 +306,7 @@ def solve_ik(
     max_iterations: int = 300,
     solver: str = "auto",
     use_closed_form: bool = True,
-    restarts: int = 50,
+    restarts: int = DEFAULT_RESTARTS,
     nearest_closed_form: bool = False,
     compile: bool = True,
     tasks: Sequence[Task] | None = None,
