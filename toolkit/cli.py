@@ -1,8 +1,11 @@
-"""The ``toolkit`` command line.
+"""The toolkit command line: run problem files, view scenes, check and analyse robots.
 
-Exit codes: 0 everything ran and every check held; 1 a check failed; 2 a user
-mistake (bad file, unknown robot or key, bad vector), reported on stderr in one
-line ``toolkit: error: FILE: FIELD: what is wrong``.
+Bundled problems are named without their folder (``toolkit run phantom_4_statics``;
+``toolkit problems`` lists them), so a wheel install runs them too.
+
+Exit codes: 0 everything ran and every check held; 1 a check failed; 2 a user mistake (bad
+file, unknown robot or key, bad vector), reported on stderr in one line
+``toolkit: error: FILE: FIELD: what is wrong``.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from .errors import ToolkitError
 
 MAX_CHECK_SAMPLES = 100_000
 """Most configurations ``toolkit check`` compares (about 20 s)."""
+PROBLEM_HELP = "a problem file, a directory of them, or a bundled problem's name (toolkit problems)"
 ROBOT_HELP = "bundled robot name (see toolkit.bundled_robots()), or a robot .yaml or .urdf file"
 TOOL_HELP = "for a URDF: the link that ends the chain (default: its only leaf link)"
 
@@ -131,61 +135,115 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0 if passed == len(results) else 1
 
 
+def _view_scene(args: argparse.Namespace):
+    """The scene ``toolkit view`` shows: a problem's result, or a robot at ``--q``."""
+    import numpy as np
+
+    from .problem import is_problem_file, load_problem, resolve_problem, run_problem
+    from .robot import load_robot
+    from .validation import as_vector
+    from .viewer import problem_scene, robot_scene
+
+    target = args.target
+    path = resolve_problem(target)
+    if path is not None and is_problem_file(path):
+        if args.q is not None:
+            raise ToolkitError("a problem file sets its own configuration", field="--q")
+        result = run_problem(load_problem(path))
+        return result.problem.file, problem_scene(result)
+    robot = load_robot(target, tool=args.tool)
+    q = (robot.lower + robot.upper) / 2 if args.q is None else as_vector(args.q, robot.dof, "--q")
+    return f"{robot.name} at q = {np.array2string(q, precision=4)}", robot_scene(robot, q)
+
+
 def _cmd_view(args: argparse.Namespace) -> int:
-    from .problem import load_problem, run_problem
-    from .viewer import problem_scene
+    what, scene = _view_scene(args)
+    with scene:
+        if args.html is not None:
+            try:
+                Path(args.html).write_text(scene.page())
+            except OSError as exc:
+                raise ToolkitError(f"cannot write: {exc.strerror}", file=args.html) from None
+            print(
+                f"wrote {args.html} (self-contained meshcat page; its replay button plays the motion again)"
+            )
+            return 0
+        print(f"meshcat scene of {what} at {scene.url()}  (Ctrl-C to stop)", flush=True)
+        print(f"legend: {scene.legend_text()}", flush=True)
+        import signal
+        import time
 
-    result = run_problem(load_problem(args.file))
-    scene = problem_scene(result, live=args.html is None)
-    if args.html is not None:
+        def stop(signum, frame):  # SIGTERM: leave through the same path as Ctrl-C
+            raise KeyboardInterrupt
+
+        signal.signal(signal.SIGTERM, stop)  # the CLI owns this process; the library never does this
         try:
-            Path(args.html).write_text(scene.static_html())
-        except OSError as exc:
-            raise ToolkitError(f"cannot write: {exc.strerror}", file=args.html) from None
-        print(f"wrote {args.html} (self-contained meshcat page)")
-        return 0
-    print(f"meshcat scene of {args.file} at {scene.url()}  (Ctrl-C to stop)", flush=True)
-    import signal
-    import time
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            return 0
 
-    def stop(signum, frame):  # SIGTERM: leave through the same path as Ctrl-C
-        raise KeyboardInterrupt
 
-    signal.signal(signal.SIGTERM, stop)  # the CLI owns this process; the library never does this
-    try:
-        while True:
-            time.sleep(1.0)
-    except KeyboardInterrupt:
-        return 0
-    finally:
-        scene.close()
+def _cmd_problems(args: argparse.Namespace) -> int:
+    from .bundled import problems_dir
+    from .problem import problem_files
+    from .yamlio import load_yaml
+
+    files = problem_files(problems_dir())
+    width = max(len(f.stem) for f in files)
+    for f in files:
+        print(f"{f.stem:<{width}}  {load_yaml(f, ToolkitError).get('title', '')}")
+    print(f"{len(files)} bundled problems: toolkit run NAME runs one, toolkit run {problems_dir()} all")
+    return 0
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
+    from .bundled import problems_dir
     from .report import write_report
 
-    index, passed, total = write_report(args.path, args.output, progress=_Progress)
+    path = problems_dir() if args.path is None else args.path
+    index, passed, total = write_report(path, args.output, progress=_Progress)
     print(f"wrote {index}: {passed} of {total} problems passed")
     return 0 if passed == total else 1
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="toolkit", description=__doc__.split("\n\n")[0])
+    parser = _Parser(prog="toolkit", description=__doc__.split("\n\n")[0].replace("\n", " "))
+    parser.add_argument("--version", action="version", version=f"toolkit {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("run", help="run problem files, print results, check expectations")
-    p.add_argument("path", metavar="FILE|DIR", help="a problem file, or a directory of them")
+    p.add_argument("path", metavar="FILE|DIR|NAME", help=PROBLEM_HELP)
     p.add_argument("--json", metavar="OUT", help="also write every result as JSON to OUT")
     p.add_argument("-q", "--quiet", action="store_true", help="print only the summary line")
     p.set_defaults(func=_cmd_run)
 
-    p = sub.add_parser("view", help="meshcat scene of a problem: live, or a static page with --html")
-    p.add_argument("file", metavar="FILE", help="a problem file")
+    p = sub.add_parser(
+        "view", help="meshcat scene of a problem or of a robot at --q: live, or a static page with --html"
+    )
+    p.add_argument(
+        "target",
+        metavar="ROBOT|FILE",
+        help="a problem file or bundled problem name, or a robot (" + ROBOT_HELP + ")",
+    )
+    p.add_argument(
+        "--q", type=float, nargs="+", metavar="Q", help="joint values of a robot (default: mid-range)"
+    )
+    p.add_argument("--tool", help=TOOL_HELP)
     p.add_argument("--html", metavar="OUT.html", help="write a self-contained static page instead")
     p.set_defaults(func=_cmd_view)
 
+    p = sub.add_parser("problems", help="list the bundled problems (toolkit run NAME runs one)")
+    p.set_defaults(func=_cmd_problems)
+
     p = sub.add_parser("report", help="run every problem and write a report with plots")
-    p.add_argument("path", metavar="DIR", nargs="?", default="problems", help="problems directory")
+    p.add_argument(
+        "path",
+        metavar="DIR",
+        nargs="?",
+        default=None,
+        help="problems directory (default: the bundled problems)",
+    )
     p.add_argument("-o", "--output", default="report", help="report folder (default: report)")
     p.set_defaults(func=_cmd_report)
 
@@ -217,6 +275,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=_cmd_singularities)
     return parser
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("toolkit")
+    except PackageNotFoundError:  # run from a checkout that was never installed
+        return "unknown (not installed)"
 
 
 def main(argv: Sequence[str] | None = None) -> int:

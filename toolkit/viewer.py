@@ -1,14 +1,22 @@
 """meshcat scenes: the arm, its joint axes and tool frame, targets, paths, forces, lost directions.
 
-:func:`robot_scene` draws one configuration; :func:`problem_scene` draws what a problem's
-result says (the target and the IK path animated, the tracked circle, the desired and
-achieved forces, the wall, and at a singular configuration the lost direction). A scene
-is live in the browser (``scene.url()``) or a self-contained page (``scene.static_html()``).
-Colours: links grey, joint axes yellow, target red, desired force red, achieved force
-green, lost direction magenta, tool frame x/y/z red/green/blue.
+:func:`robot_scene` (and :func:`show`) draws one configuration; :func:`problem_scene` draws
+what a problem's result says: the target and the solver's real path (its iterates, animated),
+the tracked circle, the desired and achieved forces, the wall, and at a singular start or end
+the lost direction. A scene is live in the browser (``scene.url()``, or inline in a notebook)
+or a self-contained page (``scene.page()``: the scene, a legend and a replay button).
+
+Every scene has a base plate, a grid at the arm's scale (its spacing in the legend), a 5 cm
+scale bar (black, on the plate) and a camera that frames the arm and what is drawn around it.
+Colours: links grey, a prismatic joint a blue carriage on a light rail, joint axes yellow,
+target red, desired force red, achieved force green, lost direction magenta, the tool's path
+blue, tool frame x/y/z red/green/blue.
 """
 
 from __future__ import annotations
+
+import html as html_module
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -24,6 +32,13 @@ GREY, YELLOW, RED, GREEN, BLUE, MAGENTA, ORANGE = (
     0xC000C0,
     0xF08C00,
 )
+DARK, RAIL, CARRIAGE, PLATE, GRID = 0x333333, 0xC8D0DC, 0x2F6FB0, 0x6B6B6B, 0xB0B4BA
+SCALE_BAR = 0.05
+"""Length of the scale bar [m]."""
+FOV = 75.0
+"""Vertical field of view of meshcat's default camera [deg]."""
+VIEW = np.array([1.0, -1.15, 0.75])
+"""Default direction from the point looked at to the camera (world axes): front right, above."""
 
 
 def _align_y(direction: np.ndarray) -> np.ndarray:
@@ -39,20 +54,69 @@ def _align_y(direction: np.ndarray) -> np.ndarray:
 
 def _segment_transform(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     T = np.eye(4)
-    T[:3, :3] = _align_y(b - a)
+    if np.linalg.norm(b - a) > 1e-12:
+        T[:3, :3] = _align_y(b - a)
     T[:3, 3] = (a + b) / 2
     return T
 
 
+def _at(point) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 3] = point
+    return T
+
+
+def nice_step(length: float) -> float:
+    """The 1, 2 or 5 × 10^k nearest above ``length`` [m] (grid spacing)."""
+    k = np.floor(np.log10(length))
+    for m in (1.0, 2.0, 5.0, 10.0):
+        if m * 10**k >= length * 0.999:
+            return float(m * 10**k)
+    return float(10 ** (k + 1))
+
+
+_PAGE_EXTRA = """
+<style>
+  #toolkit-overlay {{position: absolute; left: 12px; top: 12px; max-width: 46%; font: 13px/1.35 sans-serif;
+    color: #222; background: rgba(255, 255, 255, 0.88); border-radius: 6px; padding: 8px 10px;
+    box-shadow: 0 1px 4px rgba(0, 0, 0, 0.25); z-index: 10;}}
+  #toolkit-overlay b {{font-size: 14px;}}
+  #toolkit-overlay .sw {{display: inline-block; width: 12px; height: 12px; margin-right: 6px;
+    vertical-align: -2px; border-radius: 2px;}}
+  #toolkit-overlay button {{margin-top: 6px; font: 13px sans-serif; cursor: pointer;}}
+  {shot_css}
+</style>
+<div id="toolkit-overlay"><b>{title}</b>{rows}{button}</div>
+<script>
+  function toolkitReplay() {{ viewer.animator.reset(); viewer.animator.play(); }}
+  {shot_js}
+</script>
+"""
+_SHOT_CSS = ".dg {display: none !important;} #toolkit-overlay button {display: none;}"
+_SHOT_JS = """
+  var toolkitTries = 0;  // the page's commands arrive asynchronously: wait for the animation
+  var toolkitSeek = setInterval(function () {
+    toolkitTries += 1;
+    if (viewer.animator.duration > 0) {
+      viewer.animator.pause();
+      viewer.animator.seek(viewer.animator.duration);
+    }
+    if (toolkitTries > 60) { clearInterval(toolkitSeek); }
+  }, 50);
+"""
+
+
 class Scene:
     """A meshcat visualizer holding one scene, with a server of its own that listens on
-    127.0.0.1 only and ends with this process (:mod:`toolkit.meshcat_server`).
+    127.0.0.1 only and ends with this process (:mod:`toolkit.meshcat_server`); :meth:`close`
+    (or a ``with`` block) ends it sooner.
 
     Everything is drawn under the node ``world``, which :meth:`look_at` shifts so that the
     point looked at is at meshcat's origin: its orbit camera always looks at the origin.
+    ``legend`` holds (colour, text) rows shown by :meth:`page` and :meth:`legend_text`.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, title: str = "") -> None:
         import contextlib
         import io
 
@@ -66,98 +130,150 @@ class Scene:
         self.vis["/Background"].set_property("top_color", [0.97, 0.97, 0.97])
         self.vis["/Background"].set_property("bottom_color", [0.85, 0.87, 0.9])
         self.vis["/Axes"].set_property("visible", False)
+        self.vis["/Grid"].set_property("visible", False)  # 0.5 m squares: drawn at the arm's scale instead
+        self.title = title
+        self.legend: dict[str, tuple[int, str]] = {}
+        self.animated = False
+
+    def __enter__(self) -> Scene:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
     def url(self) -> str:
         return self.vis.url()
 
     def close(self) -> None:
-        """Stop this scene's server."""
+        """Stop this scene's server (idempotent)."""
         self.server.stop()
 
     def static_html(self) -> str:
+        """meshcat's own self-contained page of the scene (no legend)."""
         return self.vis.static_html()
 
+    def page(self, screenshot: bool = False) -> str:
+        """A self-contained page: the scene, a legend with the title and, when animated, a
+        replay button. ``screenshot``: the motion shown at its end, meshcat's controls hidden."""
+        swatch = '<br><span class="sw" style="background:#{:06x}"></span>{}'
+        rows = "".join(swatch.format(c, html_module.escape(t)) for c, t in self.legend.values())
+        button = (
+            '<br><button onclick="toolkitReplay()">&#9654; replay the motion</button>'
+            if self.animated
+            else ""
+        )
+        extra = _PAGE_EXTRA.format(
+            title=html_module.escape(self.title),
+            rows=rows,
+            button=button,
+            shot_css=_SHOT_CSS if screenshot else "",
+            shot_js=_SHOT_JS if screenshot else "",
+        )
+        page = self.static_html()
+        title = f"<title>{html_module.escape(self.title or 'toolkit scene')}</title>"
+        page = page.replace("<title>MeshCat</title>", title, 1)
+        at = page.rfind("</body>")
+        return page[:at] + extra + page[at:]
+
+    def legend_text(self) -> str:
+        """The legend in one line (for a terminal)."""
+        return "; ".join(t for _, t in self.legend.values())
+
+    def _repr_html_(self) -> str:  # inline in a notebook: the live scene, then its legend
+        rows = "".join(
+            f'<span style="color:#{c:06x}">&#9632;</span> {html_module.escape(t)}&nbsp; '
+            for c, t in self.legend.values()
+        )
+        return (
+            '<div style="height: 420px; width: 100%; resize: both; overflow: hidden">'
+            f'<iframe src="{self.url()}" style="width: 100%; height: 100%; border: none"></iframe></div>'
+            f'<div style="font: 12px sans-serif">{rows}</div>'
+        )
+
+    def add_legend(self, key: str, color: int, text: str) -> None:
+        self.legend[key] = (color, text)
+
     # -- primitives --------------------------------------------------------------------
-    def segment(self, name: str, a, b, radius: float, color: int) -> None:
+    def segment(self, name: str, a, b, radius: float, color: int, opacity: float = 1.0) -> None:
         import meshcat.geometry as g
 
         a, b = np.asarray(a, float), np.asarray(b, float)
         length = float(np.linalg.norm(b - a))
         if length < 1e-9:
             return
-        self.vis["world"][name].set_object(g.Cylinder(length, radius), g.MeshLambertMaterial(color=color))
+        self.vis["world"][name].set_object(g.Cylinder(length, radius), _material(color, opacity))
         self.vis["world"][name].set_transform(_segment_transform(a, b))
 
     def sphere(self, name: str, centre, radius: float, color: int, opacity: float = 1.0) -> None:
         import meshcat.geometry as g
 
-        self.vis["world"][name].set_object(
-            g.Sphere(radius), g.MeshLambertMaterial(color=color, opacity=opacity, transparent=opacity < 1)
-        )
-        T = np.eye(4)
-        T[:3, 3] = centre
-        self.vis["world"][name].set_transform(T)
+        self.vis["world"][name].set_object(g.Sphere(radius), _material(color, opacity))
+        self.vis["world"][name].set_transform(_at(centre))
 
-    def arrow(self, name: str, start, vector, color: int, radius: float = 0.003) -> None:
+    def box(self, name: str, T, sizes, color: int, opacity: float = 1.0) -> None:
+        import meshcat.geometry as g
+
+        self.vis["world"][name].set_object(g.Box(list(map(float, sizes))), _material(color, opacity))
+        self.vis["world"][name].set_transform(np.asarray(T, float))
+
+    def arrow(
+        self, name: str, start, vector, color: int, radius: float = 0.003, opacity: float = 1.0
+    ) -> None:
         import meshcat.geometry as g
 
         start, vector = np.asarray(start, float), np.asarray(vector, float)
         length = float(np.linalg.norm(vector))
         if length < 1e-9:
             return
-        head = min(0.3 * length, 0.02)
+        head = min(0.3 * length, 6 * radius)
         tip = start + vector
         neck = tip - head * vector / length
-        self.segment(f"{name}/shaft", start, neck, radius, color)
+        self.segment(f"{name}/shaft", start, neck, radius, color, opacity)
         self.vis["world"][f"{name}/head"].set_object(
-            g.Cylinder(head, radiusTop=0.0, radiusBottom=2.5 * radius), g.MeshLambertMaterial(color=color)
+            g.Cylinder(head, radiusTop=0.0, radiusBottom=2.5 * radius), _material(color, opacity)
         )
         self.vis["world"][f"{name}/head"].set_transform(_segment_transform(neck, tip))
 
-    def polyline(self, name: str, points: np.ndarray, color: int) -> None:
+    def polyline(self, name: str, points: np.ndarray, color: int, segments: bool = False) -> None:
         import meshcat.geometry as g
 
         pts = np.asarray(points, float).T.astype(np.float32)
+        kind = g.LineSegments if segments else g.Line
         self.vis["world"][name].set_object(
-            g.Line(g.PointsGeometry(pts), g.LineBasicMaterial(color=color, linewidth=2))
+            kind(g.PointsGeometry(pts), g.LineBasicMaterial(color=color, linewidth=2))
         )
 
     def node(self, name: str):
         return self.vis["world"][name]
 
-    def look_at(self, centre: np.ndarray, distance: float) -> None:
-        """Aim the default camera at ``centre`` [m, world] from ``distance`` away."""
-        T = np.eye(4)
-        T[:3, 3] = -np.asarray(centre, float)
-        self.vis["world"].set_transform(T)
-        # the camera's own frame is y-up: (x, y, z) there is (x, z, −y) in the world
-        d = distance
-        self.vis["/Cameras/default/rotated/<object>"].set_property("position", [0.8 * d, 0.5 * d, 0.8 * d])
+    def look_at(self, centre: np.ndarray, distance: float, direction=VIEW) -> None:
+        """Aim the default camera at ``centre`` [m, world] from ``distance`` away, along
+        ``direction`` (world axes, from the centre towards the camera)."""
+        self.vis["world"].set_transform(_at(-np.asarray(centre, float)))
+        d = distance * np.asarray(direction, float) / np.linalg.norm(direction)
+        # the camera's own frame is y-up: world (x, y, z) is (x, z, −y) there
+        self.vis["/Cameras/default/rotated/<object>"].set_property("position", [d[0], d[2], -d[1]])
 
 
-def draw_robot(scene: Scene, robot: Robot, q, prefix: str = "robot") -> None:
-    """Links as cylinders between DH frame origins, joint axes, joints, and the tool frame."""
+def _material(color: int, opacity: float):
     import meshcat.geometry as g
 
-    frames = robot.frames(q)
-    origins = [f[:3, 3] for f in frames]
-    scale = _scale(robot)
-    radius = 0.02 * scale
-    scene.segment(
-        f"{prefix}/pedestal", origins[0] - [0, 0, origins[0][2]], origins[0], 1.6 * radius, 0x555555
-    )
-    for i in range(robot.dof):
-        F = frames[i]
-        scene.segment(f"{prefix}/link{i + 1}", origins[i], origins[i + 1], radius, GREY)
-        axis = F[:3, 2] * AXIS_HALF_LENGTH * scale
-        scene.segment(f"{prefix}/axis{i + 1}", origins[i] - axis, origins[i] + axis, 0.35 * radius, YELLOW)
-        scene.sphere(f"{prefix}/joint{i + 1}", origins[i], 1.5 * radius, 0x333333)
-    scene.node(f"{prefix}/tool").set_object(g.triad(0.12 * scale))
-    scene.node(f"{prefix}/tool").set_transform(frames[-1])
+    return g.MeshLambertMaterial(color=color, opacity=opacity, transparent=opacity < 1)
 
 
-AXIS_HALF_LENGTH = 0.12
-"""Half length of a drawn joint axis, as a fraction of the arm's size."""
+# -- the arm ----------------------------------------------------------------------------
+
+
+@dataclass
+class _Part:
+    """One rigid piece of the drawn arm: constant geometry, pose ``T`` at a configuration."""
+
+    name: str
+    T: np.ndarray
+    shape: str  # "cylinder" (length, radius), "sphere" (radius), "box" (sizes), "triad" (size)
+    size: tuple
+    color: int = GREY
+    opacity: float = 1.0
 
 
 def _scale(robot: Robot) -> float:
@@ -165,101 +281,392 @@ def _scale(robot: Robot) -> float:
     return max(0.05, robot.characteristic_length)
 
 
-def robot_scene(robot: Robot, q) -> Scene:
-    """A scene with the arm at ``q``, the camera aimed at it."""
-    scene = Scene()
+def _link_radius(robot: Robot) -> float:
+    return 0.02 * _scale(robot)
+
+
+AXIS_HALF_LENGTH = 0.12
+"""Half length of a drawn joint axis, as a fraction of the arm's size."""
+
+
+def _with(q: np.ndarray, k: int, value: float) -> np.ndarray:
+    q = np.array(q, float)
+    q[k] = value
+    return q
+
+
+def _parts(robot: Robot, q) -> list[_Part]:
+    """The arm at q as rigid parts: pedestal, joints, axes, links (a prismatic joint as a rail
+    fixed to the link before it and a carriage that slides on it), and the tool frame."""
+    q = np.asarray(q, float)
+    frames = robot.frames(q)
+    origins = [f[:3, 3] for f in frames]
+    scale, radius = _scale(robot), _link_radius(robot)
+    half = AXIS_HALF_LENGTH * scale
+    base = origins[0]
+    parts = [
+        _Part(
+            "pedestal",
+            _segment_transform(base * [1, 1, 0], base),
+            "cylinder",
+            (abs(base[2]), 1.6 * radius),
+            DARK,
+        )
+    ]
+    for k in range(robot.dof):
+        a, b = origins[k], origins[k + 1]
+        z = frames[k][:3, 2]
+        parts.append(_Part(f"joint{k + 1}", _at(a), "sphere", (1.5 * radius,), DARK))
+        parts.append(
+            _Part(
+                f"axis{k + 1}",
+                _segment_transform(a - z * half, a + z * half),
+                "cylinder",
+                (2 * half, 0.35 * radius),
+                YELLOW,
+            )
+        )
+        if robot.description.joints[k].revolute:
+            if np.linalg.norm(b - a) > 1e-9:
+                parts.append(
+                    _Part(
+                        f"link{k + 1}",
+                        _segment_transform(a, b),
+                        "cylinder",
+                        (float(np.linalg.norm(b - a)), radius),
+                        GREY,
+                    )
+                )
+            continue
+        parts += _slider(robot, q, k, radius)
+    parts.append(_Part("tool", frames[-1], "triad", (0.12 * scale,)))
+    return parts
+
+
+def _slider(robot: Robot, q: np.ndarray, k: int, radius: float) -> list[_Part]:
+    """Prismatic joint k: the point it moves (the next frame's origin, or its own frame's for a
+    chain whose frame k slides) runs on a rail over the stroke; a bracket ties the rail to the
+    link before the joint, a carriage rides on it."""
+    lo, hi = robot.lower[k], robot.upper[k]
+    own = [f[:3, 3] for f in robot.frames(_with(q, k, lo))], [f[:3, 3] for f in robot.frames(_with(q, k, hi))]
+    moves_own = np.linalg.norm(own[0][k] - own[1][k]) > 1e-12
+    i = k if moves_own else k + 1  # the origin that slides
+    start, end = own[0][i], own[1][i]
+    fixed = robot.frames(q)[i - 1][:3, 3]  # the origin before it, on the link that holds the rail
+    moving = robot.frames(q)[i][:3, 3]
+    u = (end - start) / max(np.linalg.norm(end - start), 1e-12)
+    parts = [
+        _Part(
+            f"rail{k + 1}",
+            _segment_transform(start, end),
+            "cylinder",
+            (float(np.linalg.norm(end - start)), 1.7 * radius),
+            RAIL,
+            0.55,
+        )
+    ]
+    if np.linalg.norm(start - fixed) > 1e-9:
+        parts.append(
+            _Part(
+                f"bracket{k + 1}",
+                _segment_transform(fixed, start),
+                "cylinder",
+                (float(np.linalg.norm(start - fixed)), radius),
+                GREY,
+            )
+        )
+    T = np.eye(4)
+    T[:3, :3] = _align_y(u)
+    T[:3, 3] = moving
+    parts.append(_Part(f"carriage{k + 1}", T, "box", (3.2 * radius, 5 * radius, 3.2 * radius), CARRIAGE))
+    return parts
+
+
+def draw_robot(scene: Scene, robot: Robot, q, prefix: str = "robot", opacity: float = 1.0) -> None:
+    """Draw the arm at ``q`` under ``prefix`` (see :func:`_parts`); :func:`set_configuration`
+    moves it afterwards. ``opacity`` < 1 draws a ghost (a start configuration)."""
+    import meshcat.geometry as g
+
+    for part in _parts(robot, q):
+        if opacity < 1:
+            if part.shape == "triad":
+                continue
+            part.opacity = min(part.opacity, opacity)
+        node = scene.node(f"{prefix}/{part.name}")
+        if part.shape == "cylinder":
+            if part.size[0] < 1e-9:
+                continue
+            node.set_object(g.Cylinder(part.size[0], part.size[1]), _material(part.color, part.opacity))
+        elif part.shape == "sphere":
+            node.set_object(g.Sphere(part.size[0]), _material(part.color, part.opacity))
+        elif part.shape == "box":
+            node.set_object(g.Box(list(part.size)), _material(part.color, part.opacity))
+        else:
+            node.set_object(g.triad(part.size[0]))
+        node.set_transform(part.T)
+    if opacity < 1:
+        return
+    scene.add_legend("links", GREY, "links (grey), joint axes (yellow), tool frame x/y/z red/green/blue")
+    if any(not j.revolute for j in robot.description.joints):
+        scene.add_legend("slider", CARRIAGE, "prismatic joint: carriage (blue) on its rail over the stroke")
+
+
+def set_configuration(scene: Scene, robot: Robot, q, prefix: str = "robot") -> None:
+    """Move the drawn arm to ``q`` (live scenes: sliders, loops)."""
+    for part in _parts(robot, q):
+        scene.node(f"{prefix}/{part.name}").set_transform(part.T)
+
+
+def _ground(scene: Scene, robot: Robot, points: np.ndarray) -> np.ndarray:
+    """Base plate under the arm's base, a grid at the arm's scale and a 5 cm scale bar, at z = 0
+    (or under the lowest point drawn). Returns points that the camera should see (the bar, the
+    plate's front edge)."""
+    import meshcat.geometry as g
+
+    base = robot.frames((robot.lower + robot.upper) / 2)[0][:3, 3]
+    floor = min(0.0, float(points[:, 2].min()) - 0.01 * _scale(robot))
+    step = nice_step(_scale(robot) / 8)
+    lo = np.floor((points[:, :2].min(axis=0) - step) / step) * step
+    hi = np.ceil((points[:, :2].max(axis=0) + step) / step) * step
+    lines = []
+    for x in np.arange(lo[0], hi[0] + step / 2, step):
+        lines += [[x, lo[1], floor], [x, hi[1], floor]]
+    for y in np.arange(lo[1], hi[1] + step / 2, step):
+        lines += [[lo[0], y, floor], [hi[0], y, floor]]
+    scene.polyline("ground/grid", np.array(lines), GRID, segments=True)
+    plate = 0.2 * _scale(robot)
+    T = np.eye(4)
+    T[:3, :3] = _align_y(np.array([0.0, 0, 1]))
+    T[:3, 3] = [base[0], base[1], floor - 0.002]
+    scene.node("ground/plate").set_object(g.Cylinder(0.004, plate), _material(PLATE, 1.0))
+    scene.node("ground/plate").set_transform(T)
+    corner = np.array([base[0] + 1.1 * plate, base[1] - 1.1 * plate, floor + 0.002])
+    T = _at(corner + [SCALE_BAR / 2, 0, 0])
+    scene.box("ground/scale_bar", T, [SCALE_BAR, 0.004, 0.004], 0x000000)
+    for end in (0, SCALE_BAR):
+        scene.box(
+            f"ground/scale_tick{int(end > 0)}", _at(corner + [end, 0, 0.004]), [0.002, 0.004, 0.012], 0x000000
+        )
+    scene.add_legend(
+        "ground", 0x000000, f"black bar 5 cm; grid squares {100 * step:g} cm; plate under the base"
+    )
+    return np.array([corner, corner + [SCALE_BAR, 0, 0], [base[0] + plate, base[1] - plate, floor]])
+
+
+def _frame_camera(scene: Scene, points: np.ndarray, direction=VIEW, aspect: float = 4 / 3) -> None:
+    """Aim the camera at the centre of the points' bounding box, along ``direction``, from the
+    nearest distance at which every point is in the view (with a margin)."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    centre = (lo + hi) / 2
+    d = np.asarray(direction, float) / np.linalg.norm(direction)
+    right = np.cross([0.0, 0, 1], d)
+    right = right / np.linalg.norm(right) if np.linalg.norm(right) > 1e-9 else np.array([1.0, 0, 0])
+    up = np.cross(d, right)
+    tan_v = np.tan(np.radians(FOV / 2))
+    rel = points - centre
+    depth = rel @ d
+    need = np.maximum(np.abs(rel @ right) / (tan_v * aspect), np.abs(rel @ up) / tan_v) + depth
+    scene.look_at(centre, max(1.12 * float(need.max()), 0.05), d)
+
+
+def _view_direction(normals: list[np.ndarray]) -> np.ndarray:
+    """The default view, tilted until it sees every plane (normal) at 35° or more."""
+    d = VIEW / np.linalg.norm(VIEW)
+    for n in normals:
+        n = n / np.linalg.norm(n)
+        side = 1.0 if d @ n >= 0 else -1.0
+        t = 0.0
+        while abs(d @ n) < np.sin(np.radians(35)) and t < 5:
+            t += 0.1
+            d = VIEW / np.linalg.norm(VIEW) + t * side * n
+            d /= np.linalg.norm(d)
+    return d
+
+
+def _arm_points(robot: Robot, qs) -> list[np.ndarray]:
+    return [f[:3, 3] for q in qs for f in robot.frames(q)]
+
+
+def robot_scene(robot: Robot, q, title: str | None = None) -> Scene:
+    """A scene with the arm at ``q`` (ground, grid, scale bar), the camera framing it."""
+    q = robot._q(q)
+    scene = Scene(title or f"{robot.name} at q = {np.array2string(q, precision=3)}")
     draw_robot(scene, robot, q)
-    _aim(scene, robot, [q])
+    points = np.array(_arm_points(robot, [q, robot.lower, robot.upper]))
+    seen = _ground(scene, robot, points)
+    _frame_camera(scene, np.vstack([_arm_points(robot, [q]), seen]))
     return scene
 
 
-def _aim(scene: Scene, robot: Robot, qs, extra=()) -> None:
-    points = [f[:3, 3] for q in qs for f in robot.frames(q)] + [np.asarray(p) for p in extra]
-    points = np.array(points)
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    lo[2] = min(lo[2], 0.0)
-    centre = (lo + hi) / 2
-    scene.look_at(centre, 0.8 * max(float(np.linalg.norm(hi - lo)), 0.1))
+def show(robot: Robot, q=None) -> Scene:
+    """The arm at ``q`` (default: mid-range) in a live scene: open ``scene.url()`` in a browser,
+    or leave the scene as a notebook cell's last value to see it inline. ``scene.close()`` ends
+    its server (it ends with the process anyway)."""
+    return robot_scene(robot, (robot.lower + robot.upper) / 2 if q is None else q)
 
 
-def _animate(scene: Scene, robot: Robot, qs: np.ndarray) -> None:
-    """Animate the arm along the joint-space path ``qs`` (one frame per row)."""
+def _animate(scene: Scene, robot: Robot, qs: np.ndarray, fps: int = 30) -> None:
+    """Animate the arm along the joint-space path ``qs`` (one frame per row), played once, then
+    held at its end; the page's replay button plays it again."""
     from meshcat.animation import Animation
 
-    anim = Animation(default_framerate=30)
-    half = AXIS_HALF_LENGTH * _scale(robot)
+    anim = Animation(default_framerate=fps)
     for k, q in enumerate(qs):
-        frames = robot.frames(q)
         with anim.at_frame(scene.vis, k) as frame:
-            for i in range(robot.dof):
-                a, b = frames[i][:3, 3], frames[i + 1][:3, 3]
-                if np.linalg.norm(b - a) > 1e-9:
-                    frame[f"world/robot/link{i + 1}"].set_transform(_segment_transform(a, b))
-                axis = frames[i][:3, 2] * half
-                frame[f"world/robot/axis{i + 1}"].set_transform(_segment_transform(a - axis, a + axis))
-                T = np.eye(4)
-                T[:3, 3] = a
-                frame[f"world/robot/joint{i + 1}"].set_transform(T)
-            frame["world/robot/tool"].set_transform(frames[-1])
-    scene.vis.set_animation(anim, play=True, repetitions=0)
+            for part in _parts(robot, q):
+                frame[f"world/robot/{part.name}"].set_transform(part.T)
+    scene.vis.set_animation(anim, play=True, repetitions=1)
+    scene.animated = True
+
+
+def _resample(qs: np.ndarray, frames: int) -> np.ndarray:
+    """A path of ``frames`` rows along ``qs``, evenly spaced in the joint-space path length, so
+    that each iterate is passed through at the speed of its step."""
+    if len(qs) < 2:
+        return qs
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(qs, axis=0), axis=1))])
+    if s[-1] <= 0:
+        return qs[[0, -1]]
+    t = np.linspace(0, s[-1], frames)
+    return np.column_stack([np.interp(t, s, qs[:, j]) for j in range(qs.shape[1])])
+
+
+def _offset_start(robot: Robot, q, vector: np.ndarray, side: float = 1.0, view=VIEW) -> np.ndarray:
+    """Where to start an arrow drawn at the tool point so that it is not hidden in the last
+    link: when the arrow runs along the link (within 30°), moved off it across the view
+    (``side`` ±1 picks the side, so that two such arrows do not overlap)."""
+    frames = robot.frames(q)
+    tool = frames[-1][:3, 3]
+    link = tool - frames[-2][:3, 3]
+    if np.linalg.norm(link) < 1e-9:
+        return tool
+    link = link / np.linalg.norm(link)
+    v = vector / max(np.linalg.norm(vector), 1e-12)
+    if np.linalg.norm(np.cross(link, v)) > 0.5:
+        return tool
+    across = np.cross(link, np.asarray(view, float))
+    if np.linalg.norm(across) < 1e-6:
+        across = np.cross(link, [0.0, 0, 1]) if abs(link[2]) < 0.9 else np.cross(link, [1.0, 0, 0])
+    return tool + side * 0.08 * _scale(robot) * across / np.linalg.norm(across)
+
+
+def _lost_directions(scene: Scene, robot: Robot, q, name: str, extra: list) -> None:
+    """At a singular q: its lost directions as magenta double arrows beside the tool point."""
+    rep = singularity(robot, q)
+    if not rep.singular:
+        return
+    length = 0.3 * _scale(robot)
+    p = robot.position(q)
+    for k, u in enumerate(rep.lost_directions):
+        start = _offset_start(robot, q, u, side=-1.0)
+        radius = 0.45 * _link_radius(robot)
+        scene.arrow(f"lost_direction/{name}{k}", start, length * u, MAGENTA, radius=radius)
+        scene.arrow(f"lost_direction/{name}{k}_back", start, -length * u, MAGENTA, radius=radius)
+        scene.segment(f"lost_direction/{name}{k}_tie", p, start, 0.2 * radius, MAGENTA)
+        extra += [start + length * u, start - length * u]
+    scene.add_legend(
+        f"lost_{name}",
+        MAGENTA,
+        f"lost direction at the {name} configuration (singular: the tool cannot move so)",
+    )
+
+
+def _forces(scene: Scene, robot: Robot, q, pairs, extra: list) -> None:
+    """Force arrows at the tool point (off the last link), scaled to a third of the arm's size."""
+    pairs = [(n, np.asarray(f, float), c, t) for n, f, c, t in pairs if np.linalg.norm(f) > 1e-12]
+    if not pairs:
+        return
+    biggest = max(float(np.linalg.norm(f)) for _, f, _, _ in pairs)
+    scale = 0.3 * _scale(robot) / biggest
+    for name, f, color, text in pairs:
+        start = _offset_start(robot, q, f, side=1.0)
+        achieved = name in ("achieved", "produced")  # thin and solid, inside the desired one
+        radius = (0.3 if achieved else 0.55) * _link_radius(robot)
+        scene.arrow(
+            f"forces/{name}", start, scale * f, color, radius=radius, opacity=1.0 if achieved else 0.45
+        )
+        tool = robot.position(q)
+        if np.linalg.norm(start - tool) > 1e-9:
+            scene.segment(f"forces/{name}_tie", tool, start, 0.15 * _link_radius(robot), color)
+        extra += [start, start + scale * f]
+        scene.add_legend(f"force_{name}", color, f"{text}: {np.linalg.norm(f):.3g} N")
 
 
 def problem_scene(result, live: bool = False) -> Scene:
     """The scene of a problem's result (see the module docstring)."""
-    robot = result.problem.robot
+    problem = result.problem
+    robot, kind = problem.robot, problem.kind
     series = result.outcome.series
     qs = np.asarray(series.get("q", np.zeros((0, robot.dof))))
+    if kind == "ik_qp" and series.get("path") is not None:
+        qs = np.asarray(series["path"])
     if qs.size == 0:
         qs = ((robot.lower + robot.upper) / 2)[None, :]
     q = qs[-1]
-    scene = Scene()
+    scene = Scene(problem.spec.title)
     draw_robot(scene, robot, q)
-    extra = []
-    p_tool = robot.position(q)
+    extra = [robot.position(x) for x in qs[:: max(1, len(qs) // 50)]]
     if "target" in series:
         targets = np.asarray(series["target"])
         if len(targets) > 1:
             scene.polyline("target/path", targets, RED)
-        scene.sphere("target/point", targets[-1], 0.006, RED, opacity=0.8)
+        scene.sphere("target/point", targets[-1], 0.35 * _link_radius(robot) + 0.002, RED, opacity=0.85)
         extra += list(targets)
-    if result.problem.kind == "tracking":
-        path = np.array([robot.position(x) for x in qs[:: max(1, len(qs) // 400)]])
+        scene.add_legend("target", RED, "target" + (" circle" if len(targets) > 1 else " point"))
+    if len(qs) > 1 and kind in ("tracking", "ik_qp", "force_servo"):
+        path = np.array([robot.position(x) for x in _resample(qs, 200)])
         scene.polyline("tool_path", path, BLUE)
-    if len(qs) > 1:
-        if result.problem.kind == "ik_qp":
-            qs = np.linspace(qs[0], qs[-1], 60)
-        _animate(scene, robot, qs[:: max(1, len(qs) // 120)])
-    forces = [
-        (k, series[k][-1])
-        for k in ("force_desired", "force_achieved")
-        if k in series and np.ndim(series[k]) == 2
-    ]
-    if forces:
-        scale = 0.08 / max(1e-9, max(float(np.linalg.norm(f)) for _, f in forces))
-        for (name, f), color in zip(forces, (RED, GREEN)):
-            scene.arrow(f"forces/{name}", p_tool, scale * f, color)
-            extra.append(p_tool + scale * f)
+        text = "the tool's path"
+        if kind == "ik_qp":
+            for k, x in enumerate(qs):
+                scene.sphere(f"iterates/{k}", robot.position(x), 0.25 * _link_radius(robot), BLUE)
+            text = (
+                f"the tool's path through the solver's {len(qs)} iterates (dots), joints interpolated between"
+            )
+        scene.add_legend("path", BLUE, text)
+    if len(qs) > 1 and kind in ("tracking", "ik_qp", "force_servo"):
+        frames = 90 if kind == "ik_qp" else 150
+        _animate(scene, robot, _resample(qs, frames) if kind == "ik_qp" else qs[:: max(1, len(qs) // frames)])
+    if "force_desired" in series and np.ndim(series["force_desired"]) == 2:
+        _forces(
+            scene,
+            robot,
+            q,
+            [
+                ("desired", series["force_desired"][-1], RED, "desired force"),
+                ("achieved", series["force_achieved"][-1], GREEN, "achieved force"),
+            ],
+            extra,
+        )
+    normals = []
     if "wall_point" in series:
-        import meshcat.geometry as g
-
+        normals.append(np.asarray(series["wall_normal"], float))
         T = np.eye(4)
         T[:3, :3] = _align_y(series["wall_normal"]) @ np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])
         T[:3, 3] = series["wall_point"]
-        scene.node("wall").set_object(
-            g.Box([0.12, 0.12, 0.002]), g.MeshLambertMaterial(color=ORANGE, opacity=0.5, transparent=True)
-        )
-        scene.node("wall").set_transform(T)
+        side = 0.4 * _scale(robot)
+        scene.box("wall", T, [side, side, 0.002], ORANGE, opacity=0.5)
+        extra += [series["wall_point"] + side / 2 * np.array(v) for v in ((1, 1, 0), (-1, -1, 0))]
+        scene.add_legend("wall", ORANGE, "virtual wall (its surface)")
         desired, produced = series["force_vectors"]
-        scale = 0.08 / max(1e-9, float(np.linalg.norm(desired)), float(np.linalg.norm(produced)))
-        scene.arrow("forces/desired", p_tool, scale * desired, RED)
-        scene.arrow("forces/produced", p_tool, scale * produced, GREEN)
-    rep = singularity(robot, q)
-    if rep.singular:
-        for k, u in enumerate(rep.lost_directions):
-            scene.arrow(f"lost_direction/{k}", p_tool, 0.08 * u, MAGENTA, radius=0.0025)
-            scene.arrow(f"lost_direction/{k}_back", p_tool, -0.08 * u, MAGENTA, radius=0.0025)
-            extra += [p_tool + 0.08 * u, p_tool - 0.08 * u]
-    _aim(scene, robot, [qs[0], q], extra)
+        _forces(
+            scene,
+            robot,
+            q,
+            [
+                ("desired", desired, RED, "desired force K δ"),
+                ("produced", produced, GREEN, "force the motors make"),
+            ],
+            extra,
+        )
+    if len(qs) > 1 and kind in ("ik_qp", "tracking") and np.linalg.norm(qs[0] - q) > 1e-6:
+        draw_robot(scene, robot, qs[0], prefix="start", opacity=0.3)
+        scene.add_legend("start", GREY, "the arm at the start (faint), at the end (solid)")
+        _lost_directions(scene, robot, qs[0], "start", extra)
+    _lost_directions(scene, robot, q, "final" if len(qs) > 1 else "shown", extra)
+    points = np.array(_arm_points(robot, [qs[0], q]) + extra)
+    seen = _ground(scene, robot, np.vstack([points, _arm_points(robot, [robot.lower, robot.upper])]))
+    _frame_camera(scene, np.vstack([points, seen]), _view_direction(normals))
     return scene
 
 
@@ -273,6 +680,8 @@ def chromium() -> str | None:
 def screenshot(html, png, width: int = 1200, height: int = 900, timeout: float = 40.0, attempts: int = 3):
     """Render a static scene page in headless Chromium (software WebGL) and save a PNG.
 
+    ``html`` is a page's path, or a :class:`Scene` (its :meth:`Scene.page` for a screenshot:
+    the motion at its end, meshcat's control bar hidden, rendered from a temporary file).
     A render takes a few seconds; headless Chromium now and then hangs on an animated page
     (seen here about once in twenty renders), so each attempt has ``timeout`` [s] and a new
     profile, and up to ``attempts`` are made.
@@ -299,20 +708,27 @@ def screenshot(html, png, width: int = 1200, height: int = 900, timeout: float =
         "--disable-component-update",
         "--disable-sync",
         "--no-first-run",
+        "--hide-scrollbars",
         f"--window-size={width},{height}",
         f"--screenshot={Path(png).resolve()}",
     ]
 
-    def render(profile: str) -> None:
-        command = [binary, *flags, f"--user-data-dir={profile}", Path(html).resolve().as_uri()]
+    def render(page: Path, profile: str) -> None:
+        command = [binary, *flags, f"--user-data-dir={profile}", page.resolve().as_uri()]
         subprocess.run(command, check=True, capture_output=True, timeout=timeout)
 
-    for attempt in range(max(attempts, 1)):
-        with tempfile.TemporaryDirectory() as profile:
-            try:
-                render(profile)
-                return Path(png)
-            except subprocess.SubprocessError:
-                if attempt >= attempts - 1:
-                    raise
+    with tempfile.TemporaryDirectory() as tmp:
+        if isinstance(html, Scene):
+            page = Path(tmp) / "scene.html"
+            page.write_text(html.page(screenshot=True))
+        else:
+            page = Path(html)
+        for attempt in range(max(attempts, 1)):
+            with tempfile.TemporaryDirectory() as profile:
+                try:
+                    render(page, profile)
+                    return Path(png)
+                except subprocess.SubprocessError:
+                    if attempt >= attempts - 1:
+                        raise
     return Path(png)

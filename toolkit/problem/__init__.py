@@ -553,9 +553,33 @@ def _natural(path: Path) -> list:
     return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", path.name)]
 
 
+def resolve_problem(ref: str | Path) -> Path | None:
+    """A path that exists, or the bundled problem of that name (``phantom_4_statics``, with or
+    without ``.yaml``), or None."""
+    from ..bundled import problems_dir
+
+    path = Path(ref)
+    if path.exists():
+        return path
+    if len(path.parts) == 1:
+        bundled = problems_dir() / (path.name if path.suffix == ".yaml" else f"{path.name}.yaml")
+        if bundled.is_file():
+            return bundled
+    return None
+
+
+def is_problem_file(path: Path) -> bool:
+    """Whether ``path`` is a YAML file whose top level has a ``kind`` (robot files have none)."""
+    if not path.is_file() or path.suffix not in (".yaml", ".yml"):
+        return False
+    raw = load_yaml(path, ProblemFileError)
+    return isinstance(raw, dict) and "kind" in raw
+
+
 def problem_files(path: str | Path) -> list[Path]:
-    """The problem files of a path: itself, or every ``*.yaml`` of a directory, sorted."""
-    path = Path(path)
+    """The problem files of a path: itself, every ``*.yaml`` of a directory (sorted), or the
+    bundled problem of that name."""
+    path = resolve_problem(path) or Path(path)
     if path.is_dir():
         files = sorted(path.glob("*.yaml"), key=_natural)
         if not files:
@@ -571,8 +595,10 @@ __all__ = [
     "JSON_VERSION",
     "Problem",
     "ProblemResult",
+    "is_problem_file",
     "load_problem",
     "problem_files",
+    "resolve_problem",
     "run_problem",
     "to_jsonable",
 ]

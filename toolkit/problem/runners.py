@@ -302,7 +302,7 @@ def _ik_qp(c: Context) -> Outcome:
         "nearest_point": res.nearest_point,
         "closed_form": res.closed_form,
     }
-    path = np.array([q0 if q0 is not None else (r.lower + r.upper) / 2, res.q])
+    path = res.path if res.path is not None else np.array([q0 if q0 is not None else res.q, res.q])
     return Outcome(
         results,
         {"target": "m", "error": "m", "nearest_point": "m", "q": joint_unit(r), "closed_form": joint_unit(r)},
