@@ -29,7 +29,7 @@ demo: $(STAMP)
 	$(BIN)/toolkit check rrpr --samples 300
 	$(BIN)/toolkit singularities phantom
 	$(BIN)/toolkit report problems -o report
-	@echo "open report/index.md"
+	@echo "open file://$(CURDIR)/report/index.html in a browser (report/index.md is the same in Markdown)"
 
 docs-figures: demo
 	cp report/figures/phantom_singular_set.png docs/phantom_sigma_min.png

@@ -14,6 +14,7 @@ from .problem import Problem, ProblemResult, load_problem, run_problem
 from .robot import Robot, load_robot
 from .servo import ForceServo, Hand, MotorModel, VirtualWall, simulate_wall, sweep_wall_stiffness
 from .singularity import SingularityReport, SingularSet, singular_set, singularity
+from .viewer import Scene, show
 
 __all__ = [
     "ConsistencyReport",
@@ -30,6 +31,7 @@ __all__ = [
     "ProblemResult",
     "Robot",
     "RobotFileError",
+    "Scene",
     "SingularSet",
     "SingularityReport",
     "SolverError",
@@ -45,6 +47,7 @@ __all__ = [
     "load_problem",
     "load_robot",
     "run_problem",
+    "show",
     "simulate_wall",
     "singular_set",
     "singularity",

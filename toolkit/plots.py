@@ -19,46 +19,94 @@ from .robot import Robot  # noqa: E402
 from .singularity import singular_set  # noqa: E402
 
 
-def _save(fig, path: Path) -> Path:
+def _save(fig, path: Path, layout: bool = True) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
+    if layout:
+        fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
 
 
-def workspace(result, path: Path) -> Path:
-    """Reachable points, side view (y, z) and top view (x, y), probes marked, the inner ball drawn."""
+SLICE_RESOLUTION = 110
+"""Grid points per side of a workspace slice."""
+
+
+def _reachable_slice(result, i: int, j: int, fixed: int, resolution: int):
+    """Reachability on a grid of the plane through ``centre`` spanned by axes i, j (the axis
+    ``fixed`` held at the centre's coordinate): by the closed form within the limits, else from
+    the samples within a slab about the plane. Returns (a, b, reachable mask, how)."""
+    s, out, robot = result.outcome.series, result.outcome.results, result.problem.robot
+    centre, reach = np.asarray(s["centre"], float), out["reach_max"]
+    a = np.linspace(centre[i] - 1.08 * reach, centre[i] + 1.08 * reach, resolution)
+    b = np.linspace(centre[j] - 1.08 * reach, centre[j] + 1.08 * reach, resolution)
+    mask = np.zeros((resolution, resolution), bool)
+    if robot.closed_form is not None:
+        p = centre.copy()
+        for r_, y in enumerate(b):
+            for c_, x in enumerate(a):
+                p[i], p[j] = x, y
+                mask[r_, c_] = bool(robot.ik(p))
+        return a, b, mask, "closed-form IK within the limits at each grid point"
+    pts = np.asarray(s["points"])
+    slab = 0.03 * reach
+    near = pts[np.abs(pts[:, fixed] - centre[fixed]) < slab]
+    ia = np.clip(np.searchsorted(a, near[:, i]), 0, resolution - 1)
+    ib = np.clip(np.searchsorted(b, near[:, j]), 0, resolution - 1)
+    mask[ib, ia] = True
+    return a, b, mask, f"samples within {100 * slab:.1f} cm of the plane"
+
+
+def workspace(result, path: Path, resolution: int = SLICE_RESOLUTION) -> Path:
+    """Two slices of the reachable domain through ``centre`` (vertical, x = centre; horizontal,
+    z = centre), the nearest and farthest reachable distances drawn, probes marked (hollow when
+    they are off the slice, with their distance from it)."""
     s, out = result.outcome.series, result.outcome.results
-    pts, centre = s["points"], s["centre"]
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4.6))
-    for ax, (i, j), name in zip(axes, [(1, 2), (0, 1)], ["side view", "top view"]):
-        ax.hexbin(pts[:, i], pts[:, j], gridsize=70, cmap="Blues", mincnt=1, bins="log", linewidths=0)
-        ax.plot([], [], "s", color="tab:blue", alpha=0.6, label="reachable (sample density)")
-        for r, style, label in (
-            (out["reach_min"], "--", "nearest reachable distance"),
-            (out["reach_max"], ":", "farthest reachable distance"),
-        ):
+    centre = np.asarray(s["centre"], float)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5.6))
+    how = ""
+    for ax, (i, j, fixed), name in zip(axes, [(1, 2, 0), (0, 1, 2)], ["vertical slice", "horizontal slice"]):
+        a, b, mask, how = _reachable_slice(result, i, j, fixed, resolution)
+        ax.contourf(a, b, mask.astype(float), levels=[0.5, 1.5], colors=["#9ecae1"])
+        ax.contour(a, b, mask.astype(float), levels=[0.5], colors=["#3182bd"], linewidths=0.8)
+        for r, style in ((out["reach_min"], "--"), (out["reach_max"], ":")):
             t = np.linspace(0, 2 * np.pi, 200)
-            ax.plot(centre[i] + r * np.cos(t), centre[j] + r * np.sin(t), style, color="k", lw=1, label=label)
+            ax.plot(centre[i] + r * np.cos(t), centre[j] + r * np.sin(t), style, color="k", lw=1)
         for p, ok in zip(s["probes"], s["probe_reachable"]):
-            ax.plot(
-                p[i],
-                p[j],
-                "o" if ok else "x",
-                color="tab:green" if ok else "tab:red",
-                ms=8,
-                label="probe: reachable" if ok else "probe: not reachable",
-            )
+            off = abs(p[fixed] - centre[fixed])
+            color = "tab:green" if ok else "tab:red"
+            ax.plot(p[i], p[j], "o" if ok else "X", ms=9, color=color, mfc=color if off < 5e-3 else "none")
+            if off >= 5e-3:
+                ax.annotate(
+                    f"{100 * off:.0f} cm off",
+                    (p[i], p[j]),
+                    xytext=(6, 6),
+                    textcoords="offset points",
+                    fontsize=7,
+                    color=color,
+                )
         ax.set_aspect("equal")
         ax.set_xlabel("xyz"[i] + " [m]")
         ax.set_ylabel("xyz"[j] + " [m]")
-        ax.set_title(f"{result.problem.robot.name}: {name}")
-        handles, labels = ax.get_legend_handles_labels()
-        unique = dict(zip(labels, handles))
-        ax.legend(unique.values(), unique.keys(), fontsize=7, loc="upper right")
-    return _save(fig, path)
+        ax.set_title(f"{name}, {'xyz'[fixed]} = {centre[fixed]:.3g} m")
+    handles = [
+        plt.Rectangle((0, 0), 1, 1, color="#9ecae1", label=f"reachable ({how})"),
+        plt.Line2D(
+            [], [], ls="--", color="k", lw=1, label=f"nearest reachable distance {out['reach_min']:.3g} m"
+        ),
+        plt.Line2D(
+            [], [], ls=":", color="k", lw=1, label=f"farthest reachable distance {out['reach_max']:.3g} m"
+        ),
+        plt.Line2D([], [], marker="o", ls="", color="tab:green", label="probe: reachable"),
+        plt.Line2D(
+            [], [], marker="X", ls="", color="tab:red", label="probe: not reachable (hollow: off the slice)"
+        ),
+    ]
+    fig.suptitle(f"{result.problem.robot.name}: {result.problem.spec.title}", fontsize=11)
+    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.09, 1, 1))
+    return _save(fig, path, layout=False)
 
 
 def sigma_map(robot: Robot, path: Path, resolution: int = 120) -> Path:
@@ -84,12 +132,14 @@ def sigma_map(robot: Robot, path: Path, resolution: int = 120) -> Path:
         for c, x in enumerate(a):
             q[i], q[k] = x, y
             sigma[r, c] = np.linalg.svd(robot.jacobian(q), compute_uv=False)[-1]
-    fig, ax = plt.subplots(figsize=(7, 5.2))
+    fig, ax = plt.subplots(figsize=(7.4, 6.2))
     mesh = ax.pcolormesh(a, b, sigma, shading="auto", cmap="viridis")
-    fig.colorbar(mesh, ax=ax, label="σ_min of J [m/rad]")
+    revolute = all(j.revolute for j in robot.description.joints)
+    unit = "m/rad" if revolute else "m/rad; a prismatic column's entries are m/m"
+    fig.colorbar(mesh, ax=ax, label=f"σ_min of J [{unit}]")
     A, B = np.meshgrid(a, b)
     params = {sp.Symbol(n, real=True): v for n, v in robot.params.items()}
-    colors = ["tab:red", "white", "tab:orange", "magenta"]
+    colors = ["tab:red", "tab:orange", "white", "magenta"]
     for f, color in zip(sset.factors, colors):
         expr = f.expression.subs(params)
         fixed = {
@@ -110,52 +160,154 @@ def sigma_map(robot: Robot, path: Path, resolution: int = 120) -> Path:
     )
     ax.set_xlabel(f"{names[i]} [{'rad' if robot.description.joints[i].revolute else 'm'}]")
     ax.set_ylabel(f"{names[k]} [{'rad' if robot.description.joints[k].revolute else 'm'}]")
-    ax.set_title(f"{robot.name}: σ_min over joint space, singular set drawn")
-    ax.legend(fontsize=8, loc="upper right", framealpha=0.8)
+    rest = [n for n in names if n not in (names[i], names[k])]
+    held = ", ".join(f"{n} = {v:.3g}" for n, v in zip(names, (lo + hi) / 2) if n in rest)
+    ax.set_title(
+        f"{robot.name}: σ_min over joint space, singular set drawn" + (f"\n({held})" if held else "")
+    )
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, frameon=False)
     return _save(fig, path)
 
 
+def _joint_unit(robot: Robot) -> str:
+    if all(j.revolute for j in robot.description.joints):
+        return "rad"
+    return "rad, prismatic m"
+
+
+def _shade(ax, t: np.ndarray, on: np.ndarray, label: str) -> None:
+    """Shade the spans of t where ``on`` holds."""
+    on = np.asarray(on, bool)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(int), [0]])))
+    for k, (start, stop) in enumerate(zip(edges[::2], edges[1::2])):
+        ax.axvspan(
+            t[start],
+            t[min(stop, len(t) - 1)],
+            color="tab:orange",
+            alpha=0.18,
+            lw=0,
+            label=label if k == 0 else None,
+        )
+
+
 def tracking(result, path: Path) -> Path:
-    """Tracking error and joint positions against their limits, over time."""
+    """Tracking error and joint positions against their limits over time (spans with a joint at
+    a limit shaded), and the target circle against the path achieved, in the circle's plane."""
     s, robot = result.outcome.series, result.problem.robot
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    axes[0].semilogy(s["t"], np.maximum(s["error"], 1e-12), color="tab:blue")
-    axes[0].set_ylabel("tracking error [m]")
-    axes[0].set_title(f"{result.problem.spec.title}")
+    fig = plt.figure(figsize=(12, 6.4))
+    grid = fig.add_gridspec(2, 2, width_ratios=[1.6, 1])
+    ax_err, ax_q = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[1, 0])
+    ax_path = fig.add_subplot(grid[:, 1])
+    at_limit = s.get("at_limit", np.zeros(len(s["t"]), bool))
+    ax_err.semilogy(s["t"], np.maximum(s["error"], 1e-12), color="tab:blue")
+    ax_err.set_ylabel("tracking error [m]")
+    ax_err.set_title(result.problem.spec.title, fontsize=10)
+    for ax in (ax_err, ax_q):
+        _shade(ax, s["t"], at_limit, "a joint at its limit")
     for j, name in enumerate(robot.joint_names):
-        (line,) = axes[1].plot(s["t"], s["q"][:, j], label=name)
+        (line,) = ax_q.plot(s["t"], s["q"][:, j], label=name)
         for limit in (robot.lower[j], robot.upper[j]):
-            axes[1].axhline(limit, color=line.get_color(), ls="--", lw=0.8)
-    axes[1].set_ylabel("joint values [rad | m] (limits dashed)")
-    axes[1].set_xlabel("t [s]")
-    axes[1].legend(fontsize=8)
+            ax_q.axhline(limit, color=line.get_color(), ls="--", lw=0.8)
+    ax_q.set_ylabel(f"joint values [{_joint_unit(robot)}]\n(limits dashed)")
+    ax_q.set_xlabel("t [s]")
+    ax_q.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.0, 0.5), frameon=False)
+    if at_limit.any():
+        ax_err.legend(fontsize=8, loc="lower right")
+    targets = np.asarray(s["target"])
+    achieved = np.array([robot.position(q) for q in s["q"]])
+    centre = targets.mean(axis=0)
+    normal = np.cross(targets[len(targets) // 4] - centre, targets[0] - centre)
+    normal = normal / max(np.linalg.norm(normal), 1e-12)
+    u = (targets[0] - centre) / max(np.linalg.norm(targets[0] - centre), 1e-12)
+    v = np.cross(normal, u)
+    ax_path.plot(
+        1e3 * (targets - centre) @ u, 1e3 * (targets - centre) @ v, color="tab:red", lw=1.5, label="target"
+    )
+    ax_path.plot(
+        1e3 * (achieved - centre) @ u, 1e3 * (achieved - centre) @ v, color="tab:blue", lw=1, label="achieved"
+    )
+    lim = achieved[at_limit]
+    if len(lim):
+        ax_path.plot(
+            1e3 * (lim - centre) @ u,
+            1e3 * (lim - centre) @ v,
+            ".",
+            ms=2,
+            color="tab:orange",
+            label="achieved, a joint at its limit",
+        )
+    ax_path.plot(
+        *(1e3 * np.array([(achieved[0] - centre) @ u, (achieved[0] - centre) @ v])),
+        "o",
+        color="tab:blue",
+        ms=5,
+        label="start",
+    )
+    ax_path.set_aspect("equal")
+    ax_path.set_xlabel("along the circle's first radius [mm]")
+    ax_path.set_ylabel("across it, in the circle's plane [mm]")
+    ax_path.set_title("target vs achieved, in the circle's plane", fontsize=10)
+    ax_path.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, frameon=False)
     return _save(fig, path)
 
 
 def wall(result, path: Path) -> Path:
-    """Force along the wall normal (desired and produced) and penetration, over time."""
-    s, out = result.outcome.series, result.outcome.results
-    panels = 3 if "sweep_stiffness" in s else 2
-    fig, axes = plt.subplots(panels, 1, figsize=(8, 2.8 * panels))
+    """Force along the wall normal (desired and produced) and penetration over time, with the
+    wall's K in the titles and the encoder's quantisation said; with a sweep, a strip of the
+    stiffnesses tried, stable or not, against the passivity bound."""
+    s, out, problem = result.outcome.series, result.outcome.results, result.problem
+    sweep = "sweep_stiffness" in s
+    fig, axes = plt.subplots(
+        3 if sweep else 2,
+        1,
+        figsize=(8.5, 7.6 if sweep else 6.2),
+        gridspec_kw={"height_ratios": [1, 1, 0.42] if sweep else [1, 1]},
+    )
+    inputs = problem.runs[0]
+    K = _wall_stiffness(result)
     axes[0].plot(s["t"], s["force_desired"], label="desired K δ − B v", color="tab:red")
     axes[0].plot(s["t"], s["force_produced"], label="produced by the motors", color="tab:green", alpha=0.8)
     axes[0].set_ylabel("force along the normal [N]")
-    axes[0].legend(fontsize=8)
-    axes[0].set_title(result.problem.spec.title)
-    axes[1].plot(s["t"], 1e3 * s["penetration"], color="tab:blue")
+    axes[0].legend(fontsize=8, loc="lower right")
+    axes[0].set_title(
+        f"{problem.spec.title}\nwall K = {K:g} N/m, hand pushes at t = {float(inputs.hand.push_time):g} s",
+        fontsize=10,
+    )
+    axes[1].plot(s["t"], 1e3 * s["penetration"], color="tab:blue", lw=0.9)
     axes[1].axhline(0, color="k", lw=0.8)
-    axes[1].set_ylabel("penetration [mm]")
+    axes[1].set_ylabel("penetration δ [mm]")
     axes[1].set_xlabel("t [s]")
-    if panels == 3:
+    counts = getattr(problem.options, "encoder_counts", None)
+    note = (
+        f"the small steps and ripple: δ is computed from encoder angles ({counts:,} counts/rev, "
+        f"{2e3 * np.pi / counts:.2f} mrad a count), so K δ moves in steps"
+        if counts
+        else "no encoder quantisation (exact angles)"
+    )
+    axes[1].set_title(f"K = {K:g} N/m; {note}", fontsize=8)
+    for ax in axes[:2]:
+        ax.set_xlim(s["t"][0], s["t"][-1])
+    if sweep:
         ks, ok = s["sweep_stiffness"], s["sweep_stable"]
-        axes[2].semilogx(ks[ok], np.ones(ok.sum()), "o", color="tab:green", label="stable")
-        axes[2].semilogx(ks[~ok], np.zeros((~ok).sum()), "x", color="tab:red", label="unstable", ms=9)
-        axes[2].axvline(out["passivity_bound"], color="k", ls="--", label="passivity bound 2(b−|B|)/T")
-        axes[2].axvline(out["nominal_maximum"], color="tab:orange", ls=":", label="nominal maximum")
-        axes[2].set_yticks([0, 1], ["unstable", "stable"])
-        axes[2].set_xlabel("wall stiffness K [N/m]")
-        axes[2].legend(fontsize=8)
+        ax = axes[2]
+        ax.semilogx(ks[ok], np.zeros(ok.sum()), "o", color="tab:green", ms=9, label="stable")
+        ax.semilogx(ks[~ok], np.zeros((~ok).sum()), "X", color="tab:red", ms=10, label="unstable")
+        ax.axvline(out["passivity_bound"], color="k", ls="--", label="passivity bound 2(b−|B|)/T")
+        ax.axvline(out["nominal_maximum"], color="tab:orange", ls=":", label="nominal maximum")
+        ax.set_yticks([])
+        ax.set_ylim(-1, 1)
+        ax.set_xlabel("wall stiffness K of the sweep [N/m]")
+        ax.set_title(f"largest stable K: {out['largest_stable_stiffness']:g} N/m", fontsize=9)
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.55), ncol=4, frameon=False)
     return _save(fig, path)
+
+
+def _wall_stiffness(result) -> float:
+    """The wall's K [N/m], from the problem's inputs (an expression resolved by the run)."""
+    try:
+        return float(result.outcome.variables["wall_stiffness"])
+    except (KeyError, TypeError, ValueError):
+        return float("nan")
 
 
 def for_result(result, folder: Path) -> list[Path]:

@@ -1,12 +1,15 @@
 """The report of ``make demo``: every bundled problem run, its answer, its checks and plots.
 
-Writes ``OUT/index.md`` (a pass/fail table, then one section per problem with the question,
-the printed result and the checks), the figures next to it, the σ_min maps of each robot,
-and ``OUT/results.json`` (the same JSON as ``toolkit run --json``).
+Writes ``OUT/index.html`` (self-contained: figures and scene screenshots embedded; open it in
+a browser), ``OUT/index.md`` (the same in Markdown, figures linked), the figures and one
+meshcat scene page per problem in ``OUT/figures/`` (linked from both), and
+``OUT/results.json`` (the same JSON as ``toolkit run --json``).
 """
 
 from __future__ import annotations
 
+import base64
+import html
 import json
 import subprocess
 from pathlib import Path
@@ -15,40 +18,57 @@ from . import plots
 from .errors import ToolkitError
 from .problem import JSON_VERSION, load_problem, problem_files, run_problem
 
-SCENES = (
-    "phantom_singular_start_ik",
-    "phantom_6_force_servo",
-    "phantom_tracking_circle_boundary",
-    "rrpr_7_singularity_d3_zero",
-)
-"""Problems whose meshcat scene the report shows, rendered in headless Chromium when it is installed."""
+_STYLE = """
+body {font: 15px/1.45 system-ui, sans-serif; max-width: 1100px; margin: 2em auto; padding: 0 1em;
+  color: #222;}
+table {border-collapse: collapse; font-size: 13px;} td, th {border: 1px solid #ccc; padding: 3px 7px;}
+th {background: #f1f3f5;} pre {background: #f6f8fa; padding: 8px; overflow-x: auto; font-size: 12px;}
+blockquote {border-left: 4px solid #ccd; margin: 0.5em 0; padding: 0 0.8em; color: #444;}
+img {max-width: 100%; border: 1px solid #ddd;} .scene img {max-width: 560px;}
+.ok {color: #1a7f37;} .failed {color: #cf222e; font-weight: bold;} h2 {margin-top: 2em;}
+"""
 
 
-def _scene_picture(result, figures: Path) -> list[Path]:
-    """The problem's meshcat scene as a static page and, where Chromium is, a screenshot of it."""
-    from .viewer import chromium, problem_scene, screenshot
+def _scene_files(result, figures: Path, scene, shots: bool) -> tuple[Path, Path | None]:
+    """The problem's meshcat scene as a page and, when ``shots``, a screenshot of it."""
+    from .viewer import problem_scene, screenshot
 
     stem = Path(result.problem.file).stem
     page = figures / f"{stem}_scene.html"
-    scene = problem_scene(result)
+    problem_scene(result, scene=scene)
+    page.write_text(scene.page())
+    if not shots:
+        return page, None
     try:
-        page.write_text(scene.static_html())
-    finally:
-        scene.close()
-    if chromium() is None:
-        return []
-    try:
-        return [screenshot(page, figures / f"{stem}_scene.png")]
+        return page, screenshot(scene, figures / f"{stem}_scene.png")
     except (OSError, subprocess.SubprocessError):
-        return []
+        return page, None
 
 
-def write_report(problems_path: str | Path, output: str | Path, progress=None) -> tuple[Path, int, int]:
+def _data_uri(png: Path) -> str:
+    return "data:image/png;base64," + base64.b64encode(png.read_bytes()).decode("ascii")
+
+
+def _checks_summary(result) -> str:
+    if not result.checks:
+        return "ran, no checks"
+    return f"{sum(c.passed for c in result.checks)}/{len(result.checks)}"
+
+
+def write_report(
+    problems_path: str | Path, output: str | Path, progress=None, screenshots: bool | None = None
+) -> tuple[Path, int, int]:
     """Run every problem under ``problems_path`` and write the report to ``output``.
 
+    Args:
+        screenshots: screenshot every scene in headless Chromium (about 4 s each); default:
+            when Chromium is installed.
+
     Returns:
-        (path of index.md, problems passed, problems run).
+        (path of index.html, problems passed, problems run).
     """
+    from .viewer import Scene, chromium
+
     out = Path(output)
     figures = out / "figures"
     try:
@@ -57,46 +77,64 @@ def write_report(problems_path: str | Path, output: str | Path, progress=None) -
         (out / ".write-test").unlink()
     except OSError as exc:
         raise ToolkitError(f"cannot write the report there: {exc.strerror or exc}", file=str(out)) from None
+    shots = chromium() is not None if screenshots is None else screenshots
     problems = [load_problem(f) for f in problem_files(problems_path)]
     bar = progress(len(problems), "report") if progress else None
     results = []
-    for problem in problems:
-        result = run_problem(problem, progress=bar.partial(Path(problem.file).name) if bar else None)
-        pngs = plots.for_result(result, figures)
-        if Path(problem.file).stem in SCENES:
-            pngs += _scene_picture(result, figures)
-        results.append((result, pngs))
-        if bar:
-            bar.step(Path(problem.file).name)
+    with Scene() as scene:  # one server, cleared for each problem
+        for problem in problems:
+            result = run_problem(problem, progress=bar.partial(Path(problem.file).name) if bar else None)
+            pngs = plots.for_result(result, figures)
+            page, shot = _scene_files(result, figures, scene, shots)
+            results.append((result, pngs, page, shot))
+            if bar:
+                bar.step(Path(problem.file).name)
     if bar:
         bar.close()
-    passed = sum(r.passed for r, _ in results)
+    passed = sum(r.passed for r, *_ in results)
+    _write_markdown(out, results, passed)
+    _write_html(out, results, passed)
+    payload = {
+        "version": JSON_VERSION,
+        "problems": [r.to_json() for r, *_ in results],
+        "summary": {"passed": passed, "failed": len(results) - passed},
+    }
+    (out / "results.json").write_text(json.dumps(payload, indent=2, ensure_ascii=False))
+    return out / "index.html", passed, len(results)
+
+
+INTRO = (
+    "Each section quotes the question, prints what `toolkit run` prints, and lists the checks (expected "
+    "values derived from the sheet's formulas, corrected where the sheet is wrong), then the figures and "
+    "the meshcat scene (its page is interactive: drag to turn, scroll to zoom, the replay button plays the "
+    "motion again)."
+)
+
+
+def _write_markdown(out: Path, results, passed: int) -> None:
     lines = [
         "# toolkit report: the exercise sheet, answered by running files",
         "",
-        f"{passed} of {len(results)} problems passed. Each section quotes the question, prints what "
-        "`toolkit run` prints, and lists the checks (expected values derived from the sheet's formulas, "
-        "corrected where the sheet is wrong).",
+        f"{passed} of {len(results)} problems passed. {INTRO}",
         "",
         "| problem | source | kind | checks | status |",
         "|---|---|---|---|---|",
     ]
-    for r, _ in results:
+    for r, *_ in results:
         p = r.problem
-        anchor = Path(p.file).stem
-        ok = sum(c.passed for c in r.checks)
+        status = "✅ passed" if r.passed else "❌ FAILED"
         lines.append(
-            f"| [{p.spec.title}](#{anchor}) | {p.spec.source} | {p.kind} | {ok}/{len(r.checks)} | "
-            f"{'✅ passed' if r.passed else '❌ FAILED'} |"
+            f"| [{p.spec.title}](#{Path(p.file).stem}) | {p.spec.source} | {p.kind} | {_checks_summary(r)} | "
+            f"{status} |"
         )
-    for r, pngs in results:
+    for r, pngs, page, shot in results:
         p = r.problem
         lines += [
             "",
             f'<a id="{Path(p.file).stem}"></a>',
             f"## {p.spec.title}",
             "",
-            f"`{p.file}` — {p.spec.source}, robot `{p.robot.name}`, kind `{p.kind}`",
+            f"`{Path(p.file).name}` — {p.spec.source}, robot `{p.robot.name}`, kind `{p.kind}`",
             "",
         ]
         if p.spec.question:
@@ -104,14 +142,48 @@ def write_report(problems_path: str | Path, output: str | Path, progress=None) -
         lines += ["```", str(r), "```"]
         for png in pngs:
             lines += ["", f"![{p.spec.title}](figures/{png.name})"]
-        page = figures / f"{Path(p.file).stem}_scene.html"
-        if page.exists():
-            lines += ["", f"[the meshcat scene, interactive](figures/{page.name})"]
+        if shot is not None:
+            lines += ["", f"[![the meshcat scene](figures/{shot.name})](figures/{page.name})"]
+        lines += ["", f"[the meshcat scene, interactive](figures/{page.name})"]
     (out / "index.md").write_text("\n".join(lines) + "\n")
-    payload = {
-        "version": JSON_VERSION,
-        "problems": [r.to_json() for r, _ in results],
-        "summary": {"passed": passed, "failed": len(results) - passed},
-    }
-    (out / "results.json").write_text(json.dumps(payload, indent=2, ensure_ascii=False))
-    return out / "index.md", passed, len(results)
+
+
+def _write_html(out: Path, results, passed: int) -> None:
+    e = html.escape
+    body = [
+        "<h1>toolkit report: the exercise sheet, answered by running files</h1>",
+        f"<p>{passed} of {len(results)} problems passed. "
+        + e(INTRO).replace("`toolkit run`", "<code>toolkit run</code>")
+        + "</p>",
+        "<table><tr><th>problem</th><th>source</th><th>kind</th><th>checks</th><th>status</th></tr>",
+    ]
+    for r, *_ in results:
+        p = r.problem
+        status = '<span class="ok">passed</span>' if r.passed else '<span class="failed">FAILED</span>'
+        body.append(
+            f'<tr><td><a href="#{Path(p.file).stem}">{e(p.spec.title)}</a></td><td>{e(p.spec.source)}</td>'
+            f"<td>{p.kind}</td><td>{_checks_summary(r)}</td><td>{status}</td></tr>"
+        )
+    body.append("</table>")
+    for r, pngs, page, shot in results:
+        p = r.problem
+        body += [
+            f'<h2 id="{Path(p.file).stem}">{e(p.spec.title)}</h2>',
+            f"<p><code>{e(Path(p.file).name)}</code> — {e(p.spec.source)}, "
+            f"robot <code>{e(p.robot.name)}</code>, kind <code>{p.kind}</code></p>",
+        ]
+        if p.spec.question:
+            body.append(f"<blockquote>{e(' '.join(p.spec.question.split()))}</blockquote>")
+        body.append(f"<pre>{e(str(r))}</pre>")
+        for png in pngs:
+            body.append(f'<p><img src="{_data_uri(png)}" alt="{e(p.spec.title)}"></p>')
+        link = f"figures/{page.name}"
+        if shot is not None:
+            image = f'<img src="{_data_uri(shot)}" alt="the meshcat scene">'
+            body.append(f'<p class="scene"><a href="{link}">{image}</a></p>')
+        body.append(f'<p><a href="{link}">the meshcat scene, interactive</a></p>')
+    page = (
+        '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>toolkit report</title>'
+        f"<style>{_STYLE}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n"
+    )
+    (out / "index.html").write_text(page)

@@ -127,6 +127,11 @@ class Scene:
         self.server = start()  # on 127.0.0.1 only; ends with this process
         with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL on connecting
             self.vis = meshcat.Visualizer(zmq_url=self.server.zmq_url)
+        self.clear(title)
+
+    def clear(self, title: str = "") -> None:
+        """Empty the scene (to draw another in it without starting another server)."""
+        self.vis.delete()
         self.vis["/Background"].set_property("top_color", [0.97, 0.97, 0.97])
         self.vis["/Background"].set_property("bottom_color", [0.85, 0.87, 0.9])
         self.vis["/Axes"].set_property("visible", False)
@@ -592,8 +597,9 @@ def _forces(scene: Scene, robot: Robot, q, pairs, extra: list) -> None:
         scene.add_legend(f"force_{name}", color, f"{text}: {np.linalg.norm(f):.3g} N")
 
 
-def problem_scene(result, live: bool = False) -> Scene:
-    """The scene of a problem's result (see the module docstring)."""
+def problem_scene(result, live: bool = False, scene: Scene | None = None) -> Scene:
+    """The scene of a problem's result (see the module docstring), in ``scene`` (cleared) if
+    given, else in a new one."""
     problem = result.problem
     robot, kind = problem.robot, problem.kind
     series = result.outcome.series
@@ -603,7 +609,10 @@ def problem_scene(result, live: bool = False) -> Scene:
     if qs.size == 0:
         qs = ((robot.lower + robot.upper) / 2)[None, :]
     q = qs[-1]
-    scene = Scene(problem.spec.title)
+    if scene is None:
+        scene = Scene(problem.spec.title)
+    else:
+        scene.clear(problem.spec.title)
     draw_robot(scene, robot, q)
     extra = [robot.position(x) for x in qs[:: max(1, len(qs) // 50)]]
     if "target" in series:

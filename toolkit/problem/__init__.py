@@ -123,8 +123,41 @@ class ProblemResult:
         return format_result(self)
 
 
-def _validation_error(exc: ValidationError, file: str, prefix: str = "") -> ProblemFileError:
+def _keys_at(model: type[BaseModel] | None, where: str) -> list[str]:
+    """The keys a model accepts at the mapping that holds field path ``where`` (``circle.radiuss``
+    → the circle's keys), or [] when that is not a model."""
+    parts = [part for part in re.sub(r"\[\d+\]", "", where).split(".") if part][:-1]
+    for part in parts:
+        field_info = model.model_fields.get(part) if model is not None else None
+        if field_info is None:
+            return []
+        model = next(
+            (t for t in _types(field_info.annotation) if isinstance(t, type) and issubclass(t, BaseModel)),
+            None,
+        )
+    return sorted(model.model_fields) if model is not None else []
+
+
+def _types(annotation) -> list:
+    """An annotation and the types inside it (``X | None``, ``list[X]``)."""
+    import typing
+
+    found, todo = [], [annotation]
+    while todo:
+        t = todo.pop()
+        found.append(t)
+        todo += list(typing.get_args(t))
+    return found
+
+
+def _validation_error(
+    exc: ValidationError, file: str, prefix: str = "", model: type[BaseModel] | None = None
+) -> ProblemFileError:
     where, msg, value = first_error(exc)
+    if msg == "unknown key" and model is not None and where:
+        keys = _keys_at(model, where)
+        if keys:
+            msg = f"unknown key (valid: {', '.join(keys)})"
     return ProblemFileError(
         msg, file=file, field=f"{prefix}{where}" if where else prefix.rstrip(".") or None, value=value
     )
@@ -141,7 +174,7 @@ def _inputs(model: type[BaseModel], inputs: dict, configuration: dict | None, k:
         top = re.split(r"[.\[]", where or "")[0]
         in_configuration = configuration is not None and (top in configuration or top not in inputs)
         raise _validation_error(
-            exc, file, f"configurations[{k}]." if in_configuration else "inputs."
+            exc, file, f"configurations[{k}]." if in_configuration else "inputs.", model
         ) from None
 
 
@@ -161,7 +194,7 @@ def load_problem(path: str | Path) -> Problem:
     try:
         spec = ProblemSpec.model_validate(raw)
     except ValidationError as exc:
-        raise _validation_error(exc, file) from None
+        raise _validation_error(exc, file, model=ProblemSpec) from None
     if spec.kind not in KINDS:
         raise ProblemFileError(
             f"unknown kind {spec.kind!r} (known: {', '.join(sorted(KINDS))})",
@@ -173,7 +206,7 @@ def load_problem(path: str | Path) -> Problem:
     try:
         options = option_model.model_validate(spec.options)
     except ValidationError as exc:
-        raise _validation_error(exc, file, "options.") from None
+        raise _validation_error(exc, file, "options.", option_model) from None
     runs = [_inputs(input_model, spec.inputs, c, k, file) for k, c in enumerate(spec.configurations)]
     inputs = runs[0] if runs else _inputs(input_model, spec.inputs, None, 0, file)
     robot_ref = spec.robot
@@ -491,13 +524,24 @@ def to_jsonable(value):
     return value
 
 
+def _unsigned_zeros(value: np.ndarray) -> np.ndarray:
+    """Entries that print as 0 (round-off beside larger ones, or −0.0) made +0.0, so that no
+    ``-0.`` is printed."""
+    if value.dtype.kind != "f" or value.size == 0:
+        return value
+    biggest = float(np.max(np.abs(value))) if np.all(np.isfinite(value)) else 0.0
+    small = np.abs(value) < max(1e-300, 0.5e-6 * biggest)
+    return np.where(small, 0.0, value) + 0.0
+
+
 def _fmt(value) -> str:
     if isinstance(value, np.ndarray):
+        value = _unsigned_zeros(value)
         return np.array2string(value, precision=6, suppress_small=True, max_line_width=100).replace(
             "\n", "\n" + " " * 27
         )
     if isinstance(value, float):
-        return f"{value:.6g}"
+        return f"{value + 0.0:.6g}"
     if isinstance(value, list) and value and isinstance(value[0], (np.ndarray, str, list)):
         inner = "\n".join(" " * 27 + (_fmt(v) if not isinstance(v, str) else v) for v in value)
         return f"({len(value)})\n{inner}"
@@ -544,7 +588,10 @@ def format_result(result: ProblemResult) -> str:
         if c.note:
             lines[-1 - (len(c.failed_configurations) if n > 1 else 0)] += f"  ({c.note})"
     n_ok = sum(c.passed for c in result.checks)
-    lines.append(f"   {result.status.upper()} ({n_ok}/{len(result.checks)} checks)")
+    if result.checks:
+        lines.append(f"   {result.status.upper()} ({n_ok}/{len(result.checks)} checks)")
+    else:
+        lines.append("   ran, no checks")
     return "\n".join(lines)
 
 

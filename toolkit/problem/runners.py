@@ -314,14 +314,16 @@ def _tracking(c: Context) -> Outcome:
     r, i, o = c.robot, c.inputs, c.options
     q = c.q(i.q0, "inputs.q0")
     circle = i.circle
-    centre = r.position(c.q(circle.centre_q, "inputs.circle.centre_q")) + c.vector(
-        circle.offset, 3, "inputs.circle.offset"
-    )
     radius = c.scalar(circle.radius, "inputs.circle.radius")
     normal = c.unit(circle.normal, "inputs.circle.normal")
     e1 = np.cross(normal, [1.0, 0, 0] if abs(normal[0]) < 0.9 else [0, 1.0, 0])
     e1 /= np.linalg.norm(e1)
     e2 = np.cross(normal, e1)
+    offset = c.vector(circle.offset, 3, "inputs.circle.offset")
+    if circle.centre_q is None:  # the circle starts at the tool point of q0
+        centre = r.position(q) - radius * e1 + offset
+    else:
+        centre = r.position(c.q(circle.centre_q, "inputs.circle.centre_q")) + offset
     period, duration = (
         c.scalar(circle.period, "inputs.circle.period"),
         c.scalar(i.duration, "inputs.duration"),
@@ -366,11 +368,12 @@ def _tracking(c: Context) -> Outcome:
         "limits_active_fraction": float(at_limit.mean()),
         "min_sigma": float(sigmas.min()),
         "steps": steps,
+        "start_error": float(np.linalg.norm(r.position(c.q(i.q0, "inputs.q0")) - targets[0])),
     }
     return Outcome(
         results,
-        {"max_error": "m", "rms_error": "m", "final_error": "m", "min_sigma": "m/rad"},
-        {"t": t, "q": qs, "error": errors, "target": targets, "sigma_min": sigmas},
+        {"max_error": "m", "rms_error": "m", "final_error": "m", "min_sigma": "m/rad", "start_error": "m"},
+        {"t": t, "q": qs, "error": errors, "target": targets, "sigma_min": sigmas, "at_limit": at_limit},
     )
 
 

@@ -141,7 +141,13 @@ class IKOptions(CommonOptions):
 
 
 class CircleSpec(Strict):
-    centre_q: Vector
+    """A circle of targets: centre ``p(centre_q) + offset``, the first target one ``radius``
+    from the centre (along ``normal × x``, or ``normal × y`` when the normal is near x). Without
+    ``centre_q`` the circle starts at the tool point of ``q0`` (its centre one radius away), so
+    the tracking starts on it; ``start_error`` (a result) says how far the start is from the first
+    target."""
+
+    centre_q: Vector | None = None
     radius: Scalar
     normal: Vector = [0, 0, 1]
     period: Scalar = 2.0

@@ -6,10 +6,11 @@ robot: phantom
 kind: tracking
 inputs:
   q0: [0.0, 0.7, 0.9]
-  circle: {centre_q: [0.0, 0.7, 0.9], radius: 0.02, normal: [0, 0, 1], period: 2.0, offset: [-0.02, 0, 0]}
+  circle: {radius: 0.02, normal: [0, 0, 1], period: 2.0}   # no centre_q: it starts at the tool point of q0
   duration: 2.0
   dt: 0.001
 expect:
+  - {quantity: start_error, value: 0, tol: 1e-12, note: "the first target is the tool point of q0"}
   - {quantity: max_error, op: "<=", value: 2e-4, note: "a step behind a target moving 63 µm per step"}
   - {quantity: within_limits, op: is, value: true}
   - {quantity: finite, op: is, value: true}
