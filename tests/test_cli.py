@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -59,3 +60,38 @@ def test_help_for_each_command():
     for command in ("export-urdf", "check", "singularities"):
         result = run(command, "--help")
         assert result.returncode == 0 and "usage: toolkit" in result.stdout
+
+
+def test_version_and_help_read_as_plain_text():
+    version = run("--version")
+    assert version.returncode == 0 and version.stdout.startswith("toolkit ")
+    top = run("--help")
+    assert top.returncode == 0 and "``" not in top.stdout and "problems" in top.stdout
+
+
+def test_bundled_problems_are_named_without_their_folder(tmp_path):
+    listing = run("problems", cwd=tmp_path)
+    assert listing.returncode == 0 and "phantom_4_statics" in listing.stdout
+    result = run("run", "phantom_4_statics", cwd=tmp_path)
+    assert result.returncode == 0 and "PASSED (2/2 checks)" in result.stdout, result.stderr
+    printed = run("run", "phantom_4_jacobian_at_zero", cwd=tmp_path).stdout
+    assert "[[-0.2665" in printed and not re.search(r"-0\.(?!\d)", printed), "no -0. printed"
+
+
+def test_a_problem_without_checks_says_so(tmp_path):
+    bare = tmp_path / "bare.yaml"
+    bare.write_text("title: t\nrobot: phantom\nkind: jacobian\ninputs: {q: [0, 0, 0]}\n")
+    result = run("run", str(bare))
+    assert result.returncode == 0 and "ran, no checks" in result.stdout and "0/0" not in result.stdout
+
+
+def test_an_unknown_key_lists_the_valid_ones(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(
+        "title: t\nrobot: phantom\nkind: tracking\ninputs: {q0: [0, 0.7, 0.9], circle: {radiuss: 0.02}}\n"
+    )
+    result = run("run", str(bad))
+    assert result.returncode == 2 and result.stderr == (
+        f"toolkit: error: {bad}: inputs.circle.radiuss: unknown key "
+        "(valid: centre_q, normal, offset, period, radius)\n"
+    )

@@ -36,10 +36,35 @@ def test_each_kind_of_plot(tmp_path):
 
 
 def test_report_lists_every_problem(tmp_path):
-    index, passed, total = write_report(ROOT / "problems", tmp_path / "report")
+    index, passed, total = write_report(ROOT / "problems", tmp_path / "report", screenshots=False)
+    assert index.name == "index.html"
     assert passed == total == len(problem_files(ROOT / "problems"))
-    text = index.read_text()
+    text = (tmp_path / "report" / "index.md").read_text()
     assert text.count("✅ passed") == total
-    for figure in (tmp_path / "report" / "figures").glob("*.png"):
+    figures = tmp_path / "report" / "figures"
+    for figure in figures.glob("*.png"):
         assert f"figures/{figure.name}" in text
-    assert len(list((tmp_path / "report" / "figures").glob("*.png"))) >= 6
+    assert len(list(figures.glob("*.png"))) >= 6
+    assert len(list(figures.glob("*_scene.html"))) == total, "a scene for every problem"
+    page = index.read_text()
+    assert page.count('src="data:image/png;base64,') == len(list(figures.glob("*.png")))
+    assert 'src="figures/' not in page and page.count('href="figures/') >= total
+    for scene in figures.glob("*_scene.html"):
+        assert f'href="figures/{scene.name}"' in page
+
+
+def test_report_screenshots_its_scenes(tmp_path):
+    from toolkit.viewer import chromium
+
+    if chromium() is None:
+        import pytest
+
+        pytest.skip("chromium not installed")
+    problems = tmp_path / "problems"
+    problems.mkdir()
+    for name in ("phantom_4_free_force", "rrpr_7_singularity_d3_zero"):
+        (problems / f"{name}.yaml").write_text((ROOT / "problems" / f"{name}.yaml").read_text())
+    index, passed, total = write_report(problems, tmp_path / "report")
+    shots = sorted((tmp_path / "report" / "figures").glob("*_scene.png"))
+    assert passed == total == 2 and len(shots) == 2 and all(_not_blank(s) for s in shots)
+    assert index.read_text().count('src="data:image/png;base64,') == 2
