@@ -35,8 +35,9 @@ GREY, YELLOW, RED, GREEN, BLUE, MAGENTA, ORANGE = (
 DARK, RAIL, CARRIAGE, PLATE, GRID = 0x333333, 0xC8D0DC, 0x2F6FB0, 0x6B6B6B, 0xB0B4BA
 SCALE_BAR = 0.05
 """Length of the scale bar [m]."""
-FOV = 75.0
-"""Vertical field of view of meshcat's default camera [deg]."""
+FOV = 45.0
+"""Vertical field of view the scenes set on meshcat's camera [deg] (its default, 75°, distorts a
+close arm)."""
 VIEW = np.array([1.0, -1.15, 0.75])
 """Default direction from the point looked at to the camera (world axes): front right, above."""
 
@@ -257,7 +258,9 @@ class Scene:
         self.vis["world"].set_transform(_at(-np.asarray(centre, float)))
         d = distance * np.asarray(direction, float) / np.linalg.norm(direction)
         # the camera's own frame is y-up: world (x, y, z) is (x, z, −y) there
-        self.vis["/Cameras/default/rotated/<object>"].set_property("position", [d[0], d[2], -d[1]])
+        camera = self.vis["/Cameras/default/rotated/<object>"]
+        camera.set_property("position", [d[0], d[2], -d[1]])
+        camera.set_property("fov", FOV)
 
 
 def _material(color: int, opacity: float):
@@ -471,7 +474,9 @@ def _frame_camera(scene: Scene, points: np.ndarray, direction=VIEW, aspect: floa
     rel = points - centre
     depth = rel @ d
     need = np.maximum(np.abs(rel @ right) / (tan_v * aspect), np.abs(rel @ up) / tan_v) + depth
-    scene.look_at(centre, max(1.12 * float(need.max()), 0.05), d)
+    distance = max(1.2 * float(need.max()), 0.05)
+    # aim a little above the middle: the legend covers the top left of the page
+    scene.look_at(centre + 0.06 * distance * tan_v * up, distance, d)
 
 
 def _view_direction(normals: list[np.ndarray]) -> np.ndarray:
@@ -614,6 +619,9 @@ def problem_scene(result, live: bool = False, scene: Scene | None = None) -> Sce
     else:
         scene.clear(problem.spec.title)
     draw_robot(scene, robot, q)
+    moving = len(qs) > 1 and kind in ("ik_qp", "tracking", "force_servo")
+    if not moving and kind != "ik_closed_form":
+        qs = qs[-1:]  # several configurations of a file: the scene shows the last one
     extra = [robot.position(x) for x in qs[:: max(1, len(qs) // 50)]]
     if "target" in series:
         targets = np.asarray(series["target"])
@@ -672,7 +680,13 @@ def problem_scene(result, live: bool = False, scene: Scene | None = None) -> Sce
         draw_robot(scene, robot, qs[0], prefix="start", opacity=0.3)
         scene.add_legend("start", GREY, "the arm at the start (faint), at the end (solid)")
         _lost_directions(scene, robot, qs[0], "start", extra)
-    _lost_directions(scene, robot, q, "final" if len(qs) > 1 else "shown", extra)
+    if kind == "ik_closed_form" and len(qs) > 1:
+        for k, other in enumerate(qs[:-1]):
+            draw_robot(scene, robot, other, prefix=f"solution{k + 1}", opacity=0.3)
+        scene.add_legend(
+            "solutions", GREY, f"{len(qs)} closed-form solutions: the last solid, the others faint"
+        )
+    _lost_directions(scene, robot, q, "final" if moving else "shown", extra)
     points = np.array(_arm_points(robot, [qs[0], q]) + extra)
     seen = _ground(scene, robot, np.vstack([points, _arm_points(robot, [robot.lower, robot.upper])]))
     _frame_camera(scene, np.vstack([points, seen]), _view_direction(normals))
