@@ -17,6 +17,7 @@ from .problem import Problem, ProblemResult, load_problem, run_problem
 from .robot import Robot, load_robot
 from .servo import ForceServo, Hand, MotorModel, VirtualWall, simulate_wall, sweep_wall_stiffness
 from .singularity import SingularityReport, SingularSet, singular_set, singularity
+from .viewer import Scene, show
 
 __all__ = [
     "ConsistencyReport",
@@ -36,6 +37,7 @@ __all__ = [
     "ProblemResult",
     "Robot",
     "RobotFileError",
+    "Scene",
     "SimulatedDevice",
     "SingularSet",
     "SingularityReport",
@@ -54,6 +56,7 @@ __all__ = [
     "load_problem",
     "load_robot",
     "run_problem",
+    "show",
     "simulate_wall",
     "singular_set",
     "singularity",
