@@ -26,7 +26,7 @@ for k, tk in enumerate(t):
     target = centre + radius * np.array([np.sin(angle), np.cos(angle), 0.0])
     step = ik.step(q, target, dt)
     q = step.q
-    errors[k] = np.linalg.norm(robot.position(q) - target)  # the error after the step
+    errors[k] = step.error_after  # ‖p* − p(q)‖ after the step
 print(
     f"{len(t)} steps of {dt * 1e3:g} ms: largest error after a step {errors.max() * 1e6:.2f} µm, "
     f"last {errors[-1] * 1e6:.2f} µm; q = {np.round(q, 4)} within limits: {robot.within_limits(q)}"

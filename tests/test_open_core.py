@@ -276,3 +276,14 @@ def test_velocity_limit_scale_and_half_space_margin(phantom):
     q = np.array([0.0, 0.6, 0.6])
     step = ik.step(q, phantom.position(q) + [0.05, 0.05, 0.0], 1e-3)
     assert np.all(np.abs(step.v) <= 0.1 * phantom.velocity_limit + 1e-12)
+
+
+@pytest.mark.parametrize("solver", ["auto", "proxqp"])
+def test_a_step_reports_its_error_before_and_after(phantom, solver):
+    ik = toolkit.DifferentialIK(phantom, solver=solver)
+    rng = np.random.default_rng(17)
+    for q in random_q(phantom, 20, seed=18):
+        target = phantom.position(q) + rng.normal(0, 0.01, 3)
+        step = ik.step(q, target, 1e-3)
+        assert step.error_before == pytest.approx(np.linalg.norm(target - phantom.position(q)), abs=1e-15)
+        assert step.error_after == pytest.approx(np.linalg.norm(target - phantom.position(step.q)), abs=1e-12)

@@ -61,6 +61,7 @@ class StepResult:
         escape: Null-motion bias added to leave a singularity, or None.
         projected: The start was outside the joint limits and q was projected onto them.
         errors: Each task's error before the step, in task order.
+        errors_after: Each task's error after the step (at ``q``), in task order.
         status: ``ok``; ``relaxed`` (a constraint could not hold this step, from outside it:
             the step moves back as far as it can); ``failed`` (the QP solve failed its check:
             q is held).
@@ -77,11 +78,17 @@ class StepResult:
     errors: list[float] = field(default_factory=list)
     status: str = "ok"
     slack: float = 0.0
+    errors_after: list[float] = field(default_factory=list)
 
     @property
     def error_before(self) -> float:
         """The first task's error before the step (the same as ``error``)."""
         return self.error
+
+    @property
+    def error_after(self) -> float:
+        """The first task's error after the step, at ``q``."""
+        return self.errors_after[0]
 
     def __str__(self) -> str:
         s = (
@@ -214,6 +221,7 @@ class DifferentialIK:
         self._escape_task = self._find_escape_task()
         self._single_position = len(self.tasks) == 1 and isinstance(self.tasks[0], PositionTask)
         self._q_shape = (robot.dof,)
+        self._n_errors = len(self.form.error_parts)
 
     def _find_escape_task(self):
         first = self.tasks[0]
@@ -290,7 +298,11 @@ class DifferentialIK:
             w.q_py[:] = np.nan
         w.stats_py[:4] = base.ravel()
         w.stats_py[4], w.stats_py[5], w.stats_py[6] = slack, residual, float(finite)
-        w.stats_py[7:] = errors.ravel()
+        m = len(self.form.error_parts)
+        w.stats_py[7 : 7 + m] = errors.ravel()
+        w.stats_py[7 + m :] = (
+            np.asarray(self.form.error_expressions(w.q_py, w.targets)).ravel() if finite else np.nan
+        )
         return w.q_py, w.v_py, w.stats_py
 
     def step(self, q, target=None, dt: float = 1e-3) -> StepResult:
@@ -335,9 +347,12 @@ class DifferentialIK:
             q_next, v = q_next.copy(), v.copy()
         else:
             status, q_next, v = "failed", q.copy(), np.zeros(self.form.n)
-        errors = info[7:]
+        m = self._n_errors
+        errors, after = info[7 : 7 + m], info[7 + m :]
+        if status == "failed":
+            after = errors
         return StepResult(
-            q_next, v, errors[0], info[0], info[1], escape, info[2] > 0, errors, status, info[4]
+            q_next, v, errors[0], info[0], info[1], escape, info[2] > 0, errors, status, info[4], after
         )
 
     def _escape(self, w: _Workspace, q: np.ndarray, dt: float) -> np.ndarray | None:
@@ -407,7 +422,7 @@ class _Workspace:
         if solver is None:
             self.q_next, self.v, self.stats = self.f.flat_outputs
         self.q_py, self.v_py = np.zeros(n), np.zeros(n)
-        self.stats_py = np.zeros(len(STAT_NAMES) + len(form.error_parts))
+        self.stats_py = np.zeros(len(STAT_NAMES) + 2 * len(form.error_parts))
 
     def python_qp(self) -> PythonQP:
         if self.qp is None:

@@ -456,16 +456,18 @@ def _in_graph_symbols(form: Formulation, solver: str, variables: list[int] | Non
 
 def step_function(form: Formulation, solver: str, name: str = "ik_step") -> ca.Function:
     """q, targets, dt, v_bias, w_bias → q_next, v, stats: one Function with the QP inside
-    (``solver`` is ``"enumerate"`` or ``"qrqp"``). ``stats`` holds STAT_NAMES (``finite`` is 1
-    when q_next is finite, 0 when any input was not), then the tasks' errors before the step."""
+    (``solver`` is ``"enumerate"``, ``"active_set"`` or ``"qrqp"``). ``stats`` holds STAT_NAMES
+    (``finite`` is 1 when q_next is finite, 0 when any input was not), then the tasks' errors
+    before the step, then after it."""
     q, targets, dt, v_bias, w_bias = _in_graph_symbols(form, solver)
     v, slack, residual, base, errors = _solve(form, solver, q, targets, dt, v_bias, w_bias, None, name)
     q_next = _finish(form, q, v, dt)
     finite = ca.fabs(ca.sum1(q_next) + ca.sum1(errors) + ca.sum1(base)) < ca.inf
+    after = form.error_expressions(q_next, targets)
     return ca.Function(
         name,
         [q, targets, dt, v_bias, w_bias],
-        [q_next, v, ca.vertcat(base, slack, residual, finite, errors)],
+        [q_next, v, ca.vertcat(base, slack, residual, finite, errors, after)],
         INPUT_NAMES,
         ["q_next", "v", "stats"],
     )
