@@ -44,7 +44,7 @@ MIN_DT = 1e-9
 ESCAPE_SIGMA_RATIO = 1e-3
 """σ_min/σ_max at or below which a step looks for a null-motion escape (an exact stall)."""
 
-IN_GRAPH = ("auto", "casadi", "enumerate", "qrqp")
+IN_GRAPH = ("auto", "casadi", "enumerate", "active_set", "qrqp")
 _SHAPE3 = (3,)
 
 

@@ -194,6 +194,39 @@ class Formulation:
             return False
         return self.box_only or enumerated_qp_size(n, self.k) <= MAX_CANDIDATES
 
+    def staged_enumeration(self, variables: list[int] | None = None) -> ca.Function:
+        """H, g, lb, ub, A, lower_A, upper_A → (x, residual): the exact QP with rows, in two stages.
+
+        Stage 1 solves the box-only QP by its 3ⁿ active sets; if every row holds at that
+        solution it is the solution of the whole QP (its feasible set is inside the box's).
+        Only when a row is active does stage 2, the enumeration with the rows
+        (:func:`toolkit.qp.enumeration.enumerated_qp`), run: a short-circuit ``if_else``, so
+        the compiled step pays for it only then. The residual is the KKT measure relative to
+        the bounds' size: ~0 when the hard QP is feasible, positive when it is not (a start
+        outside a row: the caller then solves the slack form instead).
+        """
+        m = self.n if variables is None else len(variables)
+        key = ("staged", m)
+        if key not in self._functions:
+            H, g = ca.SX.sym("H", m, m), ca.SX.sym("g", m)
+            lb, ub = ca.SX.sym("lb", m), ca.SX.sym("ub", m)
+            A, lA, uA = ca.SX.sym("A", self.k, m), ca.SX.sym("lA", self.k), ca.SX.sym("uA", self.k)
+            args = [H, g, lb, ub, A, lA, uA]
+            x_box = enumerated_box_qp(H, g, lb, ub)
+            ax = A @ x_box
+            slack = 1e-12 * (1 + ca.fmin(ca.fabs(ca.vertcat(lA, uA)), 1e6))
+            holds = ca.mmax(ca.vertcat(lA - ax, ax - uA) - slack) <= 0
+            box = ca.Function("box_stage", args, [x_box, holds])
+            x, measure = enumerated_qp(H, g, lb, ub, A, lA, uA, min_rows=1)  # stage 1 broke a row
+            bound_scale = 1 + ca.mmax(ca.fmin(ca.fabs(ca.vertcat(lb, ub, lA, uA)), 1e6))
+            rows = ca.Function("rows_stage", args, [x, measure / bound_scale])
+            margs = [ca.MX.sym(f"a{i}", a.sparsity()) for i, a in enumerate(args)]
+            x1, ok = box(*margs)
+            # one short-circuit switch on both outputs (two would evaluate stage 2 twice)
+            out = ca.if_else(ok, ca.vertcat(x1, 0), ca.vertcat(*rows(*margs)), True)
+            self._functions[key] = ca.Function("staged_enumeration", margs, [out[:m], out[m]])
+        return self._functions[key]
+
     def data(self) -> ca.Function:
         """The QP-data Function of :func:`data_function`, built once."""
         if self._data is None:
@@ -370,10 +403,12 @@ def data_function(form: Formulation) -> ca.Function:
     return ca.Function("ik_qp_data", [q, targets, dt, v_bias, w_bias], outputs, INPUT_NAMES, names)
 
 
-def _finish(form: Formulation, q, v, dt):
-    """q_next from v: clipped onto the joint limits (round-off), NaN if anything was not finite."""
+def _finish(form: Formulation, q, v, dt, targets):
+    """q_next from v: clipped onto the joint limits (round-off), NaN if anything (q, v, dt, the
+    targets) was not finite: the QP's clipping could otherwise turn an infinite target into a
+    valid-looking step."""
     lower, upper = ca.DM(form.robot.lower), ca.DM(form.robot.upper)
-    finite = ca.fabs(ca.sum1(q) + ca.sum1(v) + dt) < ca.inf
+    finite = ca.fabs(ca.sum1(q) + ca.sum1(v) + dt + ca.sum1(targets)) < ca.inf
     stepped = q + v * dt
     if form.joint_limits:
         stepped = ca.fmin(ca.fmax(stepped, lower), upper)
@@ -401,12 +436,8 @@ def _solve(form: Formulation, solver: str, q, targets, dt, v_bias, w_bias, varia
                 base,
                 d["errors"],
             )
-        lA, uA = _finite(d["lA"]), _finite(d["uA"])
-        x, measure = enumerated_qp(H, g, lb, ub, d["A"][:, sub], lA, uA)
-        # relative to the bounds' size; ~0 when the hard QP is feasible, positive when it is not
-        # (from outside a constraint): the caller then solves the slack form instead
-        bound_scale = 1 + ca.mmax(ca.fmin(ca.fabs(ca.vertcat(lb, ub, lA, uA)), 1e6))
-        residual = measure / bound_scale
+        A, lA, uA = d["A"][:, sub], _finite(d["lA"]), _finite(d["uA"])
+        x, residual = form.staged_enumeration(variables)(H, g, lb, ub, A, lA, uA)
         return _scatter(x, sub, n), ca.DM(0.0), residual, base, d["errors"]
     if solver == "active_set":
         d = form.expressions(q, dt, targets, v_bias, w_bias)
@@ -451,7 +482,8 @@ def _in_graph_symbols(form: Formulation, solver: str, variables: list[int] | Non
         raise ValueError("the enumeration needs at most 4 variables and few rows")
     if solver == "active_set" and not form.box_only:
         raise ValueError("the active-set passes are for box-only QPs")
-    return _symbols(form, ca.MX.sym if solver == "qrqp" else ca.SX.sym)
+    mx = solver == "qrqp" or (solver == "enumerate" and not form.box_only)  # calls with if_else
+    return _symbols(form, ca.MX.sym if mx else ca.SX.sym)
 
 
 def step_function(form: Formulation, solver: str, name: str = "ik_step") -> ca.Function:
@@ -461,7 +493,7 @@ def step_function(form: Formulation, solver: str, name: str = "ik_step") -> ca.F
     before the step, then after it."""
     q, targets, dt, v_bias, w_bias = _in_graph_symbols(form, solver)
     v, slack, residual, base, errors = _solve(form, solver, q, targets, dt, v_bias, w_bias, None, name)
-    q_next = _finish(form, q, v, dt)
+    q_next = _finish(form, q, v, dt, targets)
     finite = ca.fabs(ca.sum1(q_next) + ca.sum1(errors) + ca.sum1(base)) < ca.inf
     after = form.error_expressions(q_next, targets)
     return ca.Function(
@@ -484,7 +516,7 @@ def iterations_function(
     qk, worst = q, ca.DM(0.0)
     for _ in range(iterations):
         v, _, residual, _, _ = _solve(form, solver, qk, targets, one, zeros, ca.DM(0.0), variables, name)
-        qk = _finish(form, qk, v, one)
+        qk = _finish(form, qk, v, one, targets)
         worst = ca.fmax(worst, residual)
     errors = form.error_expressions(qk, targets)
     return ca.Function(

@@ -23,9 +23,10 @@ def check_solver(solver: str) -> None:
     import qpsolvers
 
     if solver not in qpsolvers.available_solvers:
+        installed = ", ".join(sorted(qpsolvers.available_solvers))
         raise SolverError(
-            f"QP solver {solver!r} is not installed (use 'auto', 'casadi', 'proxqp' or one of "
-            f"qpsolvers' installed backends: {', '.join(sorted(qpsolvers.available_solvers))}; "
+            f"QP solver {solver!r} is not installed (use 'auto', 'casadi', 'enumerate', 'active_set', "
+            f"'qrqp', 'proxqp' or one of qpsolvers' installed backends: {installed}; "
             f"others install with pip, e.g. 'pip install qpsolvers[{solver}]')",
             field="solver",
         )

@@ -20,7 +20,10 @@ MAX_ENUMERATED = 4
 
 
 def _keep_best(best, x, score):
-    """(x, score) of the candidate with the smaller KKT violation, as a branch-free expression."""
+    """(x, score) of the candidate with the smaller KKT violation, as a branch-free expression.
+    A candidate with a NaN or an infinity in x (a singular system) scores +inf: it never wins
+    (CasADi's fmax ignores NaN, so its score alone would not say so)."""
+    score = ca.if_else(ca.fabs(ca.sum1(x)) < ca.inf, score, ca.inf)
     if best is None:
         return x, score
     better = score < best[1]
@@ -78,7 +81,7 @@ def enumerated_qp_size(n: int, k: int) -> int:
     )
 
 
-def enumerated_qp(H, g, lb, ub, C, lo, hi, eps: float = 1e-12):
+def enumerated_qp(H, g, lb, ub, C, lo, hi, eps: float = 1e-12, min_rows: int = 0):
     """The exact solution of ``min ½ xᵀHx + gᵀx  s.t.  lb ≤ x ≤ ub,  lo ≤ C x ≤ hi`` (SX or MX
     arguments; H positive definite, n ≤ 4 variables, a few rows), and its KKT measure.
 
@@ -91,6 +94,9 @@ def enumerated_qp(H, g, lb, ub, C, lo, hi, eps: float = 1e-12):
     bound, ≤ 0 at a lower one, and the box multipliers' signs), in units of x. The set that
     violates them least is returned with its measure: ~0 (round-off) when the QP is feasible,
     positive when it is not (then the answer is no solution and the caller must relax).
+
+    ``min_rows=1`` skips the active sets without a row: for a caller that knows the box-only
+    solution breaks a row (then some row is active at the solution).
 
     Returns:
         (x, measure).
@@ -107,7 +113,7 @@ def enumerated_qp(H, g, lb, ub, C, lo, hi, eps: float = 1e-12):
         free = [i for i, s in enumerate(pattern) if s == 0]
         bound = [i for i in range(n) if pattern[i] != 0]
         xa = {i: (lb[i] if pattern[i] < 0 else ub[i]) for i in bound}
-        for size in range(min(len(free), k) + 1):
+        for size in range(min_rows, min(len(free), k) + 1):
             for rows in combinations(range(k), size):
                 for sides in product((-1, 1), repeat=size):
                     x = [None] * n
@@ -129,7 +135,9 @@ def enumerated_qp(H, g, lb, ub, C, lo, hi, eps: float = 1e-12):
                             Hinv_r = ca.solve(Hff, r)
                             Hinv_Ct = ca.solve(Hff, Cs.T)
                             M = Cs @ Hinv_Ct
-                            mu_v = ca.solve(M + eps * ca.trace(M) * ca.DM.eye(size), -b - Cs @ Hinv_r)
+                            # regularised; a row with no free variable (M = 0) gets a huge μ
+                            reg = eps * ca.trace(M) + 1e-300
+                            mu_v = ca.solve(M + reg * ca.DM.eye(size), -b - Cs @ Hinv_r)
                             xf = -Hinv_r - Hinv_Ct @ mu_v
                             mu = [mu_v[j] for j in range(size)]
                         else:
