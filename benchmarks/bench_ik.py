@@ -70,9 +70,14 @@ def main(n: int = 1000) -> dict:
     pink = Pink(robot, "proxqp")
 
     def pink_iterated(p, q0, steps=200, dt=1.0):
+        from pink.exceptions import NoSolutionFound
+
         q = q0.copy()
         for _ in range(steps):
-            q = pink.step(q, p, dt)
+            try:
+                q = pink.step(q, p, dt)
+            except NoSolutionFound:  # pink's QP failed: counted as a miss
+                return None
             if np.linalg.norm(robot.position(q) - p) <= TOL:
                 break
         return q

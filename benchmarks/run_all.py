@@ -17,6 +17,7 @@ import bench_capability  # noqa: E402
 import bench_diffik  # noqa: E402
 import bench_forces  # noqa: E402
 import bench_ik  # noqa: E402
+import bench_open_core  # noqa: E402
 
 
 def main() -> None:
@@ -46,6 +47,8 @@ def main() -> None:
     results.update(bench_forces.main())
     print()
     results.update(bench_capability.main())
+    print()
+    results.update(bench_open_core.main())
     out = Path(__file__).parent / "results"
     out.mkdir(exist_ok=True)
     (out / "latest.json").write_text(json.dumps(results, indent=2))

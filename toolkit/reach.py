@@ -16,6 +16,7 @@ standard-DH row, |t| = √(a² + d²).)
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,7 +34,8 @@ class ReachShell:
 
     def excludes(self, p: np.ndarray, margin: float = 0.0) -> bool:
         """Whether ``p`` lies outside the shell by more than ``margin`` [m]: provably unreachable."""
-        r = float(np.linalg.norm(np.asarray(p, dtype=float) - self.centre))
+        d = (np.asarray(p, dtype=float) - self.centre).tolist()
+        r = math.sqrt(sum(x * x for x in d))
         return r > self.r_max + margin or r < self.r_min - margin
 
 

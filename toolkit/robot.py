@@ -7,6 +7,7 @@ are kept as independent checks (:mod:`toolkit.consistency`).
 
 from __future__ import annotations
 
+import math
 from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -276,20 +277,20 @@ class Robot:
                 or not self.within_limits(q, LIMIT_SNAP)
             ):
                 continue
-            if not any(np.allclose(q, s, atol=1e-9) for s in solutions):
+            if not any(float(np.abs(q - s).max()) <= 1e-9 for s in solutions):
                 solutions.append(q)
         return solutions
 
     def _into_limits(self, q: np.ndarray) -> np.ndarray | None:
-        q = q.copy()
+        values = q.tolist()  # plain floats: a few scalar operations per joint
         for i, joint in enumerate(self.description.joints):
+            x = values[i]
             if joint.revolute:
-                k = np.ceil((joint.lower - LIMIT_SNAP - q[i]) / (2 * np.pi))
-                q[i] += 2 * np.pi * k
-            if q[i] < joint.lower - LIMIT_SNAP or q[i] > joint.upper + LIMIT_SNAP:
+                x += 2 * math.pi * math.ceil((joint.lower - LIMIT_SNAP - x) / (2 * math.pi))
+            if x < joint.lower - LIMIT_SNAP or x > joint.upper + LIMIT_SNAP:
                 return None
-            q[i] = min(max(q[i], joint.lower), joint.upper)
-        return q
+            values[i] = min(max(x, joint.lower), joint.upper)
+        return np.array(values)
 
     # -- other models of the same file -------------------------------------------------
     def pinocchio(self):

@@ -300,9 +300,14 @@ class DifferentialIK:
         w.stats_py[4], w.stats_py[5], w.stats_py[6] = slack, residual, float(finite)
         m = len(self.form.error_parts)
         w.stats_py[7 : 7 + m] = errors.ravel()
-        w.stats_py[7 + m :] = (
-            np.asarray(self.form.error_expressions(w.q_py, w.targets)).ravel() if finite else np.nan
-        )
+        if finite:
+            after = w.errors_function()
+            after.flat_inputs[0][:] = w.q_py
+            after.flat_inputs[1][:] = w.targets
+            after.evaluate()
+            w.stats_py[7 + m :] = after.flat_outputs[0]
+        else:
+            w.stats_py[7 + m :] = np.nan
         return w.q_py, w.v_py, w.stats_py
 
     def step(self, q, target=None, dt: float = 1e-3) -> StepResult:
@@ -418,6 +423,7 @@ class _Workspace:
         self.solver = solver or "proxqp"
         self.qp = None if solver is None else PythonQP(form.n, form.k, solver)
         self._data: BufferedFunction | None = None
+        self._errors: BufferedFunction | None = None
         n = form.n
         if solver is None:
             self.q_next, self.v, self.stats = self.f.flat_outputs
@@ -428,6 +434,12 @@ class _Workspace:
         if self.qp is None:
             self.qp = PythonQP(self.form.n, self.form.k, self.solver)
         return self.qp
+
+    def errors_function(self) -> BufferedFunction:
+        """The tasks' error norms at a q (for the Python-side step's errors after it)."""
+        if self._errors is None:
+            self._errors = BufferedFunction(self.form.errors_function())
+        return self._errors
 
     def data(self) -> BufferedFunction:
         """The QP-data function's buffers (built on first use)."""

@@ -154,7 +154,11 @@ class Formulation:
 
     def error_expressions(self, q, targets):
         """The tasks' error norms at q (see ``error_parts``), a column."""
-        return self._function("errors")(q, targets)
+        return self.errors_function()(q, targets)
+
+    def errors_function(self) -> ca.Function:
+        """q, targets → the tasks' error norms (see ``error_parts``), built once."""
+        return self._function("errors")
 
     def violation_expression(self, q):
         """The largest violation of the row constraints at q [their units], 0 inside."""
@@ -544,7 +548,7 @@ class PythonQP:
 
     def __init__(self, n: int, k: int, solver: str) -> None:
         self.n, self.k = n, k
-        self.qp = DenseQP(n + k, 3 * k, solver)
+        self.qp = DenseQP(n + k, 3 * k, solver)  # box only (k = 0): the QP itself
 
     def solve(self, H, g, A, lA, uA, lb, ub) -> tuple[np.ndarray, float]:
         """(v, largest slack) of the slack QP built from the hard QP's data.
@@ -552,16 +556,21 @@ class PythonQP:
         Raises:
             SolverError: when the backend fails.
         """
+        if self.k == 0:  # box only: the QP itself, no slack
+            x = self.qp.solve(H, g, A, lA, uA, lb, ub)
+            primal = max(0.0, float(np.max(lb - x)), float(np.max(x - ub)))
+            scale = 1 + float(np.abs(np.clip(np.concatenate((lb, ub)), -1e6, 1e6)).max())
+            if not np.all(np.isfinite(x)) or primal > 1e-8 * scale:  # checked, not trusted
+                raise SolverError(f"the {self.qp.solver} solution breaks its bounds by {primal:.2e}")
+            return x, 0.0
         Ha, ga, Aa, la, ua, lx, ux = _numpy_slack_qp(H, g, A, lA, uA, lb, ub)
         x = self.qp.solve(Ha, ga, Aa, la, ua, lx, ux)
-        scale = 1 + np.abs(np.clip(np.r_[lx, ux, la, ua], -1e6, 1e6)).max()
+        scale = 1 + np.abs(np.clip(np.concatenate((lx, ux, la, ua)), -1e6, 1e6)).max()
         ax = Aa @ x
-        primal = max(
-            0.0, np.max(lx - x), np.max(x - ux), np.max(la - ax, initial=0), np.max(ax - ua, initial=0)
-        )
+        primal = max(0.0, np.max(lx - x), np.max(x - ux), np.max(la - ax), np.max(ax - ua))
         if not np.all(np.isfinite(x)) or primal > 1e-8 * scale:  # checked, not trusted
             raise SolverError(f"the {self.qp.solver} solution breaks its constraints by {primal:.2e}")
-        return x[: self.n].copy(), float(max(0.0, x[self.n :].max())) if self.k else 0.0
+        return x[: self.n].copy(), float(max(0.0, x[self.n :].max()))
 
 
 def _numpy_slack_qp(H, g, A, lA, uA, lb, ub):
@@ -570,15 +579,16 @@ def _numpy_slack_qp(H, g, A, lA, uA, lb, ub):
     if k:
         norms = np.maximum(np.linalg.norm(A, axis=1), 1e-12)
         A, lA, uA = A / norms[:, None], lA / norms, uA / norms
-    scale = 1 + np.abs(g).max() + np.abs(H).max() * (1 + np.abs(np.clip(np.r_[lb, ub], -BIG, BIG)).max())
+    bounds = np.abs(np.clip(np.concatenate((lb, ub)), -BIG, BIG)).max()
+    scale = 1 + np.abs(g).max() + np.abs(H).max() * (1 + bounds)
     rho, mu_s = 1e3 * scale, 1e-6 * np.trace(H) / n
     Ha = np.zeros((n + k, n + k))
     Ha[:n, :n] = H
     Ha[n:, n:] = mu_s * np.eye(k)
-    ga = np.r_[g, np.full(k, rho)]
+    ga = np.concatenate((g, np.full(k, rho)))
     eye, zeros = np.eye(k), np.zeros((k, k))
-    Aa = np.block([[A, zeros], [A, eye], [A, -eye]]) if k else np.zeros((0, n))
+    Aa = np.block([[A, zeros], [A, eye], [A, -eye]])
     inf = np.full(k, np.inf)
-    la = np.r_[np.minimum(lA, 0), lA, -inf]
-    ua = np.r_[np.maximum(uA, 0), inf, uA]
-    return Ha, ga, Aa, la, ua, np.r_[lb, np.zeros(k)], np.r_[ub, inf]
+    la = np.concatenate((np.minimum(lA, 0), lA, -inf))
+    ua = np.concatenate((np.maximum(uA, 0), inf, uA))
+    return Ha, ga, Aa, la, ua, np.concatenate((lb, np.zeros(k))), np.concatenate((ub, inf))

@@ -293,9 +293,10 @@ def _tasks_for(robot: Robot, target, tasks) -> tuple[list[Task], np.ndarray | No
     if isinstance(target, str):
         raise InputError(f"expected a point or a 4 × 4 transform, got {target!r}", field="target")
     shape = np.shape(target)
-    if shape == (4, 4):
-        return [PoseTask("tool")], None
-    return [PositionTask("tool")], as_vector(target, 3, "target")
+    if shape == (4, 4):  # the same task objects each call: their cache keys are computed once
+        return list(robot.memo.get(("default_tasks", "pose"), lambda: (PoseTask("tool"),))), None
+    tasks = list(robot.memo.get(("default_tasks", "position"), lambda: (PositionTask("tool"),)))
+    return tasks, as_vector(target, 3, "target")
 
 
 def solve_ik(
@@ -349,11 +350,21 @@ def solve_ik(
     task_list, tool_target = _tasks_for(robot, target, tasks)
     tol = as_positive(tol, "tol")
     tol_rotation = as_positive(tol_rotation, "tol_rotation")
-    max_iterations = as_count(max_iterations, "max_iterations", minimum=1, maximum=MAX_ITERATIONS)
-    restarts = as_count(restarts, "restarts", maximum=MAX_RESTARTS)
+    if not (type(max_iterations) is int and 1 <= max_iterations <= MAX_ITERATIONS):
+        max_iterations = as_count(max_iterations, "max_iterations", minimum=1, maximum=MAX_ITERATIONS)
+    if not (type(restarts) is int and 0 <= restarts <= MAX_RESTARTS):
+        restarts = as_count(restarts, "restarts", maximum=MAX_RESTARTS)
     constraint_list = default_constraints(robot) if constraints is None else list(constraints)
-    engine = _engine(robot, task_list, constraint_list, solver, compile)
-    targets = _targets(engine.form, target, tasks is not None)
+    if tasks is None and constraints is None:  # the default tasks and constraints: built once
+        kind = "position" if tool_target is not None else "pose"
+        key = ("ik_default_engine", kind, solver, compile)
+        engine = robot.memo.get(key, lambda: _engine(robot, task_list, constraint_list, solver, compile))
+    else:
+        engine = _engine(robot, task_list, constraint_list, solver, compile)
+    if tool_target is not None and tasks is None:
+        targets = tool_target  # the position task's target is the point itself
+    else:
+        targets = _targets(engine.form, target, tasks is not None)
     tolerances = np.array(
         [{"position": tol, "rotation": tol_rotation}.get(kind, np.inf) for _, kind in engine.parts]
     )
@@ -374,7 +385,7 @@ def solve_ik(
 
     start = (robot.lower + robot.upper) / 2 if q0 is None else as_vector(q0, robot.dof, "q0")
     q = np.clip(start, robot.lower, robot.upper)
-    projected = bool(np.any(q != start))
+    projected = not np.array_equal(q, start)
     escapes: list[str] = []
     errors, violation = engine.measure(q, targets)
     value = merit(errors, violation)

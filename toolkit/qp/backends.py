@@ -89,7 +89,7 @@ class DenseQP:
 
     def _solve_prox(self, H, g, A, lower_A, upper_A, lower, upper) -> np.ndarray:
         solved = self._proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
-        c = lambda a: np.clip(a, -BIG, BIG)  # noqa: E731 (ProxSuite wants finite bounds)
+        c = lambda a: np.minimum(np.maximum(a, -BIG), BIG)  # noqa: E731 (ProxSuite wants finite bounds)
         args = (H, g, None, None, A if self.m else None, c(lower_A), c(upper_A), c(lower), c(upper))
         if not self._initialized:
             self.qp.init(*args)
