@@ -29,7 +29,7 @@ and the nearest force keeps it.
 
 Round-off: a force far beyond the limits (up to 1e12 N) is projected from a distance of
 the same order, so the projection is made again from its answer, nearer the feasible set,
-until the efforts are within 1e-12 τ_max of the limits (a few times at most); they are
+until the efforts are within 1e-10 τ_max of the limits (a few times at most); they are
 then compared with the limits at a tolerance that scales with the problem,
 ``1e-9 τ_max + 64 ε (‖J‖ ‖F*‖ + ‖g‖)``; within it, τ is put on the limit.
 Thread-safe: each thread evaluates through its own buffers and QPs.
@@ -60,9 +60,11 @@ MAX_REFINEMENTS = 6
 """Projections again from the last answer, at most, when round-off left it beyond the limits
 (forces far beyond the feasible set, near-singular configurations)."""
 _EPS = np.finfo(float).eps
+_ONES3 = np.ones(3)
+_ONES3.setflags(write=False)
 
 
-@dataclass
+@dataclass(slots=True)
 class ForceResult:
     """Result of :func:`allocate_force`.
 
@@ -213,7 +215,7 @@ class _Workspace:
         polished on its active set. Where ProxSuite fails (rare, at singular configurations,
         reported by its status), the exact enumeration answers instead."""
         a = self.a
-        force_scale = a.limit_max / max(float(np.linalg.norm(J, 2)), 1e-300)
+        force_scale = a.limit_max / max(float(np.linalg.norm(J)), 1e-300)  # Frobenius ≥ ‖J‖₂: cheap
         c = 1.0 / max(1.0, float(np.linalg.norm(F)) / force_scale)
         C = a.R @ J.T
         Rg = a.R @ g
@@ -272,6 +274,10 @@ def _polish(C, lower, upper, F, w, x, z) -> np.ndarray:
     return force if np.all((r >= lower - slack) & (r <= upper + slack)) else x
 
 
+_DEFAULT_KEY = ("allocator", ())
+_SHAPE3 = (3,)
+
+
 def _allocator(robot: Robot, constraints: Sequence[LinearJointLimit]) -> _Allocator:
     key = ("allocator", tuple(c.key() for c in constraints))
     return robot.memo.get(key, lambda: _Allocator(robot, constraints))
@@ -291,7 +297,7 @@ def _largest_scale(C_F: np.ndarray, Rg: np.ndarray, lower: np.ndarray, upper: np
 def round_off_tolerance(J: np.ndarray, g: np.ndarray, force: np.ndarray, limit: np.ndarray) -> float:
     """How far beyond the limits round-off may put efforts computed from ``force`` [N·m or N]."""
     return 1e-9 * float(limit.max()) + 64 * _EPS * (
-        float(np.linalg.norm(J, 2)) * float(np.linalg.norm(force)) + float(np.linalg.norm(g))
+        float(np.linalg.norm(J)) * float(np.linalg.norm(force)) + float(np.linalg.norm(g))  # ‖J‖_F ≥ ‖J‖₂
     )
 
 
@@ -350,17 +356,22 @@ def allocate_force(
         raise InputError(f"expected a solver name, got {solver!r}", field="solver")
     if solver not in IN_GRAPH:
         check_solver(solver)
-    tol = as_positive(tol, "tol")
-    q = as_vector(q, robot.dof, "q", check_finite=False)
-    F_env = as_vector(F, 3, "F", check_finite=False)
-    if force_on == "robot":
-        F_env = -F_env
-    a = _allocator(robot, _effort_constraints(robot, effort_constraints))
+    if tol is not DEFAULT_TOL:
+        tol = as_positive(tol, "tol")
+    if not (type(q) is np.ndarray and q.dtype == np.float64 and q.shape == (robot.dof,)):
+        q = as_vector(q, robot.dof, "q", check_finite=False)
+    if not (type(F) is np.ndarray and F.dtype == np.float64 and F.shape == _SHAPE3):
+        F = as_vector(F, 3, "F", check_finite=False)
+    F_env = -F if force_on == "robot" else F
+    if effort_constraints is None:
+        a = robot.memo.get(_DEFAULT_KEY, lambda: _Allocator(robot, []))
+    else:
+        a = _allocator(robot, _effort_constraints(robot, effort_constraints))
     ws = a.workspaces.get()
     ws.q_in[:] = q
     ws.F_in[:] = F_env
     ws.f.evaluate()
-    ratio, within, tau_sum, gravity_ok = ws.flags
+    ratio, within, tau_sum, gravity_ok = ws.flags.tolist()
     if not math.isfinite(tau_sum):  # NaN or inf in q or F: say which
         as_vector(q, robot.dof, "q")
         as_vector(F_env, 3, "F")
@@ -375,8 +386,8 @@ def allocate_force(
         free = lost @ (lost.T @ F_env)
     if within:
         return ForceResult(tau, F_env, F_env, False, g, free, True, tau, 1.0 if keep_direction else None)
-    w = np.ones(3) if weights is None else _weights(weights)
-    slack, scale = 0.0, None
+    w = _ONES3 if weights is None else _weights(weights)
+    slack, scale, excess = 0.0, None, None
     if not gravity_ok:
         force, slack = ws.nearest_with_slack(J, g, F_env, w)
     elif keep_direction:
@@ -391,19 +402,22 @@ def allocate_force(
 
         force = project(F_env)
         for _ in range(MAX_REFINEMENTS):  # from far away: project again, from the last answer
-            if a.excess(J, g, force) <= 1e-12:
+            excess = a.excess(J, g, force)
+            if excess <= 1e-10:
                 break
             force = project(force)
+        else:
+            excess = a.excess(J, g, force)
     tau_new = J.T @ force + g
-    round_off = round_off_tolerance(J, g, force, a.limit)
-    within = slack <= round_off
+    within = slack <= 0.0 or slack <= round_off_tolerance(J, g, force, a.limit)
     if within:
-        excess = float(np.max(np.abs(tau_new) - a.limit))
-        rows = a.excess(J, g, force) * float(a.row_scale.max())
-        if max(excess, rows) > round_off:
-            raise SolverError(
-                f"the force QP returned efforts {max(excess, rows):.3g} beyond the limits", field="F"
-            )
+        if excess is None:
+            excess = a.excess(J, g, force)
+        if excess > 1e-10:  # beyond round-off of the QP: is it beyond the problem's own?
+            round_off = round_off_tolerance(J, g, force, a.limit)
+            beyond = excess * float(a.row_scale.max())
+            if beyond > round_off:
+                raise SolverError(f"the force QP returned efforts {beyond:.3g} beyond the limits", field="F")
         np.clip(tau_new, -a.limit, a.limit, out=tau_new)  # round-off only (≤ the tolerance above)
     return ForceResult(tau_new, force, F_env, True, g, free, within, tau, scale)
 
