@@ -130,22 +130,6 @@ class SymbolicModel:
             ) from None
 
 
-def extreme_eigenvalues_sym3(M):
-    """(smallest, largest) eigenvalues of a symmetric 3 × 3 CasADi matrix, in closed form
-    (the trigonometric method; no iterations, so it compiles into straight-line code)."""
-    p1 = M[0, 1] ** 2 + M[0, 2] ** 2 + M[1, 2] ** 2
-    q = (M[0, 0] + M[1, 1] + M[2, 2]) / 3
-    p2 = (M[0, 0] - q) ** 2 + (M[1, 1] - q) ** 2 + (M[2, 2] - q) ** 2 + 2 * p1
-    p = ca.sqrt(p2 / 6)
-    safe_p = ca.if_else(p > 1e-300, p, 1.0)
-    B = (M - q * ca.DM.eye(3)) / safe_p
-    r = ca.fmin(ca.fmax(ca.det(B) / 2, -1.0), 1.0)
-    phi = ca.acos(r) / 3
-    smallest = ca.if_else(p > 1e-300, q + 2 * safe_p * ca.cos(phi + 2 * np.pi / 3), q)
-    largest = ca.if_else(p > 1e-300, q + 2 * safe_p * ca.cos(phi), q)
-    return smallest, largest
-
-
 def _function_name(frame: str) -> str:
     return "frame_" + re.sub(r"\W", "_", frame)
 
