@@ -155,6 +155,10 @@ class _Engine:
         form = Formulation(robot, list(tasks), list(constraints), settings)
         self.robot, self.form, self.solver = robot, form, solver
         self.parts = form.error_parts
+        firsts = {kind: i for i, (k, kind) in reversed(list(enumerate(self.parts))) if k == 0}
+        self.first_position: int | None = firsts.get("position")
+        """Index, in the errors, of the first task's position error (None if it has none)."""
+        self.first_rotation: int | None = firsts.get("rotation")
         tool_positions = all(isinstance(t, PositionTask) and t.frame == "tool" for t in form.tasks)
         moving = list(robot.moving_joints)  # the RRPR's θ4 does not move the tool: not in the QP
         variables = moving if tool_positions and len(moving) < form.n else None
@@ -365,16 +369,14 @@ def solve_ik(
         targets = tool_target  # the position task's target is the point itself
     else:
         targets = _targets(engine.form, target, tasks is not None)
-    tolerances = np.array(
-        [{"position": tol, "rotation": tol_rotation}.get(kind, np.inf) for _, kind in engine.parts]
-    )
+    tolerance_list = [
+        {"position": tol, "rotation": tol_rotation}.get(kind, math.inf) for _, kind in engine.parts
+    ]
     first_position = engine.form.tasks[0]
     position_target = None
     if isinstance(first_position, (PositionTask, PoseTask)) and first_position.frame == "tool":
         position_target = targets[9:12] if isinstance(first_position, PoseTask) else targets[:3]
     outside_shell = position_target is not None and reach_shell(robot).excludes(position_target, margin=tol)
-
-    tolerance_list = tolerances.tolist()
 
     def merit(errors: np.ndarray, violation: float) -> float:
         """≤ 1 when every task is within its tolerance and every constraint holds."""
@@ -461,13 +463,8 @@ def solve_ik(
     at = (q <= robot.lower + 1e-9) | (q >= robot.upper - 1e-9)
     at_limit = [robot.joint_names[i] for i in np.flatnonzero(at)]
     position = engine.position(q).copy()
-    parts = engine.parts
-    first_position_error = next(
-        (errors[i] for i, (k, kind) in enumerate(parts) if k == 0 and kind == "position"), None
-    )
-    first_rotation_error = next(
-        (errors[i] for i, (k, kind) in enumerate(parts) if k == 0 and kind == "rotation"), None
-    )
+    first_position_error = errors[engine.first_position] if engine.first_position is not None else None
+    first_rotation_error = errors[engine.first_rotation] if engine.first_rotation is not None else None
     result = IKResult(
         q=q,
         converged=converged,
