@@ -265,7 +265,7 @@ def test_position_ik_of_a_five_joint_arm():
         ok += r.converged and arm.within_limits(r.q)
     assert ok >= 99
     ik = toolkit.DifferentialIK(arm)
-    assert ik.qp_solver == "qrqp"  # five joints: past the enumeration
+    assert ik.qp_solver == "active_set"  # five joints, box only: past the enumeration
     q = np.full(5, 0.3)
     step = ik.step(q, arm.position(q) + [0.01, 0, 0], 1e-3)
     assert step.status == "ok" and arm.within_limits(step.q)

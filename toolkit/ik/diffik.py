@@ -35,7 +35,16 @@ from ..robot import Robot
 from ..validation import as_positive, as_vector
 from .escape import escape_motion
 from .limits import Constraint, default_constraints
-from .qp import RESIDUAL_TOL, STAT_NAMES, Formulation, PythonQP, StepSettings, data_function, step_function
+from .qp import (
+    RESIDUAL_TOL,
+    STAT_NAMES,
+    Formulation,
+    PythonQP,
+    StepSettings,
+    data_function,
+    in_graph_solver,
+    step_function,
+)
 from .tasks import PositionTask, PostureTask, Task, frame_function
 
 MIN_DT = 1e-9
@@ -196,15 +205,15 @@ class DifferentialIK:
             raise InputError(f"expected a solver name, got {solver!r}", field="solver")
         self.solver = solver
         if solver in IN_GRAPH:
-            kind = (
-                solver
-                if solver in ("enumerate", "qrqp")
-                else ("enumerate" if self.form.enumerable() else "qrqp")
-            )
+            kind = in_graph_solver(self.form) if solver in ("auto", "casadi") else solver
             if kind == "enumerate" and not self.form.enumerable():
                 raise InputError(
-                    "the enumeration needs box constraints only and at most 4 joints (use 'auto')",
+                    "the enumeration needs at most 4 joints and few constraint rows (use 'auto')",
                     field="solver",
+                )
+            if kind == "active_set" and not self.form.box_only:
+                raise InputError(
+                    "the active-set passes are for box constraints only (use 'auto')", field="solver"
                 )
             self.qp_solver = kind
             f, self.compile_info = compiled(step_function(self.form, kind, "diffik_step"), compile)
