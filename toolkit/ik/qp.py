@@ -25,6 +25,8 @@ Solving (``solver``):
 
 - ``"enumerate"``: box-only QPs of at most ``MAX_ENUMERATED`` variables, exactly, by trying
   every active set (:mod:`toolkit.qp.enumeration`) — straight-line code;
+- ``"active_set"``: larger box-only QPs, by primal-dual active-set passes, checked;
+
 - ``"qrqp"``: CasADi's active-set ``qrqp`` inside the same compiled function, on the QP
   with one slack s ≥ 0 per row (``lower_A ≤ A v + s``, ``A v − s ≤ upper_A``) at the exact
   penalty ρ Σ s (ρ above any multiplier): the QP is always feasible, and when the hard QP
@@ -33,6 +35,10 @@ Solving (``solver``):
   (stationarity, feasibility, signs of the multipliers): the ``residual`` output;
 - a Python-side backend by name (``"proxqp"`` or any qpsolvers name) on the same slack
   QP, its status checked (:class:`PythonQP`).
+
+The two box-only solvers try the free minimiser first and run only when it leaves the box
+(a CasADi switch, :func:`_switched`): most steps and iterations have no active bound, and
+their compiled call then skips the solve. The answer is the same, bit for bit.
 """
 
 from __future__ import annotations
@@ -51,6 +57,8 @@ from ..qp.enumeration import (
     enumerated_box_qp,
     enumerated_qp,
     enumerated_qp_size,
+    free_box_candidate,
+    spd_solve,
 )
 from .limits import Constraint, JointLimits, VelocityLimits
 from .tasks import PostureTask, Task
@@ -201,8 +209,9 @@ class Formulation:
     def staged_enumeration(self, variables: list[int] | None = None) -> ca.Function:
         """H, g, lb, ub, A, lower_A, upper_A → (x, residual): the exact QP with rows, in two stages.
 
-        Stage 1 solves the box-only QP by its 3ⁿ active sets; if every row holds at that
-        solution it is the solution of the whole QP (its feasible set is inside the box's).
+        Stage 1 solves the box-only QP (the free minimiser when it lies in the box, else by its
+        3ⁿ active sets: :func:`_switched`); if every row holds at that solution it is the
+        solution of the whole QP (its feasible set is inside the box's).
         Only when a row is active does stage 2, the enumeration with the rows
         (:func:`toolkit.qp.enumeration.enumerated_qp`), run: a short-circuit ``if_else``, so
         the compiled step pays for it only then. The residual is the KKT measure relative to
@@ -216,11 +225,15 @@ class Formulation:
             lb, ub = ca.SX.sym("lb", m), ca.SX.sym("ub", m)
             A, lA, uA = ca.SX.sym("A", self.k, m), ca.SX.sym("lA", self.k), ca.SX.sym("uA", self.k)
             args = [H, g, lb, ub, A, lA, uA]
-            x_box = enumerated_box_qp(H, g, lb, ub)
-            ax = A @ x_box
-            slack = 1e-12 * (1 + ca.fmin(ca.fabs(ca.vertcat(lA, uA)), 1e6))
-            holds = ca.mmax(ca.vertcat(lA - ax, ax - uA) - slack) <= 0
-            box = ca.Function("box_stage", args, [x_box, holds])
+
+            def box_stage(box):
+                x_box, _ = box(H, g, lb, ub)
+                ax = A @ x_box
+                slack = 1e-12 * (1 + ca.fmin(ca.fabs(ca.vertcat(lA, uA)), 1e6))
+                return [x_box, ca.mmax(ca.vertcat(lA - ax, ax - uA) - slack) <= 0]
+
+            names = ["H", "g", "lb", "ub", "A", "lA", "uA"]
+            box = _switched(self, "enumerate", "box_stage", args, box_stage, names, ["x", "holds"])
             x, measure = enumerated_qp(H, g, lb, ub, A, lA, uA, min_rows=1)  # stage 1 broke a row
             bound_scale = 1 + ca.mmax(ca.fmin(ca.fabs(ca.vertcat(lb, ub, lA, uA)), 1e6))
             rows = ca.Function("rows_stage", args, [x, measure / bound_scale])
@@ -423,34 +436,59 @@ def _scatter(v_sub, variables: list[int], n: int):
     return ca.vertcat(*[v_sub[variables.index(k)] if k in variables else 0 for k in range(n)])
 
 
-def _solve(form: Formulation, solver: str, q, targets, dt, v_bias, w_bias, variables, name: str):
+class _FreeFirst:
+    """A box-QP solver for the fast branch of :func:`_switched`: the free minimiser, with a
+    record of whether each solve's lay in the box (when every one did, it is the solution)."""
+
+    def __init__(self, solver: str) -> None:
+        self.solver, self.inside = solver, []
+
+    def __call__(self, H, g, lb, ub):
+        if self.solver == "enumerate":  # bit for bit the enumeration's own first candidate
+            x, inside = free_box_candidate(H, g, lb, ub)
+        else:
+            x = spd_solve(H, -g)
+            inside = ca.logic_and(ca.mmax(ca.vertcat(lb - x, x - ub)) <= 0, ca.fabs(ca.sum1(x)) < ca.inf)
+        self.inside.append(inside)
+        return x, (ca.DM(0.0) if self.solver == "enumerate" else _box_measure(H, g, lb, ub, x))
+
+
+def _box_measure(H, g, lb, ub, x):
+    """The free x's KKT measure (its gradient in units of x) relative to the bounds' size."""
+    scale = 1.0 / ca.fmax(ca.trace(H), 1e-300)
+    return ca.mmax(ca.fabs(H @ x + g)) * scale / (1 + ca.mmax(ca.fmin(ca.fabs(ca.vertcat(lb, ub)), 1e6)))
+
+
+def _box_solver(solver: str, displacement: bool):
+    """H, g, lb, ub → (x, residual) of a box-only QP by the named in-graph solver."""
+    if solver == "enumerate":
+        return lambda H, g, lb, ub: (enumerated_box_qp(H, g, lb, ub), ca.DM(0.0))
+
+    def active_set(H, g, lb, ub):
+        # the full IK iterates anyway: three passes (a rare miss is flagged and re-solved); a
+        # differential-IK step takes n + 2
+        x, measure = active_set_box_qp(H, g, lb, ub, IK_PASSES if displacement else None)
+        return x, measure / (1 + ca.mmax(ca.fmin(ca.fabs(ca.vertcat(lb, ub)), 1e6)))
+
+    return active_set
+
+
+def _solve(form: Formulation, solver: str, q, targets, dt, v_bias, w_bias, variables, name: str, box=None):
     """One QP in the graph: (v, slack, residual, base stats, errors). ``q`` and the others are
-    SX for ``"enumerate"``, MX for ``"qrqp"``; ``variables`` restricts the QP to some joints."""
+    SX for box-only ``"enumerate"`` and ``"active_set"``, MX otherwise; ``variables``
+    restricts the QP to some joints; ``box`` replaces the box-only QP's solver (H, g, lb, ub →
+    x, residual)."""
     n = form.n
     sub = variables if variables is not None else list(range(n))
-    if solver == "enumerate":
+    if solver in ("enumerate", "active_set"):
         d = form.expressions(q, dt, targets, v_bias, w_bias)
         H, g, lb, ub = d["H"][sub, sub], d["g"][sub], _finite(d["lb"][sub]), _finite(d["ub"][sub])
         base = ca.vertcat(d["sigma_min"], d["damping"], d["outside"], d["sigma_max"])
         if form.box_only:
-            return (
-                _scatter(enumerated_box_qp(H, g, lb, ub), sub, n),
-                ca.DM(0.0),
-                ca.DM(0.0),
-                base,
-                d["errors"],
-            )
+            x, residual = (box or _box_solver(solver, form.settings.displacement))(H, g, lb, ub)
+            return _scatter(x, sub, n), ca.DM(0.0), residual, base, d["errors"]
         A, lA, uA = d["A"][:, sub], _finite(d["lA"]), _finite(d["uA"])
         x, residual = form.staged_enumeration(variables)(H, g, lb, ub, A, lA, uA)
-        return _scatter(x, sub, n), ca.DM(0.0), residual, base, d["errors"]
-    if solver == "active_set":
-        d = form.expressions(q, dt, targets, v_bias, w_bias)
-        H, g, lb, ub = d["H"][sub, sub], d["g"][sub], _finite(d["lb"][sub]), _finite(d["ub"][sub])
-        base = ca.vertcat(d["sigma_min"], d["damping"], d["outside"], d["sigma_max"])
-        # the full IK iterates anyway: three passes (a rare miss is flagged and re-solved); a
-        # differential-IK step takes n + 2
-        x, measure = active_set_box_qp(H, g, lb, ub, IK_PASSES if form.settings.displacement else None)
-        residual = measure / (1 + ca.mmax(ca.fmin(ca.fabs(ca.vertcat(lb, ub)), 1e6)))
         return _scatter(x, sub, n), ca.DM(0.0), residual, base, d["errors"]
     H, g, A, lA, uA, lb, ub, errors, base = form.data()(q, targets, dt, v_bias, w_bias)
     d = {"H": H[sub, sub], "g": g[sub], "A": A[:, sub], "lA": lA, "uA": uA, "lb": lb[sub], "ub": ub[sub]}
@@ -490,23 +528,55 @@ def _in_graph_symbols(form: Formulation, solver: str, variables: list[int] | Non
     return _symbols(form, ca.MX.sym if mx else ca.SX.sym)
 
 
+def _switched(form: Formulation, solver: str, name: str, symbols: list, build, names_in, names_out):
+    """A Function of ``build(box)`` (SX outputs, ``box`` the box QP's solver) that tries the
+    free minimiser first: when it lies in the box at every solve, it is the solution and the
+    outputs are the fast branch's; only otherwise does the branch with ``solver`` run (a CasADi
+    switch: compiled code evaluates one branch, not both). For box-only ``"enumerate"`` and
+    ``"active_set"``; ``symbols`` are SX."""
+    free = _FreeFirst(solver)
+    fast_out = [ca.densify(o) for o in build(free)]
+    slow_out = [ca.densify(o) for o in build(_box_solver(solver, form.settings.displacement))]
+    inside = free.inside[0]
+    for flag in free.inside[1:]:
+        inside = ca.logic_and(inside, flag)
+    fast = ca.Function(f"{name}_free", symbols, fast_out + [inside])
+    slow = ca.Function(f"{name}_solve", symbols, slow_out)
+    skip = ca.Function(f"{name}_skip", symbols, [ca.SX.zeros(o.sparsity()) for o in slow_out])
+    switch = ca.Function.conditional(f"{name}_switch", [slow], skip)  # 0: solve; else skip
+    args = [ca.MX.sym(label, a.sparsity()) for label, a in zip(names_in, symbols)]
+    *fast_values, inside = fast(*args)
+    slow_values = switch(inside, *args)
+    outputs = [ca.if_else(inside, a, b) for a, b in zip(fast_values, slow_values)]
+    return ca.Function(name, args, outputs, names_in, names_out)
+
+
+def _switchable(form: Formulation, solver: str) -> bool:
+    return form.box_only and solver in ("enumerate", "active_set")
+
+
 def step_function(form: Formulation, solver: str, name: str = "ik_step") -> ca.Function:
     """q, targets, dt, v_bias, w_bias → q_next, v, stats: one Function with the QP inside
-    (``solver`` is ``"enumerate"``, ``"active_set"`` or ``"qrqp"``). ``stats`` holds STAT_NAMES
-    (``finite`` is 1 when q_next is finite, 0 when any input was not), then the tasks' errors
-    before the step, then after it."""
-    q, targets, dt, v_bias, w_bias = _in_graph_symbols(form, solver)
-    v, slack, residual, base, errors = _solve(form, solver, q, targets, dt, v_bias, w_bias, None, name)
-    q_next = _finish(form, q, v, dt, targets)
-    finite = ca.fabs(ca.sum1(q_next) + ca.sum1(errors) + ca.sum1(base)) < ca.inf
-    after = form.error_expressions(q_next, targets)
-    return ca.Function(
-        name,
-        [q, targets, dt, v_bias, w_bias],
-        [q_next, v, ca.vertcat(base, slack, residual, finite, errors, after)],
-        INPUT_NAMES,
-        ["q_next", "v", "stats"],
-    )
+    (``solver`` is ``"enumerate"``, ``"active_set"`` or ``"qrqp"``; box-only QPs try the free
+    minimiser first, :func:`_switched`). ``stats`` holds STAT_NAMES (``finite`` is 1 when
+    q_next is finite, 0 when any input was not), then the tasks' errors before the step, then
+    after it."""
+    symbols = _in_graph_symbols(form, solver)
+    q, targets, dt, v_bias, w_bias = symbols
+
+    def build(box=None):
+        v, slack, residual, base, errors = _solve(
+            form, solver, q, targets, dt, v_bias, w_bias, None, name, box
+        )
+        q_next = _finish(form, q, v, dt, targets)
+        finite = ca.fabs(ca.sum1(q_next) + ca.sum1(errors) + ca.sum1(base)) < ca.inf
+        after = form.error_expressions(q_next, targets)
+        return [q_next, v, ca.vertcat(base, slack, residual, finite, errors, after)]
+
+    names_out = ["q_next", "v", "stats"]
+    if _switchable(form, solver):
+        return _switched(form, solver, name, list(symbols), build, INPUT_NAMES, names_out)
+    return ca.Function(name, list(symbols), build(), INPUT_NAMES, names_out)
 
 
 def iterations_function(
@@ -514,13 +584,25 @@ def iterations_function(
 ) -> ca.Function:
     """q, targets → q after ``iterations`` full-IK iterations (``form`` in displacement form),
     the tasks' error norms there (see ``Formulation.error_parts``), the row constraints'
-    largest violation there, and the largest KKT residual of the solves."""
+    largest violation there, and the largest KKT residual of the solves. Box-only QPs try the
+    free minimiser first at each iteration (:func:`_switched`)."""
     q, targets, _, _, _ = _in_graph_symbols(form, solver, variables)
     one, zeros = ca.DM(1.0), ca.DM.zeros(form.n)
+
+    def build(box=None):
+        v, _, residual, _, _ = _solve(form, solver, q, targets, one, zeros, ca.DM(0.0), variables, name, box)
+        return [_finish(form, q, v, one, targets), residual]
+
+    if _switchable(form, solver):
+        iteration = _switched(
+            form, solver, f"{name}_one", [q, targets], build, ["q", "targets"], ["q_next", "residual"]
+        )
+        q, targets = ca.MX.sym("q", form.n), ca.MX.sym("targets", form.target_size)
+    else:
+        iteration = ca.Function(f"{name}_one", [q, targets], build())
     qk, worst = q, ca.DM(0.0)
     for _ in range(iterations):
-        v, _, residual, _, _ = _solve(form, solver, qk, targets, one, zeros, ca.DM(0.0), variables, name)
-        qk = _finish(form, qk, v, one, targets)
+        qk, residual = iteration(qk, targets)
         worst = ca.fmax(worst, residual)
     errors = form.error_expressions(qk, targets)
     return ca.Function(
