@@ -26,7 +26,6 @@ Solving (``solver``):
 - ``"enumerate"``: box-only QPs of at most ``MAX_ENUMERATED`` variables, exactly, by trying
   every active set (:mod:`toolkit.qp.enumeration`) — straight-line code;
 - ``"active_set"``: larger box-only QPs, by primal-dual active-set passes, checked;
-
 - ``"qrqp"``: CasADi's active-set ``qrqp`` inside the same compiled function, on the QP
   with one slack s ≥ 0 per row (``lower_A ≤ A v + s``, ``A v − s ≤ upper_A``) at the exact
   penalty ρ Σ s (ρ above any multiplier): the QP is always feasible, and when the hard QP
