@@ -49,6 +49,8 @@ class Robot:
         self.memo = Memo()
         """Objects built once per robot by the solvers (engines, compiled steps), by key."""
         self._buffers: PerThread[dict[str, BufferedFunction]] = PerThread(dict)
+        self._lower = [j.lower for j in description.joints]  # plain floats, for the checks
+        self._upper = [j.upper for j in description.joints]
         self._closed_form: ClosedForm | None = (
             family(description.closed_form) if description.closed_form else None
         )
@@ -239,7 +241,8 @@ class Robot:
     def within_limits(self, q, tol: float = 0.0) -> bool:
         """Whether ``lower − tol ≤ q ≤ upper + tol`` and every joint constraint holds within ``tol``."""
         q = self._q(q)
-        if not (np.all(q >= self.lower - tol) and np.all(q <= self.upper + tol)):
+        values = q.tolist()
+        if not all(lo - tol <= x <= hi + tol for x, lo, hi in zip(values, self._lower, self._upper)):
             return False
         return all(c.violation(self, q) <= tol for c in self.joint_constraints)
 

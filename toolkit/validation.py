@@ -25,7 +25,7 @@ def as_vector(value: object, length: int | None, name: str, check_finite: bool =
         and value.dtype == np.float64
         and value.ndim == 1
         and (length is None or value.shape[0] == length)
-        and (not check_finite or math.isfinite(value.sum()))
+        and (not check_finite or math.isfinite(sum(value.tolist()) if value.shape[0] <= 32 else value.sum()))
     ):
         return value  # the hot path: already a finite float vector of the right length
     if isinstance(value, (str, bytes)) or isinstance(value, bool):

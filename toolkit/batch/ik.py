@@ -4,10 +4,11 @@
 until every tolerance holds, and escapes a stall (a call that does not cut the merit by 10 %)
 by a null motion, the closed form or restarts. The batch does the same in two parts:
 
-1. *the common path, vectorised*: the same compiled iteration function, mapped over chunks of
-   targets (one C call per chunk; threads run chunks at once, the calls releasing the GIL),
-   each target stepping exactly as ``solve_ik`` steps it, the merit and stall test computed on
-   arrays with the same floating-point operations. A target done within its tolerance before
+1. *the common path, vectorised*: the same compiled functions, mapped over chunks of targets
+   (one C call per chunk; threads run chunks at once, the calls releasing the GIL): the start
+   and first calls of the loop (:func:`toolkit.ik.solve.leading_function`), then call after
+   call for the targets still running, each target stepping exactly as ``solve_ik`` steps it,
+   the merit computed by the same compiled code. A target done within its tolerance before
    any stall is finished: its q, error and iteration count are ``solve_ik``'s.
 2. *the stragglers*: a target that stalls, whose QP solve fails its KKT check, or that runs out
    of iterations is solved again by ``solve_ik`` itself from its start (same escapes,
@@ -26,7 +27,7 @@ import numpy as np
 from ..errors import InputError
 from ..ik import solve as _solve
 from ..ik.limits import default_constraints
-from ..ik.qp import RESIDUAL_TOL, measure_function
+from ..ik.qp import RESIDUAL_TOL
 from ..ik.tasks import PoseTask, PositionTask
 from ..robot import Robot
 from ..validation import as_count, as_positive
@@ -84,17 +85,14 @@ class IKBatchResult:
 
 
 def _engine_and_functions(robot: Robot, pose: bool, solver: str, compile: bool):
-    """The engine ``solve_ik`` uses for these targets, and its iteration and measure functions
-    mapped over chunks (the iteration function built as the engine builds it)."""
+    """The engine ``solve_ik`` uses for these targets, and its leading and iteration functions
+    mapped over chunks (built as the engine builds them)."""
     tasks = [PoseTask("tool") if pose else PositionTask("tool")]
     engine = _solve._engine(robot, tasks, default_constraints(robot), solver, compile)
-    form = engine.form
     key = ("ik_batch", pose, solver, engine.kind)
-    iterate = engine.iterations_function
-
-    runs = [mapped(robot, key + ("run",), iterate, c, compile) for c in CHUNKS]
-    measures = [mapped(robot, key + ("measure",), lambda: measure_function(form), c, compile) for c in CHUNKS]
-    return engine, runs, measures
+    leads = [mapped(robot, key + ("lead",), engine.leading_function, c, compile) for c in CHUNKS]
+    runs = [mapped(robot, key + ("run",), engine.iterations_function, c, compile) for c in CHUNKS]
+    return engine, leads, runs
 
 
 def _ladder(functions, *inputs: np.ndarray) -> list[np.ndarray]:
@@ -124,42 +122,34 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
     }
     straggler = np.zeros(n, bool)
     if solver in ("auto", "casadi", "enumerate", "active_set", "qrqp") and n:
-        engine, runs, measures = _engine_and_functions(robot, pose, solver, compile)
+        engine, leads, runs = _engine_and_functions(robot, pose, solver, compile)
         flat = np.array([_solve._targets(engine.form, t, False) for t in targets]) if pose else targets
-        tolerances = np.array(
-            [
-                {"position": options["tol"], "rotation": options["tol_rotation"]}.get(kind, np.inf)
-                for _, kind in engine.parts
-            ]
-        )
-
-        def merit(errors: np.ndarray, violation: np.ndarray) -> np.ndarray:
-            return np.maximum(np.max(errors / tolerances, axis=1), violation / _solve.CONSTRAINT_TOL)
-
-        q = np.clip(q0, robot.lower, robot.upper)
-        errors, violation = _ladder(measures, q, flat)
-        violation = violation[:, 0]
-        value = merit(errors, violation)
-        iterations = np.zeros(n, np.int32)
-        active = value > 1
+        tolerances = np.tile(engine.tolerances(options["tol"], options["tol_rotation"]), (n, 1))
+        budget = np.full((n, 1), float(options["max_iterations"]))
+        # the start and the first calls, as solve_ik makes them (one compiled call per chunk)
+        # (a converged target's answer is its last iterate: the loop stops at the first merit ≤ 1)
+        info, q, errors, position, _, _, _, _ = _ladder(leads, q0, flat, tolerances, budget)
+        state, done, value = info[:, 0], info[:, 1].astype(np.int32), info[:, 4]
+        iterations = done * _solve.ITERATIONS_PER_CALL
+        # the targets still running go on call by call, as solve_ik's loop does
+        active = (state == _solve.RUNNING) & (iterations < options["max_iterations"])
+        straggler |= (state == _solve.STALLED) | (state == _solve.FAILED)
+        straggler |= (state == _solve.RUNNING) & ~active
         while active.any():
             idx = np.flatnonzero(active)
-            spent = iterations[idx] >= options["max_iterations"]
-            straggler[idx[spent]] = True
-            idx = idx[~spent]
-            if not len(idx):
-                break
-            q_next, e_next, v_next, residual = _ladder(runs, q[idx], flat[idx])
-            v_next = v_next[:, 0]
+            q_next, e_next, _, residual, new_value = _ladder(runs, q[idx], flat[idx], tolerances[idx])
+            new_value = new_value[:, 0]
             iterations[idx] += _solve.ITERATIONS_PER_CALL
-            new_value = merit(e_next, v_next)
             failed = ~(residual[:, 0] <= RESIDUAL_TOL)
             progress = new_value < _solve.STALL_RATIO * value[idx]
-            q[idx], errors[idx], violation[idx], value[idx] = q_next, e_next, v_next, new_value
-            done = (new_value <= 1) & ~failed
-            straggler[idx[~done & (failed | ~progress)]] = True
+            q[idx], errors[idx], value[idx] = q_next, e_next, new_value
+            done_now = (new_value <= 1) & ~failed
+            straggler[idx[~done_now & (failed | ~progress)]] = True
+            spent = iterations[idx] >= options["max_iterations"]
+            straggler[idx[~done_now & ~failed & progress & spent]] = True
             active[:] = False
-            active[idx[~done & ~failed & progress]] = True
+            active[idx[~done_now & ~failed & progress & ~spent]] = True
+            position[idx] = np.nan  # computed below for the converged ones
         parts = engine.parts
         first = next((i for i, (k, kind) in enumerate(parts) if k == 0 and kind == "position"), 0)
         fast = ~straggler
@@ -167,8 +157,10 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
         out["converged"][fast] = True
         out["error"][fast] = errors[fast, first]
         out["iterations"][fast] = iterations[fast]
-        if fast.any():
-            (out["position"][fast],) = evaluate_rows(robot, ("position",), q[fast], compile)
+        out["position"][fast] = position[fast]
+        unknown = fast & np.isnan(position[:, 0])
+        if unknown.any():
+            (out["position"][unknown],) = evaluate_rows(robot, ("position",), q[unknown], compile)
     else:
         straggler[:] = True
     for k in np.flatnonzero(straggler):

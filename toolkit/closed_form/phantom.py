@@ -7,6 +7,7 @@ distances ``d2``, ``d3`` [m], ``g`` [m/s²]. Joint values θ1, θ2, θ3 [rad].
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 import numpy as np
@@ -79,26 +80,26 @@ def solve(P: Mapping[str, float], p, q_hint=None, tol: float = 1e-9) -> list[np.
     Two shoulder branches ``A = ±√(x² + y² − L1²)``, two elbows ``θ3 = ±acos(...)``.
     Points within ``tol`` [m²-relative] of a boundary are snapped onto it.
     """
-    x, y, z = p
+    x, y, z = (float(v) for v in p)
     L1, L2, L3 = P["L1"], P["L2"], P["L3"]
     Z = z - P["L0"]
     scale = (abs(L1) + L2 + L3) ** 2
     rr = x * x + y * y - L1 * L1
     if rr < -tol * scale:
         return []
-    a_abs = np.sqrt(max(rr, 0.0))
+    a_abs = math.sqrt(max(rr, 0.0))
     out = []
     for A in {a_abs, -a_abs}:
         if x * x + y * y < 1e-24 and L1 == 0.0:
             t1 = 0.0 if q_hint is None else float(q_hint[0])
         else:
-            t1 = np.arctan2(y, x) - np.arctan2(A, -L1)
+            t1 = math.atan2(y, x) - math.atan2(A, -L1)
         c3 = (A * A + Z * Z - L2 * L2 - L3 * L3) / (2 * L2 * L3)
         if abs(c3) > 1 + tol * scale / (2 * L2 * L3):
             continue
-        base3 = np.arccos(np.clip(c3, -1.0, 1.0))
+        base3 = math.acos(min(max(c3, -1.0), 1.0))
         for t3 in {base3, -base3}:
-            t2 = np.arctan2(Z, A) - np.arctan2(L3 * np.sin(t3), L2 + L3 * np.cos(t3))
+            t2 = math.atan2(Z, A) - math.atan2(L3 * math.sin(t3), L2 + L3 * math.cos(t3))
             out.append(np.array([t1, t2, t3]))
     return out
 

@@ -41,7 +41,10 @@ def escape_motion(
     """
     position = position or robot.position
     jacobian = jacobian or robot.jacobian
-    p, J = position(q), jacobian(q)
+    J = jacobian(q)
+    if _clearly_regular(J, sigma_ratio):
+        return None
+    p = position(q)
     U, sigma, Vt = np.linalg.svd(J)
     if sigma[-1] > sigma_ratio * sigma[0]:
         return None
@@ -71,3 +74,21 @@ def escape_motion(
     if best is None or best[0][1] <= 1e-12:
         return None
     return best[1], best[2]
+
+
+def _clearly_regular(J: np.ndarray, sigma_ratio: float) -> bool:
+    """Whether σ_min/σ_max of the 3 × n J is surely above ``sigma_ratio``, from its Gram matrix
+    G = J Jᵀ in plain floats (no SVD): λ_max ≤ tr G and λ_mid λ_max ≤ (tr G / 2)², so
+    λ_min/λ_max ≥ 4 det G / (tr G)³ (σ² = λ). False when unsure (then the SVD decides)."""
+    if J.shape[0] != 3:
+        return False
+    a, b, c = J.tolist()
+    g = [[sum(x * y for x, y in zip(u, v)) for v in (a, b, c)] for u in (a, b, c)]
+    trace = g[0][0] + g[1][1] + g[2][2]
+    det = (
+        g[0][0] * (g[1][1] * g[2][2] - g[1][2] * g[2][1])
+        - g[0][1] * (g[1][0] * g[2][2] - g[1][2] * g[2][0])
+        + g[0][2] * (g[1][0] * g[2][1] - g[1][1] * g[2][0])
+    )
+    # a margin of 2 over the bound: round-off in det never turns a singular J into a regular one
+    return trace > 0 and 4 * det > 2 * sigma_ratio**2 * trace**3

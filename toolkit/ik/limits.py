@@ -54,8 +54,10 @@ class JointLimits(Constraint):
     name = "joint limits"
 
     def violation(self, robot, q) -> float:
-        q = np.asarray(q, dtype=float)
-        return float(max(0.0, np.max(robot.lower - q), np.max(q - robot.upper)))
+        worst = 0.0
+        for x, lo, hi in zip(np.asarray(q, dtype=float).tolist(), robot.lower.tolist(), robot.upper.tolist()):
+            worst = max(worst, lo - x, x - hi)
+        return worst
 
     def __repr__(self) -> str:
         return "JointLimits()"

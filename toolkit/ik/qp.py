@@ -527,21 +527,25 @@ def _in_graph_symbols(form: Formulation, solver: str, variables: list[int] | Non
     return _symbols(form, ca.MX.sym if mx else ca.SX.sym)
 
 
-def _switched(form: Formulation, solver: str, name: str, symbols: list, build, names_in, names_out):
+def _switched(
+    form: Formulation, solver: str, name: str, symbols: list, build, names_in, names_out, slow=None
+):
     """A Function of ``build(box)`` (SX outputs, ``box`` the box QP's solver) that tries the
     free minimiser first: when it lies in the box at every solve, it is the solution and the
     outputs are the fast branch's; only otherwise does the branch with ``solver`` run (a CasADi
-    switch: compiled code evaluates one branch, not both). For box-only ``"enumerate"`` and
-    ``"active_set"``; ``symbols`` are SX."""
+    switch: compiled code evaluates one branch, not both), or ``slow`` (a Function of the same
+    signature that gives the same answers, e.g. one switched solve after another). For
+    box-only ``"enumerate"`` and ``"active_set"``; ``symbols`` are SX."""
     free = _FreeFirst(solver)
     fast_out = [ca.densify(o) for o in build(free)]
-    slow_out = [ca.densify(o) for o in build(_box_solver(solver, form.settings.displacement))]
     inside = free.inside[0]
     for flag in free.inside[1:]:
         inside = ca.logic_and(inside, flag)
     fast = ca.Function(f"{name}_free", symbols, fast_out + [inside])
-    slow = ca.Function(f"{name}_solve", symbols, slow_out)
-    skip = ca.Function(f"{name}_skip", symbols, [ca.SX.zeros(o.sparsity()) for o in slow_out])
+    if slow is None:
+        slow_out = [ca.densify(o) for o in build(_box_solver(solver, form.settings.displacement))]
+        slow = ca.Function(f"{name}_solve", symbols, slow_out)
+    skip = ca.Function(f"{name}_skip", symbols, [ca.SX.zeros(o.sparsity()) for o in fast_out])
     switch = ca.Function.conditional(f"{name}_switch", [slow], skip)  # 0: solve; else skip
     args = [ca.MX.sym(label, a.sparsity()) for label, a in zip(names_in, symbols)]
     *fast_values, inside = fast(*args)
@@ -578,47 +582,87 @@ def step_function(form: Formulation, solver: str, name: str = "ik_step") -> ca.F
     return ca.Function(name, list(symbols), build(), INPUT_NAMES, names_out)
 
 
-def iterations_function(
+CONSTRAINT_TOL = 1e-10
+"""Largest violation of a row constraint a full-IK solution may have [rad, m]."""
+
+
+def merit_expression(errors, violation, tolerances):
+    """The full IK's merit: max(violation / CONSTRAINT_TOL, max_i errors_i / tolerances_i), ≤ 1
+    when every task is within its tolerance and every constraint holds (an infinite tolerance
+    leaves its error out)."""
+    return ca.fmax(violation / CONSTRAINT_TOL, ca.mmax(errors / tolerances))
+
+
+def chunk_function(
     form: Formulation, solver: str, iterations: int, variables: list[int] | None = None, name: str = "ik_iter"
 ) -> ca.Function:
     """q, targets → q after ``iterations`` full-IK iterations (``form`` in displacement form),
-    the tasks' error norms there (see ``Formulation.error_parts``), the row constraints'
-    largest violation there, and the largest KKT residual of the solves. Box-only QPs try the
-    free minimiser first at each iteration (:func:`_switched`)."""
+    and the largest KKT residual of their solves.
+
+    Box-only QPs try the free minimiser first (:func:`_switched`), for the whole chunk at once
+    (one SX function, no switch per iteration) and, when some iteration's leaves the box,
+    iteration by iteration: the answers are those of the iterations made one by one."""
     q, targets, _, _, _ = _in_graph_symbols(form, solver, variables)
     one, zeros = ca.DM(1.0), ca.DM.zeros(form.n)
 
     def build(box=None):
-        v, _, residual, _, _ = _solve(form, solver, q, targets, one, zeros, ca.DM(0.0), variables, name, box)
-        return [_finish(form, q, v, one, targets), residual]
+        qk, worst = q, ca.DM(0.0)
+        for _ in range(iterations):
+            v, _, residual, _, _ = _solve(
+                form, solver, qk, targets, one, zeros, ca.DM(0.0), variables, name, box
+            )
+            qk, worst = _finish(form, qk, v, one, targets), ca.fmax(worst, residual)
+        return [qk, worst]
 
-    if _switchable(form, solver):
-        iteration = _switched(
-            form, solver, f"{name}_one", [q, targets], build, ["q", "targets"], ["q_next", "residual"]
-        )
-        q, targets = ca.MX.sym("q", form.n), ca.MX.sym("targets", form.target_size)
-    else:
-        iteration = ca.Function(f"{name}_one", [q, targets], build())
-    qk, worst = q, ca.DM(0.0)
+    names = (["q", "targets"], ["q_next", "residual"])
+    if not _switchable(form, solver):
+        return ca.Function(f"{name}_{iterations}", [q, targets], build(), *names)
+    if iterations == 1:
+        return _switched(form, solver, f"{name}_1", [q, targets], build, *names)
+    one_by_one = chunk_function(form, solver, 1, variables, name)
+    Q, T = ca.MX.sym("q", form.n), ca.MX.sym("targets", form.target_size)
+    qk, worst = Q, ca.DM(0.0)
     for _ in range(iterations):
-        qk, residual = iteration(qk, targets)
+        qk, residual = one_by_one(qk, T)
         worst = ca.fmax(worst, residual)
-    errors = form.error_expressions(qk, targets)
+    slow = ca.Function(f"{name}_{iterations}_stepwise", [Q, T], [qk, worst], *names)
+    return _switched(form, solver, f"{name}_{iterations}", [q, targets], build, *names, slow=slow)
+
+
+def iterations_function(
+    form: Formulation, solver: str, iterations: int, variables: list[int] | None = None, name: str = "ik_iter"
+) -> ca.Function:
+    """q, targets, tolerances → q after ``iterations`` full-IK iterations (``form`` in
+    displacement form, :func:`chunk_function`), the tasks' error norms there (see
+    ``Formulation.error_parts``), the row constraints' largest violation there, the largest KKT
+    residual of the solves, and the merit there (:func:`merit_expression`; ``tolerances``:
+    one per error)."""
+    chunk = chunk_function(form, solver, iterations, variables, name)
+    q, targets = ca.MX.sym("q", form.n), ca.MX.sym("targets", form.target_size)
+    tolerances = ca.MX.sym("tolerances", len(form.error_parts))
+    qk, worst = chunk(q, targets)
+    errors, violation = form.error_expressions(qk, targets), form.violation_expression(qk)
     return ca.Function(
         name,
-        [q, targets],
-        [qk, errors, form.violation_expression(qk), worst],
-        ["q", "targets"],
-        ["q_next", "errors", "violation", "residual"],
+        [q, targets, tolerances],
+        [qk, errors, violation, worst, merit_expression(errors, violation, tolerances)],
+        ["q", "targets", "tolerances"],
+        ["q_next", "errors", "violation", "residual", "merit"],
     )
 
 
 def measure_function(form: Formulation, name: str = "ik_measure") -> ca.Function:
-    """q, targets → the tasks' error norms at q and the row constraints' largest violation."""
+    """q, targets, tolerances → the tasks' error norms at q, the row constraints' largest
+    violation, and the merit (:func:`merit_expression`)."""
     q, targets = ca.SX.sym("q", form.n), ca.SX.sym("targets", form.target_size)
-    errors = form.error_expressions(q, targets)
+    tolerances = ca.SX.sym("tolerances", len(form.error_parts))
+    errors, violation = form.error_expressions(q, targets), form.violation_expression(q)
     return ca.Function(
-        name, [q, targets], [errors, form.violation_expression(q)], ["q", "targets"], ["errors", "violation"]
+        name,
+        [q, targets, tolerances],
+        [errors, violation, merit_expression(errors, violation, tolerances)],
+        ["q", "targets", "tolerances"],
+        ["errors", "violation", "merit"],
     )
 
 

@@ -35,6 +35,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+import casadi as ca
 import numpy as np
 
 from ..errors import InputError, SolverError
@@ -45,13 +46,16 @@ from ..validation import as_count, as_positive, as_vector
 from .escape import escape_motion
 from .limits import Constraint, default_constraints
 from .qp import (
+    CONSTRAINT_TOL,
     RESIDUAL_TOL,
     Formulation,
     PythonQP,
     StepSettings,
+    chunk_function,
     in_graph_solver,
     iterations_function,
     measure_function,
+    merit_expression,
 )
 from .tasks import PoseTask, PositionTask, PostureTask, Task
 
@@ -65,8 +69,11 @@ DEFAULT_RESTARTS = 50
 to about 10 in 300 random targets; they cost nothing when not needed)."""
 STALL_RATIO = 0.9
 """A call of ITERATIONS_PER_CALL iterations that does not cut the error by 10 % is a stall."""
-CONSTRAINT_TOL = 1e-10
-"""Largest violation of a row constraint a solution may have [rad, m]."""
+LEADING_CALLS = 2
+"""Calls of ITERATIONS_PER_CALL iterations that the first compiled call runs in one (the
+PHANTOM converges in 12 iterations at the median): see :func:`leading_function`."""
+CONVERGED, STALLED, FAILED, RUNNING = 0.0, 1.0, 2.0, 3.0
+"""The ``state`` codes of :func:`leading_function`."""
 TRUST = 1.0
 """Bound on each |Δq| of an iteration [rad or m]."""
 LEVENBERG_MARQUARDT = 0.1
@@ -168,23 +175,61 @@ class _Engine:
         """The in-graph solver of the compiled iterations, or None for a Python-side one."""
         if solver in ("auto", "casadi", "enumerate", "active_set", "qrqp"):
             self.kind = in_graph_solver(form, variables) if solver in ("auto", "casadi") else solver
-            f = self.iterations_function()
-            f, self.compile_info = compiled(f, compile)
+            f, self.compile_info = compiled(self.iterations_function(), compile)
+            lead, _ = compiled(self.leading_function(), compile)
             self.iterations_per_call = ITERATIONS_PER_CALL
             python_qp = None
         else:
             PythonQP(form.n, form.k, solver)  # fail now if the backend is missing
-            f, self.compile_info = None, CompileInfo(False, f"Python-side QP ({solver})")
+            f, lead, self.compile_info = None, None, CompileInfo(False, f"Python-side QP ({solver})")
             self.iterations_per_call = 1
             python_qp = solver
         evaluate, _ = compiled(measure_function(form), compile)
         position, _ = compiled(robot.casadi.position, compile)
-        self._workspaces = PerThread(lambda: _EngineWorkspace(f, evaluate, position, python_qp, form))
+        self._workspaces = PerThread(lambda: _EngineWorkspace(f, lead, evaluate, position, python_qp, form))
+        self.lower, self.upper = robot.lower.tolist(), robot.upper.tolist()
+        """The joint limits as plain floats (for the per-call checks)."""
+        self._near_limits = [x + 1e-9 for x in self.lower], [x - 1e-9 for x in self.upper]
+        self.joint_names = list(robot.joint_names)
+        self.n = robot.dof
+        self._tolerances: dict[tuple[float, float], tuple[float, ...]] = {}
+
+    def tolerances(self, tol: float, tol_rotation: float) -> tuple[float, ...]:
+        """The tolerance of each entry of the errors (inf for parts without one), cached."""
+        key = (tol, tol_rotation)
+        found = self._tolerances.get(key)
+        if found is None:
+            found = tuple(
+                {"position": tol, "rotation": tol_rotation}.get(kind, math.inf) for _, kind in self.parts
+            )
+            if len(self._tolerances) < 64:  # a few (tol, tol_rotation) pairs in use
+                self._tolerances[key] = found
+        return found
+
+    def into_limits(self, q0: np.ndarray) -> tuple[np.ndarray, bool]:
+        """(q0 projected onto the joint limits, whether it moved)."""
+        values = q0.tolist()
+        clipped = [min(max(x, lo), hi) for x, lo, hi in zip(values, self.lower, self.upper)]
+        if clipped == values:
+            return q0.copy(), False
+        return np.array(clipped), True
+
+    def at_limits(self, q: np.ndarray) -> list[str]:
+        """Names of the joints within 1e-9 of a limit at q."""
+        lows, highs = self._near_limits
+        return [
+            name for name, x, lo, hi in zip(self.joint_names, q.tolist(), lows, highs) if x <= lo or x >= hi
+        ]
 
     def iterations_function(self):
         """The (uncompiled) CasADi function of ITERATIONS_PER_CALL iterations that ``run`` calls:
-        q, targets → q_next, errors, violation, residual (for batch forms of the same solve)."""
+        q, targets, tolerances → q_next, errors, violation, residual, merit."""
         return iterations_function(self.form, self.kind, ITERATIONS_PER_CALL, self.variables, "ik_iterations")
+
+    def leading_function(self):
+        """The (uncompiled) CasADi function of the first LEADING_CALLS calls, see
+        :func:`leading_function` (for batch forms of the same solve)."""
+        return leading_function(self.form, self.kind, self.variables, LEADING_CALLS)
 
     def position(self, q: np.ndarray) -> np.ndarray:
         """p(q) of the tool [m], a view of this thread's buffer (overwritten by its next call)."""
@@ -193,27 +238,61 @@ class _Engine:
         w.position.evaluate()
         return w.p_out
 
-    def measure(self, q: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, float]:
-        """(the tasks' error norms, the largest constraint violation) at q."""
+    def measure(
+        self, q: np.ndarray, targets: np.ndarray, tolerances: tuple
+    ) -> tuple[np.ndarray, float, float]:
+        """(the tasks' error norms, the largest constraint violation, the merit) at q."""
         w = self._workspaces.get()
+        w.set_tolerances(tolerances)
         e = w.evaluate
         e.flat_inputs[0][:] = q
         e.flat_inputs[1][:] = targets
         e.evaluate()
-        return e.flat_outputs[0].copy(), float(e.flat_outputs[1][0])
+        errors, violation, merit = e.flat_outputs
+        return errors.copy(), float(violation[0]), float(merit[0])
 
-    def run(self, q: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-        """One call from q: (q after it, the errors there, the violation there)."""
+    def lead(self, q0: np.ndarray, targets: np.ndarray, tolerances: tuple, max_iterations: int):
+        """The start of the loop in one compiled call (:func:`leading_function`), or None
+        without a compiled function (or if it failed: then start over). Returns (state, calls
+        done, projected, [q, errors, violation, merit, position] after them, the same of the
+        best iterate, the path: the start and q after each call)."""
+        w = self._workspaces.get()
+        f = w.lead
+        if f is None:
+            return None
+        w.set_tolerances(tolerances)
+        inputs, out = f.flat_inputs, f.flat_outputs
+        inputs[0][:] = q0
+        inputs[1][:] = targets
+        inputs[3][0] = max_iterations
+        out[0][0] = np.nan  # not written if the compiled function fails
+        f.evaluate()
+        state, done, projected, violation, merit, best_violation, best_merit = out[0].tolist()
+        if not state == state:  # NaN
+            return None
+        done = int(done)
+        q_now, errors, position, best_q, best_errors, best_position, path = out[1:]
+        n = self.form.n
+        now = [q_now.copy(), errors.copy(), violation, merit, position.copy()]
+        best = [best_q.copy(), best_errors.copy(), best_violation, best_merit, best_position.copy()]
+        steps = list(path[: (done + 1) * n].reshape(done + 1, n).copy())
+        return state, done, projected > 0, now, best, steps
+
+    def run(
+        self, q: np.ndarray, targets: np.ndarray, tolerances: tuple
+    ) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """One call from q: (q after it, the errors there, the violation there, the merit there)."""
         w = self._workspaces.get()
         if w.f is not None:
+            w.set_tolerances(tolerances)
             f = w.f
             f.flat_inputs[0][:] = q
             f.flat_inputs[1][:] = targets
             f.flat_outputs[3][0] = np.nan  # not written if the compiled function fails
             f.evaluate()
-            q_next, errors, violation, residual = f.flat_outputs
+            q_next, errors, violation, residual, merit = f.flat_outputs
             if residual[0] <= RESIDUAL_TOL:
-                return q_next.copy(), errors.copy(), float(violation[0])
+                return q_next.copy(), errors.copy(), float(violation[0]), float(merit[0])
             # the compiled solve failed its check (the enumeration finds the QP infeasible from
             # outside a row; qrqp did not converge): as many iterations by ProxSuite instead
         for _ in range(self.iterations_per_call):
@@ -230,20 +309,108 @@ class _Engine:
             except SolverError:  # the backend's failure: no progress from it
                 break
             q = np.clip(q + delta, self.robot.lower, self.robot.upper)
-        return (q, *self.measure(q, targets))
+        return (q, *self.measure(q, targets, tolerances))
+
+
+def leading_function(
+    form: Formulation, solver: str, variables: list[int] | None, calls: int, name: str = "ik_leading"
+):
+    """q0, targets, tolerances, max_iterations → the start of :func:`solve_ik`'s loop in one
+    compiled call: q0 projected onto the joint limits, then up to ``calls`` calls of
+    ITERATIONS_PER_CALL iterations, with the loop's own tests (merit, stall, budget, the
+    solves' KKT check).
+
+    ``info`` holds, in order:
+
+    - ``state``: CONVERGED (at the start or after a call), STALLED (a call that did not cut the
+      merit by STALL_RATIO), FAILED (a call whose solve failed its check: not taken, the loop
+      redoes it with its fallback) or RUNNING (the calls ran out, or the budget);
+    - ``done``: the calls taken; ``projected``: 1 if q0 was outside the limits;
+    - the violation and the merit after the calls, then those of the iterate of least merit.
+
+    The other outputs: ``q_now``, ``errors`` and ``position`` (of the tool) after the calls
+    taken; ``best_q``, ``best_errors`` and ``best_position`` of the iterate of least merit;
+    ``path``: the start and q after each call (n × (calls + 1)).
+
+    The calls after an event repeat the last q and are not taken (straight-line code has no
+    early exit): the answers are those of the same calls made one by one.
+    """
+    chunk = chunk_function(form, solver, ITERATIONS_PER_CALL, variables, f"{name}_chunk")
+    raw, targets = ca.MX.sym("q", form.n), ca.MX.sym("targets", form.target_size)
+    tolerances, budget = ca.MX.sym("tolerances", len(form.error_parts)), ca.MX.sym("max_iterations")
+    lower, upper = ca.DM(form.robot.lower), ca.DM(form.robot.upper)
+    q = ca.fmin(ca.fmax(raw, lower), upper)
+    projected = ca.sum1(ca.fabs(q - raw)) > 0
+
+    def measure(q):
+        errors, violation = form.error_expressions(q, targets), form.violation_expression(q)
+        return errors, violation, merit_expression(errors, violation, tolerances)
+
+    errors, violation, value = measure(q)
+    done = ca.DM(0.0)
+    best = [value, q, errors, violation]
+    active = value > 1
+    state = ca.if_else(active, RUNNING, CONVERGED)
+    path = [q]
+    for k in range(calls):
+        run = ca.logic_and(active, ITERATIONS_PER_CALL * k < budget)
+        qk, worst = chunk(q, targets)
+        e_k, v_k, m_k = measure(qk)
+        solved = worst <= RESIDUAL_TOL  # false for NaN too
+        taken = ca.logic_and(run, solved)
+        better = ca.logic_and(taken, m_k < best[0])
+        best = [ca.if_else(better, new, old) for new, old in zip((m_k, qk, e_k, v_k), best)]
+        progress = m_k < STALL_RATIO * value
+        state = ca.if_else(ca.logic_and(run, ca.logic_not(solved)), FAILED, state)
+        state = ca.if_else(ca.logic_and(taken, m_k <= 1), CONVERGED, state)
+        stalled = ca.logic_and(taken, ca.logic_and(m_k > 1, ca.logic_not(progress)))
+        state = ca.if_else(stalled, STALLED, state)
+        q, errors = ca.if_else(taken, qk, q), ca.if_else(taken, e_k, errors)
+        violation, value = ca.if_else(taken, v_k, violation), ca.if_else(taken, m_k, value)
+        done = done + taken
+        path.append(q)
+        active = ca.logic_and(taken, ca.logic_and(m_k > 1, progress))
+    best_merit, best_q, best_errors, best_violation = best
+    position = form.robot.casadi.position
+    return ca.Function(
+        name,
+        [raw, targets, tolerances, budget],
+        [
+            ca.vertcat(state, done, projected, violation, value, best_violation, best_merit),
+            q,
+            errors,
+            position(q),
+            best_q,
+            best_errors,
+            position(best_q),
+            ca.horzcat(*path),
+        ],
+        ["q", "targets", "tolerances", "max_iterations"],
+        ["info", "q_now", "errors", "position", "best_q", "best_errors", "best_position", "path"],
+    )
 
 
 class _EngineWorkspace:
     """One thread's buffers of an :class:`_Engine`."""
 
-    def __init__(self, f, evaluate, position, solver: str | None, form: Formulation) -> None:
+    def __init__(self, f, lead, evaluate, position, solver: str | None, form: Formulation) -> None:
         self.f = None if f is None else BufferedFunction(f)
+        self.lead = None if lead is None else BufferedFunction(lead)
         self.evaluate = BufferedFunction(evaluate)
+        self.tolerances: tuple | None = None
         self.position = BufferedFunction(position)
         self.p_in, self.p_out = self.position.flat_inputs[0], self.position.flat_outputs[0]
         self.form, self.solver = form, solver or "proxqp"
         self.qp = None if solver is None else PythonQP(form.n, form.k, solver)
         self._data: BufferedFunction | None = None
+
+    def set_tolerances(self, tolerances: tuple) -> None:
+        """Write the tolerances into the functions' inputs (when they changed)."""
+        if tolerances is not self.tolerances:
+            for f in (self.f, self.lead, self.evaluate):
+                if f is not None:
+                    f.flat_inputs[2][:] = tolerances
+            self.tolerances = tolerances
 
     @property
     def data(self) -> BufferedFunction:
@@ -294,9 +461,12 @@ def _tasks_for(robot: Robot, target, tasks) -> tuple[list[Task], np.ndarray | No
     if tasks is not None:
         tasks = list(tasks)
         return tasks, None
-    if isinstance(target, str):
+    if type(target) is np.ndarray:
+        shape = target.shape
+    elif isinstance(target, str):
         raise InputError(f"expected a point or a 4 × 4 transform, got {target!r}", field="target")
-    shape = np.shape(target)
+    else:
+        shape = np.shape(target)
     if shape == (4, 4):  # the same task objects each call: their cache keys are computed once
         return list(robot.memo.get(("default_tasks", "pose"), lambda: (PoseTask("tool"),))), None
     tasks = list(robot.memo.get(("default_tasks", "position"), lambda: (PositionTask("tool"),)))
@@ -352,62 +522,62 @@ def solve_ik(
             are bounded by ``MAX_RESTARTS`` and ``MAX_ITERATIONS``).
     """
     task_list, tool_target = _tasks_for(robot, target, tasks)
-    tol = as_positive(tol, "tol")
-    tol_rotation = as_positive(tol_rotation, "tol_rotation")
+    if not (type(tol) is float and 0 < tol < math.inf):
+        tol = as_positive(tol, "tol")
+    if not (type(tol_rotation) is float and 0 < tol_rotation < math.inf):
+        tol_rotation = as_positive(tol_rotation, "tol_rotation")
     if not (type(max_iterations) is int and 1 <= max_iterations <= MAX_ITERATIONS):
         max_iterations = as_count(max_iterations, "max_iterations", minimum=1, maximum=MAX_ITERATIONS)
     if not (type(restarts) is int and 0 <= restarts <= MAX_RESTARTS):
         restarts = as_count(restarts, "restarts", maximum=MAX_RESTARTS)
-    constraint_list = default_constraints(robot) if constraints is None else list(constraints)
     if tasks is None and constraints is None:  # the default tasks and constraints: built once
         kind = "position" if tool_target is not None else "pose"
         key = ("ik_default_engine", kind, solver, compile)
-        engine = robot.memo.get(key, lambda: _engine(robot, task_list, constraint_list, solver, compile))
+        engine = robot.memo.get(
+            key, lambda: _engine(robot, task_list, default_constraints(robot), solver, compile)
+        )
     else:
+        constraint_list = default_constraints(robot) if constraints is None else list(constraints)
         engine = _engine(robot, task_list, constraint_list, solver, compile)
+    constraint_list = engine.form.constraints
     if tool_target is not None and tasks is None:
         targets = tool_target  # the position task's target is the point itself
     else:
         targets = _targets(engine.form, target, tasks is not None)
-    tolerance_list = [
-        {"position": tol, "rotation": tol_rotation}.get(kind, math.inf) for _, kind in engine.parts
-    ]
-    first_position = engine.form.tasks[0]
-    position_target = None
-    if isinstance(first_position, (PositionTask, PoseTask)) and first_position.frame == "tool":
-        position_target = targets[9:12] if isinstance(first_position, PoseTask) else targets[:3]
-    outside_shell = position_target is not None and reach_shell(robot).excludes(position_target, margin=tol)
+    tolerance_list = engine.tolerances(tol, tol_rotation)
 
-    def merit(errors: np.ndarray, violation: float) -> float:
-        """≤ 1 when every task is within its tolerance and every constraint holds."""
-        worst = violation / CONSTRAINT_TOL
-        for e, t in zip(errors.tolist(), tolerance_list):
-            worst = max(worst, e / t)
-        return worst
-
-    start = (robot.lower + robot.upper) / 2 if q0 is None else as_vector(q0, robot.dof, "q0")
-    q = np.clip(start, robot.lower, robot.upper)
-    projected = not np.array_equal(q, start)
+    start = (robot.lower + robot.upper) / 2 if q0 is None else as_vector(q0, engine.n, "q0")
     escapes: list[str] = []
-    errors, violation = engine.measure(q, targets)
-    value = merit(errors, violation)
-    path = [q.copy()]
-    best = (value, q.copy(), errors, violation)
     iterations, null_escapes, restarts_tried = 0, 0, 0
+    position = None  # of the tool at q, when known
+    lead = engine.lead(start, targets, tolerance_list, max_iterations)
+    if lead is None:
+        q, projected = engine.into_limits(start)
+        errors, violation, value = engine.measure(q, targets, tolerance_list)
+        path = [q]
+        best = (value, q, errors, violation, None)
+        stalled = False
+    else:  # the start and the first calls, compiled in one: go on from where they stopped
+        state, done, projected, (q, errors, violation, value, position), best_now, path = lead
+        best = (best_now[3], best_now[0], best_now[1], best_now[2], best_now[4])
+        iterations = done * engine.iterations_per_call
+        stalled = state == STALLED
     pending: list[np.ndarray] | None = None
     tried_closed_form = unreachable_by_closed_form = False
     escape_ok = tool_target is not None
-    while value > 1 and iterations < max_iterations:
-        q_new, errors, violation = engine.run(q, targets)
-        iterations += engine.iterations_per_call
-        new_value = merit(errors, violation)
-        if new_value < best[0]:
-            best = (new_value, q_new.copy(), errors, violation)
-        progress = new_value < STALL_RATIO * value
-        q, value = q_new, new_value
-        path.append(q.copy())
-        if value <= 1 or progress:
-            continue
+    while stalled or (value > 1 and iterations < max_iterations):
+        if stalled:  # the leading calls ended on a stall
+            stalled = False
+        else:
+            q_new, errors, violation, new_value = engine.run(q, targets, tolerance_list)  # fresh arrays
+            iterations += engine.iterations_per_call
+            if new_value < best[0]:
+                best = (new_value, q_new, errors, violation, None)
+            progress = new_value < STALL_RATIO * value
+            q, value, position = q_new, new_value, None
+            path.append(q)
+            if value <= 1 or progress:
+                continue
         # stalled: escape
         found = None
         if escape_ok and null_escapes < MAX_NULL_ESCAPES:
@@ -420,9 +590,9 @@ def solve_ik(
                 f"singular stall at iteration {iterations}: moved {needed:.4g} along the null "
                 f"motion {_vec(direction)}"
             )
-            errors, violation = engine.measure(q, targets)
-            value = merit(errors, violation)
-            path.append(q.copy())
+            errors, violation, value = engine.measure(q, targets, tolerance_list)
+            position = None
+            path.append(q)
             continue
         if escape_ok and use_closed_form and robot.closed_form is not None and not tried_closed_form:
             tried_closed_form = True
@@ -438,46 +608,57 @@ def solve_ik(
             escapes.append(
                 f"stall at iteration {iterations}: restarted from the closed-form solution {_vec(q)}"
             )
-            errors, violation = engine.measure(q, targets)
-            value = merit(errors, violation)
-            path.append(q.copy())
+            errors, violation, value = engine.measure(q, targets, tolerance_list)
+            position = None
+            path.append(q)
             continue
         if pending is None:
             pending = _spread_starts(robot, restarts, constraint_list)
         if not pending:
             break
-        q = pending.pop(0)
+        q = pending.pop(0).copy()
         restarts_tried += 1
         escapes.append(f"stall at iteration {iterations}: restart from {_vec(q)}")
-        errors, violation = engine.measure(q, targets)
-        value = merit(errors, violation)
-        path.append(q.copy())
-    best_value, q, errors, violation = best if best[0] < value else (value, q, errors, violation)
+        errors, violation, value = engine.measure(q, targets, tolerance_list)
+        position = None
+        path.append(q)
+    best_value, q, errors, violation, position = (
+        best if best[0] < value else (value, q, errors, violation, position)
+    )
     converged = best_value <= 1
     if converged:
         status = "converged"
-    elif unreachable_by_closed_form or outside_shell:
+    elif unreachable_by_closed_form:
         status = "unreachable"
     else:
         status = "not_found"
-    at = (q <= robot.lower + 1e-9) | (q >= robot.upper - 1e-9)
-    at_limit = [robot.joint_names[i] for i in np.flatnonzero(at)]
-    position = engine.position(q).copy()
-    first_position_error = errors[engine.first_position] if engine.first_position is not None else None
-    first_rotation_error = errors[engine.first_rotation] if engine.first_rotation is not None else None
+        first = engine.form.tasks[0]
+        if isinstance(first, (PositionTask, PoseTask)) and first.frame == "tool":
+            point = targets[9:12] if isinstance(first, PoseTask) else targets[:3]
+            if reach_shell(robot).excludes(point, margin=tol):
+                status = "unreachable"
+    q = q.copy()  # not an array of the path
+    if position is None:
+        position = engine.position(q).copy()
+    error_list = errors.tolist()
+    first_position_error = error_list[engine.first_position] if engine.first_position is not None else None
+    first_rotation_error = error_list[engine.first_rotation] if engine.first_rotation is not None else None
+    error = first_position_error if first_position_error is not None else error_list[0]
+    if not math.isfinite(error):
+        raise InputError("IK produced a non-finite result", field="target")
     result = IKResult(
         q=q,
         converged=converged,
         iterations=iterations,
-        error=float(first_position_error if first_position_error is not None else errors[0]),
+        error=error,
         status=status,
         position=position,
-        active_limits=at_limit,
+        active_limits=engine.at_limits(q),
         escapes=escapes,
         nearest_point=None if converged else position,
         projected_start=projected,
         restarts=restarts_tried,
-        orientation_error=None if first_rotation_error is None else float(first_rotation_error),
+        orientation_error=first_rotation_error,
         violation=float(violation),
         path=np.array(path),
     )
@@ -485,8 +666,6 @@ def solve_ik(
         solutions = robot.ik(tool_target, q_hint=q)
         if solutions:
             result.closed_form = min(solutions, key=lambda s: float(np.linalg.norm(s - q)))
-    if not math.isfinite(result.error):
-        raise InputError("IK produced a non-finite result", field="target")
     return result
 
 
