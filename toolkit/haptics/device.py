@@ -25,15 +25,17 @@ and its user:
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
+import casadi as ca
 import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError, SolverError
-from ..fast import BufferedFunction
+from ..fast import BufferedFunction, compiled
 from ..robot import Robot
 from ..servo import ForceServo, MotorModel
 from ..validation import as_count, as_positive, as_vector
@@ -85,8 +87,8 @@ class UserHand:
     stiffness: float = 300.0
     damping: float = 3.0
     path: tuple[tuple[float, float, float, float], ...] = ((0.0, 0.0, 0.0, 0.0),)
-    _times: np.ndarray = field(init=False, repr=False, compare=False)
-    _offsets: np.ndarray = field(init=False, repr=False, compare=False)
+    _times: list = field(init=False, repr=False, compare=False)
+    _offsets: list = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         as_positive(self.mass, "hand.mass", allow_zero=True)
@@ -99,21 +101,72 @@ class UserHand:
             raise InputError(f"at most {MAX_WAYPOINTS:,} waypoints, got {len(P):,}", field="hand.path")
         if P[0, 0] < 0 or np.any(np.diff(P[:, 0]) <= 0):
             raise InputError("waypoint times must start at ≥ 0 and increase", field="hand.path")
-        object.__setattr__(self, "_times", P[:, 0].copy())
-        object.__setattr__(self, "_offsets", P[:, 1:].copy())
+        object.__setattr__(self, "_times", P[:, 0].tolist())  # plain floats: read every advance
+        object.__setattr__(self, "_offsets", [tuple(row) for row in P[:, 1:].tolist()])
 
     def reference(self, start: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
         """The reference position [m] and velocity [m/s] at time t [s]."""
+        position, velocity = self.reference_values(np.asarray(start, dtype=float).tolist(), t)
+        return np.array(position), np.array(velocity)
+
+    def reference_values(self, start: list[float], t: float) -> tuple[list[float], list[float]]:
+        """:meth:`reference` in plain floats (the simulation's hot path): ``start`` [m] as 3
+        floats, the position [m] and velocity [m/s] as lists."""
         times, offsets = self._times, self._offsets
         if t <= times[0]:
-            return start + offsets[0], np.zeros(3)
+            return [a + b for a, b in zip(start, offsets[0])], [0.0, 0.0, 0.0]
         if t >= times[-1]:
-            return start + offsets[-1], np.zeros(3)
-        k = int(np.searchsorted(times, t, side="right")) - 1
+            return [a + b for a, b in zip(start, offsets[-1])], [0.0, 0.0, 0.0]
+        k = bisect.bisect_right(times, t) - 1
         span = times[k + 1] - times[k]
         s = (t - times[k]) / span
-        velocity = (offsets[k + 1] - offsets[k]) / span
-        return start + offsets[k] + s * (offsets[k + 1] - offsets[k]), velocity
+        o0, o1 = offsets[k], offsets[k + 1]
+        position = [a + b + s * (c - b) for a, b, c in zip(start, o0, o1)]
+        return position, [(c - b) / span for b, c in zip(o0, o1)]
+
+
+def _substep_function(robot: Robot) -> ca.Function:
+    """One substep's currents and joint torques, compiled (built once per robot).
+
+    Inputs: q, v (dof), i (the currents [A]), tau_d (the command [N·m]), pull (the hand's
+    ``k_h p_ref + b_h v_ref + weight`` [N]), hand (k_h [N/m], b_h [N·s/m]), motor (per joint:
+    N k_t, voltage gain k, r_loop = R + k N k_t, then R, V), limit (current limits [A]),
+    decay (per joint: exp(−r_loop h / L), then exp(−R h / L)), b (joint damping).
+    Outputs: i after the substep, τ on the arm, flags (voltage saturated, current limited).
+    The same operations, in the same order, as :meth:`toolkit.servo.ForceServo.current_step`
+    and the spring–damper of :class:`UserHand`.
+    """
+    n = robot.dof
+    q, v, i, tau_d = (ca.SX.sym(name, n) for name in ("q", "v", "i", "tau_d"))
+    pull, hand = ca.SX.sym("pull", 3), ca.SX.sym("hand", 2)
+    motor, limit, decay, b = (
+        ca.SX.sym("motor", 3 * n + 2),
+        ca.SX.sym("limit", n),
+        ca.SX.sym("decay", 2 * n),
+        ca.SX.sym("b", n),
+    )
+    kn, gain, r_loop = motor[:n], motor[n : 2 * n], motor[2 * n : 3 * n]
+    resistance, supply = motor[3 * n], motor[3 * n + 1]
+    back_emf = kn * v
+    i_ss = (gain * tau_d - back_emf) / r_loop
+    u_ss = gain * (tau_d - kn * i_ss)
+    saturated = ca.fabs(u_ss) > supply
+    i_ss = ca.if_else(saturated, (ca.sign(u_ss) * supply - back_emf) / resistance, i_ss)
+    i_new = i_ss + (i - i_ss) * ca.if_else(saturated, decay[n:], decay[:n])
+    limited = ca.fabs(i_new) - limit > 0
+    i_new = ca.fmin(ca.fmax(i_new, -limit), limit)
+    p, J = robot.casadi.kinematics(q)
+    tau = kn * i_new - b * v
+    tau = tau + J.T @ (pull - hand[0] * p - hand[1] * (J @ v))
+    flags = ca.vertcat(ca.mmax(saturated), ca.mmax(limited))
+    f = ca.Function(
+        "device_substep",
+        [q, v, i, tau_d, pull, hand, motor, limit, decay, b],
+        [i_new, ca.densify(tau), flags],
+        ["q", "v", "i", "tau_d", "pull", "hand", "motor", "limit", "decay", "b"],
+        ["i_next", "tau", "flags"],
+    )
+    return compiled(f)[0]
 
 
 class SimulatedDevice:
@@ -169,11 +222,26 @@ class SimulatedDevice:
                 self.hand_mass, frame.placement.translation.copy(), np.zeros((3, 3))
             )
         self.data = self.model.createData()
-        self._tool_function = BufferedFunction(robot.casadi.kinematics)
         self._circuit = None
         self.b = np.array([j.damping for j in robot.description.joints])
         self.weight = -self.hand_mass * np.asarray(self.model.gravity.linear)  # carried by the user
+        self._weight = self.weight.tolist()
+        self._substep = self._substep_buffers()
         self.reset(q0)
+
+    def _substep_buffers(self) -> BufferedFunction:
+        """The compiled substep (:func:`_substep_function`) with this device's constants set."""
+        robot, s, hand = self.robot, self.servo, self.hand
+        f = BufferedFunction(robot.memo.get(("haptics_device_substep",), lambda: _substep_function(robot)))
+        r_loop = s.motor.resistance + s.gain * s.torque_per_amp
+        _, _, _, _, pull, gains, motor, limit, _, b = f.flat_inputs
+        pull[:] = 0.0
+        gains[:] = (0.0, 0.0) if hand is None else (hand.stiffness, hand.damping)
+        motor[:] = np.concatenate(
+            [s.torque_per_amp, s.gain, r_loop, [s.motor.resistance, s.motor.supply_voltage]]
+        )
+        limit[:], b[:] = s.current_limit, self.b
+        return f
 
     # -- state ---------------------------------------------------------------------------
     def reset(self, q0=None) -> None:
@@ -186,6 +254,7 @@ class SimulatedDevice:
         self.tau_command = np.zeros(r.dof)
         self.t = 0.0
         self.start = self.tool_position()
+        self._start = self.start.tolist()
         self.q_measured = self._quantise(self.q)
         self.dq_measured = np.zeros(r.dof)
         self.voltage_saturated = self.current_limited = 0
@@ -221,70 +290,64 @@ class SimulatedDevice:
         """Integrate the arm, motors and hand over ``dt`` [s], then read the encoders.
 
         The hand's reference is taken at the middle of ``dt``; each substep updates the
-        currents exactly (:meth:`_currents`), the hand's force from the tool point and its
-        velocity, then ABA and a semi-implicit Euler step.
+        currents exactly (as :meth:`toolkit.servo.ForceServo.current_step`, then clipped to
+        the amplifiers' current limits) and the hand's force from the tool point and its
+        velocity, in one compiled call (:func:`_substep_function`), then ABA and a
+        semi-implicit Euler step.
 
         Raises:
             SolverError: when the simulation diverges (speeds above 10⁴ rad/s).
         """
-        dt = as_positive(dt, "dt")
-        if dt > MAX_ADVANCE:
-            raise InputError(f"must be at most {MAX_ADVANCE:g} s, got {dt:g}", field="dt")
-        steps = max(1, math.ceil(dt / self.substep - 1e-9))
-        h = dt / steps
-        kn, b, tau_d = self.servo.torque_per_amp, self.b, self.tau_command
-        q, v, i = self.q, self.v, self.current
+        if not (type(dt) is float and 0.0 < dt <= MAX_ADVANCE):
+            dt = as_positive(dt, "dt")
+            if dt > MAX_ADVANCE:
+                raise InputError(f"must be at most {MAX_ADVANCE:g} s, got {dt:g}", field="dt")
+        steps, h = self._steps(dt)
+        f = self._substep
+        q, v, i, tau_d, pull = f.flat_inputs[:5]
+        i_out, tau, flags = f.flat_outputs
+        q[:], v[:], i[:], tau_d[:] = self.q, self.v, self.current, self.tau_command
         hand = self.hand
         if hand is not None:
-            p_ref, v_ref = hand.reference(self.start, self.t + dt / 2)
+            p_ref, v_ref = hand.reference_values(self._start, self.t + dt / 2)
             k_h, b_h = hand.stiffness, hand.damping
-            pull = k_h * p_ref + b_h * v_ref + self.weight
-        kin = self._tool_function
-        q_in, p_out, J_out = kin.flat_inputs[0], kin.flat_outputs[0], kin.outputs[1]
+            pull[:] = [k_h * p + b_h * u + w for p, u, w in zip(p_ref, v_ref, self._weight)]
+        model, data, aba = self.model, self.data, pin.aba
         for _ in range(steps):
-            i = self._currents(tau_d, i, v, h)
-            tau = kn * i - b * v
-            if hand is not None:
-                q_in[:] = q
-                kin.evaluate()
-                tau += J_out.T @ (pull - k_h * p_out - b_h * (J_out @ v))
-            a = pin.aba(self.model, self.data, q, v, tau)
-            v = v + h * a
-            q = q + h * v
+            f.evaluate()
+            i[:] = i_out
+            if flags.any():
+                voltage, current = flags.tolist()
+                self.voltage_saturated += int(voltage)
+                self.current_limited += int(current)
+            v += h * aba(model, data, q, v, tau)
+            q += h * v
         self.t += dt
-        if not (np.all(np.isfinite(v)) and np.max(np.abs(v)) < 1e4):
+        if not float(np.abs(v).max()) < 1e4:  # NaN fails too
             raise SolverError(f"the simulation diverged at t = {self.t:.4f} s (speeds {v})", field="device")
-        self.q, self.v, self.current = q, v, i
-        q_new = self._quantise(q)
+        self.q, self.v, self.current = q.copy(), v.copy(), i.copy()
+        q_new = self._quantise(self.q)
         dq = (q_new - self.q_measured) / dt
         if self.cutoff is not None:
             alpha = 1.0 - math.exp(-2 * math.pi * self.cutoff * dt)
             dq = self.dq_measured + alpha * (dq - self.dq_measured)
         self.q_measured, self.dq_measured = q_new, dq
 
-    def _currents(self, tau_d: np.ndarray, i: np.ndarray, v: np.ndarray, h: float) -> np.ndarray:
-        """The currents after h [s] under the torque loop, exactly (as
-        :meth:`toolkit.servo.ForceServo.current_step`, whose saturated branch is used when the
-        supply voltage limits), then clipped to the amplifiers' current limits."""
+    def _steps(self, dt: float) -> tuple[int, float]:
+        """The substeps of an advance of ``dt`` [s] and their length h [s]; the circuit's decay
+        factors over h go into the substep's inputs (computed again only when dt changes)."""
         c = self._circuit
-        if c is None or c[0] != h:
+        if c is None or c[0] != dt:
+            steps = max(1, math.ceil(dt / self.substep - 1e-9))
+            h = dt / steps
             s = self.servo
             r_loop = s.motor.resistance + s.gain * s.torque_per_amp
-            c = self._circuit = (h, r_loop, np.exp(-r_loop / s.motor.inductance * h))
-        _, r_loop, decay = c
-        s = self.servo
-        i_ss = (s.gain * tau_d - s.torque_per_amp * v) / r_loop
-        u_ss = s.gain * (tau_d - s.torque_per_amp * i_ss)
-        if np.max(np.abs(u_ss)) > s.motor.supply_voltage:
-            i, _ = s.current_step(tau_d, i, v, h)
-            self.voltage_saturated += 1
-        else:
-            i = i_ss + (i - i_ss) * decay
-        limit = s.current_limit
-        if np.max(np.abs(i) - limit) > 0:
-            self.current_limited += 1
-            i = np.clip(i, -limit, limit)
-        return i
+            rate_saturated = np.full(self.robot.dof, s.motor.resistance) / s.motor.inductance
+            self._substep.flat_inputs[8][:] = np.concatenate(
+                [np.exp(-r_loop / s.motor.inductance * h), np.exp(-rate_saturated * h)]
+            )
+            c = self._circuit = (dt, steps, h)
+        return c[1], c[2]
 
     def close(self) -> None:
         """Command zero torque."""
