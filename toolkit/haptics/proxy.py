@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -48,10 +47,12 @@ SKIN = 1e-9
 PUSH_OUT_STEPS = 16
 """Attempts to move a start point out of overlapping shapes."""
 
+Vector = tuple[float, float, float]
+"""A point or direction in plain floats (the hot path works on these, not numpy arrays)."""
 
-@dataclass
+
 class Contact:
-    """What one proxy update found.
+    """What one proxy update found (vectors are numpy arrays, made when read).
 
     Attributes:
         proxy: The proxy's new position [m, world].
@@ -64,61 +65,113 @@ class Contact:
         sticking: Friction holds the proxy.
         path: The proxy's way this tick, from its last position to ``proxy``: straight
             segments, each outside every shape.
+        penetration: How far the device is behind the surface, ``‖x_f − x_d‖`` [m] (0 in
+            free space).
     """
 
-    proxy: np.ndarray
-    frictionless: np.ndarray
-    goal: np.ndarray
-    shapes: tuple[int, ...]
-    normals: np.ndarray
-    depths: np.ndarray
-    force: np.ndarray
-    sticking: bool = False
-    path: list = field(default_factory=list)
+    __slots__ = (
+        "_proxy",
+        "_frictionless",
+        "_goal",
+        "shapes",
+        "_normals",
+        "_depths",
+        "_force",
+        "sticking",
+        "_path",
+    )
+
+    def __init__(
+        self,
+        proxy: Vector,
+        frictionless: Vector,
+        goal: Vector,
+        shapes: tuple[int, ...],
+        normals: tuple[Vector, ...],
+        depths: tuple[float, ...],
+        force: Vector,
+        sticking: bool = False,
+        path: list[Vector] | None = None,
+    ) -> None:
+        self._proxy, self._frictionless, self._goal = proxy, frictionless, goal
+        self.shapes, self._normals, self._depths, self._force = shapes, normals, depths, force
+        self.sticking = sticking
+        self._path = [] if path is None else path
+
+    proxy = property(lambda self: np.array(self._proxy), doc="The proxy's new position [m, world].")
+    frictionless = property(lambda self: np.array(self._frictionless), doc="x_f [m].")
+    goal = property(lambda self: np.array(self._goal), doc="The device's tool point x_d [m].")
+    normals = property(lambda self: np.array(self._normals).reshape(-1, 3), doc="(k, 3) outward normals.")
+    depths = property(lambda self: np.array(self._depths, dtype=float), doc="(k,) λ_i [m].")
+    force = property(lambda self: np.array(self._force), doc="The force on the hand [N, world].")
+    path = property(lambda self: [np.array(x) for x in self._path], doc="The proxy's way this tick [m].")
 
     @property
     def penetration(self) -> float:
         """How far the device is behind the surface, ``‖x_f − x_d‖`` [m] (0 in free space)."""
-        return float(np.linalg.norm(self.frictionless - self.goal))
+        (a0, a1, a2), (b0, b1, b2) = self._frictionless, self._goal
+        return math.sqrt((a0 - b0) ** 2 + (a1 - b1) ** 2 + (a2 - b2) ** 2)
+
+    def __repr__(self) -> str:
+        return (
+            f"Contact(proxy={self._proxy}, shapes={self.shapes}, depths={self._depths}, "
+            f"force={self._force}, sticking={self.sticking})"
+        )
 
 
-def _project(goal: np.ndarray, N: np.ndarray, h: np.ndarray):
+def _project(goal: Vector, N: list[Vector], h: list[float]):
     """The point y of ``{y : N y ≥ h}`` nearest ``goal`` and its multipliers: (y, active, λ),
     or None if no active set passes the KKT test (round-off at a degenerate corner).
 
     The optimum's active set holds a constraint that ``goal`` violates; sets of one, two and
     three planes are tried in that order (the unit normals make one plane's λ its violation).
+    One plane in plain floats; two or three (edges, corners) with numpy.
     """
     m = len(h)
     if m == 0:
-        return goal, (), _NONE
-    residual = (N @ goal - h).tolist()
+        return goal, (), ()
+    g0, g1, g2 = goal
+    residual = [n0 * g0 + n1 * g1 + n2 * g2 - hi for (n0, n1, n2), hi in zip(N, h)]
     violated = [i for i in range(m) if residual[i] < 0]
     if not violated:
-        return goal, (), _NONE
-    tol = 1e-12 * (1.0 + float(np.max(np.abs(h))))
+        return goal, (), ()
+    tol = 1e-12 * (1.0 + max(abs(hi) for hi in h))
     for i in violated:
-        y = goal - residual[i] * N[i]
-        if m == 1 or float(np.min(N @ y - h)) >= -tol:
-            return y, (i,), np.array([-residual[i]])
+        r, (n0, n1, n2) = residual[i], N[i]
+        y = (g0 - r * n0, g1 - r * n1, g2 - r * n2)
+        if m == 1 or min(a * y[0] + b * y[1] + c * y[2] - hi for (a, b, c), hi in zip(N, h)) >= -tol:
+            return y, (i,), (-r,)
+    Na, ha, ga = np.array(N), np.array(h), np.array(goal)
     for size in (2, 3):
         for S in itertools.combinations(range(m), size):
             if not any(i in violated for i in S):
                 continue
-            NS = N[list(S)]
+            NS = Na[list(S)]
             G = NS @ NS.T
             if abs(np.linalg.det(G)) < 1e-12:
                 continue
-            lam = np.linalg.solve(G, h[list(S)] - NS @ goal)
+            lam = np.linalg.solve(G, ha[list(S)] - NS @ ga)
             if float(lam.min()) < -1e-15:
                 continue
-            y = goal + NS.T @ lam
-            if float(np.min(N @ y - h)) >= -tol:
-                return y, S, np.maximum(lam, 0.0)
+            y = ga + NS.T @ lam
+            if float(np.min(Na @ y - ha)) >= -tol:
+                return tuple(y.tolist()), S, tuple(np.maximum(lam, 0.0).tolist())
     return None
 
 
-_NONE = np.zeros(0)
+def _distance(a: Vector, b: Vector) -> float:
+    return math.sqrt((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 + (a[2] - b[2]) ** 2)
+
+
+def _as_point(value, name: str) -> Vector:
+    if (
+        type(value) is np.ndarray
+        and value.shape == (3,)
+        and value.dtype == np.float64
+        and math.isfinite(value.sum())
+    ):
+        return tuple(value.tolist())
+    return tuple(as_vector(value, 3, name).tolist())
 
 
 class Proxy:
@@ -129,6 +182,10 @@ class Proxy:
         position: Start point [m, world]; moved out of the shapes if inside one.
         iterations: Re-linearisations per update (1..32).
         skin: Clearance from the surfaces [m].
+
+    Attributes:
+        position: The proxy [m, world] (read-only; :meth:`reset` moves it).
+        in_contact: The last update had an active contact.
 
     Raises:
         InputError: when the start point cannot be moved out of the shapes (inside where
@@ -141,78 +198,84 @@ class Proxy:
         self.scene = scene
         self.iterations = as_count(iterations, "iterations", minimum=1, maximum=32)
         self.skin = float(skin)
-        self.position = self._outside(as_vector(position, 3, "position").copy())
+        self._x = self._outside(_as_point(position, "position"))
         self.in_contact = False
 
-    def _outside(self, x: np.ndarray) -> np.ndarray:
+    @property
+    def position(self) -> np.ndarray:
+        """The proxy [m, world]."""
+        return np.array(self._x)
+
+    def _outside(self, x: Vector) -> Vector:
+        skin = self.skin
         for _ in range(PUSH_OUT_STEPS):
             worst = None
             for shape in self.scene.shapes:
-                c, n, d = shape.support(x)
-                if d < self.skin and (worst is None or d < worst[2]):
+                c, n, d = shape.support_values(x)
+                if d < skin and (worst is None or d < worst[2]):
                     worst = (c, n, d)
             if worst is None:
                 return x
-            x = worst[0] + 2 * self.skin * worst[1]
+            (c0, c1, c2), (n0, n1, n2), _ = worst
+            x = (c0 + 2 * skin * n0, c1 + 2 * skin * n1, c2 + 2 * skin * n2)
         raise InputError(
             "the start point is inside overlapping shapes: start the device outside them", field="position"
         )
 
     def reset(self, position) -> None:
         """Put the proxy at ``position`` (moved out of the shapes), out of contact."""
-        self.position = self._outside(as_vector(position, 3, "position").copy())
+        self._x = self._outside(_as_point(position, "position"))
         self.in_contact = False
 
-    def _planes(self, x: np.ndarray, reach: float):
+    def _planes(self, x: Vector, reach: float) -> tuple[list[Vector], list[float], list[int]]:
         rows, offsets, which = [], [], []
+        skin = self.skin
+        near = reach + 2 * skin
         for k, shape in enumerate(self.scene.shapes):
-            c, n, d = shape.support(x)
-            if d <= reach + 2 * self.skin:
+            c, n, d = shape.support_values(x)
+            if d <= near:
                 rows.append(n)
-                offsets.append(float(n @ c) + self.skin)
+                offsets.append(n[0] * c[0] + n[1] * c[1] + n[2] * c[2] + skin)
                 which.append(k)
-        if not rows:
-            return np.zeros((0, 3)), np.zeros(0), []
-        return np.array(rows), np.array(offsets), which
+        return rows, offsets, which
 
-    def _slide(self, start: np.ndarray, goal: np.ndarray, path: list):
+    def _slide(self, start: Vector, goal: Vector, path: list):
         """Steps 1–3 from ``start`` towards ``goal``: (position, shape indices, normals, λ); the
         points it goes through are appended to ``path``."""
         x = start
         shapes = self.scene.shapes
-        active, normals, lam = (), np.zeros((0, 3)), np.zeros(0)
+        active, normals, lam = (), (), ()
         for _ in range(self.iterations):
-            reach = math.sqrt(float((goal - x) @ (goal - x)))
-            N, h, which = self._planes(x, reach)
+            N, h, which = self._planes(x, _distance(goal, x))
             solved = _project(goal, N, h)
             if solved is None:
                 break
             y, S, lam = solved
-            active, normals = tuple(which[i] for i in S), N[list(S)] if S else np.zeros((0, 3))
-            moved = math.sqrt(float((y - x) @ (y - x)))
+            active, normals = tuple(which[i] for i in S), tuple(N[i] for i in S)
+            moved = _distance(y, x)
             x = y
             path.append(y)
             if not S or moved < 1e-12 or all(shapes[i].flat for i in active):
                 break  # free, still, or on planes only (their linearisation is exact)
         return x, active, normals, lam
 
-    def _first_touch(self, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    def _first_touch(self, start: Vector, goal: Vector) -> Vector:
         """Where the straight path from ``start`` to ``goal`` first meets the planes at ``start``."""
-        d = goal - start
-        N, h, _ = self._planes(start, math.sqrt(float(d @ d)))
+        d0, d1, d2 = goal[0] - start[0], goal[1] - start[1], goal[2] - start[2]
+        N, h, _ = self._planes(start, math.sqrt(d0 * d0 + d1 * d1 + d2 * d2))
         t = 1.0
-        rate = N @ d
-        for i in range(len(h)):
-            if rate[i] < 0:
-                t = min(t, max(0.0, (h[i] - float(N[i] @ start)) / rate[i]))
-        return start + t * d
+        for (n0, n1, n2), hi in zip(N, h):
+            rate = n0 * d0 + n1 * d1 + n2 * d2
+            if rate < 0:
+                t = min(t, max(0.0, (hi - (n0 * start[0] + n1 * start[1] + n2 * start[2])) / rate))
+        return (start[0] + t * d0, start[1] + t * d1, start[2] + t * d2)
 
     def update(self, goal, velocity=None) -> Contact:
         """Move the proxy for the device's tool point ``goal`` [m] (velocity [m/s] for the
         dampers and fixtures, default 0) and return the contact and the force on the hand."""
-        goal = as_vector(goal, 3, "goal")
-        v = np.zeros(3) if velocity is None else as_vector(velocity, 3, "velocity")
-        previous = self.position
+        goal = _as_point(goal, "goal")
+        v = (0.0, 0.0, 0.0) if velocity is None else _as_point(velocity, "velocity")
+        previous = self._x
         path = [previous]
         x_f, active, normals, lam = self._slide(previous, goal, path)
         shapes = self.scene.shapes
@@ -220,35 +283,47 @@ class Proxy:
         if active:
             mu = min(shapes[i].friction for i in active)
             if mu > 0:
-                depth = math.sqrt(float((goal - x_f) @ (goal - x_f)))
+                depth = _distance(goal, x_f)
                 anchor = previous if self.in_contact else self._first_touch(previous, goal)
-                offset = anchor - x_f
-                distance = math.sqrt(float(offset @ offset))
+                o0, o1, o2 = anchor[0] - x_f[0], anchor[1] - x_f[1], anchor[2] - x_f[2]
+                distance = math.sqrt(o0 * o0 + o1 * o1 + o2 * o2)
                 path = [previous] if anchor is previous else [previous, anchor]  # x_f was a trial
                 if distance <= mu * depth:
                     proxy, sticking = anchor, True
                 else:
-                    target = x_f + offset * (mu * depth / distance)
+                    f = mu * depth / distance
+                    target = (x_f[0] + o0 * f, x_f[1] + o1 * f, x_f[2] + o2 * f)
                     proxy = self._slide(anchor, target, path)[0]
             # outside by construction (planes with a skin of 1e-9 m against round-off of 1e-16);
             # should that ever fail, keep the previous position, which is outside
-            if any(s.support(proxy)[2] < 0 for s in shapes):
+            if any(s.support_values(proxy)[2] < 0 for s in shapes):
                 proxy, sticking = previous, True
                 path.append(previous)
-        self.position = proxy
+        self._x = proxy
         self.in_contact = bool(active)
         force = self._force(proxy, x_f, goal, v, active, normals, lam)
-        return Contact(proxy.copy(), x_f.copy(), goal.copy(), active, normals, lam, force, sticking, path)
+        return Contact(proxy, x_f, goal, active, normals, lam, force, sticking, path)
 
-    def _force(self, proxy, x_f, goal, v, active, normals, lam) -> np.ndarray:
+    def _force(self, proxy, x_f, goal, v, active, normals, lam) -> Vector:
         shapes = self.scene.shapes
-        F = np.zeros(3)
+        F0 = F1 = F2 = 0.0
         if active:
             # x_f − x_d = Σ λ_i n_i: each shape's spring along its normal, never pulling
-            for i, n, depth in zip(active, normals, lam):
+            v0, v1, v2 = v
+            for i, (n0, n1, n2), depth in zip(active, normals, lam):
                 s = shapes[i]
-                F += max(s.stiffness * depth - s.damping * float(n @ v), 0.0) * n
-            F += min(shapes[i].stiffness for i in active) * (proxy - x_f)
-        for fixture in self.scene.fixtures:
-            F += fixture.force(goal, v)
-        return F
+                f = max(s.stiffness * depth - s.damping * (n0 * v0 + n1 * v1 + n2 * v2), 0.0)
+                F0, F1, F2 = F0 + f * n0, F1 + f * n1, F2 + f * n2
+            K = min(shapes[i].stiffness for i in active)
+            F0, F1, F2 = (
+                F0 + K * (proxy[0] - x_f[0]),
+                F1 + K * (proxy[1] - x_f[1]),
+                F2 + K * (proxy[2] - x_f[2]),
+            )
+        if self.scene.fixtures:
+            x, u = np.array(goal), np.array(v)
+            F = np.array([F0, F1, F2])
+            for fixture in self.scene.fixtures:
+                F += fixture.force(x, u)
+            F0, F1, F2 = F.tolist()
+        return (F0, F1, F2)

@@ -72,7 +72,21 @@ class Shape:
 
     def support(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """(closest surface point c [m], outward unit normal n, signed distance [m]) for x."""
-        raise NotImplementedError
+        c, n, distance = self.support_values(np.asarray(x, dtype=float).tolist())
+        return np.array(c), np.array(n), distance
+
+    def support_values(self, x) -> tuple[tuple[float, float, float], tuple[float, float, float], float]:
+        """:meth:`support` in plain floats, for the proxy's hot path: x [m] as 3 floats (a list
+        or tuple), c [m] and n as 3-tuples, the signed distance [m]. A shape of one's own may
+        define either method."""
+        if type(self).support is Shape.support:
+            raise NotImplementedError(f"{type(self).__name__} defines neither support nor support_values")
+        c, n, distance = self.support(np.array(x, dtype=float))
+        return (
+            tuple(np.asarray(c, dtype=float).tolist()),
+            tuple(np.asarray(n, dtype=float).tolist()),
+            float(distance),
+        )
 
     def signed_distance(self, x) -> float:
         """Distance of x from the shape [m]; negative inside (minus the depth)."""
@@ -105,6 +119,7 @@ class Plane(Shape):
         d = float(as_vector([offset], 1, "offset")[0]) / float(np.linalg.norm(raw))
         object.__setattr__(self, "normal", n)
         object.__setattr__(self, "offset", d)
+        object.__setattr__(self, "_normal", tuple(n.tolist()))
         for key, value in zip(("stiffness", "damping", "friction"), _material(stiffness, damping, friction)):
             object.__setattr__(self, key, value)
         object.__setattr__(self, "name", str(name))
@@ -121,10 +136,11 @@ class Plane(Shape):
         material.setdefault("name", half_space.name)
         return cls(-half_space.normal, -half_space.offset, **material)
 
-    def support(self, x):
-        n = self.normal
-        distance = float(n @ x) - self.offset
-        return x - distance * n, n, distance
+    def support_values(self, x):
+        n0, n1, n2 = n = self._normal
+        x0, x1, x2 = x
+        distance = n0 * x0 + n1 * x1 + n2 * x2 - self.offset
+        return (x0 - distance * n0, x1 - distance * n1, x2 - distance * n2), n, distance
 
 
 @dataclass(frozen=True, eq=False, init=False)
@@ -147,15 +163,18 @@ class Sphere(Shape):
         c.setflags(write=False)
         object.__setattr__(self, "centre", c)
         object.__setattr__(self, "radius", as_positive(radius, "radius"))
+        object.__setattr__(self, "_centre", tuple(c.tolist()))
         for key, value in zip(("stiffness", "damping", "friction"), _material(stiffness, damping, friction)):
             object.__setattr__(self, key, value)
         object.__setattr__(self, "name", str(name))
 
-    def support(self, x):
-        d = x - self.centre
-        r = math.sqrt(float(d @ d))
-        n = d / r if r > 0 else np.array([0.0, 0.0, 1.0])
-        return self.centre + self.radius * n, n, r - self.radius
+    def support_values(self, x):
+        c0, c1, c2 = self._centre
+        d0, d1, d2 = x[0] - c0, x[1] - c1, x[2] - c2
+        r = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        n0, n1, n2 = n = (d0 / r, d1 / r, d2 / r) if r > 0 else (0.0, 0.0, 1.0)
+        radius = self.radius
+        return (c0 + radius * n0, c1 + radius * n1, c2 + radius * n2), n, r - radius
 
 
 @dataclass(frozen=True, eq=False, init=False)
@@ -190,27 +209,50 @@ class Box(Shape):
             value.setflags(write=False)
             object.__setattr__(self, key, value)
         object.__setattr__(self, "_half", tuple(float(v) for v in h))
+        object.__setattr__(self, "_centre", tuple(c.tolist()))
+        object.__setattr__(self, "_rows", tuple(tuple(row) for row in R.tolist()))
         for key, value in zip(("stiffness", "damping", "friction"), _material(stiffness, damping, friction)):
             object.__setattr__(self, key, value)
         object.__setattr__(self, "name", str(name))
 
-    def support(self, x):
-        R, h = self.rotation, self.half_sizes
-        local = (R.T @ (x - self.centre)).tolist()
-        hx, hy, hz = self._half
+    def support_values(self, x):
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = self._rows
+        c0, c1, c2 = self._centre
+        e0, e1, e2 = x[0] - c0, x[1] - c1, x[2] - c2
+        local = [
+            r00 * e0 + r10 * e1 + r20 * e2,
+            r01 * e0 + r11 * e1 + r21 * e2,
+            r02 * e0 + r12 * e1 + r22 * e2,
+        ]
+        hx, hy, hz = h = self._half
         nearest = [min(max(local[0], -hx), hx), min(max(local[1], -hy), hy), min(max(local[2], -hz), hz)]
         gap = [local[0] - nearest[0], local[1] - nearest[1], local[2] - nearest[2]]
         outside = math.sqrt(gap[0] ** 2 + gap[1] ** 2 + gap[2] ** 2)
         if outside > 0:
-            n = R @ np.array([gap[0] / outside, gap[1] / outside, gap[2] / outside])
-            return self.centre + R @ np.array(nearest), n, outside
-        depth = [hx - abs(local[0]), hy - abs(local[1]), hz - abs(local[2])]  # inside: the nearest face
-        k = depth.index(min(depth))
-        n_local = np.zeros(3)
-        n_local[k] = 1.0 if local[k] >= 0 else -1.0
-        on_face = np.array(local)
-        on_face[k] = n_local[k] * h[k]
-        return self.centre + R @ on_face, R @ n_local, -depth[k]
+            g0, g1, g2 = gap[0] / outside, gap[1] / outside, gap[2] / outside
+            n = (
+                r00 * g0 + r01 * g1 + r02 * g2,
+                r10 * g0 + r11 * g1 + r12 * g2,
+                r20 * g0 + r21 * g1 + r22 * g2,
+            )
+            on_surface = nearest
+            distance = outside
+        else:  # inside: the nearest face
+            depth = [hx - abs(local[0]), hy - abs(local[1]), hz - abs(local[2])]
+            k = depth.index(min(depth))
+            sign = 1.0 if local[k] >= 0 else -1.0
+            n = (r00, r10, r20) if k == 0 else (r01, r11, r21) if k == 1 else (r02, r12, r22)
+            n = (sign * n[0], sign * n[1], sign * n[2])
+            on_surface = local
+            on_surface[k] = sign * h[k]
+            distance = -depth[k]
+        a0, a1, a2 = on_surface
+        c = (
+            c0 + (r00 * a0 + r01 * a1 + r02 * a2),
+            c1 + (r10 * a0 + r11 * a1 + r12 * a2),
+            c2 + (r20 * a0 + r21 * a1 + r22 * a2),
+        )
+        return c, n, distance
 
     @property
     def corners(self) -> np.ndarray:
