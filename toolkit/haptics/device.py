@@ -260,10 +260,14 @@ class SimulatedDevice:
         self.voltage_saturated = self.current_limited = 0
 
     def _quantise(self, q: np.ndarray) -> np.ndarray:
+        return np.array(self._quantised(q.tolist()))
+
+    def _quantised(self, q: list[float]) -> list[float]:
+        """Angles [rad] rounded to the encoder's count (half to even, as ``np.round``)."""
         if self.counts is None:
-            return q.copy()
+            return q
         resolution = 2 * math.pi / self.counts
-        return np.round(q / resolution) * resolution
+        return [round(x / resolution) * resolution for x in q]
 
     def _kinematics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         model, data = self.model, self.data
@@ -283,8 +287,12 @@ class SimulatedDevice:
 
     def command(self, tau) -> None:
         """Joint torques [N·m] for the amplifiers' torque loop, held until the next command."""
-        tau = as_vector(tau, self.robot.dof, "tau")
-        self.tau_command = tau.copy()
+        if type(tau) is np.ndarray and tau.shape == self.q.shape and tau.dtype == np.float64:
+            tau = tau.copy()  # the servo's own array: only its finiteness to check
+            if math.isfinite(sum(tau.tolist())):
+                self.tau_command = tau
+                return
+        self.tau_command = as_vector(tau, self.robot.dof, "tau").copy()
 
     def advance(self, dt: float) -> None:
         """Integrate the arm, motors and hand over ``dt`` [s], then read the encoders.
@@ -316,22 +324,27 @@ class SimulatedDevice:
         for _ in range(steps):
             f.evaluate()
             i[:] = i_out
-            if flags.any():
-                voltage, current = flags.tolist()
+            voltage, current = flags.tolist()
+            if voltage or current:
                 self.voltage_saturated += int(voltage)
                 self.current_limited += int(current)
             v += h * aba(model, data, q, v, tau)
             q += h * v
         self.t += dt
-        if not float(np.abs(v).max()) < 1e4:  # NaN fails too
+        if not all(abs(x) < 1e4 for x in v.tolist()):  # NaN fails too
             raise SolverError(f"the simulation diverged at t = {self.t:.4f} s (speeds {v})", field="device")
         self.q, self.v, self.current = q.copy(), v.copy(), i.copy()
-        q_new = self._quantise(self.q)
-        dq = (q_new - self.q_measured) / dt
+        self._read_encoders(dt)
+
+    def _read_encoders(self, dt: float) -> None:
+        """The measured angles [rad] and speeds [rad/s] after ``dt`` [s] (plain floats: a few
+        numbers, each operation as numpy's elementwise one)."""
+        q_new = self._quantised(self.q.tolist())
+        dq = [(a - b) / dt for a, b in zip(q_new, self.q_measured.tolist())]
         if self.cutoff is not None:
             alpha = 1.0 - math.exp(-2 * math.pi * self.cutoff * dt)
-            dq = self.dq_measured + alpha * (dq - self.dq_measured)
-        self.q_measured, self.dq_measured = q_new, dq
+            dq = [m + alpha * (d - m) for m, d in zip(self.dq_measured.tolist(), dq)]
+        self.q_measured, self.dq_measured = np.array(q_new), np.array(dq)
 
     def _steps(self, dt: float) -> tuple[int, float]:
         """The substeps of an advance of ``dt`` [s] and their length h [s]; the circuit's decay
