@@ -319,29 +319,37 @@ class HapticLoop:
         kin = _kinematics_function(robot).get()
         q_in, p_out, J_out = kin.flat_inputs[0], kin.flat_outputs[0], kin.outputs[1]
         gravity = self.gravity_compensation
+        # the record's arrays as locals: one row written per tick, nothing allocated for it
+        t_rec, forces, desired, proxy_rec = a["t"], a["forces"], a["force_desired"], a["proxy"]
+        position, velocity, penetration, scale = a["position"], a["velocity"], a["penetration"], a["scale"]
+        contacts, energy, pc_damping, q_rec = a["contacts"], a["energy"], a["pc_damping"], a["q"]
+        starts, ends = a["start"], a["end"]
+        update, command, advance, stopping = proxy.update, device.command, device.advance, self._stop.is_set
         overruns = 0
         start = clock()
         deadline = start
         done = 0
+        p_last = None
         for k in range(n):
-            if self._stop.is_set():
+            if stopping():
                 break
             if realtime:
                 now = clock()
                 while now < deadline:
                     now = clock()
-                a["start"][k] = now
+                starts[k] = now
             q, dq = device.read()
             q_in[:] = q
             kin.evaluate()
             p = p_out.copy()
             v = J_out @ dq
-            contact = proxy.update(p, v)
+            contact = update(p, v)
             F = contact.force
             if pc is not None:
-                F = pc.step(F, v, p - (a["position"][k - 1] if k else p))
+                F = pc.step(F, v, p - (p if p_last is None else p_last))
+            t = getattr(device, "t", k * T)
             if callback is not None:
-                state = TickState(k, getattr(device, "t", k * T), q, dq, p, v, contact, F)
+                state = TickState(k, t, q, dq, p, v, contact, F)
                 callback(state)
                 F = np.asarray(state.force, dtype=float)
                 if F.shape != (3,) or not np.all(np.isfinite(F)):
@@ -349,21 +357,21 @@ class HapticLoop:
                         f"the callback set a force that is not a finite 3-vector: {F}", field="force"
                     )
             result = allocate_force(robot, q, F, keep_direction=True)
-            tau = result.tau if gravity else result.tau - result.gravity
-            device.command(tau)
+            command(result.tau if gravity else result.tau - result.gravity)
             if pc is not None:
                 pc.record(result.force)
-                a["energy"][k], a["pc_damping"][k] = pc.energy, pc.damping
-            a["t"][k] = getattr(device, "t", k * T)
-            a["forces"][k], a["force_desired"][k] = result.force, F
-            a["proxy"][k], a["position"][k], a["velocity"][k], a["q"][k] = contact.proxy, p, v, q
-            a["penetration"][k] = contact.penetration
-            a["scale"][k] = 1.0 if result.scale is None else result.scale
-            a["contacts"][k] = len(contact.shapes)
-            device.advance(T)
+                energy[k], pc_damping[k] = pc.energy, pc.damping
+            t_rec[k] = t
+            forces[k], desired[k] = result.force, F
+            proxy_rec[k], position[k], velocity[k], q_rec[k] = contact.proxy, p, v, q
+            penetration[k] = contact.penetration
+            scale[k] = 1.0 if result.scale is None else result.scale
+            contacts[k] = len(contact.shapes)
+            p_last = p
+            advance(T)
             done = k + 1
             if realtime:
-                end = a["end"][k] = clock()
+                end = ends[k] = clock()
                 deadline += T
                 if end > deadline:  # the next tick starts late: skip to the next deadline ahead
                     overruns += 1
