@@ -131,15 +131,24 @@ def _project(goal: Vector, N: list[Vector], h: list[float]):
     if m == 0:
         return goal, (), ()
     g0, g1, g2 = goal
+    if m == 1:  # the common case, one plane: λ is its violation
+        ((n0, n1, n2),) = N
+        r = n0 * g0 + n1 * g1 + n2 * g2 - h[0]
+        if not r < 0:
+            return goal, (), ()
+        return (g0 - r * n0, g1 - r * n1, g2 - r * n2), (0,), (-r,)
     residual = [n0 * g0 + n1 * g1 + n2 * g2 - hi for (n0, n1, n2), hi in zip(N, h)]
-    violated = [i for i in range(m) if residual[i] < 0]
+    violated = [i for i, r in enumerate(residual) if r < 0]
     if not violated:
         return goal, (), ()
-    tol = 1e-12 * (1.0 + max(abs(hi) for hi in h))
+    tol = -1e-12 * (1.0 + max(map(abs, h)))
     for i in violated:
         r, (n0, n1, n2) = residual[i], N[i]
-        y = (g0 - r * n0, g1 - r * n1, g2 - r * n2)
-        if m == 1 or min(a * y[0] + b * y[1] + c * y[2] - hi for (a, b, c), hi in zip(N, h)) >= -tol:
+        y0, y1, y2 = y = (g0 - r * n0, g1 - r * n1, g2 - r * n2)
+        for (a, b, c), hi in zip(N, h):
+            if not a * y0 + b * y1 + c * y2 - hi >= tol:  # NaN fails too
+                break
+        else:
             return y, (i,), (-r,)
     Na, ha, ga = np.array(N), np.array(h), np.array(goal)
     for size in (2, 3):
@@ -154,7 +163,7 @@ def _project(goal: Vector, N: list[Vector], h: list[float]):
             if float(lam.min()) < -1e-15:
                 continue
             y = ga + NS.T @ lam
-            if float(np.min(Na @ y - ha)) >= -tol:
+            if float(np.min(Na @ y - ha)) >= tol:
                 return tuple(y.tolist()), S, tuple(np.maximum(lam, 0.0).tolist())
     return None
 
@@ -164,13 +173,10 @@ def _distance(a: Vector, b: Vector) -> float:
 
 
 def _as_point(value, name: str) -> Vector:
-    if (
-        type(value) is np.ndarray
-        and value.shape == (3,)
-        and value.dtype == np.float64
-        and math.isfinite(value.sum())
-    ):
-        return tuple(value.tolist())
+    if type(value) is np.ndarray and value.shape == (3,) and value.dtype == np.float64:
+        x = tuple(value.tolist())
+        if math.isfinite(x[0] + x[1] + x[2]):
+            return x
     return tuple(as_vector(value, 3, name).tolist())
 
 
@@ -251,11 +257,16 @@ class Proxy:
             if solved is None:
                 break
             y, S, lam = solved
-            active, normals = tuple(which[i] for i in S), tuple(N[i] for i in S)
+            if len(S) == 1:
+                active, normals = (which[S[0]],), (N[S[0]],)
+                flat = shapes[active[0]].flat
+            else:
+                active, normals = tuple(which[i] for i in S), tuple(N[i] for i in S)
+                flat = all(shapes[i].flat for i in active)
             moved = _distance(y, x)
             x = y
             path.append(y)
-            if not S or moved < 1e-12 or all(shapes[i].flat for i in active):
+            if not S or moved < 1e-12 or flat:
                 break  # free, still, or on planes only (their linearisation is exact)
         return x, active, normals, lam
 
