@@ -125,7 +125,7 @@ def _project(goal: Vector, N: list[Vector], h: list[float]):
 
     The optimum's active set holds a constraint that ``goal`` violates; sets of one, two and
     three planes are tried in that order (the unit normals make one plane's λ its violation).
-    One plane in plain floats; two or three (edges, corners) with numpy.
+    One plane and two (an edge) in plain floats, three (a corner) with numpy.
     """
     m = len(h)
     if m == 0:
@@ -144,28 +144,57 @@ def _project(goal: Vector, N: list[Vector], h: list[float]):
     tol = -1e-12 * (1.0 + max(map(abs, h)))
     for i in violated:
         r, (n0, n1, n2) = residual[i], N[i]
-        y0, y1, y2 = y = (g0 - r * n0, g1 - r * n1, g2 - r * n2)
-        for (a, b, c), hi in zip(N, h):
-            if not a * y0 + b * y1 + c * y2 - hi >= tol:  # NaN fails too
-                break
-        else:
+        y = (g0 - r * n0, g1 - r * n1, g2 - r * n2)
+        if _inside(y, N, h, tol):
             return y, (i,), (-r,)
+    for S in itertools.combinations(range(m), 2):
+        if S[0] in violated or S[1] in violated:
+            solved = _on_edge(goal, N[S[0]], N[S[1]], residual[S[0]], residual[S[1]])
+            if solved is not None and _inside(solved[0], N, h, tol):
+                return solved[0], S, solved[1]
+    if m < 3:
+        return None
     Na, ha, ga = np.array(N), np.array(h), np.array(goal)
-    for size in (2, 3):
-        for S in itertools.combinations(range(m), size):
-            if not any(i in violated for i in S):
-                continue
-            NS = Na[list(S)]
-            G = NS @ NS.T
-            if abs(np.linalg.det(G)) < 1e-12:
-                continue
-            lam = np.linalg.solve(G, ha[list(S)] - NS @ ga)
-            if float(lam.min()) < -1e-15:
-                continue
-            y = ga + NS.T @ lam
-            if float(np.min(Na @ y - ha)) >= tol:
-                return tuple(y.tolist()), S, tuple(np.maximum(lam, 0.0).tolist())
+    for S in itertools.combinations(range(m), 3):
+        if not any(i in violated for i in S):
+            continue
+        NS = Na[list(S)]
+        G = NS @ NS.T
+        if abs(np.linalg.det(G)) < 1e-12:
+            continue
+        lam = np.linalg.solve(G, ha[list(S)] - NS @ ga)
+        if float(lam.min()) < -1e-15:
+            continue
+        y = ga + NS.T @ lam
+        if float(np.min(Na @ y - ha)) >= tol:
+            return tuple(y.tolist()), S, tuple(np.maximum(lam, 0.0).tolist())
     return None
+
+
+def _inside(y: Vector, N: list[Vector], h: list[float], tol: float) -> bool:
+    """Whether ``N y − h ≥ tol`` row by row (NaN fails)."""
+    y0, y1, y2 = y
+    for (a, b, c), hi in zip(N, h):
+        if not a * y0 + b * y1 + c * y2 - hi >= tol:
+            return False
+    return True
+
+
+def _on_edge(goal: Vector, a: Vector, b: Vector, r_a: float, r_b: float):
+    """The point nearest ``goal`` on both planes ``a · y = h_a``, ``b · y = h_b`` (r the
+    residuals ``n · goal − h``) and its multipliers λ ≥ 0, or None (parallel planes, or a
+    negative λ): ``y = goal + λ_a a + λ_b b`` with the 2 × 2 Gram system solved by Cramer's rule."""
+    aa = a[0] * a[0] + a[1] * a[1] + a[2] * a[2]
+    ab = a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    bb = b[0] * b[0] + b[1] * b[1] + b[2] * b[2]
+    det = aa * bb - ab * ab
+    if abs(det) < 1e-12:
+        return None
+    la, lb = (-r_a * bb + ab * r_b) / det, (-r_b * aa + ab * r_a) / det
+    if la < -1e-15 or lb < -1e-15:
+        return None
+    y = (goal[0] + la * a[0] + lb * b[0], goal[1] + la * a[1] + lb * b[1], goal[2] + la * a[2] + lb * b[2])
+    return y, (max(la, 0.0), max(lb, 0.0))
 
 
 def _distance(a: Vector, b: Vector) -> float:
