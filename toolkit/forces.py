@@ -120,7 +120,8 @@ class _Allocator:
         self.lower_R = np.concatenate([-limit] + [c.lower for c in constraints])
         self.upper_R = np.concatenate([limit] + [c.upper for c in constraints])
         self.k = self.R.shape[0]
-        self.robot, self.limit = robot, limit
+        self.identity = not constraints
+        self.robot, self.limit, self.negative_limit = robot, limit, -limit
         self.limit_max = float(limit.max())
         self.row_scale = np.maximum(
             np.abs(np.where(np.isfinite(self.lower_R), self.lower_R, 0)),
@@ -176,8 +177,16 @@ class _Allocator:
 
     def excess(self, J: np.ndarray, g: np.ndarray, force: np.ndarray) -> float:
         """The largest excess of a row at τ = Jᵀ force + g, relative to its scale (≤ 0 inside)."""
-        r = self.R @ (J.T @ force + g)
-        return float(np.max(np.maximum(self.lower_R - r, r - self.upper_R) / self.row_scale))
+        return self.excess_of(J.T @ force + g)
+
+    def excess_of(self, tau: np.ndarray) -> float:
+        """The largest excess of a row at τ [N·m or N], relative to its scale (≤ 0 inside)."""
+        r = self.rows(tau)
+        return float((np.maximum(self.lower_R - r, r - self.upper_R) / self.row_scale).max())
+
+    def rows(self, tau: np.ndarray) -> np.ndarray:
+        """R τ: τ itself when the rows are the effort limits alone (R = I, the same values)."""
+        return tau if self.identity else self.R @ tau
 
 
 class _Workspace:
@@ -286,10 +295,10 @@ def _allocator(robot: Robot, constraints: Sequence[LinearJointLimit]) -> _Alloca
 def _largest_scale(C_F: np.ndarray, Rg: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> float:
     """The largest α ∈ [0, 1] with lower ≤ α C F + R g ≤ upper (gravity within the rows)."""
     alpha = 1.0
-    for a, rg, lo, hi in zip(C_F, Rg, lower, upper):
-        if a > 0 and np.isfinite(hi):
+    for a, rg, lo, hi in zip(C_F.tolist(), Rg.tolist(), lower.tolist(), upper.tolist()):  # plain floats
+        if a > 0 and math.isfinite(hi):
             alpha = min(alpha, (hi - rg) / a)
-        elif a < 0 and np.isfinite(lo):
+        elif a < 0 and math.isfinite(lo):
             alpha = min(alpha, (lo - rg) / a)
     return max(alpha, 0.0)
 
@@ -391,7 +400,7 @@ def allocate_force(
     if not gravity_ok:
         force, slack = ws.nearest_with_slack(J, g, F_env, w)
     elif keep_direction:
-        scale = _largest_scale(a.R @ (tau - g), a.R @ g, a.lower_R, a.upper_R)
+        scale = _largest_scale(a.rows(tau - g), a.rows(g), a.lower_R, a.upper_R)
         force = scale * F_env
     else:
 
@@ -412,13 +421,14 @@ def allocate_force(
     within = slack <= 0.0 or slack <= round_off_tolerance(J, g, force, a.limit)
     if within:
         if excess is None:
-            excess = a.excess(J, g, force)
+            excess = a.excess_of(tau_new)
         if excess > 1e-10:  # beyond round-off of the QP: is it beyond the problem's own?
             round_off = round_off_tolerance(J, g, force, a.limit)
             beyond = excess * float(a.row_scale.max())
             if beyond > round_off:
                 raise SolverError(f"the force QP returned efforts {beyond:.3g} beyond the limits", field="F")
-        np.clip(tau_new, -a.limit, a.limit, out=tau_new)  # round-off only (≤ the tolerance above)
+        # round-off only (≤ the tolerance above); np.clip's own overhead is some microseconds
+        np.minimum(np.maximum(tau_new, a.negative_limit, out=tau_new), a.limit, out=tau_new)
     return ForceResult(tau_new, force, F_env, True, g, free, within, tau, scale)
 
 
