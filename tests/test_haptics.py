@@ -32,6 +32,7 @@ from toolkit.haptics import (
     force_capability,
 )
 from toolkit.haptics.proxy import SKIN
+from toolkit.haptics.shapes import Shape
 from toolkit.ik.limits import HalfSpace
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -201,6 +202,36 @@ def test_the_proxy_never_enters_a_shape(steps, friction):
         np.testing.assert_array_equal(path[-1], contact.proxy)
         assert all(_segment_outside(scene, a, b) for a, b in zip(path[:-1], path[1:]))
         previous = contact.proxy
+
+
+def test_support_values_are_support_in_floats():
+    """The proxy's float support equals the array one (outside and inside, a turned box too),
+    and a shape that defines only ``support`` still renders."""
+    c, s = math.cos(0.4), math.sin(0.4)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    shapes = [
+        Plane([0.2, -0.1, 1.0], 0.01),
+        Sphere([0.01, 0.0, 0.02], 0.015),
+        Box([0.03, 0.0, 0.01], [0.015, 0.01, 0.02], rotation=R),
+    ]
+    rng = np.random.default_rng(7)
+    for x in rng.uniform(-0.05, 0.06, size=(200, 3)):
+        for shape in shapes:
+            c_a, n_a, d_a = shape.support(x)
+            c_f, n_f, d_f = shape.support_values(tuple(x))
+            np.testing.assert_allclose(c_f, c_a, atol=1e-15)
+            np.testing.assert_allclose(n_f, n_a, atol=1e-15)
+            assert abs(d_f - d_a) < 1e-15
+
+    class Floor(Shape):  # a shape of one's own, with ``support`` only
+        flat = True
+
+        def support(self, x):
+            return np.array([x[0], x[1], 0.0]), np.array([0.0, 0.0, 1.0]), float(x[2])
+
+    proxy = Proxy(Scene([Floor(700.0, 0.0, 0.0, "floor")]), [0.0, 0.0, 0.01])
+    contact = proxy.update(np.array([0.0, 0.0, -0.002]))
+    np.testing.assert_allclose(contact.force, [0.0, 0.0, 700.0 * (0.002 + SKIN)], atol=1e-12)
 
 
 def test_the_force_is_the_spring_from_proxy_to_device():

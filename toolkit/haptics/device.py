@@ -234,13 +234,14 @@ class SimulatedDevice:
         robot, s, hand = self.robot, self.servo, self.hand
         f = BufferedFunction(robot.memo.get(("haptics_device_substep",), lambda: _substep_function(robot)))
         r_loop = s.motor.resistance + s.gain * s.torque_per_amp
-        _, _, _, _, pull, gains, motor, limit, _, b = f.flat_inputs
-        pull[:] = 0.0
-        gains[:] = (0.0, 0.0) if hand is None else (hand.stiffness, hand.damping)
-        motor[:] = np.concatenate(
+        self._in = dict(zip(f.function.name_in(), f.flat_inputs))
+        self._out = dict(zip(f.function.name_out(), f.flat_outputs))
+        self._in["pull"][:] = 0.0
+        self._in["hand"][:] = (0.0, 0.0) if hand is None else (hand.stiffness, hand.damping)
+        self._in["motor"][:] = np.concatenate(
             [s.torque_per_amp, s.gain, r_loop, [s.motor.resistance, s.motor.supply_voltage]]
         )
-        limit[:], b[:] = s.current_limit, self.b
+        self._in["limit"][:], self._in["b"][:] = s.current_limit, self.b
         return f
 
     # -- state ---------------------------------------------------------------------------
@@ -311,9 +312,9 @@ class SimulatedDevice:
             if dt > MAX_ADVANCE:
                 raise InputError(f"must be at most {MAX_ADVANCE:g} s, got {dt:g}", field="dt")
         steps, h = self._steps(dt)
-        f = self._substep
-        q, v, i, tau_d, pull = f.flat_inputs[:5]
-        i_out, tau, flags = f.flat_outputs
+        f, inputs, outputs = self._substep, self._in, self._out
+        q, v, i, tau_d, pull = inputs["q"], inputs["v"], inputs["i"], inputs["tau_d"], inputs["pull"]
+        i_out, tau, flags = outputs["i_next"], outputs["tau"], outputs["flags"]
         q[:], v[:], i[:], tau_d[:] = self.q, self.v, self.current, self.tau_command
         hand = self.hand
         if hand is not None:
@@ -356,7 +357,7 @@ class SimulatedDevice:
             s = self.servo
             r_loop = s.motor.resistance + s.gain * s.torque_per_amp
             rate_saturated = np.full(self.robot.dof, s.motor.resistance) / s.motor.inductance
-            self._substep.flat_inputs[8][:] = np.concatenate(
+            self._in["decay"][:] = np.concatenate(
                 [np.exp(-r_loop / s.motor.inductance * h), np.exp(-rate_saturated * h)]
             )
             c = self._circuit = (dt, steps, h)

@@ -8,8 +8,9 @@ All positions are in world axes [m].
 
 Every shape answers :meth:`Shape.support`: for a point x, the closest point c of its
 surface, the outward unit normal n there, and the signed distance ``n · (x − c)`` (< 0
-inside). Since the shape is convex it lies in the half-space ``n · (y − c) ≤ 0``: the proxy
-keeps to the other side of these planes, so it never enters a shape.
+inside); :meth:`Shape.support_values` is the same in plain floats, for the proxy's tick.
+Since the shape is convex it lies in the half-space ``n · (y − c) ≤ 0``: the proxy keeps to
+the other side of these planes, so it never enters a shape.
 
 Fixtures pull instead (guidance virtual fixtures, Rosenberg 1993; Abbott, Marayong & Okamura
 2007): :class:`GuidanceLine` and :class:`GuidancePath` pull the device towards the nearest
