@@ -51,6 +51,7 @@ class Robot:
         self._buffers: PerThread[dict[str, BufferedFunction]] = PerThread(dict)
         self._lower = [j.lower for j in description.joints]  # plain floats, for the checks
         self._upper = [j.upper for j in description.joints]
+        self._joint_ranges = [(j.revolute, j.lower, j.upper) for j in description.joints]
         self._closed_form: ClosedForm | None = (
             family(description.closed_form) if description.closed_form else None
         )
@@ -212,10 +213,11 @@ class Robot:
             method: ``"analytic"`` (symbolic ∂p/∂q) or ``"geometric"``
                 (``z_{i−1} × O_{i−1}O_n``, ``z_{i−1}`` for a prismatic joint).
         """
-        functions = {"analytic": self.casadi.jacobian, "geometric": self.casadi.jacobian_geometric}
-        if method not in functions:
-            raise InputError(f"unknown method {method!r} (use 'analytic' or 'geometric')", field="method")
-        return self._eval(functions[method].name(), self._q(q))
+        if method == "analytic":
+            return self._eval(self.casadi.jacobian.name(), self._q(q))
+        if method == "geometric":
+            return self._eval(self.casadi.jacobian_geometric.name(), self._q(q))
+        raise InputError(f"unknown method {method!r} (use 'analytic' or 'geometric')", field="method")
 
     def jacobian_pose(self, q) -> np.ndarray:
         """Jacobian of the tool frame, (6, dof): the tool point's velocity then the angular
@@ -272,27 +274,30 @@ class Robot:
             )
         candidates = self._closed_form.solve(self.description.params, p, hint)
         solutions: list[np.ndarray] = []
+        kept: list[list[float]] = []
+        target = p.tolist()
         for q in candidates:
             q = self._into_limits(q)
-            if (
-                q is None
-                or np.linalg.norm(self.position(q) - p) > 1e-9
-                or not self.within_limits(q, LIMIT_SNAP)
-            ):
+            if q is None:
                 continue
-            if not any(float(np.abs(q - s).max()) <= 1e-9 for s in solutions):
+            reached = self._eval("position", q).reshape(-1).tolist()
+            if math.dist(reached, target) > 1e-9 or not self.within_limits(q, LIMIT_SNAP):
+                continue
+            values = q.tolist()
+            if not any(max(abs(x - y) for x, y in zip(values, other)) <= 1e-9 for other in kept):
                 solutions.append(q)
+                kept.append(values)
         return solutions
 
     def _into_limits(self, q: np.ndarray) -> np.ndarray | None:
         values = q.tolist()  # plain floats: a few scalar operations per joint
-        for i, joint in enumerate(self.description.joints):
+        for i, (revolute, lower, upper) in enumerate(self._joint_ranges):
             x = values[i]
-            if joint.revolute:
-                x += 2 * math.pi * math.ceil((joint.lower - LIMIT_SNAP - x) / (2 * math.pi))
-            if x < joint.lower - LIMIT_SNAP or x > joint.upper + LIMIT_SNAP:
+            if revolute:
+                x += 2 * math.pi * math.ceil((lower - LIMIT_SNAP - x) / (2 * math.pi))
+            if x < lower - LIMIT_SNAP or x > upper + LIMIT_SNAP:
                 return None
-            values[i] = min(max(x, joint.lower), joint.upper)
+            values[i] = min(max(x, lower), upper)
         return np.array(values)
 
     # -- other models of the same file -------------------------------------------------

@@ -10,9 +10,14 @@ by a null motion, the closed form or restarts. The batch does the same in two pa
    call for the targets still running, each target stepping exactly as ``solve_ik`` steps it,
    the merit computed by the same compiled code. A target done within its tolerance before
    any stall is finished: its q, error and iteration count are ``solve_ik``'s.
-2. *the stragglers*: a target that stalls, whose QP solve fails its KKT check, or that runs out
-   of iterations is solved again by ``solve_ik`` itself from its start (same escapes,
-   restarts and statuses), so its answer is ``solve_ik``'s by construction.
+2. *a first stall*: where ``solve_ik`` restarts from the closed-form solution (a position
+   task, a robot with a closed form, no null-motion escape), the batch makes the same
+   decision and restart target by target (:func:`toolkit.ik.solve.closed_form_restart`), then
+   goes on call by call, vectorised again.
+3. *the stragglers*: a target that stalls otherwise or again, whose QP solve fails its KKT
+   check, or that runs out of iterations is solved again by ``solve_ik`` itself from its
+   start (same escapes, restarts and statuses), so its answer is ``solve_ik``'s by
+   construction.
 
 The targets are split into blocks (one thread or Dask task each); with ``client=`` the blocks
 run on a Dask cluster, each worker rebuilding the robot from its description.
@@ -26,8 +31,9 @@ import numpy as np
 
 from ..errors import InputError
 from ..ik import solve as _solve
+from ..ik.escape import clearly_regular, escape_motion
 from ..ik.limits import default_constraints
-from ..ik.qp import RESIDUAL_TOL
+from ..ik.qp import RESIDUAL_TOL, measure_function
 from ..ik.tasks import PoseTask, PositionTask
 from ..robot import Robot
 from ..validation import as_count, as_positive
@@ -56,7 +62,8 @@ class IKBatchResult:
             ``solve_ik``'s ``status``.
         iterations: (N,) QP iterations done.
         position: (N, 3) tool points at q [m, world].
-        escaped: (N,) the target stalled and was solved by ``solve_ik`` with its escapes.
+        escaped: (N,) the target stalled and needed ``solve_ik``'s escapes (a closed-form restart
+            made here, or ``solve_ik`` itself).
     """
 
     q: np.ndarray
@@ -85,14 +92,16 @@ class IKBatchResult:
 
 
 def _engine_and_functions(robot: Robot, pose: bool, solver: str, compile: bool):
-    """The engine ``solve_ik`` uses for these targets, and its leading and iteration functions
-    mapped over chunks (built as the engine builds them)."""
+    """The engine ``solve_ik`` uses for these targets, and its leading, iteration and measure
+    functions mapped over chunks (built as the engine builds them)."""
     tasks = [PoseTask("tool") if pose else PositionTask("tool")]
     engine = _solve._engine(robot, tasks, default_constraints(robot), solver, compile)
     key = ("ik_batch", pose, solver, engine.kind)
+    form = engine.form
     leads = [mapped(robot, key + ("lead",), engine.leading_function, c, compile) for c in CHUNKS]
     runs = [mapped(robot, key + ("run",), engine.iterations_function, c, compile) for c in CHUNKS]
-    return engine, leads, runs
+    measures = [mapped(robot, key + ("measure",), lambda: measure_function(form), c, compile) for c in CHUNKS]
+    return engine, leads, runs, measures
 
 
 def _ladder(functions, *inputs: np.ndarray) -> list[np.ndarray]:
@@ -103,6 +112,46 @@ def _ladder(functions, *inputs: np.ndarray) -> list[np.ndarray]:
     parts = [big(*(x[a : a + big.chunk] for x in inputs)) for a in range(0, cut, big.chunk)]
     parts += [small(*(x[a : a + small.chunk] for x in inputs)) for a in range(cut, n, small.chunk)]
     return [np.concatenate(p) for p in zip(*parts)]
+
+
+class _Calls:
+    """``solve_ik``'s loop, call after call, on arrays of targets (updated in place): q,
+    errors, merit, iterations and the tool position (NaN once q moved)."""
+
+    def __init__(self, runs, flat, tolerances, max_iterations, q, errors, value, iterations, position):
+        self.runs, self.flat, self.tolerances, self.max_iterations = runs, flat, tolerances, max_iterations
+        self.q, self.errors, self.value, self.iterations, self.position = (
+            q,
+            errors,
+            value,
+            iterations,
+            position,
+        )
+
+    def run(self, active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Calls for the ``active`` targets (none converged) until each converges, stalls, fails
+        its solve's check or spends its budget. Returns (stalled, failed or spent) masks."""
+        stalled = np.zeros_like(active)
+        lost = active & (self.iterations >= self.max_iterations)  # no budget left
+        active = active & ~lost
+        while active.any():
+            idx = np.flatnonzero(active)
+            q_next, e_next, _, residual, new_value = _ladder(
+                self.runs, self.q[idx], self.flat[idx], self.tolerances[idx]
+            )
+            new_value = new_value[:, 0]
+            self.iterations[idx] += _solve.ITERATIONS_PER_CALL
+            failed = ~(residual[:, 0] <= RESIDUAL_TOL)
+            progress = new_value < _solve.STALL_RATIO * self.value[idx]
+            self.q[idx], self.errors[idx], self.value[idx] = q_next, e_next, new_value
+            self.position[idx] = np.nan
+            done = (new_value <= 1) & ~failed
+            spent = self.iterations[idx] >= self.max_iterations
+            stalled[idx[~done & ~failed & ~progress]] = True
+            lost[idx[failed | (~done & progress & spent)]] = True
+            active[:] = False
+            active[idx[~done & ~failed & progress & ~spent]] = True
+        return stalled, lost
 
 
 def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -> dict:
@@ -122,34 +171,46 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
     }
     straggler = np.zeros(n, bool)
     if solver in ("auto", "casadi", "enumerate", "active_set", "qrqp") and n:
-        engine, leads, runs = _engine_and_functions(robot, pose, solver, compile)
+        engine, leads, runs, measures = _engine_and_functions(robot, pose, solver, compile)
         flat = np.array([_solve._targets(engine.form, t, False) for t in targets]) if pose else targets
         tolerances = np.tile(engine.tolerances(options["tol"], options["tol_rotation"]), (n, 1))
         budget = np.full((n, 1), float(options["max_iterations"]))
         # the start and the first calls, as solve_ik makes them (one compiled call per chunk)
         # (a converged target's answer is its last iterate: the loop stops at the first merit ≤ 1)
         info, q, errors, position, _, _, _, _ = _ladder(leads, q0, flat, tolerances, budget)
-        state, done, value = info[:, 0], info[:, 1].astype(np.int32), info[:, 4]
-        iterations = done * _solve.ITERATIONS_PER_CALL
-        # the targets still running go on call by call, as solve_ik's loop does
-        active = (state == _solve.RUNNING) & (iterations < options["max_iterations"])
-        straggler |= (state == _solve.STALLED) | (state == _solve.FAILED)
-        straggler |= (state == _solve.RUNNING) & ~active
-        while active.any():
-            idx = np.flatnonzero(active)
-            q_next, e_next, _, residual, new_value = _ladder(runs, q[idx], flat[idx], tolerances[idx])
-            new_value = new_value[:, 0]
-            iterations[idx] += _solve.ITERATIONS_PER_CALL
-            failed = ~(residual[:, 0] <= RESIDUAL_TOL)
-            progress = new_value < _solve.STALL_RATIO * value[idx]
-            q[idx], errors[idx], value[idx] = q_next, e_next, new_value
-            done_now = (new_value <= 1) & ~failed
-            straggler[idx[~done_now & (failed | ~progress)]] = True
-            spent = iterations[idx] >= options["max_iterations"]
-            straggler[idx[~done_now & ~failed & progress & spent]] = True
-            active[:] = False
-            active[idx[~done_now & ~failed & progress & ~spent]] = True
-            position[idx] = np.nan  # computed below for the converged ones
+        state, value = info[:, 0], info[:, 4]
+        iterations = info[:, 1].astype(np.int32) * _solve.ITERATIONS_PER_CALL
+        calls = _Calls(
+            runs, flat, tolerances, options["max_iterations"], q, errors, value, iterations, position
+        )
+        straggler |= state == _solve.FAILED
+        stalled = state == _solve.STALLED
+        running = state == _solve.RUNNING
+        new_stalls, lost = calls.run(running)  # the targets still running, call by call
+        straggler |= lost
+        stalled |= new_stalls
+        # a first stall: solve_ik's closed-form restart, target by target; then call by call again
+        restarted = np.zeros(n, bool)
+        escape_ok = not pose and options["use_closed_form"] and robot.closed_form is not None
+        regular = np.zeros(n, bool)  # no null-motion escape applies (surely, without an SVD)
+        if escape_ok and stalled.any():
+            (J,) = evaluate_rows(robot, ("jacobian",), q[stalled], compile)
+            regular[stalled] = clearly_regular(J)  # the ratio escape_motion uses for solve_ik
+        for k in np.flatnonzero(stalled):
+            restart = None
+            if escape_ok and (regular[k] or escape_motion(robot, q[k], targets[k]) is None):
+                restart = _solve.closed_form_restart(robot, targets[k], q0[k], engine.form.constraints)
+            if restart is None:  # a null-motion escape, or no closed form: solve_ik does it all
+                straggler[k] = True
+                continue
+            q[k], restarted[k] = restart, True
+        if restarted.any():
+            idx = np.flatnonzero(restarted)
+            errors[idx], _, merit = _ladder(measures, q[idx], flat[idx], tolerances[idx])
+            value[idx], position[idx] = merit[:, 0], np.nan
+            new_stalls, lost = calls.run(restarted & (value > 1))
+            straggler |= new_stalls | lost  # a second stall: solve_ik's further escapes
+        out["escaped"] |= restarted
         parts = engine.parts
         first = next((i for i, (k, kind) in enumerate(parts) if k == 0 and kind == "position"), 0)
         fast = ~straggler

@@ -77,18 +77,31 @@ def escape_motion(
 
 
 def _clearly_regular(J: np.ndarray, sigma_ratio: float) -> bool:
-    """Whether σ_min/σ_max of the 3 × n J is surely above ``sigma_ratio``, from its Gram matrix
-    G = J Jᵀ in plain floats (no SVD): λ_max ≤ tr G and λ_mid λ_max ≤ (tr G / 2)², so
-    λ_min/λ_max ≥ 4 det G / (tr G)³ (σ² = λ). False when unsure (then the SVD decides)."""
+    """Whether σ_min/σ_max of the 3 × n J is surely above ``sigma_ratio`` (no SVD): see
+    :func:`clearly_regular`. False when unsure (then the SVD decides)."""
     if J.shape[0] != 3:
         return False
-    a, b, c = J.tolist()
-    g = [[sum(x * y for x, y in zip(u, v)) for v in (a, b, c)] for u in (a, b, c)]
+    g = (J @ J.T).tolist()
     trace = g[0][0] + g[1][1] + g[2][2]
     det = (
         g[0][0] * (g[1][1] * g[2][2] - g[1][2] * g[2][1])
         - g[0][1] * (g[1][0] * g[2][2] - g[1][2] * g[2][0])
         + g[0][2] * (g[1][0] * g[2][1] - g[1][1] * g[2][0])
     )
-    # a margin of 2 over the bound: round-off in det never turns a singular J into a regular one
-    return trace > 0 and 4 * det > 2 * sigma_ratio**2 * trace**3
+    return trace > 0 and 4 * det > REGULAR_MARGIN * sigma_ratio**2 * trace**3
+
+
+REGULAR_MARGIN = 2.0
+"""Factor over the bound of :func:`clearly_regular`: round-off in det G never passes a
+singular J as regular, and the SVD agrees with every J the bound passes."""
+
+
+def clearly_regular(J: np.ndarray, sigma_ratio: float = 1e-3) -> np.ndarray:
+    """For a stack of 3 × n Jacobians (k, 3, n): whether each one's σ_min/σ_max is surely above
+    ``sigma_ratio``, from its Gram matrix G = J Jᵀ: λ_max ≤ tr G and λ_mid λ_max ≤ (tr G / 2)²,
+    so λ_min/λ_max ≥ 4 det G / (tr G)³ (σ² = λ). Where it says so, :func:`escape_motion`
+    returns None (no escape applies)."""
+    G = np.einsum("kij,klj->kil", J, J)
+    trace = np.trace(G, axis1=1, axis2=2)
+    det = np.linalg.det(G)
+    return (trace > 0) & (4 * det > REGULAR_MARGIN * sigma_ratio**2 * trace**3)

@@ -596,15 +596,15 @@ def solve_ik(
             continue
         if escape_ok and use_closed_form and robot.closed_form is not None and not tried_closed_form:
             tried_closed_form = True
-            solutions = [s for s in robot.ik(tool_target, q_hint=start) if _holds(robot, s, constraint_list)]
-            if not solutions:  # unreachable: go on only to find the nearest point
+            restart = closed_form_restart(robot, tool_target, start, constraint_list)
+            if restart is None:  # unreachable: go on only to find the nearest point
                 unreachable_by_closed_form = True
                 escapes.append(
                     "closed form: no solution within the joint limits; looking for the "
                     "nearest reachable point"
                 )
                 continue
-            q = min(solutions, key=lambda s: float(np.linalg.norm(s - start)))
+            q = restart
             escapes.append(
                 f"stall at iteration {iterations}: restarted from the closed-form solution {_vec(q)}"
             )
@@ -667,6 +667,18 @@ def solve_ik(
         if solutions:
             result.closed_form = min(solutions, key=lambda s: float(np.linalg.norm(s - q)))
     return result
+
+
+def closed_form_restart(
+    robot: Robot, target: np.ndarray, start: np.ndarray, constraints
+) -> np.ndarray | None:
+    """The closed-form solution for the tool point ``target`` that holds every constraint and
+    lies nearest to ``start`` (where :func:`solve_ik` restarts after a stall), or None."""
+    solutions = [s for s in robot.ik(target, q_hint=start) if _holds(robot, s, constraints)]
+    if not solutions:
+        return None
+    reference = start.tolist()
+    return min(solutions, key=lambda s: math.dist(s.tolist(), reference))
 
 
 def _holds(robot: Robot, q: np.ndarray, constraints) -> bool:
