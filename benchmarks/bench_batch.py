@@ -68,9 +68,12 @@ def bench_ik(robot, n: int, workers: int | None) -> dict:
 def bench_kinematics(robot, n: int, workers: int | None) -> dict:
     q = np.random.default_rng(1).uniform(robot.lower, robot.upper, (n, robot.dof))
     kinematics_batch(robot, q[:10], ("position", "jacobian"))
-    t = time.perf_counter()
-    kinematics_batch(robot, q, ("position", "jacobian"), workers=workers, memory_budget=2**34)
-    dt = time.perf_counter() - t
+    times = []
+    for _ in range(4):  # the first call also has the kernel hand out the results' fresh pages
+        t = time.perf_counter()
+        kinematics_batch(robot, q, ("position", "jacobian"), workers=workers, memory_budget=2**34)
+        times.append(time.perf_counter() - t)
+    first, dt = times[0], float(np.median(times[1:]))
     # the alternatives, one core each: CasADi's map of the compiled single function (serial, thread)
     kin, _ = compiled(robot.casadi.kinematics)
     chunk = 4096
@@ -91,11 +94,17 @@ def bench_kinematics(robot, n: int, workers: int | None) -> dict:
         for _ in range(50):
             trigger()
         alternatives[name] = (time.perf_counter() - t) / (50 * chunk) * 1e9
-    row = {"configurations": n, "per_s": n / dt, "ns_per_configuration_one_call": alternatives}
+    row = {
+        "configurations": n,
+        "per_s": n / dt,
+        "first_call_per_s": n / first,
+        "ns_per_configuration_one_call": alternatives,
+    }
     alt = ", ".join(f"{k} {v:.0f} ns" for k, v in alternatives.items())
     print(
-        f"position + Jacobian over {n:,} configurations: {n / dt:,.3g}/s (in-process threads); "
-        f"per call: {alt}"
+        f"position + Jacobian over {n:,} configurations: {n / dt:,.3g}/s (in-process threads, median "
+        f"of 3 calls; the first call {n / first:,.3g}/s, with the page faults of its "
+        f"{n * 8 * 3 * (1 + robot.dof) / 2**20:,.0f} MiB of new results); per call: {alt}"
     )
     return row
 

@@ -144,16 +144,27 @@ class MappedFunction:
             out.append(items[:, 0, :].copy() if c == 1 else np.swapaxes(items, 1, 2).copy())
         return out
 
-    def rows(self, *inputs: np.ndarray) -> list[np.ndarray]:
+    @property
+    def out_shapes(self) -> list[tuple[int, int]]:
+        """(rows, cols) of each output of one item."""
+        return list(self._out_shapes)
+
+    def stored(self, n: int) -> list[np.ndarray]:
+        """New arrays for n items' outputs in CasADi's layout, ``(n, cols, rows)`` (see
+        :meth:`rows`)."""
+        return [np.empty((n, c, r)) for r, c in self._out_shapes]
+
+    def rows(self, *inputs: np.ndarray, out: list[np.ndarray] | None = None) -> list[np.ndarray]:
         """The outputs for any number of items, as :meth:`__call__` gives them.
 
         Full chunks of C-contiguous column inputs are evaluated in place: the compiled code
         reads the rows and writes the results where they end up (no copy); the rest goes
         through :meth:`__call__`. Matrix outputs are views ``(m, rows, cols)`` of arrays stored
-        ``(m, cols, rows)``, CasADi's layout.
+        ``(m, cols, rows)``, CasADi's layout. ``out``: arrays of :meth:`stored`'s layout (and
+        C-contiguous) to write into, instead of new ones.
         """
         n = inputs[0].shape[0]
-        stored = [np.empty((n, c, r)) for r, c in self._out_shapes]
+        stored = self.stored(n) if out is None else out
         direct = all(c == 1 for _, c in self._in_shapes) and all(x.flags.c_contiguous for x in inputs)
         full = n - n % self.chunk if direct else 0
         if full:

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..robot import Robot
-from .chunks import DEFAULT_CHUNK, as_budget, as_rows, as_workers, check_output_bytes, mapped
+from .chunks import DEFAULT_CHUNK, as_budget, as_rows, as_workers, check_output_bytes, mapped, ordered
 from .distribute import run_tasks
 
 OUTPUTS = ("position", "jacobian", "jacobian_pose", "gravity", "fk")
@@ -50,10 +50,13 @@ def evaluate_rows(
     robot: Robot, names: tuple[str, ...], q: np.ndarray, compile: bool = True
 ) -> list[np.ndarray]:
     """The named outputs at each row of q, through the robot's compiled map (this thread)."""
-    f = mapped(
+    return _kinematics_map(robot, names, compile).rows(q)
+
+
+def _kinematics_map(robot: Robot, names: tuple[str, ...], compile: bool):
+    return mapped(
         robot, ("kinematics", names), lambda: kinematics_function(robot, names), DEFAULT_CHUNK, compile
     )
-    return f.rows(q)
 
 
 def _kinematics_task(robot: Robot, q: np.ndarray, names: tuple[str, ...], compile: bool) -> dict:
@@ -142,6 +145,23 @@ def kinematics_batch(
     """
     names = _names(outputs)
     q = as_rows(q, robot.dof, "q")
+    if client is None:  # in-process: each thread writes its rows straight into the results
+        f = _kinematics_map(robot, names, compile)
+        n = q.shape[0]
+        check_output_bytes(n * 8 * sum(r * c for r, c in f.out_shapes), as_budget(memory_budget), "q")
+        stored = f.stored(n)
+
+        def work(k: int) -> None:
+            a, b = k * TASK_ROWS, min(n, (k + 1) * TASK_ROWS)
+            f.rows(q[a:b], out=[y[a:b] for y in stored])
+
+        for _ in ordered(work, max(1, math.ceil(n / TASK_ROWS)), as_workers(workers)):
+            pass
+        shapes = f.out_shapes
+        return {
+            name: y[:, 0, :] if c == 1 else np.swapaxes(y, 1, 2)
+            for name, y, (_, c) in zip(names, stored, shapes)
+        }
     return row_map(
         robot,
         _kinematics_task,
