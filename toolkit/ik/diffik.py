@@ -277,12 +277,13 @@ class DifferentialIK:
         if w.in_graph:
             w.q_in[:] = q
             w.dt_in[0] = dt
-            w.stats[6] = np.nan  # not written if the compiled function fails
+            stats = w.stats
+            stats[6] = np.nan  # not written if the compiled function fails
             w.f.evaluate()
-            if w.stats[5] <= RESIDUAL_TOL:  # False for NaN too
-                return w.q_next, w.v, w.stats
-            if w.stats[6] == 0.0:  # evaluated, but an input was not finite
-                return w.q_next, w.v, w.stats
+            if stats.item(5) <= RESIDUAL_TOL:  # False for NaN too
+                return w.q_next, w.v, stats
+            if stats.item(6) == 0.0:  # evaluated, but an input was not finite
+                return w.q_next, w.v, stats
         return self._python_step(w, q, dt)
 
     def _python_step(self, w: _Workspace, q: np.ndarray, dt: float):
@@ -342,7 +343,15 @@ class DifferentialIK:
             if dt < MIN_DT:
                 raise InputError(f"must be at least {MIN_DT:g} s, got {dt!r}", field="dt")
         w = self._workspaces.get()
-        self._write_targets(w, target)
+        if (
+            self._single_position
+            and type(target) is np.ndarray
+            and target.shape == _SHAPE3
+            and target.dtype == np.float64
+        ):
+            w.targets[:3] = target  # the hot path (a NaN is caught by the step's finite flag)
+        else:
+            self._write_targets(w, target)
         q_next, v, stats = self._evaluate(w, q, dt)
         info = stats.tolist()
         if info[6] != 1.0:  # NaN or inf somewhere: say which
@@ -398,7 +407,7 @@ class DifferentialIK:
         w = self._workspaces.get()
         w.targets[:3] = target
         q_next, _, stats = self._evaluate(w, q, dt)
-        if stats[5] > RESIDUAL_TOL:
+        if stats.item(5) > RESIDUAL_TOL:
             q_next[:] = q
         return q_next
 
