@@ -542,6 +542,8 @@ def solve_ik(
     constraint_list = engine.form.constraints
     if tool_target is not None and tasks is None:
         targets = tool_target  # the position task's target is the point itself
+    elif tasks is None:  # the pose task's: the whole target vector
+        targets = engine.form.tasks[0].parse_target(robot, target, "target")
     else:
         targets = _targets(engine.form, target, tasks is not None)
     tolerance_list = engine.tolerances(tol, tol_rotation)

@@ -87,21 +87,35 @@ def _gain_weight(weight: float, gain: float) -> tuple[float, float]:
     return weight, gain
 
 
-_EYE3 = np.eye(3)
+def _rotation(value, name: str) -> list[float]:
+    """The entries of a 3 × 3 rotation, column by column (CasADi's order), checked in plain
+    floats: Rᵀ R = I to 1e-9 and det R > 0.
 
-
-def _rotation(value, name: str) -> np.ndarray:
+    Raises:
+        InputError: naming ``name`` for another shape, a non-number, NaN or not a rotation.
+    """
     R = np.asarray(value, dtype=float) if not isinstance(value, str) else None
     if R is None or R.shape != (3, 3):
         raise InputError("expected a 3 × 3 rotation matrix of finite numbers", field=name)
-    gap = float(np.abs(R.T @ R - _EYE3).max())  # NaN for a NaN entry: refused below too
-    (a, b, c), (d, e, f), (g, h, i) = R.tolist()
+    return _rotation_columns(R.tolist(), name)
+
+
+def _rotation_columns(rows: list[list[float]], name: str) -> list[float]:
+    (a, b, c), (d, e, f), (g, h, i) = rows
+    gap = max(  # of Rᵀ R − I (symmetric: six entries); NaN for a NaN entry (refused below too)
+        abs(a * a + d * d + g * g - 1.0),
+        abs(b * b + e * e + h * h - 1.0),
+        abs(c * c + f * f + i * i - 1.0),
+        abs(a * b + d * e + g * h),
+        abs(a * c + d * f + g * i),
+        abs(b * c + e * f + h * i),
+    )
     det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
     if not (gap <= 1e-9 and det > 0):
         raise InputError(
             "not a rotation of finite numbers: Rᵀ R must be I and det R = +1 (to 1e-9)", field=name
         )
-    return R
+    return [a, d, g, b, e, h, c, f, i]
 
 
 def freeze(value):
@@ -232,7 +246,7 @@ class OrientationTask(Task):
         return rotation_log(R_target @ R.T), frame_angular_jacobian(robot, self.frame, q, R)
 
     def parse_target(self, robot, value, name: str) -> np.ndarray:
-        return _rotation(value, name).reshape(-1, order="F")
+        return np.array(_rotation(value, name))
 
 
 @dataclass(eq=False)
@@ -278,12 +292,13 @@ class PoseTask(Task):
         T = np.asarray(value, dtype=float) if not isinstance(value, str) else None
         if T is None or T.shape != (4, 4):
             raise InputError("expected a 4 × 4 homogeneous transform of finite numbers", field=name)
-        p, last = T[:3, 3], T[3].tolist()
-        if not (last == [0.0, 0.0, 0.0, 1.0] and math.isfinite(p.sum())):
+        *rows, last = T.tolist()
+        p = [r[3] for r in rows]
+        if not (last == [0.0, 0.0, 0.0, 1.0] and math.isfinite(sum(p))):
             raise InputError(
                 "expected a 4 × 4 homogeneous transform (last row [0, 0, 0, 1]) of finite numbers", field=name
             )
-        return np.concatenate((_rotation(T[:3, :3], name).reshape(-1, order="F"), p))
+        return np.array(_rotation_columns([r[:3] for r in rows], name) + p)
 
 
 @dataclass(eq=False)
