@@ -254,8 +254,8 @@ class _Engine:
     def lead(self, q0: np.ndarray, targets: np.ndarray, tolerances: tuple, max_iterations: int):
         """The start of the loop in one compiled call (:func:`leading_function`), or None
         without a compiled function (or if it failed: then start over). Returns (state, calls
-        done, projected, [q, errors, violation, merit, position] after them, the same of the
-        best iterate, the path: the start and q after each call)."""
+        done, projected, (merit, q, errors, violation, position) after them, the same of the
+        best iterate, the path: the start and q after each call, (calls + 1, n))."""
         w = self._workspaces.get()
         f = w.lead
         if f is None:
@@ -272,11 +272,13 @@ class _Engine:
             return None
         done = int(done)
         q_now, errors, position, best_q, best_errors, best_position, path = out[1:]
+        now = (merit, q_now.copy(), errors.copy(), violation, position.copy())
+        if state == CONVERGED:  # the loop stopped at its first merit ≤ 1: the best is the last
+            best = now
+        else:
+            best = (best_merit, best_q.copy(), best_errors.copy(), best_violation, best_position.copy())
         n = self.form.n
-        now = [q_now.copy(), errors.copy(), violation, merit, position.copy()]
-        best = [best_q.copy(), best_errors.copy(), best_violation, best_merit, best_position.copy()]
-        steps = list(path[: (done + 1) * n].reshape(done + 1, n).copy())
-        return state, done, projected > 0, now, best, steps
+        return state, int(done), projected > 0, now, best, path[: (int(done) + 1) * n].reshape(-1, n).copy()
 
     def run(
         self, q: np.ndarray, targets: np.ndarray, tolerances: tuple
@@ -336,55 +338,77 @@ def leading_function(
     early exit): the answers are those of the same calls made one by one.
     """
     chunk = chunk_function(form, solver, ITERATIONS_PER_CALL, variables, f"{name}_chunk")
-    raw, targets = ca.MX.sym("q", form.n), ca.MX.sym("targets", form.target_size)
-    tolerances, budget = ca.MX.sym("tolerances", len(form.error_parts)), ca.MX.sym("max_iterations")
+    n, m = form.n, len(form.error_parts)
     lower, upper = ca.DM(form.robot.lower), ca.DM(form.robot.upper)
-    q = ca.fmin(ca.fmax(raw, lower), upper)
-    projected = ca.sum1(ca.fabs(q - raw)) > 0
+    # the loop's state as one SX vector: [state, done, active, merit, violation, best merit,
+    # best violation, q (n), errors (m), best q (n), best errors (m)]; its updates are SX
+    # functions (straight-line scalar code), the chunks of iterations calls between them
+    raw, targets = ca.SX.sym("q", n), ca.SX.sym("targets", form.target_size)
+    tolerances = ca.SX.sym("tolerances", m)
 
     def measure(q):
         errors, violation = form.error_expressions(q, targets), form.violation_expression(q)
         return errors, violation, merit_expression(errors, violation, tolerances)
 
+    q = ca.fmin(ca.fmax(raw, lower), upper)
     errors, violation, value = measure(q)
-    done = ca.DM(0.0)
-    best = [value, q, errors, violation]
     active = value > 1
     state = ca.if_else(active, RUNNING, CONVERGED)
+    s0 = ca.vertcat(state, 0, active, value, violation, value, violation, q, errors, q, errors)
+    start = ca.Function(f"{name}_start", [raw, targets, tolerances], [s0, ca.sum1(ca.fabs(q - raw)) > 0])
+
+    s = ca.SX.sym("s", 7 + 2 * (n + m))
+    qk, worst, allowed = ca.SX.sym("qk", n), ca.SX.sym("worst"), ca.SX.sym("allowed")
+    state, done, active, value, violation, best_merit, best_violation = (s[i] for i in range(7))
+    q, errors = s[7 : 7 + n], s[7 + n : 7 + n + m]
+    best_q, best_errors = s[7 + n + m : 7 + 2 * n + m], s[7 + 2 * n + m :]
+    e_k, v_k, m_k = measure(qk)
+    run = ca.logic_and(active, allowed)
+    solved = worst <= RESIDUAL_TOL  # false for NaN too
+    taken = ca.logic_and(run, solved)
+    better = ca.logic_and(taken, m_k < best_merit)
+    progress = m_k < STALL_RATIO * value
+    state = ca.if_else(ca.logic_and(run, ca.logic_not(solved)), FAILED, state)
+    state = ca.if_else(ca.logic_and(taken, m_k <= 1), CONVERGED, state)
+    state = ca.if_else(ca.logic_and(taken, ca.logic_and(m_k > 1, ca.logic_not(progress))), STALLED, state)
+    q_new = ca.if_else(taken, qk, q)
+    s_new = ca.vertcat(
+        state,
+        done + taken,
+        ca.logic_and(taken, ca.logic_and(m_k > 1, progress)),
+        ca.if_else(taken, m_k, value),
+        ca.if_else(taken, v_k, violation),
+        ca.if_else(better, m_k, best_merit),
+        ca.if_else(better, v_k, best_violation),
+        q_new,
+        ca.if_else(taken, e_k, errors),
+        ca.if_else(better, qk, best_q),
+        ca.if_else(better, e_k, best_errors),
+    )
+    update = ca.Function(f"{name}_update", [s, qk, worst, allowed, targets, tolerances], [s_new, q_new])
+    position = form.robot.casadi.position
+    info = ca.vertcat(s[0], s[1], 0, s[4], s[3], s[6], s[5])
+    finish = ca.Function(
+        f"{name}_finish",
+        [s],
+        [info, q, errors, position(q), best_q, best_errors, position(best_q)],
+    )
+
+    raw, targets = ca.MX.sym("q", n), ca.MX.sym("targets", form.target_size)
+    tolerances, budget = ca.MX.sym("tolerances", m), ca.MX.sym("max_iterations")
+    state, projected = start(raw, targets, tolerances)
+    q = ca.fmin(ca.fmax(raw, lower), upper)
     path = [q]
     for k in range(calls):
-        run = ca.logic_and(active, ITERATIONS_PER_CALL * k < budget)
         qk, worst = chunk(q, targets)
-        e_k, v_k, m_k = measure(qk)
-        solved = worst <= RESIDUAL_TOL  # false for NaN too
-        taken = ca.logic_and(run, solved)
-        better = ca.logic_and(taken, m_k < best[0])
-        best = [ca.if_else(better, new, old) for new, old in zip((m_k, qk, e_k, v_k), best)]
-        progress = m_k < STALL_RATIO * value
-        state = ca.if_else(ca.logic_and(run, ca.logic_not(solved)), FAILED, state)
-        state = ca.if_else(ca.logic_and(taken, m_k <= 1), CONVERGED, state)
-        stalled = ca.logic_and(taken, ca.logic_and(m_k > 1, ca.logic_not(progress)))
-        state = ca.if_else(stalled, STALLED, state)
-        q, errors = ca.if_else(taken, qk, q), ca.if_else(taken, e_k, errors)
-        violation, value = ca.if_else(taken, v_k, violation), ca.if_else(taken, m_k, value)
-        done = done + taken
+        state, q = update(state, qk, worst, ITERATIONS_PER_CALL * k < budget, targets, tolerances)
         path.append(q)
-        active = ca.logic_and(taken, ca.logic_and(m_k > 1, progress))
-    best_merit, best_q, best_errors, best_violation = best
-    position = form.robot.casadi.position
+    info, *outputs = finish(state)
+    info = ca.vertcat(info[:2], projected, info[3:])
     return ca.Function(
         name,
         [raw, targets, tolerances, budget],
-        [
-            ca.vertcat(state, done, projected, violation, value, best_violation, best_merit),
-            q,
-            errors,
-            position(q),
-            best_q,
-            best_errors,
-            position(best_q),
-            ca.horzcat(*path),
-        ],
+        [info, *outputs, ca.horzcat(*path)],
         ["q", "targets", "tolerances", "max_iterations"],
         ["info", "q_now", "errors", "position", "best_q", "best_errors", "best_position", "path"],
     )
@@ -552,16 +576,16 @@ def solve_ik(
     escapes: list[str] = []
     iterations, null_escapes, restarts_tried = 0, 0, 0
     position = None  # of the tool at q, when known
+    path: list[np.ndarray] = []  # q after each step past the leading calls
     lead = engine.lead(start, targets, tolerance_list, max_iterations)
     if lead is None:
         q, projected = engine.into_limits(start)
         errors, violation, value = engine.measure(q, targets, tolerance_list)
-        path = [q]
+        leading_path = q.reshape(1, -1)
         best = (value, q, errors, violation, None)
         stalled = False
     else:  # the start and the first calls, compiled in one: go on from where they stopped
-        state, done, projected, (q, errors, violation, value, position), best_now, path = lead
-        best = (best_now[3], best_now[0], best_now[1], best_now[2], best_now[4])
+        state, done, projected, (value, q, errors, violation, position), best, leading_path = lead
         iterations = done * engine.iterations_per_call
         stalled = state == STALLED
     pending: list[np.ndarray] | None = None
@@ -662,7 +686,7 @@ def solve_ik(
         restarts=restarts_tried,
         orientation_error=first_rotation_error,
         violation=float(violation),
-        path=np.array(path),
+        path=np.vstack([leading_path, *path]) if path else leading_path,
     )
     if nearest_closed_form and robot.closed_form is not None and tool_target is not None:
         solutions = robot.ik(tool_target, q_hint=q)
