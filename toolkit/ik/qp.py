@@ -452,6 +452,25 @@ class _FreeFirst:
         return x, (ca.DM(0.0) if self.solver == "enumerate" else _box_measure(H, g, lb, ub, x))
 
 
+class _ActiveSetFirst:
+    """A box-QP solver for the middle branch of :func:`_switched` with the enumeration: the
+    active-set passes, with a record of whether each solve's KKT measure says it is the
+    solution (to round-off); where one is not, the enumeration runs."""
+
+    def __init__(self, displacement: bool) -> None:
+        self.solve, self.inside = _box_solver("active_set", displacement), []
+
+    def __call__(self, H, g, lb, ub):
+        x, residual = self.solve(H, g, lb, ub)
+        self.inside.append(residual <= ACTIVE_SET_ACCEPT)
+        return x, ca.DM(0.0)
+
+
+ACTIVE_SET_ACCEPT = 1e-12
+"""Largest relative KKT measure of the active-set passes that the enumerating solver takes as
+its solution (the enumeration's own, to round-off) without enumerating."""
+
+
 def _box_measure(H, g, lb, ub, x):
     """The free x's KKT measure (its gradient in units of x) relative to the bounds' size."""
     scale = 1.0 / ca.fmax(ca.trace(H), 1e-300)
@@ -528,20 +547,32 @@ def _in_graph_symbols(form: Formulation, solver: str, variables: list[int] | Non
 
 
 def _switched(
-    form: Formulation, solver: str, name: str, symbols: list, build, names_in, names_out, slow=None
+    form: Formulation,
+    solver: str,
+    name: str,
+    symbols: list,
+    build,
+    names_in,
+    names_out,
+    slow=None,
+    first: str = "free",
 ):
     """A Function of ``build(box)`` (SX outputs, ``box`` the box QP's solver) that tries the
     free minimiser first: when it lies in the box at every solve, it is the solution and the
     outputs are the fast branch's; only otherwise does the branch with ``solver`` run (a CasADi
     switch: compiled code evaluates one branch, not both), or ``slow`` (a Function of the same
-    signature that gives the same answers, e.g. one switched solve after another). For
-    box-only ``"enumerate"`` and ``"active_set"``; ``symbols`` are SX."""
-    free = _FreeFirst(solver)
+    signature that gives the same answers, e.g. one switched solve after another). With the
+    enumeration, the branch after the free minimiser first tries the active-set passes
+    (``first="active_set"``) and enumerates only where they miss. For box-only
+    ``"enumerate"`` and ``"active_set"``; ``symbols`` are SX."""
+    free = _FreeFirst(solver) if first == "free" else _ActiveSetFirst(form.settings.displacement)
     fast_out = [ca.densify(o) for o in build(free)]
     inside = free.inside[0]
     for flag in free.inside[1:]:
         inside = ca.logic_and(inside, flag)
     fast = ca.Function(f"{name}_free", symbols, fast_out + [inside])
+    if slow is None and first == "free" and solver == "enumerate":
+        slow = _switched(form, solver, f"{name}_as", symbols, build, names_in, names_out, first="active_set")
     if slow is None:
         slow_out = [ca.densify(o) for o in build(_box_solver(solver, form.settings.displacement))]
         slow = ca.Function(f"{name}_solve", symbols, slow_out)
