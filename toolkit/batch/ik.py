@@ -177,7 +177,9 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
         budget = np.full((n, 1), float(options["max_iterations"]))
         # the start and the first calls, as solve_ik makes them (one compiled call per chunk)
         # (a converged target's answer is its last iterate: the loop stops at the first merit ≤ 1)
-        info, q, errors, position, _, _, _, _ = _ladder(leads, q0, flat, tolerances, budget)
+        (lead,) = _ladder(leads, q0, flat, tolerances, budget)
+        at = engine.lead_layout
+        info, q, errors, position = (lead[:, at[k]] for k in ("info", "q_now", "errors", "position"))
         state, value = info[:, 0], info[:, 4]
         iterations = info[:, 1].astype(np.int32) * _solve.ITERATIONS_PER_CALL
         calls = _Calls(

@@ -192,6 +192,7 @@ class _Engine:
         self._near_limits = [x + 1e-9 for x in self.lower], [x - 1e-9 for x in self.upper]
         self.joint_names = list(robot.joint_names)
         self.n = robot.dof
+        self.lead_layout = lead_layout(self.n, len(self.parts), LEADING_CALLS)
         self._tolerances: dict[tuple[float, float], tuple[float, ...]] = {}
 
     def tolerances(self, tol: float, tol_rotation: float) -> tuple[float, ...]:
@@ -265,20 +266,34 @@ class _Engine:
         inputs[0][:] = q0
         inputs[1][:] = targets
         inputs[3][0] = max_iterations
-        out[0][0] = np.nan  # not written if the compiled function fails
+        out = out[0]
+        out[0] = np.nan  # not written if the compiled function fails
         f.evaluate()
-        state, done, projected, violation, merit, best_violation, best_merit = out[0].tolist()
+        state, done, projected, violation, merit, best_violation, best_merit = out[:7].tolist()
         if not state == state:  # NaN
             return None
-        done = int(done)
-        q_now, errors, position, best_q, best_errors, best_position, path = out[1:]
-        now = (merit, q_now.copy(), errors.copy(), violation, position.copy())
+        out = out.copy()  # the parts below are views of this new array
+        at = self.lead_layout
+        now = (merit, out[at["q_now"]], out[at["errors"]], violation, out[at["position"]])
         if state == CONVERGED:  # the loop stopped at its first merit ≤ 1: the best is the last
             best = now
         else:
-            best = (best_merit, best_q.copy(), best_errors.copy(), best_violation, best_position.copy())
-        n = self.form.n
-        return state, int(done), projected > 0, now, best, path[: (int(done) + 1) * n].reshape(-1, n).copy()
+            best = (
+                best_merit,
+                out[at["best_q"]],
+                out[at["best_errors"]],
+                best_violation,
+                out[at["best_position"]],
+            )
+        done = int(done)
+        return (
+            state,
+            done,
+            projected > 0,
+            now,
+            best,
+            out[at["path"]][: (done + 1) * self.n].reshape(-1, self.n),
+        )
 
     def run(
         self, q: np.ndarray, targets: np.ndarray, tolerances: tuple
@@ -330,9 +345,9 @@ def leading_function(
     - ``done``: the calls taken; ``projected``: 1 if q0 was outside the limits;
     - the violation and the merit after the calls, then those of the iterate of least merit.
 
-    The other outputs: ``q_now``, ``errors`` and ``position`` (of the tool) after the calls
-    taken; ``best_q``, ``best_errors`` and ``best_position`` of the iterate of least merit;
-    ``path``: the start and q after each call (n × (calls + 1)).
+    Then, in the same output (:func:`lead_layout`): ``q_now``, ``errors`` and ``position`` (of
+    the tool) after the calls taken; ``best_q``, ``best_errors`` and ``best_position`` of the
+    iterate of least merit; ``path``: the start and q after each call.
 
     The calls after an event repeat the last q and are not taken (straight-line code has no
     early exit): the answers are those of the same calls made one by one.
@@ -408,10 +423,26 @@ def leading_function(
     return ca.Function(
         name,
         [raw, targets, tolerances, budget],
-        [info, *outputs, ca.horzcat(*path)],
+        [ca.vertcat(info, *outputs, *path)],
         ["q", "targets", "tolerances", "max_iterations"],
-        ["info", "q_now", "errors", "position", "best_q", "best_errors", "best_position", "path"],
+        ["out"],
     )
+
+
+def lead_layout(n: int, m: int, calls: int) -> dict[str, slice]:
+    """Where each part of :func:`leading_function`'s one output lies (n joints, m errors)."""
+    sizes = {
+        "info": 7,
+        "q_now": n,
+        "errors": m,
+        "position": 3,
+        "best_q": n,
+        "best_errors": m,
+        "best_position": 3,
+        "path": n * (calls + 1),
+    }
+    ends = np.cumsum(list(sizes.values()))
+    return {k: slice(int(e - size), int(e)) for (k, size), e in zip(sizes.items(), ends)}
 
 
 class _EngineWorkspace:
@@ -480,21 +511,23 @@ def _spread_starts(robot: Robot, count: int, constraints) -> list[np.ndarray]:
     return list(robot.memo.get(key, draw))
 
 
-def _tasks_for(robot: Robot, target, tasks) -> tuple[list[Task], np.ndarray | None]:
-    """(tasks, the tool position target if the first task is the tool's position task)."""
-    if tasks is not None:
-        tasks = list(tasks)
-        return tasks, None
+def _default_kind(target) -> tuple[str, np.ndarray | None]:
+    """("position", the point) for a 3-vector target, ("pose", None) for a 4 × 4 transform."""
     if type(target) is np.ndarray:
         shape = target.shape
     elif isinstance(target, str):
         raise InputError(f"expected a point or a 4 × 4 transform, got {target!r}", field="target")
     else:
         shape = np.shape(target)
-    if shape == (4, 4):  # the same task objects each call: their cache keys are computed once
-        return list(robot.memo.get(("default_tasks", "pose"), lambda: (PoseTask("tool"),))), None
-    tasks = list(robot.memo.get(("default_tasks", "position"), lambda: (PositionTask("tool"),)))
-    return tasks, as_vector(target, 3, "target")
+    if shape == (4, 4):
+        return "pose", None
+    return "position", as_vector(target, 3, "target")
+
+
+def _default_tasks(robot: Robot, kind: str) -> list[Task]:
+    """The same task objects each call (their cache keys are computed once)."""
+    make = PoseTask if kind == "pose" else PositionTask
+    return list(robot.memo.get(("default_tasks", kind), lambda: (make("tool"),)))
 
 
 def solve_ik(
@@ -545,7 +578,7 @@ def solve_ik(
         InputError: for a bad target, start or option (``restarts`` and ``max_iterations``
             are bounded by ``MAX_RESTARTS`` and ``MAX_ITERATIONS``).
     """
-    task_list, tool_target = _tasks_for(robot, target, tasks)
+    kind, tool_target = _default_kind(target) if tasks is None else ("tasks", None)
     if not (type(tol) is float and 0 < tol < math.inf):
         tol = as_positive(tol, "tol")
     if not (type(tol_rotation) is float and 0 < tol_rotation < math.inf):
@@ -555,12 +588,13 @@ def solve_ik(
     if not (type(restarts) is int and 0 <= restarts <= MAX_RESTARTS):
         restarts = as_count(restarts, "restarts", maximum=MAX_RESTARTS)
     if tasks is None and constraints is None:  # the default tasks and constraints: built once
-        kind = "position" if tool_target is not None else "pose"
         key = ("ik_default_engine", kind, solver, compile)
         engine = robot.memo.get(
-            key, lambda: _engine(robot, task_list, default_constraints(robot), solver, compile)
+            key,
+            lambda: _engine(robot, _default_tasks(robot, kind), default_constraints(robot), solver, compile),
         )
     else:
+        task_list = _default_tasks(robot, kind) if tasks is None else list(tasks)
         constraint_list = default_constraints(robot) if constraints is None else list(constraints)
         engine = _engine(robot, task_list, constraint_list, solver, compile)
     constraint_list = engine.form.constraints
