@@ -37,7 +37,8 @@ Solving (``solver``):
 
 The two box-only solvers try the free minimiser first and run only when it leaves the box
 (a CasADi switch, :func:`_switched`): most steps and iterations have no active bound, and
-their compiled call then skips the solve. The answer is the same, bit for bit.
+their compiled call then skips the solve; the enumeration also tries the active-set passes
+before enumerating. The answer is the same, to round-off (each is the exact solution).
 """
 
 from __future__ import annotations
@@ -56,7 +57,6 @@ from ..qp.enumeration import (
     enumerated_box_qp,
     enumerated_qp,
     enumerated_qp_size,
-    free_box_candidate,
     spd_solve,
 )
 from .limits import Constraint, JointLimits, VelocityLimits
@@ -443,11 +443,8 @@ class _FreeFirst:
         self.solver, self.inside = solver, []
 
     def __call__(self, H, g, lb, ub):
-        if self.solver == "enumerate":  # bit for bit the enumeration's own first candidate
-            x, inside = free_box_candidate(H, g, lb, ub)
-        else:
-            x = spd_solve(H, -g)
-            inside = ca.logic_and(ca.mmax(ca.vertcat(lb - x, x - ub)) <= 0, ca.fabs(ca.sum1(x)) < ca.inf)
+        x = spd_solve(H, -g)
+        inside = ca.logic_and(ca.mmax(ca.vertcat(lb - x, x - ub)) <= 0, ca.fabs(ca.sum1(x)) < ca.inf)
         self.inside.append(inside)
         return x, (ca.DM(0.0) if self.solver == "enumerate" else _box_measure(H, g, lb, ub, x))
 

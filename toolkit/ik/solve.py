@@ -69,6 +69,7 @@ DEFAULT_RESTARTS = 50
 to about 10 in 300 random targets; they cost nothing when not needed)."""
 STALL_RATIO = 0.9
 """A call of ITERATIONS_PER_CALL iterations that does not cut the error by 10 % is a stall."""
+_SHAPE3 = (3,)
 LEADING_CALLS = 2
 """Calls of ITERATIONS_PER_CALL iterations that the first compiled call runs in one (the
 PHANTOM converges in 12 iterations at the median): see :func:`leading_function`."""
@@ -192,6 +193,7 @@ class _Engine:
         self._near_limits = [x + 1e-9 for x in self.lower], [x - 1e-9 for x in self.upper]
         self.joint_names = list(robot.joint_names)
         self.n = robot.dof
+        self.q_shape = (robot.dof,)
         self.lead_layout = lead_layout(self.n, len(self.parts), LEADING_CALLS)
         self._tolerances: dict[tuple[float, float], tuple[float, ...]] = {}
 
@@ -578,7 +580,16 @@ def solve_ik(
         InputError: for a bad target, start or option (``restarts`` and ``max_iterations``
             are bounded by ``MAX_RESTARTS`` and ``MAX_ITERATIONS``).
     """
-    kind, tool_target = _default_kind(target) if tasks is None else ("tasks", None)
+    if (
+        tasks is None
+        and type(target) is np.ndarray
+        and target.shape == _SHAPE3
+        and target.dtype == np.float64
+        and math.isfinite(sum(target.tolist()))
+    ):
+        kind, tool_target = "position", target  # the hot path: a finite point as it is
+    else:
+        kind, tool_target = _default_kind(target) if tasks is None else ("tasks", None)
     if not (type(tol) is float and 0 < tol < math.inf):
         tol = as_positive(tol, "tol")
     if not (type(tol_rotation) is float and 0 < tol_rotation < math.inf):
@@ -606,7 +617,10 @@ def solve_ik(
         targets = _targets(engine.form, target, tasks is not None)
     tolerance_list = engine.tolerances(tol, tol_rotation)
 
-    start = (robot.lower + robot.upper) / 2 if q0 is None else as_vector(q0, engine.n, "q0")
+    if type(q0) is np.ndarray and q0.shape == engine.q_shape and q0.dtype == np.float64:
+        start = q0 if math.isfinite(sum(q0.tolist())) else as_vector(q0, engine.n, "q0")
+    else:
+        start = (robot.lower + robot.upper) / 2 if q0 is None else as_vector(q0, engine.n, "q0")
     escapes: list[str] = []
     iterations, null_escapes, restarts_tried = 0, 0, 0
     position = None  # of the tool at q, when known

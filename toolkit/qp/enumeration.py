@@ -72,16 +72,6 @@ def enumerated_box_qp(H, g, lb, ub):
     return best[0]
 
 
-def free_box_candidate(H, g, lb, ub):
-    """(x, inside): the minimiser with every variable free (``H x = −g``), and whether it is
-    finite and within the box. When inside, it is the box QP's solution, and bit for bit the
-    one :func:`enumerated_box_qp` picks (its first candidate, solved by the same expressions):
-    a compiled step can try it first and run the enumeration only when it leaves the box."""
-    x = ca.vertcat(*_solve_candidate(H, g, lb, ub, (0,) * H.shape[0]))
-    inside = ca.logic_and(ca.mmax(ca.vertcat(lb - x, x - ub)) <= 0, ca.fabs(ca.sum1(x)) < ca.inf)
-    return x, inside
-
-
 def enumerated_qp_size(n: int, k: int) -> int:
     """How many active sets :func:`enumerated_qp` tries for n variables and k rows."""
     from math import comb
