@@ -213,7 +213,10 @@ class Formulation:
         solution of the whole QP (its feasible set is inside the box's).
         Only when a row is active does stage 2, the enumeration with the rows
         (:func:`toolkit.qp.enumeration.enumerated_qp`), run: a short-circuit ``if_else``, so
-        the compiled step pays for it only then. The residual is the KKT measure relative to
+        the compiled step pays for it only then. It first tries the active sets of the rows
+        alone, every variable free (8 for two rows), and enumerates them all (131 for three
+        joints and two rows) only when their KKT measure is above ACTIVE_SET_ACCEPT: tracking
+        along a limit rarely has a joint at its bound too. The residual is the KKT measure relative to
         the bounds' size: ~0 when the hard QP is feasible, positive when it is not (a start
         outside a row: the caller then solves the slack form instead).
         """
@@ -233,13 +236,19 @@ class Formulation:
 
             names = ["H", "g", "lb", "ub", "A", "lA", "uA"]
             box = _switched(self, "enumerate", "box_stage", args, box_stage, names, ["x", "holds"])
-            x, measure = enumerated_qp(H, g, lb, ub, A, lA, uA, min_rows=1)  # stage 1 broke a row
             bound_scale = 1 + ca.mmax(ca.fmin(ca.fabs(ca.vertcat(lb, ub, lA, uA)), 1e6))
+            x, measure = enumerated_qp(H, g, lb, ub, A, lA, uA, min_rows=1, free_only=True)
+            rows_free = ca.Function("rows_free_stage", args, [x, measure / bound_scale])
+            x, measure = enumerated_qp(H, g, lb, ub, A, lA, uA, min_rows=1)  # stage 1 broke a row
             rows = ca.Function("rows_stage", args, [x, measure / bound_scale])
             margs = [ca.MX.sym(f"a{i}", a.sparsity()) for i, a in enumerate(args)]
             x1, ok = box(*margs)
-            # one short-circuit switch on both outputs (two would evaluate stage 2 twice)
-            out = ca.if_else(ok, ca.vertcat(x1, 0), ca.vertcat(*rows(*margs)), True)
+            x2, residual2 = rows_free(*margs)
+            # one short-circuit switch on both outputs each (two would evaluate a stage twice)
+            out2 = ca.if_else(
+                residual2 <= ACTIVE_SET_ACCEPT, ca.vertcat(x2, residual2), ca.vertcat(*rows(*margs)), True
+            )
+            out = ca.if_else(ok, ca.vertcat(x1, 0), out2, True)
             self._functions[key] = ca.Function("staged_enumeration", margs, [out[:m], out[m]])
         return self._functions[key]
 

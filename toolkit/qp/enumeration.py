@@ -81,7 +81,7 @@ def enumerated_qp_size(n: int, k: int) -> int:
     )
 
 
-def enumerated_qp(H, g, lb, ub, C, lo, hi, eps: float = 1e-12, min_rows: int = 0):
+def enumerated_qp(H, g, lb, ub, C, lo, hi, eps: float = 1e-12, min_rows: int = 0, free_only: bool = False):
     """The exact solution of ``min ½ xᵀHx + gᵀx  s.t.  lb ≤ x ≤ ub,  lo ≤ C x ≤ hi`` (SX or MX
     arguments; H positive definite, n ≤ 4 variables, a few rows), and its KKT measure.
 
@@ -96,7 +96,9 @@ def enumerated_qp(H, g, lb, ub, C, lo, hi, eps: float = 1e-12, min_rows: int = 0
     positive when it is not (then the answer is no solution and the caller must relax).
 
     ``min_rows=1`` skips the active sets without a row: for a caller that knows the box-only
-    solution breaks a row (then some row is active at the solution).
+    solution breaks a row (then some row is active at the solution). ``free_only`` tries only
+    the active sets with every variable free (its measure is ~0 when the solution has no
+    variable at a bound: a cheap first try).
 
     Returns:
         (x, measure).
@@ -109,7 +111,7 @@ def enumerated_qp(H, g, lb, ub, C, lo, hi, eps: float = 1e-12, min_rows: int = 0
     scale = 1.0 / ca.fmax(ca.trace(H), 1e-300)
     row_norm = [ca.norm_2(C[r, :]) + 1e-300 for r in range(k)]
     best = None
-    for pattern in product((0, -1, 1), repeat=n):
+    for pattern in [(0,) * n] if free_only else product((0, -1, 1), repeat=n):
         free = [i for i, s in enumerate(pattern) if s == 0]
         bound = [i for i in range(n) if pattern[i] != 0]
         xa = {i: (lb[i] if pattern[i] < 0 else ub[i]) for i in bound}
