@@ -194,7 +194,9 @@ class _Engine:
         self.joint_names = list(robot.joint_names)
         self.n = robot.dof
         self.q_shape = (robot.dof,)
-        self.lead_layout = lead_layout(self.n, len(self.parts), LEADING_CALLS)
+        self.lead_layout = at = lead_layout(self.n, len(self.parts), LEADING_CALLS)
+        best = (at["best_q"], at["best_errors"], at["best_position"])
+        self._lead_slices = (at["q_now"], at["errors"], at["position"], best, at["path"])
         self._tolerances: dict[tuple[float, float], tuple[float, ...]] = {}
 
     def tolerances(self, tol: float, tol_rotation: float) -> tuple[float, ...]:
@@ -274,28 +276,17 @@ class _Engine:
         state, done, projected, violation, merit, best_violation, best_merit = out[:7].tolist()
         if not state == state:  # NaN
             return None
-        out = out.copy()  # the parts below are views of this new array
-        at = self.lead_layout
-        now = (merit, out[at["q_now"]], out[at["errors"]], violation, out[at["position"]])
+        out = out.copy()  # the parts below are views of this new array (none overlap)
+        q_at, errors_at, position_at, best_at, path_at = self._lead_slices
+        now = (merit, out[q_at], out[errors_at], violation, out[position_at])
         if state == CONVERGED:  # the loop stopped at its first merit ≤ 1: the best is the last
             best = now
         else:
-            best = (
-                best_merit,
-                out[at["best_q"]],
-                out[at["best_errors"]],
-                best_violation,
-                out[at["best_position"]],
-            )
+            best_q, best_errors, best_position = (out[s] for s in best_at)
+            best = (best_merit, best_q, best_errors, best_violation, best_position)
         done = int(done)
-        return (
-            state,
-            done,
-            projected > 0,
-            now,
-            best,
-            out[at["path"]][: (done + 1) * self.n].reshape(-1, self.n),
-        )
+        path = out[path_at.start : path_at.start + (done + 1) * self.n].reshape(-1, self.n)
+        return state, done, projected > 0, now, best, path
 
     def run(
         self, q: np.ndarray, targets: np.ndarray, tolerances: tuple
@@ -629,7 +620,7 @@ def solve_ik(
     if lead is None:
         q, projected = engine.into_limits(start)
         errors, violation, value = engine.measure(q, targets, tolerance_list)
-        leading_path = q.reshape(1, -1)
+        leading_path = q.reshape(1, -1).copy()
         best = (value, q, errors, violation, None)
         stalled = False
     else:  # the start and the first calls, compiled in one: go on from where they stopped
@@ -711,7 +702,7 @@ def solve_ik(
             point = targets[9:12] if isinstance(first, PoseTask) else targets[:3]
             if reach_shell(robot).excludes(point, margin=tol):
                 status = "unreachable"
-    q = q.copy()  # not an array of the path
+    # q is the solver's own array (the path is copied into its own, below)
     if position is None:
         position = engine.position(q).copy()
     error_list = errors.tolist()
