@@ -28,6 +28,7 @@ if TYPE_CHECKING:
 LIMIT_SNAP = 1e-10
 """Closed-form solutions this close outside a joint limit [rad or m] are put on the limit
 (the round-off of a boundary configuration); farther ones are not solutions."""
+TWO_PI = 2 * math.pi
 
 
 class Robot:
@@ -51,7 +52,10 @@ class Robot:
         self._buffers: PerThread[dict[str, BufferedFunction]] = PerThread(dict)
         self._lower = [j.lower for j in description.joints]  # plain floats, for the checks
         self._upper = [j.upper for j in description.joints]
-        self._joint_ranges = [(j.revolute, j.lower, j.upper) for j in description.joints]
+        self._joint_ranges = [
+            (j.revolute, j.lower, j.upper, j.lower - LIMIT_SNAP, j.upper + LIMIT_SNAP)
+            for j in description.joints
+        ]
         self._closed_form: ClosedForm | None = (
             family(description.closed_form) if description.closed_form else None
         )
@@ -281,7 +285,10 @@ class Robot:
             if q is None:
                 continue
             reached = self._eval("position", q).reshape(-1).tolist()
-            if math.dist(reached, target) > 1e-9 or not self.within_limits(q, LIMIT_SNAP):
+            if math.dist(reached, target) > 1e-9:
+                continue
+            # within the box by _into_limits: only the joint constraints are left to check
+            if not all(c.violation(self, q) <= LIMIT_SNAP for c in self.joint_constraints):
                 continue
             values = q.tolist()
             if not any(max(abs(x - y) for x, y in zip(values, other)) <= 1e-9 for other in kept):
@@ -290,12 +297,14 @@ class Robot:
         return solutions
 
     def _into_limits(self, q: np.ndarray) -> np.ndarray | None:
+        """q with revolute angles wrapped by 2π into the limits and round-off (LIMIT_SNAP)
+        snapped onto them, within the box; None if a joint cannot be brought inside."""
         values = q.tolist()  # plain floats: a few scalar operations per joint
-        for i, (revolute, lower, upper) in enumerate(self._joint_ranges):
+        for i, (revolute, lower, upper, low, high) in enumerate(self._joint_ranges):
             x = values[i]
             if revolute:
-                x += 2 * math.pi * math.ceil((lower - LIMIT_SNAP - x) / (2 * math.pi))
-            if x < lower - LIMIT_SNAP or x > upper + LIMIT_SNAP:
+                x += TWO_PI * math.ceil((low - x) / TWO_PI)
+            if x < low or x > high:
                 return None
             values[i] = min(max(x, lower), upper)
         return np.array(values)
