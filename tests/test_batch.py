@@ -111,6 +111,9 @@ def test_capability_against_linear_programs_and_the_sheet(phantom):
         directions /= np.linalg.norm(directions, axis=1, keepdims=True)
         worst = min(_max_force_lp(J, g, tau, d) for d in directions[:20])
         assert cap["isotropic"][k] <= worst + 1e-9
+        # and the same number as the haptics module's capability of one configuration
+        single = toolkit.haptics.force_capability(phantom, q[k]).isotropic
+        assert cap["isotropic"][k] == pytest.approx(single, rel=1e-12, abs=1e-12)
     # at θ = 0 (SPEC §3: J = [[−(L2+L3), 0, 0], [−L1, 0, 0], [0, L2+L3, L3]], g from Q5)
     P = phantom.params
     g2 = P["g"] * (P["m2"] * P["d2"] + P["m3"] * P["L2"]) + P["m3"] * P["g"] * P["d3"]

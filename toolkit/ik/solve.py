@@ -8,9 +8,11 @@ displacement form: for the tasks' errors e_t and Jacobians J_t,
 
 (the μ‖e‖² damping of Yamashita–Fukushima keeps quadratic convergence and vanishes at the
 solution, so singular solutions on the boundary are reached too). Several iterations run
-inside one compiled CasADi call. A 3-vector target is a position task of the tool, a 4 × 4
-transform a pose task; ``tasks=`` gives any others, ``constraints=`` any constraints (by
-default the robot's limits and its file's coupled limits).
+inside one compiled CasADi call; the first call also projects the start onto the limits and
+runs the loop's first LEADING_CALLS calls with its own tests (:func:`leading_function`). A
+3-vector target is a position task of the tool, a 4 × 4 transform a pose task; ``tasks=``
+gives any others, ``constraints=`` any constraints (by default the robot's limits and its
+file's coupled limits).
 
 When the error stops decreasing before the tolerance (a stall), in this order:
 
@@ -548,8 +550,9 @@ def solve_ik(
         q0: Start (default: the middle of the limits); projected onto the limits if outside.
         tol: Position tolerance [m].
         max_iterations: Budget of QP iterations, all restarts included.
-        solver: ``"auto"`` (compiled; exact enumeration for box-only QPs of ≤ 4 joints, else
-            CasADi's qrqp), ``"proxqp"`` or a qpsolvers name (one Python-side QP per
+        solver: ``"auto"`` (compiled; the exact enumeration for QPs of ≤ 4 joints, the
+            active-set passes for larger box-only ones, else CasADi's qrqp), ``"enumerate"``,
+            ``"active_set"``, ``"qrqp"``, ``"proxqp"`` or a qpsolvers name (one Python-side QP per
             iteration; ProxSuite's tolerance limits the final position error to about 1e-8 m,
             so use ``tol`` ≥ 1e-7 with it).
         use_closed_form: Allow the closed-form restart (arms with a closed form).
