@@ -365,7 +365,8 @@ def leading_function(
     active = value > 1
     state = ca.if_else(active, RUNNING, CONVERGED)
     s0 = ca.vertcat(state, 0, active, value, violation, value, violation, q, errors, q, errors)
-    start = ca.Function(f"{name}_start", [raw, targets, tolerances], [s0, ca.sum1(ca.fabs(q - raw)) > 0])
+    projected = ca.sum1(ca.fabs(q - raw)) > 0
+    start = ca.Function(f"{name}_start", [raw, targets, tolerances], [s0, q, projected])
 
     s = ca.SX.sym("s", 7 + 2 * (n + m))
     qk, worst, allowed = ca.SX.sym("qk", n), ca.SX.sym("worst"), ca.SX.sym("allowed")
@@ -378,12 +379,13 @@ def leading_function(
     taken = ca.logic_and(run, solved)
     better = ca.logic_and(taken, m_k < best_merit)
     progress = m_k < STALL_RATIO * value
-    state = ca.if_else(ca.logic_and(run, ca.logic_not(solved)), FAILED, state)
-    state = ca.if_else(ca.logic_and(taken, m_k <= 1), CONVERGED, state)
-    state = ca.if_else(ca.logic_and(taken, ca.logic_and(m_k > 1, ca.logic_not(progress))), STALLED, state)
+    new_state = ca.if_else(ca.logic_and(run, ca.logic_not(solved)), FAILED, state)
+    new_state = ca.if_else(ca.logic_and(taken, m_k <= 1), CONVERGED, new_state)
+    stalled = ca.logic_and(taken, ca.logic_and(m_k > 1, ca.logic_not(progress)))
+    new_state = ca.if_else(stalled, STALLED, new_state)
     q_new = ca.if_else(taken, qk, q)
     s_new = ca.vertcat(
-        state,
+        new_state,
         done + taken,
         ca.logic_and(taken, ca.logic_and(m_k > 1, progress)),
         ca.if_else(taken, m_k, value),
@@ -397,28 +399,23 @@ def leading_function(
     )
     update = ca.Function(f"{name}_update", [s, qk, worst, allowed, targets, tolerances], [s_new, q_new])
     position = form.robot.casadi.position
-    info = ca.vertcat(s[0], s[1], 0, s[4], s[3], s[6], s[5])
-    finish = ca.Function(
-        f"{name}_finish",
-        [s],
-        [info, q, errors, position(q), best_q, best_errors, position(best_q)],
-    )
+    projected = ca.SX.sym("projected")
+    info = ca.vertcat(state, done, projected, violation, value, best_violation, best_merit)
+    parts = [info, q, errors, position(q), best_q, best_errors, position(best_q)]
+    finish = ca.Function(f"{name}_finish", [s, projected], [ca.vertcat(*parts)])
 
     raw, targets = ca.MX.sym("q", n), ca.MX.sym("targets", form.target_size)
     tolerances, budget = ca.MX.sym("tolerances", m), ca.MX.sym("max_iterations")
-    state, projected = start(raw, targets, tolerances)
-    q = ca.fmin(ca.fmax(raw, lower), upper)
+    state, q, projected = start(raw, targets, tolerances)
     path = [q]
     for k in range(calls):
         qk, worst = chunk(q, targets)
         state, q = update(state, qk, worst, ITERATIONS_PER_CALL * k < budget, targets, tolerances)
         path.append(q)
-    info, *outputs = finish(state)
-    info = ca.vertcat(info[:2], projected, info[3:])
     return ca.Function(
         name,
         [raw, targets, tolerances, budget],
-        [ca.vertcat(info, *outputs, *path)],
+        [ca.vertcat(finish(state, projected), *path)],
         ["q", "targets", "tolerances", "max_iterations"],
         ["out"],
     )
