@@ -253,21 +253,7 @@ class DifferentialIK:
             else:
                 w.targets[:3] = as_vector(target, 3, "target")
             return
-        form = self.form
-        tasks = form.tasks
-        per_task = (
-            isinstance(target, (list, tuple))
-            and len(target) == len(tasks)
-            and all(t is None or not np.isscalar(t) for t in target)
-        )
-        entries = list(target) if per_task else [target] + [None] * (len(tasks) - 1)
-        w.targets[:] = w.defaults
-        for k, (task, value, s) in enumerate(zip(tasks, entries, form.target_slices)):
-            if value is None:
-                if task.needs_target:
-                    raise InputError(f"task {k} ({task.label}) needs a target", field="target")
-                continue
-            w.targets[s] = task.parse_target(self.robot, value, f"target[{k}]" if per_task else "target")
+        self.form.write_targets(target, w.targets, w.defaults)
 
     # -- the step ----------------------------------------------------------------------
     def _evaluate(self, w: _Workspace, q: np.ndarray, dt: float):

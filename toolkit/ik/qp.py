@@ -267,6 +267,29 @@ class Formulation:
                 flat[s] = default
         return flat
 
+    def write_targets(self, target, out: np.ndarray, defaults: np.ndarray | None = None) -> None:
+        """Write the flat target vector into ``out`` from ``target``: the first task's target, or
+        a list or tuple with one entry per task (None: the task's default, ``defaults`` or
+        :meth:`default_targets`).
+
+        Raises:
+            InputError: for a bad target, or none for a task that needs one.
+        """
+        tasks = self.tasks
+        per_task = (
+            isinstance(target, (list, tuple))
+            and len(target) == len(tasks)
+            and all(t is None or not np.isscalar(t) for t in target)
+        )
+        entries = list(target) if per_task else [target] + [None] * (len(tasks) - 1)
+        out[:] = self.default_targets() if defaults is None else defaults
+        for k, (task, value, s) in enumerate(zip(tasks, entries, self.target_slices)):
+            if value is None:
+                if task.needs_target:
+                    raise InputError(f"task {k} ({task.label}) needs a target", field="target")
+                continue
+            out[s] = task.parse_target(self.robot, value, f"target[{k}]" if per_task else "target")
+
     def expressions(self, q, dt, targets, v_bias, w_bias) -> dict:
         """The QP's CasADi expressions at any (SX or MX) arguments; see the module docstring."""
         values = self._function("expressions")(q, dt, targets, v_bias, w_bias)

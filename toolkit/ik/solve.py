@@ -605,7 +605,7 @@ def solve_ik(
     elif tasks is None:  # the pose task's: the whole target vector
         targets = engine.form.tasks[0].parse_target(robot, target, "target")
     else:
-        targets = _targets(engine.form, target, tasks is not None)
+        targets = _targets(engine.form, target)
     tolerance_list = engine.tolerances(tol, tol_rotation)
 
     if type(q0) is np.ndarray and q0.shape == engine.q_shape and q0.dtype == np.float64:
@@ -750,24 +750,11 @@ def _holds(robot: Robot, q: np.ndarray, constraints) -> bool:
     return all(c.violation(robot, q) <= CONSTRAINT_TOL for c in constraints)
 
 
-def _targets(form: Formulation, target, explicit_tasks: bool) -> np.ndarray:
+def _targets(form: Formulation, target) -> np.ndarray:
     """The flat target vector of ``form``'s tasks from ``target`` (see :func:`solve_ik`)."""
-    flat = form.default_targets()
+    flat = np.empty(form.target_size)
+    form.write_targets(target, flat)
     tasks = form.tasks
-    per_task = (
-        explicit_tasks
-        and isinstance(target, (list, tuple))
-        and len(target) == len(tasks)
-        and all(t is None or not np.isscalar(t) for t in target)
-        and len(tasks) > 1
-    )
-    entries = list(target) if per_task else [target] + [None] * (len(tasks) - 1)
-    for k, (task, value, s) in enumerate(zip(tasks, entries, form.target_slices)):
-        if value is None:
-            if task.needs_target:
-                raise InputError(f"task {k} ({task.label}) needs a target", field="target")
-            continue
-        flat[s] = task.parse_target(form.robot, value, "target" if not per_task else f"target[{k}]")
     if not any(t.needs_target for t in tasks) and not any(isinstance(t, PostureTask) for t in tasks):
         raise InputError("no task has a target", field="tasks")
     return flat
