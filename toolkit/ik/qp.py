@@ -216,9 +216,9 @@ class Formulation:
         the compiled step pays for it only then. It first tries the active sets of the rows
         alone, every variable free (8 for two rows), and enumerates them all (131 for three
         joints and two rows) only when their KKT measure is above ACTIVE_SET_ACCEPT: tracking
-        along a limit rarely has a joint at its bound too. The residual is the KKT measure relative to
-        the bounds' size: ~0 when the hard QP is feasible, positive when it is not (a start
-        outside a row: the caller then solves the slack form instead).
+        along a limit rarely has a joint at its bound too. The residual is the KKT measure
+        relative to the bounds' size: ~0 when the hard QP is feasible, positive when it is not
+        (a start outside a row: the caller then solves the slack form instead).
         """
         m = self.n if variables is None else len(variables)
         key = ("staged", m)
