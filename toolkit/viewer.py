@@ -751,7 +751,9 @@ def screenshot(html, png, width: int = 1200, height: int = 900, timeout: float =
         else:
             page = Path(html)
         for attempt in range(max(attempts, 1)):
-            with tempfile.TemporaryDirectory() as profile:
+            # Chromium's helper processes may still write into the profile as the run ends:
+            # its removal must not turn a finished screenshot into an error
+            with tempfile.TemporaryDirectory(ignore_cleanup_errors=True) as profile:
                 try:
                     render(page, profile)
                     return Path(png)
