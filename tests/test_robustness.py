@@ -368,3 +368,63 @@ def test_a_robot_that_evaluates_to_nan_is_refused_at_load(tmp_path):
         toolkit.load_robot(huge)
     with pytest.raises(toolkit.RobotFileError, match="closed forms need the parameters L1"):
         toolkit.load_robot(TEST_ROBOTS / "phantom_without_L1.yaml")
+
+
+def test_absurd_but_finite_inputs_are_refused_not_answered(phantom, rrpr):
+    """Finite inputs whose model values overflow: an InputError naming the row or argument,
+    never a NaN answer marked converged or a raw numpy error."""
+    p = phantom.position((phantom.lower + phantom.upper) / 2)
+    with pytest.raises(toolkit.InputError, match="targets: row 1: IK produced a non-finite result"):
+        toolkit.solve_ik_batch(phantom, [p, [1e300, 0, 0]], workers=1)
+    assert rrpr.ik([1e300, 0, 0]) == []  # the closed form overflows: no solution, no ValueError
+    ik = toolkit.DifferentialIK(phantom)
+    middle = (phantom.lower + phantom.upper) / 2
+    assert np.isnan(ik.step_fast(middle, np.array([1e300, 0.0, 0.0]), 0.01)).all()
+    with pytest.raises(toolkit.InputError, match="target"):
+        ik.qp(middle, np.array([np.nan, 0.0, 0.0]), 0.01)
+    with pytest.raises(toolkit.InputError, match="dt: must be at least"):
+        ik.qp(middle, p, 1e-300)
+
+
+def test_malformed_options_are_refused_in_one_line(phantom):
+    from toolkit.batch import kinematics_batch
+    from toolkit.ik.limits import HalfSpace, LinearJointLimit
+
+    p = phantom.position((phantom.lower + phantom.upper) / 2)
+    for tasks in ("tool", ["tool"]):
+        with pytest.raises(toolkit.InputError, match="tasks"):
+            toolkit.solve_ik(phantom, p, tasks=tasks)
+    for outputs in (("position", "position"), None):
+        with pytest.raises(toolkit.InputError, match="outputs"):
+            kinematics_batch(phantom, np.zeros((2, 3)), outputs)
+    with pytest.raises(toolkit.InputError, match="q: expected an array of numbers"):
+        kinematics_batch(phantom, [["0.1", "0.1", "0.1"]])
+    for make, field in (
+        (lambda: HalfSpace(offset="abc"), "offset"),
+        (lambda: HalfSpace(offset=1j), "offset"),
+        (lambda: HalfSpace(frame=3), "frame"),
+        (lambda: LinearJointLimit("ab", [0], [1]), "G"),
+        (lambda: LinearJointLimit([[1, 1, 0]], "a", [1]), "lower"),
+    ):
+        with pytest.raises(toolkit.InputError, match=field):
+            make()
+
+
+def test_no_restarts_is_a_valid_choice(phantom):
+    result = toolkit.solve_ik(phantom, [5.0, 5.0, 5.0], restarts=0)  # out of reach: stalls at once
+    assert result.status == "unreachable" and result.restarts == 0
+
+
+def test_a_failed_compiled_solve_falls_back_instead_of_passing_stale_buffers():
+    """From outside the Omni's parallelogram row the compiled qrqp call fails: the step must
+    then solve the slack form from Python, as the default solver does (before, it read the
+    residual left in its buffer, and step_fast returned that buffer's zeros)."""
+    omni = toolkit.load_robot("omni")
+    q = np.array([-0.03535243, 0.59975431, -1.56279615])  # breaks the row
+    target = np.array([-0.0235292, 0.16667543, 0.07500094])
+    reference = toolkit.DifferentialIK(omni).step(q, target, 0.05)
+    ik = toolkit.DifferentialIK(omni, solver="qrqp")
+    step = ik.step(q, target, 0.05)
+    assert step.status in ("ok", "relaxed") and reference.status in ("ok", "relaxed")
+    assert np.abs(step.q - reference.q).max() <= 1e-6
+    assert np.abs(ik.step_fast(q, target, 0.05) - reference.q).max() <= 1e-6

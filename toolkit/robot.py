@@ -302,6 +302,8 @@ class Robot:
         values = q.tolist()  # plain floats: a few scalar operations per joint
         for i, (revolute, lower, upper, low, high) in enumerate(self._joint_ranges):
             x = values[i]
+            if not math.isfinite(x):  # a closed form overflowed (an absurd target)
+                return None
             if revolute:
                 x += TWO_PI * math.ceil((low - x) / TWO_PI)
             if x < low or x > high:

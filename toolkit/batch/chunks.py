@@ -69,7 +69,10 @@ def as_rows(value: object, width: int, name: str) -> np.ndarray:
     if isinstance(value, (str, bytes)):
         raise InputError(f"expected an array of shape (N, {width}), got {value!r}", field=name)
     try:
-        array = np.ascontiguousarray(value, dtype=float)
+        raw = np.asarray(value)
+        if raw.dtype.kind not in "iuf":  # no strings, booleans, complex or objects turned to floats
+            raise TypeError
+        array = np.ascontiguousarray(raw, dtype=float)
     except (TypeError, ValueError):
         raise InputError(f"expected an array of numbers of shape (N, {width})", field=name) from None
     if array.ndim == 1 and array.shape[0] == width:

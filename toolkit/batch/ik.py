@@ -168,6 +168,7 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
         "iterations": np.zeros(n, np.int32),
         "position": np.empty((n, 3)),
         "escaped": np.zeros(n, bool),
+        "refused": np.zeros(n, bool),
     }
     straggler = np.zeros(n, bool)
     if solver in ("auto", "casadi", "enumerate", "active_set", "qrqp") and n:
@@ -216,6 +217,8 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
             new_stalls, lost = calls.run(restarted & (value > 1))
             straggler |= new_stalls | lost  # a second stall: solve_ik's further escapes
         out["escaped"] |= restarted
+        # a row whose answer is not finite (an absurd target): solve_ik says what is wrong
+        straggler |= ~(np.isfinite(q).all(axis=1) & np.isfinite(errors).all(axis=1))
         parts = engine.parts
         first = next((i for i, (k, kind) in enumerate(parts) if k == 0 and kind == "position"), 0)
         fast = ~straggler
@@ -230,18 +233,22 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
     else:
         straggler[:] = True
     for k in np.flatnonzero(straggler):
-        result = _solve.solve_ik(
-            robot,
-            targets[k],
-            q0[k],
-            tol=options["tol"],
-            max_iterations=options["max_iterations"],
-            solver=solver,
-            use_closed_form=options["use_closed_form"],
-            restarts=options["restarts"],
-            compile=compile,
-            tol_rotation=options["tol_rotation"],
-        )
+        try:
+            result = _solve.solve_ik(
+                robot,
+                targets[k],
+                q0[k],
+                tol=options["tol"],
+                max_iterations=options["max_iterations"],
+                solver=solver,
+                use_closed_form=options["use_closed_form"],
+                restarts=options["restarts"],
+                compile=compile,
+                tol_rotation=options["tol_rotation"],
+            )
+        except InputError:  # this row's own problem: reported with its index by the caller
+            out["refused"][k] = True
+            continue
         out_q[k] = result.q
         out["converged"][k] = result.converged
         out["error"][k] = result.error
@@ -336,6 +343,13 @@ def solve_ik_batch(
         task_rows=max(64, min(BLOCK, -(-n // (2 * as_workers(workers))))),  # every thread gets work
         what="targets",
     )
+    refused = out.pop("refused", np.zeros(0, bool))
+    if refused.any():  # say which row, and what solve_ik says of it
+        k = int(np.flatnonzero(refused)[0])
+        try:
+            _solve.solve_ik(robot, targets[k], q0[k], **options)
+        except InputError as exc:
+            raise InputError(f"row {k}: {exc.message}", field="targets") from None
     if not out:
         z = np.zeros(0)
         return IKBatchResult(

@@ -29,7 +29,11 @@ TASK_ROWS = 16 * DEFAULT_CHUNK
 
 
 def _names(outputs: Sequence[str] | str) -> tuple[str, ...]:
+    if not isinstance(outputs, (str, Sequence)):
+        raise InputError(f"expected output names, got {outputs!r}", field="outputs")
     names = (outputs,) if isinstance(outputs, str) else tuple(outputs)
+    if len(set(names)) != len(names):
+        raise InputError(f"an output is named twice: {list(names)}", field="outputs")
     if not names:
         raise InputError("ask for at least one output", field="outputs")
     for name in names:

@@ -264,7 +264,7 @@ class DifferentialIK:
             w.q_in[:] = q
             w.dt_in[0] = dt
             stats = w.stats
-            stats[6] = np.nan  # not written if the compiled function fails
+            stats[5] = stats[6] = np.nan  # not written if the compiled function fails
             w.f.evaluate()
             if stats.item(5) <= RESIDUAL_TOL:  # False for NaN too
                 return w.q_next, w.v, stats
@@ -386,14 +386,17 @@ class DifferentialIK:
         """The hot-path step for a single position task: no argument checks, no escape, no report.
 
         ``q`` and ``target`` must be float arrays of the right lengths and ``dt`` ≥ 1e-9 s:
-        nothing is checked. A NaN or an infinity in them gives a q of NaN (never a valid-looking
-        q). The returned array is this thread's buffer, overwritten by its next call: copy it to
-        keep it. A failed QP solve (in-graph solvers check each one) holds q.
+        nothing is checked. A NaN or an infinity in them, or a result that is not finite (values
+        too large), gives a q of NaN (never a valid-looking q). The returned array is this
+        thread's buffer, overwritten by its next call: copy it to keep it. A failed QP solve
+        (in-graph solvers check each one) holds q.
         """
         w = self._workspaces.get()
         w.targets[:3] = target
         q_next, _, stats = self._evaluate(w, q, dt)
-        if stats.item(5) > RESIDUAL_TOL:
+        if stats.item(6) != 1.0:  # an input, or the result, was not finite
+            q_next[:] = np.nan
+        elif stats.item(5) > RESIDUAL_TOL:
             q_next[:] = q
         return q_next
 
@@ -401,14 +404,19 @@ class DifferentialIK:
         """The QP that :meth:`step` solves at ``q`` (without its escape bias), in numpy."""
         q = as_vector(q, self.robot.dof, "q")
         dt = as_positive(dt, "dt")
+        if dt < MIN_DT:
+            raise InputError(f"must be at least {MIN_DT:g} s, got {dt!r}", field="dt")
         w = self._workspaces.get()
         self._write_targets(w, target)
+        as_vector(w.targets, None, "target")  # finite (the step checks its own result instead)
         data = w.data()
         data.flat_inputs[0][:] = q
         data.flat_inputs[1][:] = w.targets
         data.flat_inputs[2][0] = dt
         data.evaluate()
         H, g, A, lA, uA, lb, ub = (o.copy() for o in data.outputs[:7])
+        if not (np.all(np.isfinite(H)) and np.all(np.isfinite(g))):
+            raise InputError("the QP is not finite (values too large?)", field="target")
         return QP(H, g.ravel(), A, lA.ravel(), uA.ravel(), lb.ravel(), ub.ravel())
 
 

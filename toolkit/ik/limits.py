@@ -22,6 +22,9 @@ default (:func:`default_constraints`).
 
 from __future__ import annotations
 
+import math
+import numbers
+
 import casadi as ca
 import numpy as np
 
@@ -87,12 +90,15 @@ class LinearJointLimit(Constraint):
     """
 
     def __init__(self, G, lower, upper, name: str | None = None, source: str = "") -> None:
-        G = np.atleast_2d(np.asarray(G, dtype=float))
+        G = _float_array(G, "G", "a (rows, dof) matrix of finite coefficients")
+        G = np.atleast_2d(G)
         if G.ndim != 2 or G.size == 0 or not np.all(np.isfinite(G)):
             raise InputError("expected a (rows, dof) matrix of finite coefficients", field="G")
         k = G.shape[0]
-        lower = np.array(as_vector(np.atleast_1d(np.asarray(lower, float)), k, "lower", check_finite=False))
-        upper = np.array(as_vector(np.atleast_1d(np.asarray(upper, float)), k, "upper", check_finite=False))
+        lower = _float_array(lower, "lower", f"{k} bounds")
+        upper = _float_array(upper, "upper", f"{k} bounds")
+        lower = np.array(as_vector(np.atleast_1d(lower), k, "lower", check_finite=False))
+        upper = np.array(as_vector(np.atleast_1d(upper), k, "upper", check_finite=False))
         if np.any(np.isnan(lower)) or np.any(np.isnan(upper)):
             raise InputError("bounds must not be NaN (use ±inf for none)", field="lower")
         if np.any(lower > upper):
@@ -158,8 +164,10 @@ class HalfSpace(Constraint):
         norm = float(np.linalg.norm(n))
         if norm == 0:
             raise InputError("must not be zero", field="normal")
-        if isinstance(offset, bool) or not np.isfinite(float(offset)):
+        if isinstance(offset, bool) or not isinstance(offset, numbers.Real) or not math.isfinite(offset):
             raise InputError(f"expected a finite number, got {offset!r}", field="offset")
+        if not isinstance(frame, str):
+            raise InputError(f"expected a frame name, got {frame!r}", field="frame")
         self.frame = frame
         self.normal = n / norm
         self.offset = float(offset) / norm
@@ -203,3 +211,16 @@ def default_constraints(robot) -> list[Constraint]:
         lambda: (JointLimits(), VelocityLimits(), *getattr(robot, "joint_constraints", [])),
     )
     return list(made)
+
+
+def _float_array(value, field: str, what: str) -> np.ndarray:
+    """``value`` as a float array, or an InputError naming ``field`` (no raw numpy errors)."""
+    if isinstance(value, (str, bytes)):
+        raise InputError(f"expected {what}, got {value!r}", field=field)
+    try:
+        array = np.asarray(value)
+        if array.dtype.kind not in "biuf" or array.dtype.kind == "b":
+            raise TypeError
+        return array.astype(float)
+    except (TypeError, ValueError):
+        raise InputError(f"expected {what}, got {value!r}", field=field) from None

@@ -492,10 +492,10 @@ def _spread_starts(robot: Robot, count: int, constraints) -> list[np.ndarray]:
         rng = np.random.default_rng(12345)
         starts = []
         for q in rng.uniform(robot.lower, robot.upper, size=(20 * count + 20, robot.dof)):
-            if all(c.violation(robot, q) <= 0 for c in constraints):
-                starts.append(q)
             if len(starts) == count:
                 break
+            if all(c.violation(robot, q) <= 0 for c in constraints):
+                starts.append(q)
         fill = rng.uniform(robot.lower, robot.upper, size=(count - len(starts), robot.dof))
         return tuple(starts) + tuple(fill)
 
@@ -514,6 +514,18 @@ def _default_kind(target) -> tuple[str, np.ndarray | None]:
     if shape == (4, 4):
         return "pose", None
     return "position", as_vector(target, 3, "target")
+
+
+def _task_list(tasks) -> list[Task]:
+    """``tasks`` as a list of Task objects, or an InputError."""
+    if isinstance(tasks, (str, bytes)) or not isinstance(tasks, Sequence):
+        raise InputError(
+            f"expected a list of tasks (PositionTask, PoseTask, …), got {tasks!r}", field="tasks"
+        )
+    for task in tasks:
+        if not isinstance(task, Task):
+            raise InputError(f"not a task: {task!r} (use PositionTask, PoseTask, …)", field="tasks")
+    return list(tasks)
 
 
 def _default_tasks(robot: Robot, kind: str) -> list[Task]:
@@ -596,7 +608,7 @@ def solve_ik(
             lambda: _engine(robot, _default_tasks(robot, kind), default_constraints(robot), solver, compile),
         )
     else:
-        task_list = _default_tasks(robot, kind) if tasks is None else list(tasks)
+        task_list = _default_tasks(robot, kind) if tasks is None else _task_list(tasks)
         constraint_list = default_constraints(robot) if constraints is None else list(constraints)
         engine = _engine(robot, task_list, constraint_list, solver, compile)
     constraint_list = engine.form.constraints
