@@ -219,7 +219,7 @@ def _float_array(value, field: str, what: str) -> np.ndarray:
         raise InputError(f"expected {what}, got {value!r}", field=field)
     try:
         array = np.asarray(value)
-        if array.dtype.kind not in "biuf" or array.dtype.kind == "b":
+        if array.dtype.kind not in "iuf":  # no booleans, strings, complex or objects
             raise TypeError
         return array.astype(float)
     except (TypeError, ValueError):
