@@ -128,6 +128,7 @@ class _Allocator:
             np.abs(np.where(np.isfinite(self.upper_R), self.upper_R, 0)),
         )
         self.row_scale[self.row_scale == 0] = self.limit_max
+        self.row_scale_max = float(self.row_scale.max())
         q, F = ca.SX.sym("q", n), ca.SX.sym("F", 3)
         _, J = robot.casadi.kinematics(q)
         g = robot.casadi.gravity(q)
@@ -174,10 +175,6 @@ class _Allocator:
         force = enumerated_projection_qp(w, F, A, lower, upper)
         f = ca.Function("nearest_force", [J, g, F, w], [force], ["J", "g", "F", "w"], ["force"])
         return compiled(f)[0]
-
-    def excess(self, J: np.ndarray, g: np.ndarray, force: np.ndarray) -> float:
-        """The largest excess of a row at τ = Jᵀ force + g, relative to its scale (≤ 0 inside)."""
-        return self.excess_of(J.T @ force + g)
 
     def excess_of(self, tau: np.ndarray) -> float:
         """The largest excess of a row at τ [N·m or N], relative to its scale (≤ 0 inside)."""
@@ -385,23 +382,26 @@ def allocate_force(
         as_vector(q, robot.dof, "q")
         as_vector(F_env, 3, "F")
         raise InputError("the efforts are not finite (values too large?)", field="F")
-    tau, g, J = ws.tau.copy(), ws.g.copy(), ws.J.copy()
+    tau, g = ws.tau.copy(), ws.g.copy()
     F_env = F_env.copy()
     free = np.zeros(3)
     if ratio <= tol:
-        U, sigma, _ = np.linalg.svd(J)
+        U, sigma, _ = np.linalg.svd(ws.J)
         rank = int(np.sum(sigma > tol * sigma[0])) if sigma.size and sigma[0] > 0 else 0
         lost = U[:, rank:]
         free = lost @ (lost.T @ F_env)
     if within:
         return ForceResult(tau, F_env, F_env, False, g, free, True, tau, 1.0 if keep_direction else None)
+    J = ws.J.copy()  # the saturated path only
     w = _ONES3 if weights is None else _weights(weights)
     slack, scale, excess = 0.0, None, None
     if not gravity_ok:
         force, slack = ws.nearest_with_slack(J, g, F_env, w)
+        tau_new = J.T @ force + g
     elif keep_direction:
         scale = _largest_scale(a.rows(tau - g), a.rows(g), a.lower_R, a.upper_R)
         force = scale * F_env
+        tau_new = J.T @ force + g
     else:
 
         def project(start: np.ndarray) -> np.ndarray:
@@ -410,21 +410,23 @@ def allocate_force(
             return ws.nearest_python(J, g, start, w, solver)
 
         force = project(F_env)
-        for _ in range(MAX_REFINEMENTS):  # from far away: project again, from the last answer
-            excess = a.excess(J, g, force)
-            if excess <= 1e-10:
+        for k in range(MAX_REFINEMENTS + 1):  # from far away: project again, from the last answer
+            tau_new = J.T @ force + g
+            excess = a.excess_of(tau_new)
+            if excess <= 1e-10 or k == MAX_REFINEMENTS:
                 break
             force = project(force)
-        else:
-            excess = a.excess(J, g, force)
-    tau_new = J.T @ force + g
-    within = slack <= 0.0 or slack <= round_off_tolerance(J, g, force, a.limit)
+    round_off = None  # the problem's own round-off, computed once and only when needed
+    if slack > 0.0:
+        round_off = round_off_tolerance(J, g, force, a.limit)
+    within = slack <= 0.0 or slack <= round_off
     if within:
         if excess is None:
             excess = a.excess_of(tau_new)
         if excess > 1e-10:  # beyond round-off of the QP: is it beyond the problem's own?
-            round_off = round_off_tolerance(J, g, force, a.limit)
-            beyond = excess * float(a.row_scale.max())
+            if round_off is None:
+                round_off = round_off_tolerance(J, g, force, a.limit)
+            beyond = excess * a.row_scale_max
             if beyond > round_off:
                 raise SolverError(f"the force QP returned efforts {beyond:.3g} beyond the limits", field="F")
         # round-off only (≤ the tolerance above); np.clip's own overhead is some microseconds
