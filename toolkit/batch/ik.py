@@ -173,10 +173,9 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
     straggler = np.zeros(n, bool)
     if solver in ("auto", "casadi", "enumerate", "active_set", "qrqp") and n:
         engine, leads, runs, measures = _engine_and_functions(robot, pose, solver, compile)
-        if pose:  # the pose task's target is the whole target vector, as in solve_ik
-            flat = np.array([engine.form.tasks[0].parse_target(robot, t, "targets") for t in targets])
-        else:
-            flat = targets
+        flat = np.empty((n, engine.form.target_size)) if pose else targets
+        for k in range(n) if pose else ():  # the targets vector, as solve_ik writes it
+            engine.form.write_targets(targets[k], flat[k])
         tolerances = np.tile(engine.tolerances(options["tol"], options["tol_rotation"]), (n, 1))
         budget = np.full((n, 1), float(options["max_iterations"]))
         # the start and the first calls, as solve_ik makes them (one compiled call per chunk)

@@ -253,7 +253,7 @@ class DifferentialIK:
             else:
                 w.targets[:3] = as_vector(target, 3, "target")
             return
-        self.form.write_targets(target, w.targets, w.defaults)
+        self.form.write_targets(target, w.targets)
 
     # -- the step ----------------------------------------------------------------------
     def _evaluate(self, w: _Workspace, q: np.ndarray, dt: float):
@@ -430,7 +430,6 @@ class _Workspace:
         self.f = BufferedFunction(function)
         self.q_in, self.targets, self.dt_in, self.v_bias, self.w_bias = self.f.flat_inputs
         self.targets[:] = defaults
-        self.defaults = defaults
         self.in_graph = solver is None
         self.solver = solver or "proxqp"
         self.qp = None if solver is None else PythonQP(form.n, form.k, solver)

@@ -147,6 +147,7 @@ class Formulation:
         scales = [c.scale for c in constraints if isinstance(c, VelocityLimits)]
         self.velocity_scale = min(scales) if scales and not settings.displacement else None
         self._data: ca.Function | None = None
+        self._defaults: np.ndarray | None = None
         self._functions: dict[str, ca.Function] = {}
         self._keys: list[str] = []
 
@@ -267,10 +268,9 @@ class Formulation:
                 flat[s] = default
         return flat
 
-    def write_targets(self, target, out: np.ndarray, defaults: np.ndarray | None = None) -> None:
+    def write_targets(self, target, out: np.ndarray) -> None:
         """Write the flat target vector into ``out`` from ``target``: the first task's target, or
-        a list or tuple with one entry per task (None: the task's default, ``defaults`` or
-        :meth:`default_targets`).
+        a list or tuple with one entry per task (None: the task's default, :meth:`default_targets`).
 
         Raises:
             InputError: for a bad target, or none for a task that needs one.
@@ -282,7 +282,9 @@ class Formulation:
             and all(t is None or not np.isscalar(t) for t in target)
         )
         entries = list(target) if per_task else [target] + [None] * (len(tasks) - 1)
-        out[:] = self.default_targets() if defaults is None else defaults
+        if self._defaults is None:  # the tasks' defaults do not change: made once
+            self._defaults = self.default_targets()
+        out[:] = self._defaults
         for k, (task, value, s) in enumerate(zip(tasks, entries, self.target_slices)):
             if value is None:
                 if task.needs_target:

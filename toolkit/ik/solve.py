@@ -196,6 +196,8 @@ class _Engine:
         self.joint_names = list(robot.joint_names)
         self.n = robot.dof
         self.q_shape = (robot.dof,)
+        self.no_target = not any(t.needs_target or isinstance(t, PostureTask) for t in form.tasks)
+        """No task has a target to reach (solve_ik refuses such a set)."""
         self.lead_layout = at = lead_layout(self.n, len(self.parts), LEADING_CALLS)
         best = (at["best_q"], at["best_errors"], at["best_position"])
         self._lead_slices = (at["q_now"], at["errors"], at["position"], best, at["path"])
@@ -614,10 +616,11 @@ def solve_ik(
     constraint_list = engine.form.constraints
     if tool_target is not None and tasks is None:
         targets = tool_target  # the position task's target is the point itself
-    elif tasks is None:  # the pose task's: the whole target vector
-        targets = engine.form.tasks[0].parse_target(robot, target, "target")
     else:
-        targets = _targets(engine.form, target)
+        if engine.no_target:
+            raise InputError("no task has a target", field="tasks")
+        targets = np.empty(engine.form.target_size)
+        engine.form.write_targets(target, targets)
     tolerance_list = engine.tolerances(tol, tol_rotation)
 
     if type(q0) is np.ndarray and q0.shape == engine.q_shape and q0.dtype == np.float64:
@@ -760,16 +763,6 @@ def closed_form_restart(
 
 def _holds(robot: Robot, q: np.ndarray, constraints) -> bool:
     return all(c.violation(robot, q) <= CONSTRAINT_TOL for c in constraints)
-
-
-def _targets(form: Formulation, target) -> np.ndarray:
-    """The flat target vector of ``form``'s tasks from ``target`` (see :func:`solve_ik`)."""
-    flat = np.empty(form.target_size)
-    form.write_targets(target, flat)
-    tasks = form.tasks
-    if not any(t.needs_target for t in tasks) and not any(isinstance(t, PostureTask) for t in tasks):
-        raise InputError("no task has a target", field="tasks")
-    return flat
 
 
 __all__ = ["IKResult", "solve_ik"]
