@@ -276,7 +276,8 @@ class Robot:
                 "or use toolkit.solve_ik)",
                 field="closed_form",
             )
-        candidates = self._closed_form.solve(self.description.params, p, hint)
+        with np.errstate(all="ignore"):  # an overflowing candidate is dropped below, not warned of
+            candidates = self._closed_form.solve(self.description.params, p, hint)
         solutions: list[np.ndarray] = []
         kept: list[list[float]] = []
         target = p.tolist()
@@ -310,6 +311,22 @@ class Robot:
                 return None
             values[i] = min(max(x, lower), upper)
         return np.array(values)
+
+    def into_limits_rows(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`ik`'s wrapping for many rows at once: q (..., dof) with revolute angles
+        wrapped by 2π into the limits and round-off (LIMIT_SNAP) snapped onto them, and
+        whether each row could be brought inside (...,). The arithmetic is that of one row
+        at a time."""
+        out = np.array(q, dtype=float)
+        inside = np.all(np.isfinite(out), axis=-1)
+        with np.errstate(invalid="ignore"):
+            for i, (revolute, lower, upper, low, high) in enumerate(self._joint_ranges):
+                x = out[..., i]
+                if revolute:
+                    x += TWO_PI * np.ceil((low - x) / TWO_PI)
+                inside &= (x >= low) & (x <= high)
+                np.clip(x, lower, upper, out=x)
+        return out, inside
 
     # -- other models of the same file -------------------------------------------------
     def pinocchio(self):

@@ -12,7 +12,7 @@ by a null motion, the closed form or restarts. The batch does the same in two pa
    any stall is finished: its q, error and iteration count are ``solve_ik``'s.
 2. *a first stall*: where ``solve_ik`` restarts from the closed-form solution (a position
    task, a robot with a closed form, no null-motion escape), the batch makes the same
-   decision and restart target by target (:func:`toolkit.ik.solve.closed_form_restart`), then
+   decision and restart for all such targets at once (:mod:`toolkit.batch.restarts`), then
    goes on call by call, vectorised again.
 3. *the stragglers*: a target that stalls otherwise or again, whose QP solve fails its KKT
    check, or that runs out of iterations is solved again by ``solve_ik`` itself from its
@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..ik import solve as _solve
-from ..ik.escape import clearly_regular, escape_motion
+from ..ik.escape import escape_motions
 from ..ik.limits import default_constraints
 from ..ik.qp import RESIDUAL_TOL, measure_function
 from ..ik.tasks import PoseTask, PositionTask
@@ -39,6 +39,7 @@ from ..robot import Robot
 from ..validation import as_count, as_positive
 from .chunks import MAX_ITEMS, as_rows, as_workers, mapped
 from .kinematics import evaluate_rows, row_map
+from .restarts import closed_form_restarts
 
 STATUS_NAMES = ("converged", "not_found", "unreachable")
 """``status`` codes of :class:`IKBatchResult`: index into this tuple."""
@@ -194,21 +195,26 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
         new_stalls, lost = calls.run(running)  # the targets still running, call by call
         straggler |= lost
         stalled |= new_stalls
-        # a first stall: solve_ik's closed-form restart, target by target; then call by call again
+        # a first stall: solve_ik's null-motion escape or closed-form restart, decided for all at once;
+        # then call by call again
         restarted = np.zeros(n, bool)
         escape_ok = not pose and options["use_closed_form"] and robot.closed_form is not None
-        regular = np.zeros(n, bool)  # no null-motion escape applies (surely, without an SVD)
         if escape_ok and stalled.any():
-            (J,) = evaluate_rows(robot, ("jacobian",), q[stalled], compile)
-            regular[stalled] = clearly_regular(J)  # the ratio escape_motion uses for solve_ik
-        for k in np.flatnonzero(stalled):
-            restart = None
-            if escape_ok and (regular[k] or escape_motion(robot, q[k], targets[k]) is None):
-                restart = _solve.closed_form_restart(robot, targets[k], q0[k], engine.form.constraints)
-            if restart is None:  # a null-motion escape, or no closed form: solve_ik does it all
-                straggler[k] = True
-                continue
-            q[k], restarted[k] = restart, True
+            idx = np.flatnonzero(stalled)
+            (J,) = evaluate_rows(robot, ("jacobian",), q[idx], compile)
+            _, _, escapes = escape_motions(  # solve_ik's null-motion escape, where it applies
+                robot,
+                q[idx],
+                targets[idx],
+                lambda rows: evaluate_rows(robot, ("position",), rows, compile)[0],
+                J,
+            )
+            idx = idx[~escapes]
+            restart, found = closed_form_restarts(
+                robot, targets[idx], q0[idx], engine.form.constraints, compile
+            )
+            q[idx[found]], restarted[idx[found]] = restart[found], True
+        straggler |= stalled & ~restarted  # a null-motion escape, or no closed form: solve_ik does it all
         if restarted.any():
             idx = np.flatnonzero(restarted)
             errors[idx], _, merit = _ladder(measures, q[idx], flat[idx], tolerances[idx])

@@ -43,3 +43,9 @@ class ClosedForm(Protocol):
 
     def solve(self, params: Mapping[str, float], p: np.ndarray, q_hint=None) -> list[np.ndarray]:
         """Every q with ``position(q) = p``, joint limits not applied (``q_hint`` fills free joints)."""
+
+
+# A family may also define ``solve_rows(params, p (N, 3), q_hint (N, dof) or None)`` returning
+# ``(Q (N, K, dof), ok (N, K))``: ``solve`` for many points at once, row i's candidates being
+# ``solve``'s for p[i]. The batch solvers use it when it is there, and loop over ``solve``
+# otherwise.

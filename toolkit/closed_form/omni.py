@@ -65,6 +65,18 @@ def solve(P: Mapping[str, float], p, q_hint=None, tol: float = 1e-9) -> list[np.
     return [from_sheet(P, theta) for theta in _sheet.solve(_sheet_params(P), p, hint, tol)]
 
 
+def solve_rows(P: Mapping[str, float], p: np.ndarray, q_hint: np.ndarray | None = None, tol: float = 1e-9):
+    """:func:`solve` for many points at once: candidates (N, 4, 3) and where each is one (N, 4)
+    (see :func:`toolkit.closed_form.phantom.solve_rows`)."""
+    hint = None
+    if q_hint is not None:
+        hint = np.array(q_hint, dtype=float)
+        hint[:, 2] -= P["elbow_offset"]
+    Q, ok = _sheet.solve_rows(_sheet_params(P), p, hint, tol)
+    Q[..., 2] += P["elbow_offset"]
+    return Q, ok
+
+
 singular_factors = (
     (
         "sin(elbow - elbow_offset) = 0",

@@ -104,6 +104,42 @@ def solve(P: Mapping[str, float], p, q_hint=None, tol: float = 1e-9) -> list[np.
     return out
 
 
+def solve_rows(P: Mapping[str, float], p: np.ndarray, q_hint: np.ndarray | None = None, tol: float = 1e-9):
+    """:func:`solve` for many points at once.
+
+    Args:
+        P: The parameters.
+        p: Points (N, 3) [m, world].
+        q_hint: (N, 3) hints, or None.
+        tol: As :func:`solve`.
+
+    Returns:
+        ``(Q, ok)``: candidates (N, 4, 3) [rad] and where each is one (N, 4); the candidates of
+        row i are those of ``solve(P, p[i], q_hint[i])`` (a boundary one twice).
+    """
+    p = np.asarray(p, dtype=float)
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    L1, L2, L3 = P["L1"], P["L2"], P["L3"]
+    Z = z - P["L0"]
+    scale = (abs(L1) + L2 + L3) ** 2
+    rr = x * x + y * y - L1 * L1
+    reachable = rr >= -tol * scale
+    a_abs = np.sqrt(np.maximum(rr, 0.0))
+    on_axis = (x * x + y * y < 1e-24) & (L1 == 0.0)
+    hint = np.zeros(len(p)) if q_hint is None else np.asarray(q_hint, dtype=float)[:, 0]
+    Q = np.empty((len(p), 4, 3))
+    ok = np.empty((len(p), 4), bool)
+    for i, A in enumerate((a_abs, -a_abs)):
+        Q[:, 2 * i : 2 * i + 2, 0] = np.where(on_axis, hint, np.arctan2(y, x) - np.arctan2(A, -L1))[:, None]
+        c3 = (A * A + Z * Z - L2 * L2 - L3 * L3) / (2 * L2 * L3)
+        ok[:, 2 * i : 2 * i + 2] = (reachable & (np.abs(c3) <= 1 + tol * scale / (2 * L2 * L3)))[:, None]
+        base3 = np.arccos(np.clip(c3, -1.0, 1.0))
+        for j, t3 in enumerate((base3, -base3)):
+            Q[:, 2 * i + j, 2] = t3
+            Q[:, 2 * i + j, 1] = np.arctan2(Z, A) - np.arctan2(L3 * np.sin(t3), L2 + L3 * np.cos(t3))
+    return Q, ok
+
+
 # Factors of det J, each with what it means (SPEC §3); matched against the symbolic
 # singular set by value, up to a constant factor.
 singular_factors = (

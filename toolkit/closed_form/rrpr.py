@@ -110,6 +110,46 @@ def solve(P: Mapping[str, float], p, q_hint=None, tol: float = 1e-9) -> list[np.
     return out
 
 
+def solve_rows(P: Mapping[str, float], p: np.ndarray, q_hint: np.ndarray | None = None, tol: float = 1e-9):
+    """:func:`solve` for many points at once.
+
+    Args:
+        P: The parameters.
+        p: Points (N, 3) [m, base frame].
+        q_hint: (N, 4) hints, or None.
+        tol: As :func:`solve`.
+
+    Returns:
+        ``(Q, ok)``: candidates (N, 4, 4) and where each is one (N, 4); the candidates of row
+        i are those of ``solve(P, p[i], q_hint[i])`` (some twice where that gives fewer).
+    """
+    p = np.asarray(p, dtype=float)
+    n = len(p)
+    hint = np.zeros((n, 4)) if q_hint is None else np.asarray(q_hint, dtype=float)
+    L2, L3 = P["L2"], P["L3"]
+    X, Y, Z = p[:, 0] + P["L1"], p[:, 1], p[:, 2] - P["L0"]
+    scale = (abs(P["L1"]) + L2 + L3 + np.sqrt(X * X + Y * Y + Z * Z)) ** 2
+    d3_sq = X * X + Y * Y + Z * Z - L2 * L2 - L3 * L3
+    rho = np.hypot(Y, Z)
+    reachable = ~((d3_sq < -tol * scale) | (rho < abs(L2) * (1 - tol) - tol))
+    d3_abs = np.sqrt(np.maximum(d3_sq, 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        spread = np.arccos(np.clip(L2 / rho, -1.0, 1.0))
+    Q = np.empty((n, 4, 4))
+    Q[:, :, 3] = hint[:, 3:4]
+    for i, sign in enumerate((1.0, -1.0)):
+        t1 = np.where(rho == 0.0, hint[:, 0], np.arctan2(Z, Y) + sign * spread)
+        w = Y * np.sin(t1) - Z * np.cos(t1)
+        for j, d3 in enumerate((d3_abs, -d3_abs)):
+            det = d3 * d3 + L3 * L3
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t2 = np.arctan2((d3 * w - L3 * X) / det, (d3 * X + L3 * w) / det)
+            Q[:, 2 * i + j, 0] = t1
+            Q[:, 2 * i + j, 1] = np.where(det < 1e-24, hint[:, 1], t2)
+            Q[:, 2 * i + j, 2] = d3
+    return Q, np.repeat(reachable[:, None], 4, axis=1)
+
+
 singular_factors = (
     (
         "d3 = 0",

@@ -76,6 +76,75 @@ def escape_motion(
     return best[1], best[2]
 
 
+def escape_motions(
+    robot,
+    q: np.ndarray,
+    targets: np.ndarray,
+    position_rows: Callable[[np.ndarray], np.ndarray],
+    jacobians: np.ndarray,
+    sigma_ratio: float = 1e-3,
+    lost_share: float = 0.5,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`escape_motion` for many rows at once (the same steps on arrays; the same answers
+    up to round-off, where the task point is the same function).
+
+    Args:
+        robot: The arm.
+        q: Joint values (k, dof).
+        targets: The points the task wants (k, 3) [m, world].
+        position_rows: The task point at each row of a (m, dof) array, (m, 3) [m, world].
+        jacobians: The task point's Jacobians at q (k, 3, dof).
+        sigma_ratio, lost_share: As :func:`escape_motion`.
+
+    Returns:
+        ``(directions (k, dof), needed (k,), found (k,))``: where ``found``, the unit null
+        motion with its sign and the needed |s|; elsewhere no escape applies.
+    """
+    k, dof = q.shape
+    directions, needed, found = np.zeros((k, dof)), np.zeros(k), np.zeros(k, bool)
+    rows = np.flatnonzero(~clearly_regular(jacobians, sigma_ratio))
+    if not len(rows):
+        return directions, needed, found
+    U, sigma, Vt = np.linalg.svd(jacobians[rows])
+    singular = sigma[:, -1] <= sigma_ratio * sigma[:, 0]
+    rows, U, Vt = rows[singular], U[singular], Vt[singular]
+    m = sigma.shape[1]
+    u = U[:, :, m - 1]
+    here = q[rows]
+    p = position_rows(here)
+    error = targets[rows] - p
+    along = np.einsum("ki,ki->k", u, error)
+    lost = (np.abs(along) >= lost_share * np.linalg.norm(error, axis=1)) & (np.abs(along) >= 1e-15)
+    rows, u, Vt, here, p, along = rows[lost], u[lost], Vt[lost], here[lost], p[lost], along[lost]
+    if not len(rows):
+        return directions, needed, found
+    h = 1e-4
+    best = np.zeros(len(rows), bool)  # a candidate found yet
+    best_fits, best_room = np.zeros(len(rows), bool), np.full(len(rows), -np.inf)
+    best_d, best_needed = np.zeros((len(rows), dof)), np.zeros(len(rows))
+    for c in range(m - 1, Vt.shape[1]):  # the null motions
+        n = Vt[:, c, :]
+        curvature = (position_rows(here + h * n) - 2 * p + position_rows(here - h * n)) / h**2
+        uc = np.einsum("ki,ki->k", u, curvature)
+        valid = along * uc > 0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            need = np.sqrt(2 * along / uc)
+        for sign in (1.0, -1.0):
+            d = sign * n
+            with np.errstate(divide="ignore", invalid="ignore"):
+                room_up = np.where(d > 1e-12, (robot.upper - here) / d, np.inf)
+                room_down = np.where(d < -1e-12, (robot.lower - here) / d, np.inf)
+            room = np.minimum(room_up.min(axis=1), room_down.min(axis=1))
+            fits = room >= need
+            better = valid & (~best | (fits & ~best_fits) | ((fits == best_fits) & (room > best_room)))
+            best |= better
+            best_fits[better], best_room[better] = fits[better], room[better]
+            best_d[better], best_needed[better] = d[better], need[better]
+    ok = best & (best_room > 1e-12)
+    directions[rows[ok]], needed[rows[ok]], found[rows[ok]] = best_d[ok], best_needed[ok], True
+    return directions, needed, found
+
+
 def _clearly_regular(J: np.ndarray, sigma_ratio: float) -> bool:
     """Whether σ_min/σ_max of the 3 × n J is surely above ``sigma_ratio`` (no SVD): see
     :func:`clearly_regular`. False when unsure (then the SVD decides)."""

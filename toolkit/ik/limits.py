@@ -50,6 +50,12 @@ class Constraint(Keyed):
         """How far q is outside the constraint (0 inside) [rad, m]."""
         return 0.0
 
+    def violations(self, robot, q: np.ndarray) -> np.ndarray:
+        """:meth:`violation` of each row of q (m, dof) [rad, m]."""
+        if type(self).violation is Constraint.violation:  # nothing on q (a box on v only)
+            return np.zeros(len(q))
+        return np.array([self.violation(robot, row) for row in q], dtype=float).reshape(len(q))
+
 
 class JointLimits(Constraint):
     """``lower ≤ q ≤ upper``: the robot file's joint position limits (a box on v)."""
@@ -61,6 +67,10 @@ class JointLimits(Constraint):
         for x, lo, hi in zip(np.asarray(q, dtype=float).tolist(), robot.lower.tolist(), robot.upper.tolist()):
             worst = max(worst, lo - x, x - hi)
         return worst
+
+    def violations(self, robot, q: np.ndarray) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        return np.maximum(0.0, np.maximum(robot.lower - q, q - robot.upper).max(axis=1, initial=0.0))
 
     def __repr__(self) -> str:
         return "JointLimits()"
@@ -132,6 +142,10 @@ class LinearJointLimit(Constraint):
     def violation(self, robot, q) -> float:
         v = self.values(q)
         return float(max(0.0, np.max(self.lower - v), np.max(v - self.upper)))
+
+    def violations(self, robot, q: np.ndarray) -> np.ndarray:
+        v = np.asarray(q, dtype=float) @ self.G.T
+        return np.maximum(0.0, np.maximum((self.lower - v).max(axis=1), (v - self.upper).max(axis=1)))
 
     def rows(self, robot, q, dt, displacement: bool):
         G = ca.DM(self.G)
