@@ -199,6 +199,19 @@ def test_solve_ik_batch_on_an_arm_with_a_joint_that_does_not_move_the_tool(rrpr)
     _same(solve_ik_batch(rrpr, targets, starts), _reference(rrpr, targets, starts))
 
 
+def test_solve_ik_batch_makes_solve_iks_unbounded_first_attempts():
+    """Pose targets of an arm without a closed form: the unbounded attempt answers most rows,
+    the bounded lead the others, solve_ik the stalls; every row is solve_ik's."""
+    puma = toolkit.load_robot("puma560")
+    q_targets, starts = random_q(puma, 60, seed=51), random_q(puma, 60, seed=52)
+    poses = np.array([puma.fk(q) for q in q_targets])
+    batch = solve_ik_batch(puma, poses, starts)
+    _same(batch, _reference(puma, poses, starts))
+    assert 0 < batch.escaped.sum() < len(batch) and batch.converged.mean() >= 0.95
+    points = kinematics_batch(puma, q_targets, "position")["position"]  # a position task too
+    _same(solve_ik_batch(puma, points[:30], starts[:30]), _reference(puma, points[:30], starts[:30]))
+
+
 def test_solve_ik_batch_default_and_shared_starts(phantom):
     targets = kinematics_batch(phantom, random_q(phantom, 20, seed=15), "position")["position"]
     _same(solve_ik_batch(phantom, targets), _reference(phantom, targets, [None] * 20))

@@ -72,15 +72,15 @@ def test_closed_form_restarts_are_solve_iks(arm):
             assert np.abs(q[i] - expected).max() <= 1e-12, i
 
 
-def test_into_limits_rows_wraps_by_two_pi_and_refuses_what_stays_outside(arm):
+def test_wrap_into_limits_rows_wraps_by_two_pi_and_refuses_what_stays_outside(arm):
     q = random_q(arm, 50, seed=9)
     revolute = np.array([j.revolute for j in arm.description.joints])
     turns = np.random.default_rng(9).integers(-3, 4, q.shape) * revolute
-    wrapped, inside = arm.into_limits_rows(q + 2 * np.pi * turns)
+    wrapped, inside = arm.wrap_into_limits_rows(q + 2 * np.pi * turns)
     assert inside.all() and np.abs(wrapped - q).max() <= 1e-12
     beyond = q.copy()
     beyond[:, 0] = arm.upper[0] + 0.05 if not revolute[0] or arm.upper[0] - arm.lower[0] < 6 else np.nan
-    assert not arm.into_limits_rows(beyond)[1].any()
+    assert not arm.wrap_into_limits_rows(beyond)[1].any()
 
 
 def test_rows_violations_are_each_rows_violation(phantom):

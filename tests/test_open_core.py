@@ -257,6 +257,53 @@ def test_pose_ik_of_a_six_joint_arm():
     assert ok >= 59
 
 
+def _pose_reached(robot, q, T) -> bool:
+    A = robot.fk(q)
+    angle = Rotation.from_matrix(A[:3, :3] @ T[:3, :3].T).magnitude()
+    return bool(np.linalg.norm(A[:3, 3] - T[:3, 3]) <= 1e-9 and angle <= 1e-8 and robot.within_limits(q))
+
+
+def test_most_puma_poses_need_no_restart():
+    """The unbounded first attempt, wrapped into the limits: a bounded iterate that runs into a
+    limit stalls there (47 % of these poses at the first attempt); the unbounded one finds the
+    solutions it reaches, and 2π wraps bring most of them inside."""
+    puma = toolkit.load_robot("puma560")
+    results = []
+    for q, q0 in zip(random_q(puma, 100, seed=2027), random_q(puma, 100, seed=2028)):
+        T = puma.fk(q)
+        r = toolkit.solve_ik(puma, T, q0)
+        assert r.converged and _pose_reached(puma, r.q, T)
+        results.append(r)
+    assert np.mean([r.restarts == 0 for r in results]) >= 0.6
+
+
+def test_the_unbounded_attempt_wraps_its_answer_into_the_limits():
+    puma = toolkit.load_robot("puma560")
+    found = 0
+    for q, q0 in zip(random_q(puma, 40, seed=31), random_q(puma, 40, seed=32)):
+        T = puma.fk(q)
+        r = toolkit.solve_ik(puma, T, q0)
+        outside = np.any((r.path < puma.lower - 1e-9) | (r.path > puma.upper + 1e-9), axis=1)
+        if not (r.restarts == 0 and outside[-2]):  # the answer's row before: the unbounded iterate
+            continue
+        turns = (r.path[-2] - r.q) / (2 * np.pi)
+        assert np.abs(turns - np.round(turns)).max() <= 1e-12 and np.any(np.round(turns) != 0)
+        assert r.converged and _pose_reached(puma, r.q, T)
+        found += 1
+    assert found >= 5
+
+
+def test_the_unbounded_attempt_never_answers_outside_a_constraint():
+    arm = toolkit.load_robot("tests/robots/arm5r.yaml")
+    plane = HalfSpace("tool", (0.0, 0.0, 1.0), 0.0)
+    q_all = random_q(arm, 400, seed=41)
+    inside = [q for q in q_all if plane.value(arm, q) <= -0.01][:40]
+    for q, q0 in zip(inside, random_q(arm, 40, seed=42)):
+        r = toolkit.solve_ik(arm, arm.position(q), q0, constraints=[*default_constraints(arm), plane])
+        if r.converged:
+            assert plane.value(arm, r.q) <= 1e-9 and arm.within_limits(r.q)
+
+
 def test_position_ik_of_a_five_joint_arm():
     arm = toolkit.load_robot("tests/robots/arm5r.yaml")
     ok = 0

@@ -282,13 +282,13 @@ class Robot:
         kept: list[list[float]] = []
         target = p.tolist()
         for q in candidates:
-            q = self._into_limits(q)
+            q = self.wrap_into_limits(q)
             if q is None:
                 continue
             reached = self._eval("position", q).reshape(-1).tolist()
             if math.dist(reached, target) > 1e-9:
                 continue
-            # within the box by _into_limits: only the joint constraints are left to check
+            # within the box by wrap_into_limits: only the joint constraints are left to check
             if not all(c.violation(self, q) <= LIMIT_SNAP for c in self.joint_constraints):
                 continue
             values = q.tolist()
@@ -297,9 +297,10 @@ class Robot:
                 kept.append(values)
         return solutions
 
-    def _into_limits(self, q: np.ndarray) -> np.ndarray | None:
-        """q with revolute angles wrapped by 2π into the limits and round-off (LIMIT_SNAP)
-        snapped onto them, within the box; None if a joint cannot be brought inside."""
+    def wrap_into_limits(self, q: np.ndarray) -> np.ndarray | None:
+        """q (dof,) with revolute angles wrapped by 2π into the limits and round-off
+        (LIMIT_SNAP) snapped onto them, within the box (as :meth:`ik` does to its solutions);
+        None if a joint cannot be brought inside."""
         values = q.tolist()  # plain floats: a few scalar operations per joint
         for i, (revolute, lower, upper, low, high) in enumerate(self._joint_ranges):
             x = values[i]
@@ -312,11 +313,9 @@ class Robot:
             values[i] = min(max(x, lower), upper)
         return np.array(values)
 
-    def into_limits_rows(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`ik`'s wrapping for many rows at once: q (..., dof) with revolute angles
-        wrapped by 2π into the limits and round-off (LIMIT_SNAP) snapped onto them, and
-        whether each row could be brought inside (...,). The arithmetic is that of one row
-        at a time."""
+    def wrap_into_limits_rows(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`wrap_into_limits` for many rows at once: q (..., dof) wrapped, and whether
+        each row could be brought inside (...,); the same arithmetic."""
         out = np.array(q, dtype=float)
         inside = np.all(np.isfinite(out), axis=-1)
         with np.errstate(invalid="ignore"):

@@ -92,9 +92,10 @@ class IKBatchResult:
         )
 
 
-def _engine_and_functions(robot: Robot, pose: bool, solver: str, compile: bool):
+def _engine_and_functions(robot: Robot, pose: bool, solver: str, compile: bool, use_closed_form: bool):
     """The engine ``solve_ik`` uses for these targets, and its leading, iteration and measure
-    functions mapped over chunks (built as the engine builds them)."""
+    functions mapped over chunks (built as the engine builds them); and the unbounded first
+    attempt's leading function mapped, where ``solve_ik`` makes that attempt (else None)."""
     tasks = [PoseTask("tool") if pose else PositionTask("tool")]
     engine = _solve._engine(robot, tasks, default_constraints(robot), solver, compile)
     key = ("ik_batch", pose, solver, engine.kind)
@@ -102,7 +103,31 @@ def _engine_and_functions(robot: Robot, pose: bool, solver: str, compile: bool):
     leads = [mapped(robot, key + ("lead",), engine.leading_function, c, compile) for c in CHUNKS]
     runs = [mapped(robot, key + ("run",), engine.iterations_function, c, compile) for c in CHUNKS]
     measures = [mapped(robot, key + ("measure",), lambda: measure_function(form), c, compile) for c in CHUNKS]
-    return engine, leads, runs, measures
+    free = engine.free() if _solve.tries_free_first(robot, not pose, use_closed_form) else None
+    frees = None
+    if free is not None:
+        frees = [mapped(robot, key + ("free_lead",), free.leading_function, c, compile) for c in CHUNKS]
+    return engine, leads, runs, measures, (free, frees)
+
+
+def _free_attempts(robot, engine, free, frees, measures, q0, flat, tolerances, budget):
+    """``_Engine.free_attempt`` for every target: (accepted (N,), the answers q, errors and merit
+    of the accepted rows, iterations spent (N,))."""
+    (lead,) = _ladder(frees, q0, flat, tolerances, budget)
+    at = free.lead_layout
+    info, q = lead[:, at["info"]], lead[:, at["q_now"]]
+    spent = info[:, 1].astype(np.int32) * free.iterations_per_call
+    wrapped, inside = robot.wrap_into_limits_rows(q)
+    accepted = (info[:, 0] == _solve.CONVERGED) & inside
+    idx = np.flatnonzero(accepted)
+    errors, merit = np.zeros((0, len(engine.parts))), np.zeros(0)
+    if len(idx):
+        errors, _, merit = _ladder(measures, wrapped[idx], flat[idx], tolerances[idx])
+        merit = merit[:, 0]
+        good = merit <= 1
+        accepted[idx[~good]] = False
+        errors, merit = errors[good], merit[good]
+    return accepted, wrapped[accepted], errors, merit, spent
 
 
 def _ladder(functions, *inputs: np.ndarray) -> list[np.ndarray]:
@@ -173,19 +198,35 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
     }
     straggler = np.zeros(n, bool)
     if solver in ("auto", "casadi", "enumerate", "active_set", "qrqp") and n:
-        engine, leads, runs, measures = _engine_and_functions(robot, pose, solver, compile)
+        engine, leads, runs, measures, (free, frees) = _engine_and_functions(
+            robot, pose, solver, compile, options["use_closed_form"]
+        )
         flat = np.empty((n, engine.form.target_size)) if pose else targets
         for k in range(n) if pose else ():  # the targets vector, as solve_ik writes it
             engine.form.write_targets(targets[k], flat[k])
         tolerances = np.tile(engine.tolerances(options["tol"], options["tol_rotation"]), (n, 1))
         budget = np.full((n, 1), float(options["max_iterations"]))
+        # solve_ik's unbounded first attempt, where it makes one
+        accepted, spent = np.zeros(n, bool), np.zeros(n, np.int32)
+        if free is not None:
+            accepted, q_free, errors_free, merit_free, spent = _free_attempts(
+                robot, engine, free, frees, measures, q0, flat, tolerances, budget
+            )
         # the start and the first calls, as solve_ik makes them (one compiled call per chunk)
         # (a converged target's answer is its last iterate: the loop stops at the first merit ≤ 1)
-        (lead,) = _ladder(leads, q0, flat, tolerances, budget)
         at = engine.lead_layout
+        lead = np.full((n, at["path"].stop), np.nan)
+        rest = np.flatnonzero(~accepted)
+        if len(rest):
+            (lead[rest],) = _ladder(
+                leads, q0[rest], flat[rest], tolerances[rest], budget[rest] - spent[rest, None]
+            )
         info, q, errors, position = (lead[:, at[k]] for k in ("info", "q_now", "errors", "position"))
+        if accepted.any():  # answered by the unbounded attempt: converged there
+            info[accepted, 0], info[accepted, 1], info[accepted, 4] = _solve.CONVERGED, 0.0, merit_free
+            q[accepted], errors[accepted] = q_free, errors_free
         state, value = info[:, 0], info[:, 4]
-        iterations = info[:, 1].astype(np.int32) * _solve.ITERATIONS_PER_CALL
+        iterations = info[:, 1].astype(np.int32) * _solve.ITERATIONS_PER_CALL + spent
         calls = _Calls(
             runs, flat, tolerances, options["max_iterations"], q, errors, value, iterations, position
         )

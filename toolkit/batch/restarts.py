@@ -4,7 +4,7 @@ decision for many stalled targets.
 :meth:`toolkit.Robot.ik` and :func:`toolkit.ik.solve.closed_form_restart` work one target at a
 time in plain floats. Here the same steps run on arrays: the family's candidates (its
 ``solve_rows`` when it has one, else its ``solve`` target by target), wrapped into the limits
-(:meth:`Robot.into_limits_rows`), checked by the forward model to 1e-9 m (the compiled map) and
+(:meth:`Robot.wrap_into_limits_rows`), checked by the forward model to 1e-9 m (the compiled map) and
 against the joint constraints, coincident ones kept once; then the one holding every
 constraint nearest to the start. The answers are those of one target at a time, up to the
 round-off of numpy's array functions against Python's ``math``.
@@ -47,7 +47,7 @@ def closed_form_rows(
             Q, ok = solve_rows(params, points, hints)
         else:  # target by target
             Q, ok = _padded([family.solve(params, points[i], hints[i]) for i in range(n)], robot.dof)
-    Q, inside = robot.into_limits_rows(Q)
+    Q, inside = robot.wrap_into_limits_rows(Q)
     ok &= inside
     rows, cols = np.nonzero(ok)
     if len(rows):

@@ -14,6 +14,16 @@ runs the loop's first LEADING_CALLS calls with its own tests (:func:`leading_fun
 gives any others, ``constraints=`` any constraints (by default the robot's limits and its
 file's coupled limits).
 
+Where no closed-form restart applies (pose and other task sets, arms without a closed form),
+an *unbounded first attempt* comes before all of it: one leading call of the same iterations
+without the joint limits or the constraints (the trust region only). If it converges, its
+revolute angles are wrapped by 2π into the limits (:meth:`Robot.wrap_into_limits`), and if
+every tolerance and constraint then holds there, that is the answer; otherwise the loop below
+starts from the start as if it had not been tried (its iterations counted). A bounded iterate
+that runs into a joint limit often stalls there when a solution lies past it; the unbounded
+one, wrapped, finds the solutions reachable by the free iterations that lie within the limits
+(the Puma 560's pose IK: 65 % of random targets at the first attempt instead of 47 %).
+
 When the error stops decreasing before the tolerance (a stall), in this order:
 
 1. *null-motion escape* (a position task of the tool): at a singular configuration whose
@@ -75,6 +85,8 @@ _SHAPE3 = (3,)
 LEADING_CALLS = 2
 """Calls of ITERATIONS_PER_CALL iterations that the first compiled call runs in one (the
 PHANTOM converges in 12 iterations at the median): see :func:`leading_function`."""
+FREE_CALLS = 4
+"""Calls of the unbounded first attempt (one leading call, stopped early by a stall)."""
 CONVERGED, STALLED, FAILED, RUNNING = 0.0, 1.0, 2.0, 3.0
 """The ``state`` codes of :func:`leading_function`."""
 TRUST = 1.0
@@ -109,7 +121,9 @@ class IKResult:
             tasks), else None.
         violation: The largest violation of a row constraint at q [rad or m].
         path: Every iterate, (k, dof): the start, then q after each compiled call, escape
-            and restart, in order (for drawing the solver's real path).
+            and restart, in order (for drawing the solver's real path); an unbounded attempt's
+            iterates (outside the limits, maybe) come before the bounded ones from the same
+            start, and its answer wrapped into the limits after them when it is taken.
     """
 
     q: np.ndarray
@@ -152,8 +166,12 @@ class _Engine:
     """Compiled LM-QP iterations for one robot, tasks, constraints and solver, built once and
     shared (``robot.memo``); per-thread buffers."""
 
-    def __init__(self, robot: Robot, tasks, constraints, solver: str, compile: bool) -> None:
+    def __init__(
+        self, robot: Robot, tasks, constraints, solver: str, compile: bool, leading_calls: int = LEADING_CALLS
+    ) -> None:
         L = robot.characteristic_length
+        self.leading_calls = leading_calls
+        """Calls of ITERATIONS_PER_CALL iterations in the leading call."""
         settings = StepSettings(
             damping=0.0,
             sigma_threshold=1e-300,
@@ -163,7 +181,7 @@ class _Engine:
             displacement=True,
         )
         form = Formulation(robot, list(tasks), list(constraints), settings)
-        self.robot, self.form, self.solver = robot, form, solver
+        self.robot, self.form, self.solver, self.compile = robot, form, solver, compile
         self.parts = form.error_parts
         firsts = {kind: i for i, (k, kind) in reversed(list(enumerate(self.parts))) if k == 0}
         self.first_position: int | None = firsts.get("position")
@@ -198,10 +216,40 @@ class _Engine:
         self.q_shape = (robot.dof,)
         self.no_target = not any(t.needs_target or isinstance(t, PostureTask) for t in form.tasks)
         """No task has a target to reach (solve_ik refuses such a set)."""
-        self.lead_layout = at = lead_layout(self.n, len(self.parts), LEADING_CALLS)
+        self.lead_layout = at = lead_layout(self.n, len(self.parts), leading_calls)
         best = (at["best_q"], at["best_errors"], at["best_position"])
         self._lead_slices = (at["q_now"], at["errors"], at["position"], best, at["path"])
         self._tolerances: dict[tuple[float, float], tuple[float, ...]] = {}
+        self._free: _Engine | None = None
+
+    def free(self) -> _Engine | None:
+        """The same tasks without any constraint (the trust region only), for the unbounded
+        first attempt; None for a Python-side solver (it has no leading call)."""
+        if self.kind is None:
+            return None
+        if self._free is None:  # the same engine for every thread: keeping it is safe
+            self._free = _engine(self.robot, self.form.tasks, [], self.solver, self.compile, FREE_CALLS)
+        return self._free
+
+    def free_attempt(
+        self, start: np.ndarray, targets: np.ndarray, tolerances: tuple, max_iterations: int
+    ) -> tuple[int, np.ndarray, tuple | None]:
+        """The unbounded first attempt from ``start``: (iterations spent, its path, and if it
+        succeeded (merit, q, errors, violation) at its answer wrapped into the limits, else
+        None)."""
+        free = self.free()
+        lead = None if free is None else free.lead(start, targets, tolerances, max_iterations)
+        if lead is None:
+            return 0, np.zeros((0, self.n)), None
+        state, done, _, (_, q, _, _, _), _, path = lead
+        iterations = done * free.iterations_per_call
+        if state != CONVERGED:
+            return iterations, path, None
+        wrapped = self.robot.wrap_into_limits(q)
+        if wrapped is None:
+            return iterations, path, None
+        errors, violation, value = self.measure(wrapped, targets, tolerances)
+        return iterations, path, ((value, wrapped, errors, violation) if value <= 1 else None)
 
     def tolerances(self, tol: float, tol_rotation: float) -> tuple[float, ...]:
         """The tolerance of each entry of the errors (inf for parts without one), cached."""
@@ -236,9 +284,9 @@ class _Engine:
         return iterations_function(self.form, self.kind, ITERATIONS_PER_CALL, self.variables, "ik_iterations")
 
     def leading_function(self):
-        """The (uncompiled) CasADi function of the first LEADING_CALLS calls, see
+        """The (uncompiled) CasADi function of the first ``leading_calls`` calls, see
         :func:`leading_function` (for batch forms of the same solve)."""
-        return leading_function(self.form, self.kind, self.variables, LEADING_CALLS)
+        return leading_function(self.form, self.kind, self.variables, self.leading_calls)
 
     def position(self, q: np.ndarray) -> np.ndarray:
         """p(q) of the tool [m], a view of this thread's buffer (overwritten by its next call)."""
@@ -481,9 +529,12 @@ def _vec(v: np.ndarray) -> str:
     return "[" + ", ".join(f"{0.0 if abs(x) < 1e-12 * big else x:.4g}" for x in v) + "]"
 
 
-def _engine(robot: Robot, tasks, constraints, solver: str, compile: bool) -> _Engine:
-    key = ("ik_engine", tuple(t.key() for t in tasks), tuple(c.key() for c in constraints), solver, compile)
-    return robot.memo.get(key, lambda: _Engine(robot, tasks, constraints, solver, compile))
+def _engine(
+    robot: Robot, tasks, constraints, solver: str, compile: bool, leading_calls: int = LEADING_CALLS
+) -> _Engine:
+    tasks_key, constraints_key = tuple(t.key() for t in tasks), tuple(c.key() for c in constraints)
+    key = ("ik_engine", tasks_key, constraints_key, solver, compile, leading_calls)
+    return robot.memo.get(key, lambda: _Engine(robot, tasks, constraints, solver, compile, leading_calls))
 
 
 def _spread_starts(robot: Robot, count: int, constraints) -> list[np.ndarray]:
@@ -631,17 +682,29 @@ def solve_ik(
     iterations, null_escapes, restarts_tried = 0, 0, 0
     position = None  # of the tool at q, when known
     path: list[np.ndarray] = []  # q after each step past the leading calls
-    lead = engine.lead(start, targets, tolerance_list, max_iterations)
-    if lead is None:
-        q, projected = engine.into_limits(start)
-        errors, violation, value = engine.measure(q, targets, tolerance_list)
-        leading_path = q.reshape(1, -1).copy()
-        best = (value, q, errors, violation, None)
-        stalled = False
-    else:  # the start and the first calls, compiled in one: go on from where they stopped
-        state, done, projected, (value, q, errors, violation, position), best, leading_path = lead
-        iterations = done * engine.iterations_per_call
-        stalled = state == STALLED
+    free_first = tries_free_first(robot, tool_target is not None, use_closed_form)
+    found = None
+    if free_first:  # the unbounded attempt (its iterations counted)
+        iterations, free_path, found = engine.free_attempt(start, targets, tolerance_list, max_iterations)
+    if found is not None:  # its answer, wrapped into the limits, holds everything: done
+        value, q, errors, violation = found
+        best, stalled = (value, q, errors, violation, None), False
+        projected = engine.into_limits(start)[1]
+        leading_path = np.vstack([free_path, q])
+    else:
+        lead = engine.lead(start, targets, tolerance_list, max_iterations - iterations)
+        if lead is None:
+            q, projected = engine.into_limits(start)
+            errors, violation, value = engine.measure(q, targets, tolerance_list)
+            leading_path = q.reshape(1, -1).copy()
+            best = (value, q, errors, violation, None)
+            stalled = False
+        else:  # the start and the first calls, compiled in one: go on from where they stopped
+            state, done, projected, (value, q, errors, violation, position), best, leading_path = lead
+            iterations += done * engine.iterations_per_call
+            stalled = state == STALLED
+        if free_first and len(free_path):
+            leading_path = np.vstack([free_path, leading_path])
     pending: list[np.ndarray] | None = None
     tried_closed_form = unreachable_by_closed_form = False
     escape_ok = tool_target is not None
@@ -699,6 +762,17 @@ def solve_ik(
         q = pending.pop(0).copy()
         restarts_tried += 1
         escapes.append(f"stall at iteration {iterations}: restart from {_vec(q)}")
+        if free_first:  # the unbounded attempt from this start too
+            spent, free_path, found = engine.free_attempt(
+                q, targets, tolerance_list, max_iterations - iterations
+            )
+            iterations += spent
+            path.extend(free_path)
+            if found is not None:
+                value, q, errors, violation = found
+                position = None
+                path.append(q)
+                continue
         errors, violation, value = engine.measure(q, targets, tolerance_list)
         position = None
         path.append(q)
@@ -747,6 +821,13 @@ def solve_ik(
         if solutions:
             result.closed_form = min(solutions, key=lambda s: float(np.linalg.norm(s - q)))
     return result
+
+
+def tries_free_first(robot: Robot, tool_point: bool, use_closed_form: bool) -> bool:
+    """Whether :func:`solve_ik` makes the unbounded first attempt (and one from each spread
+    restart): where no closed-form restart applies (``tool_point``: the target is a tool
+    point, a position task)."""
+    return not (tool_point and use_closed_form and robot.closed_form is not None)
 
 
 def closed_form_restart(
