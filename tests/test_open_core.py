@@ -186,6 +186,35 @@ def test_the_step_solves_its_own_qp(phantom):
     assert checked > 80
 
 
+@pytest.mark.parametrize("name", ["phantom", "tests/robots/arm5r.yaml"])
+def test_the_box_only_step_solves_its_own_qp_and_reports_it(name):
+    """Small moves (the free minimiser is inside the box: its branch alone answers) and large
+    ones (the velocity limits bind: the whole step runs), against ProxSuite, the forward model
+    and numpy's SVD."""
+    robot = toolkit.load_robot(name)
+    ik = toolkit.DifferentialIK(robot, escape=False)
+    rng = np.random.default_rng(10)
+    large_at_bound = 0
+    for k, q in enumerate(random_q(robot, 200, seed=11)):
+        target = robot.position(q) + rng.normal(0, 1e-5 if k % 2 else 0.05, 3)
+        qp = ik.qp(q, target, 1e-3)
+        x = DenseQP(robot.dof, 0, "proxqp", eps_abs=1e-12).solve(
+            qp.H, qp.g, qp.A, qp.lower_A, qp.upper_A, qp.lower, qp.upper
+        )
+        step = ik.step(q, target, 1e-3)
+        assert step.status == "ok" and not step.projected and step.escape is None
+        np.testing.assert_allclose(step.v, x, atol=1e-6 * (1 + np.abs(x).max()))
+        np.testing.assert_allclose(step.q, np.clip(q + step.v * 1e-3, robot.lower, robot.upper), atol=1e-15)
+        assert step.error == pytest.approx(np.linalg.norm(target - robot.position(q)), abs=1e-15)
+        assert step.error_after == pytest.approx(np.linalg.norm(target - robot.position(step.q)), abs=1e-14)
+        sigma = np.linalg.svd(robot.jacobian(q), compute_uv=False)
+        assert step.sigma_min == pytest.approx(sigma[-1], abs=1e-9 * sigma[0])
+        at_bound = bool(np.any(np.abs(step.v) >= robot.velocity_limit * (1 - 1e-9)))
+        assert not (k % 2 and at_bound)  # a small move is the free minimiser's
+        large_at_bound += at_bound
+    assert large_at_bound > 50  # and most large ones reach a speed limit: both branches ran
+
+
 def test_python_side_backends_give_the_same_steps(phantom):
     cons = default_constraints(phantom) + _constraints(phantom)
     ours = toolkit.DifferentialIK(phantom, constraints=cons, escape=False)

@@ -157,6 +157,7 @@ class BufferedFunction:
                 raise ValueError(f"output {function.name_out(i)} of {function.name()} must be dense")
         with _BUILD_LOCK:
             self._buffer, self._trigger = function.buffer()
+        self.evaluate = self._trigger  # the method below, without its Python frame (hot paths)
         for i, array in enumerate(self.inputs):
             self._buffer.set_arg(i, memoryview(array.reshape(-1, order="F")))
         for i, array in enumerate(self.outputs):

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -57,7 +57,6 @@ IN_GRAPH = ("auto", "casadi", "enumerate", "active_set", "qrqp")
 _SHAPE3 = (3,)
 
 
-@dataclass(slots=True)
 class StepResult:
     """One differential-IK step.
 
@@ -75,29 +74,64 @@ class StepResult:
             the step moves back as far as it can); ``failed`` (the QP solve failed its check:
             q is held).
         slack: The largest relaxation of a constraint row [its units per s].
+
+    The numbers are read from the step's statistics when asked for (a step in a 1 kHz loop
+    makes one of these and may read none of them).
     """
 
-    q: np.ndarray
-    v: np.ndarray
-    error: float
-    sigma_min: float
-    damping: float
-    escape: np.ndarray | None = None
-    projected: bool = False
-    errors: list[float] = field(default_factory=list)
-    status: str = "ok"
-    slack: float = 0.0
-    errors_after: list[float] = field(default_factory=list)
+    __slots__ = ("q", "v", "escape", "status", "_stats", "_m")
+
+    def __init__(
+        self, q: np.ndarray, v: np.ndarray, stats: list[float], n_errors: int, escape=None, status: str = "ok"
+    ) -> None:
+        self.q, self.v, self.escape, self.status = q, v, escape, status
+        self._stats, self._m = stats, n_errors  # STAT_NAMES, the errors before, the errors after
+
+    @property
+    def error(self) -> float:
+        return self._stats[7]
 
     @property
     def error_before(self) -> float:
         """The first task's error before the step (the same as ``error``)."""
-        return self.error
+        return self._stats[7]
+
+    @property
+    def sigma_min(self) -> float:
+        return self._stats[0]
+
+    @property
+    def damping(self) -> float:
+        return self._stats[1]
+
+    @property
+    def projected(self) -> bool:
+        return self._stats[2] > 0
+
+    @property
+    def slack(self) -> float:
+        return self._stats[4]
+
+    @property
+    def errors(self) -> list[float]:
+        return self._stats[7 : 7 + self._m]
+
+    @property
+    def errors_after(self) -> list[float]:
+        if self.status == "failed":  # q is held
+            return self.errors
+        return self._stats[7 + self._m :]
 
     @property
     def error_after(self) -> float:
         """The first task's error after the step, at ``q``."""
         return self.errors_after[0]
+
+    def __repr__(self) -> str:
+        return (
+            f"StepResult(q={self.q!r}, v={self.v!r}, error={self.error!r}, status={self.status!r}, "
+            f"sigma_min={self.sigma_min!r}, escape={self.escape!r})"
+        )
 
     def __str__(self) -> str:
         s = (
@@ -217,16 +251,18 @@ class DifferentialIK:
                 )
             self.qp_solver = kind
             f, self.compile_info = compiled(step_function(self.form, kind, "diffik_step"), compile)
+            free = step_function(self.form, kind, "diffik_step", free_branch=True)
+            first = None if free is None else compiled(free, compile)[0]
             python_qp = None
         else:
             self.qp_solver = solver
-            f = data_function(self.form)
+            f, first = data_function(self.form), None
             self.compile_info = CompileInfo(False, f"Python-side QP ({solver})")
             python_qp = solver
             PythonQP(self.form.n, self.form.k, solver)  # fail now, not in a thread, if it is missing
         self._function = f
         defaults = self.form.default_targets()
-        self._workspaces = PerThread(lambda: _Workspace(f, defaults, python_qp, self.form))
+        self._workspaces = PerThread(lambda: _Workspace(f, first, defaults, python_qp, self.form))
         self._escape_task = self._find_escape_task()
         self._single_position = len(self.tasks) == 1 and isinstance(self.tasks[0], PositionTask)
         self._q_shape = (robot.dof,)
@@ -261,15 +297,29 @@ class DifferentialIK:
         compiled solve fails its check (the enumeration finds the hard QP infeasible: a start
         outside a row; or qrqp does not converge), ProxSuite solves the slack form instead."""
         if w.in_graph:
-            w.q_in[:] = q
+            w.q_in[...] = q
             w.dt_in[0] = dt
-            stats = w.stats
-            stats[5] = stats[6] = np.nan  # not written if the compiled function fails
-            w.f.evaluate()
-            if stats.item(5) <= RESIDUAL_TOL:  # False for NaN too
-                return w.q_next, w.v, stats
-            if stats.item(6) == 0.0:  # evaluated, but an input was not finite
-                return w.q_next, w.v, stats
+            first = w.first
+            if first is not None:  # the free minimiser's branch alone: the step, where it is inside
+                first.evaluate()
+                if w.first_inside.item(0) == 1.0:
+                    return w.first_q_next, w.first_v, w.first_stats
+            return self._whole(w, q, dt)
+        return self._python_step(w, q, dt)
+
+    def _whole(self, w: _Workspace, q: np.ndarray, dt: float):
+        """The whole compiled step (after the free minimiser's branch missed, if it was tried),
+        or the Python-side one when it fails; the inputs are in the workspace already."""
+        if w.first is not None:
+            for whole, given in zip(w.f.flat_inputs, w.first.flat_inputs):
+                whole[:] = given
+        stats = w.stats
+        stats[5] = stats[6] = np.nan  # not written if the compiled function fails
+        w.f.evaluate()
+        if stats.item(5) <= RESIDUAL_TOL:  # False for NaN too
+            return w.q_next, w.v, stats
+        if stats.item(6) == 0.0:  # evaluated, but an input was not finite
+            return w.q_next, w.v, stats
         return self._python_step(w, q, dt)
 
     def _python_step(self, w: _Workspace, q: np.ndarray, dt: float):
@@ -335,10 +385,20 @@ class DifferentialIK:
             and target.shape == _SHAPE3
             and target.dtype == np.float64
         ):
-            w.targets[:3] = target  # the hot path (a NaN is caught by the step's finite flag)
+            w.point[...] = target  # the hot path (a NaN is caught by the step's finite flag)
         else:
             self._write_targets(w, target)
-        q_next, v, stats = self._evaluate(w, q, dt)
+        first = w.first
+        if first is not None:  # _evaluate, inlined: the free minimiser's branch first
+            w.q_in[...] = q
+            w.dt_in[0] = dt
+            first.evaluate()
+            if w.first_inside.item(0) == 1.0:
+                q_next, v, stats = w.first_q_next, w.first_v, w.first_stats
+            else:
+                q_next, v, stats = self._whole(w, q, dt)
+        else:
+            q_next, v, stats = self._evaluate(w, q, dt)
         info = stats.tolist()
         if info[6] != 1.0:  # NaN or inf somewhere: say which
             as_vector(q, self.form.n, "q")
@@ -352,17 +412,10 @@ class DifferentialIK:
                 w.v_bias[:], w.w_bias[0] = 0.0, 0.0
                 info = stats.tolist()
         if info[5] <= RESIDUAL_TOL:
-            status = "relaxed" if info[4] > 0 else "ok"
-            q_next, v = q_next.copy(), v.copy()
-        else:
-            status, q_next, v = "failed", q.copy(), np.zeros(self.form.n)
-        m = self._n_errors
-        errors, after = info[7 : 7 + m], info[7 + m :]
-        if status == "failed":
-            after = errors
-        return StepResult(
-            q_next, v, errors[0], info[0], info[1], escape, info[2] > 0, errors, status, info[4], after
-        )
+            return StepResult(
+                q_next.copy(), v.copy(), info, self._n_errors, escape, "relaxed" if info[4] > 0 else "ok"
+            )
+        return StepResult(q.copy(), np.zeros(self.form.n), info, self._n_errors, escape, "failed")
 
     def _escape(self, w: _Workspace, q: np.ndarray, dt: float) -> np.ndarray | None:
         """The null-motion bias at an exact singularity (see :mod:`toolkit.ik.escape`), set into
@@ -392,7 +445,7 @@ class DifferentialIK:
         (in-graph solvers check each one) holds q.
         """
         w = self._workspaces.get()
-        w.targets[:3] = target
+        w.point[...] = target
         q_next, _, stats = self._evaluate(w, q, dt)
         if stats.item(6) != 1.0:  # an input, or the result, was not finite
             q_next[:] = np.nan
@@ -425,11 +478,26 @@ class _Workspace:
     outputs, and the Python-side QP (the configured backend, or ProxSuite as the fallback of
     the compiled solve), made on first use."""
 
-    def __init__(self, function: ca.Function, defaults: np.ndarray, solver: str | None, form: Formulation):
+    def __init__(
+        self,
+        function: ca.Function,
+        first: ca.Function | None,
+        defaults: np.ndarray,
+        solver: str | None,
+        form: Formulation,
+    ):
         self.form = form
         self.f = BufferedFunction(function)
-        self.q_in, self.targets, self.dt_in, self.v_bias, self.w_bias = self.f.flat_inputs
+        self.first = None if first is None else BufferedFunction(first)
+        """The free minimiser's branch of the step (:func:`step_function`'s ``free_branch``): called
+        first; its inputs are the workspace's, copied into the whole function's when it misses."""
+        given = self.f if self.first is None else self.first
+        self.q_in, self.targets, self.dt_in, self.v_bias, self.w_bias = given.flat_inputs
         self.targets[:] = defaults
+        self.point = self.targets[:3]
+        """The first three targets (a position task's point), a view."""
+        if self.first is not None:
+            self.first_q_next, self.first_v, self.first_stats, self.first_inside = self.first.flat_outputs
         self.in_graph = solver is None
         self.solver = solver or "proxqp"
         self.qp = None if solver is None else PythonQP(form.n, form.k, solver)

@@ -577,6 +577,19 @@ def _in_graph_symbols(form: Formulation, solver: str, variables: list[int] | Non
     return _symbols(form, ca.MX.sym if mx else ca.SX.sym)
 
 
+def _first_branch(form: Formulation, solver: str, name: str, symbols: list, build, first: str = "free"):
+    """The fast branch of :func:`_switched` alone, an SX Function of the same inputs: the
+    outputs of ``build`` with the free minimiser (or the active-set passes) as the box QP's
+    solver, then ``inside``: 1 when every solve's answer is the solution (then the outputs are
+    those of the switched function), else 0."""
+    free = _FreeFirst(solver) if first == "free" else _ActiveSetFirst(form.settings.displacement)
+    fast_out = [ca.densify(o) for o in build(free)]
+    inside = free.inside[0]
+    for flag in free.inside[1:]:
+        inside = ca.logic_and(inside, flag)
+    return ca.Function(f"{name}_free", symbols, fast_out + [inside])
+
+
 def _switched(
     form: Formulation,
     solver: str,
@@ -596,18 +609,14 @@ def _switched(
     enumeration, the branch after the free minimiser first tries the active-set passes
     (``first="active_set"``) and enumerates only where they miss. For box-only
     ``"enumerate"`` and ``"active_set"``; ``symbols`` are SX."""
-    free = _FreeFirst(solver) if first == "free" else _ActiveSetFirst(form.settings.displacement)
-    fast_out = [ca.densify(o) for o in build(free)]
-    inside = free.inside[0]
-    for flag in free.inside[1:]:
-        inside = ca.logic_and(inside, flag)
-    fast = ca.Function(f"{name}_free", symbols, fast_out + [inside])
+    fast = _first_branch(form, solver, name, symbols, build, first)
+    shapes = [fast.sparsity_out(i) for i in range(fast.n_out() - 1)]
     if slow is None and first == "free" and solver == "enumerate":
         slow = _switched(form, solver, f"{name}_as", symbols, build, names_in, names_out, first="active_set")
     if slow is None:
         slow_out = [ca.densify(o) for o in build(_box_solver(solver, form.settings.displacement))]
         slow = ca.Function(f"{name}_solve", symbols, slow_out)
-    skip = ca.Function(f"{name}_skip", symbols, [ca.SX.zeros(o.sparsity()) for o in fast_out])
+    skip = ca.Function(f"{name}_skip", symbols, [ca.SX.zeros(sp) for sp in shapes])
     switch = ca.Function.conditional(f"{name}_switch", [slow], skip)  # 0: solve; else skip
     args = [ca.MX.sym(label, a.sparsity()) for label, a in zip(names_in, symbols)]
     *fast_values, inside = fast(*args)
@@ -620,12 +629,17 @@ def _switchable(form: Formulation, solver: str) -> bool:
     return form.box_only and solver in ("enumerate", "active_set")
 
 
-def step_function(form: Formulation, solver: str, name: str = "ik_step") -> ca.Function:
+def step_function(form: Formulation, solver: str, name: str = "ik_step", free_branch: bool = False):
     """q, targets, dt, v_bias, w_bias → q_next, v, stats: one Function with the QP inside
     (``solver`` is ``"enumerate"``, ``"active_set"`` or ``"qrqp"``; box-only QPs try the free
     minimiser first, :func:`_switched`). ``stats`` holds STAT_NAMES (``finite`` is 1 when
     q_next is finite, 0 when any input was not), then the tasks' errors before the step, then
-    after it."""
+    after it.
+
+    With ``free_branch``: the free minimiser's branch alone (:func:`_first_branch`, a fourth
+    output ``inside``), or None where there is no such branch (rows, or qrqp). Calling it first
+    and the whole function only where ``inside`` is 0 gives the same answers, without the
+    switch's cost on the common path."""
     symbols = _in_graph_symbols(form, solver)
     q, targets, dt, v_bias, w_bias = symbols
 
@@ -639,6 +653,8 @@ def step_function(form: Formulation, solver: str, name: str = "ik_step") -> ca.F
         return [q_next, v, ca.vertcat(base, slack, residual, finite, errors, after)]
 
     names_out = ["q_next", "v", "stats"]
+    if free_branch:
+        return _first_branch(form, solver, name, list(symbols), build) if _switchable(form, solver) else None
     if _switchable(form, solver):
         return _switched(form, solver, name, list(symbols), build, INPUT_NAMES, names_out)
     return ca.Function(name, list(symbols), build(), INPUT_NAMES, names_out)
