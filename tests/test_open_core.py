@@ -323,14 +323,21 @@ def test_the_unbounded_attempt_wraps_its_answer_into_the_limits():
 
 
 def test_the_unbounded_attempt_never_answers_outside_a_constraint():
-    arm = toolkit.load_robot("tests/robots/arm5r.yaml")
-    plane = HalfSpace("tool", (0.0, 0.0, 1.0), 0.0)
-    q_all = random_q(arm, 400, seed=41)
-    inside = [q for q in q_all if plane.value(arm, q) <= -0.01][:40]
-    for q, q0 in zip(inside, random_q(arm, 40, seed=42)):
-        r = toolkit.solve_ik(arm, arm.position(q), q0, constraints=[*default_constraints(arm), plane])
+    """Poses whose elbow sits under a plane: the unbounded attempt may reach a solution with
+    the elbow above it; that answer is not taken."""
+    puma = toolkit.load_robot("puma560")
+    plane = HalfSpace("frame3", (0.0, 0.0, 1.0), 0.85)  # about half the random elbows are under it
+    q_all = random_q(puma, 600, seed=41)
+    inside = [q for q in q_all if plane.value(puma, q) <= -0.02][:40]
+    constraints = [*default_constraints(puma), plane]
+    converged = 0
+    for q, q0 in zip(inside, random_q(puma, 40, seed=42)):
+        T = puma.fk(q)
+        r = toolkit.solve_ik(puma, T, q0, constraints=constraints)
         if r.converged:
-            assert plane.value(arm, r.q) <= 1e-9 and arm.within_limits(r.q)
+            assert plane.value(puma, r.q) <= 1e-9 and _pose_reached(puma, r.q, T)
+            converged += 1
+    assert converged >= 30
 
 
 def test_position_ik_of_a_five_joint_arm():

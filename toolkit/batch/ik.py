@@ -92,7 +92,7 @@ class IKBatchResult:
         )
 
 
-def _engine_and_functions(robot: Robot, pose: bool, solver: str, compile: bool, use_closed_form: bool):
+def _engine_and_functions(robot: Robot, pose: bool, solver: str, compile: bool):
     """The engine ``solve_ik`` uses for these targets, and its leading, iteration and measure
     functions mapped over chunks (built as the engine builds them); and the unbounded first
     attempt's leading function mapped, where ``solve_ik`` makes that attempt (else None)."""
@@ -103,7 +103,7 @@ def _engine_and_functions(robot: Robot, pose: bool, solver: str, compile: bool, 
     leads = [mapped(robot, key + ("lead",), engine.leading_function, c, compile) for c in CHUNKS]
     runs = [mapped(robot, key + ("run",), engine.iterations_function, c, compile) for c in CHUNKS]
     measures = [mapped(robot, key + ("measure",), lambda: measure_function(form), c, compile) for c in CHUNKS]
-    free = engine.free() if _solve.tries_free_first(robot, not pose, use_closed_form) else None
+    free = engine.free() if engine.rotates else None
     frees = None
     if free is not None:
         frees = [mapped(robot, key + ("free_lead",), free.leading_function, c, compile) for c in CHUNKS]
@@ -198,9 +198,7 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
     }
     straggler = np.zeros(n, bool)
     if solver in ("auto", "casadi", "enumerate", "active_set", "qrqp") and n:
-        engine, leads, runs, measures, (free, frees) = _engine_and_functions(
-            robot, pose, solver, compile, options["use_closed_form"]
-        )
+        engine, leads, runs, measures, (free, frees) = _engine_and_functions(robot, pose, solver, compile)
         flat = np.empty((n, engine.form.target_size)) if pose else targets
         for k in range(n) if pose else ():  # the targets vector, as solve_ik writes it
             engine.form.write_targets(targets[k], flat[k])

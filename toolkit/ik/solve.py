@@ -14,15 +14,18 @@ runs the loop's first LEADING_CALLS calls with its own tests (:func:`leading_fun
 gives any others, ``constraints=`` any constraints (by default the robot's limits and its
 file's coupled limits).
 
-Where no closed-form restart applies (pose and other task sets, arms without a closed form),
-an *unbounded first attempt* comes before all of it: one leading call of the same iterations
-without the joint limits or the constraints (the trust region only). If it converges, its
-revolute angles are wrapped by 2π into the limits (:meth:`Robot.wrap_into_limits`), and if
-every tolerance and constraint then holds there, that is the answer; otherwise the loop below
-starts from the start as if it had not been tried (its iterations counted). A bounded iterate
-that runs into a joint limit often stalls there when a solution lies past it; the unbounded
-one, wrapped, finds the solutions reachable by the free iterations that lie within the limits
-(the Puma 560's pose IK: 65 % of random targets at the first attempt instead of 47 %).
+For task sets with a rotation (pose and orientation tasks), an *unbounded first attempt*
+comes before all of it: one leading call of the same iterations without the joint limits or
+the constraints (the trust region only). If it converges, its revolute angles are wrapped by
+2π into the limits (:meth:`Robot.wrap_into_limits`), and if every tolerance and constraint
+then holds there, that is the answer; otherwise the loop below starts from the start as if it
+had not been tried (its iterations counted). A bounded iterate that runs into a joint limit
+often stalls there when a solution lies past it; the unbounded one, wrapped, finds the
+solutions the free iterations reach that lie within the limits (the Puma 560's pose IK: 71 %
+of random poses at the first attempt instead of 47 %, median 104 → 57 µs). Position tasks go
+without it: their bounded attempt converges as often, and the unbounded one wanders out of
+range (with it, the median of the PHANTOM without its closed form, a 5R arm and the Puma's
+tool point rose by 50–60 %).
 
 When the error stops decreasing before the tolerance (a stall), in this order:
 
@@ -187,6 +190,8 @@ class _Engine:
         self.first_position: int | None = firsts.get("position")
         """Index, in the errors, of the first task's position error (None if it has none)."""
         self.first_rotation: int | None = firsts.get("rotation")
+        self.rotates = any(kind == "rotation" for _, kind in self.parts)
+        """A task has a rotation: :func:`solve_ik` makes the unbounded first attempts."""
         tool_positions = all(isinstance(t, PositionTask) and t.frame == "tool" for t in form.tasks)
         moving = list(robot.moving_joints)  # the RRPR's θ4 does not move the tool: not in the QP
         variables = moving if tool_positions and len(moving) < form.n else None
@@ -224,7 +229,7 @@ class _Engine:
 
     def free(self) -> _Engine | None:
         """The same tasks without any constraint (the trust region only), for the unbounded
-        first attempt; None for a Python-side solver (it has no leading call)."""
+        first attempts; None for a Python-side solver (it has no leading call)."""
         if self.kind is None:
             return None
         if self._free is None:  # the same engine for every thread: keeping it is safe
@@ -682,7 +687,7 @@ def solve_ik(
     iterations, null_escapes, restarts_tried = 0, 0, 0
     position = None  # of the tool at q, when known
     path: list[np.ndarray] = []  # q after each step past the leading calls
-    free_first = tries_free_first(robot, tool_target is not None, use_closed_form)
+    free_first = engine.rotates
     found = None
     if free_first:  # the unbounded attempt (its iterations counted)
         iterations, free_path, found = engine.free_attempt(start, targets, tolerance_list, max_iterations)
@@ -821,13 +826,6 @@ def solve_ik(
         if solutions:
             result.closed_form = min(solutions, key=lambda s: float(np.linalg.norm(s - q)))
     return result
-
-
-def tries_free_first(robot: Robot, tool_point: bool, use_closed_form: bool) -> bool:
-    """Whether :func:`solve_ik` makes the unbounded first attempt (and one from each spread
-    restart): where no closed-form restart applies (``tool_point``: the target is a tool
-    point, a position task)."""
-    return not (tool_point and use_closed_form and robot.closed_form is not None)
 
 
 def closed_form_restart(
