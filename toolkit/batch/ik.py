@@ -4,6 +4,8 @@
 until every tolerance holds, and escapes a stall (a call that does not cut the merit by 10 %)
 by a null motion, the closed form or restarts. The batch does the same in two parts:
 
+0. *pose targets*: ``solve_ik``'s unbounded first attempt (the same iterations without the
+   limits, the answer wrapped into them), mapped; a row it answers is finished.
 1. *the common path, vectorised*: the same compiled functions, mapped over chunks of targets
    (one C call per chunk; threads run chunks at once, the calls releasing the GIL): the start
    and first calls of the loop (:func:`toolkit.ik.solve.leading_function`), then call after
@@ -116,8 +118,9 @@ def _free_attempts(robot, engine, free, frees, measures, q0, flat, tolerances, b
     (lead,) = _ladder(frees, q0, flat, tolerances, budget)
     at = free.lead_layout
     info, q = lead[:, at["info"]], lead[:, at["q_now"]]
-    spent = info[:, 1].astype(np.int32) * free.iterations_per_call
-    wrapped, inside = robot.wrap_into_limits_rows(q)
+    done = np.where(np.isfinite(info[:, 1]), info[:, 1], 0.0)  # a failed call: none (as solve_ik)
+    spent = done.astype(np.int32) * free.iterations_per_call
+    wrapped, inside = robot.wrap_into_limits_rows(q)  # (the batch's constraints have the limits)
     accepted = (info[:, 0] == _solve.CONVERGED) & inside
     idx = np.flatnonzero(accepted)
     errors, merit = np.zeros((0, len(engine.parts))), np.zeros(0)

@@ -115,7 +115,7 @@ def solve_rows(P: Mapping[str, float], p: np.ndarray, q_hint: np.ndarray | None 
 
     Returns:
         ``(Q, ok)``: candidates (N, 4, 3) [rad] and where each is one (N, 4); the candidates of
-        row i are those of ``solve(P, p[i], q_hint[i])`` (a boundary one twice).
+        row i are those of ``solve(P, p[i], q_hint[i])`` (a boundary one twice; the order may differ).
     """
     p = np.asarray(p, dtype=float)
     x, y, z = p[:, 0], p[:, 1], p[:, 2]

@@ -121,7 +121,8 @@ def solve_rows(P: Mapping[str, float], p: np.ndarray, q_hint: np.ndarray | None 
 
     Returns:
         ``(Q, ok)``: candidates (N, 4, 4) and where each is one (N, 4); the candidates of row
-        i are those of ``solve(P, p[i], q_hint[i])`` (some twice where that gives fewer).
+        i are those of ``solve(P, p[i], q_hint[i])`` (some twice where that gives fewer; the order
+        may differ).
     """
     p = np.asarray(p, dtype=float)
     n = len(p)

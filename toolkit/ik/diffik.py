@@ -54,6 +54,11 @@ ESCAPE_SIGMA_RATIO = 1e-3
 """σ_min/σ_max at or below which a step looks for a null-motion escape (an exact stall)."""
 
 IN_GRAPH = ("auto", "casadi", "enumerate", "active_set", "qrqp")
+_SIGMA_MIN, _DAMPING, _OUTSIDE, _SLACK = (
+    STAT_NAMES.index(k) for k in ("sigma_min", "damping", "outside", "slack")
+)
+_ERRORS = len(STAT_NAMES)
+"""Where a step's statistics hold each number (then the errors before, then after)."""
 _SHAPE3 = (3,)
 
 
@@ -76,7 +81,7 @@ class StepResult:
         slack: The largest relaxation of a constraint row [its units per s].
 
     The numbers are read from the step's statistics when asked for (a step in a 1 kHz loop
-    makes one of these and may read none of them).
+    makes one of these and may read none of them); they are read-only.
     """
 
     __slots__ = ("q", "v", "escape", "status", "_stats", "_m")
@@ -89,38 +94,45 @@ class StepResult:
 
     @property
     def error(self) -> float:
-        return self._stats[7]
+        """The first task's error before the step."""
+        return self._stats[_ERRORS]
 
     @property
     def error_before(self) -> float:
         """The first task's error before the step (the same as ``error``)."""
-        return self._stats[7]
+        return self._stats[_ERRORS]
 
     @property
     def sigma_min(self) -> float:
-        return self._stats[0]
+        """Smallest singular value of the stacked Jacobian at the start."""
+        return self._stats[_SIGMA_MIN]
 
     @property
     def damping(self) -> float:
-        return self._stats[1]
+        """λ² used."""
+        return self._stats[_DAMPING]
 
     @property
     def projected(self) -> bool:
-        return self._stats[2] > 0
+        """The start was outside the joint limits."""
+        return self._stats[_OUTSIDE] > 0
 
     @property
     def slack(self) -> float:
-        return self._stats[4]
+        """The largest relaxation of a constraint row."""
+        return self._stats[_SLACK]
 
     @property
     def errors(self) -> list[float]:
-        return self._stats[7 : 7 + self._m]
+        """Each task's error before the step (a new list)."""
+        return self._stats[_ERRORS : _ERRORS + self._m]
 
     @property
     def errors_after(self) -> list[float]:
+        """Each task's error after the step, at ``q`` (a new list)."""
         if self.status == "failed":  # q is held
             return self.errors
-        return self._stats[7 + self._m :]
+        return self._stats[_ERRORS + self._m :]
 
     @property
     def error_after(self) -> float:
@@ -128,9 +140,10 @@ class StepResult:
         return self.errors_after[0]
 
     def __repr__(self) -> str:
+        fields = ("q", "v", "error", "errors", "errors_after", "sigma_min", "damping", "escape")
+        shown = ", ".join(f"{name}={getattr(self, name)!r}" for name in fields)
         return (
-            f"StepResult(q={self.q!r}, v={self.v!r}, error={self.error!r}, status={self.status!r}, "
-            f"sigma_min={self.sigma_min!r}, escape={self.escape!r})"
+            f"StepResult({shown}, projected={self.projected}, status={self.status!r}, slack={self.slack!r})"
         )
 
     def __str__(self) -> str:
@@ -490,7 +503,8 @@ class _Workspace:
         self.f = BufferedFunction(function)
         self.first = None if first is None else BufferedFunction(first)
         """The free minimiser's branch of the step (:func:`step_function`'s ``free_branch``): called
-        first; its inputs are the workspace's, copied into the whole function's when it misses."""
+        first; its inputs are the workspace's, copied into the whole function's when it misses.
+        Straight-line SX code: its call cannot fail, so its outputs need no NaN marks."""
         given = self.f if self.first is None else self.first
         self.q_in, self.targets, self.dt_in, self.v_bias, self.w_bias = given.flat_inputs
         self.targets[:] = defaults

@@ -51,7 +51,7 @@ class Constraint(Keyed):
         return 0.0
 
     def violations(self, robot, q: np.ndarray) -> np.ndarray:
-        """:meth:`violation` of each row of q (m, dof) [rad, m]."""
+        """:meth:`violation` of each row of q (m, dof) [rad, m] (finite rows: a NaN gives NaN)."""
         if type(self).violation is Constraint.violation:  # nothing on q (a box on v only)
             return np.zeros(len(q))
         return np.array([self.violation(robot, row) for row in q], dtype=float).reshape(len(q))
@@ -70,7 +70,7 @@ class JointLimits(Constraint):
 
     def violations(self, robot, q: np.ndarray) -> np.ndarray:
         q = np.asarray(q, dtype=float)
-        return np.maximum(0.0, np.maximum(robot.lower - q, q - robot.upper).max(axis=1, initial=0.0))
+        return np.maximum(robot.lower - q, q - robot.upper).max(axis=1, initial=0.0)
 
     def __repr__(self) -> str:
         return "JointLimits()"

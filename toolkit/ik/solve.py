@@ -16,7 +16,8 @@ file's coupled limits).
 
 For task sets with a rotation (pose and orientation tasks), an *unbounded first attempt*
 comes before all of it: one leading call of the same iterations without the joint limits or
-the constraints (the trust region only). If it converges, its revolute angles are wrapped by
+the constraints (the trust region only; its start is projected onto the limits, as in every
+leading call). If it converges, its revolute angles are wrapped by
 2π into the limits (:meth:`Robot.wrap_into_limits`), and if every tolerance and constraint
 then holds there, that is the answer; otherwise the loop below starts from the start as if it
 had not been tried (its iterations counted). A bounded iterate that runs into a joint limit
@@ -240,8 +241,8 @@ class _Engine:
         self, start: np.ndarray, targets: np.ndarray, tolerances: tuple, max_iterations: int
     ) -> tuple[int, np.ndarray, tuple | None]:
         """The unbounded first attempt from ``start``: (iterations spent, its path, and if it
-        succeeded (merit, q, errors, violation) at its answer wrapped into the limits, else
-        None)."""
+        succeeded (merit, q, errors, violation) at its answer, wrapped into the joint limits when
+        they are among the constraints, else None)."""
         free = self.free()
         lead = None if free is None else free.lead(start, targets, tolerances, max_iterations)
         if lead is None:
@@ -250,7 +251,7 @@ class _Engine:
         iterations = done * free.iterations_per_call
         if state != CONVERGED:
             return iterations, path, None
-        wrapped = self.robot.wrap_into_limits(q)
+        wrapped = self.robot.wrap_into_limits(q) if self.form.joint_limits else q
         if wrapped is None:
             return iterations, path, None
         errors, violation, value = self.measure(wrapped, targets, tolerances)
@@ -688,11 +689,13 @@ def solve_ik(
     position = None  # of the tool at q, when known
     path: list[np.ndarray] = []  # q after each step past the leading calls
     free_first = engine.rotates
-    found = None
+    free_answer = None
     if free_first:  # the unbounded attempt (its iterations counted)
-        iterations, free_path, found = engine.free_attempt(start, targets, tolerance_list, max_iterations)
-    if found is not None:  # its answer, wrapped into the limits, holds everything: done
-        value, q, errors, violation = found
+        iterations, free_path, free_answer = engine.free_attempt(
+            start, targets, tolerance_list, max_iterations
+        )
+    if free_answer is not None:  # its answer, wrapped into the limits, holds everything: done
+        value, q, errors, violation = free_answer
         best, stalled = (value, q, errors, violation, None), False
         projected = engine.into_limits(start)[1]
         leading_path = np.vstack([free_path, q])
@@ -768,13 +771,13 @@ def solve_ik(
         restarts_tried += 1
         escapes.append(f"stall at iteration {iterations}: restart from {_vec(q)}")
         if free_first:  # the unbounded attempt from this start too
-            spent, free_path, found = engine.free_attempt(
+            spent, free_path, free_answer = engine.free_attempt(
                 q, targets, tolerance_list, max_iterations - iterations
             )
             iterations += spent
             path.extend(free_path)
-            if found is not None:
-                value, q, errors, violation = found
+            if free_answer is not None:
+                value, q, errors, violation = free_answer
                 position = None
                 path.append(q)
                 continue
