@@ -148,9 +148,19 @@ class BufferedFunction:
     use :class:`PerThread` to give each thread its own.
     """
 
-    def __init__(self, function: ca.Function) -> None:
+    def __init__(self, function: ca.Function, inputs_of: BufferedFunction | None = None) -> None:
+        """``inputs_of``: another function's buffers of the same inputs, to read them from (one
+        write serves both)."""
         self.function = function
-        self.inputs = [np.zeros(function.size_in(i), order="F") for i in range(function.n_in())]
+        if inputs_of is not None:
+            shapes = [function.size_in(i) for i in range(function.n_in())]
+            if shapes != [a.shape for a in inputs_of.inputs]:
+                raise ValueError(
+                    f"{function.name()}: inputs {shapes} differ from {inputs_of.function.name()}'s"
+                )
+            self.inputs = inputs_of.inputs
+        else:
+            self.inputs = [np.zeros(function.size_in(i), order="F") for i in range(function.n_in())]
         self.outputs = [np.zeros(function.size_out(i), order="F") for i in range(function.n_out())]
         for i in range(function.n_out()):
             if not function.sparsity_out(i).is_dense():

@@ -58,6 +58,10 @@ _SIGMA_MIN, _DAMPING, _OUTSIDE, _SLACK = (
     STAT_NAMES.index(k) for k in ("sigma_min", "damping", "outside", "slack")
 )
 _ERRORS = len(STAT_NAMES)
+FIRST_RETRY = 8
+"""Steps made with the whole compiled step after its free minimiser's branch missed, before
+that branch is tried again (where the limits bind, they bind for a while: the branch would
+only add its cost)."""
 """Where a step's statistics hold each number (then the errors before, then after)."""
 _SHAPE3 = (3,)
 
@@ -314,18 +318,19 @@ class DifferentialIK:
             w.dt_in[0] = dt
             first = w.first
             if first is not None:  # the free minimiser's branch alone: the step, where it is inside
-                first.evaluate()
-                if w.first_inside.item(0) == 1.0:
-                    return w.first_q_next, w.first_v, w.first_stats
+                if w.skip_first:  # it missed a step ago: the velocity or joint limits bind
+                    w.skip_first -= 1
+                else:
+                    first.evaluate()
+                    if w.first_inside.item(0) == 1.0:
+                        return w.first_q_next, w.first_v, w.first_stats
+                    w.skip_first = FIRST_RETRY
             return self._whole(w, q, dt)
         return self._python_step(w, q, dt)
 
     def _whole(self, w: _Workspace, q: np.ndarray, dt: float):
-        """The whole compiled step (after the free minimiser's branch missed, if it was tried),
-        or the Python-side one when it fails; the inputs are in the workspace already."""
-        if w.first is not None:
-            for whole, given in zip(w.f.flat_inputs, w.first.flat_inputs):
-                whole[:] = given
+        """The whole compiled step (the inputs are in the workspace already), or the Python-side
+        one when it fails."""
         stats = w.stats
         stats[5] = stats[6] = np.nan  # not written if the compiled function fails
         w.f.evaluate()
@@ -401,17 +406,7 @@ class DifferentialIK:
             w.point[...] = target  # the hot path (a NaN is caught by the step's finite flag)
         else:
             self._write_targets(w, target)
-        first = w.first
-        if first is not None:  # _evaluate, inlined: the free minimiser's branch first
-            w.q_in[...] = q
-            w.dt_in[0] = dt
-            first.evaluate()
-            if w.first_inside.item(0) == 1.0:
-                q_next, v, stats = w.first_q_next, w.first_v, w.first_stats
-            else:
-                q_next, v, stats = self._whole(w, q, dt)
-        else:
-            q_next, v, stats = self._evaluate(w, q, dt)
+        q_next, v, stats = self._evaluate(w, q, dt)
         info = stats.tolist()
         if info[6] != 1.0:  # NaN or inf somewhere: say which
             as_vector(q, self.form.n, "q")
@@ -501,12 +496,13 @@ class _Workspace:
     ):
         self.form = form
         self.f = BufferedFunction(function)
-        self.first = None if first is None else BufferedFunction(first)
-        """The free minimiser's branch of the step (:func:`step_function`'s ``free_branch``): called
-        first; its inputs are the workspace's, copied into the whole function's when it misses.
-        Straight-line SX code: its call cannot fail, so its outputs need no NaN marks."""
-        given = self.f if self.first is None else self.first
-        self.q_in, self.targets, self.dt_in, self.v_bias, self.w_bias = given.flat_inputs
+        self.first = None if first is None else BufferedFunction(first, inputs_of=self.f)
+        """The free minimiser's branch of the step (:func:`step_function`'s ``free_branch``), on
+        the whole step's inputs: called first, the whole step where it misses. Straight-line SX
+        code: its call cannot fail, so its outputs need no NaN marks."""
+        self.skip_first = 0
+        """Steps left before the branch is tried again, after it missed (FIRST_RETRY)."""
+        self.q_in, self.targets, self.dt_in, self.v_bias, self.w_bias = self.f.flat_inputs
         self.targets[:] = defaults
         self.point = self.targets[:3]
         """The first three targets (a position task's point), a view."""
