@@ -281,6 +281,9 @@ class DifferentialIK:
         defaults = self.form.default_targets()
         self._workspaces = PerThread(lambda: _Workspace(f, first, defaults, python_qp, self.form))
         self._escape_task = self._find_escape_task()
+        self._escape_ratio = -math.inf if self._escape_task is None else ESCAPE_SIGMA_RATIO
+        """σ_min/σ_max at or below which a step looks for an escape (−inf: never; σ ≥ 0, and
+        −inf · 0 is NaN, so not even at a zero Jacobian)."""
         self._single_position = len(self.tasks) == 1 and isinstance(self.tasks[0], PositionTask)
         self._q_shape = (robot.dof,)
         self._n_errors = len(self.form.error_parts)
@@ -413,7 +416,7 @@ class DifferentialIK:
             as_vector(w.targets, None, "target")
             raise InputError("the step's result is not finite (values too large?)", field="q")
         escape = None
-        if self._escape_task is not None and info[0] <= ESCAPE_SIGMA_RATIO * info[3]:
+        if info[0] <= self._escape_ratio * info[3]:
             escape = self._escape(w, q, dt)
             if escape is not None:
                 q_next, v, stats = self._evaluate(w, q, dt)
