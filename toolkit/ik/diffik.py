@@ -58,11 +58,11 @@ _SIGMA_MIN, _DAMPING, _OUTSIDE, _SLACK = (
     STAT_NAMES.index(k) for k in ("sigma_min", "damping", "outside", "slack")
 )
 _ERRORS = len(STAT_NAMES)
+"""Where a step's statistics hold each number (then the errors before, then after)."""
 FIRST_RETRY = 8
 """Steps made with the whole compiled step after its free minimiser's branch missed, before
 that branch is tried again (where the limits bind, they bind for a while: the branch would
 only add its cost)."""
-"""Where a step's statistics hold each number (then the errors before, then after)."""
 _SHAPE3 = (3,)
 
 
