@@ -72,3 +72,21 @@ def as_count(value: object, name: str, *, minimum: int = 0, maximum: int) -> int
     if count < minimum or count > maximum:
         raise InputError(f"must be between {minimum} and {maximum:,}, got {count:,}", field=name)
     return count
+
+
+def as_number_array(value: object, name: str, expected: str) -> np.ndarray:
+    """``value`` as a float array, if it holds real numbers only (no strings, booleans, complex
+    numbers or objects turned into floats); any shape, not checked for NaN.
+
+    Raises:
+        InputError: ``expected …`` naming ``name`` otherwise.
+    """
+    if isinstance(value, (str, bytes)):
+        raise InputError(f"expected {expected}", field=name)
+    try:
+        array = np.asarray(value)
+        if array.dtype.kind not in "iuf":
+            raise TypeError
+        return array.astype(float)
+    except (TypeError, ValueError):
+        raise InputError(f"expected {expected}", field=name) from None

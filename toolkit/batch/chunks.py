@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..fast import PerThread, PerThreadFunction, compiled, function_buffer
-from ..validation import as_count
+from ..validation import as_count, as_number_array
 
 T = TypeVar("T")
 
@@ -68,13 +68,7 @@ def as_rows(value: object, width: int, name: str) -> np.ndarray:
     """
     if isinstance(value, (str, bytes)):
         raise InputError(f"expected an array of shape (N, {width}), got {value!r}", field=name)
-    try:
-        raw = np.asarray(value)
-        if raw.dtype.kind not in "iuf":  # no strings, booleans, complex or objects turned to floats
-            raise TypeError
-        array = np.ascontiguousarray(raw, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"expected an array of numbers of shape (N, {width})", field=name) from None
+    array = np.ascontiguousarray(as_number_array(value, name, f"an array of numbers of shape (N, {width})"))
     if array.ndim == 1 and array.shape[0] == width:
         array = array.reshape(1, width)
     if array.ndim != 2 or array.shape[1] != width:

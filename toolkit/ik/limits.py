@@ -29,7 +29,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError
-from ..validation import as_positive, as_vector
+from ..validation import as_number_array, as_positive, as_vector
 from .tasks import Keyed, check_frame, frame_function, frame_transform
 
 
@@ -229,12 +229,4 @@ def default_constraints(robot) -> list[Constraint]:
 
 def _float_array(value, field: str, what: str) -> np.ndarray:
     """``value`` as a float array, or an InputError naming ``field`` (no raw numpy errors)."""
-    if isinstance(value, (str, bytes)):
-        raise InputError(f"expected {what}, got {value!r}", field=field)
-    try:
-        array = np.asarray(value)
-        if array.dtype.kind not in "iuf":  # no booleans, strings, complex or objects
-            raise TypeError
-        return array.astype(float)
-    except (TypeError, ValueError):
-        raise InputError(f"expected {what}, got {value!r}", field=field) from None
+    return as_number_array(value, field, f"{what}, got {value!r}")
