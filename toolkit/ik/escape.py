@@ -56,7 +56,7 @@ def escape_motion(
     candidates = Vt[len(sigma) - 1 :]
     best = None
     for n in candidates:
-        h = 1e-4
+        h = CURVATURE_STEP
         curvature = (position(q + h * n) - 2 * p + position(q - h * n)) / h**2
         uc = float(u @ curvature)
         if along * uc <= 0:
@@ -64,10 +64,7 @@ def escape_motion(
         needed = np.sqrt(2 * along / uc)
         for sign in (1.0, -1.0):
             d = sign * n
-            with np.errstate(divide="ignore", invalid="ignore"):
-                room_up = np.where(d > 1e-12, (robot.upper - q) / d, np.inf)
-                room_down = np.where(d < -1e-12, (robot.lower - q) / d, np.inf)
-            room = float(min(room_up.min(), room_down.min()))
+            room = float(_room(robot, q, d))
             score = (room >= needed, room)
             if best is None or score > best[0]:
                 best = (score, d, needed)
@@ -118,7 +115,7 @@ def escape_motions(
     rows, u, Vt, here, p, along = rows[lost], u[lost], Vt[lost], here[lost], p[lost], along[lost]
     if not len(rows):
         return directions, needed, found
-    h = 1e-4
+    h = CURVATURE_STEP
     best = np.zeros(len(rows), bool)  # a candidate found yet
     best_fits, best_room = np.zeros(len(rows), bool), np.full(len(rows), -np.inf)
     best_d, best_needed = np.zeros((len(rows), dof)), np.zeros(len(rows))
@@ -131,10 +128,7 @@ def escape_motions(
             need = np.sqrt(2 * along / uc)
         for sign in (1.0, -1.0):
             d = sign * n
-            with np.errstate(divide="ignore", invalid="ignore"):
-                room_up = np.where(d > 1e-12, (robot.upper - here) / d, np.inf)
-                room_down = np.where(d < -1e-12, (robot.lower - here) / d, np.inf)
-            room = np.minimum(room_up.min(axis=1), room_down.min(axis=1))
+            room = _room(robot, here, d)
             fits = room >= need
             better = valid & (~best | (fits & ~best_fits) | ((fits == best_fits) & (room > best_room)))
             best |= better
@@ -143,6 +137,19 @@ def escape_motions(
     ok = best & (best_room > 1e-12)
     directions[rows[ok]], needed[rows[ok]], found[rows[ok]] = best_d[ok], best_needed[ok], True
     return directions, needed, found
+
+
+CURVATURE_STEP = 1e-4
+"""The step s of the central difference that gives the curvature ∂²p/∂s² along a null motion."""
+
+
+def _room(robot, q: np.ndarray, d: np.ndarray):
+    """How far q may move along d within the joint limits (q, d: (dof,) or (k, dof)): the s at
+    which the first joint reaches its limit (inf if none moves), per row."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        up = np.where(d > 1e-12, (robot.upper - q) / d, np.inf)
+        down = np.where(d < -1e-12, (robot.lower - q) / d, np.inf)
+    return np.minimum(up, down).min(axis=-1)
 
 
 def _clearly_regular(J: np.ndarray, sigma_ratio: float) -> bool:
