@@ -278,8 +278,7 @@ class DifferentialIK:
             python_qp = solver
             PythonQP(self.form.n, self.form.k, solver)  # fail now, not in a thread, if it is missing
         self._function = f
-        defaults = self.form.default_targets()
-        self._workspaces = PerThread(lambda: _Workspace(f, first, defaults, python_qp, self.form))
+        self._workspaces = PerThread(lambda: _Workspace(f, first, self.form.defaults(), python_qp, self.form))
         self._escape_task = self._find_escape_task()
         self._escape_ratio = -math.inf if self._escape_task is None else ESCAPE_SIGMA_RATIO
         """σ_min/σ_max at or below which a step looks for an escape (−inf: never; σ ≥ 0, and
@@ -301,13 +300,11 @@ class DifferentialIK:
 
     # -- targets -----------------------------------------------------------------------
     def _write_targets(self, w: _Workspace, target) -> None:
-        """Write the step's target(s) into the buffer (the first task's, or one per task).
-        Finiteness is checked by the compiled step (its ``finite`` flag), not here."""
+        """Write the step's target(s) into the buffer (the first task's, or one per task). A
+        float64 point for a single position task is written by :meth:`step` itself (its
+        finiteness checked by the compiled step's ``finite`` flag); others come here."""
         if self._single_position:
-            if type(target) is np.ndarray and target.shape == _SHAPE3 and target.dtype == np.float64:
-                w.targets[:3] = target  # the hot path
-            else:
-                w.targets[:3] = as_vector(target, 3, "target")
+            w.point[...] = as_vector(target, 3, "target")
             return
         self.form.write_targets(target, w.targets)
 

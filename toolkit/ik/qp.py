@@ -268,6 +268,14 @@ class Formulation:
                 flat[s] = default
         return flat
 
+    def defaults(self) -> np.ndarray:
+        """:meth:`default_targets`, made once (the tasks' defaults do not change); read-only."""
+        if self._defaults is None:
+            defaults = self.default_targets()
+            defaults.setflags(write=False)
+            self._defaults = defaults
+        return self._defaults
+
     def write_targets(self, target, out: np.ndarray) -> None:
         """Write the flat target vector into ``out`` from ``target``: the first task's target, or
         a list or tuple with one entry per task (None: the task's default, :meth:`default_targets`).
@@ -282,9 +290,7 @@ class Formulation:
             and all(t is None or not np.isscalar(t) for t in target)
         )
         entries = list(target) if per_task else [target] + [None] * (len(tasks) - 1)
-        if self._defaults is None:  # the tasks' defaults do not change: made once
-            self._defaults = self.default_targets()
-        out[:] = self._defaults
+        out[:] = self.defaults()
         for k, (task, value, s) in enumerate(zip(tasks, entries, self.target_slices)):
             if value is None:
                 if task.needs_target:
