@@ -9,9 +9,12 @@ import pinocchio as pin
 
 from .errors import InputError
 from .robot import Robot
+from .validation import as_count
 
 TOLERANCE = 1e-10
 """The one tolerance every comparison must meet [m, m/rad, N·m]."""
+MAX_SAMPLES = 100_000
+"""Most configurations one check compares (about 20 s on the PHANTOM)."""
 
 
 @dataclass
@@ -91,7 +94,12 @@ def check_consistency(robot: Robot, samples: int = 300, seed: int = 0) -> Consis
     analytic against geometric Jacobian;
     against the arm family's closed forms (position, Jacobian, gravity, the PHANTOM's
     vector loop); closed-form IK round trips ``q ∈ ik(fk(q))``.
+
+    Raises:
+        InputError: for ``samples`` outside 1..MAX_SAMPLES or a negative ``seed``.
     """
+    samples = as_count(samples, "samples", minimum=1, maximum=MAX_SAMPLES)
+    seed = as_count(seed, "seed", maximum=2**63 - 1)
     model = robot.pinocchio()
     data = model.createData()
     urdf_model = pin.buildModelFromXML(robot.to_urdf())

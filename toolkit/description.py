@@ -32,8 +32,9 @@ from pydantic import BaseModel, ConfigDict, PlainValidator, StrictStr, Validatio
 from .bundled import bundled_robots, robots_dir
 from .chain import IDENTITY_PLACEMENT, Placement, Step, float_algebra
 from .dh import row_steps
-from .errors import RobotFileError
+from .errors import InputError, RobotFileError
 from .expressions import ExpressionError, evaluate
+from .validation import as_finite
 from .yamlio import MAX_FILE_BYTES, load_yaml
 
 URDF_SUFFIXES = (".urdf",)
@@ -372,7 +373,10 @@ def _params(declared: dict[str, float], overrides: dict[str, float], file: str) 
                 file=file,
                 field=f"params.{key}",
             )
-        params[key] = float(value)
+        try:
+            params[key] = as_finite(value, "params")
+        except InputError as exc:
+            raise RobotFileError(exc.message, file=file, field=f"params.{key}", value=value) from None
     for key, value in params.items():
         if not math.isfinite(value) or abs(value) > MAX_MAGNITUDE:
             raise RobotFileError(

@@ -20,7 +20,7 @@ from .errors import InputError, RobotFileError
 from .fast import BufferedFunction, Memo, PerThread
 from .pinocchio_bridge import build_pinocchio, to_urdf
 from .symbolic import SymbolicModel, build_symbolic
-from .validation import as_vector
+from .validation import as_positive, as_vector
 
 if TYPE_CHECKING:
     from .ik.limits import LinearJointLimit
@@ -247,6 +247,8 @@ class Robot:
     def within_limits(self, q, tol: float = 0.0) -> bool:
         """Whether ``lower − tol ≤ q ≤ upper + tol`` and every joint constraint holds within ``tol``."""
         q = self._q(q)
+        if not (type(tol) is float and 0.0 <= tol < math.inf):
+            tol = as_positive(tol, "tol", allow_zero=True)
         values = q.tolist()
         if not all(lo - tol <= x <= hi + tol for x, lo, hi in zip(values, self._lower, self._upper)):
             return False

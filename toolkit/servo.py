@@ -72,6 +72,12 @@ class VirtualWall:
     stiffness: float
     damping: float = 0.0
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "point", as_vector(self.point, 3, "point"))
+        object.__setattr__(self, "normal", as_vector(self.normal, 3, "normal"))
+        object.__setattr__(self, "stiffness", as_positive(self.stiffness, "stiffness", allow_zero=True))
+        object.__setattr__(self, "damping", as_positive(self.damping, "damping", allow_zero=True))
+
     def force(self, p: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, float]:
         """Force the device must apply on the hand [N] and the penetration δ [m] at p, v."""
         depth = float(self.normal @ (self.point - p))
@@ -92,6 +98,12 @@ class Hand:
     push: tuple[float, float, float] = (0.0, 0.0, -0.015)
     push_time: float = 0.5
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "stiffness", as_positive(self.stiffness, "stiffness", allow_zero=True))
+        object.__setattr__(self, "damping", as_positive(self.damping, "damping", allow_zero=True))
+        object.__setattr__(self, "push", tuple(as_vector(self.push, 3, "push").tolist()))
+        object.__setattr__(self, "push_time", as_positive(self.push_time, "push_time"))
+
     def reference(self, start: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
         s = min(t / self.push_time, 1.0)
         push = np.asarray(self.push)
@@ -106,6 +118,10 @@ class MotorModel:
     resistance: float = 2.0
     inductance: float = 0.24e-3
     supply_voltage: float = 24.0
+
+    def __post_init__(self) -> None:
+        for name in ("resistance", "inductance", "supply_voltage"):
+            object.__setattr__(self, name, as_positive(getattr(self, name), name))
 
 
 class ForceServo:
@@ -274,7 +290,12 @@ def simulate_wall(
     b = np.array([j.damping for j in robot.description.joints])
     kt_n = servo.torque_per_amp
     h = period / substeps
-    resolution = None if encoder_counts is None else 2 * np.pi / encoder_counts
+    counts = (
+        None
+        if encoder_counts is None
+        else as_count(encoder_counts, "encoder_counts", minimum=1, maximum=10**9)
+    )
+    resolution = None if counts is None else 2 * np.pi / counts
     v = np.zeros(robot.dof)
     i = np.zeros(robot.dof)
     start = robot.position(q)
@@ -420,7 +441,11 @@ def sweep_wall_stiffness(
     ks = as_vector(stiffnesses, None, "stiffnesses")
     point = as_vector(wall_point, 3, "wall_point")
     normal = as_vector(wall_normal, 3, "wall_normal")
+    if not np.any(normal):
+        raise InputError("must not be zero", field="wall_normal")
     normal = normal / np.linalg.norm(normal)
+    damping = as_positive(damping, "damping", allow_zero=True)
+    nominal_maximum = as_positive(nominal_maximum, "nominal_maximum")
 
     def part(index: int) -> Callable[[float], None] | None:
         return None if progress is None else (lambda f: progress((index + f) / len(ks)))

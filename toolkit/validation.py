@@ -9,6 +9,28 @@ import numpy as np
 
 from .errors import InputError
 
+SHOWN_DIGITS = 24
+"""Integers longer than this are named by their number of digits in messages, not printed."""
+
+
+def shown(value: object) -> str:
+    """``repr(value)`` for a message, an integer too long to print named by its size instead (a
+    5,000-digit integer cannot even be turned into a string)."""
+    if isinstance(value, numbers.Integral) and not isinstance(value, bool) and value:
+        digits = int(math.log10(abs(int(value)))) + 1
+        if digits > SHOWN_DIGITS:
+            return f"an integer of {digits:,} digits"
+    return repr(value)
+
+
+def beyond_floats(value: object) -> bool:
+    """Whether ``value`` (a real number) is beyond the range of a float (10**400, say)."""
+    try:
+        float(value)
+    except OverflowError:
+        return True
+    return False
+
 
 def as_vector(value: object, length: int | None, name: str, check_finite: bool = True) -> np.ndarray:
     """``value`` as a float vector of ``length`` finite entries.
@@ -39,7 +61,11 @@ def as_vector(value: object, length: int | None, name: str, check_finite: bool =
     for k, item in enumerate(items):
         if isinstance(item, bool) or not isinstance(item, numbers.Real):
             raise InputError(f"entry {k} is not a number: {item!r}", field=name)
-    array = np.asarray(items, dtype=float)
+    try:
+        array = np.asarray(items, dtype=float)
+    except OverflowError:  # an integer beyond the floats (10**400)
+        k = next(k for k, item in enumerate(items) if beyond_floats(item))
+        raise InputError(f"entry {k} is too large for a float: {shown(items[k])}", field=name) from None
     if np.ndim(value) > 1:
         raise InputError(f"expected a flat vector, got shape {np.shape(value)}", field=name)
     if length is not None and array.shape != (length,):
@@ -56,6 +82,8 @@ def as_positive(value: object, name: str, *, allow_zero: bool = False) -> float:
         return value
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise InputError(f"expected a number, got {value!r}", field=name)
+    if beyond_floats(value):
+        raise InputError(f"expected a finite number, got {shown(value)}", field=name)
     x = float(value)
     if not np.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
         raise InputError(
@@ -64,13 +92,25 @@ def as_positive(value: object, name: str, *, allow_zero: bool = False) -> float:
     return x
 
 
+def as_finite(value: object, name: str) -> float:
+    """``value`` as a finite float, of any sign."""
+    if type(value) is float and math.isfinite(value):
+        return value
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InputError(f"expected a number, got {value!r}", field=name)
+    if beyond_floats(value) or not math.isfinite(float(value)):
+        raise InputError(f"expected a finite number, got {shown(value)}", field=name)
+    return float(value)
+
+
 def as_count(value: object, name: str, *, minimum: int = 0, maximum: int) -> int:
     """``value`` as an int in ``[minimum, maximum]``: bounds on the work a caller may ask for."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise InputError(f"expected a whole number, got {value!r}", field=name)
     count = int(value)
     if count < minimum or count > maximum:
-        raise InputError(f"must be between {minimum} and {maximum:,}, got {count:,}", field=name)
+        got = f"{count:,}" if abs(count) < 10**SHOWN_DIGITS else shown(count)
+        raise InputError(f"must be between {minimum} and {maximum:,}, got {got}", field=name)
     return count
 
 
@@ -85,8 +125,15 @@ def as_number_array(value: object, name: str, expected: str) -> np.ndarray:
         raise InputError(f"expected {expected}", field=name)
     try:
         array = np.asarray(value)
-        if array.dtype.kind not in "iuf":
-            raise TypeError
-        return array.astype(float)
     except (TypeError, ValueError):
         raise InputError(f"expected {expected}", field=name) from None
+    if array.dtype.kind == "O" and all(
+        isinstance(x, numbers.Real) and not isinstance(x, bool) for x in array.flat
+    ):  # Python integers beyond int64 (10**20), or beyond the floats (10**400)
+        big = next((x for x in array.flat if beyond_floats(x)), None)
+        if big is not None:
+            raise InputError(f"expected {expected}; {shown(big)} is too large for a float", field=name)
+        array = array.astype(float)
+    if array.dtype.kind not in "iuf":
+        raise InputError(f"expected {expected}", field=name)
+    return array.astype(float)

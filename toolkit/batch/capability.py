@@ -26,13 +26,32 @@ import numpy as np
 
 from ..errors import InputError
 from ..robot import Robot
-from ..validation import as_vector
-from .chunks import as_rows
+from ..validation import as_number_array, as_vector
+from .chunks import as_budget, as_rows
 from .kinematics import evaluate_rows, row_map
+
+
+def _stack(J, g, effort) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """J (N, 3, n), g (N, n) and τ_max (n,) as float arrays of those shapes."""
+    J = as_number_array(J, "J", "a stack of Jacobians (N, 3, n)")
+    if J.ndim != 3 or J.shape[1] != 3:
+        raise InputError(f"expected a stack of Jacobians (N, 3, n), got shape {J.shape}", field="J")
+    n_rows, _, n = J.shape
+    g = as_number_array(g, "g", f"gravity torques ({n_rows}, {n})")
+    if g.shape != (n_rows, n):
+        raise InputError(f"expected gravity torques ({n_rows}, {n}), got shape {g.shape}", field="g")
+    effort = as_number_array(effort, "effort", f"{n} effort limits")
+    if effort.shape != (n,):
+        raise InputError(f"expected {n} effort limits, got shape {effort.shape}", field="effort")
+    for name, array in (("J", J), ("g", g), ("effort", effort)):
+        if not np.all(np.isfinite(array)):
+            raise InputError("every entry must be finite", field=name)
+    return J, g, effort
 
 
 def isotropic_forces(J: np.ndarray, g: np.ndarray, effort: np.ndarray) -> np.ndarray:
     """The isotropic force [N] of each configuration of a stack: J (N, 3, n), g (N, n), τ_max (n,)."""
+    J, g, effort = _stack(J, g, effort)
     norms = np.linalg.norm(J, axis=1)  # (N, n): ‖J_i‖
     room = effort - np.abs(g)  # (N, n)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -43,6 +62,10 @@ def isotropic_forces(J: np.ndarray, g: np.ndarray, effort: np.ndarray) -> np.nda
 
 def max_forces(J: np.ndarray, g: np.ndarray, effort: np.ndarray, direction: np.ndarray) -> np.ndarray:
     """The largest force [N] along the unit ``direction`` at each configuration of a stack."""
+    J, g, effort = _stack(J, g, effort)
+    direction = as_number_array(direction, "direction", "a unit 3-vector")
+    if direction.shape != (3,) or not np.all(np.isfinite(direction)):
+        raise InputError(f"expected a finite unit 3-vector, got {direction}", field="direction")
     c = np.einsum("kmi,m->ki", J, direction)  # J_iᵀ u, (N, n)
     with np.errstate(divide="ignore", invalid="ignore"):
         up = np.where(c > 0, (effort - g) / np.where(c > 0, c, 1.0), np.inf)
@@ -93,7 +116,7 @@ def capability_map(
     Raises:
         InputError: for a bad q or direction.
     """
-    q = as_rows(q, robot.dof, "q")
+    q = as_rows(q, robot.dof, "q", as_budget(memory_budget))
     if direction is not None:
         direction = as_vector(direction, 3, "direction")
         norm = float(np.linalg.norm(direction))

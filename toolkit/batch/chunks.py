@@ -18,6 +18,7 @@ reduction over them is the same whatever the number of threads.
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -60,23 +61,44 @@ def as_budget(memory_budget: int | None) -> int:
     return as_count(memory_budget, "memory_budget", minimum=2**20, maximum=2**50)
 
 
-def as_rows(value: object, width: int, name: str) -> np.ndarray:
-    """``value`` as a finite float array (m, width), C-contiguous.
+def as_rows(
+    value: object, width: int | tuple[int, ...], name: str, budget: int | None = None, row_bytes: int = 0
+) -> np.ndarray:
+    """``value`` as a finite float array (m, width), C-contiguous (``width`` a tuple: (m, *width)).
+
+    The row count is checked before anything is copied: against MAX_ITEMS, and with a
+    ``budget`` [B], the float copy of the rows and ``row_bytes`` of results per row against it
+    (a zero-copy view of 10⁹ rows, ``np.broadcast_to``, is refused, not copied).
 
     Raises:
-        InputError: naming ``name`` for another shape, a non-number, NaN or an infinity.
+        InputError: naming ``name`` for another shape, a non-number, NaN or an infinity, too
+            many rows, or rows and results over the budget.
     """
+    item = width if isinstance(width, tuple) else (width,)
+    shown_shape = "(N, " + ", ".join(map(str, item)) + ")"
     if isinstance(value, (str, bytes)):
-        raise InputError(f"expected an array of shape (N, {width}), got {value!r}", field=name)
-    array = np.ascontiguousarray(as_number_array(value, name, f"an array of numbers of shape (N, {width})"))
-    if array.ndim == 1 and array.shape[0] == width:
-        array = array.reshape(1, width)
-    if array.ndim != 2 or array.shape[1] != width:
-        raise InputError(f"expected shape (N, {width}), got {array.shape}", field=name)
+        raise InputError(f"expected an array of shape {shown_shape}, got {value!r}", field=name)
+    try:
+        array = np.asarray(value)  # no copy of an array, nor of a view
+    except (TypeError, ValueError):
+        raise InputError(f"expected an array of numbers of shape {shown_shape}", field=name) from None
+    if array.shape == item:
+        array = array.reshape(1, *item)
+    if array.ndim != 1 + len(item) or array.shape[1:] != item:
+        raise InputError(f"expected shape {shown_shape}, got {array.shape}", field=name)
     if array.shape[0] > MAX_ITEMS:
         raise InputError(f"at most {MAX_ITEMS:,} rows, got {array.shape[0]:,}", field=name)
+    n_bytes = array.shape[0] * (8 * math.prod(item) + row_bytes)
+    if budget is not None and n_bytes > budget:
+        raise InputError(
+            f"{array.shape[0]:,} rows: their copy{' and results' if row_bytes else ''} would take "
+            f"{n_bytes / 2**20:,.0f} MiB, more than the memory budget of {budget / 2**20:,.0f} MiB: "
+            "ask in parts or raise memory_budget",
+            field=name,
+        )
+    array = np.ascontiguousarray(as_number_array(array, name, f"an array of numbers of shape {shown_shape}"))
     if not np.all(np.isfinite(array)):
-        row = int(np.flatnonzero(~np.all(np.isfinite(array), axis=1))[0])
+        row = int(np.flatnonzero(~np.all(np.isfinite(array.reshape(len(array), -1)), axis=1))[0])
         raise InputError(f"row {row} is not finite: {array[row]}", field=name)
     return array
 

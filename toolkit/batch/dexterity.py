@@ -16,7 +16,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..robot import Robot
-from .chunks import as_rows
+from ..validation import as_count
+from .chunks import MAX_ITEMS, as_budget, as_rows
 from .kinematics import evaluate_rows, row_map
 
 
@@ -63,7 +64,7 @@ def dexterity_map(
     Options as :func:`toolkit.batch.kinematics_batch`. Row k equals
     ``toolkit.singularity(robot, q[k])``'s ``sigma``, ``sigma_min`` and ``manipulability``.
     """
-    q = as_rows(q, robot.dof, "q")
+    q = as_rows(q, robot.dof, "q", as_budget(memory_budget))
     return row_map(
         robot, _dexterity_task, [q], (compile,), workers=workers, client=client, memory_budget=memory_budget
     )
@@ -117,6 +118,9 @@ def gci(
     from .distribute import run_tasks
     from .workspace import chunk_counts
 
+    samples = as_count(samples, "samples", minimum=1, maximum=MAX_ITEMS)
+    chunk = as_count(chunk, "chunk", minimum=1, maximum=10**7)
+    seed = as_count(seed, "seed", maximum=2**63 - 1)
     counts = chunk_counts(samples, chunk)
     total, kept = 0.0, 0
     for s, n in run_tasks(

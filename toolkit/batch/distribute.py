@@ -26,7 +26,7 @@ from typing import Any
 
 from ..errors import ToolkitError
 from ..robot import Robot
-from .chunks import default_workers, ordered
+from .chunks import as_workers, default_workers, ordered
 from .payload import RobotPayload, payload_of, robot_from
 
 
@@ -104,7 +104,7 @@ def run_tasks(
         progress: Called with (chunks done, count) after each chunk.
     """
     if client is None:
-        workers = default_workers() if workers is None else workers
+        workers = as_workers(workers)
         results = ordered(lambda k: task(robot, *arguments(k)), count, workers, window)
         yield from _counted(results, count, progress)
         return

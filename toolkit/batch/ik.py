@@ -39,7 +39,7 @@ from ..ik.qp import RESIDUAL_TOL, measure_function
 from ..ik.tasks import PoseTask, PositionTask
 from ..robot import Robot
 from ..validation import as_count, as_positive
-from .chunks import MAX_ITEMS, as_rows, as_workers, mapped
+from .chunks import as_budget, as_rows, as_workers, mapped
 from .kinematics import evaluate_rows, row_map
 from .restarts import closed_form_restarts
 
@@ -306,19 +306,17 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
     return out
 
 
-def _as_targets(targets) -> np.ndarray:
+def _shape(value: object) -> tuple[int, ...]:
+    """``np.shape(value)``, or () for a ragged or odd value (then refused by as_rows)."""
     try:
-        shape = np.shape(targets)
+        return np.shape(value)
     except (TypeError, ValueError):
-        shape = ()
-    if len(shape) == 3 and shape[1:] == (4, 4):
-        array = np.ascontiguousarray(targets, dtype=float)
-        if not np.all(np.isfinite(array)):
-            raise InputError("every entry must be finite", field="targets")
-        if shape[0] > MAX_ITEMS:
-            raise InputError(f"at most {MAX_ITEMS:,} targets, got {shape[0]:,}", field="targets")
-        return array
-    return as_rows(targets, 3, "targets")
+        return ()
+
+
+def _as_targets(targets, budget: int) -> np.ndarray:
+    width = (4, 4) if len(_shape(targets)) == 3 else 3
+    return as_rows(targets, width, "targets", budget)
 
 
 def solve_ik_batch(
@@ -356,14 +354,15 @@ def solve_ik_batch(
     Raises:
         InputError: for bad targets, starts or options (one line naming the argument).
     """
-    targets = _as_targets(targets)
+    budget = as_budget(memory_budget)
+    targets = _as_targets(targets, budget)
     n = targets.shape[0]
     if q0s is None:
         q0 = np.broadcast_to((robot.lower + robot.upper) / 2, (n, robot.dof)).copy()
-    elif np.ndim(q0s) == 1:
+    elif len(_shape(q0s)) == 1:
         q0 = np.broadcast_to(as_rows(q0s, robot.dof, "q0s")[0], (n, robot.dof)).copy()
     else:
-        q0 = as_rows(q0s, robot.dof, "q0s")
+        q0 = as_rows(q0s, robot.dof, "q0s", budget)
         if q0.shape[0] != n:
             raise InputError(f"expected {n} starts (one per target), got {q0.shape[0]}", field="q0s")
     options = {

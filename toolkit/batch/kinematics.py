@@ -148,11 +148,11 @@ def kinematics_batch(
         InputError: for a bad q or output name, or results over the memory budget.
     """
     names = _names(outputs)
-    q = as_rows(q, robot.dof, "q")
+    budget = as_budget(memory_budget)
     if client is None:  # in-process: each thread writes its rows straight into the results
         f = _kinematics_map(robot, names, compile)
+        q = as_rows(q, robot.dof, "q", budget, row_bytes=8 * sum(r * c for r, c in f.out_shapes))
         n = q.shape[0]
-        check_output_bytes(n * 8 * sum(r * c for r, c in f.out_shapes), as_budget(memory_budget), "q")
         stored = f.stored(n)
 
         def work(k: int) -> None:
@@ -169,7 +169,7 @@ def kinematics_batch(
     return row_map(
         robot,
         _kinematics_task,
-        [q],
+        [as_rows(q, robot.dof, "q", budget)],
         (names, compile),
         workers=workers,
         client=client,

@@ -42,7 +42,7 @@ import numpy as np
 from ..errors import InputError
 from ..fast import PerThreadFunction, compiled
 from ..robot import Robot
-from ..validation import as_count, as_vector
+from ..validation import as_count, as_number_array, as_positive, as_vector
 
 SINGULAR_TOL = 1e-9
 """|det M| / (‖m1‖ ‖m2‖ ‖m3‖) below which three columns count as dependent (Hadamard's
@@ -104,7 +104,7 @@ class ForceCapability:
             ``max {t ≥ 0 : t u ∈ P}``: a float (an array for several directions); ``inf``
             along a lost direction; 0 when the ray from 0 meets no force of the set.
         """
-        u = np.asarray(direction, dtype=float)
+        u = as_number_array(direction, "direction", "a 3-vector or (k, 3) directions")
         if u.ndim == 1:
             return float(self._max_force(_unit(u, "direction")[None, :])[0])
         if u.ndim != 2 or u.shape[1] != 3 or not np.all(np.isfinite(u)):
@@ -143,6 +143,7 @@ class ForceCapability:
     def contains(self, F, tol: float = 1e-12) -> bool:
         """Whether F [N] is in the set (efforts within the limits, up to ``tol`` × τ_max)."""
         F = as_vector(F, 3, "F")
+        tol = as_positive(tol, "tol", allow_zero=True)
         tau = self.J.T @ F + self.gravity
         return bool(np.all(np.abs(tau) <= self.tau_max * (1 + tol)))
 
@@ -388,7 +389,7 @@ def capability_map(
         InputError: for bad arguments, or a robot without closed-form IK.
     """
     origin = as_vector(origin, 3, "origin")
-    eu = _unit(np.asarray(axis_u, dtype=float), "axis_u")
+    eu = _unit(axis_u, "axis_u")
     ev = as_vector(axis_v, 3, "axis_v")
     ev = ev - (ev @ eu) * eu
     if np.linalg.norm(ev) < 1e-9:

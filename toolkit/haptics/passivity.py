@@ -33,7 +33,7 @@ import numpy as np
 from ..errors import InputError
 from ..robot import Robot
 from ..servo import tool_damping
-from ..validation import as_positive, as_vector
+from ..validation import as_finite, as_positive, as_vector
 
 
 def passivity_bound(robot: Robot, q, normal, period: float = 1e-3, damping: float = 0.0) -> float:
@@ -45,7 +45,7 @@ def passivity_bound(robot: Robot, q, normal, period: float = 1e-3, damping: floa
         raise InputError("must not be zero", field="normal")
     n = n / np.linalg.norm(n)
     b = tool_damping(robot, q, n)
-    return 2 * (b - abs(float(damping))) / period
+    return 2 * (b - abs(as_finite(damping, "damping"))) / period
 
 
 @dataclass

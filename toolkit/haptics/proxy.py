@@ -39,7 +39,7 @@ import math
 import numpy as np
 
 from ..errors import InputError
-from ..validation import as_count, as_vector
+from ..validation import as_count, as_positive, as_vector
 from .shapes import Scene
 
 SKIN = 1e-9
@@ -232,7 +232,7 @@ class Proxy:
             raise InputError(f"expected a haptics.Scene, got {scene!r}", field="scene")
         self.scene = scene
         self.iterations = as_count(iterations, "iterations", minimum=1, maximum=32)
-        self.skin = float(skin)
+        self.skin = as_positive(skin, "skin", allow_zero=True)
         self._x = self._outside(_as_point(position, "position"))
         self.in_contact = False
 

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..ik.limits import HalfSpace
-from ..validation import as_positive, as_vector
+from ..validation import as_number_array, as_positive, as_vector
 
 MAX_STIFFNESS = 1e6
 """Largest stiffness a shape or fixture accepts [N/m] (a thousand times the Omni's 700 N/m)."""
@@ -337,7 +337,7 @@ class GuidancePath(Fixture):
         max_force: float = 1.0,
         name: str = "guidance path",
     ) -> None:
-        P = np.asarray(points, dtype=float)
+        P = as_number_array(points, "points", "(k, 3) finite points, k ≥ 2")
         if P.ndim != 2 or P.shape[1] != 3 or len(P) < 2 or not np.all(np.isfinite(P)):
             raise InputError("expected (k, 3) finite points, k ≥ 2", field="points")
         if len(P) > 10_000:

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..robot import Robot
-from ..validation import as_positive, as_vector
+from ..validation import as_finite, as_positive, as_vector
 from .device import SimulatedDevice, UserHand
 from .loop import HapticLoop, LoopResult
 from .passivity import PassivityController, passivity_bound
@@ -96,6 +96,9 @@ def wall_run(
     **device_options,
 ) -> LoopResult:
     """One run of the protocol of the module docstring."""
+    duration = as_positive(duration, "duration")
+    gap, push = as_finite(gap, "gap"), as_finite(push, "push")
+    push_time = as_positive(push_time, "push_time")
     base = hand or UserHand(damping=0.5)
     hand = UserHand(
         base.mass, base.stiffness, base.damping, ((0.0, 0.0, 0.0, 0.0), (push_time, 0.0, 0.0, -push))

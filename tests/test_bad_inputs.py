@@ -1,0 +1,332 @@
+"""Bad inputs give one clear error, never a traceback, a hang or a crash of the machine.
+
+Every public function that takes numbers is called with each of its numbers replaced, one at a
+time, by a value no caller should get an answer for (10**400, NaN, a string, a complex number,
+an empty list): each call must raise a ``ToolkitError`` naming that argument. Files (YAML,
+URDF) and the command line are held to the same rule: one line naming the file and the field,
+exit code 2.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import toolkit
+from toolkit import batch, haptics
+from toolkit.ik import limits, tasks
+
+ROOT = Path(__file__).resolve().parent.parent
+DATA = ROOT / "toolkit" / "data"
+HUGE = 10**400
+"""An integer beyond the range of a float: ``float(HUGE)`` raises OverflowError."""
+BAD_NUMBERS = [HUGE, float("nan"), "x", 1j, []]
+
+
+def _entry_points(r: toolkit.Robot) -> dict[str, tuple]:
+    """Every public function and class of the API that takes numbers, with valid arguments."""
+    q = (r.lower + r.upper) / 2
+    p = r.position(q)
+    Q = [list(q)]
+    plane = haptics.Scene([haptics.Plane([0, 0, 1])])
+    wall = toolkit.VirtualWall(p, np.array([0, 0, 1.0]), 400.0)
+    return {
+        "Robot.fk": (r.fk, dict(q=list(q))),
+        "Robot.position": (r.position, dict(q=list(q))),
+        "Robot.jacobian": (r.jacobian, dict(q=list(q))),
+        "Robot.jacobian_pose": (r.jacobian_pose, dict(q=list(q))),
+        "Robot.gravity": (r.gravity, dict(q=list(q))),
+        "Robot.frames": (r.frames, dict(q=list(q))),
+        "Robot.frame": (r.frame, dict(name="tool", q=list(q))),
+        "Robot.com_positions": (r.com_positions, dict(q=list(q))),
+        "Robot.ik": (r.ik, dict(p=list(p), q_hint=list(q))),
+        "Robot.within_limits": (r.within_limits, dict(q=list(q), tol=0.0)),
+        "load_robot": (toolkit.load_robot, dict(name_or_path="phantom", params={"L1": 0.0})),
+        "check_consistency": (toolkit.check_consistency, dict(robot=r, samples=2, seed=0)),
+        "singularity": (toolkit.singularity, dict(robot=r, q=list(q), tol=1e-6)),
+        "singular_set": (toolkit.singular_set, dict(robot=r, budget=10.0)),
+        "solve_ik": (
+            toolkit.solve_ik,
+            dict(
+                robot=r,
+                target=list(p),
+                q0=list(q),
+                tol=1e-9,
+                max_iterations=30,
+                restarts=1,
+                tol_rotation=1e-8,
+            ),
+        ),
+        "solve_ik_batch": (
+            toolkit.solve_ik_batch,
+            dict(
+                robot=r,
+                targets=[list(p)],
+                q0s=Q,
+                tol=1e-9,
+                max_iterations=30,
+                restarts=1,
+                workers=1,
+                tol_rotation=1e-8,
+                memory_budget=2**25,
+            ),
+        ),
+        "DifferentialIK": (
+            toolkit.DifferentialIK,
+            dict(robot=r, gain=1.0, damping=0.01, sigma_threshold=0.01, posture=list(q), posture_weight=0.01),
+        ),
+        "DifferentialIK.step": (toolkit.DifferentialIK(r).step, dict(q=list(q), target=list(p), dt=1e-3)),
+        "DifferentialIK.qp": (toolkit.DifferentialIK(r).qp, dict(q=list(q), target=list(p), dt=1e-3)),
+        "allocate_force": (
+            toolkit.allocate_force,
+            dict(robot=r, q=list(q), F=[0.1, 0.0, 0.0], weights=[1, 1, 1], tol=1e-6),
+        ),
+        "contact_torques": (toolkit.contact_torques, dict(robot=r, q=list(q), F_env_on_robot=[0.1, 0, 0])),
+        "gravity_compensation": (toolkit.gravity_compensation, dict(robot=r, q=list(q))),
+        "force_capability": (toolkit.force_capability, dict(robot=r, q=list(q))),
+        "ForceCapability.max_force": (toolkit.force_capability(r, q).max_force, dict(direction=[1, 0, 0])),
+        "ForceCapability.contains": (
+            toolkit.force_capability(r, q).contains,
+            dict(F=[0.01, 0, 0], tol=1e-12),
+        ),
+        "haptics.capability_map": (
+            haptics.capability_map,
+            dict(
+                robot=r,
+                origin=list(p),
+                axis_u=[0, 1, 0],
+                axis_v=[0, 0, 1],
+                extent=0.01,
+                resolution=2,
+                q_ref=list(q),
+            ),
+        ),
+        "passivity_bound": (
+            haptics.passivity_bound,
+            dict(robot=r, q=list(q), normal=[0, 0, 1], period=1e-3, damping=0.0),
+        ),
+        "stiffness_sweep": (
+            haptics.stiffness_sweep,
+            dict(robot=r, q0=list(q), stiffnesses=[100.0], tail=0.3, duration=0.05),
+        ),
+        "Plane": (
+            haptics.Plane,
+            dict(normal=[0, 0, 1], offset=0.0, stiffness=700.0, damping=0.0, friction=0.0),
+        ),
+        "Sphere": (
+            haptics.Sphere,
+            dict(centre=[0, 0, 0], radius=0.1, stiffness=700.0, damping=0.0, friction=0.0),
+        ),
+        "Box": (haptics.Box, dict(centre=[0, 0, 0], half_sizes=[0.1, 0.1, 0.1], stiffness=700.0)),
+        "GuidanceLine": (
+            haptics.GuidanceLine,
+            dict(point=[0, 0, 0], direction=[1, 0, 0], stiffness=200.0, damping=0.0, max_force=1.0),
+        ),
+        "GuidancePath": (
+            haptics.GuidancePath,
+            dict(points=[[0, 0, 0], [1, 0, 0]], stiffness=200.0, damping=0.0, max_force=1.0),
+        ),
+        "Scene.signed_distance": (plane.signed_distance, dict(x=[0, 0, 0])),
+        "Proxy": (haptics.Proxy, dict(scene=plane, position=[0, 0, 1], iterations=4, skin=1e-9)),
+        "Proxy.update": (haptics.Proxy(plane, [0, 0, 1]).update, dict(goal=[0, 0, 1], velocity=[0, 0, 0])),
+        "UserHand": (
+            haptics.UserHand,
+            dict(mass=0.1, stiffness=300.0, damping=3.0, path=((0.0, 0.0, 0.0, 0.0),)),
+        ),
+        "SimulatedDevice": (
+            haptics.SimulatedDevice,
+            dict(
+                robot=r,
+                q0=list(q),
+                encoder_counts=15000,
+                velocity_cutoff=50.0,
+                substep=2.5e-4,
+                torque_loop_gain=20.0,
+            ),
+        ),
+        "SimulatedDevice.command": (haptics.SimulatedDevice(r).command, dict(tau=[0, 0, 0])),
+        "SimulatedDevice.advance": (haptics.SimulatedDevice(r).advance, dict(dt=1e-3)),
+        "SimulatedDevice.reset": (haptics.SimulatedDevice(r).reset, dict(q0=list(q))),
+        "PassivityController": (haptics.PassivityController, dict(period=1e-3, max_damping=5.0)),
+        "HapticLoop": (
+            haptics.HapticLoop,
+            dict(device=haptics.SimulatedDevice(r), scene=haptics.Scene([]), rate=1000.0, proxy_iterations=4),
+        ),
+        "HapticLoop.run": (
+            haptics.HapticLoop(haptics.SimulatedDevice(r), haptics.Scene([])).run,
+            dict(seconds=0.002, realtime=False),
+        ),
+        "VirtualWall": (
+            toolkit.VirtualWall,
+            dict(point=list(p), normal=[0, 0, 1], stiffness=400.0, damping=0.0),
+        ),
+        "Hand": (toolkit.Hand, dict(stiffness=300.0, damping=3.0, push=(0.0, 0.0, -0.015), push_time=0.5)),
+        "MotorModel": (toolkit.MotorModel, dict(resistance=2.0, inductance=2.4e-4, supply_voltage=24.0)),
+        "ForceServo": (toolkit.ForceServo, dict(robot=r, torque_loop_gain=20.0)),
+        "simulate_wall": (
+            toolkit.simulate_wall,
+            dict(
+                robot=r, wall=wall, q0=list(q), duration=0.01, period=1e-3, substeps=2, encoder_counts=15000
+            ),
+        ),
+        "sweep_wall_stiffness": (
+            toolkit.sweep_wall_stiffness,
+            dict(
+                robot=r,
+                q0=list(q),
+                stiffnesses=[100.0],
+                wall_point=list(p),
+                wall_normal=[0, 0, 1],
+                damping=0.0,
+                nominal_maximum=700.0,
+                duration=0.01,
+            ),
+        ),
+        "LinearJointLimit": (toolkit.LinearJointLimit, dict(G=[[0, 1, 1]], lower=[-1.0], upper=[1.0])),
+        "VelocityLimits": (limits.VelocityLimits, dict(scale=1.0)),
+        "HalfSpace": (limits.HalfSpace, dict(normal=[0, 0, 1], offset=0.0)),
+        "PositionTask": (tasks.PositionTask, dict(weight=1.0, gain=1.0)),
+        "OrientationTask": (tasks.OrientationTask, dict(weight=1.0, gain=1.0)),
+        "PoseTask": (tasks.PoseTask, dict(weight=1.0, gain=1.0, orientation_weight=1.0)),
+        "PostureTask": (tasks.PostureTask, dict(q_ref=list(q), weight=0.01, gain=1.0)),
+        "kinematics_batch": (batch.kinematics_batch, dict(robot=r, q=Q, workers=1, memory_budget=2**25)),
+        "positions": (batch.positions, dict(robot=r, q=Q)),
+        "jacobians": (batch.jacobians, dict(robot=r, q=Q)),
+        "gravities": (batch.gravities, dict(robot=r, q=Q)),
+        "dexterity_map": (batch.dexterity_map, dict(robot=r, q=Q, workers=1, memory_budget=2**25)),
+        "batch.capability_map": (
+            batch.capability_map,
+            dict(robot=r, q=Q, direction=[1, 0, 0], workers=1, memory_budget=2**25),
+        ),
+        "gci": (batch.gci, dict(robot=r, samples=100, seed=0, chunk=64, workers=1)),
+        "workspace_map": (
+            batch.workspace_map,
+            dict(robot=r, samples=100, voxel=0.01, seed=0, chunk=64, memory_budget=2**25, workers=1),
+        ),
+        "isotropic_forces": (
+            batch.isotropic_forces,
+            dict(J=[r.jacobian(q)], g=[r.gravity(q)], effort=r.effort_limit),
+        ),
+        "max_forces": (
+            batch.max_forces,
+            dict(J=[r.jacobian(q)], g=[r.gravity(q)], effort=r.effort_limit, direction=[1.0, 0, 0]),
+        ),
+    }
+
+
+NOT_YET = {  # files of another change of this issue (the haptic loop and the IK's own checks)
+    ("solve_ik", "target"): "ik/solve.py: np.shape(target) of a ragged list raises ValueError",
+    ("UserHand", "path"): "haptics/device.py: np.asarray(path, dtype=float) before any check",
+    ("HalfSpace", "offset"): "ik/limits.py: math.isfinite(10**400) raises OverflowError",
+    ("LinearJointLimit", "upper"): "ik/limits.py: a NaN upper bound is reported as 'lower'",
+    ("HapticLoop", "proxy_iterations"): "haptics/loop.py: reported as the Proxy's 'iterations'",
+    ("allocate_force", "weights"): "forces.py: weights are checked on the saturated path only",
+    ("PostureTask", "q_ref"): "ik/tasks.py: q_ref is checked when the task is bound to a robot",
+}
+
+
+def _variants(value: object):
+    """(where, value with one of its numbers replaced by each bad value), for its first number."""
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return
+    if isinstance(value, (int, float, np.floating, np.integer)):
+        for bad in BAD_NUMBERS:
+            yield "", bad
+    elif isinstance(value, dict):
+        for key, item in value.items():
+            for where, bad in _variants(item):
+                yield f"[{key!r}]{where}", {**value, key: bad}
+    elif isinstance(value, (list, tuple, np.ndarray)):
+        items = list(value.tolist() if isinstance(value, np.ndarray) else value)
+        for where, bad in _variants(items[0]) if items else ():
+            yield (
+                f"[0]{where}",
+                type(value)([bad, *items[1:]]) if isinstance(value, tuple) else [bad, *items[1:]],
+            )
+
+
+@pytest.fixture(scope="module")
+def entry_points(phantom) -> dict[str, tuple]:
+    return _entry_points(phantom)
+
+
+def _wrong_calls(entry_points: dict, pairs: set | None) -> list[str]:
+    """The calls with one bad number that do not raise a ToolkitError naming the argument (only
+    the (entry point, argument) ``pairs`` given, or all but NOT_YET's)."""
+    wrong = []
+    for name, (fn, kwargs) in entry_points.items():
+        for arg, value in kwargs.items():
+            if (pairs is None and (name, arg) in NOT_YET) or (pairs is not None and (name, arg) not in pairs):
+                continue
+            for where, bad in _variants(value):
+                call = f"{name}({arg}{where}={bad!r:.20})"
+                try:
+                    fn(**{**kwargs, arg: bad})
+                except toolkit.ToolkitError as exc:
+                    if arg not in str(exc):
+                        wrong.append(f"{call}: the message does not name {arg!r}: {exc}")
+                except Exception as exc:  # noqa: BLE001 (what the test is about)
+                    wrong.append(f"{call}: {type(exc).__name__}: {exc}")
+                else:
+                    wrong.append(f"{call}: accepted")
+    return wrong
+
+
+def test_every_number_of_the_api_is_checked_naming_its_argument(entry_points):
+    """Each number replaced by 10**400, NaN, a string, a complex number or a list: an InputError
+    (or another ToolkitError) that names the argument, never an OverflowError, a numpy error, a
+    hang (``workers=nan`` made a thread pool of no thread) or an answer. On the code before,
+    of these 915 calls 206 raised something else (OverflowError, numpy's errors), one hung, 63
+    were accepted, in 60 entry points."""
+    for fn, kwargs in entry_points.values():
+        fn(**kwargs)  # each valid call works, so that each refusal is the bad number's
+    wrong = _wrong_calls(entry_points, None)
+    assert not wrong, f"{len(wrong)} calls:\n" + "\n".join(wrong)
+
+
+@pytest.mark.xfail(
+    strict=True, reason="checks in files of the haptic-loop and IK changes: " + "; ".join(NOT_YET.values())
+)
+def test_numbers_checked_in_the_haptic_loop_and_ik_files(entry_points):
+    wrong = _wrong_calls(entry_points, set(NOT_YET))
+    assert not wrong, f"{len(wrong)} calls:\n" + "\n".join(wrong)
+
+
+_VIEW = """
+import resource, sys
+import numpy as np
+resource.setrlimit(resource.RLIMIT_AS, (2**31, 2**31))  # 2 GiB: a copy of the view cannot happen
+import toolkit
+from toolkit.batch import capability_map, dexterity_map, kinematics_batch
+robot = toolkit.load_robot("phantom")
+q = np.broadcast_to((robot.lower + robot.upper) / 2, (10**9, 3))  # 24 GB seen, 24 B stored
+p = np.broadcast_to(robot.position(q[0]), (10**9, 3))
+for call in (
+    lambda: kinematics_batch(robot, q),
+    lambda: dexterity_map(robot, q),
+    lambda: capability_map(robot, q),
+    lambda: toolkit.solve_ik_batch(robot, p),
+    lambda: toolkit.solve_ik_batch(robot, p[:10], q0s=q[:10]),
+):
+    try:
+        call()
+    except toolkit.InputError as exc:
+        print(exc)
+"""
+
+
+def test_a_zero_copy_view_of_a_billion_rows_is_refused_before_any_copy():
+    """``np.broadcast_to`` makes 10⁹ rows of 24 bytes: the row count is checked against the
+    memory budget before anything is allocated (before, the float copy raised MemoryError, or
+    the kernel killed the process). Run under a 2 GiB address-space limit, in a subprocess."""
+    result = subprocess.run([sys.executable, "-c", _VIEW], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0 and "Traceback" not in result.stderr, result.stderr[-2000:]
+    lines = result.stdout.splitlines()
+    assert len(lines) == 4, result.stdout  # the last call is fine: 10 rows
+    for line, name in zip(lines, ("q", "q", "q", "targets")):
+        assert line.startswith(f"{name}: 1,000,000,000 rows: their copy"), line
+        assert "more than the memory budget of 512 MiB" in line, line
