@@ -330,3 +330,36 @@ def test_a_zero_copy_view_of_a_billion_rows_is_refused_before_any_copy():
     for line, name in zip(lines, ("q", "q", "q", "targets")):
         assert line.startswith(f"{name}: 1,000,000,000 rows: their copy"), line
         assert "more than the memory budget of 512 MiB" in line, line
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "toolkit", *args], cwd=ROOT, capture_output=True, text=True, timeout=300
+    )
+
+
+def _one_line_exit_2(result: subprocess.CompletedProcess, *needles: str) -> None:
+    assert result.returncode == 2, result.stdout[-2000:] + result.stderr[-2000:]
+    assert "Traceback" not in result.stderr and result.stderr.count("\n") == 1, result.stderr[-2000:]
+    assert result.stderr.startswith("toolkit: error: "), result.stderr
+    for needle in needles:
+        assert needle in result.stderr, result.stderr
+
+
+def test_an_integer_of_5000_digits_is_refused_naming_the_file_and_field(tmp_path):
+    """Python reads at most 4,300 digits (ValueError in the YAML reader, a traceback); shorter
+    integers beyond the floats overflowed later."""
+    digits = "9" * 5000
+    robot = tmp_path / "robot.yaml"
+    robot.write_text((DATA / "robots" / "phantom.yaml").read_text().replace("g: 9.81", f"g: {digits}"))
+    _one_line_exit_2(_cli("check", str(robot)), f"{robot}: params.g: an integer of 5,000 digits", "line ")
+    problem = tmp_path / "problem.yaml"
+    problem.write_text(f"title: t\nrobot: phantom\nkind: jacobian\ninputs: {{q: [0, 0x{'f' * 300}, 0]}}\n")
+    _one_line_exit_2(_cli("run", str(problem)), f"{problem}: inputs.q[1]: an integer of 302 digits")
+    with pytest.raises(toolkit.ProblemFileError, match=r"inputs\.q\[1\]: an integer of 302 digits"):
+        toolkit.load_problem(problem)
+    dated = tmp_path / "dated.yaml"
+    dated.write_text("title: 2001-13-45\nrobot: phantom\nkind: jacobian\ninputs: {q: [0, 0, 0]}\n")
+    _one_line_exit_2(
+        _cli("run", str(dated)), f"{dated}: title: cannot read '2001-13-45': month must be in 1..12"
+    )

@@ -4,7 +4,8 @@ A file is refused (with a one-line error naming it) when it is larger than
 ``MAX_FILE_BYTES``, nested deeper than ``MAX_DEPTH``, uses more than ``MAX_ALIASES``
 aliases, or would expand to more than ``MAX_NODES`` values once its aliases are followed
 (a "billion laughs" bomb is a kilobyte of YAML): no file makes the toolkit hang or run out
-of memory before it is checked.
+of memory before it is checked. An integer beyond the range of a float (a 5,000-digit one, say)
+and a value YAML cannot build (a date such as ``2001-13-45``) are refused with their line.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from pathlib import Path
 import yaml
 
 from .errors import ToolkitError
+from .validation import beyond_floats
 
 MAX_FILE_BYTES = 1_000_000
 MAX_DEPTH = 64
@@ -25,11 +27,45 @@ class _Refused(Exception):
     """Raised inside the loader when a bound is exceeded."""
 
 
+class _BadValue(Exception):
+    """Raised inside the loader for a value that cannot be built, with its node."""
+
+    def __init__(self, message: str, node: yaml.Node) -> None:
+        super().__init__(message)
+        self.field = getattr(node, "field_path", "") or None
+        self.line = node.start_mark.line + 1
+
+
+def _integer(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
+    """A YAML integer that a float can hold (beyond ±1.8e308 every model overflows)."""
+    try:
+        value = yaml.SafeLoader.construct_yaml_int(loader, node)
+    except ValueError:  # Python refuses to read integers of more than 4,300 digits
+        value = None
+    if value is None or beyond_floats(value):
+        digits = len(node.value.lstrip("+-"))
+        raise _BadValue(
+            f"an integer of {digits:,} digits is beyond the range of a float (about ±1.8e308)", node
+        )
+    return value
+
+
+def _field_path(base: str, index: object) -> str:
+    """The dotted path (``joints[2].limits.lower``) of the node composed at ``index`` of the
+    node at path ``base``."""
+    if isinstance(index, int):
+        return f"{base}[{index}]"
+    if isinstance(index, yaml.ScalarNode):
+        return f"{base}.{index.value}" if base else str(index.value)
+    return base  # the document, or a key
+
+
 class _BoundedLoader(yaml.SafeLoader):
     def __init__(self, stream) -> None:
         super().__init__(stream)
         self._depth = 0
         self._aliases = 0
+        self._paths: list[str] = []
 
     def compose_node(self, parent, index):
         if self.check_event(yaml.events.AliasEvent):
@@ -39,10 +75,24 @@ class _BoundedLoader(yaml.SafeLoader):
         self._depth += 1
         if self._depth > MAX_DEPTH:
             raise _Refused(f"nested deeper than {MAX_DEPTH} levels")
+        self._paths.append(_field_path(self._paths[-1] if self._paths else "", index))
         try:
-            return super().compose_node(parent, index)
+            node = super().compose_node(parent, index)
         finally:
             self._depth -= 1
+            path = self._paths.pop()
+        if not hasattr(node, "field_path"):  # an alias keeps its anchor's path
+            node.field_path = path
+        return node
+
+    def construct_object(self, node, deep=False):
+        try:
+            return super().construct_object(node, deep)
+        except (ValueError, TypeError, OverflowError) as exc:  # a date such as 2001-13-45
+            raise _BadValue(f"cannot read {str(node.value)[:60]!r}: {exc}", node) from None
+
+
+_BoundedLoader.add_constructor("tag:yaml.org,2002:int", _integer)
 
 
 def _count_nodes(value: object, budget: list[int]) -> None:
@@ -80,6 +130,8 @@ def load_yaml(path: str | Path, error: type[ToolkitError]) -> object:
         _count_nodes(data, [MAX_NODES])
     except _Refused as exc:
         raise error(f"refused: {exc}", file=file) from None
+    except _BadValue as exc:
+        raise error(f"{exc} (line {exc.line})", file=file, field=exc.field) from None
     except RecursionError:
         raise error(f"refused: nested too deeply (at most {MAX_DEPTH} levels)", file=file) from None
     except yaml.YAMLError as exc:
