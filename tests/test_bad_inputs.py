@@ -363,3 +363,18 @@ def test_an_integer_of_5000_digits_is_refused_naming_the_file_and_field(tmp_path
     _one_line_exit_2(
         _cli("run", str(dated)), f"{dated}: title: cannot read '2001-13-45': month must be in 1..12"
     )
+
+
+def test_a_negative_seed_and_an_unknown_scheduler_scheme_are_one_line(tmp_path, phantom):
+    """``--seed -1`` raised numpy's "expected non-negative integer"; a scheduler address with an
+    unknown scheme (``garbage://x``) raised distributed's ValueError: tracebacks, both."""
+    _one_line_exit_2(_cli("check", "phantom", "--seed", "-1", "--samples", "1"), "--seed: must be between 0")
+    with pytest.raises(toolkit.InputError, match="seed: must be between 0"):
+        toolkit.check_consistency(phantom, samples=1, seed=-1)
+    pytest.importorskip("distributed")
+    sweep = DATA / "sweeps" / "phantom_l2_l3_isotropic_force.yaml"
+    result = _cli("sweep", str(sweep), "--scheduler", "garbage://x", "-o", str(tmp_path / "out"))
+    _one_line_exit_2(result, "error: --scheduler: cannot reach the scheduler 'garbage://x'", "scheme")
+    p = phantom.position((phantom.lower + phantom.upper) / 2)
+    with pytest.raises(toolkit.ToolkitError, match="client: cannot reach the scheduler 'garbage://x'"):
+        toolkit.solve_ik_batch(phantom, [p], client="garbage://x")

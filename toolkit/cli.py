@@ -18,7 +18,9 @@ from pathlib import Path
 from .errors import ToolkitError
 
 MAX_CHECK_SAMPLES = 100_000
-"""Most configurations ``toolkit check`` compares (about 20 s)."""
+"""Most configurations ``toolkit check`` compares (about 20 s; ``consistency.MAX_SAMPLES``)."""
+MAX_SEED = 2**63 - 1
+"""Largest ``--seed`` (numpy's generators take seeds 0..2**63-1 here)."""
 PROBLEM_HELP = "a problem file, a directory of them, or a bundled problem's name (toolkit problems)"
 ROBOT_HELP = "bundled robot name (see toolkit.bundled_robots()), or a robot .yaml or .urdf file"
 TOOL_HELP = "for a URDF: the link that ends the chain (default: its only leaf link)"
@@ -53,6 +55,8 @@ def _cmd_check(args: argparse.Namespace) -> int:
         raise ToolkitError(
             f"must be between 1 and {MAX_CHECK_SAMPLES:,}, got {args.samples}", field="--samples"
         )
+    if not 0 <= args.seed <= MAX_SEED:
+        raise ToolkitError(f"must be between 0 and {MAX_SEED:,}, got {args.seed}", field="--seed")
     report = check_consistency(load_robot(args.robot, tool=args.tool), samples=args.samples, seed=args.seed)
     print(report)
     return 0 if report.ok else 1
@@ -244,13 +248,19 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     sweep = load_sweep(args.file)  # the whole file valid before any work
     workers = None if args.workers is None else as_count(args.workers, "--workers", minimum=1, maximum=256)
     progress = _Progress(len(sweep.designs), "sweep")
-    result = run_sweep(
-        sweep,
-        client=args.scheduler,
-        workers=workers,
-        progress=lambda done, total: progress.step(f"design {done}/{total}"),
-    )
-    progress.close()
+    try:
+        result = run_sweep(
+            sweep,
+            client=args.scheduler,
+            workers=workers,
+            progress=lambda done, total: progress.step(f"design {done}/{total}"),
+        )
+    except ToolkitError as exc:
+        if exc.field != "client" or exc.file is not None:
+            raise
+        raise ToolkitError(exc.message, field="--scheduler", value=args.scheduler) from None
+    finally:
+        progress.close()
     out = Path(args.output)
     try:
         out.mkdir(parents=True, exist_ok=True)

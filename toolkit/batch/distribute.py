@@ -69,7 +69,7 @@ def dask_client(client: object) -> Iterator[Any]:
     if isinstance(client, str) and "://" in client:
         try:
             opened = distributed.Client(client, timeout=30)
-        except OSError as exc:
+        except (OSError, ValueError, TypeError) as exc:  # unreachable, or an unknown scheme
             raise ToolkitError(f"cannot reach the scheduler {client!r}: {exc}", field="client") from None
         with opened:
             yield opened
