@@ -378,3 +378,34 @@ def test_a_negative_seed_and_an_unknown_scheduler_scheme_are_one_line(tmp_path, 
     p = phantom.position((phantom.lower + phantom.upper) / 2)
     with pytest.raises(toolkit.ToolkitError, match="client: cannot reach the scheduler 'garbage://x'"):
         toolkit.solve_ik_batch(phantom, [p], client="garbage://x")
+
+
+def _urdf(fixed: int = 0, extra: str = "", name: str = "jm") -> str:
+    """A one-joint URDF: a revolute joint about z from the root ``l0`` to ``tip``, and a branch of
+    ``fixed`` links hanging from the root by fixed joints, 1 cm apart."""
+    links = "".join(f'<link name="l{i}"/>' for i in range(fixed + 1))
+    joints = "".join(
+        f'<joint name="j{i}" type="fixed"><parent link="l{i}"/><child link="l{i + 1}"/>'
+        '<origin xyz="0 0 0.01"/></joint>'
+        for i in range(fixed)
+    )
+    moving = (
+        f'<joint name="{name}" type="revolute"><parent link="l0"/><child link="tip"/><axis xyz="0 0 1"/>'
+        '<origin xyz="0.1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+        '<link name="tip"><inertial><mass value="0.1"/>'
+        '<inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>'
+    )
+    return f'<robot name="one">{links}{joints}{moving}{extra}</robot>'
+
+
+def test_toolkit_check_of_a_one_joint_arm_compares_like_shapes(tmp_path):
+    """Pinocchio gives a one-joint arm's pose Jacobian flat, (6,): compared with CasADi's (6, 1)
+    it broadcast to a 6 × 6 difference, and ``toolkit check`` reported a gap of 1 (FAILED) on a
+    correct model."""
+    path = tmp_path / "one.urdf"
+    path.write_text(_urdf())
+    robot = toolkit.load_robot(path, tool="tip")
+    report = toolkit.check_consistency(robot, samples=5)
+    assert report.ok, str(report)
+    result = _cli("check", str(path), "--tool", "tip", "--samples", "5")
+    assert result.returncode == 0 and "FAILED" not in result.stdout, result.stdout + result.stderr

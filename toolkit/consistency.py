@@ -70,6 +70,7 @@ def _pinocchio_values(model: pin.Model, data: pin.Data, q: np.ndarray):
     pin.updateFramePlacements(model, data)
     T = data.oMf[fid].homogeneous
     J6 = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    J6 = J6.reshape(6, model.nv)  # a one-joint arm's comes back flat, (6,): it broadcast against (6, 1)
     g = pin.computeGeneralizedGravity(model, data, q)
     return T, J6[:3], g, J6
 
@@ -108,7 +109,9 @@ def check_consistency(robot: Robot, samples: int = 300, seed: int = 0) -> Consis
     gaps: dict[str, float] = {}
 
     def record(key: str, a, b) -> None:
-        gaps[key] = max(gaps.get(key, 0.0), float(np.max(np.abs(np.asarray(a) - np.asarray(b)))))
+        a, b = np.asarray(a), np.asarray(b)
+        gap = float(np.max(np.abs(a - b))) if a.shape == b.shape else np.inf  # never broadcast
+        gaps[key] = max(gaps.get(key, 0.0), gap)
 
     cf, P = robot.closed_form, robot.description.params
     frames = _frame_ids(model, robot.frame_names)
