@@ -9,6 +9,7 @@ exit code 2.
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -409,3 +410,78 @@ def test_toolkit_check_of_a_one_joint_arm_compares_like_shapes(tmp_path):
     assert report.ok, str(report)
     result = _cli("check", str(path), "--tool", "tip", "--samples", "5")
     assert result.returncode == 0 and "FAILED" not in result.stdout, result.stdout + result.stderr
+
+
+@pytest.mark.parametrize(
+    "old, new, field, words",
+    [
+        ('<origin xyz="0.1 0 0"/>', '<origin xyz="0.1 0 1e300"/>', "joint[jm].origin.xyz", "within ±1e+06"),
+        ('ixx="1e-4"', 'ixx="-1e-4"', "link[tip].inertial.inertia", "must be positive semi-definite"),
+        ('ixy="0"', 'ixy="1e-3"', "link[tip].inertial.inertia", "principal moments are -0.0009"),
+        ('name="jm"', 'name="j&#10;m"', "joint[0].name", "must be printable characters only"),
+        ('<link name="tip">', '<link name="t&#9;ip">', "link[1].name", "(with '\\t')"),
+        ('name="jm"', 'name=""', "joint[0].name", "must not be empty"),
+        ("</robot>", "<a>" * 100_000 + "</a>" * 100_000 + "</robot>", None, "nested deeper than 64 levels"),
+    ],
+)
+def test_a_urdf_is_held_to_the_rules_of_a_robot_yaml(tmp_path, old, new, field, words):
+    """Numbers within ±1e6 (an origin of 1e300 was accepted, and its Jacobians failed), inertias
+    positive semi-definite (a negative one was accepted, then Pinocchio raised in toolkit check),
+    printable names (a newline was accepted, and the export did not load back), and no deep
+    nesting (100,000 nested elements: RecursionError in the URDF writer)."""
+    text = _urdf()
+    assert old in text
+    path = tmp_path / "arm.urdf"
+    path.write_text(text.replace(old, new, 1))
+    expected = f"{path}: {field}: " if field else f"{path}: "
+    with pytest.raises(toolkit.RobotFileError) as error:
+        toolkit.load_robot(path, tool="tip")
+    assert str(error.value).startswith(expected) and words in str(error.value), str(error.value)
+    if "inertia" in (field or "") or "nested" in words:  # tracebacks from toolkit check before
+        _one_line_exit_2(_cli("check", str(path), "--tool", "tip", "--samples", "1"), expected, words)
+
+
+def test_a_urdf_of_thousands_of_links_is_walked_without_recursion(tmp_path):
+    """2,000 fixed links hanging from the root: the reader's recursive walk raised RecursionError.
+    They are named frames now, each 1 cm above the last."""
+    path = tmp_path / "long.urdf"
+    path.write_text(_urdf(fixed=2000))
+    robot = toolkit.load_robot(path, tool="tip")
+    assert robot.dof == 1 and len(robot.frame_names) >= 2002
+    assert np.allclose(robot.frame("l2000", [0.3])[:3, 3], [0, 0, 20.0], atol=1e-9)
+    assert toolkit.check_consistency(robot, samples=2).ok
+
+
+@pytest.mark.parametrize(
+    "old, new, field",
+    [
+        ("name: theta1", 'name: "the\\0ta1"', "joints[0].name"),
+        ("name: theta2", 'name: "theta\\n2"', "joints[1].name"),
+        ("name: phantom", 'name: "phantom\\x1b[31m"', "name"),
+        ("name: phantom", 'name: ""', "name"),
+    ],
+)
+def test_names_in_a_robot_yaml_are_printable(tmp_path, old, new, field):
+    """A NUL in a joint name was accepted, and toolkit check then failed in Pinocchio (the exported
+    URDF did not load back); a terminal escape in a name printed as one."""
+    path = tmp_path / "robot.yaml"
+    path.write_text((DATA / "robots" / "phantom.yaml").read_text().replace(old, new, 1))
+    with pytest.raises(toolkit.RobotFileError, match=rf"{path}: {re.escape(field)}: must "):
+        toolkit.load_robot(path)
+    _one_line_exit_2(_cli("export-urdf", str(path), "-o", str(tmp_path / "out.urdf")), f"{field}: must")
+    assert not (tmp_path / "out.urdf").exists()
+
+
+def test_export_urdf_of_names_with_xml_characters_loads_back(tmp_path):
+    path = tmp_path / "robot.yaml"
+    text = (DATA / "robots" / "phantom.yaml").read_text()
+    path.write_text(
+        text.replace("name: theta1", 'name: "t<h>e&t\'a\\"1 é"').replace("name: phantom", "name: a&b")
+    )
+    robot = toolkit.load_robot(path)
+    out = tmp_path / "out.urdf"
+    assert _cli("export-urdf", str(path), "-o", str(out)).returncode == 0
+    back = toolkit.load_robot(out, tool="tool")
+    assert back.joint_names == robot.joint_names and back.name == "a&b"
+    q = (robot.lower + robot.upper) / 2
+    assert np.allclose(back.fk(q), robot.fk(q), atol=1e-12)

@@ -27,14 +27,14 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, PlainValidator, StrictStr, ValidationError
+from pydantic import AfterValidator, BaseModel, ConfigDict, PlainValidator, StrictStr, ValidationError
 
 from .bundled import bundled_robots, robots_dir
 from .chain import IDENTITY_PLACEMENT, Placement, Step, float_algebra
 from .dh import row_steps
 from .errors import InputError, RobotFileError
 from .expressions import ExpressionError, evaluate
-from .validation import as_finite
+from .validation import MAX_MAGNITUDE, as_finite, name_problem
 from .yamlio import MAX_FILE_BYTES, load_yaml
 
 URDF_SUFFIXES = (".urdf",)
@@ -55,14 +55,18 @@ def _number(value: object) -> float:
     return float(value)
 
 
+def _name(value: str) -> str:
+    problem = name_problem(value)
+    if problem is not None:
+        raise ValueError(problem)
+    return value
+
+
+Name = Annotated[StrictStr, AfterValidator(_name)]
+"""A robot, joint or constraint name: non-empty, printable characters only."""
 Scalar = Annotated[Any, PlainValidator(_scalar)]
 """A number, or an expression string over the file's parameters."""
 Number = Annotated[float, PlainValidator(_number)]
-
-
-MAX_MAGNITUDE = 1e6
-"""Largest magnitude of any number in a robot file (SI units): beyond it, the squares and
-products of the models overflow or lose all precision; no small arm needs it."""
 
 
 class _Strict(BaseModel):
@@ -83,7 +87,7 @@ class ActuatorSpec(_Strict):
 
 
 class JointSpec(_Strict):
-    name: StrictStr
+    name: Name
     type: Literal["revolute", "prismatic"]
     theta: Scalar
     d: Scalar
@@ -101,7 +105,7 @@ class BodySpec(_Strict):
 
 
 class ConstraintSpec(_Strict):
-    name: StrictStr
+    name: Name
     coefficients: list[Scalar] | dict[StrictStr, Scalar]
     lower: Scalar
     upper: Scalar
@@ -111,7 +115,7 @@ class ConstraintSpec(_Strict):
 class RobotSpec(_Strict):
     """A DH file."""
 
-    name: StrictStr
+    name: Name
     description: StrictStr = ""
     closed_form: StrictStr | None = None
     convention: Literal["dh", "mdh"] = "dh"
@@ -139,7 +143,7 @@ class UrdfJointSpec(_Strict):
 class UrdfRobotSpec(_Strict):
     """A YAML that points at a URDF."""
 
-    name: StrictStr
+    name: Name
     description: StrictStr = ""
     closed_form: StrictStr | None = None
     urdf: StrictStr

@@ -8,7 +8,11 @@ from, their masses included (as Pinocchio's ``buildReducedModel`` does) and thei
 named. Every link is a named frame. Continuous joints get the range [−π, π] unless a
 robot YAML says otherwise.
 
-Errors name the file and the element: ``omni.urdf: joint[elbow].origin.rpy: ...``.
+Errors name the file and the element: ``omni.urdf: joint[elbow].origin.rpy: ...``. Numbers
+are held to ±MAX_MAGNITUDE as in a robot YAML, names to printable characters, inertias to
+positive semi-definite matrices, and elements to MAX_XML_DEPTH levels of nesting; the tree is
+walked without recursion (a chain of thousands of links is read, or refused by the robot's
+joint bound, never a RecursionError).
 """
 
 from __future__ import annotations
@@ -21,9 +25,14 @@ import numpy as np
 
 from .chain import IDENTITY_PLACEMENT, Placement, Step, float_algebra
 from .errors import RobotFileError
+from .validation import MAX_MAGNITUDE, name_problem
 
 MOVABLE = ("revolute", "continuous", "prismatic")
 KNOWN_TYPES = (*MOVABLE, "fixed", "floating", "planar")
+MAX_XML_DEPTH = 64
+"""Deepest nesting of elements accepted (a URDF needs five: robot, link, visual, geometry, mesh)."""
+INERTIA_TOL = 1e-9
+"""Relative round-off allowed below zero in an inertia's principal moments."""
 
 
 @dataclass(frozen=True)
@@ -103,12 +112,52 @@ class _Reader:
             raise self.error(f"expected {count} numbers, got {text!r}", f"{where}.{attr}", text)
         if not all(math.isfinite(v) for v in values):
             raise self.error(f"must be finite, got {text!r}", f"{where}.{attr}", text)
+        if any(abs(v) > MAX_MAGNITUDE for v in values):
+            raise self.error(
+                f"must be within ±{MAX_MAGNITUDE:g} (SI units), got {text!r}", f"{where}.{attr}", text
+            )
         return values
+
+    def name(self, element: ET.Element, where: str) -> str:
+        """The element's ``name`` attribute: present, non-empty and printable."""
+        name = element.get("name")
+        if name is None:
+            raise self.error("missing attribute 'name'", where)
+        problem = name_problem(name)
+        if problem is not None:
+            raise self.error(problem, f"{where}.name", name)
+        return name
 
     def number(self, element: ET.Element | None, attr: str, where: str, default: float | None = None):
         if element is None or element.get(attr) is None:
             return default
         return self.numbers(element, attr, 1, where)[0]
+
+
+def _listed(names: list[str], most: int = 12) -> str:
+    """Names for a one-line message: the first ``most`` of them, and how many in all."""
+    shown = ", ".join(names[:most])
+    return shown if len(names) <= most else f"{shown}, ... ({len(names):,} in all)"
+
+
+def _parse(reader: _Reader, text: str) -> ET.Element:
+    """The XML's root element, refused past MAX_XML_DEPTH levels while it is read (a deep tree
+    is never built: the standard library's writer and Pinocchio's reader recurse on it)."""
+    parser = ET.XMLPullParser(events=("start", "end"))
+    depth, root = 0, None
+    try:
+        for start in range(0, len(text), 1 << 16):
+            parser.feed(text[start : start + (1 << 16)])
+            for event, element in parser.read_events():
+                root = element if root is None else root
+                depth += 1 if event == "start" else -1
+                if depth > MAX_XML_DEPTH:
+                    raise reader.error(f"elements nested deeper than {MAX_XML_DEPTH} levels")
+        parser.close()
+        return root
+    except ET.ParseError as exc:
+        line = getattr(exc, "position", (None,))[0]
+        raise reader.error(f"not valid XML: {exc}", f"line {line}" if line else None) from None
 
 
 def _origin_steps(reader: _Reader, element: ET.Element, where: str) -> tuple[Step, ...]:
@@ -136,18 +185,14 @@ def read_urdf(text: str, file: str, tool: str | None = None) -> UrdfChain:
         RobotFileError: naming the file and the element of the first problem found.
     """
     reader = _Reader(file)
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        line = getattr(exc, "position", (None,))[0]
-        raise reader.error(f"not valid XML: {exc}", f"line {line}" if line else None) from None
+    root = _parse(reader, text)
     if root.tag != "robot":
         raise reader.error(f"the root element must be <robot>, got <{root.tag}>")
+    if root.get("name") is not None:
+        reader.name(root, "robot")
     links: dict[str, ET.Element] = {}
     for i, link in enumerate(root.findall("link")):
-        name = link.get("name")
-        if not name:
-            raise reader.error("missing attribute 'name'", f"link[{i}]")
+        name = reader.name(link, f"link[{i}]")
         if name in links:
             raise reader.error(f"duplicate link name {name!r}", f"link[{name}]")
         links[name] = link
@@ -157,9 +202,7 @@ def read_urdf(text: str, file: str, tool: str | None = None) -> UrdfChain:
     parent_of: dict[str, str] = {}  # child link -> joint name
     children: dict[str, list[str]] = {name: [] for name in links}
     for i, joint in enumerate(root.findall("joint")):
-        name = joint.get("name")
-        if not name:
-            raise reader.error("missing attribute 'name'", f"joint[{i}]")
+        name = reader.name(joint, f"joint[{i}]")
         where = f"joint[{name}]"
         if name in joints:
             raise reader.error(f"duplicate joint name {name!r}", where)
@@ -185,15 +228,15 @@ def read_urdf(text: str, file: str, tool: str | None = None) -> UrdfChain:
         children[parent].append(name)
     roots = [name for name in links if name not in parent_of]
     if len(roots) != 1:
-        raise reader.error(f"expected one root link, found {len(roots)} ({', '.join(roots) or 'a loop'})")
+        raise reader.error(f"expected one root link, found {len(roots)} ({_listed(roots) or 'a loop'})")
     root_link = roots[0]
     leaves = [name for name in links if not children[name]]
     if tool is None:
         if len(leaves) != 1:
-            raise reader.error(f"give tool=: the URDF has several leaf links ({', '.join(leaves)})", "tool")
+            raise reader.error(f"give tool=: the URDF has several leaf links ({_listed(leaves)})", "tool")
         tool = leaves[0]
     if tool not in links:
-        raise reader.error(f"no link named {tool!r} (links: {', '.join(links)})", "tool", tool)
+        raise reader.error(f"no link named {tool!r} (links: {_listed(list(links))})", "tool", tool)
     path: list[str] = []
     link = tool
     while link != root_link:
@@ -202,44 +245,9 @@ def read_urdf(text: str, file: str, tool: str | None = None) -> UrdfChain:
         if len(path) > len(joints):
             raise reader.error("the joints form a loop", "joint")
     path.reverse()
-    on_path = set(path)
-    float_alg = float_algebra({})
-
-    chain_joints: list[UrdfJoint] = []
-    bodies: list[UrdfBody] = []
-    frames: list[UrdfFrame] = []
-    locked: list[str] = []
-    index_of_link: dict[str, tuple[int, Placement]] = {}
-
-    def visit(link: str, k: int, placement: Placement) -> None:
-        index_of_link[link] = (k, placement)
-        frames.append(UrdfFrame(link, k, placement))
-        body = _inertial(reader, links[link], link, k, placement)
-        if body is not None:
-            bodies.append(body)
-        for jname in children[link]:
-            joint = joints[jname]
-            kind = joint.get("type")
-            where = f"joint[{jname}]"
-            origin = Placement.of(_origin_steps(reader, joint, where), float_alg)
-            child = joint.find("child").get("link")
-            if jname in on_path and kind in MOVABLE:
-                if joint.find("mimic") is not None:
-                    raise reader.error("mimic joints on the chain are not supported", f"{where}.mimic")
-                chain_joints.append(_movable(reader, joint, jname, kind, placement.then(origin)))
-                visit(child, len(chain_joints), IDENTITY_PLACEMENT)
-            else:
-                if jname in on_path and kind not in MOVABLE + ("fixed",):
-                    raise reader.error(
-                        f"a {kind} joint cannot be on a serial chain of 1-dof joints", f"{where}.type"
-                    )
-                if kind != "fixed":
-                    locked.append(jname)
-                visit(child, k, placement.then(origin))
-
-    visit(root_link, 0, IDENTITY_PLACEMENT)
-    # the depth-first walk numbers the chain's joints in path order only if every chain joint
-    # comes before its successor: it does, since each is visited from its parent link
+    chain_joints, bodies, frames, locked, index_of_link = _walk(
+        reader, root_link, links, joints, children, set(path)
+    )
     return UrdfChain(
         name=root.get("name") or "urdf",
         root=root_link,
@@ -250,6 +258,55 @@ def read_urdf(text: str, file: str, tool: str | None = None) -> UrdfChain:
         tool_placement=index_of_link[tool][1],
         locked=tuple(locked),
     )
+
+
+def _walk(
+    reader: _Reader,
+    root_link: str,
+    links: dict[str, ET.Element],
+    joints: dict[str, ET.Element],
+    children: dict[str, list[str]],
+    on_path: set[str],
+) -> tuple[list[UrdfJoint], list[UrdfBody], list[UrdfFrame], list[str], dict[str, tuple[int, Placement]]]:
+    """Every link from the root, depth first (an explicit stack, no recursion): the chain's
+    joints (numbered in path order: each is reached from its parent link), the bodies and frames
+    on the chain's links, the movable joints off the chain (locked) and each link's (chain link,
+    placement in it)."""
+    float_alg = float_algebra({})
+    chain_joints: list[UrdfJoint] = []
+    bodies: list[UrdfBody] = []
+    frames: list[UrdfFrame] = []
+    locked: list[str] = []
+    index_of_link: dict[str, tuple[int, Placement]] = {}
+    stack: list[tuple[bool, str, int, Placement]] = [(True, root_link, 0, IDENTITY_PLACEMENT)]
+    while stack:
+        is_link, name, k, placement = stack.pop()
+        if is_link:
+            index_of_link[name] = (k, placement)
+            frames.append(UrdfFrame(name, k, placement))
+            body = _inertial(reader, links[name], name, k, placement)
+            if body is not None:
+                bodies.append(body)
+            stack.extend((False, jname, k, placement) for jname in reversed(children[name]))
+            continue
+        joint, where = joints[name], f"joint[{name}]"
+        kind = joint.get("type")
+        origin = Placement.of(_origin_steps(reader, joint, where), float_alg)
+        child = joint.find("child").get("link")
+        if name in on_path and kind in MOVABLE:
+            if joint.find("mimic") is not None:
+                raise reader.error("mimic joints on the chain are not supported", f"{where}.mimic")
+            chain_joints.append(_movable(reader, joint, name, kind, placement.then(origin)))
+            stack.append((True, child, len(chain_joints), IDENTITY_PLACEMENT))
+        else:
+            if name in on_path and kind not in MOVABLE + ("fixed",):
+                raise reader.error(
+                    f"a {kind} joint cannot be on a serial chain of 1-dof joints", f"{where}.type"
+                )
+            if kind != "fixed":
+                locked.append(name)
+            stack.append((True, child, k, placement.then(origin)))
+    return chain_joints, bodies, frames, locked, index_of_link
 
 
 def _movable(reader: _Reader, joint: ET.Element, name: str, kind: str, placement: Placement) -> UrdfJoint:
@@ -313,6 +370,13 @@ def _inertial(reader: _Reader, link: ET.Element, name: str, k: int, placement: P
             [values["ixz"], values["iyz"], values["izz"]],
         ]
     )
+    moments = np.linalg.eigvalsh(I_local)
+    if moments[0] < -INERTIA_TOL * max(abs(moments[-1]), abs(moments[0])):
+        raise reader.error(
+            f"the inertia of link {name!r} must be positive semi-definite, its principal moments are "
+            f"{', '.join(f'{m:.4g}' for m in moments)} kg·m²",
+            f"{where}.inertia",
+        )
     T = placement.matrix @ origin.matrix
     R = T[:3, :3]
     return UrdfBody(name, k, mass, T[:3, 3].copy(), R @ I_local @ R.T)

@@ -9,6 +9,9 @@ import numpy as np
 
 from .errors import InputError
 
+MAX_MAGNITUDE = 1e6
+"""Largest magnitude of any number in a robot file, YAML or URDF (SI units): beyond it, the
+squares and products of the models overflow or lose all precision; no small arm needs it."""
 SHOWN_DIGITS = 24
 """Integers longer than this are named by their number of digits in messages, not printed."""
 
@@ -30,6 +33,18 @@ def beyond_floats(value: object) -> bool:
     except OverflowError:
         return True
     return False
+
+
+def name_problem(name: str) -> str | None:
+    """What is wrong with a robot, joint, link or frame name, or None: it must be non-empty and
+    printable (no NUL, newline or other control character: a name ends up in URDF, messages and
+    terminals)."""
+    if not name:
+        return "must not be empty"
+    bad = next((c for c in name if not c.isprintable()), None)
+    if bad is not None:
+        return f"must be printable characters only, got {name!r} (with {bad!r})"
+    return None
 
 
 def as_vector(value: object, length: int | None, name: str, check_finite: bool = True) -> np.ndarray:
