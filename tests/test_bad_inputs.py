@@ -485,3 +485,34 @@ def test_export_urdf_of_names_with_xml_characters_loads_back(tmp_path):
     assert back.joint_names == robot.joint_names and back.name == "a&b"
     q = (robot.lower + robot.upper) / 2
     assert np.allclose(back.fk(q), robot.fk(q), atol=1e-12)
+
+
+def _with_rows(tmp_path, rows: list[tuple[str, list, object, object]]) -> Path:
+    path = tmp_path / "coupled.yaml"
+    text = (DATA / "robots" / "phantom.yaml").read_text()
+    lines = "".join(
+        f"  - {{name: {n}, coefficients: {c}, lower: {lo}, upper: {hi}}}\n" for n, c, lo, hi in rows
+    )
+    path.write_text(text + "joint_constraints:\n" + lines)
+    return path
+
+
+def test_coupled_limits_that_no_configuration_meets_are_refused_at_load(tmp_path):
+    """PHANTOM box: θ1 ∈ [−0.98, 0.98], θ2 ∈ [0, 1.75], θ3 ∈ [−0.81, π]. Before, every such row
+    was accepted and the IK then had an empty feasible set."""
+    path = _with_rows(tmp_path, [("far", [0, 1, 1], 5.0, 6.0)])  # θ2 + θ3 ≤ 1.75 + π = 4.89 < 5
+    with pytest.raises(toolkit.RobotFileError, match=r"joint_constraints\[0\]: no configuration .* 'far'"):
+        toolkit.load_robot(path)
+    _one_line_exit_2(_cli("check", str(path)), "joint_constraints[0]", "ranges over [-0.81, 4.89159]")
+    # each row can be met, not both: θ1 + θ2 ≥ 2.5 and θ1 − θ2 ≥ 0.5 need θ1 ≥ 1.5 > 0.98
+    both = _with_rows(tmp_path, [("sum", [1, 1, 0], 2.5, ".inf"), ("gap", [1, -1, 0], 0.5, ".inf")])
+    with pytest.raises(toolkit.RobotFileError, match="'sum' and 'gap': together"):
+        toolkit.load_robot(both)
+    # feasible sets are kept, even a single point (θ1 = 0.98, θ2 = 1.75) and rows on other joints
+    point = _with_rows(
+        tmp_path,
+        [("sum", [1, 1, 0], 2.73, ".inf"), ("gap", [1, -1, 0], -0.77, -0.77), ("el", [0, 0, 1], 0, 1)],
+    )
+    robot = toolkit.load_robot(point)
+    assert len(robot.joint_constraints) == 3 and robot.within_limits([0.98, 1.75, 0.5], tol=1e-12)
+    assert toolkit.load_robot("omni").joint_constraints  # the bundled coupled row still loads

@@ -22,6 +22,7 @@ the field (or the URDF element).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -31,6 +32,7 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, PlainValidator, Stri
 
 from .bundled import bundled_robots, robots_dir
 from .chain import IDENTITY_PLACEMENT, Placement, Step, float_algebra
+from .coupled_limits import conflict
 from .dh import row_steps
 from .errors import InputError, RobotFileError
 from .expressions import ExpressionError, evaluate
@@ -529,7 +531,6 @@ def _resolve_dh(spec: RobotSpec, file: str, params: dict[str, float]) -> RobotDe
                 joint=i + 1,
             )
         )
-    names = [j.name for j in resolved]
     return RobotDescription(
         name=spec.name,
         params=params,
@@ -543,7 +544,7 @@ def _resolve_dh(spec: RobotSpec, file: str, params: dict[str, float]) -> RobotDe
         base_placement=Placement.of((("M", tuple(tuple(r) for r in spec.base)),), algebra),
         tool_placement=Placement.of(tool_steps, algebra),
         frames=frames,
-        joint_constraints=_constraints(spec.joint_constraints, names, num, file),
+        joint_constraints=_constraints(spec.joint_constraints, resolved, num, file),
     )
 
 
@@ -564,8 +565,11 @@ def _unique_names(names: list[str], file: str) -> None:
 
 
 def _constraints(
-    rows: list[ConstraintSpec], names: list[str], num: _Numbers, file: str
+    rows: list[ConstraintSpec], joints: Sequence[Joint], num: _Numbers, file: str
 ) -> tuple[ConstraintRow, ...]:
+    """The rows, resolved and checked: each must leave some configuration within the joint
+    limits, and so must all of them together (:mod:`toolkit.coupled_limits`)."""
+    names = [j.name for j in joints]
     out = []
     for i, row in enumerate(rows):
         w = f"joint_constraints[{i}]"
@@ -605,6 +609,16 @@ def _constraints(
             )
         coefficients.setflags(write=False)
         out.append(ConstraintRow(row.name, coefficients, lower, upper, row.source))
+    box = np.array([j.lower for j in joints]), np.array([j.upper for j in joints])
+    found = conflict([(r.coefficients, r.lower, r.upper) for r in out], *box)
+    if found is not None:
+        which, reason = found
+        raise RobotFileError(
+            f"no configuration within the joint limits satisfies "
+            f"{' and '.join(repr(out[i].name) for i in which)}: {reason}",
+            file=file,
+            field="joint_constraints" + (f"[{which[0]}]" if len(which) == 1 else ""),
+        )
     return tuple(out)
 
 
@@ -694,7 +708,7 @@ def _from_urdf(
         )
     bodies = tuple(Body(b.mass, b.com, b.inertia, b.joint) for b in chain.bodies)
     frames = tuple(NamedFrame(f.name, f.joint, f.placement) for f in chain.frames)
-    constraints = () if spec is None else _constraints(spec.joint_constraints, names, num, file)
+    constraints = () if spec is None else _constraints(spec.joint_constraints, joints, num, file)
     return RobotDescription(
         name=name or chain.name,
         params=params,
