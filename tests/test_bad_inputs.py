@@ -516,3 +516,75 @@ def test_coupled_limits_that_no_configuration_meets_are_refused_at_load(tmp_path
     robot = toolkit.load_robot(point)
     assert len(robot.joint_constraints) == 3 and robot.within_limits([0.98, 1.75, 0.5], tol=1e-12)
     assert toolkit.load_robot("omni").joint_constraints  # the bundled coupled row still loads
+
+
+def _problem(tmp_path, text: str) -> Path:
+    path = tmp_path / "problem.yaml"
+    path.write_text("title: t\nrobot: phantom\n" + text)
+    return path
+
+
+Q = "[0.1, 0.6, 0.9]"
+WORK_CASES = [
+    # 500 configurations of a 100 s circle: 50 million steps, each run within its own bound
+    (
+        "kind: tracking\ninputs: {q0: " + Q + ", circle: {radius: 0.01}, duration: 100, dt: 0.001}\n"
+        "configurations: ["
+        + ", ".join(f"{{q0: [0.1, 0.6, {0.5 + k * 1e-3:.3f}]}}" for k in range(500))
+        + "]\n",
+        "configurations: asks for 50,000,000 tracking steps in all (500 configurations",
+    ),
+    # a 1,000-value sweep of a 1.5 s wall at 1 kHz: 1.5 million servo periods
+    (
+        "kind: force_servo\ninputs: {q0: "
+        + Q
+        + "}\noptions: {sweep: ["
+        + ", ".join(str(100 + k) for k in range(1000))
+        + "]}\n",
+        "options.sweep: asks for 1,501,500 servo periods in all (one run",
+    ),
+    # a 200 x 200 capability slice and 5,000 directions, at each of 20 configurations
+    (
+        "kind: force_capability\ninputs: {q: "
+        + Q
+        + ", slice: {resolution: 200}, directions: ["
+        + ", ".join(f"[1, {k * 1e-4:.4f}, 0]" for k in range(5000))
+        + "]}\n"
+        "configurations: ["
+        + ", ".join(f"{{q: [0.1, 0.6, {0.5 + k * 1e-2:.2f}]}}" for k in range(20))
+        + "]\n",
+        "configurations: asks for 900,000 capability evaluations in all (20 configurations",
+    ),
+    (
+        "kind: workspace\ninputs: {centre: [0, 0, 0.1], samples: 1000000}\n"
+        "configurations: [" + ", ".join("{}" for _ in range(6)) + "]\n",
+        "configurations: asks for 6,000,000 workspace samples",
+    ),
+    ("kind: singular_set\nconfigurations: [{}, {}, {}, {}, {}, {}]\n", "6 symbolic singular-set analyses"),
+]
+
+
+@pytest.mark.parametrize(
+    "text, words", WORK_CASES, ids=["tracking", "servo", "capability", "workspace", "sset"]
+)
+def test_a_problem_file_is_bounded_as_a_whole(tmp_path, text, words):
+    """Each run was within its own bounds, the file was not: these ran for minutes to hours
+    (at the rates of toolkit.problem.work). Now refused at load, before anything runs."""
+    path = _problem(tmp_path, text)
+    with pytest.raises(toolkit.ProblemFileError) as error:
+        toolkit.load_problem(path)
+    assert str(error.value).startswith(f"{path}: ") and words in str(error.value), str(error.value)
+    assert "at most" in str(error.value) and "per file" in str(error.value)
+
+
+def test_the_bundled_problems_are_far_within_the_file_bounds():
+    from toolkit.problem.work import MAX_RUNS, WORK, check_work
+
+    for name in toolkit.bundled_problems():
+        problem = toolkit.load_problem(DATA / "problems" / f"{name}.yaml")
+        _, _, bound, count = WORK.get(problem.kind, ("", "", MAX_RUNS, lambda i, o, p: 1))
+        total = sum(count(run, problem.options, problem.robot.description.params) for run in problem.runs)
+        assert total <= bound / 4, (name, total, bound)
+        check_work(
+            problem.file, problem.kind, problem.runs, problem.options, problem.robot.description.params
+        )

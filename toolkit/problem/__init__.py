@@ -18,6 +18,7 @@ from ..robot import Robot, load_robot
 from ..yamlio import load_yaml
 from .runners import RUNNERS, Context, Outcome
 from .schema import KINDS, CheckSpec, ProblemSpec
+from .work import check_work
 
 JSON_VERSION = 1
 
@@ -223,6 +224,7 @@ def load_problem(path: str | Path) -> Problem:
             field_name = "params" + (exc.field or "").removeprefix("params") if exc.field else "robot"
             raise ProblemFileError(exc.message, file=file, field=field_name, value=spec.robot) from None
         raise ProblemFileError(str(exc), file=file, field="robot", value=spec.robot) from None  # inside it
+    check_work(file, spec.kind, runs or [inputs], options, robot.description.params)
     return Problem(file=file, spec=spec, inputs=inputs, options=options, robot=robot, runs=runs)
 
 
