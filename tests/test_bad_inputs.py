@@ -588,3 +588,29 @@ def test_the_bundled_problems_are_far_within_the_file_bounds():
         check_work(
             problem.file, problem.kind, problem.runs, problem.options, problem.robot.description.params
         )
+
+
+@pytest.mark.parametrize("value", ["3", "true", "null", "[1, 2]"])
+def test_a_contains_check_of_another_type_than_the_result_is_one_line(tmp_path, value):
+    """``status contains 3`` (or true, null, a list) subtracted a float from a string: numpy's
+    UFuncNoLoopError as a traceback."""
+    path = _problem(
+        tmp_path,
+        "kind: ik_qp\ninputs: {p: [0.1, 0.1, 0.2]}\nexpect:\n"
+        f"  - {{quantity: q, op: contains, value: [0, 0, 0], tol: 10}}\n"
+        f"  - {{quantity: status, op: contains, value: {value}}}\n",
+    )
+    _one_line_exit_2(_cli("run", str(path)), f"{path}: expect[1].value: status holds str: it cannot contain")
+
+
+def test_contains_still_finds_text_and_numbers(tmp_path, phantom):
+    q = [0.1, 0.6, 0.9]
+    p = ", ".join(repr(float(x)) for x in phantom.position(q))
+    path = _problem(
+        tmp_path,
+        f"kind: ik_closed_form\ninputs: {{p: [{p}]}}\nexpect:\n"
+        f"  - {{quantity: solutions, op: contains, value: {q}, tol: 1e-9}}\n"
+        "  - {quantity: solutions, op: contains, value: [0.1, 0.6, 0.8], tol: 1e-9}\n",
+    )
+    result = toolkit.run_problem(toolkit.load_problem(path))
+    assert [c.passed for c in result.checks] == [True, False], str(result)

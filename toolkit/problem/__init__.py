@@ -471,12 +471,7 @@ def _holds(problem: Problem, outcome: Outcome, spec: CheckSpec, where: str) -> t
     if op == "is":
         passed = bool(actual == expected) if not isinstance(actual, np.ndarray) else False
     elif op == "contains":
-        items = list(actual) if isinstance(actual, (list, tuple, np.ndarray)) else [actual]
-        if isinstance(expected, str):
-            passed = any(isinstance(i, str) and expected in i for i in items)
-        else:
-            e = np.asarray(expected, dtype=float)
-            passed = any(np.shape(i) == e.shape and np.allclose(i, e, atol=tol, rtol=0) for i in items)
+        passed = _contains(problem, actual, expected, spec, where)
     else:
         a, e = _numeric(problem, actual, expected, spec.quantity, where)
         if op == "==":
@@ -489,6 +484,43 @@ def _holds(problem: Problem, outcome: Outcome, spec: CheckSpec, where: str) -> t
             na, ne = np.linalg.norm(a), np.linalg.norm(e)
             passed = bool(na > 0 and ne > 0 and abs(a.ravel() @ e.ravel()) >= (1 - tol) * na * ne)
     return actual, expected, passed
+
+
+def _is_numeric(value: object) -> bool:
+    if isinstance(value, (bool, np.bool_)):
+        return False
+    try:
+        return np.asarray(value).dtype.kind in "iuf"
+    except (TypeError, ValueError):  # a ragged list
+        return False
+
+
+def _contains(problem: Problem, actual, expected, spec: CheckSpec, where: str) -> bool:
+    """Whether a result (a list, an array or one value) holds ``expected``: a substring of one
+    of its strings, a boolean among its booleans, or an array equal to one of its numeric items
+    within ``tol``. A value of another type than every item is a mistake of the file."""
+    items = list(actual) if isinstance(actual, (list, tuple, np.ndarray)) else [actual]
+    if isinstance(expected, str):
+        return any(isinstance(i, str) and expected in i for i in items)
+    if isinstance(expected, bool):
+        comparable = [i for i in items if isinstance(i, (bool, np.bool_))]
+        found = any(bool(i) is expected for i in comparable)
+    elif expected is not None and _is_numeric(expected):
+        e = np.asarray(expected, dtype=float)
+        comparable = [i for i in items if _is_numeric(i)]
+        found = any(np.shape(i) == e.shape and np.allclose(i, e, atol=spec.tol, rtol=0) for i in comparable)
+    else:
+        comparable, found = [], False
+    if items and not comparable:
+        kinds = sorted({type(i).__name__ for i in items})
+        raise ProblemFileError(
+            f"{spec.quantity} holds {', '.join(kinds)}: it cannot contain {spec.value!r} (give a string to "
+            "find in its text, a boolean or numbers like its items)",
+            file=problem.file,
+            field=f"{where}.value",
+            value=spec.value,
+        )
+    return found
 
 
 def _check(problem: Problem, outcomes: list[Outcome], spec: CheckSpec, where: str) -> CheckResult:
