@@ -614,3 +614,50 @@ def test_contains_still_finds_text_and_numbers(tmp_path, phantom):
     )
     result = toolkit.run_problem(toolkit.load_problem(path))
     assert [c.passed for c in result.checks] == [True, False], str(result)
+
+
+def _dh_robot(n: int) -> str:
+    joints = "".join(
+        f"  - {{name: j{k}, type: revolute, theta: 0, d: 0, a: 0.1, alpha: {(-1) ** k * 1.5707963267948966},"
+        " limits: {lower: -2, upper: 2, velocity: 2, effort: 50}}\n"
+        for k in range(n)
+    )
+    bodies = "".join("  - {mass: 0.5, com: [-0.05, 0, 0]}\n" for _ in range(n))
+    base = "[[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]"
+    return f"name: arm{n}\nparams: {{g: 9.81}}\nbase: {base}\njoints:\n{joints}bodies:\n{bodies}"
+
+
+def _urdf_chain(n: int) -> str:
+    links = "".join(f'<link name="l{k}"/>' for k in range(n + 1))
+    joints = "".join(
+        f'<joint name="j{k}" type="revolute"><parent link="l{k}"/><child link="l{k + 1}"/>'
+        '<origin xyz="0 0 0.05"/><axis xyz="0 1 0"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+        for k in range(n)
+    )
+    return f'<robot name="chain">{links}{joints}</robot>'
+
+
+def test_a_robot_of_more_joints_than_max_joints_is_refused_at_load(tmp_path):
+    """A 50-joint robot's DifferentialIK took over 120 s to build, a 1,000-joint one (350 kB,
+    under the file-size bound) spent over 100 s in allocate_force: MAX_JOINTS (16) refuses them
+    at load, YAML and URDF alike; 16 joints load."""
+    for n in (17, 1000):
+        path = tmp_path / f"arm{n}.yaml"
+        path.write_text(_dh_robot(n))
+        with pytest.raises(toolkit.RobotFileError, match=rf"{path}: joints: {n:,} joints; at most 16"):
+            toolkit.load_robot(path)
+        urdf = tmp_path / f"arm{n}.urdf"
+        urdf.write_text(_urdf_chain(n))
+        with pytest.raises(toolkit.RobotFileError, match=rf"tool: {n:,} movable joints from 'l0' to 'l{n}'"):
+            toolkit.load_robot(urdf)
+    _one_line_exit_2(_cli("check", str(tmp_path / "arm1000.urdf")), "at most 16")
+    from toolkit.description import MAX_JOINTS
+
+    assert MAX_JOINTS == 16
+    path = tmp_path / "arm16.yaml"
+    path.write_text(_dh_robot(MAX_JOINTS))
+    assert toolkit.load_robot(path).dof == 16
+    urdf = tmp_path / "arm16.urdf"
+    urdf.write_text(_urdf_chain(MAX_JOINTS))
+    assert toolkit.load_robot(urdf).dof == 16

@@ -43,6 +43,11 @@ URDF_SUFFIXES = (".urdf",)
 YAML_SUFFIXES = (".yaml", ".yml")
 DEFAULT_GRAVITY = 9.81
 """[m/s²] for a URDF loaded on its own (a robot YAML gives ``g``)."""
+MAX_JOINTS = 16
+"""Most joints of a robot (YAML or URDF chain): more than twice a 7-joint arm's. Building the
+models grows fast with the joint count (measured here, a first DifferentialIK with its C
+compilation: 2 s at 7 joints, 19 s at 16, 171 s at 24; 380 s at 64 joints without compiling),
+so a larger file is refused at load rather than left to run for minutes."""
 
 
 def _scalar(value: object) -> object:
@@ -455,6 +460,8 @@ def _resolve_dh(spec: RobotSpec, file: str, params: dict[str, float]) -> RobotDe
         _resolve_transform(spec.tool, file, num, "tool")
     if not spec.joints:
         raise RobotFileError("a robot needs at least one joint", file=file, field="joints")
+    if len(spec.joints) > MAX_JOINTS:
+        raise RobotFileError(f"{len(spec.joints):,} joints; at most {MAX_JOINTS}", file=file, field="joints")
     conv = spec.convention
     rows: list[tuple[Step, ...]] = []
     joints = []
@@ -648,6 +655,13 @@ def _from_urdf(
     from .urdf import read_urdf
 
     chain = read_urdf(text, urdf_file, tool)
+    if len(chain.joints) > MAX_JOINTS:
+        raise RobotFileError(
+            f"{len(chain.joints):,} movable joints from {chain.root!r} to {chain.tool!r}; "
+            f"at most {MAX_JOINTS}",
+            file=urdf_file,
+            field="tool",
+        )
     if not chain.joints:
         raise RobotFileError(
             f"no movable joint between the root link {chain.root!r} and {chain.tool!r}",
