@@ -10,6 +10,7 @@ exit code 2.
 from __future__ import annotations
 
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -661,3 +662,23 @@ def test_a_robot_of_more_joints_than_max_joints_is_refused_at_load(tmp_path):
     urdf = tmp_path / "arm16.urdf"
     urdf.write_text(_urdf_chain(MAX_JOINTS))
     assert toolkit.load_robot(urdf).dof == 16
+
+
+@pytest.mark.parametrize("key, value", [("urdf", '"a\\0b.urdf"'), ("tool", '"t\\nip"'), ("urdf", '""')])
+def test_a_yaml_over_a_urdf_refuses_a_path_or_tool_with_control_characters(tmp_path, key, value):
+    """``urdf: "a\\0b"`` reached Path.resolve(): ValueError "embedded null byte" (found by
+    tests/test_fuzz.py)."""
+    shutil.copy(DATA / "robots" / "omni.urdf", tmp_path / "omni.urdf")
+    text = (DATA / "robots" / "omni.yaml").read_text()
+    path = tmp_path / "omni.yaml"
+    path.write_text(re.sub(rf"^{key}: .*$", lambda _: f"{key}: {value}", text, count=1, flags=re.M))
+    with pytest.raises(toolkit.RobotFileError, match=rf"{path}: {key}: must "):
+        toolkit.load_robot(path)
+
+
+def test_a_raw_control_character_in_a_yaml_file_is_one_line(tmp_path):
+    """PyYAML's reader error spans two lines ("unacceptable character #x0000 ... in <unicode
+    string>, position 11"): the CLI printed both."""
+    path = tmp_path / "problem.yaml"
+    path.write_bytes(b"title: t\nrobot: phan\x00tom\nkind: jacobian\n")
+    _one_line_exit_2(_cli("run", str(path)), f"{path}: line 2: not valid YAML: the character #x0000")

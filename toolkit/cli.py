@@ -384,8 +384,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args))
-    except ToolkitError as exc:
-        print(f"toolkit: error: {exc}", file=sys.stderr)
+    except ToolkitError as exc:  # one line, whatever a message quotes
+        print(f"toolkit: error: {' '.join(str(exc).splitlines())}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return 130

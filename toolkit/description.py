@@ -70,7 +70,7 @@ def _name(value: str) -> str:
 
 
 Name = Annotated[StrictStr, AfterValidator(_name)]
-"""A robot, joint or constraint name: non-empty, printable characters only."""
+"""A robot, joint, link or constraint name, or a file path: non-empty, printable characters only."""
 Scalar = Annotated[Any, PlainValidator(_scalar)]
 """A number, or an expression string over the file's parameters."""
 Number = Annotated[float, PlainValidator(_number)]
@@ -153,8 +153,8 @@ class UrdfRobotSpec(_Strict):
     name: Name
     description: StrictStr = ""
     closed_form: StrictStr | None = None
-    urdf: StrictStr
-    tool: StrictStr | None = None
+    urdf: Name
+    tool: Name | None = None
     params: dict[StrictStr, Number] = {}
     joints: dict[StrictStr, UrdfJointSpec] = {}
     joint_constraints: list[ConstraintSpec] = []

@@ -136,9 +136,11 @@ def load_yaml(path: str | Path, error: type[ToolkitError]) -> object:
         raise error(f"refused: nested too deeply (at most {MAX_DEPTH} levels)", file=file) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
-        raise error(
-            f"not valid YAML: {getattr(exc, 'problem', None) or exc}",
-            file=file,
-            field=f"line {mark.line + 1}" if mark else None,
-        ) from None
+        line = mark.line + 1 if mark else None
+        if isinstance(exc, yaml.reader.ReaderError):  # a control character: its message has two lines
+            line = text.count("\n", 0, exc.position) + 1
+            problem = f"the character #x{exc.character:04x} is not allowed (write it as an escape in quotes)"
+        else:
+            problem = " ".join(str(getattr(exc, "problem", None) or exc).split())
+        raise error(f"not valid YAML: {problem}", file=file, field=f"line {line}" if line else None) from None
     return data
