@@ -682,3 +682,16 @@ def test_a_raw_control_character_in_a_yaml_file_is_one_line(tmp_path):
     path = tmp_path / "problem.yaml"
     path.write_bytes(b"title: t\nrobot: phan\x00tom\nkind: jacobian\n")
     _one_line_exit_2(_cli("run", str(path)), f"{path}: line 2: not valid YAML: the character #x0000")
+
+
+def test_a_name_too_long_for_the_file_system_is_one_line(tmp_path):
+    """``robot: xxx…`` (300 characters) made pathlib raise OSError ENAMETOOLONG (found by
+    tests/test_fuzz.py); so did the same name on the command line."""
+    long = "x" * 300
+    path = tmp_path / "problem.yaml"
+    path.write_text(f"title: t\nrobot: {long}\nkind: jacobian\ninputs: {{q: [0, 0, 0]}}\n")
+    with pytest.raises(toolkit.ProblemFileError, match=f"{path}: robot: unknown robot 'x"):
+        toolkit.load_problem(path)
+    _one_line_exit_2(_cli("run", long), "no such problem file or directory")
+    _one_line_exit_2(_cli("check", long), "unknown robot")
+    _one_line_exit_2(_cli("check", long + ".yaml"), "no such robot file")

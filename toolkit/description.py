@@ -36,7 +36,7 @@ from .coupled_limits import conflict
 from .dh import row_steps
 from .errors import InputError, RobotFileError
 from .expressions import ExpressionError, evaluate
-from .validation import MAX_MAGNITUDE, as_finite, name_problem
+from .validation import MAX_MAGNITUDE, as_finite, exists, is_file, name_problem
 from .yamlio import MAX_FILE_BYTES, load_yaml
 
 URDF_SUFFIXES = (".urdf",)
@@ -296,12 +296,12 @@ def first_error(exc: ValidationError) -> tuple[str, str, object]:
 def find_robot_file(name_or_path: str | Path) -> Path:
     """Path of a bundled robot by name (``"phantom"``), or of a given YAML or URDF file."""
     candidate = Path(name_or_path)
-    if candidate.suffix in YAML_SUFFIXES + URDF_SUFFIXES or candidate.exists():
-        if not candidate.is_file():
+    if candidate.suffix in YAML_SUFFIXES + URDF_SUFFIXES or exists(candidate):
+        if not is_file(candidate):
             raise RobotFileError("no such robot file", file=str(candidate))
         return candidate
     bundled = robots_dir() / f"{name_or_path}.yaml"
-    if bundled.is_file():
+    if is_file(bundled):
         return bundled
     known = ", ".join(bundled_robots())
     raise RobotFileError(
@@ -351,7 +351,7 @@ def load_description(
         urdf_path = (
             (path.parent / uspec.urdf).resolve() if not Path(uspec.urdf).is_absolute() else Path(uspec.urdf)
         )
-        if not urdf_path.is_file():
+        if not is_file(urdf_path):
             raise RobotFileError(
                 f"no such URDF file {uspec.urdf!r}", file=file, field="urdf", value=uspec.urdf
             )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from pathlib import Path
 
 import numpy as np
 
@@ -33,6 +34,31 @@ def beyond_floats(value: object) -> bool:
     except OverflowError:
         return True
     return False
+
+
+def is_file(path: Path) -> bool:
+    """``path.is_file()``, False for a path the system cannot even look up (a name of 300
+    characters: ENAMETOOLONG; a NUL), which pathlib raises on."""
+    try:
+        return path.is_file()
+    except (OSError, ValueError):
+        return False
+
+
+def exists(path: Path) -> bool:
+    """``path.exists()``, False for a path the system cannot look up (see :func:`is_file`)."""
+    try:
+        return path.exists()
+    except (OSError, ValueError):
+        return False
+
+
+def is_dir(path: Path) -> bool:
+    """``path.is_dir()``, False for a path the system cannot look up (see :func:`is_file`)."""
+    try:
+        return path.is_dir()
+    except (OSError, ValueError):
+        return False
 
 
 def name_problem(name: str) -> str | None:

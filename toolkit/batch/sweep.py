@@ -47,6 +47,7 @@ from pydantic import BaseModel, ConfigDict, Field, PlainValidator, StrictInt, St
 from ..description import first_error
 from ..errors import ProblemFileError, RobotFileError
 from ..robot import Robot, load_robot
+from ..validation import is_file
 from ..yamlio import load_yaml
 from .capability import isotropic_forces
 from .dexterity import gci
@@ -205,7 +206,7 @@ def load_sweep(path: str | Path) -> Sweep:
     """
     path = Path(path)
     file = str(path)
-    if not path.is_file():
+    if not is_file(path):
         raise SweepFileError("no such sweep file", file=file)
     raw = load_yaml(path, SweepFileError)
     if not isinstance(raw, dict):

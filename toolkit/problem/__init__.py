@@ -15,6 +15,7 @@ from ..description import first_error
 from ..errors import InputError, ProblemFileError, RobotFileError, SolverError
 from ..expressions import ExpressionError, evaluate
 from ..robot import Robot, load_robot
+from ..validation import exists, is_dir, is_file
 from ..yamlio import load_yaml
 from .runners import RUNNERS, Context, Outcome
 from .schema import KINDS, CheckSpec, ProblemSpec
@@ -187,7 +188,7 @@ def load_problem(path: str | Path) -> Problem:
     """
     path = Path(path)
     file = str(path)
-    if not path.is_file():
+    if not is_file(path):
         raise ProblemFileError("no such problem file", file=file)
     raw = load_yaml(path, ProblemFileError)
     if not isinstance(raw, dict):
@@ -216,7 +217,7 @@ def load_problem(path: str | Path) -> Problem:
     try:
         robot = load_robot(robot_ref, params=spec.params or None)
     except RobotFileError as exc:
-        if exc.file is not None and not Path(exc.file).is_file():  # the file named by `robot`
+        if exc.file is not None and not is_file(Path(exc.file)):  # the file named by `robot`
             raise ProblemFileError(
                 f"no such robot file: {exc.file}", file=file, field="robot", value=spec.robot
             ) from None
@@ -640,18 +641,18 @@ def resolve_problem(ref: str | Path) -> Path | None:
     from ..bundled import problems_dir
 
     path = Path(ref)
-    if path.exists():
+    if exists(path):
         return path
     if len(path.parts) == 1:
         bundled = problems_dir() / (path.name if path.suffix == ".yaml" else f"{path.name}.yaml")
-        if bundled.is_file():
+        if is_file(bundled):
             return bundled
     return None
 
 
 def is_problem_file(path: Path) -> bool:
     """Whether ``path`` is a YAML file whose top level has a ``kind`` (robot files have none)."""
-    if not path.is_file() or path.suffix not in (".yaml", ".yml"):
+    if not is_file(path) or path.suffix not in (".yaml", ".yml"):
         return False
     raw = load_yaml(path, ProblemFileError)
     return isinstance(raw, dict) and "kind" in raw
@@ -661,12 +662,12 @@ def problem_files(path: str | Path) -> list[Path]:
     """The problem files of a path: itself, every ``*.yaml`` of a directory (sorted), or the
     bundled problem of that name."""
     path = resolve_problem(path) or Path(path)
-    if path.is_dir():
+    if is_dir(path):
         files = sorted(path.glob("*.yaml"), key=_natural)
         if not files:
             raise ProblemFileError("no *.yaml problem files in this directory", file=str(path))
         return files
-    if not path.exists():
+    if not exists(path):
         raise ProblemFileError("no such problem file or directory", file=str(path))
     return [path]
 
