@@ -695,3 +695,18 @@ def test_a_name_too_long_for_the_file_system_is_one_line(tmp_path):
     _one_line_exit_2(_cli("run", long), "no such problem file or directory")
     _one_line_exit_2(_cli("check", long), "unknown robot")
     _one_line_exit_2(_cli("check", long + ".yaml"), "no such robot file")
+
+
+def test_export_urdf_writes_nothing_that_does_not_load_back(tmp_path, monkeypatch, capsys):
+    """The names' rules make every export load back (tests/test_fuzz.py checks each robot it
+    loads); the command also reads its URDF back with our reader and Pinocchio's before writing,
+    so that a future slip cannot write a broken file. Here a NUL slipped into the text."""
+    from toolkit import cli
+
+    out = tmp_path / "out.urdf"
+    broken = toolkit.load_robot("phantom").to_urdf().replace('name="theta2"', 'name="the\x00ta2"')
+    monkeypatch.setattr(toolkit.Robot, "to_urdf", lambda self: broken)
+    assert cli.main(["export-urdf", "phantom", "-o", str(out)]) == 2
+    assert not out.exists()
+    err = capsys.readouterr().err
+    assert err.startswith(f"toolkit: error: {out}: ") and err.count("\n") == 1, err

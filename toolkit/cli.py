@@ -31,11 +31,27 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"toolkit: error: {message}\n")
 
 
+def _loads_back(text: str, file: str) -> None:
+    """Refuse to write a URDF that our reader or Pinocchio's would not load back."""
+    import pinocchio as pin
+
+    from .urdf import read_urdf
+
+    read_urdf(text, file, "tool")
+    try:
+        pin.buildModelFromXML(text)
+    except (RuntimeError, ValueError) as exc:
+        raise ToolkitError(
+            f"the exported URDF does not load back in Pinocchio ({exc}): not written", file=file
+        ) from None
+
+
 def _cmd_export_urdf(args: argparse.Namespace) -> int:
     from .robot import load_robot
 
     robot = load_robot(args.robot, tool=args.tool)
     text = robot.to_urdf()
+    _loads_back(text, args.output)
     if args.output == "-":
         sys.stdout.write(text)
     else:
