@@ -710,3 +710,40 @@ def test_export_urdf_writes_nothing_that_does_not_load_back(tmp_path, monkeypatc
     assert not out.exists()
     err = capsys.readouterr().err
     assert err.startswith(f"toolkit: error: {out}: ") and err.count("\n") == 1, err
+
+
+@pytest.mark.parametrize(
+    "old, new",
+    [
+        ('<robot name="one">', "<robot>"),  # urdfdom: "No name given for the robot"
+        ('<inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/>', ""),  # no <inertia>
+        (' ixy="0"', ""),  # urdfdom: "inertia element missing ixy attribute"
+        (  # a joint off the chain without a <limit>: urdfdom refuses the whole file
+            "</robot>",
+            '<link name="x"/><joint name="jx" type="prismatic"><parent link="l0"/><child link="x"/></joint>'
+            "</robot>",
+        ),
+    ],
+)
+def test_what_our_urdf_reader_defaults_pinocchio_gets_written_in(tmp_path, old, new):
+    """Our reader accepted these (a default name, zero inertia, a locked joint), Pinocchio's
+    (urdfdom) refused the same text: robot.pinocchio() and toolkit check raised "The XML stream
+    does not contain a valid URDF model" (22 of 2,000 mutated URDFs of tests/test_fuzz.py)."""
+    text = _urdf()
+    assert old in text
+    path = tmp_path / "arm.urdf"
+    path.write_text(text.replace(old, new, 1))
+    robot = toolkit.load_robot(path, tool="tip")
+    assert robot.pinocchio().nq == 1
+    assert toolkit.check_consistency(robot, samples=3).ok
+
+
+def test_an_is_check_against_a_vector_is_one_line(tmp_path):
+    """``saturated is [1, 2]``: bool(True == array) raised numpy's "truth value of an array is
+    ambiguous" (found by tests/test_fuzz.py); lists of booleans keep working."""
+    path = _problem(
+        tmp_path,
+        "kind: statics\ninputs: {q: [0, 0.5, 0.5], F: [1, 0, 0]}\n"
+        "expect:\n  - {quantity: saturated, op: is, value: [1, 2]}\n",
+    )
+    _one_line_exit_2(_cli("run", str(path)), f"{path}: expect[0].value: op 'is' compares one value")

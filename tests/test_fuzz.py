@@ -107,7 +107,10 @@ def _parent(tree: object, path: tuple) -> object:
 
 
 def _is_number(value: object) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+    """A number a float can hold (10**400 is not scaled: it stays what it is)."""
+    return isinstance(value, float) or (
+        isinstance(value, int) and not isinstance(value, bool) and abs(value) < 2**53
+    )
 
 
 def _mutate(tree: object, data) -> tuple[object, list[str]]:
@@ -216,8 +219,9 @@ def _refused_in_one_line(exc: toolkit.ToolkitError, path: Path) -> None:
 def _sound_robot(robot: toolkit.Robot, tmp_path: Path) -> None:
     """What a robot that loaded must give: finite kinematics, and an export that loads back."""
     q = (robot.lower + robot.upper) / 2
-    T, J = robot.fk(q), robot.jacobian(q)
-    assert np.all(np.isfinite(T)) and np.all(np.isfinite(J)), (T, J)
+    T, J, g = robot.fk(q), robot.jacobian(q), robot.gravity(q)
+    assert np.all(np.isfinite(T)) and np.all(np.isfinite(J)) and np.all(np.isfinite(g)), (T, J, g)
+    robot.pinocchio()  # what toolkit check builds first (a negative inertia raised here)
     exported = tmp_path / "exported.urdf"
     exported.write_text(robot.to_urdf())
     back = toolkit.load_robot(exported, tool="tool")  # any error here is a wrong answer

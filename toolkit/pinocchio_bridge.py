@@ -9,7 +9,10 @@ joint, the placement follows the ``base`` transform). A joint along ±x, ±y or 
 A robot read from a URDF gets its Pinocchio model from Pinocchio's own URDF parser (the
 independent check of ours): the joints off the chain are locked at zero with
 ``buildReducedModel``, continuous joints on the chain are given to it as revolute ones (one
-coordinate each), and the limits, damping and gravity are the robot file's.
+coordinate each), and the limits, damping and gravity are the robot file's. What our reader
+takes as a default and Pinocchio's (urdfdom) requires is written in first: the robot's name, a
+missing ``<inertia>`` or inertia entry (0), a joint's missing ``<limit>`` effort and velocity
+(the robot file's on the chain, 0 off it).
 """
 
 from __future__ import annotations
@@ -71,8 +74,33 @@ def build_pinocchio(desc: RobotDescription) -> pin.Model:
     return model
 
 
+_INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+
+
+def _fill_defaults(root: ET.Element, desc: RobotDescription) -> None:
+    """Write in the values our URDF reader defaults and urdfdom refuses to do without."""
+    if not root.get("name"):
+        root.set("name", desc.name)
+    for inertial in root.iter("inertial"):
+        inertia = inertial.find("inertia")
+        inertia = ET.SubElement(inertial, "inertia") if inertia is None else inertia
+        for key in _INERTIA_KEYS:
+            if inertia.get(key) is None:
+                inertia.set(key, "0")
+    chain = {j.name: j for j in desc.joints}
+    for element in root.findall("joint"):
+        if element.get("type") in ("revolute", "prismatic"):
+            limit = element.find("limit")
+            limit = ET.SubElement(element, "limit") if limit is None else limit
+            joint = chain.get(element.get("name"))
+            for key in ("effort", "velocity"):
+                if limit.get(key) is None:
+                    limit.set(key, repr(getattr(joint, key)) if joint is not None else "0")
+
+
 def _from_urdf(desc: RobotDescription) -> pin.Model:
     root = ET.fromstring(desc.urdf_text)
+    _fill_defaults(root, desc)
     chain = {j.name: j for j in desc.joints}
     for element in root.findall("joint"):
         joint = chain.get(element.get("name"))

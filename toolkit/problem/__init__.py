@@ -470,7 +470,18 @@ def _holds(problem: Problem, outcome: Outcome, spec: CheckSpec, where: str) -> t
         strict = op not in ("is", "contains")
         expected = _resolve(problem, spec.value, f"{where}.value", _names(problem, outcome), strict)
     if op == "is":
-        passed = bool(actual == expected) if not isinstance(actual, np.ndarray) else False
+        try:
+            if isinstance(expected, np.ndarray):  # numbers: bool(x == array) is ambiguous
+                raise ValueError
+            passed = bool(actual == expected) if not isinstance(actual, np.ndarray) else False
+        except ValueError:  # a list of arrays against a list
+            raise ProblemFileError(
+                "op 'is' compares one value (a status, a name, a boolean, a number) or a list of booleans "
+                "or names: use '==' for numbers",
+                file=problem.file,
+                field=f"{where}.value",
+                value=spec.value,
+            ) from None
     elif op == "contains":
         passed = _contains(problem, actual, expected, spec, where)
     else:
