@@ -36,6 +36,7 @@ import pinocchio as pin
 
 from .errors import InputError
 from .forces import allocate_force
+from .haptics.shapes import MAX_DAMPING, MAX_STIFFNESS
 from .robot import Robot
 from .validation import as_count, as_positive, as_vector
 
@@ -62,6 +63,16 @@ def servo_periods(duration: float, period: float) -> int:
     return int(steps)
 
 
+def _check_spring(stiffness: float, damping: float, name: str) -> None:
+    """A spring–damper's stiffness [N/m] and damping [N·s/m]: finite, ≥ 0 and within the
+    haptic shapes' bounds (``MAX_STIFFNESS``, ``MAX_DAMPING`` of :mod:`toolkit.haptics.shapes`)."""
+    k = as_positive(stiffness, f"{name}.stiffness", allow_zero=True)
+    b = as_positive(damping, f"{name}.damping", allow_zero=True)
+    for value, limit, what in ((k, MAX_STIFFNESS, "stiffness"), (b, MAX_DAMPING, "damping")):
+        if value > limit:
+            raise InputError(f"must be at most {limit:g}, got {value:g}", field=f"{name}.{what}")
+
+
 @dataclass(frozen=True)
 class VirtualWall:
     """A plane wall: ``point`` on it and outward ``normal`` [m, world]; stiffness K [N/m]
@@ -71,6 +82,9 @@ class VirtualWall:
     normal: np.ndarray
     stiffness: float
     damping: float = 0.0
+
+    def __post_init__(self) -> None:
+        _check_spring(self.stiffness, self.damping, "wall")
 
     def force(self, p: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, float]:
         """Force the device must apply on the hand [N] and the penetration δ [m] at p, v."""
@@ -91,6 +105,11 @@ class Hand:
     damping: float = 3.0
     push: tuple[float, float, float] = (0.0, 0.0, -0.015)
     push_time: float = 0.5
+
+    def __post_init__(self) -> None:
+        _check_spring(self.stiffness, self.damping, "hand")
+        as_vector(self.push, 3, "hand.push")
+        as_positive(self.push_time, "hand.push_time")
 
     def reference(self, start: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
         s = min(t / self.push_time, 1.0)

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ProblemFileError
+from ..errors import InputError, ProblemFileError
 from ..expressions import MATH_FUNCTIONS, ExpressionError, evaluate
 from ..forces import allocate_force
 from ..ik import DifferentialIK, solve_ik
@@ -535,19 +535,31 @@ def _force_servo(c: Context) -> Outcome:
     w = i.wall
     normal = c.unit(w.normal, "inputs.wall.normal")
     point = r.position(q0) + c.vector(w.offset, 3, "inputs.wall.offset")
-    wall = VirtualWall(
-        point,
-        normal,
-        c.scalar(w.stiffness, "inputs.wall.stiffness"),
-        c.scalar(w.damping, "inputs.wall.damping"),
-    )
     h = i.hand
-    hand = Hand(
-        c.scalar(h.stiffness, "inputs.hand.stiffness"),
-        c.scalar(h.damping, "inputs.hand.damping"),
-        tuple(c.vector(h.push, 3, "inputs.hand.push")),
-        c.scalar(h.push_time, "inputs.hand.push_time"),
-    )
+    try:
+        wall = VirtualWall(
+            point,
+            normal,
+            c.scalar(w.stiffness, "inputs.wall.stiffness"),
+            c.scalar(w.damping, "inputs.wall.damping"),
+        )
+        hand = Hand(
+            c.scalar(h.stiffness, "inputs.hand.stiffness"),
+            c.scalar(h.damping, "inputs.hand.damping"),
+            tuple(c.vector(h.push, 3, "inputs.hand.push")),
+            c.scalar(h.push_time, "inputs.hand.push_time"),
+        )
+    except InputError as exc:  # a spring's bad number: name the file's field
+        raise ProblemFileError(
+            exc.message, file=c.file, field=f"inputs.{exc.field}", value=exc.value
+        ) from None
+    for k, stiffness in enumerate([] if o.sweep is None else o.sweep):
+        try:
+            VirtualWall(point, normal, c.scalar(stiffness, f"options.sweep[{k}]"), wall.damping)
+        except InputError as exc:
+            raise ProblemFileError(
+                exc.message, file=c.file, field=f"options.sweep[{k}]", value=stiffness
+            ) from None
     duration = c.scalar(i.duration, "inputs.duration")
     servo = ForceServo(r, torque_loop_gain=o.torque_loop_gain)
     kwargs = dict(duration=duration, period=o.period, hand=hand, servo=servo, encoder_counts=o.encoder_counts)
@@ -793,8 +805,6 @@ def _force_capability(c: Context) -> Outcome:
 def _haptic_items(c: Context, start: np.ndarray) -> tuple[list, list]:
     """The scene's items from the file (positions from the start tool point), and the open-core
     half-spaces among them (for the violation check)."""
-    from ..errors import InputError
-
     items, half_spaces = [], []
     for k, spec in enumerate(c.inputs.scene):
         where = f"inputs.scene[{k}]"
