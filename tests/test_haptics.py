@@ -401,7 +401,7 @@ def test_loop_callback_stop_and_threads(phantom):
         seen.append(state.tick)
         state.force = state.force + [0.0, 0.0, 0.2]
 
-    loop = HapticLoop(device, Scene([]), rate=1000, callback=push)
+    loop = HapticLoop(device, Scene([]), rate=1000, callback=push, watchdog=1000)  # a loaded CI machine
     before = threading.active_count()
     run = loop.run(0.05, realtime=True)
     assert seen == list(range(50)) and run.timing is not None and run.timing.ticks == 50
@@ -415,8 +415,9 @@ def test_loop_callback_stop_and_threads(phantom):
     def broken(state):
         raise RuntimeError("user code failed")
 
-    with pytest.raises(RuntimeError, match="user code failed"):
+    with pytest.raises(toolkit.HapticFault, match="user code failed") as fault:
         HapticLoop(device, Scene([]), callback=broken).run(0.01, realtime=False)
+    assert fault.value.reason == "callback" and isinstance(fault.value.__cause__, RuntimeError)
     np.testing.assert_array_equal(device.tau_command, np.zeros(3))  # released after the error
 
 
@@ -433,7 +434,7 @@ def test_loop_and_device_bad_input(phantom):
         device.command([0, 0])
     with pytest.raises(toolkit.InputError, match="substep"):
         SimulatedDevice(phantom, substep=0.1)
-    with pytest.raises(toolkit.SolverError, match="OpenHaptics"):
+    with pytest.raises(toolkit.DeviceError, match="OpenHaptics"):
         OpenHapticsDevice(phantom)
 
 
@@ -447,13 +448,15 @@ def test_cli_haptics_prints_the_timing_table():
             timeout=300,
         )
 
-    ok = cli("problems/phantom_haptic_sphere.yaml", "--seconds", "0.3")
+    # a loaded CI machine may miss 3 ms deadlines: the watchdog is tested in test_haptic_loop.py
+    ok = cli("problems/phantom_haptic_sphere.yaml", "--seconds", "0.3", "--watchdog", "200")
     assert ok.returncode == 0, ok.stderr
     assert "period [µs]" in ok.stdout and "overruns" in ok.stdout and "p99" in ok.stdout
     for args, message in (
         (["problems/phantom_4_statics.yaml"], "haptic_rendering"),
         (["problems/phantom_haptic_sphere.yaml", "--seconds", "1e6"], "--seconds"),
         (["problems/phantom_haptic_sphere.yaml", "--rate", "1e9"], "--rate"),
+        (["problems/phantom_haptic_sphere.yaml", "--watchdog", "0.5"], "--watchdog"),
     ):
         bad = cli(*args)
         assert bad.returncode == 2 and message in bad.stderr and "Traceback" not in bad.stderr

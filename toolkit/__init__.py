@@ -8,7 +8,15 @@ from . import haptics
 from .batch import IKBatchResult, solve_ik_batch
 from .bundled import bundled_problems, bundled_robots
 from .consistency import ConsistencyReport, check_consistency
-from .errors import InputError, ProblemFileError, RobotFileError, SolverError, ToolkitError
+from .errors import (
+    DeviceError,
+    HapticFault,
+    InputError,
+    ProblemFileError,
+    RobotFileError,
+    SolverError,
+    ToolkitError,
+)
 from .forces import ForceResult, allocate_force, contact_torques, gravity_compensation
 from .haptics import ForceCapability, HapticLoop, SimulatedDevice, force_capability
 from .ik import DifferentialIK, IKResult, StepResult, solve_ik
@@ -21,11 +29,13 @@ from .viewer import Scene, show
 
 __all__ = [
     "ConsistencyReport",
+    "DeviceError",
     "DifferentialIK",
     "ForceCapability",
     "ForceResult",
     "ForceServo",
     "Hand",
+    "HapticFault",
     "HapticLoop",
     "IKBatchResult",
     "IKResult",

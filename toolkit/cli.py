@@ -15,7 +15,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from .errors import ToolkitError
+from .errors import HapticFault, ToolkitError
 
 MAX_CHECK_SAMPLES = 100_000
 """Most configurations ``toolkit check`` compares (about 20 s)."""
@@ -170,13 +170,9 @@ def _cmd_view(args: argparse.Namespace) -> int:
             return 0
         print(f"meshcat scene of {what} at {scene.url()}  (Ctrl-C to stop)", flush=True)
         print(f"legend: {scene.legend_text()}", flush=True)
-        import signal
         import time
 
-        def stop(signum, frame):  # SIGTERM: leave through the same path as Ctrl-C
-            raise KeyboardInterrupt
-
-        signal.signal(signal.SIGTERM, stop)  # the CLI owns this process; the library never does this
+        _interrupt_on_sigterm()
         try:
             while True:
                 time.sleep(1.0)
@@ -224,17 +220,39 @@ def _cmd_haptics(args: argparse.Namespace) -> int:
         raise ToolkitError(f"must be in (0, {MAX_SECONDS:g}] s, got {seconds:g}", field="--seconds")
     if args.rate is not None and not 1 <= args.rate <= MAX_RATE:
         raise ToolkitError(f"must be between 1 and {MAX_RATE:g} Hz, got {args.rate:g}", field="--rate")
+    if not 1 <= args.watchdog <= 10_000:
+        raise ToolkitError(f"must be between 1 and 10,000 periods, got {args.watchdog:g}", field="--watchdog")
     loop, _ = build_haptic_loop(
-        Context(problem.robot, problem.inputs, problem.options, problem.file), args.rate
+        Context(problem.robot, problem.inputs, problem.options, problem.file), args.rate, args.watchdog
     )
     realtime = not args.simulated_time
     mode = "realtime" if realtime else "as fast as it goes (not realtime)"
     print(
         f"{args.file}: {problem.spec.title}\nrunning {seconds:g} s at {loop.rate:g} Hz, {mode}...", flush=True
     )
-    result = loop.run(seconds, realtime=realtime)
+    _interrupt_on_sigterm()
+    try:
+        result = loop.run(seconds, realtime=realtime)
+    except HapticFault as fault:  # the device is already at zero torque
+        if fault.run is not None:
+            print(f"before the fault: {fault.run}")
+        raise
+    except KeyboardInterrupt:
+        print(f"interrupted; zero torque sent. {loop.last_run}", flush=True)
+        return 130
     print(result)
     return 0
+
+
+def _interrupt_on_sigterm() -> None:
+    """SIGTERM leaves through the same path as Ctrl-C (the CLI owns this process; the library
+    never installs handlers)."""
+    import signal
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, interrupt)
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
@@ -310,6 +328,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rate", type=float, help="loop rate [Hz] (default: the file's options.rate)")
     p.add_argument(
         "--simulated-time", action="store_true", help="run the ticks as fast as they go (no timing table)"
+    )
+    p.add_argument(
+        "--watchdog",
+        type=float,
+        default=3.0,
+        help="realtime deadline of a tick, in periods: later, zero torque and a fault (default: 3)",
     )
     p.set_defaults(func=_cmd_haptics)
 

@@ -40,3 +40,24 @@ class InputError(ToolkitError):
 
 class SolverError(ToolkitError):
     """A solver backend is missing or failed in a way the caller must know about."""
+
+
+class DeviceError(ToolkitError):
+    """A haptic device is missing, failed, or was used in a way it does not allow."""
+
+
+class HapticFault(ToolkitError):
+    """A haptic run ended on a fault; the device was commanded zero torque before this was raised.
+
+    Attributes:
+        reason: What tripped: ``"callback"`` (the callback raised), ``"device"`` (the device
+            raised), ``"reading"`` (an implausible encoder reading), ``"watchdog"`` (a tick
+            missed its deadline), ``"command"`` (no efforts could be computed) or ``"loop"``
+            (the loop itself failed).
+        run: The ticks recorded before the fault (a ``toolkit.haptics.LoopResult``), or None.
+    """
+
+    def __init__(self, message: str, *, reason: str, run: object = None, field: str | None = None) -> None:
+        self.reason = reason
+        self.run = run
+        super().__init__(message, field=field)

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import bisect
 import math
+import threading
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -34,7 +35,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InputError, SolverError
+from ..errors import DeviceError, InputError
 from ..fast import BufferedFunction, compiled
 from ..robot import Robot
 from ..servo import ForceServo, MotorModel
@@ -183,7 +184,9 @@ class SimulatedDevice:
         torque_loop_gain, motor: The amplifiers' torque loop (:class:`toolkit.servo.ForceServo`).
         gravity: Simulate gravity (the loop compensates it).
 
-    Not shared by threads: a device belongs to one servo loop.
+    Not shared by threads: a device belongs to one servo loop. ``read`` and ``command`` may
+    be called from other threads (the loop's watchdog commands zero from its own), but two
+    threads calling :meth:`advance` at once get a ``DeviceError``, not a mixed simulation.
     """
 
     def __init__(
@@ -227,6 +230,7 @@ class SimulatedDevice:
         self.weight = -self.hand_mass * np.asarray(self.model.gravity.linear)  # carried by the user
         self._weight = self.weight.tolist()
         self._substep = self._substep_buffers()
+        self._advancing = threading.Lock()  # held by the one thread integrating
         self.reset(q0)
 
     def _substep_buffers(self) -> BufferedFunction:
@@ -305,12 +309,25 @@ class SimulatedDevice:
         semi-implicit Euler step.
 
         Raises:
-            SolverError: when the simulation diverges (speeds above 10⁴ rad/s).
+            DeviceError: when the simulation diverges (speeds above 10⁴ rad/s), or when another
+                thread is advancing this device at the same time.
         """
         if not (type(dt) is float and 0.0 < dt <= MAX_ADVANCE):
             dt = as_positive(dt, "dt")
             if dt > MAX_ADVANCE:
                 raise InputError(f"must be at most {MAX_ADVANCE:g} s, got {dt:g}", field="dt")
+        if not self._advancing.acquire(blocking=False):
+            raise DeviceError(
+                "advance() called from two threads at once: a device belongs to one servo loop",
+                field="device",
+            )
+        try:
+            self._integrate(dt)
+        finally:
+            self._advancing.release()
+
+    def _integrate(self, dt: float) -> None:
+        """:meth:`advance`'s integration (its caller holds the device)."""
         steps, h = self._steps(dt)
         f, inputs, outputs = self._substep, self._in, self._out
         q, v, i, tau_d, pull = inputs["q"], inputs["v"], inputs["i"], inputs["tau_d"], inputs["pull"]
@@ -333,7 +350,7 @@ class SimulatedDevice:
             q += h * v
         self.t += dt
         if not all(abs(x) < 1e4 for x in v.tolist()):  # NaN fails too
-            raise SolverError(f"the simulation diverged at t = {self.t:.4f} s (speeds {v})", field="device")
+            raise DeviceError(f"the simulation diverged at t = {self.t:.4f} s (speeds {v})", field="device")
         self.q, self.v, self.current = q.copy(), v.copy(), i.copy()
         self._read_encoders(dt)
 
@@ -398,11 +415,11 @@ class OpenHapticsDevice:
     force, 700 N/m stiffness and 5 N·s/m damping.
 
     Raises:
-        SolverError: always here (no OpenHaptics runtime on this machine).
+        DeviceError: always here (no OpenHaptics runtime on this machine).
     """
 
     def __init__(self, robot: Robot, device_name: str = "Default Device") -> None:
-        raise SolverError(
+        raise DeviceError(
             "OpenHaptics is not available here: install the OpenHaptics SDK and its device driver, "
             "then implement toolkit.haptics.Device on the HD API (see OpenHapticsDevice's docstring)",
             field="device",

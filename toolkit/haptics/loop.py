@@ -1,49 +1,74 @@
-"""The haptic servo loop: a dedicated thread, a fixed rate, its timing measured.
+"""The haptic servo loop: a dedicated thread, a fixed rate, its timing measured, and failing safe.
 
 Each tick (period T = 1/rate):
 
-1. ``q, dq = device.read()``; the tool point p and its velocity ``v = J dq`` (one compiled
-   call for p and J);
+1. ``q, dq = device.read()``, checked (:class:`toolkit.haptics.safety.ReadingCheck`: finite,
+   and no jump faster than the joints can move); the tool point p and its velocity
+   ``v = J dq`` (one compiled call for p and J);
 2. the proxy moves and gives the force on the hand (:class:`toolkit.haptics.proxy.Proxy`);
 3. optionally the passivity controller adds its damper (:mod:`toolkit.haptics.passivity`);
 4. the user's ``callback(state)`` runs, and may change ``state.force``;
-5. ``allocate_force(robot, q, F, keep_direction=True)``: the efforts ``τ = Jᵀ (α F) + g(q)``
+5. when the run started with the device inside a shape, the force is ramped in linearly
+   over ``ramp_in`` seconds (no full-force kick at the first tick);
+6. ``allocate_force(robot, q, F, keep_direction=True)``: the efforts ``τ = Jᵀ (α F) + g(q)``
    with the largest α ∈ [0, 1] within the effort limits (the force keeps its direction
    when it saturates; gravity compensated), and ``device.command(τ)``;
-6. ``device.advance(T)`` (a simulated device integrates one period; a real one waits).
+7. ``device.advance(T)`` (a simulated device integrates one period; a real one waits).
+
+**Failing safe.** Whatever ends a run — its last tick, :meth:`HapticLoop.stop`, an exception
+of any kind in the callback or the device, an implausible reading, Ctrl-C in the caller's
+thread, the end of the main thread (interpreter exit) — the last command the device
+receives is zero torque, sent before :meth:`HapticLoop.run` returns or raises. A fault
+raises :class:`toolkit.HapticFault` with the ticks recorded before it as ``.run`` (the
+original exception as its ``__cause__``) and *latches* the loop: it runs again only after
+:meth:`HapticLoop.clear_fault`. Ctrl-C re-raises ``KeyboardInterrupt`` once the zero is sent
+(the ticks are in :attr:`HapticLoop.last_run`). The loop's thread is not a daemon and ends
+within a tick when the main thread ends, so interpreter exit waits for its zero command; an
+``atexit`` hook commands zero to the device of any loop still armed. Only ``os._exit`` or a
+signal that kills the process (SIGKILL; SIGTERM without a handler) leave a command in
+place: a real device must then rely on its amplifiers' own watchdog.
+
+**Watchdog** (realtime runs, ``watchdog`` periods, 3 by default): when no tick has completed
+for that long, a separate thread commands zero torque, and the run ends with a
+``HapticFault`` (``reason="watchdog"``) as soon as the watchdog has fired, even while the
+loop's thread is still blocked; the blocked tick's own command is then never sent.
 
 **Timing policy** (``realtime=True``): absolute deadlines ``t0 + k T`` on
 ``time.perf_counter()``, reached by spinning (busy-waiting) on it, not by ``time.sleep``,
 whose wake-ups are late by tens to hundreds of µs. A tick that ends after the next deadline
 is an *overrun*; the loop then skips to the next deadline still ahead (it never runs a burst
 of late ticks to catch up). The result gives the period between tick starts (p50, p99,
-max), the overruns, and the work per tick. The loop runs in its own thread (``daemon``),
-stops after its ticks, on :meth:`HapticLoop.stop`, or when the calling thread is
-interrupted (Ctrl-C), and leaves nothing running; the device is then commanded zero torque.
-Process-wide settings (the interpreter's switch interval, priorities) are left alone.
+max), the overruns, and the work per tick. Process-wide settings (signal handlers, the
+interpreter's switch interval, priorities) are left alone.
 
 ``realtime=False`` runs the same ticks as fast as they go (a simulated device's time still
-advances T per tick): the same forces, deterministic, for tests and problem files.
+advances T per tick): the same forces, deterministic, for tests and problem files; its
+watchdog is off (no wall-clock deadline applies to simulated time).
 """
 
 from __future__ import annotations
 
+import atexit
 import math
 import threading
 import time
+import weakref
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InputError, ToolkitError
+from ..errors import HapticFault, InputError
 from ..fast import PerThreadFunction
 from ..forces import allocate_force
 from ..validation import as_positive
 from .device import Device
 from .passivity import PassivityController
-from .proxy import Contact, Proxy
+from .proxy import Proxy
+from .record import LoopResult, LoopTiming, Recording, TickState
+from .safety import ReadingCheck, Watchdog, plausible_speed, ramp_ticks
 from .shapes import Scene
+
+__all__ = ["HapticLoop", "LoopResult", "LoopTiming", "TickState"]
 
 MAX_RATE = 20_000.0
 """Highest loop rate accepted [Hz]."""
@@ -51,133 +76,55 @@ MAX_SECONDS = 600.0
 """Longest run accepted [s]."""
 MAX_TICKS = 2_500_000
 """Most ticks one run may record (600 s at about 4 kHz)."""
+DEFAULT_RAMP_IN = 0.5
+"""Time over which a run that starts inside a shape ramps its force in [s]."""
+RELEASE_WAIT = 1.0
+"""Longest wait [s] for the loop's thread to send its zero command after Ctrl-C, before the
+caller's thread sends it itself."""
+
+_ARMED: weakref.WeakSet[HapticLoop] = weakref.WeakSet()
+"""Loops whose run has started and not yet sent its zero command (for the atexit hook)."""
 
 
-@dataclass
-class TickState:
-    """What the callback sees each tick (it may change ``force``).
-
-    Attributes:
-        tick: Index of the tick. t: The device's time at the tick [s].
-        q, dq: Measured joint values [rad] and speeds [rad/s].
-        position, velocity: Tool point [m] and velocity [m/s], world axes.
-        contact: The proxy's update (proxy position, active shapes, penetration).
-        force: The force on the hand about to be rendered [N, world]; write a new 3-vector
-            to change it (it is then saturated like any other).
-    """
-
-    tick: int
-    t: float
-    q: np.ndarray
-    dq: np.ndarray
-    position: np.ndarray
-    velocity: np.ndarray
-    contact: Contact
-    force: np.ndarray
-
-
-@dataclass
-class LoopTiming:
-    """Timing of a realtime run; periods between tick starts [s].
-
-    Attributes:
-        p50, p99, max: Of the period [s]. overruns: Ticks that ended after the next deadline.
-        work_p50, work_p99, work_max: Time spent in a tick's work [s].
-        ticks: Ticks run. rate: Asked rate [Hz]. duration: Wall time of the run [s].
-    """
-
-    p50: float
-    p99: float
-    max: float
-    overruns: int
-    work_p50: float
-    work_p99: float
-    work_max: float
-    ticks: int
-    rate: float
-    duration: float
-    policy: str = "spin-wait on time.perf_counter() to absolute deadlines; late ticks skip ahead"
-
-    def table(self) -> str:
-        """The timing as a small table (µs)."""
-        us = 1e6
-        return "\n".join(
-            [
-                f"loop at {self.rate:g} Hz (period {us / self.rate:.1f} µs): {self.ticks:,} ticks in "
-                f"{self.duration:.2f} s; {self.policy}",
-                f"  {'':12} {'p50':>10} {'p99':>10} {'max':>10}",
-                f"  {'period [µs]':12} {self.p50 * us:10.1f} {self.p99 * us:10.1f} {self.max * us:10.1f}",
-                f"  {'work [µs]':12} {self.work_p50 * us:10.1f} {self.work_p99 * us:10.1f} "
-                f"{self.work_max * us:10.1f}",
-                f"  overruns: {self.overruns} ({100 * self.overruns / max(self.ticks, 1):.3f} % of ticks)",
-            ]
-        )
-
-    def __str__(self) -> str:
-        return self.table()
-
-
-@dataclass
-class LoopResult:
-    """What a run recorded, one row per tick.
-
-    Attributes:
-        t: The device's time at each tick [s].
-        forces: (k, 3) force rendered on the hand, after saturation [N, world].
-        force_desired: (k, 3) the force asked for (proxy, passivity controller, callback) [N].
-        proxy: (k, 3) the proxy [m]. position: (k, 3) the measured tool point [m].
-        velocity: (k, 3) its velocity [m/s]. penetration: (k,) ‖x_f − x_d‖ [m].
-        scale: (k,) α of the saturation (1: not saturated). contacts: (k,) active shapes.
-        energy: (k,) the passivity observer's W [J] (0 without a controller).
-        pc_damping: (k,) the controller's α [N·s/m]. q: (k, dof) measured joint values [rad].
-        timing: :class:`LoopTiming` of a realtime run, else None.
-        stopped: The run was stopped before its last tick.
-    """
-
-    t: np.ndarray
-    forces: np.ndarray
-    force_desired: np.ndarray
-    proxy: np.ndarray
-    position: np.ndarray
-    velocity: np.ndarray
-    penetration: np.ndarray
-    scale: np.ndarray
-    contacts: np.ndarray
-    energy: np.ndarray
-    pc_damping: np.ndarray
-    q: np.ndarray
-    timing: LoopTiming | None = None
-    stopped: bool = False
-
-    def __str__(self) -> str:
-        k = len(self.t)
-        s = (
-            f"{k:,} ticks: max penetration {1e3 * float(np.max(self.penetration, initial=0)):.3f} mm, "
-            f"max force {float(np.max(np.linalg.norm(self.forces, axis=1), initial=0)):.3f} N, "
-            f"saturated ticks {int(np.sum(self.scale < 1))}"
-        )
-        return s + ("\n" + self.timing.table() if self.timing is not None else "")
-
-
-@dataclass
-class _Record:
-    n: int
-    dof: int
-    arrays: dict = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        n = self.n
-        for name in ("forces", "force_desired", "proxy", "position", "velocity"):
-            self.arrays[name] = np.zeros((n, 3))
-        for name in ("t", "penetration", "energy", "pc_damping", "start", "end"):
-            self.arrays[name] = np.zeros(n)
-        self.arrays["scale"] = np.ones(n)
-        self.arrays["q"] = np.zeros((n, self.dof))
-        self.arrays["contacts"] = np.zeros(n, dtype=int)
+@atexit.register
+def _release_all() -> None:
+    for loop in list(_ARMED):
+        loop._send_zero()
 
 
 def _kinematics_function(robot) -> PerThreadFunction:
     return robot.memo.get(("haptics_kinematics",), lambda: PerThreadFunction(robot.casadi.kinematics))
+
+
+class _Tripped(Exception):
+    """The watchdog fired while this tick ran: its command must not be sent."""
+
+
+def _check_options(rate: float, callback, passivity, watchdog, ramp_in: float):
+    """The loop's numeric options, checked: (rate, passivity, watchdog periods or None, ramp_in)."""
+    rate = as_positive(rate, "rate")
+    if not 1.0 <= rate <= MAX_RATE:
+        raise InputError(f"must be between 1 and {MAX_RATE:g} Hz, got {rate:g}", field="rate")
+    if callback is not None and not callable(callback):
+        raise InputError(f"expected a callable, got {callback!r}", field="callback")
+    if passivity is True:
+        passivity = PassivityController(1.0 / rate)
+    elif passivity is False:
+        passivity = None
+    if passivity is not None and not isinstance(passivity, PassivityController):
+        raise InputError(
+            f"expected a PassivityController, True or None, got {passivity!r}", field="passivity"
+        )
+    if watchdog is not None:
+        watchdog = as_positive(watchdog, "watchdog")
+        if not 1.0 <= watchdog <= 10_000:
+            raise InputError(
+                f"must be between 1 and 10,000 periods (or None), got {watchdog:g}", field="watchdog"
+            )
+    ramp_in = as_positive(ramp_in, "ramp_in", allow_zero=True)
+    if ramp_in > MAX_SECONDS:
+        raise InputError(f"must be at most {MAX_SECONDS:g} s, got {ramp_in:g}", field="ramp_in")
+    return rate, passivity, watchdog, ramp_in
 
 
 class HapticLoop:
@@ -191,8 +138,14 @@ class HapticLoop:
         passivity: A :class:`PassivityController`, True for one at this rate, or None.
         gravity_compensation: Add g(q) to the efforts.
         proxy_iterations: The proxy's re-linearisations per tick.
+        watchdog: Deadline of a realtime tick, in periods (1 to 10,000), or None for no watchdog.
+        max_joint_speed: Plausible joint speed [rad/s or m/s] (a number or one per joint; inf
+            for no jump check); default 5 × the robot file's velocity limits.
+        ramp_in: Time [s] over which a run that starts with the device inside a shape ramps its
+            force in (0: no ramp).
 
-    A loop runs one run at a time; its device and proxy are its own (not shared).
+    A loop runs one run at a time; its device and proxy are its own (not shared). The
+    device's ``command`` may be called from the watchdog's thread and at interpreter exit.
     """
 
     def __init__(
@@ -204,6 +157,10 @@ class HapticLoop:
         passivity: PassivityController | bool | None = None,
         gravity_compensation: bool = True,
         proxy_iterations: int = 4,
+        *,
+        watchdog: float | None = 3.0,
+        max_joint_speed: object = None,
+        ramp_in: float = DEFAULT_RAMP_IN,
     ) -> None:
         if not isinstance(device, Device):
             raise InputError(
@@ -211,43 +168,46 @@ class HapticLoop:
             )
         if not isinstance(scene, Scene):
             raise InputError(f"expected a haptics.Scene, got {scene!r}", field="scene")
-        rate = as_positive(rate, "rate")
-        if not 1.0 <= rate <= MAX_RATE:
-            raise InputError(f"must be between 1 and {MAX_RATE:g} Hz, got {rate:g}", field="rate")
-        if callback is not None and not callable(callback):
-            raise InputError(f"expected a callable, got {callback!r}", field="callback")
+        rate, self.passivity, self.watchdog, self.ramp_in = _check_options(
+            rate, callback, passivity, watchdog, ramp_in
+        )
         self.device, self.scene, self.rate, self.callback = device, scene, rate, callback
         self.period = 1.0 / rate
-        if passivity is True:
-            passivity = PassivityController(self.period)
-        elif passivity is False:
-            passivity = None
-        if passivity is not None and not isinstance(passivity, PassivityController):
-            raise InputError(
-                f"expected a PassivityController, True or None, got {passivity!r}", field="passivity"
-            )
-        self.passivity = passivity
         self.gravity_compensation = bool(gravity_compensation)
         self.robot = device.robot
-        self.proxy = Proxy(scene, self._tool(device.read()[0])[0], iterations=proxy_iterations)
-        self._stop = threading.Event()
+        self.max_joint_speed = plausible_speed(self.robot, max_joint_speed)
+        self.proxy = Proxy(scene, self._tool_point(device.read()[0]), iterations=proxy_iterations)
+        self.last_run: LoopResult | None = None
+        """The ticks of the last run that ended (also after Ctrl-C or a fault)."""
+        self._lock = threading.Lock()  # one command at a time: the loop's or the watchdog's zero
+        self._outcome_lock = threading.Lock()
+        self._stop, self._ended = threading.Event(), threading.Event()
         self._thread: threading.Thread | None = None
-        self._result: LoopResult | None = None
-        self._error: BaseException | None = None
+        self._alive = False
+        self._tripped = False
+        self._fault: HapticFault | None = None
+        self._outcome: LoopResult | HapticFault | None = None
+        self._recording: Recording | None = None
 
-    def _tool(self, q: np.ndarray):
+    def _tool_point(self, q: np.ndarray) -> np.ndarray:
         f = _kinematics_function(self.robot).get()
         f.flat_inputs[0][:] = q
         f.evaluate()
-        return f.flat_outputs[0].copy(), f.outputs[1].copy()
+        return f.flat_outputs[0].copy()
 
     # -- running -------------------------------------------------------------------------
     def run(self, seconds: float, realtime: bool = True) -> LoopResult:
         """Run ``seconds × rate`` ticks in the loop's thread and wait for them.
 
+        Returns:
+            The :class:`LoopResult` (``stopped`` if :meth:`stop` ended it early).
+
         Raises:
-            InputError: for a bad duration (at most 600 s and 2,500,000 ticks).
-            ToolkitError: what a tick raised (a callback's error, a diverging simulation).
+            InputError: for a bad duration (at most 600 s and 2,500,000 ticks), or a loop that
+                is running or latched after a fault.
+            HapticFault: the run ended on a fault (zero torque already sent); ``.run`` holds
+                the ticks recorded.
+            KeyboardInterrupt: Ctrl-C, once the zero torque is sent.
         """
         self.start(seconds, realtime)
         return self.join()
@@ -263,14 +223,26 @@ class HapticLoop:
                 f"asks for {ticks:,} ticks; at most {MAX_TICKS:,} (shorten it or lower the rate)",
                 field="seconds",
             )
-        if self._thread is not None and self._thread.is_alive():
-            raise InputError("this loop is already running", field="loop")
+        if self._alive:
+            raise InputError("this loop is already running (one run at a time)", field="loop")
+        if self._fault is not None:
+            raise InputError(
+                f"the last run ended on a fault ({self._fault.reason}: {self._fault.message}); "
+                "call clear_fault() to run again",
+                field="loop",
+            )
         self._stop.clear()
-        self._result, self._error = None, None
-        self._thread = threading.Thread(
-            target=self._main, args=(ticks, bool(realtime)), name="haptic-loop", daemon=True
-        )
-        self._thread.start()
+        self._ended.clear()
+        self._tripped, self._outcome, self._recording = False, None, None
+        self._alive = True
+        _ARMED.add(self)
+        self._thread = threading.Thread(target=self._main, args=(ticks, bool(realtime)), name="haptic-loop")
+        try:
+            self._thread.start()
+        except BaseException:
+            self._alive = False
+            _ARMED.discard(self)
+            raise
 
     def stop(self) -> None:
         """Ask the running loop to stop after its current tick."""
@@ -278,135 +250,264 @@ class HapticLoop:
 
     @property
     def running(self) -> bool:
-        return self._thread is not None and self._thread.is_alive()
+        """True while the loop's thread lives (from :meth:`start` to its zero command)."""
+        return self._alive
+
+    @property
+    def fault(self) -> HapticFault | None:
+        """The fault that latched the loop, or None."""
+        return self._fault
+
+    def clear_fault(self) -> None:
+        """Unlatch the loop after a fault (the explicit call a restart needs)."""
+        if self._alive:
+            raise InputError("the loop's thread is still running (blocked in a tick?)", field="loop")
+        self._fault = None
 
     def join(self) -> LoopResult:
-        """Wait for the run to end (Ctrl-C stops it) and return its result."""
-        thread = self._thread
-        if thread is None:
+        """Wait for the run to end and return its result (see :meth:`run`)."""
+        if self._thread is None:
             raise InputError("the loop has not been started", field="loop")
         try:
-            thread.join()  # interruptible by signals on POSIX (no polling: no wake-ups to disturb the loop)
+            self._ended.wait()  # our own event: an interrupted Thread.join() would lie about the thread
         except KeyboardInterrupt:
-            self.stop()
-            thread.join()
+            self._release_after_interrupt()
             raise
-        if self._error is not None:
-            error, self._error = self._error, None
-            raise error
-        return self._result
+        outcome = self._outcome
+        if not self._tripped:  # the thread is past its zero command: let it end
+            try:
+                self._thread.join(timeout=RELEASE_WAIT)
+            except KeyboardInterrupt:
+                self._release_after_interrupt()
+                raise
+        if isinstance(outcome, HapticFault):
+            self._fault = outcome
+            raise outcome
+        return outcome
+
+    # -- safety --------------------------------------------------------------------------
+    def _send_zero(self) -> None:
+        """Command zero torque under the command lock (a failing device is tried once more).
+
+        Should the lock stay held for ``RELEASE_WAIT`` (a tick blocked inside the device's own
+        ``command``), the zero is sent without it: nothing is sent after it either way, since
+        the blocked tick was the last."""
+        zero = np.zeros(self.robot.dof)
+        locked = self._lock.acquire(timeout=RELEASE_WAIT)
+        try:
+            for _ in range(2):
+                try:
+                    self.device.command(zero)
+                    return
+                except Exception:  # noqa: BLE001 - nothing better to do than try again
+                    continue
+        finally:
+            if locked:
+                self._lock.release()
+
+    def _release_after_interrupt(self) -> None:
+        """Ctrl-C in the caller's thread: stop the loop and wait (bounded, further Ctrl-C
+        ignored) for its zero command; send it from here if the loop's thread is stuck."""
+        self.stop()
+        deadline = time.monotonic() + max(RELEASE_WAIT, 20 * self.period)
+        while not self._ended.is_set() and time.monotonic() < deadline:
+            try:
+                self._ended.wait(0.05)
+            except KeyboardInterrupt:
+                continue
+        if not self._ended.is_set():
+            self._tripped = True  # the stuck tick must not command after this
+            self._send_zero()
+        if isinstance(self._outcome, LoopResult):
+            self.last_run = self._outcome
+
+    def _on_watchdog(self, late: float) -> None:
+        """The watchdog's thread: no tick completed for ``late`` [s]."""
+        self._tripped = True  # read under the lock by the tick about to command
+        self._send_zero()
+        recording = self._recording
+        self._finish(
+            HapticFault(
+                f"no tick completed for {late * 1e3:.1f} ms (watchdog at {self.watchdog:g} periods "
+                f"of {self.period * 1e3:g} ms)",
+                reason="watchdog",
+                run=None if recording is None else recording.result(),
+            )
+        )
+        self.stop()
+
+    def _finish(self, outcome: LoopResult | HapticFault) -> None:
+        """The run's outcome, set once (the watchdog's fault wins over the stuck tick's end)."""
+        with self._outcome_lock:
+            if self._outcome is None:
+                self._outcome = outcome
+                self.last_run = outcome if isinstance(outcome, LoopResult) else outcome.run
+        self._ended.set()
 
     def _main(self, ticks: int, realtime: bool) -> None:
+        watchdog = None
         try:
-            self._result = self._ticks(ticks, realtime)
-        except ToolkitError as exc:
-            self._error = exc
-        except Exception as exc:  # a callback's own error: carried to the caller's thread
-            self._error = exc
+            if realtime and self.watchdog is not None:
+                watchdog = Watchdog(self.watchdog * self.period, self._on_watchdog)
+            outcome: LoopResult | HapticFault = _Run(self, ticks, realtime, watchdog).ticks()
+        except HapticFault as fault:
+            if fault.run is None:
+                fault.run = self._partial()
+            outcome = fault
+        except BaseException as exc:  # noqa: BLE001 - any failure must end in zero torque
+            outcome = HapticFault(f"the loop failed: {exc!r}", reason="loop", run=self._partial())
+            outcome.__cause__ = exc
         finally:
-            try:
-                self.device.command(np.zeros(self.robot.dof))
-            except Exception:  # noqa: BLE001 - the run's own error matters more
-                pass
+            self._send_zero()
+            if watchdog is not None:
+                watchdog.stop()
+        self._finish(outcome)
+        _ARMED.discard(self)
+        self._alive = False
 
-    def _ticks(self, n: int, realtime: bool) -> LoopResult:
-        robot = self.robot
-        record = _Record(n, robot.dof)
-        a = record.arrays
-        device, proxy, pc, callback = self.device, self.proxy, self.passivity, self.callback
-        T = self.period
-        clock = time.perf_counter
-        kin = _kinematics_function(robot).get()
-        q_in, p_out, J_out = kin.flat_inputs[0], kin.flat_outputs[0], kin.outputs[1]
-        gravity = self.gravity_compensation
-        # the record's arrays as locals: one row written per tick, nothing allocated for it
-        t_rec, forces, desired, proxy_rec = a["t"], a["forces"], a["force_desired"], a["proxy"]
-        position, velocity, penetration, scale = a["position"], a["velocity"], a["penetration"], a["scale"]
-        contacts, energy, pc_damping, q_rec = a["contacts"], a["energy"], a["pc_damping"], a["q"]
-        starts, ends = a["start"], a["end"]
-        update, command, advance, stopping = proxy.update, device.command, device.advance, self._stop.is_set
-        overruns = 0
-        start = clock()
-        deadline = start
-        done = 0
-        p_last = None
-        for k in range(n):
-            if stopping():
+    def _partial(self) -> LoopResult | None:
+        return None if self._recording is None else self._recording.result()
+
+
+class _Run:
+    """One run's ticks, in the loop's thread (its buffers are that thread's own)."""
+
+    def __init__(self, loop: HapticLoop, n: int, realtime: bool, watchdog: Watchdog | None) -> None:
+        self.loop, self.n, self.realtime, self.watchdog = loop, n, realtime, watchdog
+        robot = loop.robot
+        self.recording = loop._recording = Recording(n, robot.dof)
+        self.kin = _kinematics_function(robot).get()
+        self.q_in, self.p_out, self.J_out = (
+            self.kin.flat_inputs[0],
+            self.kin.flat_outputs[0],
+            self.kin.outputs[1],
+        )
+        self.check = ReadingCheck(robot.dof, loop.max_joint_speed)
+        self.ramp = 0  # ticks of the start-up ramp (decided at the first tick)
+        self.p_last: np.ndarray | None = None
+        self.main = threading.main_thread()
+
+    def ticks(self) -> LoopResult:
+        """Run the ticks (see the module docstring); returns the result or raises HapticFault."""
+        loop, rec, T = self.loop, self.recording, self.loop.period
+        starts, ends = rec.arrays["start"], rec.arrays["end"]
+        clock, stopping, main_alive = time.perf_counter, loop._stop.is_set, self.main.is_alive
+        self.warm_up()
+        overruns, start = 0, clock()
+        deadline = last_read = start
+        if self.watchdog is not None:
+            self.watchdog.start()
+        for k in range(self.n):
+            if stopping() or not main_alive():
                 break
-            if realtime:
-                now = clock()
+            now = clock()
+            if self.realtime:
                 while now < deadline:
                     now = clock()
-                starts[k] = now
-            q, dq = device.read()
-            q_in[:] = q
-            kin.evaluate()
-            p = p_out.copy()
-            v = J_out @ dq
-            contact = update(p, v)
-            F = contact.force
-            if pc is not None:
-                F = pc.step(F, v, p - (p if p_last is None else p_last))
-            t = getattr(device, "t", k * T)
-            if callback is not None:
-                state = TickState(k, t, q, dq, p, v, contact, F)
-                callback(state)
-                F = np.asarray(state.force, dtype=float)
-                if F.shape != (3,) or not np.all(np.isfinite(F)):
-                    raise InputError(
-                        f"the callback set a force that is not a finite 3-vector: {F}", field="force"
-                    )
-            result = allocate_force(robot, q, F, keep_direction=True)
-            command(result.tau if gravity else result.tau - result.gravity)
-            if pc is not None:
-                pc.record(result.force)
-                energy[k], pc_damping[k] = pc.energy, pc.damping
-            t_rec[k] = t
-            forces[k], desired[k] = result.force, F
-            proxy_rec[k], position[k], velocity[k], q_rec[k] = contact.proxy, p, v, q
-            penetration[k] = contact.penetration
-            scale[k] = 1.0 if result.scale is None else result.scale
-            contacts[k] = len(contact.shapes)
-            p_last = p
-            advance(T)
-            done = k + 1
-            if realtime:
+            starts[k] = now
+            elapsed = max(now - last_read, T) if self.realtime else T
+            last_read = now
+            try:
+                self.tick(k, elapsed)
+            except _Tripped:
+                break
+            rec.done = k + 1
+            if self.watchdog is not None:
+                self.watchdog.kick()
+            if self.realtime:
                 end = ends[k] = clock()
                 deadline += T
                 if end > deadline:  # the next tick starts late: skip to the next deadline ahead
                     overruns += 1
                     deadline += math.ceil((end - deadline) / T) * T
         duration = clock() - start
-        keep = {name: array[:done] for name, array in a.items()}
-        timing = None
-        if realtime and done > 1:
-            periods = np.diff(keep["start"])
-            work = keep["end"] - keep["start"]
-            timing = LoopTiming(
-                float(np.percentile(periods, 50)),
-                float(np.percentile(periods, 99)),
-                float(periods.max()),
-                overruns,
-                float(np.percentile(work, 50)),
-                float(np.percentile(work, 99)),
-                float(work.max()),
-                done,
-                self.rate,
-                duration,
+        if self.watchdog is not None:
+            self.watchdog.stop()
+        loop._send_zero()  # before the result's arithmetic, not after
+        return rec.result(rec.timing(overruns, loop.rate, duration) if self.realtime else None)
+
+    def warm_up(self) -> None:
+        """Build this thread's buffers of the statics (nothing is sent), so that the first
+        tick costs what the others do and the watchdog's first deadline is a fair one."""
+        q = self.device_call("read", self.loop.device.read)[0]
+        self.allocate(q, np.zeros(3))
+
+    def tick(self, k: int, elapsed: float) -> None:
+        """One tick: read, render, command, record, advance (``elapsed`` [s] since the last read)."""
+        loop, device = self.loop, self.loop.device
+        q, dq = self.device_call("read", device.read)
+        self.check.check(q, dq, elapsed)
+        self.q_in[:] = q
+        self.kin.evaluate()
+        p = self.p_out.copy()
+        v = self.J_out @ dq
+        contact = loop.proxy.update(p, v)
+        F = contact.force
+        if loop.passivity is not None:
+            F = loop.passivity.step(F, v, p - (p if self.p_last is None else self.p_last))
+        t = getattr(device, "t", k * loop.period)
+        if loop.callback is not None:
+            F = self.call_back(TickState(k, t, q, dq, p, v, contact, F))
+        ramp = self.ramp_factor(k, contact.penetration)
+        result = self.allocate(q, F if ramp == 1.0 else ramp * F)
+        self.command(result.tau if loop.gravity_compensation else result.tau - result.gravity)
+        if loop.passivity is not None:
+            loop.passivity.record(result.force)
+        self.write(k, t, F, result, contact, p, v, q, ramp)
+        self.p_last = p
+        self.device_call("advance", device.advance, loop.period)
+
+    def device_call(self, name: str, method: Callable, *args: object):
+        try:
+            return method(*args)
+        except BaseException as exc:  # noqa: BLE001 - a driver's failure of any kind is a fault
+            raise HapticFault(f"the device's {name}() raised {exc!r}", reason="device") from exc
+
+    def call_back(self, state: TickState) -> np.ndarray:
+        """The user's callback; its force, checked (a fault if it raised or left a bad force)."""
+        try:
+            self.loop.callback(state)
+            F = np.asarray(state.force, dtype=float)
+        except BaseException as exc:  # noqa: BLE001 - SystemExit, KeyboardInterrupt included
+            raise HapticFault(f"the callback raised {exc!r}", reason="callback") from exc
+        if F.shape != (3,) or not np.all(np.isfinite(F)):
+            raise HapticFault(
+                f"the callback set a force that is not a finite 3-vector: {F}",
+                reason="callback",
+                field="force",
             )
-        return LoopResult(
-            keep["t"],
-            keep["forces"],
-            keep["force_desired"],
-            keep["proxy"],
-            keep["position"],
-            keep["velocity"],
-            keep["penetration"],
-            keep["scale"],
-            keep["contacts"],
-            keep["energy"],
-            keep["pc_damping"],
-            keep["q"],
-            timing,
-            stopped=done < n,
-        )
+        return F
+
+    def ramp_factor(self, k: int, penetration: float) -> float:
+        """The start-up ramp's factor at tick k: (k + 1)/n over the first n ticks of a run that
+        started inside a shape, else 1."""
+        if k == 0 and penetration > 0.0 and self.loop.ramp_in > 0:
+            self.ramp = ramp_ticks(self.loop.ramp_in, self.loop.rate)
+        return (k + 1) / self.ramp if k < self.ramp else 1.0
+
+    def allocate(self, q: np.ndarray, F: np.ndarray):
+        try:
+            return allocate_force(self.loop.robot, q, F, keep_direction=True)
+        except Exception as exc:  # noqa: BLE001 - efforts that cannot be sent end the run
+            raise HapticFault(f"no efforts to send: {exc}", reason="command") from exc
+
+    def command(self, tau: np.ndarray) -> None:
+        """Send τ unless the watchdog fired meanwhile (then the run ends, its zero stands)."""
+        loop = self.loop
+        with loop._lock:
+            if loop._tripped:
+                raise _Tripped
+            self.device_call("command", loop.device.command, tau)
+
+    def write(self, k: int, t: float, F, result, contact, p, v, q, ramp: float) -> None:
+        """Tick k's row of the recording."""
+        a, pc = self.recording.arrays, self.loop.passivity
+        a["t"][k] = t
+        a["forces"][k], a["force_desired"][k] = result.force, F
+        a["proxy"][k], a["position"][k], a["velocity"][k], a["q"][k] = contact.proxy, p, v, q
+        a["penetration"][k] = contact.penetration
+        a["scale"][k] = 1.0 if result.scale is None else result.scale
+        a["contacts"][k] = len(contact.shapes)
+        a["ramp"][k] = ramp
+        if pc is not None:
+            a["energy"][k], a["pc_damping"][k] = pc.energy, pc.damping

@@ -877,13 +877,13 @@ def _haptic_item(c: Context, spec, where: str, k: int, start, items: list, half_
         items.append(GuidancePath(points, max_force=cap, **material, **name))
 
 
-def build_haptic_loop(c: Context, rate: float | None = None):
+def build_haptic_loop(c: Context, rate: float | None = None, watchdog: float | None = 3.0):
     """The device, scene and loop a ``haptic_rendering`` problem describes: (loop, half-spaces).
+    ``watchdog``: the loop's deadline in periods (None: none).
 
     Raises:
         ProblemFileError: naming the field of a bad shape, hand or option.
     """
-    from ..errors import InputError
     from ..haptics import HapticLoop, PassivityController, Scene, SimulatedDevice, UserHand
 
     r, i, o = c.robot, c.inputs, c.options
@@ -909,7 +909,7 @@ def build_haptic_loop(c: Context, rate: float | None = None):
         )
         rate = o.rate if rate is None else rate
         pc = PassivityController(1.0 / rate, max_damping=o.max_damping) if o.passivity else None
-        loop = HapticLoop(device, Scene(items), rate=rate, passivity=pc)
+        loop = HapticLoop(device, Scene(items), rate=rate, passivity=pc, watchdog=watchdog)
     except InputError as exc:
         field_name = exc.field or ""
         where = "inputs.hand" if field_name.startswith("hand") else "inputs.scene"
