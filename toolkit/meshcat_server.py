@@ -2,8 +2,11 @@
 
 meshcat's own server (``meshcat.servers.zmqserver``) serves its page on every interface
 (``0.0.0.0`` and ``[::]``) and outlives a parent killed by a signal. This one binds
-127.0.0.1 for both the web page and the ZeroMQ socket, and ends when its parent does (the
-kernel's parent-death signal on Linux, and a watchdog that polls the parent's pid).
+127.0.0.1 for both the web page and the ZeroMQ socket, and ends when its parent *process*
+does, however it ends: its standard input is a pipe from the parent, read until end of file
+(the kernel closes the parent's end when the parent exits), and a watchdog polls the
+parent's pid. (Linux's parent-death signal is not used: it fires when the *thread* that
+started the server ends, so a scene made in a worker thread would lose its server.)
 
 Run by :func:`start` as ``python -m toolkit.meshcat_server --parent PID``; it prints
 ``zmq_url=…`` and ``web_url=…`` lines, as meshcat's server does.
@@ -63,6 +66,7 @@ def start(timeout: float = 20.0) -> Server:
     """
     process = subprocess.Popen(
         [sys.executable, "-u", "-m", "toolkit.meshcat_server", "--parent", str(os.getpid())],
+        stdin=subprocess.PIPE,  # never written: its end of file tells the server the parent died
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -85,15 +89,17 @@ def start(timeout: float = 20.0) -> Server:
 
 
 def _die_with_parent(parent: int) -> None:
-    try:  # Linux: the kernel sends SIGTERM when the parent exits, however it exits
-        import ctypes
+    """End this process when the parent process ends: at the end of file of standard input (a
+    pipe whose other end only the parent holds), or when the parent's pid is no longer ours."""
+    if os.getppid() != parent:  # the parent died before we got here
+        os._exit(0)
 
-        libc = ctypes.CDLL(None, use_errno=True)
-        PR_SET_PDEATHSIG = 1
-        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
-    except (OSError, AttributeError):
-        pass
-    if os.getppid() != parent:  # the parent died before prctl took effect
+    def read_to_end() -> None:
+        try:
+            while sys.stdin.buffer.read(4096):
+                pass
+        except (OSError, ValueError):
+            pass
         os._exit(0)
 
     def watch() -> None:
@@ -101,6 +107,8 @@ def _die_with_parent(parent: int) -> None:
             time.sleep(0.5)
         os._exit(0)
 
+    if sys.stdin is not None and not sys.stdin.isatty():
+        threading.Thread(target=read_to_end, daemon=True).start()
     threading.Thread(target=watch, daemon=True).start()
 
 
