@@ -9,6 +9,7 @@ from scipy.optimize import nnls
 import toolkit
 
 from .conftest import random_q
+from .exact_projection import project
 
 
 def test_feasible_force_is_exact_against_closed_forms(robot):
@@ -154,3 +155,32 @@ def test_both_saturated_solvers_agree_and_are_optimal(name):
             if compared <= 60:
                 assert _kkt_holds(robot, q, F, a, np.eye(3))
     assert compared > 100
+
+
+def test_the_nearest_force_is_the_exact_projection_also_from_far_away(phantom):
+    """The saturated nearest force against an exact rational projection of the same floats
+    (tests/exact_projection.py), for requests of 10 N to 10⁶ N: within 1e-12 ‖F‖ (round-off
+    of a projection from that far). It used to pick a wrong vertex by up to 270 N for a 1 kN
+    request at a near-singular configuration (a sign test on multipliers of order 10⁵)."""
+    rng = np.random.default_rng(7)
+    lim = phantom.effort_limit
+    for _ in range(25):
+        q = rng.uniform(phantom.lower, phantom.upper)
+        d = rng.normal(size=3)
+        d /= np.linalg.norm(d)
+        J, g = phantom.jacobian(q), phantom.gravity(q)
+        for magnitude in (10.0, 1e3, 1e6):
+            exact = project([1, 1, 1], magnitude * d, list(J.T), list(-lim - g), list(lim - g))
+            for solver in ("auto", "proxqp"):
+                force = toolkit.allocate_force(phantom, q, magnitude * d, solver=solver).force
+                assert np.abs(force - exact).max() <= 1e-12 * magnitude + 1e-9, (solver, magnitude)
+
+
+def test_forces_beyond_the_documented_range_are_refused(phantom):
+    """Above MAX_FORCE (1e9 N a component): an InputError naming F (it used to clip τ and
+    report a force of 1e156 N or inf)."""
+    assert toolkit.forces.MAX_FORCE == 1e9
+    toolkit.allocate_force(phantom, [0.1, 0.5, 0.3], [1e9, 0, 0])
+    for F in ([1.01e9, 0, 0], [0, 0, -1e230], [1e300, 1e300, 1e300]):
+        with pytest.raises(toolkit.InputError, match="F: a component of"):
+            toolkit.allocate_force(phantom, [0.1, 0.5, 0.3], F)

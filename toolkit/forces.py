@@ -27,7 +27,8 @@ says ``within_limits=False``. At a singular configuration the part of F along th
 directions costs no torque (the structure carries it): it is reported as ``free_force``,
 and the nearest force keeps it.
 
-Round-off: a force far beyond the limits (up to 1e12 N) is projected from a distance of
+Round-off: a force far beyond the limits (up to ``MAX_FORCE`` = 1e9 N per component; a larger
+one is refused) is projected from a distance of
 the same order, so the projection is made again from its answer, nearer the feasible set,
 until the efforts are within 1e-10 τ_max of the limits (a few times at most); they are
 then compared with the limits at a tolerance that scales with the problem,
@@ -56,6 +57,11 @@ from .validation import as_positive, as_vector
 SLACK_PENALTY = 1e6
 """ρ [N per N·m]: above any multiplier of the effort limits, so the slack is exact."""
 IN_GRAPH = ("auto", "casadi")
+MAX_FORCE = 1e9
+"""Largest force component accepted [N]. The nearest force is found to the round-off of a
+projection from that far, about 1e-13 ‖F‖ (measured against an exact rational projection:
+1e-10 N for a 1 kN request, 2e-4 N for 1e9 N): beyond, the answer would be neither exact nor
+meaningful (a billion times what the motors can hold)."""
 MAX_REFINEMENTS = 6
 """Projections again from the last answer, at most, when round-off left it beyond the limits
 (forces far beyond the feasible set, near-singular configurations)."""
@@ -146,7 +152,7 @@ class _Allocator:
                 ca.densify(tau),
                 ca.densify(J),
                 ca.densify(g),
-                ca.vertcat(ratio, within, ca.sum1(tau), gravity_ok),
+                ca.vertcat(ratio, within, ca.sum1(tau), gravity_ok, ca.mmax(ca.fabs(F))),
             ],
             ["q", "F"],
             ["tau", "J", "g", "flags"],
@@ -260,8 +266,14 @@ class _Workspace:
 
 def _polish(C, lower, upper, F, w, x, z) -> np.ndarray:
     """The exact optimum on ProxSuite's active set (ProxSuite's own is 1e-7-accurate):
-    ``F* = F − W⁻¹A (Aᵀ W⁻¹ A)⁻¹ (Aᵀ F − b)`` with A the active rows of C (as columns);
-    ProxSuite's answer is kept if this one leaves the rows."""
+    ``F* = F − W⁻¹A (Aᵀ W⁻¹ A)⁻¹ (Aᵀ F − b)`` with A the active rows of C (as columns).
+
+    Of F* and ProxSuite's answer, the one within the rows (to the round-off of ``C F`` from a
+    far F) and nearer F is kept, as in
+    :func:`toolkit.qp.enumeration.enumerated_projection_qp` (no test of the multipliers'
+    signs, whose round-off grows with ‖F‖); when ProxSuite's is a little outside them (its
+    tolerance), F* is kept if it is as near to within 1e-6 (1 + ‖x‖∞) — a wrong active set
+    (a multiplier of round-off size taken as active) puts F* far off, and is refused."""
     active = np.flatnonzero(np.abs(z) > 1e-12 * max(1.0, float(np.abs(z).max())))
     if active.size == 0 or active.size > 3:
         return x
@@ -272,12 +284,24 @@ def _polish(C, lower, upper, F, w, x, z) -> np.ndarray:
         lam = np.linalg.solve(A.T @ WA, A.T @ F - b)
     except np.linalg.LinAlgError:
         return x
-    if np.any(lam * np.sign(z[active]) < 0):  # not the active set of the optimum after all
-        return x
     force = F - WA @ lam
-    r = C @ force
-    slack = 1e-12 * np.maximum(np.abs(np.nan_to_num(lower)), np.abs(np.nan_to_num(upper)))
-    return force if np.all((r >= lower - slack) & (r <= upper + slack)) else x
+    bound = np.maximum(
+        np.abs(np.where(np.isfinite(lower), lower, 0)), np.abs(np.where(np.isfinite(upper), upper, 0))
+    )
+    reach = float(np.abs(F).max() + np.abs(force).max() + np.abs(x).max())
+    slack = 1e-12 * bound + 64 * _EPS * np.linalg.norm(C, axis=1) * reach  # C F* from a far F
+
+    def within(y: np.ndarray) -> bool:
+        r = C @ y
+        return bool(np.all((r >= lower - slack) & (r <= upper + slack)))
+
+    if not within(force):
+        return x
+    distance = lambda y: math.sqrt(float((w * (y - F)) @ (y - F)))  # noqa: E731
+    if within(x):
+        return force if distance(force) <= distance(x) else x
+    # ProxSuite's answer is a little outside (its tolerance): F* must be as near, to that tolerance
+    return force if distance(force) <= distance(x) + 1e-6 * (1.0 + float(np.abs(x).max())) else x
 
 
 _DEFAULT_KEY = ("allocator", ())
@@ -353,7 +377,8 @@ def allocate_force(
         A :class:`ForceResult` (forces in it are on the environment). Thread-safe.
 
     Raises:
-        InputError: for a q or F of the wrong length or not finite, or a bad option.
+        InputError: for a q or F of the wrong length or not finite, a component of F above
+            ``MAX_FORCE`` (1e9 N), or a bad option.
         SolverError: if a QP fails (never silently).
     """
     if force_on not in ("environment", "robot"):
@@ -377,11 +402,17 @@ def allocate_force(
     ws.q_in[:] = q
     ws.F_in[:] = F_env
     ws.f.evaluate()
-    ratio, within, tau_sum, gravity_ok = ws.flags.tolist()
+    ratio, within, tau_sum, gravity_ok, force_max = ws.flags.tolist()
     if not math.isfinite(tau_sum):  # NaN or inf in q or F: say which
         as_vector(q, robot.dof, "q")
         as_vector(F_env, 3, "F")
         raise InputError("the efforts are not finite (values too large?)", field="F")
+    if force_max > MAX_FORCE:
+        raise InputError(
+            f"a component of {force_max:.3g} N is beyond the {MAX_FORCE:g} N this allocation answers "
+            "to round-off (scale the request down)",
+            field="F",
+        )
     tau, g = ws.tau.copy(), ws.g.copy()
     F_env = F_env.copy()
     free = np.zeros(3)

@@ -17,6 +17,8 @@ from itertools import product
 import casadi as ca
 
 MAX_ENUMERATED = 4
+_EPS = 2.220446049250313e-16
+"""Machine epsilon of float64."""
 
 
 def _keep_best(best, x, score):
@@ -177,17 +179,23 @@ def enumerated_qp(H, g, lb, ub, C, lo, hi, eps: float = 1e-12, min_rows: int = 0
     return best
 
 
-def enumerated_projection_qp(w, x0, A, lower, upper, eps: float = 1e-12):
+def enumerated_projection_qp(w, x0, A, lower, upper, tolerance: float = 1e-10):
     """The exact weighted projection ``min ½ (x − x0)ᵀ diag(w) (x − x0)  s.t.  lower ≤ Aᵀ x ≤ upper``
     for x of size m ≤ 3 (SX or MX arguments; ``A`` is m × k, one column per two-sided row).
 
-    Every active set of at most m rows, each at its upper or its lower bound, is tried:
-    ``x = x0 − W⁻¹ A_S λ`` with ``(A_Sᵀ W⁻¹ A_S) λ = A_Sᵀ x0 − b_S``; the KKT conditions (rows
-    within their bounds, λ ≥ 0 at upper bounds and ≤ 0 at lower ones) are measured and the
-    set violating them least is kept. ``eps`` regularises dependent rows (a singular
-    configuration) so that no candidate is NaN; for them the measure then says "violated".
-    The caller must know the problem feasible (here: the zero force is, when gravity alone
-    is within the limits).
+    Every active set of at most m rows, each at its upper or its lower bound, gives a candidate
+    ``x = x0 − W⁻¹ A_S λ`` with ``(A_Sᵀ W⁻¹ A_S) λ = A_Sᵀ x0 − b_S``. The projection is the
+    candidate *within the rows* (to their round-off) *nearest x0*: every candidate within the
+    rows is a point of the set, and the projection is one of them. A candidate's own active
+    rows hold by construction; only the others are measured. This choice needs no test
+    of the multipliers' signs, whose round-off grows with ‖x0‖: for a far x0 (a force of 10⁶ N
+    against limits of 0.2 N·m) a sign test picks a wrong face by O(1); distances compare
+    reliably, to ``ε ‖x0‖``, the precision of x0 itself. "Within the rows" allows ``tolerance``
+    relative to each row's bound, plus the round-off of ``Aᵀx`` (64 ε ‖A_i‖ (‖x0‖ + ‖x‖)).
+    Dependent rows (a singular configuration) give a NaN candidate, which is never chosen.
+    When no candidate is within the rows (an infeasible problem; the caller should know it
+    feasible — here the zero force is, when gravity alone is within the limits), the one
+    violating them least is returned.
     """
     from itertools import combinations
 
@@ -195,27 +203,48 @@ def enumerated_projection_qp(w, x0, A, lower, upper, eps: float = 1e-12):
     winv = 1 / w
     lo = ca.vertcat(*[lower[i] for i in range(k)])
     hi = ca.vertcat(*[upper[i] for i in range(k)])
+    row_norm = ca.vertcat(*[ca.norm_2(A[:, i]) for i in range(k)])
     rows_scale = 1 / ca.fmax(ca.fmax(ca.fabs(lo), ca.fabs(hi)), 1e-300)
+    reach = ca.norm_inf(x0)
     best = None
     for size in range(0, min(m, k) + 1):
         for rows in combinations(range(k), size):
             for signs in product((1, -1), repeat=size):
                 if size == 0:
-                    x, dual = x0, []
+                    x = x0
                 else:
                     As = ca.horzcat(*[A[:, r] for r in rows])
                     b = ca.vertcat(*[hi[r] if s > 0 else lo[r] for r, s in zip(rows, signs)])
                     WA = ca.diag(winv) @ As
                     M = As.T @ WA
-                    lam = ca.solve(M + eps * ca.trace(M) * ca.DM.eye(size), As.T @ x0 - b)
+                    lam = ca.solve(M, As.T @ x0 - b)  # dependent rows: NaN or inf, never chosen
                     x = x0 - WA @ lam
-                    scale = ca.norm_2(x0 - x) + 1e-300
-                    dual = [-s * lam[j] * ca.norm_2(As[:, j]) / scale for j, s in enumerate(signs)]
                 tau = A.T @ x
-                primal = [(tau[i] - hi[i]) * rows_scale[i] for i in range(k)]
-                primal += [(lo[i] - tau[i]) * rows_scale[i] for i in range(k)]
-                best = _keep_best(best, x, ca.mmax(ca.vertcat(*primal, *dual, 0)))
+                # round-off of Aᵀx for an x found from x0, relative to each row's bound
+                slack = tolerance + 64 * _EPS * row_norm * (reach + ca.norm_inf(x)) * rows_scale
+                excess = ca.fmax((tau - hi) * rows_scale, (lo - tau) * rows_scale) - slack
+                # the active rows hold by construction, to the solve's own round-off: only the
+                # others are measured (an ill-conditioned set is not refused for its round-off)
+                violation = ca.mmax(ca.vertcat(*[excess[i] for i in range(k) if i not in rows], 0))
+                distance = ca.dot(w * x, x) - 2 * ca.dot(w * x0, x)  # ‖x − x0‖²_W − ‖x0‖²_W
+                best = _keep_nearest(best, x, violation, distance)
     return best[0]
+
+
+def _keep_nearest(best, x, violation, distance):
+    """(x, violation, distance) of the better candidate, branch-free: within the rows
+    (violation 0) beats outside; between two within, the nearer; between two outside, the one
+    violating less. A candidate with a NaN or an infinity in x never wins."""
+    violation = ca.if_else(ca.fabs(ca.sum1(x)) < ca.inf, violation, ca.inf)
+    if best is None:
+        return x, violation, distance
+    x_best, v_best, d_best = best
+    better = ca.if_else(ca.logic_and(violation == 0, v_best == 0), distance < d_best, violation < v_best)
+    return (
+        ca.if_else(better, x, x_best),
+        ca.if_else(better, violation, v_best),
+        ca.if_else(better, distance, d_best),
+    )
 
 
 def spd_solve(M, b):
