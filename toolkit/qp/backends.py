@@ -1,9 +1,13 @@
 """Dense QPs solved from Python by name: ProxSuite (``"proxqp"``) or any qpsolvers backend.
 
 ``min ½ xᵀ H x + gᵀ x  s.t.  lower_A ≤ A x ≤ upper_A,  lower ≤ x ≤ upper`` (±inf allowed).
-ProxSuite's dense QP is allocated once and warm-started from the previous solution (one
-object per thread: it keeps that state); its status is checked after every solve, and a
-misled warm start is retried cold. Other names go through ``qpsolvers.solve_qp``.
+ProxSuite's dense QP is allocated once (one object per thread) and, by default, solved cold
+each time — no initial guess, its preconditioner computed again — so that an answer depends
+on its QP alone, never on what that thread solved before (threads then give the
+single-threaded answers bit for bit). ``warm_start=True`` starts from the previous solution
+instead (faster on a sequence of near QPs, and history-dependent to ProxSuite's tolerance);
+a misled warm start is retried cold. The status is checked after every solve. Other names go
+through ``qpsolvers.solve_qp``.
 """
 
 from __future__ import annotations
@@ -40,32 +44,35 @@ class DenseQP:
         m: Rows of A.
         solver: ``"proxqp"`` or a qpsolvers backend name.
         eps_abs: Absolute tolerance (ProxSuite, OSQP).
+        warm_start: ProxSuite starts from its previous solution (see the module docstring).
     """
 
-    def __init__(self, n: int, m: int, solver: str, eps_abs: float = 1e-10) -> None:
+    def __init__(self, n: int, m: int, solver: str, eps_abs: float = 1e-10, warm_start: bool = False) -> None:
         check_solver(solver)
         self.n, self.m, self.solver, self.eps_abs = n, m, solver, eps_abs
+        self.warm_start = bool(warm_start)
         self.multipliers = np.zeros(m)
         """The rows' multipliers of the last solve (ProxSuite: z, > 0 at an upper bound)."""
         if solver == "proxqp":
             import proxsuite
 
             self._proxsuite = proxsuite
-            self.qp = self._new()
+            self.qp = self._new(self.warm_start)
             self._initialized = False
         else:
             import qpsolvers
 
             self._solve_qp = qpsolvers.solve_qp
 
-    def _new(self):
+    def _new(self, warm: bool):
         p = self._proxsuite
         qp = p.proxqp.dense.QP(self.n, 0, self.m, box_constraints=True)
         qp.settings.eps_abs = self.eps_abs
         qp.settings.eps_rel = 0.0
         qp.settings.max_iter = 10_000
         qp.settings.verbose = False
-        qp.settings.initial_guess = p.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        guess = p.proxqp.InitialGuess
+        qp.settings.initial_guess = guess.WARM_START_WITH_PREVIOUS_RESULT if warm else guess.NO_INITIAL_GUESS
         return qp
 
     def solve(self, H, g, A, lower_A, upper_A, lower, upper) -> np.ndarray:
@@ -94,14 +101,26 @@ class DenseQP:
         if not self._initialized:
             self.qp.init(*args)
             self._initialized = True
-        else:
-            self.qp.update(H=H, g=g, C=args[4], l=args[5], u=args[6], l_box=args[7], u_box=args[8])
+        else:  # cold: the preconditioner too is made again, from this QP alone
+            self.qp.update(
+                H=H,
+                g=g,
+                C=args[4],
+                l=args[5],
+                u=args[6],
+                l_box=args[7],
+                u_box=args[8],
+                update_preconditioner=not self.warm_start,
+            )
         self.qp.solve()
-        if self.qp.results.info.status != solved:  # a warm start can mislead ProxSuite: start cold
-            self.qp = self._new()
+        if self.qp.results.info.status != solved and self.warm_start:  # a misled warm start: go cold
+            self.qp = self._new(False)
             self.qp.init(*args)
             self.qp.solve()
-            if self.qp.results.info.status != solved:
-                raise SolverError(f"ProxSuite did not solve the QP ({self.qp.results.info.status})")
+            self.qp.settings.initial_guess = (
+                self._proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            )
+        if self.qp.results.info.status != solved:
+            raise SolverError(f"ProxSuite did not solve the QP ({self.qp.results.info.status})")
         self.multipliers = self.qp.results.z[: self.m].copy()
         return self.qp.results.x.copy()
