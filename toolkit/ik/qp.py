@@ -422,22 +422,33 @@ def slack_qp(data: dict):
 def kkt_residual(H, g, A, lA, uA, lx, ux, x, lam_a, lam_x):
     """Relative KKT residual of (x, λ) for ``min ½xᵀHx + gᵀx, lA ≤ Ax ≤ uA, lx ≤ x ≤ ux``
     with CasADi's sign convention (λ > 0 at an upper bound, < 0 at a lower one): the worst
-    of stationarity, primal feasibility and complementarity (with the multipliers' signs)."""
+    of stationarity, primal feasibility and complementarity (with the multipliers' signs).
+
+    Complementarity is measured per bound as ``min(|λ| / λ-scale, gap / bound-scale)``: a
+    multiplier must vanish, or its bound hold with equality, each relative to its own scale.
+    (A product ``|λ| · gap`` over the product of the scales lets a wrong multiplier through
+    when a large penalty in g or an infinite bound inflates a scale: qrqp's VM has returned a
+    non-optimal point, with a multiplier on a free variable, that such a test passed.)"""
     ax = A @ x
     stationarity = H @ x + g + A.T @ lam_a + lam_x
     scale = 1 + ca.mmax(ca.fabs(g)) + ca.mmax(ca.fabs(H @ x))
-    bound_scale = 1 + ca.mmax(ca.fabs(_finite(ca.vertcat(lx, ux, x))))
+    # the size of the finite bounds (an infinite one, 1e20 once made finite, would hide every
+    # primal violation behind it)
+    bound_scale = 1 + ca.mmax(ca.fmin(ca.fabs(ca.vertcat(lx, ux, x)), 1e6))
     primal = ca.vertcat(lA - ax, ax - uA, lx - x, x - ux, 0)
+
+    def unmet(lam, gap):  # ~0 when λ ~ 0 or the bound is met with equality
+        return ca.fmin(lam / scale, ca.fmin(ca.fabs(gap), BIG) / bound_scale)
+
     comp = ca.vertcat(
-        ca.fmax(lam_a, 0) * ca.fmin(ca.fabs(uA - ax), BIG),
-        ca.fmax(-lam_a, 0) * ca.fmin(ca.fabs(ax - lA), BIG),
-        ca.fmax(lam_x, 0) * ca.fmin(ca.fabs(ux - x), BIG),
-        ca.fmax(-lam_x, 0) * ca.fmin(ca.fabs(x - lx), BIG),
+        unmet(ca.fmax(lam_a, 0), uA - ax),
+        unmet(ca.fmax(-lam_a, 0), ax - lA),
+        unmet(ca.fmax(lam_x, 0), ux - x),
+        unmet(ca.fmax(-lam_x, 0), x - lx),
         0,
     )
     return ca.fmax(
-        ca.fmax(ca.mmax(ca.fabs(stationarity)) / scale, ca.mmax(primal) / bound_scale),
-        ca.mmax(comp) / (scale * bound_scale),
+        ca.fmax(ca.mmax(ca.fabs(stationarity)) / scale, ca.mmax(primal) / bound_scale), ca.mmax(comp)
     )
 
 
