@@ -357,6 +357,11 @@ class DifferentialIK:
             v, slack, residual = np.zeros(self.form.n), 0.0, np.inf
         np.copyto(w.v_py, v)
         np.clip(q + v * dt, self.robot.lower, self.robot.upper, out=w.q_py)
+        if self.form.linear_limits:  # exactly within the rows, as the compiled step (qp._finish)
+            inside = w.q_py
+            for c in self.form.linear_limits:
+                inside = c.pull_inside_values(inside)
+            np.clip(inside, self.robot.lower, self.robot.upper, out=w.q_py)
         finite = bool(np.all(np.isfinite(v)) and np.all(np.isfinite(w.q_py)))
         if not finite:
             w.q_py[:] = np.nan

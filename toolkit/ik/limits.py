@@ -32,6 +32,11 @@ from ..errors import InputError
 from ..validation import as_number_array, as_positive, as_vector
 from .tasks import Keyed, check_frame, frame_function, frame_transform
 
+_EPS = float(np.finfo(float).eps)
+PULL_LIMIT = 1e-9
+"""Largest crossing of a linear joint limit, relative to its terms, that a step's end is
+pulled back from (:meth:`LinearJointLimit.pull_inside`): round-off, not a real violation."""
+
 
 class Constraint(Keyed):
     """Base of the constraints: a box on v, or rows of ``lower_A ≤ A v ≤ upper_A``."""
@@ -151,6 +156,40 @@ class LinearJointLimit(Constraint):
         G = ca.DM(self.G)
         Gq = G @ q
         return G, (ca.DM(self.lower) - Gq) / dt, (ca.DM(self.upper) - Gq) / dt
+
+    def pull_inside(self, q):
+        """q (a CasADi expression) moved, along each row's normal, just inside a bound that it
+        crosses by round-off (at most ``PULL_LIMIT`` of the row's terms): afterwards ``G q`` is
+        within the bounds by a margin of 8 ε of those terms, so that the check's own
+        floating-point sum (:meth:`violation`) finds nothing. A step ends on a bound where the
+        row is active, its round-off (≈1e-11) on either side. A larger crossing (a start
+        outside the row, moving back as far as the speeds allow) is left as it is."""
+        for i in range(self.row_count):
+            g = ca.DM(self.G[i : i + 1, :])
+            value, size = g @ q, ca.fabs(g) @ ca.fabs(q)
+            margin, cap = 8 * _EPS * size, PULL_LIMIT * (1 + size)
+            shift = 0
+            if math.isfinite(self.upper[i]):
+                over = value - (float(self.upper[i]) - margin)
+                shift = shift - ca.if_else(ca.logic_and(over > 0, over <= cap), over, 0)
+            if math.isfinite(self.lower[i]):
+                under = (float(self.lower[i]) + margin) - value
+                shift = shift + ca.if_else(ca.logic_and(under > 0, under <= cap), under, 0)
+            q = q + g.T * (shift / float(self.G[i] @ self.G[i]))
+        return q
+
+    def pull_inside_values(self, q: np.ndarray) -> np.ndarray:
+        """:meth:`pull_inside` in numpy (a new array)."""
+        q = np.array(q, dtype=float)
+        for i in range(self.row_count):
+            g = self.G[i]
+            value, size = float(g @ q), float(np.abs(g) @ np.abs(q))
+            margin, cap = 8 * _EPS * size, PULL_LIMIT * (1 + size)
+            over = value - (self.upper[i] - margin)
+            under = (self.lower[i] + margin) - value
+            shift = (-over if 0 < over <= cap else 0.0) + (under if 0 < under <= cap else 0.0)
+            q += g * (shift / float(g @ g))
+        return q
 
     def __repr__(self) -> str:
         return f"LinearJointLimit({self.name!r}, G={self.G.tolist()}, lower={self.lower}, upper={self.upper})"

@@ -59,7 +59,7 @@ from ..qp.enumeration import (
     enumerated_qp_size,
     spd_solve,
 )
-from .limits import Constraint, JointLimits, VelocityLimits
+from .limits import Constraint, JointLimits, LinearJointLimit, VelocityLimits
 from .tasks import PostureTask, Task
 
 BIG = 1e20
@@ -142,6 +142,7 @@ class Formulation:
         self.target_slices = [slice(int(a), int(b)) for a, b in zip(offsets[:-1], offsets[1:])]
         self.target_size = int(offsets[-1])
         self.row_constraints = [c for c in constraints if c.row_count > 0]
+        self.linear_limits = [c for c in constraints if isinstance(c, LinearJointLimit)]
         self.k = sum(c.row_count for c in self.row_constraints)
         self.joint_limits = any(isinstance(c, JointLimits) for c in constraints)
         scales = [c.scale for c in constraints if isinstance(c, VelocityLimits)]
@@ -478,6 +479,10 @@ def _finish(form: Formulation, q, v, dt, targets):
     finite = ca.fabs(ca.sum1(q) + ca.sum1(v) + dt + ca.sum1(targets)) < ca.inf
     stepped = q + v * dt
     if form.joint_limits:
+        stepped = ca.fmin(ca.fmax(stepped, lower), upper)
+    for c in form.linear_limits:  # a row met by the QP is met exactly, not to its round-off
+        stepped = c.pull_inside(stepped)
+    if form.linear_limits and form.joint_limits:
         stepped = ca.fmin(ca.fmax(stepped, lower), upper)
     return ca.if_else(finite, stepped, np.nan)
 

@@ -377,6 +377,8 @@ class _Engine:
             except SolverError:  # the backend's failure: no progress from it
                 break
             q = np.clip(q + delta, self.robot.lower, self.robot.upper)
+            for c in self.form.linear_limits:  # exactly within the rows, as qp._finish
+                q = np.clip(c.pull_inside_values(q), self.robot.lower, self.robot.upper)
         return (q, *self.measure(q, targets, tolerances))
 
 
