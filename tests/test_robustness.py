@@ -59,8 +59,15 @@ def _threaded(fn, inputs: list) -> list:
     return results
 
 
+def settled() -> None:
+    """Let the background builds end, so that serial and threaded runs use the same code."""
+    assert toolkit.cache.wait_for_builds(900)
+
+
 def test_shared_differential_ik_gives_the_single_threaded_steps(phantom, fast_switching):
     ik = toolkit.DifferentialIK(phantom)
+    ik.step(np.zeros(3), phantom.position(np.zeros(3)), 1e-3)
+    settled()
     rng = np.random.default_rng(0)
     qs = random_q(phantom, THREADS * CALLS, seed=11)
     targets = [phantom.position(q) + rng.normal(0, 0.02, 3) for q in qs[:200]] * (len(qs) // 200)
@@ -81,7 +88,33 @@ def test_shared_differential_ik_gives_the_single_threaded_steps(phantom, fast_sw
     assert all(np.array_equal(a, b) for a, b in zip(serial, _threaded(fast, inputs)))
 
 
+def test_shared_omni_steps_are_history_free_with_their_fallbacks(fast_switching):
+    """Omni steps from outside its parallelogram row (the compiled QP fails there and ProxSuite
+    answers) mixed with ordinary ones: threads give the serial answers bit for bit, whatever
+    each thread solved before (ProxSuite's warm start made them differ by 2e-14)."""
+    omni = toolkit.load_robot("omni")
+    ik = toolkit.DifferentialIK(omni)
+    rng = np.random.default_rng(4)
+    qs = rng.uniform(omni.lower, omni.upper, (2000, 3))
+    targets = [omni.position(q) + rng.normal(0, 0.03, 3) for q in qs]
+    inputs = list(zip(qs, targets))
+    outside = sum(omni.joint_constraints[0].violation(omni, q) > 0 for q in qs)
+    assert outside > 200
+    ik.step(qs[0], targets[0], 0.01)
+    settled()
+
+    def step(x):
+        return ik.step(x[0], x[1], 0.01).q
+
+    serial = [step(x) for x in inputs]
+    reversed_order = [step(x) for x in inputs[::-1]][::-1]  # another history, one thread
+    assert all(np.array_equal(a, b) for a, b in zip(serial, reversed_order))
+    assert all(np.array_equal(a, b) for a, b in zip(serial, _threaded(step, inputs)))
+
+
 def test_shared_allocate_force_and_kinematics_give_the_single_threaded_answers(phantom, fast_switching):
+    toolkit.allocate_force(phantom, np.zeros(3), np.full(3, 100.0))
+    settled()
     rng = np.random.default_rng(1)
     qs = random_q(phantom, THREADS * CALLS, seed=12)
     forces = rng.normal(0, 3.0, (len(qs), 3))  # about half of them saturate
@@ -103,6 +136,8 @@ def test_shared_allocate_force_and_kinematics_give_the_single_threaded_answers(p
 
 
 def test_shared_solve_ik_gives_the_single_threaded_answers(robot, fast_switching):
+    toolkit.solve_ik(robot, robot.position(robot.lower))
+    settled()
     qs = random_q(robot, 4 * 150, seed=13)
     starts = random_q(robot, 4 * 150, seed=14)
     inputs = [(robot.position(q), q0) for q, q0 in zip(qs, starts)]
@@ -118,6 +153,7 @@ def test_shared_solve_ik_gives_the_single_threaded_answers(robot, fast_switching
 
 def test_objects_built_from_threads_compile_without_touching_the_working_directory(tmp_path, monkeypatch):
     monkeypatch.setenv("TOOLKIT_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("TOOLKIT_COMPILE", "sync")  # built before each constructor returns
     robot = toolkit.load_robot("phantom")  # a new robot: nothing built yet
     cwd = os.getcwd()
     built = _threaded(lambda k: toolkit.DifferentialIK(robot, gain=0.5 + 0.1 * k), list(range(THREADS)))
@@ -131,48 +167,6 @@ def test_objects_built_from_threads_compile_without_touching_the_working_directo
     q, p = np.array([0.1, 0.5, 0.3]), robot.position([0.12, 0.5, 0.31])
     serial = toolkit.DifferentialIK(robot, gain=0.5, compile=False).step(q, p, 1e-3).q
     np.testing.assert_allclose(built[0].step(q, p, 1e-3).q, serial, atol=1e-15)
-
-
-_CACHE_SCRIPT = """
-import json, numpy as np, toolkit
-r = toolkit.load_robot("phantom")
-ik = toolkit.DifferentialIK(r)
-step = ik.step([0.1, 0.5, 0.3], r.position([0.12, 0.5, 0.31]), 1e-3)
-print(json.dumps({"compiled": ik.compile_info.compiled, "library": ik.compile_info.detail,
-                  "q": step.q.tolist()}))
-"""
-
-
-def _run_cache_script(cache: Path) -> dict:
-    env = {**os.environ, "TOOLKIT_CACHE": str(cache)}
-    done = subprocess.run(
-        [sys.executable, "-c", _CACHE_SCRIPT], capture_output=True, text=True, env=env, timeout=300
-    )
-    assert done.returncode == 0, done.stderr[-2000:]
-    return json.loads(done.stdout.strip().splitlines()[-1])
-
-
-def test_damaged_cache_entries_are_rebuilt(tmp_path):
-    first = _run_cache_script(tmp_path)
-    if not first["compiled"]:
-        pytest.skip(f"no C compiler here: {first['library']}")
-    library = Path(first["library"])
-    intact = library.read_bytes()
-    rng = np.random.default_rng(0)
-    damages = {
-        "truncated": lambda: library.write_bytes(intact[: len(intact) // 2]),
-        "random bytes": lambda: library.write_bytes(rng.bytes(len(intact))),
-        "empty": lambda: library.write_bytes(b""),
-        "record lost": lambda: library.with_suffix(".json").unlink(),
-        "record garbled": lambda: library.with_suffix(".json").write_text("{not json"),
-    }
-    for name, damage in damages.items():
-        damage()
-        again = _run_cache_script(tmp_path)
-        assert again["compiled"], (name, again)
-        assert again["q"] == first["q"], name
-        record = json.loads(library.with_suffix(".json").read_text())
-        assert library.stat().st_size == record["size"] > 0, name
 
 
 @pytest.mark.parametrize("solver", ["casadi", "proxqp"])

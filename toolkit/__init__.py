@@ -7,6 +7,7 @@ Built on Pinocchio, CasADi, ProxSuite, qpsolvers and meshcat. Start with
 from . import haptics
 from .batch import IKBatchResult, solve_ik_batch
 from .bundled import bundled_problems, bundled_robots
+from .cache import CacheInfo, cache_info
 from .consistency import ConsistencyReport, check_consistency
 from .errors import (
     DeviceError,
@@ -28,6 +29,7 @@ from .singularity import SingularityReport, SingularSet, singular_set, singulari
 from .viewer import Scene, show
 
 __all__ = [
+    "CacheInfo",
     "ConsistencyReport",
     "DeviceError",
     "DifferentialIK",
@@ -58,6 +60,7 @@ __all__ = [
     "allocate_force",
     "bundled_problems",
     "bundled_robots",
+    "cache_info",
     "check_consistency",
     "contact_torques",
     "force_capability",

@@ -255,6 +255,17 @@ def _interrupt_on_sigterm() -> None:
     signal.signal(signal.SIGTERM, interrupt)
 
 
+def _cmd_cache(args: argparse.Namespace) -> int:
+    from . import cache
+
+    if args.action == "clear":
+        removed = cache.clear_disk()
+        print(f"removed {removed} libraries from {cache.cache_dir()}")
+        return 0
+    print(cache.cache_info())
+    return 0
+
+
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from .batch.sweep import load_sweep, plot_sweep, run_sweep, write_table
     from .validation import as_count
@@ -380,6 +391,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="run on a Dask cluster: tcp://host:8786, or 'local' for a LocalCluster",
     )
     p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser("cache", help="the compile cache: what it holds, or empty it")
+    p.add_argument(
+        "action", choices=("info", "clear"), help="info: sizes and counts; clear: remove every entry"
+    )
+    p.set_defaults(func=_cmd_cache)
     return parser
 
 

@@ -6,130 +6,32 @@ evaluates. One such object belongs to one thread; :class:`PerThread` gives each 
 its own (built on first use), so that objects shared by a servo thread and a GUI thread
 give each the single-threaded answer.
 
-:func:`compiled` optionally turns a function into C (CasADi's code generator), compiles it
-with the machine's C compiler into a cache and loads it back with ``casadi.external``; with
-no compiler (or when compilation fails) it returns the function unchanged and says why in
-``CompileInfo``. The cache is safe to share between threads and processes: each build
-happens in a private temporary directory (absolute paths, the working directory is never
-changed), entries are written under a temporary name and renamed into place, and each
-library is loaded only after its size and SHA-256 match the record written beside it; a
-damaged entry is rebuilt.
+Given a :class:`toolkit.cache.CompiledFunction` (interpreted until its C code is built in
+the background), a :class:`BufferedFunction` evaluates whatever the handle holds when it is
+made, and :meth:`BufferedFunction.rebind` moves it, on the same arrays, to the compiled code
+once it is swapped in. :class:`PerThread` does that for its thread's value whenever the
+process's swap count (:func:`toolkit.cache.epoch`) has moved since: one integer compare per
+call, so the hot paths pick the compiled code up at their next call.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
-import os
-import shutil
-import subprocess
-import tempfile
 import threading
 from collections.abc import Callable
-from dataclasses import dataclass
-from pathlib import Path
 from typing import Generic, TypeVar
 
 import casadi as ca
 import numpy as np
 
+from . import cache
+from .cache import CompiledFunction, CompileInfo, cache_dir, compiled  # noqa: F401 - re-exported
+
 T = TypeVar("T")
 
-_BUILD_LOCK = threading.RLock()
+_BUILD_LOCK = cache._LOCK
 """Held while CasADi objects are built (function buffers, code generation): CasADi's
 construction paths are not documented as thread-safe, and they are rare (once per thread)."""
-
-
-@dataclass(frozen=True)
-class CompileInfo:
-    """How a function is evaluated: ``compiled`` C code (with its library path) or interpreted."""
-
-    compiled: bool
-    detail: str
-
-
-def cache_dir() -> Path:
-    """Where compiled functions are kept: ``$TOOLKIT_CACHE``, else ``$XDG_CACHE_HOME/toolkit``."""
-    root = os.environ.get("TOOLKIT_CACHE") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME", os.path.expanduser("~/.cache")), "toolkit"
-    )
-    return Path(root)
-
-
-def _file_digest(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-def _entry_valid(library: Path, record: Path) -> bool:
-    """Whether ``library`` is whole: its size and SHA-256 are those written in ``record``."""
-    try:
-        expected = json.loads(record.read_text())
-        return library.stat().st_size == expected["size"] and _file_digest(library) == expected["sha256"]
-    except (OSError, ValueError, KeyError, TypeError):
-        return False
-
-
-def _atomic_write(target: Path, data: bytes, directory: Path) -> None:
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=f".{target.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def _build(source_code: str, name: str, compiler: str, library: Path, record: Path) -> None:
-    """Compile ``source_code`` into ``library`` and write its ``record``, each atomically."""
-    library.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=library.parent, prefix=".build-") as tmp:
-        source = Path(tmp) / f"{name}.c"
-        source.write_text(source_code)
-        built = Path(tmp) / f"{name}.so"
-        subprocess.run(
-            [compiler, "-O3", "-fPIC", "-shared", str(source), "-o", str(built), "-lm"],
-            check=True,
-            capture_output=True,
-            timeout=300,
-        )
-        size, digest = built.stat().st_size, _file_digest(built)
-        os.replace(built, library)  # same file system: atomic; a reader sees all or nothing
-    _atomic_write(record, json.dumps({"size": size, "sha256": digest}).encode(), library.parent)
-
-
-def compiled(function: ca.Function, enabled: bool = True) -> tuple[ca.Function, CompileInfo]:
-    """``function`` as compiled C code when a C compiler is found, else unchanged.
-
-    The shared library is cached under :func:`cache_dir` by a hash of the generated
-    source (and of the CasADi version), so each function is compiled once per machine.
-    Thread- and process-safe (see the module docstring).
-    """
-    if not enabled:
-        return function, CompileInfo(False, "compilation disabled")
-    compiler = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    if compiler is None:
-        return function, CompileInfo(False, "no C compiler found: interpreted")
-    name = function.name()
-    with _BUILD_LOCK:
-        generator = ca.CodeGenerator(f"{name}.c", {"main": False})
-        generator.add(function)
-        code = generator.dump()
-    digest = hashlib.sha256((code + ca.__version__).encode()).hexdigest()[:16]
-    library = cache_dir() / f"{name}_{digest}.so"
-    record = library.with_suffix(".json")
-    if not _entry_valid(library, record):
-        try:
-            _build(code, name, compiler, library, record)
-        except (OSError, subprocess.SubprocessError) as exc:
-            return function, CompileInfo(False, f"compilation failed ({type(exc).__name__}): interpreted")
-        if not _entry_valid(library, record):  # another process replaced it meanwhile: use ours next time
-            return function, CompileInfo(False, f"cache entry {library} changed while loading: interpreted")
-    try:
-        with _BUILD_LOCK:
-            return ca.external(name, str(library)), CompileInfo(True, str(library))
-    except RuntimeError as exc:
-        return function, CompileInfo(False, f"loading {library} failed ({exc}): interpreted")
+_COUNTERS = cache._COUNTERS
 
 
 def function_buffer(function: ca.Function):
@@ -146,11 +48,18 @@ class BufferedFunction:
     :meth:`evaluate`, and read ``self.outputs[k]``: dense arrays, in the function's own
     shapes (column-major for matrices, as CasADi stores them). Not thread-safe by itself:
     use :class:`PerThread` to give each thread its own.
+
+    ``function`` may be a :class:`toolkit.cache.CompiledFunction`: see :meth:`rebind`.
     """
 
-    def __init__(self, function: ca.Function, inputs_of: BufferedFunction | None = None) -> None:
+    def __init__(
+        self, function: ca.Function | CompiledFunction, inputs_of: BufferedFunction | None = None
+    ) -> None:
         """``inputs_of``: another function's buffers of the same inputs, to read them from (one
         write serves both)."""
+        self.handle = function if isinstance(function, CompiledFunction) else None
+        self.version = 0 if self.handle is None else self.handle.version
+        function = function if self.handle is None else self.handle.function
         self.function = function
         if inputs_of is not None:
             shapes = [function.size_in(i) for i in range(function.n_in())]
@@ -165,17 +74,32 @@ class BufferedFunction:
         for i in range(function.n_out()):
             if not function.sparsity_out(i).is_dense():
                 raise ValueError(f"output {function.name_out(i)} of {function.name()} must be dense")
-        with _BUILD_LOCK:
-            self._buffer, self._trigger = function.buffer()
-        self.evaluate = self._trigger  # the method below, without its Python frame (hot paths)
-        for i, array in enumerate(self.inputs):
-            self._buffer.set_arg(i, memoryview(array.reshape(-1, order="F")))
-        for i, array in enumerate(self.outputs):
-            self._buffer.set_res(i, memoryview(array.reshape(-1, order="F")))
         self.flat_inputs = [a.reshape(-1, order="F") for a in self.inputs]
         """Flat views of the inputs (write ``flat_inputs[k][:] = values``)."""
         self.flat_outputs = [a.reshape(-1, order="F") for a in self.outputs]
         """Flat views of the outputs."""
+        self._bind(function)
+
+    def _bind(self, function: ca.Function) -> None:
+        with _BUILD_LOCK:
+            buffer, trigger = function.buffer()
+        for i, array in enumerate(self.flat_inputs):
+            buffer.set_arg(i, memoryview(array))
+        for i, array in enumerate(self.flat_outputs):
+            buffer.set_res(i, memoryview(array))
+        self._buffer, self._trigger, self.function = buffer, trigger, function
+        self.evaluate = trigger  # the method below, without its Python frame (hot paths)
+
+    def rebind(self) -> bool:
+        """Evaluate the handle's function now (the compiled one, once swapped in), on the same
+        arrays; True if it changed. (A caller that kept ``evaluate`` in a local keeps the
+        function it had: the same answers, to 1e-9, slower.)"""
+        handle = self.handle
+        if handle is None or handle.version == self.version:
+            return False
+        self.version = handle.version
+        self._bind(handle.function)
+        return True
 
     def evaluate(self) -> None:
         """Evaluate the function on the current inputs, into the outputs."""
@@ -186,6 +110,19 @@ class BufferedFunction:
             target[:] = np.ravel(value, order="F")
         self._trigger()
         return self.outputs
+
+
+def rebind_all(value: object) -> None:
+    """Rebind ``value`` if it has a ``rebind`` method (a :class:`BufferedFunction`), else each
+    of its attributes that has one (one level: a workspace of buffers)."""
+    rebind = getattr(value, "rebind", None)
+    if callable(rebind):
+        rebind()
+        return
+    for item in list(getattr(value, "__dict__", {}).values()):
+        rebind = getattr(item, "rebind", None)
+        if callable(rebind):
+            rebind()
 
 
 class PerThread(Generic[T]):
@@ -200,19 +137,32 @@ class PerThread(Generic[T]):
         self._local = threading.local()
 
     def get(self) -> T:
+        local = self._local
         try:
-            return self._local.value
+            if local.epoch == _COUNTERS.epoch:
+                return local.value
         except AttributeError:
-            value = self._local.value = self._factory()
+            local.epoch = _COUNTERS.epoch
+            value = local.value = self._factory()
             return value
+        local.epoch = _COUNTERS.epoch  # a function was swapped for its compiled code since
+        rebind_all(local.value)
+        return local.value
 
 
 class PerThreadFunction(PerThread[BufferedFunction]):
-    """A CasADi ``Function`` with a :class:`BufferedFunction` for each thread that calls it."""
+    """A CasADi ``Function`` (or a compiled-function handle) with a :class:`BufferedFunction`
+    for each thread that calls it."""
 
-    def __init__(self, function: ca.Function) -> None:
+    def __init__(self, function: ca.Function | CompiledFunction) -> None:
         super().__init__(lambda: BufferedFunction(function))
-        self.function = function
+        self.source = function
+
+    @property
+    def function(self) -> ca.Function:
+        """The function evaluated now (a handle's compiled one once swapped in)."""
+        source = self.source
+        return source.function if isinstance(source, CompiledFunction) else source
 
 
 class Memo:

@@ -45,11 +45,12 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .cache import CompiledFunction, compile_function
 from .errors import InputError, SolverError
-from .fast import BufferedFunction, PerThread, compiled
+from .fast import BufferedFunction, PerThread
 from .ik.limits import LinearJointLimit
 from .linalg import singular_value_range
-from .qp.backends import DenseQP, check_solver
+from .qp.backends import FALLBACK, DenseQP, check_solver
 from .robot import Robot
 from .singularity import DEFAULT_TOL
 from .validation import as_positive, as_vector
@@ -157,15 +158,15 @@ class _Allocator:
             ["q", "F"],
             ["tau", "J", "g", "flags"],
         )
-        self.statics, _ = compiled(statics)
+        self.statics = compile_function(statics)
         self._key = tuple(c.key() for c in constraints)
         self.workspaces = PerThread(lambda: _Workspace(self))
 
-    def nearest_function(self) -> ca.Function:
+    def nearest_function(self) -> CompiledFunction:
         """The compiled exact enumeration of the nearest-force QP (built on first use)."""
         return self.robot.memo.get(("nearest_force", self._key), self._build_nearest)
 
-    def _build_nearest(self) -> ca.Function:
+    def _build_nearest(self) -> CompiledFunction:
         from .qp.enumeration import enumerated_projection_qp
 
         robot = self.robot
@@ -180,7 +181,7 @@ class _Allocator:
         upper = ca.DM(np.clip(self.upper_R[keep], -1e20, 1e20)) - Rg
         force = enumerated_projection_qp(w, F, A, lower, upper)
         f = ca.Function("nearest_force", [J, g, F, w], [force], ["J", "g", "F", "w"], ["force"])
-        return compiled(f)[0]
+        return compile_function(f)
 
     def excess_of(self, tau: np.ndarray) -> float:
         """The largest excess of a row at τ [N·m or N], relative to its scale (≤ 0 inside)."""

@@ -26,8 +26,9 @@ from typing import TypeVar
 import casadi as ca
 import numpy as np
 
+from ..cache import CompiledFunction, compile_function
 from ..errors import InputError
-from ..fast import PerThread, PerThreadFunction, compiled, function_buffer
+from ..fast import PerThread, PerThreadFunction, function_buffer
 from ..validation import as_count, as_number_array
 
 T = TypeVar("T")
@@ -110,11 +111,21 @@ class MappedFunction:
     def __init__(self, function: ca.Function, chunk: int = DEFAULT_CHUNK, compile: bool = True) -> None:
         self.item = function
         self.chunk = chunk
-        self.function, self.compile_info = compiled(function.map(chunk, "serial"), compile)
+        self.handle = compile_function(function.map(chunk, "serial"), None if compile else "off")
         self._in_shapes = [function.size_in(k) for k in range(function.n_in())]
         self._out_shapes = [function.size_out(k) for k in range(function.n_out())]
-        self._buffers = PerThreadFunction(self.function)
-        self._raw = PerThread(lambda: function_buffer(self.function))
+        self._buffers = PerThreadFunction(self.handle)
+        self._raw = PerThread(lambda: _RawBuffer(self.handle))
+
+    @property
+    def function(self) -> ca.Function:
+        """The mapped function evaluated now (compiled once its build is ready)."""
+        return self.handle.function
+
+    @property
+    def compile_info(self):
+        """How the map is evaluated now (:class:`toolkit.cache.CompileInfo`)."""
+        return self.handle.info
 
     def __call__(self, *inputs: np.ndarray) -> list[np.ndarray]:
         """The outputs for up to ``chunk`` items.
@@ -165,7 +176,8 @@ class MappedFunction:
         direct = all(c == 1 for _, c in self._in_shapes) and all(x.flags.c_contiguous for x in inputs)
         full = n - n % self.chunk if direct else 0
         if full:
-            buffer, trigger = self._raw.get()
+            raw = self._raw.get()
+            buffer, trigger = raw.buffer, raw.trigger
             for a in range(0, full, self.chunk):
                 for k, x in enumerate(inputs):
                     buffer.set_arg(k, memoryview(x[a : a + self.chunk].reshape(-1)))
@@ -179,6 +191,21 @@ class MappedFunction:
                     part.reshape(part.shape[0], r)[:, None, :] if c == 1 else np.swapaxes(part, 1, 2)
                 )
         return [y[:, 0, :] if c == 1 else np.swapaxes(y, 1, 2) for y, (r, c) in zip(stored, self._out_shapes)]
+
+
+class _RawBuffer:
+    """A thread's bare CasADi buffer of a handle's function (its arguments set per call), made
+    again when the compiled code is swapped in."""
+
+    def __init__(self, handle: CompiledFunction) -> None:
+        self.handle = handle
+        self.version = handle.version
+        self.buffer, self.trigger = function_buffer(handle.function)
+
+    def rebind(self) -> None:
+        if self.version != self.handle.version:
+            self.version = self.handle.version
+            self.buffer, self.trigger = function_buffer(self.handle.function)
 
 
 def mapped(robot, key: object, function: Callable[[], ca.Function], chunk: int, compile: bool):

@@ -39,8 +39,9 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
+from ..cache import compile_function
 from ..errors import InputError
-from ..fast import PerThreadFunction, compiled
+from ..fast import PerThreadFunction
 from ..robot import Robot
 from ..validation import as_count, as_vector
 
@@ -192,7 +193,7 @@ class _Capability:
         _, J = robot.casadi.kinematics(q)
         g = robot.casadi.gravity(q)
         f = ca.Function("capability_statics", [q], [ca.densify(J), ca.densify(g)], ["q"], ["J", "g"])
-        self.function = PerThreadFunction(compiled(f)[0])
+        self.function = PerThreadFunction(compile_function(f))
         self.tau_max = np.array(robot.effort_limit, dtype=float)
         self.moving = np.array(robot.moving_joints, dtype=int)
         self.triples = np.array(list(itertools.combinations(range(len(self.moving)), 3)), dtype=int)
@@ -200,7 +201,7 @@ class _Capability:
         self.dof = robot.dof
         self.corners = None
         if len(self.moving) == 3:
-            self.corners = PerThreadFunction(compiled(self._corners(q, J, g))[0])
+            self.corners = PerThreadFunction(compile_function(self._corners(q, J, g)))
 
     def _corners(self, q, J, g) -> ca.Function:
         m = [int(j) for j in self.moving]

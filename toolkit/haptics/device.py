@@ -35,8 +35,10 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
+from .. import cache
+from ..cache import CompiledFunction, compile_function
 from ..errors import DeviceError, InputError
-from ..fast import BufferedFunction, compiled
+from ..fast import BufferedFunction
 from ..robot import Robot
 from ..servo import ForceServo, MotorModel
 from ..validation import as_count, as_positive, as_vector
@@ -126,7 +128,7 @@ class UserHand:
         return position, [(c - b) / span for b, c in zip(o0, o1)]
 
 
-def _substep_function(robot: Robot) -> ca.Function:
+def _substep_function(robot: Robot) -> CompiledFunction:
     """One substep's currents and joint torques, compiled (built once per robot).
 
     Inputs: q, v (dof), i (the currents [A]), tau_d (the command [N·m]), pull (the hand's
@@ -167,7 +169,7 @@ def _substep_function(robot: Robot) -> ca.Function:
         ["q", "v", "i", "tau_d", "pull", "hand", "motor", "limit", "decay", "b"],
         ["i_next", "tau", "flags"],
     )
-    return compiled(f)[0]
+    return compile_function(f)
 
 
 class SimulatedDevice:
@@ -230,6 +232,7 @@ class SimulatedDevice:
         self.weight = -self.hand_mass * np.asarray(self.model.gravity.linear)  # carried by the user
         self._weight = self.weight.tolist()
         self._substep = self._substep_buffers()
+        self._epoch = cache.epoch()
         self._advancing = threading.Lock()  # held by the one thread integrating
         self.reset(q0)
 
@@ -329,6 +332,9 @@ class SimulatedDevice:
     def _integrate(self, dt: float) -> None:
         """:meth:`advance`'s integration (its caller holds the device)."""
         steps, h = self._steps(dt)
+        if self._epoch != cache.epoch():  # a compiled function was swapped in: use it if ours
+            self._epoch = cache.epoch()
+            self._substep.rebind()
         f, inputs, outputs = self._substep, self._in, self._out
         q, v, i, tau_d, pull = inputs["q"], inputs["v"], inputs["i"], inputs["tau_d"], inputs["pull"]
         i_out, tau, flags = outputs["i_next"], outputs["tau"], outputs["flags"]

@@ -29,8 +29,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..cache import CompiledFunction, CompileInfo, compile_function
 from ..errors import InputError, SolverError
-from ..fast import BufferedFunction, CompileInfo, PerThread, compiled
+from ..fast import BufferedFunction, PerThread
+from ..qp.backends import FALLBACK
 from ..robot import Robot
 from ..validation import as_positive, as_vector
 from .escape import escape_motion
@@ -267,14 +269,14 @@ class DifferentialIK:
                     "the active-set passes are for box constraints only (use 'auto')", field="solver"
                 )
             self.qp_solver = kind
-            f, self.compile_info = compiled(step_function(self.form, kind, "diffik_step"), compile)
+            mode = None if compile else "off"
+            f = compile_function(step_function(self.form, kind, "diffik_step"), mode)
             free = step_function(self.form, kind, "diffik_step", free_branch=True)
-            first = None if free is None else compiled(free, compile)[0]
+            first = None if free is None else compile_function(free, mode)
             python_qp = None
         else:
             self.qp_solver = solver
             f, first = data_function(self.form), None
-            self.compile_info = CompileInfo(False, f"Python-side QP ({solver})")
             python_qp = solver
             PythonQP(self.form.n, self.form.k, solver)  # fail now, not in a thread, if it is missing
         self._function = f
@@ -286,6 +288,14 @@ class DifferentialIK:
         self._single_position = len(self.tasks) == 1 and isinstance(self.tasks[0], PositionTask)
         self._q_shape = (robot.dof,)
         self._n_errors = len(self.form.error_parts)
+
+    @property
+    def compile_info(self) -> CompileInfo:
+        """How the step is evaluated now: compiled C code, or interpreted (and why)."""
+        f = self._function
+        if isinstance(f, CompiledFunction):
+            return f.info
+        return CompileInfo(False, f"Python-side QP ({self.solver})")
 
     def _find_escape_task(self):
         first = self.tasks[0]
@@ -493,8 +503,8 @@ class _Workspace:
 
     def __init__(
         self,
-        function: ca.Function,
-        first: ca.Function | None,
+        function: ca.Function | CompiledFunction,
+        first: CompiledFunction | None,
         defaults: np.ndarray,
         solver: str | None,
         form: Formulation,

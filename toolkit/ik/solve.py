@@ -54,8 +54,10 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from ..cache import CompiledFunction, CompileInfo, compile_function
 from ..errors import InputError, SolverError
-from ..fast import BufferedFunction, CompileInfo, PerThread, compiled
+from ..fast import BufferedFunction, PerThread
+from ..qp.backends import FALLBACK
 from ..reach import reach_shell
 from ..robot import Robot
 from ..validation import as_count, as_positive, as_vector
@@ -200,19 +202,21 @@ class _Engine:
         """The joints the QP solves for (None: all), as the compiled iterations have them."""
         self.kind: str | None = None
         """The in-graph solver of the compiled iterations, or None for a Python-side one."""
+        mode = None if compile else "off"
         if solver in ("auto", "casadi", "enumerate", "active_set", "qrqp"):
             self.kind = in_graph_solver(form, variables) if solver in ("auto", "casadi") else solver
-            f, self.compile_info = compiled(self.iterations_function(), compile)
-            lead, _ = compiled(self.leading_function(), compile)
+            f = compile_function(self.iterations_function(), mode)
+            lead = compile_function(self.leading_function(), mode)
             self.iterations_per_call = ITERATIONS_PER_CALL
             python_qp = None
         else:
             PythonQP(form.n, form.k, solver)  # fail now if the backend is missing
-            f, lead, self.compile_info = None, None, CompileInfo(False, f"Python-side QP ({solver})")
+            f, lead = None, None
             self.iterations_per_call = 1
             python_qp = solver
-        evaluate, _ = compiled(measure_function(form), compile)
-        position, _ = compiled(robot.casadi.position, compile)
+        self._main = f
+        evaluate = compile_function(measure_function(form), mode)
+        position = compile_function(robot.casadi.position, mode)
         self._workspaces = PerThread(lambda: _EngineWorkspace(f, lead, evaluate, position, python_qp, form))
         self.lower, self.upper = robot.lower.tolist(), robot.upper.tolist()
         """The joint limits as plain floats (for the per-call checks)."""
@@ -227,6 +231,13 @@ class _Engine:
         self._lead_slices = (at["q_now"], at["errors"], at["position"], best, at["path"])
         self._tolerances: dict[tuple[float, float], tuple[float, ...]] = {}
         self._free: _Engine | None = None
+
+    @property
+    def compile_info(self) -> CompileInfo:
+        """How the iterations are evaluated now: compiled C code, or interpreted (and why)."""
+        if isinstance(self._main, CompiledFunction):
+            return self._main.info
+        return CompileInfo(False, f"Python-side QP ({self.solver})")
 
     def free(self) -> _Engine | None:
         """The same tasks without any constraint (the trust region only), for the unbounded
