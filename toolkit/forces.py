@@ -21,7 +21,7 @@ solves it from Python (ProxSuite's answer polished on its active set). With
 α ∈ [0, 1] within the rows (exact, a ratio per row): what a haptic device does when it
 saturates, so the user feels the direction asked for.
 
-When gravity alone breaks a row, no force is achievable within them: a ProxSuite QP with
+When gravity alone breaks a row, no force is achievable within them: a DAQP QP with
 a slack s per row and the exact penalty ρ Σ s finds the nearest compromise, and the result
 says ``within_limits=False``. At a singular configuration the part of F along the lost
 directions costs no torque (the structure carries it): it is reported as ``free_force``,
@@ -245,7 +245,7 @@ class _Workspace:
         return _polish(C, a.lower_R - Rg, a.upper_R - Rg, F, w, x, qp.multipliers)
 
     def nearest_with_slack(self, J, g, F, w) -> tuple[np.ndarray, float]:
-        """When gravity alone breaks a row: the nearest compromise (ProxSuite, a slack per row
+        """When gravity alone breaks a row: the nearest compromise (DAQP, a slack per row
         at the exact penalty) and its largest slack."""
         a = self.a
         k, m = a.k, 3 + a.k
@@ -253,13 +253,13 @@ class _Workspace:
         Rg = a.R @ g
         H = np.zeros((m, m))
         H[:3, :3] = np.diag(w)
-        H[3:, 3:] = 1e-9 * np.eye(k)  # strictly convex; the slack cost itself is linear
+        H[3:, 3:] = 1e-6 * np.eye(k)  # strictly convex (DAQP needs it well scaled); the cost is ρ s
         grad = np.r_[-w * F, np.full(k, SLACK_PENALTY)]
         A = np.block([[C, np.eye(k)], [C, -np.eye(k)]])
         lower_A = np.r_[a.lower_R - Rg, np.full(k, -np.inf)]
         upper_A = np.r_[np.full(k, np.inf), a.upper_R - Rg]
         lower = np.r_[np.full(3, -np.inf), np.zeros(k)]
-        x = self.qp("slack", m, 2 * k, "proxqp").solve(
+        x = self.qp("slack", m, 2 * k, FALLBACK).solve(
             H, grad, A, lower_A, upper_A, lower, np.full(m, np.inf)
         )
         return x[:3].copy(), float(np.max(x[3:]))

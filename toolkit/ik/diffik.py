@@ -322,7 +322,7 @@ class DifferentialIK:
     def _evaluate(self, w: _Workspace, q: np.ndarray, dt: float):
         """One compiled evaluation; returns this thread's (q_next, v, stats) buffers. When the
         compiled solve fails its check (the enumeration finds the hard QP infeasible: a start
-        outside a row; or qrqp does not converge), ProxSuite solves the slack form instead."""
+        outside a row; or qrqp does not converge), DAQP solves the slack form instead (``FALLBACK``)."""
         if w.in_graph:
             w.q_in[...] = q
             w.dt_in[0] = dt
@@ -498,7 +498,7 @@ class DifferentialIK:
 
 class _Workspace:
     """One thread's buffers of a :class:`DifferentialIK`: the step function's inputs and
-    outputs, and the Python-side QP (the configured backend, or ProxSuite as the fallback of
+    outputs, and the Python-side QP (the configured backend, or DAQP as the fallback of
     the compiled solve), made on first use."""
 
     def __init__(
@@ -524,7 +524,7 @@ class _Workspace:
         if self.first is not None:
             self.first_q_next, self.first_v, self.first_stats, self.first_inside = self.first.flat_outputs
         self.in_graph = solver is None
-        self.solver = solver or "proxqp"
+        self.solver = solver or FALLBACK
         self.qp = None if solver is None else PythonQP(form.n, form.k, solver)
         self._data: BufferedFunction | None = None
         self._errors: BufferedFunction | None = None

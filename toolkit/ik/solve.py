@@ -373,7 +373,7 @@ class _Engine:
             if residual[0] <= RESIDUAL_TOL:
                 return q_next.copy(), errors.copy(), float(violation[0]), float(merit[0])
             # the compiled solve failed its check (the enumeration finds the QP infeasible from
-            # outside a row; qrqp did not converge): as many iterations by ProxSuite instead
+            # outside a row; qrqp did not converge): as many iterations by DAQP instead
         for _ in range(self.iterations_per_call):
             data = w.data
             data.flat_inputs[0][:] = q
@@ -516,7 +516,7 @@ class _EngineWorkspace:
         self.tolerances: tuple | None = None
         self.position = BufferedFunction(position)
         self.p_in, self.p_out = self.position.flat_inputs[0], self.position.flat_outputs[0]
-        self.form, self.solver = form, solver or "proxqp"
+        self.form, self.solver = form, solver or FALLBACK
         self.qp = None if solver is None else PythonQP(form.n, form.k, solver)
         self._data: BufferedFunction | None = None
 
@@ -536,7 +536,7 @@ class _EngineWorkspace:
         return self._data
 
     def python_qp(self) -> PythonQP:
-        """The Python-side QP: the configured backend, or ProxSuite as the compiled one's fallback."""
+        """The Python-side QP: the configured backend, or DAQP as the compiled one's fallback."""
         if self.qp is None:
             self.qp = PythonQP(self.form.n, self.form.k, self.solver)
         return self.qp

@@ -1,10 +1,12 @@
 """Dense QPs solved from Python by name: ProxSuite (``"proxqp"``) or any qpsolvers backend.
 
 ``min ½ xᵀ H x + gᵀ x  s.t.  lower_A ≤ A x ≤ upper_A,  lower ≤ x ≤ upper`` (±inf allowed).
-ProxSuite's dense QP is allocated once (one object per thread) and, by default, solved cold
-each time — no initial guess, its preconditioner computed again — so that an answer depends
-on its QP alone, never on what that thread solved before (threads then give the
-single-threaded answers bit for bit). ``warm_start=True`` starts from the previous solution
+``"daqp"`` is DAQP, called directly: exact and deterministic, the toolkit's own fallback
+(``FALLBACK``). ``"proxqp"`` is ProxSuite: by default each solve is made by a new solver
+object with no initial guess (``update`` on a kept object, even cold and with its
+preconditioner made again, carried state over: the same QP solved after others came out 1e-15
+apart, or infeasible); ProxSuite 0.8 itself still gives some QPs one of two answers, 1e-15
+apart, from one fresh solve to the next. ``warm_start=True`` starts from the previous solution
 instead (faster on a sequence of near QPs, and history-dependent to ProxSuite's tolerance);
 a misled warm start is retried cold. The status is checked after every solve. Other names go
 through ``qpsolvers.solve_qp``.
@@ -20,9 +22,16 @@ BIG = 1e20
 """Stands for an infinite bound where ProxSuite needs finite numbers."""
 
 
+FALLBACK = "daqp"
+"""The Python-side solver of the toolkit's own fallbacks (a compiled solve that failed its
+check, the nearest force when gravity alone breaks a limit): DAQP, called directly — exact and
+deterministic, so that an answer never depends on what was solved before. (ProxSuite 0.8
+gave the same QP two different answers in 30 fresh solves, and ``update`` carries state.)"""
+
+
 def check_solver(solver: str) -> None:
     """Raise a :class:`SolverError` that says what to install if ``solver`` is not available."""
-    if solver == "proxqp":
+    if solver in ("proxqp", FALLBACK):
         return
     import qpsolvers
 
@@ -59,6 +68,10 @@ class DenseQP:
             self._proxsuite = proxsuite
             self.qp = self._new(self.warm_start)
             self._initialized = False
+        elif solver == FALLBACK:
+            import daqp
+
+            self._daqp = daqp
         else:
             import qpsolvers
 
@@ -83,6 +96,8 @@ class DenseQP:
         """
         if self.solver == "proxqp":
             return self._solve_prox(H, g, A, lower_A, upper_A, lower, upper)
+        if self.solver == FALLBACK:
+            return self._solve_daqp(H, g, A, lower_A, upper_A, lower, upper)
         kwargs = {"eps_abs": self.eps_abs, "eps_rel": 0.0} if self.solver in ("osqp",) else {}
         rows_l, rows_u = np.isfinite(lower_A), np.isfinite(upper_A)
         G = np.vstack([-A[rows_l], A[rows_u]]) if self.m else None
@@ -94,24 +109,32 @@ class DenseQP:
             raise SolverError(f"QP solver {self.solver!r} found no solution", field="solver")
         return np.asarray(x, dtype=float)
 
+    def _solve_daqp(self, H, g, A, lower_A, upper_A, lower, upper) -> np.ndarray:
+        """DAQP, called directly (its bounds first, then its rows): an exact dual active-set
+        method, deterministic."""
+        upper_all = np.concatenate((upper, upper_A)) if self.m else np.asarray(upper, dtype=float)
+        lower_all = np.concatenate((lower, lower_A)) if self.m else np.asarray(lower, dtype=float)
+        rows = np.ascontiguousarray(A if self.m else np.zeros((0, self.n)), dtype=float)
+        x, _, flag, info = self._daqp.solve(
+            np.ascontiguousarray(H, dtype=float), np.asarray(g, dtype=float), rows, upper_all, lower_all
+        )
+        if flag < 1 or not np.all(np.isfinite(x)):
+            raise SolverError(f"DAQP did not solve the QP (exit flag {flag})", field="solver")
+        self.multipliers = np.asarray(info["lam"], dtype=float)[self.n :].copy()
+        return np.asarray(x, dtype=float).copy()
+
     def _solve_prox(self, H, g, A, lower_A, upper_A, lower, upper) -> np.ndarray:
         solved = self._proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
         c = lambda a: np.minimum(np.maximum(a, -BIG), BIG)  # noqa: E731 (ProxSuite wants finite bounds)
         args = (H, g, None, None, A if self.m else None, c(lower_A), c(upper_A), c(lower), c(upper))
-        if not self._initialized:
+        if not self.warm_start:  # a new solver object: nothing of an earlier solve carries over
+            self.qp = self._new(False)
+            self.qp.init(*args)
+        elif not self._initialized:
             self.qp.init(*args)
             self._initialized = True
-        else:  # cold: the preconditioner too is made again, from this QP alone
-            self.qp.update(
-                H=H,
-                g=g,
-                C=args[4],
-                l=args[5],
-                u=args[6],
-                l_box=args[7],
-                u_box=args[8],
-                update_preconditioner=not self.warm_start,
-            )
+        else:
+            self.qp.update(H=H, g=g, C=args[4], l=args[5], u=args[6], l_box=args[7], u_box=args[8])
         self.qp.solve()
         if self.qp.results.info.status != solved and self.warm_start:  # a misled warm start: go cold
             self.qp = self._new(False)
