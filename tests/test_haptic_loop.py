@@ -11,6 +11,7 @@ import subprocess
 import sys
 import textwrap
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -103,11 +104,15 @@ def test_the_watchdog_zeroes_a_blocked_tick_before_it_returns(phantom):
         if state.tick == 40:
             released_while_blocked.append(device.zero_seen.wait(timeout=30.0))
 
-    loop = HapticLoop(device, floor_above(device), callback=callback, watchdog=3)
+    # 200 periods: a loaded machine misses shorter deadlines before the blocking tick (seen: 39 ms)
+    loop = HapticLoop(device, floor_above(device), callback=callback, watchdog=200)
     with pytest.raises(toolkit.HapticFault) as caught:
         loop.run(2.0, realtime=True)
     assert caught.value.reason == "watchdog" and "watchdog" in str(caught.value)
-    assert released_while_blocked == [True]
+    deadline = time.monotonic() + 30.0  # run() raised at once; the blocked tick ends after
+    while loop.running and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert released_while_blocked == [True] and not loop.running
     first_zero = next(k for k, tau in enumerate(device.commands) if not np.any(tau))
     assert all(not np.any(tau) for tau in device.commands[first_zero:])  # nothing pushed after it
     assert first_zero >= 40 and len(caught.value.run.t) <= 40
@@ -123,7 +128,7 @@ def test_stop_during_a_blocked_tick_cannot_outlast_the_watchdog(phantom):
             entered.set()
             device.zero_seen.wait(timeout=30.0)
 
-    loop = HapticLoop(device, floor_above(device), callback=callback)
+    loop = HapticLoop(device, floor_above(device), callback=callback, watchdog=200)
     loop.start(5.0, realtime=True)
     assert entered.wait(timeout=30.0)
     loop.stop()

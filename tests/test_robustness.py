@@ -3,7 +3,6 @@ the viewer's server, and bad inputs that must give one-line errors instead of tr
 
 from __future__ import annotations
 
-import json
 import os
 import signal
 import subprocess
@@ -174,7 +173,7 @@ def test_any_finite_force_gets_efforts_within_the_limits(phantom, solver):
     rng = np.random.default_rng(2)
     qs = random_q(phantom, 1500, seed=15)
     for k, q in enumerate(qs):
-        magnitude = 10.0 ** (-12 + 24 * k / (len(qs) - 1))  # 1e-12 … 1e12 N
+        magnitude = 10.0 ** (-12 + 21 * k / (len(qs) - 1))  # 1e-12 … 1e9 N (MAX_FORCE)
         d = rng.normal(size=3)
         F = magnitude * d / np.linalg.norm(d)
         r = toolkit.allocate_force(phantom, q, F, solver=solver)

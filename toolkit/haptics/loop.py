@@ -39,7 +39,9 @@ whose wake-ups are late by tens to hundreds of µs. A tick that ends after the n
 is an *overrun*; the loop then skips to the next deadline still ahead (it never runs a burst
 of late ticks to catch up). The result gives the period between tick starts (p50, p99,
 max), the overruns, and the work per tick. Process-wide settings (signal handlers, the
-interpreter's switch interval, priorities) are left alone.
+interpreter's switch interval, priorities) are left alone; the compile cache's background
+builder is held during a realtime run (:class:`toolkit.cache.hold_builds`: code generation
+holds the GIL for milliseconds).
 
 ``realtime=False`` runs the same ticks as fast as they go (a simulated device's time still
 advances T per tick): the same forces, deterministic, for tests and problem files; its
@@ -49,6 +51,7 @@ watchdog is off (no wall-clock deadline applies to simulated time).
 from __future__ import annotations
 
 import atexit
+import contextlib
 import math
 import threading
 import time
@@ -57,6 +60,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from .. import cache
 from ..errors import HapticFault, InputError
 from ..fast import PerThreadFunction
 from ..forces import allocate_force
@@ -349,7 +353,8 @@ class HapticLoop:
         try:
             if realtime and self.watchdog is not None:
                 watchdog = Watchdog(self.watchdog * self.period, self._on_watchdog)
-            outcome: LoopResult | HapticFault = _Run(self, ticks, realtime, watchdog).ticks()
+            with cache.hold_builds() if realtime else contextlib.nullcontext():  # no GIL-bound builds
+                outcome: LoopResult | HapticFault = _Run(self, ticks, realtime, watchdog).ticks()
         except HapticFault as fault:
             if fault.run is None:
                 fault.run = self._partial()
