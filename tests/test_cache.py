@@ -31,8 +31,9 @@ STATICS = """
 import json, sys, numpy as np, toolkit
 r = toolkit.load_robot(sys.argv[1])
 res = toolkit.allocate_force(r, np.linspace(0.1, 0.3, r.dof), np.array([0.2, -0.1, 0.3]))
-from toolkit.forces import _DEFAULT_KEY
-info = r.memo.get(_DEFAULT_KEY, None).statics.info
+from toolkit.statics.compiled import allocator
+from toolkit.statics.rows import EffortRows
+info = allocator(r, EffortRows.of(r, [])).statics.info
 print(json.dumps({"tau": res.tau.tolist(), "info": info.detail, "compiled": info.compiled}))
 """
 

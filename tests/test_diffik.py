@@ -224,7 +224,10 @@ def test_five_joint_arm_uses_the_general_qp(tmp_path):
 
 def test_posture_acts_in_the_null_space_only(rrpr, phantom):
     """The RRPR's free θ4 drifts to the posture while the tool point tracks as without it."""
-    with_posture = toolkit.DifferentialIK(rrpr, posture=[0.0, 0.0, 0.0, 1.0])
+    tool = toolkit.PositionTask("tool")
+    with_posture = toolkit.DifferentialIK(
+        rrpr, tasks=[tool, toolkit.PostureTask([0.0, 0.0, 0.0, 1.0], weight=1e-2, null_space=True)]
+    )
     q_a = q_b = np.array([0.3, 0.5, 0.2, 0.0])
     target = rrpr.position([0.35, 0.55, 0.25, 0.0])
     for _ in range(2000):
@@ -233,7 +236,8 @@ def test_posture_acts_in_the_null_space_only(rrpr, phantom):
     assert abs(q_a[3] - 1.0) < 1e-6 and q_b[3] == 0.0
     np.testing.assert_allclose(q_a[:3], q_b[:3], atol=1e-9)
     # the PHANTOM has no null space away from singularities: the posture changes nothing
-    ph = toolkit.DifferentialIK(phantom, posture=[0.5, 0.5, 0.5], posture_weight=1.0)
+    posture = toolkit.PostureTask([0.5, 0.5, 0.5], weight=1.0, null_space=True)
+    ph = toolkit.DifferentialIK(phantom, tasks=[toolkit.PositionTask("tool"), posture])
     q = np.array([0.1, 0.6, 0.7])
     target = phantom.position([0.12, 0.62, 0.68])
     np.testing.assert_allclose(

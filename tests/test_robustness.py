@@ -151,21 +151,24 @@ def test_shared_solve_ik_gives_the_single_threaded_answers(robot, fast_switching
 
 
 def test_objects_built_from_threads_compile_without_touching_the_working_directory(tmp_path, monkeypatch):
+    """Four threads build DifferentialIKs of one shape with four gains at once: one engine for
+    all (the gain is an input), compiled, the working directory untouched, no build folder left;
+    each step equals the interpreted one."""
     monkeypatch.setenv("TOOLKIT_CACHE", str(tmp_path / "cache"))
     monkeypatch.setenv("TOOLKIT_COMPILE", "sync")  # built before each constructor returns
-    robot = toolkit.load_robot("phantom")  # a new robot: nothing built yet
+    robot = toolkit.load_robot("phantom")
     cwd = os.getcwd()
     built = _threaded(lambda k: toolkit.DifferentialIK(robot, gain=0.5 + 0.1 * k), list(range(THREADS)))
     assert os.getcwd() == cwd
+    assert len({id(ik.engine) for ik in built}) == 1
     compiled = [ik.compile_info.compiled for ik in built]
     if any(compiled):  # a C compiler exists here
         assert all(compiled), [ik.compile_info.detail for ik in built]
-        libraries = list((tmp_path / "cache").glob("*.so"))
-        assert libraries and all((lib.with_suffix(".json")).is_file() for lib in libraries)
         assert not list((tmp_path / "cache").glob(".build-*")), "a build directory was left behind"
     q, p = np.array([0.1, 0.5, 0.3]), robot.position([0.12, 0.5, 0.31])
-    serial = toolkit.DifferentialIK(robot, gain=0.5, compile=False).step(q, p, 1e-3).q
-    np.testing.assert_allclose(built[0].step(q, p, 1e-3).q, serial, atol=1e-15)
+    for k, ik in enumerate(built):
+        serial = toolkit.DifferentialIK(robot, gain=0.5 + 0.1 * k, compile=False).step(q, p, 1e-3).q
+        np.testing.assert_allclose(ik.step(q, p, 1e-3).q, serial, rtol=0, atol=1e-15)
 
 
 @pytest.mark.parametrize("solver", ["casadi", "proxqp"])

@@ -21,7 +21,8 @@ from .errors import (
 from .forces import ForceResult, allocate_force, contact_torques, gravity_compensation
 from .haptics import ForceCapability, HapticLoop, SimulatedDevice, force_capability
 from .ik import DifferentialIK, IKResult, StepResult, solve_ik
-from .ik.limits import LinearJointLimit
+from .ik.limits import HalfSpace, JointLimits, LinearJointLimit, VelocityLimits
+from .ik.tasks import OrientationTask, PoseTask, PositionTask, PostureTask
 from .problem import Problem, ProblemResult, load_problem, run_problem
 from .robot import Robot, load_robot
 from .servo import ForceServo, Hand, MotorModel, VirtualWall, simulate_wall, sweep_wall_stiffness
@@ -36,14 +37,20 @@ __all__ = [
     "ForceCapability",
     "ForceResult",
     "ForceServo",
+    "HalfSpace",
     "Hand",
     "HapticFault",
     "HapticLoop",
     "IKBatchResult",
     "IKResult",
     "InputError",
+    "JointLimits",
     "LinearJointLimit",
     "MotorModel",
+    "OrientationTask",
+    "PoseTask",
+    "PositionTask",
+    "PostureTask",
     "Problem",
     "ProblemFileError",
     "ProblemResult",
@@ -56,6 +63,7 @@ __all__ = [
     "SolverError",
     "StepResult",
     "ToolkitError",
+    "VelocityLimits",
     "VirtualWall",
     "allocate_force",
     "bundled_problems",

@@ -7,6 +7,7 @@ are kept as independent checks (:mod:`toolkit.consistency`).
 
 from __future__ import annotations
 
+import itertools
 import math
 from functools import cached_property
 from pathlib import Path
@@ -25,6 +26,7 @@ from .validation import as_vector
 if TYPE_CHECKING:
     from .ik.limits import LinearJointLimit
 
+_IDENTITIES = itertools.count(1)
 LIMIT_SNAP = 1e-10
 """Closed-form solutions this close outside a joint limit [rad or m] are put on the limit
 (the round-off of a boundary configuration); farther ones are not solutions."""
@@ -48,7 +50,9 @@ class Robot:
         self.description = description
         self.casadi: SymbolicModel = build_symbolic(description)
         self.memo = Memo()
-        """Objects built once per robot by the solvers (engines, compiled steps), by key."""
+        """Objects built once per robot (default problems, frame functions), by key."""
+        self.identity = next(_IDENTITIES)
+        """A number no other Robot of this process has (the solvers' engine cache keys on it)."""
         self._buffers: PerThread[dict[str, BufferedFunction]] = PerThread(dict)
         self._lower = [j.lower for j in description.joints]  # plain floats, for the checks
         self._upper = [j.upper for j in description.joints]

@@ -34,9 +34,7 @@ import numpy as np
 from ..errors import InputError
 from ..ik import solve as _solve
 from ..ik.escape import escape_motions
-from ..ik.limits import default_constraints
 from ..ik.qp import RESIDUAL_TOL, measure_function
-from ..ik.tasks import PoseTask, PositionTask
 from ..robot import Robot
 from ..validation import as_count, as_positive
 from .chunks import MAX_ITEMS, as_rows, as_workers, mapped
@@ -98,8 +96,8 @@ def _engine_and_functions(robot: Robot, pose: bool, solver: str, compile: bool):
     """The engine ``solve_ik`` uses for these targets, and its leading, iteration and measure
     functions mapped over chunks (built as the engine builds them); and the unbounded first
     attempt's leading function mapped, where ``solve_ik`` makes that attempt (else None)."""
-    tasks = [PoseTask("tool") if pose else PositionTask("tool")]
-    engine = _solve._engine(robot, tasks, default_constraints(robot), solver, compile)
+    problem = _solve._default_problem(robot, "pose" if pose else "position")
+    engine = _solve._engine(problem, solver, compile)
     key = ("ik_batch", pose, solver, engine.kind)
     form = engine.form
     leads = [mapped(robot, key + ("lead",), engine.leading_function, c, compile) for c in CHUNKS]
@@ -109,13 +107,13 @@ def _engine_and_functions(robot: Robot, pose: bool, solver: str, compile: bool):
     frees = None
     if free is not None:
         frees = [mapped(robot, key + ("free_lead",), free.leading_function, c, compile) for c in CHUNKS]
-    return engine, leads, runs, measures, (free, frees)
+    return problem, engine, leads, runs, measures, (free, frees)
 
 
-def _free_attempts(robot, engine, free, frees, measures, q0, flat, tolerances, budget):
+def _free_attempts(robot, engine, free, frees, measures, q0, flat, tolerances, budget, params):
     """``_Engine.free_attempt`` for every target: (accepted (N,), the answers q, errors and merit
     of the accepted rows, iterations spent (N,))."""
-    (lead,) = _ladder(frees, q0, flat, tolerances, budget)
+    (lead,) = _ladder(frees, q0, flat, tolerances, budget, params[:, : engine.free_param_size])
     at = free.lead_layout
     info, q = lead[:, at["info"]], lead[:, at["q_now"]]
     done = np.where(np.isfinite(info[:, 1]), info[:, 1], 0.0)  # a failed call: none (as solve_ik)
@@ -125,7 +123,7 @@ def _free_attempts(robot, engine, free, frees, measures, q0, flat, tolerances, b
     idx = np.flatnonzero(accepted)
     errors, merit = np.zeros((0, len(engine.parts))), np.zeros(0)
     if len(idx):
-        errors, _, merit = _ladder(measures, wrapped[idx], flat[idx], tolerances[idx])
+        errors, _, merit = _ladder(measures, wrapped[idx], flat[idx], tolerances[idx], params[idx])
         merit = merit[:, 0]
         good = merit <= 1
         accepted[idx[~good]] = False
@@ -147,8 +145,11 @@ class _Calls:
     """``solve_ik``'s loop, call after call, on arrays of targets (updated in place): q,
     errors, merit, iterations and the tool position (NaN once q moved)."""
 
-    def __init__(self, runs, flat, tolerances, max_iterations, q, errors, value, iterations, position):
+    def __init__(
+        self, runs, flat, tolerances, params, max_iterations, q, errors, value, iterations, position
+    ):
         self.runs, self.flat, self.tolerances, self.max_iterations = runs, flat, tolerances, max_iterations
+        self.params = params
         self.q, self.errors, self.value, self.iterations, self.position = (
             q,
             errors,
@@ -166,7 +167,7 @@ class _Calls:
         while active.any():
             idx = np.flatnonzero(active)
             q_next, e_next, _, residual, new_value = _ladder(
-                self.runs, self.q[idx], self.flat[idx], self.tolerances[idx]
+                self.runs, self.q[idx], self.flat[idx], self.tolerances[idx], self.params[idx]
             )
             new_value = new_value[:, 0]
             self.iterations[idx] += _solve.ITERATIONS_PER_CALL
@@ -201,17 +202,20 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
     }
     straggler = np.zeros(n, bool)
     if solver in ("auto", "casadi", "enumerate", "active_set", "qrqp") and n:
-        engine, leads, runs, measures, (free, frees) = _engine_and_functions(robot, pose, solver, compile)
-        flat = np.empty((n, engine.form.target_size)) if pose else targets
+        problem, engine, leads, runs, measures, (free, frees) = _engine_and_functions(
+            robot, pose, solver, compile
+        )
+        flat = np.empty((n, problem.target_size)) if pose else targets
         for k in range(n) if pose else ():  # the targets vector, as solve_ik writes it
-            engine.form.write_targets(targets[k], flat[k])
+            problem.write_targets(targets[k], flat[k])
         tolerances = np.tile(engine.tolerances(options["tol"], options["tol_rotation"]), (n, 1))
+        params = np.tile(problem.values(), (n, 1))
         budget = np.full((n, 1), float(options["max_iterations"]))
         # solve_ik's unbounded first attempt, where it makes one
         accepted, spent = np.zeros(n, bool), np.zeros(n, np.int32)
         if free is not None:
             accepted, q_free, errors_free, merit_free, spent = _free_attempts(
-                robot, engine, free, frees, measures, q0, flat, tolerances, budget
+                robot, engine, free, frees, measures, q0, flat, tolerances, budget, params
             )
         # the start and the first calls, as solve_ik makes them (one compiled call per chunk)
         # (a converged target's answer is its last iterate: the loop stops at the first merit ≤ 1)
@@ -220,7 +224,7 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
         rest = np.flatnonzero(~accepted)
         if len(rest):
             (lead[rest],) = _ladder(
-                leads, q0[rest], flat[rest], tolerances[rest], budget[rest] - spent[rest, None]
+                leads, q0[rest], flat[rest], tolerances[rest], budget[rest] - spent[rest, None], params[rest]
             )
         info, q, errors, position = (lead[:, at[k]] for k in ("info", "q_now", "errors", "position"))
         if accepted.any():  # answered by the unbounded attempt: converged there
@@ -229,7 +233,7 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
         state, value = info[:, 0], info[:, 4]
         iterations = info[:, 1].astype(np.int32) * _solve.ITERATIONS_PER_CALL + spent
         calls = _Calls(
-            runs, flat, tolerances, options["max_iterations"], q, errors, value, iterations, position
+            runs, flat, tolerances, params, options["max_iterations"], q, errors, value, iterations, position
         )
         straggler |= state == _solve.FAILED
         stalled = state == _solve.STALLED
@@ -252,14 +256,12 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
                 J,
             )
             idx = idx[~escapes]
-            restart, found = closed_form_restarts(
-                robot, targets[idx], q0[idx], engine.form.constraints, compile
-            )
+            restart, found = closed_form_restarts(robot, targets[idx], q0[idx], problem.constraints, compile)
             q[idx[found]], restarted[idx[found]] = restart[found], True
         straggler |= stalled & ~restarted  # a null-motion escape, or no closed form: solve_ik does it all
         if restarted.any():
             idx = np.flatnonzero(restarted)
-            errors[idx], _, merit = _ladder(measures, q[idx], flat[idx], tolerances[idx])
+            errors[idx], _, merit = _ladder(measures, q[idx], flat[idx], tolerances[idx], params[idx])
             value[idx], position[idx] = merit[:, 0], np.nan
             new_stalls, lost = calls.run(restarted & (value > 1))
             straggler |= new_stalls | lost  # a second stall: solve_ik's further escapes

@@ -29,25 +29,18 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..cache import CompiledFunction, CompileInfo, compile_function
+from ..cache import ENGINES, CompiledFunction, CompileInfo, compile_function
 from ..errors import InputError, SolverError
 from ..fast import BufferedFunction, PerThread
 from ..qp.backends import FALLBACK
 from ..robot import Robot
 from ..validation import as_positive, as_vector
 from .escape import escape_motion
-from .limits import Constraint, default_constraints
-from .qp import (
-    RESIDUAL_TOL,
-    STAT_NAMES,
-    Formulation,
-    PythonQP,
-    StepSettings,
-    data_function,
-    in_graph_solver,
-    step_function,
-)
-from .tasks import PositionTask, PostureTask, Task, frame_function
+from .formulation import Formulation, Problem, StepSettings
+from .limits import Constraint, LinearJointLimit, default_constraints
+from .parameters import GENERATION
+from .qp import RESIDUAL_TOL, STAT_NAMES, PythonQP, in_graph_solver, qp_data, step_function
+from .tasks import PositionTask, Task, frame_function
 
 MIN_DT = 1e-9
 """The shortest step accepted by :meth:`DifferentialIK.step` [s] (shorter ones overflow the QP)."""
@@ -180,44 +173,88 @@ class QP:
     upper: np.ndarray
 
 
-def _legacy_tasks(robot: Robot, gain: float, posture, posture_weight) -> list[Task]:
-    tasks: list[Task] = [PositionTask("tool", gain=gain)]
-    if posture is not None or (posture_weight is not None and posture_weight > 0):
-        weight = (
-            1e-2 if posture_weight is None else as_positive(posture_weight, "posture_weight", allow_zero=True)
+def _step_settings(robot: Robot, damping, sigma_threshold) -> StepSettings:
+    """The differential IK's settings: 5 % of the arm's characteristic length for λ_max and ε
+    unless given, μ0 = 1e-9 L²."""
+    L = robot.characteristic_length
+    return StepSettings(
+        damping=0.05 * L if damping is None else damping,
+        sigma_threshold=0.05 * L if sigma_threshold is None else sigma_threshold,
+        regularization=1e-9 * L * L,
+    )
+
+
+def _solver_kind(solver: object, form: Formulation) -> str:
+    """The in-graph solver compiled for ``solver`` (``"auto"``/``"casadi"``: the best that
+    applies), or the Python-side backend's name (checked: a missing one fails here)."""
+    if not isinstance(solver, str):
+        raise InputError(f"expected a solver name, got {solver!r}", field="solver")
+    if solver not in IN_GRAPH:
+        PythonQP(form.n, form.k, solver)  # fail now, not in a thread, if it is missing
+        return solver
+    kind = in_graph_solver(form) if solver in ("auto", "casadi") else solver
+    if kind == "enumerate" and not form.enumerable():
+        raise InputError(
+            "the enumeration needs at most 4 joints and few constraint rows (use 'auto')", field="solver"
         )
-        if weight > 0:
-            q_ref = None if posture is None else as_vector(posture, robot.dof, "posture")
-            tasks.append(PostureTask(q_ref=q_ref, weight=weight, null_space=True))
-    return tasks
+    if kind == "active_set" and not form.box_only:
+        raise InputError("the active-set passes are for box constraints only (use 'auto')", field="solver")
+    return kind
+
+
+class StepEngine:
+    """The compiled step of one shape of problem (:class:`toolkit.ik.formulation.Problem`):
+    built once per shape and solver, shared by every :class:`DifferentialIK` of that shape
+    (``toolkit.cache.ENGINES``); the numbers come in at each step."""
+
+    def __init__(self, problem: Problem, solver: str, mode: str | None) -> None:
+        self.form = Formulation(problem)
+        self.kind = _solver_kind(solver, self.form)
+        self.in_graph = self.kind in IN_GRAPH
+        self.step: CompiledFunction | None = None
+        self.first: CompiledFunction | None = None
+        if self.in_graph:
+            self.step = compile_function(step_function(self.form, self.kind, "diffik_step"), mode)
+            free = step_function(self.form, self.kind, "diffik_step", free_branch=True)
+            self.first = None if free is None else compile_function(free, mode)
+
+    def workspace(self, problem: Problem) -> _Workspace:
+        return _Workspace(self, problem)
+
+
+def step_engine(problem: Problem, solver: str, mode: str | None) -> StepEngine:
+    """The :class:`StepEngine` of ``problem``'s shape, built once (the engine cache is bounded)."""
+    key = ("diffik", problem.shape_key(), solver, mode)
+    return ENGINES.get(key, lambda: StepEngine(problem, solver, mode))
 
 
 class DifferentialIK:
-    """QP differential IK, built once per robot and set of tasks.
+    """QP differential IK of one problem; its compiled step is shared by every problem of the
+    same shape.
 
     Args:
         robot: The arm.
         tasks: The tasks (:mod:`toolkit.ik.tasks`), the first one's target is a step's
-            default ``target``. Default: ``[PositionTask("tool", gain=gain)]`` (plus a
-            null-space ``PostureTask`` when ``posture`` is given).
+            default ``target``. Default: ``[PositionTask("tool", gain=gain)]``.
         constraints: The constraints (:mod:`toolkit.ik.limits`), used as given. Default:
             :func:`~toolkit.ik.limits.default_constraints` (joint limits, velocity limits and
             the robot file's ``joint_constraints``).
         solver: ``"auto"`` (or ``"casadi"``), ``"enumerate"``, ``"qrqp"`` (the QP inside one
             compiled CasADi function), ``"proxqp"`` or any qpsolvers name (Python-side).
         gain: Gain of the default position task, in (0, 1].
-        damping: λ_max of the singularity-robust damping; default 5 % of the arm's
+        damping: λ_max of the singularity-robust damping [m]; default 5 % of the arm's
             characteristic length.
         sigma_threshold: ε, the σ_min below which damping starts; default 5 % of the
             characteristic length.
-        posture: With the default tasks: joint values to drift towards in the null space.
-        posture_weight: Weight of that posture term (default 1e-2 when ``posture`` is given).
         escape: Leave exact singularities of a position task along the null motion.
-        compile: Compile the step to C when a compiler exists (in-graph solvers).
+        compile: Compile the step to C (in the background, as ``TOOLKIT_COMPILE`` says) when a
+            compiler exists; False: interpreted.
 
-    Thread-safe: one ``DifferentialIK`` may serve several threads; each thread steps through
-    its own buffers (and its own QP for Python-side solvers), so results are those of a
-    single thread, bit for bit.
+    Every number is an input of the compiled step: change a task's ``weight``, a plane's
+    ``offset``, ``ik.settings.damping`` (or ``ik.damping``) between two steps and the next one
+    uses it, with nothing built. Thread-safe: one ``DifferentialIK`` may serve several threads;
+    each thread steps through its own buffers (and its own QP for Python-side solvers), so
+    results are those of a single thread, bit for bit.
     """
 
     def __init__(
@@ -225,62 +262,24 @@ class DifferentialIK:
         robot: Robot,
         tasks: Sequence[Task] | None = None,
         constraints: Sequence[Constraint] | None = None,
+        *,
         solver: str = "auto",
         gain: float = 1.0,
         damping: float | None = None,
         sigma_threshold: float | None = None,
-        posture=None,
-        posture_weight: float | None = None,
         escape: bool = True,
         compile: bool = True,
     ) -> None:
         self.robot = robot
-        L = robot.characteristic_length
-        gain = as_positive(gain, "gain")
-        if gain > 1:
-            raise InputError(f"must be in (0, 1], got {gain}", field="gain")
-        if tasks is None:
-            tasks = _legacy_tasks(robot, gain, posture, posture_weight)
-        elif posture is not None:
-            raise InputError("give a PostureTask among the tasks instead", field="posture")
+        self.settings = _step_settings(robot, damping, sigma_threshold)
+        tasks = [PositionTask("tool", gain=gain)] if tasks is None else list(tasks)
         constraints = default_constraints(robot) if constraints is None else list(constraints)
-        settings = StepSettings(
-            damping=0.05 * L if damping is None else as_positive(damping, "damping", allow_zero=True),
-            sigma_threshold=0.05 * L
-            if sigma_threshold is None
-            else as_positive(sigma_threshold, "sigma_threshold"),
-            regularization=1e-9 * L * L,
-        )
-        self.form = Formulation(robot, list(tasks), constraints, settings)
-        self.tasks, self.constraints = self.form.tasks, self.form.constraints
-        self.escape = bool(escape)
-        if not isinstance(solver, str):
-            raise InputError(f"expected a solver name, got {solver!r}", field="solver")
-        self.solver = solver
-        if solver in IN_GRAPH:
-            kind = in_graph_solver(self.form) if solver in ("auto", "casadi") else solver
-            if kind == "enumerate" and not self.form.enumerable():
-                raise InputError(
-                    "the enumeration needs at most 4 joints and few constraint rows (use 'auto')",
-                    field="solver",
-                )
-            if kind == "active_set" and not self.form.box_only:
-                raise InputError(
-                    "the active-set passes are for box constraints only (use 'auto')", field="solver"
-                )
-            self.qp_solver = kind
-            mode = None if compile else "off"
-            f = compile_function(step_function(self.form, kind, "diffik_step"), mode)
-            free = step_function(self.form, kind, "diffik_step", free_branch=True)
-            first = None if free is None else compile_function(free, mode)
-            python_qp = None
-        else:
-            self.qp_solver = solver
-            f, first = data_function(self.form), None
-            python_qp = solver
-            PythonQP(self.form.n, self.form.k, solver)  # fail now, not in a thread, if it is missing
-        self._function = f
-        self._workspaces = PerThread(lambda: _Workspace(f, first, self.form.defaults(), python_qp, self.form))
+        self.problem = Problem(robot, tasks, constraints, self.settings)
+        self.tasks, self.constraints = self.problem.tasks, self.problem.constraints
+        self.solver, self.escape = solver, bool(escape)
+        self.engine = step_engine(self.problem, solver, None if compile else "off")
+        self.form, self.qp_solver = self.engine.form, self.engine.kind
+        self._workspaces = PerThread(lambda: self.engine.workspace(self.problem))
         self._escape_task = self._find_escape_task()
         self._escape_ratio = -math.inf if self._escape_task is None else ESCAPE_SIGMA_RATIO
         """σ_min/σ_max at or below which a step looks for an escape (−inf: never; σ ≥ 0, and
@@ -289,13 +288,31 @@ class DifferentialIK:
         self._q_shape = (robot.dof,)
         self._n_errors = len(self.form.error_parts)
 
+    damping = property(
+        lambda self: self.settings.damping,
+        lambda self, value: setattr(self.settings, "damping", value),
+        doc="λ_max of the singularity-robust damping [m] (a parameter: set it between steps).",
+    )
+    sigma_threshold = property(
+        lambda self: self.settings.sigma_threshold,
+        lambda self, value: setattr(self.settings, "sigma_threshold", value),
+        doc="ε, the σ_min below which damping starts (a parameter).",
+    )
+
     @property
     def compile_info(self) -> CompileInfo:
         """How the step is evaluated now: compiled C code, or interpreted (and why)."""
-        f = self._function
-        if isinstance(f, CompiledFunction):
-            return f.info
+        step = self.engine.step
+        if step is not None:
+            return step.info
         return CompileInfo(False, f"Python-side QP ({self.solver})")
+
+    def _workspace(self) -> _Workspace:
+        """This thread's workspace, its numbers read again if a parameter changed."""
+        w = self._workspaces.get()
+        if w.generation != GENERATION.value:
+            w.refresh()
+        return w
 
     def _find_escape_task(self):
         first = self.tasks[0]
@@ -316,7 +333,7 @@ class DifferentialIK:
         if self._single_position:
             w.point[...] = as_vector(target, 3, "target")
             return
-        self.form.write_targets(target, w.targets)
+        self.problem.write_targets(target, w.targets)
 
     # -- the step ----------------------------------------------------------------------
     def _evaluate(self, w: _Workspace, q: np.ndarray, dt: float):
@@ -358,6 +375,7 @@ class DifferentialIK:
         data.flat_inputs[2][0] = dt
         data.flat_inputs[3][:] = w.v_bias
         data.flat_inputs[4][0] = w.w_bias[0]
+        data.flat_inputs[5][:] = w.params
         data.evaluate()
         H, g, A, lA, uA, lb, ub, errors, base = data.outputs
         try:
@@ -367,9 +385,10 @@ class DifferentialIK:
             v, slack, residual = np.zeros(self.form.n), 0.0, np.inf
         np.copyto(w.v_py, v)
         np.clip(q + v * dt, self.robot.lower, self.robot.upper, out=w.q_py)
-        if self.form.linear_limits:  # exactly within the rows, as the compiled step (qp._finish)
+        limits = [c for c in self.constraints if isinstance(c, LinearJointLimit)]
+        if limits:  # exactly within the rows, as the compiled step (Formulation.finish)
             inside = w.q_py
-            for c in self.form.linear_limits:
+            for c in limits:
                 inside = c.pull_inside_values(inside)
             np.clip(inside, self.robot.lower, self.robot.upper, out=w.q_py)
         finite = bool(np.all(np.isfinite(v)) and np.all(np.isfinite(w.q_py)))
@@ -383,6 +402,7 @@ class DifferentialIK:
             after = w.errors_function()
             after.flat_inputs[0][:] = w.q_py
             after.flat_inputs[1][:] = w.targets
+            after.flat_inputs[2][:] = w.params
             after.evaluate()
             w.stats_py[7 + m :] = after.flat_outputs[0]
         else:
@@ -412,6 +432,8 @@ class DifferentialIK:
             if dt < MIN_DT:
                 raise InputError(f"must be at least {MIN_DT:g} s, got {dt!r}", field="dt")
         w = self._workspaces.get()
+        if w.generation != GENERATION.value:  # a parameter changed: read the numbers again
+            w.refresh()
         if (
             self._single_position
             and type(target) is np.ndarray
@@ -468,6 +490,8 @@ class DifferentialIK:
         (in-graph solvers check each one) holds q.
         """
         w = self._workspaces.get()
+        if w.generation != GENERATION.value:
+            w.refresh()
         w.point[...] = target
         q_next, _, stats = self._evaluate(w, q, dt)
         if stats.item(6) != 1.0:  # an input, or the result, was not finite
@@ -482,13 +506,16 @@ class DifferentialIK:
         dt = as_positive(dt, "dt")
         if dt < MIN_DT:
             raise InputError(f"must be at least {MIN_DT:g} s, got {dt!r}", field="dt")
-        w = self._workspaces.get()
+        w = self._workspace()
         self._write_targets(w, target)
         as_vector(w.targets, None, "target")  # finite (the step checks its own result instead)
         data = w.data()
         data.flat_inputs[0][:] = q
         data.flat_inputs[1][:] = w.targets
         data.flat_inputs[2][0] = dt
+        data.flat_inputs[3][:] = 0.0
+        data.flat_inputs[4][0] = 0.0
+        data.flat_inputs[5][:] = w.params
         data.evaluate()
         H, g, A, lA, uA, lb, ub = (o.copy() for o in data.outputs[:7])
         if not (np.all(np.isfinite(H)) and np.all(np.isfinite(g))):
@@ -498,41 +525,42 @@ class DifferentialIK:
 
 class _Workspace:
     """One thread's buffers of a :class:`DifferentialIK`: the step function's inputs and
-    outputs, and the Python-side QP (the configured backend, or DAQP as the fallback of
-    the compiled solve), made on first use."""
+    outputs (its ``params`` written when a parameter changed), and the Python-side QP (the
+    configured backend, or DAQP as the fallback of the compiled solve), made on first use."""
 
-    def __init__(
-        self,
-        function: ca.Function | CompiledFunction,
-        first: CompiledFunction | None,
-        defaults: np.ndarray,
-        solver: str | None,
-        form: Formulation,
-    ):
-        self.form = form
-        self.f = BufferedFunction(function)
-        self.first = None if first is None else BufferedFunction(first, inputs_of=self.f)
+    def __init__(self, engine: StepEngine, problem: Problem) -> None:
+        self.engine, self.problem, self.form = engine, problem, engine.form
+        form = engine.form
+        self.f = BufferedFunction(engine.step if engine.in_graph else qp_data(form))
+        self.first = None if engine.first is None else BufferedFunction(engine.first, inputs_of=self.f)
         """The free minimiser's branch of the step (:func:`step_function`'s ``free_branch``), on
         the whole step's inputs: called first, the whole step where it misses. Straight-line SX
         code: its call cannot fail, so its outputs need no NaN marks."""
         self.skip_first = 0
         """Steps left before the branch is tried again, after it missed (FIRST_RETRY)."""
-        self.q_in, self.targets, self.dt_in, self.v_bias, self.w_bias = self.f.flat_inputs
-        self.targets[:] = defaults
+        self.q_in, self.targets, self.dt_in, self.v_bias, self.w_bias, self.params = self.f.flat_inputs
         self.point = self.targets[:3]
         """The first three targets (a position task's point), a view."""
         if self.first is not None:
             self.first_q_next, self.first_v, self.first_stats, self.first_inside = self.first.flat_outputs
-        self.in_graph = solver is None
-        self.solver = solver or FALLBACK
-        self.qp = None if solver is None else PythonQP(form.n, form.k, solver)
+        self.in_graph = engine.in_graph
+        self.solver = FALLBACK if engine.in_graph else engine.kind
+        self.qp = None if engine.in_graph else PythonQP(form.n, form.k, engine.kind)
         self._data: BufferedFunction | None = None
         self._errors: BufferedFunction | None = None
         n = form.n
-        if solver is None:
+        if engine.in_graph:
             self.q_next, self.v, self.stats = self.f.flat_outputs
         self.q_py, self.v_py = np.zeros(n), np.zeros(n)
         self.stats_py = np.zeros(len(STAT_NAMES) + 2 * len(form.error_parts))
+        self.generation = -1
+        self.refresh()
+
+    def refresh(self) -> None:
+        """Write the problem's numbers (and the targets' defaults) into the inputs."""
+        self.generation = GENERATION.value
+        self.params[:] = self.problem.values()
+        self.targets[:] = self.problem.defaults()
 
     def python_qp(self) -> PythonQP:
         if self.qp is None:
@@ -550,5 +578,5 @@ class _Workspace:
         if not self.in_graph:  # the configured function is the data function itself
             return self.f
         if self._data is None:
-            self._data = BufferedFunction(self.form.data())
+            self._data = BufferedFunction(qp_data(self.form))
         return self._data

@@ -2,7 +2,7 @@
 
 A step moves q to ``q + v dt`` (differential IK) or ``q + Δ`` (each iteration of the full
 IK, ``dt = 1``). Each constraint gives either bounds on v (a box) or rows ``lower_A ≤ A v ≤
-upper_A``, as CasADi expressions of q and dt:
+upper_A``, as CasADi expressions of q, dt and its parameters:
 
 =========================  ===========================================================
 constraint                 what it keeps
@@ -12,6 +12,11 @@ constraint                 what it keeps
 ``LinearJointLimit``       ``lower ≤ G q ≤ upper``: rows (coupled joints, parallelograms)
 ``HalfSpace``              ``normal · p_frame(q) ≤ offset``: a row, linearised per step
 =========================  ===========================================================
+
+Their numbers (``scale``; ``G``, ``lower``, ``upper``; ``normal``, ``offset``) are parameters
+(:mod:`toolkit.ik.parameters`): set them on a constraint a solver holds (a moving keep-out
+plane, a limit tuned live) and its next step keeps the new ones, with nothing built again. Their
+frame and row count are their shape, fixed when they are made.
 
 From outside a constraint the rows ask to come back within one step; what cannot hold
 (with the box) is relaxed by the QP and reported (:mod:`toolkit.ik.qp`), so a step moves
@@ -30,7 +35,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..validation import as_number_array, as_positive, as_vector
-from .tasks import Keyed, check_frame, frame_function, frame_transform
+from .parameters import Parameter, Parameterized
+from .tasks import check_frame, frame_function, frame_transform
 
 _EPS = float(np.finfo(float).eps)
 PULL_LIMIT = 1e-9
@@ -38,7 +44,7 @@ PULL_LIMIT = 1e-9
 pulled back from (:meth:`LinearJointLimit.pull_inside`): round-off, not a real violation."""
 
 
-class Constraint(Keyed):
+class Constraint(Parameterized):
     """Base of the constraints: a box on v, or rows of ``lower_A ≤ A v ≤ upper_A``."""
 
     name: str = "constraint"
@@ -47,8 +53,9 @@ class Constraint(Keyed):
     def bind(self, robot) -> None:
         """Check the constraint against ``robot``; raise InputError if it does not fit."""
 
-    def rows(self, robot, q, dt, displacement: bool):
-        """(A, lower_A, upper_A) as CasADi expressions, or None for a box constraint."""
+    def rows(self, robot, q, dt, displacement: bool, p: dict | None = None):
+        """(A, lower_A, upper_A) as CasADi expressions (``p``: this constraint's parameters as
+        symbols, and the robot's numbers as ``p["robot"]``), or None for a box constraint."""
         return None
 
     def violation(self, robot, q) -> float:
@@ -67,6 +74,9 @@ class JointLimits(Constraint):
 
     name = "joint limits"
 
+    def __init__(self) -> None:
+        self._seal()
+
     def violation(self, robot, q) -> float:
         worst = 0.0
         for x, lo, hi in zip(np.asarray(q, dtype=float).tolist(), robot.lower.tolist(), robot.upper.tolist()):
@@ -81,16 +91,56 @@ class JointLimits(Constraint):
         return "JointLimits()"
 
 
+def _scale(limits, value) -> float:
+    return as_positive(value, "scale")
+
+
 class VelocityLimits(Constraint):
     """``|v| ≤ scale · v_max``: the robot file's joint speed limits, scaled (a box on v)."""
 
     name = "velocity limits"
+    scale = Parameter(_scale, "Fraction of the robot file's speed limits allowed (> 0).")
 
     def __init__(self, scale: float = 1.0) -> None:
-        self.scale = as_positive(scale, "scale")
+        self.scale = scale
+        self._seal()
 
     def __repr__(self) -> str:
         return f"VelocityLimits(scale={self.scale})"
+
+
+def _float_array(value, field: str, what: str) -> np.ndarray:
+    """``value`` as a float array, or an InputError naming ``field`` (no raw numpy errors)."""
+    return as_number_array(value, field, f"{what}, got {value!r}")
+
+
+def _matrix(limit, value) -> np.ndarray:
+    G = np.atleast_2d(_float_array(value, "G", "a (rows, dof) matrix of finite coefficients"))
+    if G.ndim != 2 or G.size == 0 or not np.all(np.isfinite(G)):
+        raise InputError("expected a (rows, dof) matrix of finite coefficients", field="G")
+    if np.any(np.all(G == 0, axis=1)):
+        raise InputError("a row of G is zero: it constrains nothing", field="G")
+    return G
+
+
+def _bounds(side: str):
+    def check(limit, value) -> np.ndarray:
+        k = limit.__dict__["G"].shape[0]
+        bound = _float_array(value, side, f"{k} bounds")
+        bound = np.array(as_vector(np.atleast_1d(bound), k, side, check_finite=False))
+        if np.any(np.isnan(bound)):
+            raise InputError("bounds must not be NaN (use ±inf for none)", field=side)
+        if np.any(bound == (np.inf if side == "lower" else -np.inf)):
+            raise InputError("a lower bound of +inf or an upper bound of -inf can never hold", field=side)
+        other = limit.__dict__.get("upper" if side == "lower" else "lower")
+        if other is not None:
+            lower, upper = (bound, other) if side == "lower" else (other, bound)
+            if np.any(lower > upper):
+                bad = int(np.flatnonzero(lower > upper)[0])
+                raise InputError(f"row {bad}: lower {lower[bad]} is above upper {upper[bad]}", field=side)
+        return bound
+
+    return check
 
 
 class LinearJointLimit(Constraint):
@@ -102,33 +152,33 @@ class LinearJointLimit(Constraint):
         upper: (k,) upper bounds; ``+inf`` where there is none.
         name: A label for reports and errors.
         source: Where the limit comes from (a citation), for robot files.
+
+    ``G``, ``lower`` and ``upper`` are parameters (their shapes fixed); set ``lower`` and
+    ``upper`` together with :meth:`set_bounds` when the new range does not overlap the old.
     """
 
+    G = Parameter(_matrix, "(k, dof) joint coefficients.")
+    lower = Parameter(_bounds("lower"), "(k,) lower bounds [rad or m], -inf for none.")
+    upper = Parameter(_bounds("upper"), "(k,) upper bounds [rad or m], +inf for none.")
+
     def __init__(self, G, lower, upper, name: str | None = None, source: str = "") -> None:
-        G = _float_array(G, "G", "a (rows, dof) matrix of finite coefficients")
-        G = np.atleast_2d(G)
-        if G.ndim != 2 or G.size == 0 or not np.all(np.isfinite(G)):
-            raise InputError("expected a (rows, dof) matrix of finite coefficients", field="G")
-        k = G.shape[0]
-        lower = _float_array(lower, "lower", f"{k} bounds")
-        upper = _float_array(upper, "upper", f"{k} bounds")
-        lower = np.array(as_vector(np.atleast_1d(lower), k, "lower", check_finite=False))
-        upper = np.array(as_vector(np.atleast_1d(upper), k, "upper", check_finite=False))
-        if np.any(np.isnan(lower)) or np.any(np.isnan(upper)):
-            raise InputError("bounds must not be NaN (use ±inf for none)", field="lower")
-        if np.any(lower > upper):
-            bad = int(np.flatnonzero(lower > upper)[0])
-            raise InputError(f"row {bad}: lower {lower[bad]} is above upper {upper[bad]}", field="lower")
-        if np.any(lower == np.inf) or np.any(upper == -np.inf):
-            raise InputError("a lower bound of +inf or an upper bound of -inf can never hold", field="lower")
-        if np.any(np.all(G == 0, axis=1)):
-            raise InputError("a row of G is zero: it constrains nothing", field="G")
-        for array in (G, lower, upper):
-            array.setflags(write=False)
-        self.G, self.lower, self.upper = G, lower, upper
+        self.G = G
+        self.upper = upper  # checked against no lower yet
+        self.lower = lower
         self.name = name or "linear joint limit"
         self.source = source
-        self.row_count = k
+        self.row_count = self.G.shape[0]
+        self._seal()
+
+    def set_bounds(self, lower, upper) -> None:
+        """Both bounds at once (each checked against the other, not against the old ones)."""
+        old = self.__dict__.pop("upper")
+        try:
+            self.lower = lower
+            self.upper = upper
+        except InputError:
+            self.__dict__["upper"] = old
+            raise
 
     @property
     def dof(self) -> int:
@@ -152,30 +202,31 @@ class LinearJointLimit(Constraint):
         v = np.asarray(q, dtype=float) @ self.G.T
         return np.maximum(0.0, np.maximum((self.lower - v).max(axis=1), (v - self.upper).max(axis=1)))
 
-    def rows(self, robot, q, dt, displacement: bool):
-        G = ca.DM(self.G)
+    def rows(self, robot, q, dt, displacement: bool, p: dict | None = None):
+        p = self.parameter_symbols(p)
+        G = ca.reshape(p["G"], self.row_count, self.dof)
         Gq = G @ q
-        return G, (ca.DM(self.lower) - Gq) / dt, (ca.DM(self.upper) - Gq) / dt
+        return G, (p["lower"] - Gq) / dt, (p["upper"] - Gq) / dt
 
-    def pull_inside(self, q):
+    def pull_inside(self, q, p: dict | None = None):
         """q (a CasADi expression) moved, along each row's normal, just inside a bound that it
         crosses by round-off (at most ``PULL_LIMIT`` of the row's terms): afterwards ``G q`` is
         within the bounds by a margin of 8 ε of those terms, so that the check's own
         floating-point sum (:meth:`violation`) finds nothing. A step ends on a bound where the
         row is active, its round-off (≈1e-11) on either side. A larger crossing (a start
         outside the row, moving back as far as the speeds allow) is left as it is."""
+        p = self.parameter_symbols(p)
+        G = ca.reshape(p["G"], self.row_count, self.dof)
         for i in range(self.row_count):
-            g = ca.DM(self.G[i : i + 1, :])
+            g = G[i, :]
             value, size = g @ q, ca.fabs(g) @ ca.fabs(q)
             margin, cap = 8 * _EPS * size, PULL_LIMIT * (1 + size)
-            shift = 0
-            if math.isfinite(self.upper[i]):
-                over = value - (float(self.upper[i]) - margin)
-                shift = shift - ca.if_else(ca.logic_and(over > 0, over <= cap), over, 0)
-            if math.isfinite(self.lower[i]):
-                under = (float(self.lower[i]) + margin) - value
-                shift = shift + ca.if_else(ca.logic_and(under > 0, under <= cap), under, 0)
-            q = q + g.T * (shift / float(self.G[i] @ self.G[i]))
+            over = value - (p["upper"][i] - margin)  # -inf for no bound: never pulled
+            under = (p["lower"][i] + margin) - value
+            shift = ca.if_else(ca.logic_and(under > 0, under <= cap), under, 0) - ca.if_else(
+                ca.logic_and(over > 0, over <= cap), over, 0
+            )
+            q = q + g.T * (shift / ca.dot(g, g))
         return q
 
     def pull_inside_values(self, q: np.ndarray) -> np.ndarray:
@@ -195,6 +246,20 @@ class LinearJointLimit(Constraint):
         return f"LinearJointLimit({self.name!r}, G={self.G.tolist()}, lower={self.lower}, upper={self.upper})"
 
 
+def _normal(plane, value) -> np.ndarray:
+    n = as_vector(value, 3, "normal")
+    norm = float(np.linalg.norm(n))
+    if norm == 0:
+        raise InputError("must not be zero", field="normal")
+    return n / norm
+
+
+def _offset(plane, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
+        raise InputError(f"expected a finite number, got {value!r}", field="offset")
+    return float(value)
+
+
 class HalfSpace(Constraint):
     """``normal · p_frame(q) ≤ offset`` [m, world]: a keep-out plane or a virtual fixture.
 
@@ -206,25 +271,25 @@ class HalfSpace(Constraint):
     Args:
         frame: A frame name (``tool`` by default).
         normal: Outward normal of the forbidden side (need not be unit; it is normalised).
-        offset: The plane's offset along the unit normal [m].
+        offset: The plane's offset along the given normal (divided by its length) [m].
         name: A label for reports.
+
+    ``normal`` (stored unit) and ``offset`` (along the unit normal) are parameters.
     """
 
     row_count = 1
+    normal = Parameter(_normal, "Outward unit normal of the forbidden side, world axes.")
+    offset = Parameter(_offset, "Offset of the plane along the unit normal [m].")
 
     def __init__(self, frame: str = "tool", normal=(0.0, 0.0, 1.0), offset: float = 0.0, name=None) -> None:
-        n = as_vector(normal, 3, "normal")
-        norm = float(np.linalg.norm(n))
-        if norm == 0:
-            raise InputError("must not be zero", field="normal")
-        if isinstance(offset, bool) or not isinstance(offset, numbers.Real) or not math.isfinite(offset):
-            raise InputError(f"expected a finite number, got {offset!r}", field="offset")
         if not isinstance(frame, str):
             raise InputError(f"expected a frame name, got {frame!r}", field="frame")
+        length = float(np.linalg.norm(as_vector(normal, 3, "normal")))
+        self.normal = normal
+        self.offset = _offset(self, offset) / (length or 1.0)
         self.frame = frame
-        self.normal = n / norm
-        self.offset = float(offset) / norm
         self.name = name or f"half-space of {frame}"
+        self._seal()
 
     def bind(self, robot) -> None:
         check_frame(robot, self.frame)
@@ -233,16 +298,23 @@ class HalfSpace(Constraint):
         return frame_transform(robot, self.frame, q)[:3, 3]
 
     @staticmethod
-    def margin(robot, dt) -> object:
-        """The distance kept from the plane in the differential IK, ``½ (dt Σ v_max)² L`` [m]."""
-        return 0.5 * (dt * float(np.sum(robot.velocity_limit))) ** 2 * robot.characteristic_length
+    def margin(robot, dt, velocity=None, length=None) -> object:
+        """The distance kept from the plane in the differential IK, ``½ (dt Σ v_max)² L`` [m]: a
+        float from the robot's numbers, or an expression of the symbols ``velocity`` and
+        ``length`` when they are given."""
+        if velocity is None or length is None:
+            return 0.5 * (dt * float(np.sum(robot.velocity_limit))) ** 2 * robot.characteristic_length
+        return 0.5 * (dt * ca.sum1(velocity)) ** 2 * length
 
-    def rows(self, robot, q, dt, displacement: bool):
-        p = self._point(robot, q)
-        n = ca.DM(self.normal)
-        a = n.T @ ca.jacobian(p, q)
-        margin = 0.0 if displacement else self.margin(robot, dt)
-        return a, -ca.inf * ca.DM.ones(1), (self.offset - n.T @ p - margin) / dt
+    def rows(self, robot, q, dt, displacement: bool, p: dict | None = None):
+        position = self._point(robot, q)
+        numbers = {} if p is None else p["robot"]
+        p = self.parameter_symbols(p)
+        a = p["normal"].T @ ca.jacobian(position, q)
+        margin = (
+            0.0 if displacement else self.margin(robot, dt, numbers.get("velocity"), numbers.get("length"))
+        )
+        return a, -ca.inf * ca.DM.ones(1), (p["offset"] - p["normal"].T @ position - margin) / dt
 
     def value(self, robot, q) -> float:
         """``normal · p_frame(q) − offset`` [m]: ≤ 0 inside."""
@@ -258,14 +330,6 @@ class HalfSpace(Constraint):
 
 def default_constraints(robot) -> list[Constraint]:
     """What every solver honours unless told otherwise: the joint limits, the velocity limits,
-    and the robot file's ``joint_constraints`` (the same objects each time, built once)."""
-    made = robot.memo.get(
-        ("default_constraints",),
-        lambda: (JointLimits(), VelocityLimits(), *getattr(robot, "joint_constraints", [])),
-    )
-    return list(made)
-
-
-def _float_array(value, field: str, what: str) -> np.ndarray:
-    """``value`` as a float array, or an InputError naming ``field`` (no raw numpy errors)."""
-    return as_number_array(value, field, f"{what}, got {value!r}")
+    and the robot file's ``joint_constraints`` (new objects for the first two each call; the
+    robot's own objects for the last)."""
+    return [JointLimits(), VelocityLimits(), *getattr(robot, "joint_constraints", [])]

@@ -1,25 +1,9 @@
-"""The QP of one IK step, assembled from tasks and constraints, and the ways to solve it.
+"""Solving the QP of one IK step (:mod:`toolkit.ik.formulation`) inside compiled CasADi
+functions, and the functions the solvers call: a differential-IK step, chunks of full-IK
+iterations, the merit of an iterate.
 
-At joint values q, with tasks t (error e_t, Jacobian J_t, weight w_t, gain k_t) and
-constraints, a differential-IK step solves for the joint velocity v
-
-    min_v  ½ vᵀ H v + gᵀ v
-    s.t.   lower_A ≤ A v ≤ upper_A,   lower ≤ v ≤ upper
-
-    H = Σ_t w_t J_tᵀ J_t + (λ² + μ0) I + w_b I       g = −Σ_t w_t J_tᵀ k_t e_t / dt − w_b v_b
-
-(a posture task in the null space adds ``w N`` and ``−w N v_post`` with N the projector
-on the null space of the other tasks' stacked Jacobian). λ² is the singularity-robust
-damping of Nakamura–Hanafusa / Chiaverini, ``λ² = λ_max² (1 − (σ_min/ε)²)`` when σ_min < ε,
-σ_min the smallest of the min(m, n) singular values of the stacked weighted Jacobian of the
-tasks that have targets (closed forms up to 3, Jacobi sweeps beyond: :mod:`toolkit.linalg`).
-The box comes from the velocity limits and from the joint limits (``(lower − q)/dt …``),
-the latter clipped into the former so that a start outside its limits moves back at the
-largest allowed speed. The rows come from linear joint limits and half-spaces.
-
-The full IK (``displacement=True``) solves the same QP for Δ = v with dt = 1: no velocity
-limits but a trust region ``|Δ| ≤ trust``, and the Levenberg–Marquardt damping
-``λ² = μ ‖e‖²`` (Yamashita–Fukushima) instead of Chiaverini's.
+Every function here takes the problem's numbers as its last input, ``params``
+(:meth:`toolkit.ik.formulation.Problem.values`): it is built once per shape of problem.
 
 Solving (``solver``):
 
@@ -43,24 +27,13 @@ before enumerating. The answer is the same, to round-off (each is the exact solu
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import casadi as ca
 import numpy as np
 
-from ..errors import InputError, SolverError
-from ..linalg import singular_value_range
+from ..errors import SolverError
 from ..qp.backends import DenseQP
-from ..qp.enumeration import (
-    MAX_ENUMERATED,
-    active_set_box_qp,
-    enumerated_box_qp,
-    enumerated_qp,
-    enumerated_qp_size,
-    spd_solve,
-)
-from .limits import Constraint, JointLimits, LinearJointLimit, VelocityLimits
-from .tasks import PostureTask, Task
+from ..qp.enumeration import active_set_box_qp, enumerated_box_qp, enumerated_qp, spd_solve
+from .formulation import Formulation
 
 BIG = 1e20
 """Stands for an infinite bound where an exact enumeration needs finite numbers."""
@@ -75,314 +48,10 @@ QRQP_OPTIONS = {
 }
 IK_PASSES = 3
 """Primal-dual active-set passes per full-IK iteration (:func:`toolkit.qp.enumeration.active_set_box_qp`)."""
-MAX_CANDIDATES = 250
-"""Most active sets the enumeration tries with rows (3 joints and 2 rows: 131): beyond, the
-generated code grows past what pays (measured in ``benchmarks/bench_open_core.py``)."""
 RESIDUAL_TOL = 1e-7
 """Largest relative KKT residual of a solve that counts as solved."""
 STAT_NAMES = ("sigma_min", "damping", "outside", "sigma_max", "slack", "residual", "finite")
 """The entries of a step's ``stats`` output, before the tasks' errors (``Formulation.error_parts``)."""
-
-
-@dataclass(frozen=True)
-class StepSettings:
-    """Numbers of a step's QP; lengths in m, angles in rad.
-
-    Attributes:
-        damping: λ_max of the singularity-robust damping (differential IK).
-        sigma_threshold: ε, the σ_min below which that damping starts.
-        regularization: μ0, added to H's diagonal (strict convexity).
-        levenberg_marquardt: μ of the full IK's damping μ ‖e‖².
-        trust: Bound on each |Δq| of a full-IK iteration [rad or m].
-        displacement: The full-IK form (dt = 1, no velocity limits, LM damping).
-    """
-
-    damping: float
-    sigma_threshold: float
-    regularization: float
-    levenberg_marquardt: float = 0.0
-    trust: float = np.inf
-    displacement: bool = False
-
-
-class Formulation:
-    """Tasks and constraints bound to one robot: the QP's CasADi expressions.
-
-    Args:
-        robot: The arm.
-        tasks: The tasks, first one first (its target is a step's default target).
-        constraints: The constraints.
-        settings: The QP's numbers.
-    """
-
-    def __init__(
-        self, robot, tasks: list[Task], constraints: list[Constraint], settings: StepSettings
-    ) -> None:
-        if not tasks:
-            raise InputError("at least one task is needed", field="tasks")
-        for t in tasks:
-            if not isinstance(t, Task):
-                raise InputError(f"not a task: {t!r} (use PositionTask, PoseTask, …)", field="tasks")
-            t.bind(robot)
-        for c in constraints:
-            if not isinstance(c, Constraint):
-                raise InputError(
-                    f"not a constraint: {c!r} (use JointLimits, LinearJointLimit, HalfSpace, …)",
-                    field="constraints",
-                )
-            c.bind(robot)
-        self.robot, self.tasks, self.constraints, self.settings = (
-            robot,
-            list(tasks),
-            list(constraints),
-            settings,
-        )
-        self.n = robot.dof
-        offsets = np.cumsum([0] + [t.target_size for t in tasks])
-        self.target_slices = [slice(int(a), int(b)) for a, b in zip(offsets[:-1], offsets[1:])]
-        self.target_size = int(offsets[-1])
-        self.row_constraints = [c for c in constraints if c.row_count > 0]
-        self.linear_limits = [c for c in constraints if isinstance(c, LinearJointLimit)]
-        self.k = sum(c.row_count for c in self.row_constraints)
-        self.joint_limits = any(isinstance(c, JointLimits) for c in constraints)
-        scales = [c.scale for c in constraints if isinstance(c, VelocityLimits)]
-        self.velocity_scale = min(scales) if scales and not settings.displacement else None
-        self._data: ca.Function | None = None
-        self._defaults: np.ndarray | None = None
-        self._functions: dict[str, ca.Function] = {}
-        self._keys: list[str] = []
-
-    @property
-    def box_only(self) -> bool:
-        return self.k == 0
-
-    @property
-    def error_parts(self) -> list[tuple[int, str]]:
-        """(task index, kind) of each entry of the ``errors`` output, in order."""
-        return [(k, part) for k, t in enumerate(self.tasks) for part in t.parts]
-
-    def error_expressions(self, q, targets):
-        """The tasks' error norms at q (see ``error_parts``), a column."""
-        return self.errors_function()(q, targets)
-
-    def errors_function(self) -> ca.Function:
-        """q, targets → the tasks' error norms (see ``error_parts``), built once."""
-        return self._function("errors")
-
-    def violation_expression(self, q):
-        """The largest violation of the row constraints at q [their units], 0 inside."""
-        return self._function("violation")(q)
-
-    def _function(self, which: str) -> ca.Function:
-        """CasADi Functions of symbolic q, built once: the residuals need ∂/∂q of symbols,
-        and these can then be called on any expression (an iterate of the full IK)."""
-        if which not in self._functions:
-            q, targets = ca.SX.sym("q", self.n), ca.SX.sym("targets", self.target_size)
-            if which == "errors":
-                out = []
-                for task, s in zip(self.tasks, self.target_slices):
-                    e, _ = task.residual(self.robot, q, targets[s])
-                    out.extend(task.error_norms(e))
-                f = ca.Function("errors", [q, targets], [ca.vertcat(*out)])
-            elif which == "violation":
-                if self.row_constraints:
-                    _, lA, uA = self._rows(q, ca.DM(1.0), displacement=True)
-                    value = ca.mmax(ca.vertcat(lA, -uA, 0))
-                else:
-                    value = ca.DM(0.0) + 0 * q[0]
-                f = ca.Function("violation", [q], [value])
-            else:
-                dt, v_bias, w_bias = ca.SX.sym("dt"), ca.SX.sym("v_bias", self.n), ca.SX.sym("w_bias")
-                d = self._build(q, dt, targets, v_bias, w_bias)
-                self._keys = list(d)
-                f = ca.Function("expressions", [q, dt, targets, v_bias, w_bias], [d[k] for k in self._keys])
-            self._functions[which] = f
-        return self._functions[which]
-
-    def enumerable(self, variables: list[int] | None = None) -> bool:
-        """Whether the exact enumeration applies: at most MAX_ENUMERATED variables, and box-only
-        or few enough active sets with the rows (``MAX_CANDIDATES``)."""
-        n = self.n if variables is None else len(variables)
-        if n > MAX_ENUMERATED:
-            return False
-        return self.box_only or enumerated_qp_size(n, self.k) <= MAX_CANDIDATES
-
-    def staged_enumeration(self, variables: list[int] | None = None) -> ca.Function:
-        """H, g, lb, ub, A, lower_A, upper_A → (x, residual): the exact QP with rows, in two stages.
-
-        Stage 1 solves the box-only QP (the free minimiser when it lies in the box, else by its
-        3ⁿ active sets: :func:`_switched`); if every row holds at that solution it is the
-        solution of the whole QP (its feasible set is inside the box's).
-        Only when a row is active does stage 2, the enumeration with the rows
-        (:func:`toolkit.qp.enumeration.enumerated_qp`), run: a short-circuit ``if_else``, so
-        the compiled step pays for it only then. It first tries the active sets of the rows
-        alone, every variable free (8 for two rows), and enumerates them all (131 for three
-        joints and two rows) only when their KKT measure is above ACTIVE_SET_ACCEPT: tracking
-        along a limit rarely has a joint at its bound too. The residual is the KKT measure
-        relative to the bounds' size: ~0 when the hard QP is feasible, positive when it is not
-        (a start outside a row: the caller then solves the slack form instead).
-        """
-        m = self.n if variables is None else len(variables)
-        key = ("staged", m)
-        if key not in self._functions:
-            H, g = ca.SX.sym("H", m, m), ca.SX.sym("g", m)
-            lb, ub = ca.SX.sym("lb", m), ca.SX.sym("ub", m)
-            A, lA, uA = ca.SX.sym("A", self.k, m), ca.SX.sym("lA", self.k), ca.SX.sym("uA", self.k)
-            args = [H, g, lb, ub, A, lA, uA]
-
-            def box_stage(box):
-                x_box, _ = box(H, g, lb, ub)
-                ax = A @ x_box
-                slack = 1e-12 * (1 + ca.fmin(ca.fabs(ca.vertcat(lA, uA)), 1e6))
-                return [x_box, ca.mmax(ca.vertcat(lA - ax, ax - uA) - slack) <= 0]
-
-            names = ["H", "g", "lb", "ub", "A", "lA", "uA"]
-            box = _switched(self, "enumerate", "box_stage", args, box_stage, names, ["x", "holds"])
-            bound_scale = 1 + ca.mmax(ca.fmin(ca.fabs(ca.vertcat(lb, ub, lA, uA)), 1e6))
-            x, measure = enumerated_qp(H, g, lb, ub, A, lA, uA, min_rows=1, free_only=True)
-            rows_free = ca.Function("rows_free_stage", args, [x, measure / bound_scale])
-            x, measure = enumerated_qp(H, g, lb, ub, A, lA, uA, min_rows=1)  # stage 1 broke a row
-            rows = ca.Function("rows_stage", args, [x, measure / bound_scale])
-            margs = [ca.MX.sym(f"a{i}", a.sparsity()) for i, a in enumerate(args)]
-            x1, ok = box(*margs)
-            x2, residual2 = rows_free(*margs)
-            # one short-circuit switch on both outputs each (two would evaluate a stage twice)
-            out2 = ca.if_else(
-                residual2 <= ACTIVE_SET_ACCEPT, ca.vertcat(x2, residual2), ca.vertcat(*rows(*margs)), True
-            )
-            out = ca.if_else(ok, ca.vertcat(x1, 0), out2, True)
-            self._functions[key] = ca.Function("staged_enumeration", margs, [out[:m], out[m]])
-        return self._functions[key]
-
-    def data(self) -> ca.Function:
-        """The QP-data Function of :func:`data_function`, built once."""
-        if self._data is None:
-            self._data = data_function(self)
-        return self._data
-
-    def default_targets(self) -> np.ndarray:
-        """The flat target vector with each task's default (zeros where a task needs one)."""
-        flat = np.zeros(self.target_size)
-        for task, s in zip(self.tasks, self.target_slices):
-            default = task.default_target(self.robot)
-            if default is not None:
-                flat[s] = default
-        return flat
-
-    def defaults(self) -> np.ndarray:
-        """:meth:`default_targets`, made once (the tasks' defaults do not change); read-only."""
-        if self._defaults is None:
-            defaults = self.default_targets()
-            defaults.setflags(write=False)
-            self._defaults = defaults
-        return self._defaults
-
-    def write_targets(self, target, out: np.ndarray) -> None:
-        """Write the flat target vector into ``out`` from ``target``: the first task's target, or
-        a list or tuple with one entry per task (None: the task's default, :meth:`default_targets`).
-
-        Raises:
-            InputError: for a bad target, or none for a task that needs one.
-        """
-        tasks = self.tasks
-        per_task = (
-            isinstance(target, (list, tuple))
-            and len(target) == len(tasks)
-            and all(t is None or not np.isscalar(t) for t in target)
-        )
-        entries = list(target) if per_task else [target] + [None] * (len(tasks) - 1)
-        out[:] = self.defaults()
-        for k, (task, value, s) in enumerate(zip(tasks, entries, self.target_slices)):
-            if value is None:
-                if task.needs_target:
-                    raise InputError(f"task {k} ({task.label}) needs a target", field="target")
-                continue
-            out[s] = task.parse_target(self.robot, value, f"target[{k}]" if per_task else "target")
-
-    def expressions(self, q, dt, targets, v_bias, w_bias) -> dict:
-        """The QP's CasADi expressions at any (SX or MX) arguments; see the module docstring."""
-        values = self._function("expressions")(q, dt, targets, v_bias, w_bias)
-        return dict(zip(self._keys, values))
-
-    def _build(self, q, dt, targets, v_bias, w_bias) -> dict:
-        """The QP's expressions at symbolic arguments."""
-        robot, st, n = self.robot, self.settings, self.n
-        eye = ca.DM.eye(n)
-        H = (st.regularization + w_bias) * eye
-        g = -w_bias * v_bias
-        primary, errors, posture = [], [], []
-        for task, s in zip(self.tasks, self.target_slices):
-            e, J = task.residual(robot, q, targets[s])
-            errors.extend(task.error_norms(e))
-            if isinstance(task, PostureTask) and task.null_space:
-                posture.append((task, e))
-                continue
-            w, k = task.weight, task.gain
-            H = H + w * (J.T @ J)
-            g = g - w * (J.T @ (k * e / dt))
-            if task.needs_target:
-                primary.append((np.sqrt(w) * J, e))
-        J_s = ca.vertcat(*[J for J, _ in primary]) if primary else None
-        if primary and not st.displacement:  # the full IK damps by its error, not by σ_min
-            sigma_min, sigma_max = singular_value_range(J_s)
-        else:
-            sigma_min, sigma_max = ca.DM(0.0), ca.DM(0.0)
-        if st.displacement:
-            lam2 = (
-                st.levenberg_marquardt * ca.sumsqr(ca.vertcat(*[e for _, e in primary])) if primary else 0.0
-            )
-        else:
-            eps, lam = st.sigma_threshold, st.damping
-            lam2 = ca.if_else(sigma_min < eps, lam**2 * (1 - (sigma_min / eps) ** 2), 0.0)
-        H = H + lam2 * eye
-        for task, e in posture:
-            if J_s is None:
-                N = eye
-            else:
-                mu = (1e-6 * robot.characteristic_length) ** 2
-                N = eye - J_s.T @ ca.solve(J_s @ J_s.T + mu * ca.DM.eye(J_s.shape[0]), J_s)
-            H = H + task.weight * N
-            g = g - task.weight * (N @ (task.gain * e / dt))
-        lb, ub = self._box(q, dt)
-        A, lA, uA = self._rows(q, dt)
-        lower, upper = ca.DM(robot.lower), ca.DM(robot.upper)
-        outside = ca.sum1(ca.fmax(lower - q, 0) + ca.fmax(q - upper, 0))
-        return {
-            "H": H,
-            "g": g,
-            "A": A,
-            "lA": lA,
-            "uA": uA,
-            "lb": lb,
-            "ub": ub,
-            "errors": ca.vertcat(*errors),
-            "sigma_min": sigma_min,
-            "sigma_max": sigma_max,
-            "damping": lam2,
-            "outside": outside,
-        }
-
-    def _box(self, q, dt):
-        robot, st, n = self.robot, self.settings, self.n
-        if st.displacement:
-            vmax = ca.DM(np.full(n, st.trust))
-        elif self.velocity_scale is not None:
-            vmax = ca.DM(self.velocity_scale * np.asarray(robot.velocity_limit))
-        else:
-            vmax = ca.DM(np.full(n, np.inf))
-        if not self.joint_limits:
-            return -vmax, vmax
-        lo = (ca.DM(robot.lower) - q) / dt
-        hi = (ca.DM(robot.upper) - q) / dt
-        # clipped into the speed box: from outside the limits, move back as fast as allowed
-        return ca.fmin(ca.fmax(lo, -vmax), vmax), ca.fmin(ca.fmax(hi, -vmax), vmax)
-
-    def _rows(self, q, dt, displacement: bool | None = None):
-        if not self.row_constraints:
-            return ca.DM.zeros(0, self.n), ca.DM.zeros(0, 1), ca.DM.zeros(0, 1)
-        mode = self.settings.displacement if displacement is None else displacement
-        parts = [c.rows(self.robot, q, dt, mode) for c in self.row_constraints]
-        return tuple(ca.vertcat(*[p[i] for p in parts]) for i in range(3))
 
 
 def _finite(x):
@@ -455,36 +124,34 @@ def kkt_residual(H, g, A, lA, uA, lx, ux, x, lam_a, lam_x):
 
 def _symbols(form: Formulation, sym):
     n = form.n
-    return sym("q", n), sym("targets", form.target_size), sym("dt"), sym("v_bias", n), sym("w_bias")
+    return (
+        sym("q", n),
+        sym("targets", form.target_size),
+        sym("dt"),
+        sym("v_bias", n),
+        sym("w_bias"),
+        sym("params", form.param_size),
+    )
 
 
-INPUT_NAMES = ["q", "targets", "dt", "v_bias", "w_bias"]
+INPUT_NAMES = ["q", "targets", "dt", "v_bias", "w_bias", "params"]
 
 
 def data_function(form: Formulation) -> ca.Function:
     """q, targets, dt, v_bias, w_bias → H, g, A, lower_A, upper_A, lower, upper, errors, stats."""
-    q, targets, dt, v_bias, w_bias = _symbols(form, ca.SX.sym)
-    d = form.expressions(q, dt, targets, v_bias, w_bias)
+    q, targets, dt, v_bias, w_bias, params = _symbols(form, ca.SX.sym)
+    d = form.expressions(q, dt, targets, v_bias, w_bias, params)
     stats = ca.vertcat(d["sigma_min"], d["damping"], d["outside"], d["sigma_max"])
     outputs = [ca.densify(d[k]) for k in ("H", "g", "A", "lA", "uA", "lb", "ub", "errors")] + [stats]
     names = ["H", "g", "A", "lower_A", "upper_A", "lower", "upper", "errors", "stats"]
-    return ca.Function("ik_qp_data", [q, targets, dt, v_bias, w_bias], outputs, INPUT_NAMES, names)
+    return ca.Function("ik_qp_data", [q, targets, dt, v_bias, w_bias, params], outputs, INPUT_NAMES, names)
 
 
-def _finish(form: Formulation, q, v, dt, targets):
-    """q_next from v: clipped onto the joint limits (round-off), NaN if anything (q, v, dt, the
-    targets) was not finite: the QP's clipping could otherwise turn an infinite target into a
-    valid-looking step."""
-    lower, upper = ca.DM(form.robot.lower), ca.DM(form.robot.upper)
-    finite = ca.fabs(ca.sum1(q) + ca.sum1(v) + dt + ca.sum1(targets)) < ca.inf
-    stepped = q + v * dt
-    if form.joint_limits:
-        stepped = ca.fmin(ca.fmax(stepped, lower), upper)
-    for c in form.linear_limits:  # a row met by the QP is met exactly, not to its round-off
-        stepped = c.pull_inside(stepped)
-    if form.linear_limits and form.joint_limits:
-        stepped = ca.fmin(ca.fmax(stepped, lower), upper)
-    return ca.if_else(finite, stepped, np.nan)
+def qp_data(form: Formulation) -> ca.Function:
+    """:func:`data_function` of ``form``, built once."""
+    if "data" not in form._functions:
+        form._functions["data"] = data_function(form)
+    return form._functions["data"]
 
 
 def _scatter(v_sub, variables: list[int], n: int):
@@ -544,24 +211,26 @@ def _box_solver(solver: str, displacement: bool):
     return active_set
 
 
-def _solve(form: Formulation, solver: str, q, targets, dt, v_bias, w_bias, variables, name: str, box=None):
-    """One QP in the graph: (v, slack, residual, base stats, errors). ``q`` and the others are
+def _solve(form: Formulation, solver: str, args: tuple, variables, name: str, box=None):
+    """One QP in the graph: (v, slack, residual, base stats, errors) at ``args`` = (q, targets,
+    dt, v_bias, w_bias, params). ``q`` and the others are
     SX for box-only ``"enumerate"`` and ``"active_set"``, MX otherwise; ``variables``
     restricts the QP to some joints; ``box`` replaces the box-only QP's solver (H, g, lb, ub →
     x, residual)."""
     n = form.n
+    q, targets, dt, v_bias, w_bias, params = args
     sub = variables if variables is not None else list(range(n))
     if solver in ("enumerate", "active_set"):
-        d = form.expressions(q, dt, targets, v_bias, w_bias)
+        d = form.expressions(q, dt, targets, v_bias, w_bias, params)
         H, g, lb, ub = d["H"][sub, sub], d["g"][sub], _finite(d["lb"][sub]), _finite(d["ub"][sub])
         base = ca.vertcat(d["sigma_min"], d["damping"], d["outside"], d["sigma_max"])
         if form.box_only:
             x, residual = (box or _box_solver(solver, form.settings.displacement))(H, g, lb, ub)
             return _scatter(x, sub, n), ca.DM(0.0), residual, base, d["errors"]
         A, lA, uA = d["A"][:, sub], _finite(d["lA"]), _finite(d["uA"])
-        x, residual = form.staged_enumeration(variables)(H, g, lb, ub, A, lA, uA)
+        x, residual = staged_enumeration(form, variables)(H, g, lb, ub, A, lA, uA)
         return _scatter(x, sub, n), ca.DM(0.0), residual, base, d["errors"]
-    H, g, A, lA, uA, lb, ub, errors, base = form.data()(q, targets, dt, v_bias, w_bias)
+    H, g, A, lA, uA, lb, ub, errors, base = qp_data(form)(q, targets, dt, v_bias, w_bias, params)
     d = {"H": H[sub, sub], "g": g[sub], "A": A[:, sub], "lA": lA, "uA": uA, "lb": lb[sub], "ub": ub[sub]}
     Ha, ga, Aa, la, ua, lx, ux = slack_qp(d)
     N, M = Ha.shape[0], Aa.shape[0]
@@ -575,6 +244,54 @@ def _solve(form: Formulation, solver: str, q, targets, dt, v_bias, w_bias, varia
     slack = ca.mmax(ca.vertcat(x[m:], 0))
     residual = kkt_residual(Ha, ga, Aa, la, ua, lx, ux, x, lam_a, lam_x)
     return v, slack, residual, base, errors
+
+
+def staged_enumeration(form: Formulation, variables: list[int] | None = None) -> ca.Function:
+    """H, g, lb, ub, A, lower_A, upper_A → (x, residual): the exact QP with rows, in two stages.
+
+    Stage 1 solves the box-only QP (the free minimiser when it lies in the box, else by its
+    3ⁿ active sets: :func:`_switched`); if every row holds at that solution it is the
+    solution of the whole QP (its feasible set is inside the box's).
+    Only when a row is active does stage 2, the enumeration with the rows
+    (:func:`toolkit.qp.enumeration.enumerated_qp`), run: a short-circuit ``if_else``, so
+    the compiled step pays for it only then. It first tries the active sets of the rows
+    alone, every variable free (8 for two rows), and enumerates them all (131 for three
+    joints and two rows) only when their KKT measure is above ACTIVE_SET_ACCEPT: tracking
+    along a limit rarely has a joint at its bound too. The residual is the KKT measure
+    relative to the bounds' size: ~0 when the hard QP is feasible, positive when it is not
+    (a start outside a row: the caller then solves the slack form instead).
+    """
+    m = form.n if variables is None else len(variables)
+    key = ("staged", m)
+    if key not in form._functions:
+        H, g = ca.SX.sym("H", m, m), ca.SX.sym("g", m)
+        lb, ub = ca.SX.sym("lb", m), ca.SX.sym("ub", m)
+        A, lA, uA = ca.SX.sym("A", form.k, m), ca.SX.sym("lA", form.k), ca.SX.sym("uA", form.k)
+        args = [H, g, lb, ub, A, lA, uA]
+
+        def box_stage(box):
+            x_box, _ = box(H, g, lb, ub)
+            ax = A @ x_box
+            slack = 1e-12 * (1 + ca.fmin(ca.fabs(ca.vertcat(lA, uA)), 1e6))
+            return [x_box, ca.mmax(ca.vertcat(lA - ax, ax - uA) - slack) <= 0]
+
+        names = ["H", "g", "lb", "ub", "A", "lA", "uA"]
+        box = _switched(form, "enumerate", "box_stage", args, box_stage, names, ["x", "holds"])
+        bound_scale = 1 + ca.mmax(ca.fmin(ca.fabs(ca.vertcat(lb, ub, lA, uA)), 1e6))
+        x, measure = enumerated_qp(H, g, lb, ub, A, lA, uA, min_rows=1, free_only=True)
+        rows_free = ca.Function("rows_free_stage", args, [x, measure / bound_scale])
+        x, measure = enumerated_qp(H, g, lb, ub, A, lA, uA, min_rows=1)  # stage 1 broke a row
+        rows = ca.Function("rows_stage", args, [x, measure / bound_scale])
+        margs = [ca.MX.sym(f"a{i}", a.sparsity()) for i, a in enumerate(args)]
+        x1, ok = box(*margs)
+        x2, residual2 = rows_free(*margs)
+        # one short-circuit switch on both outputs each (two would evaluate a stage twice)
+        out2 = ca.if_else(
+            residual2 <= ACTIVE_SET_ACCEPT, ca.vertcat(x2, residual2), ca.vertcat(*rows(*margs)), True
+        )
+        out = ca.if_else(ok, ca.vertcat(x1, 0), out2, True)
+        form._functions[key] = ca.Function("staged_enumeration", margs, [out[:m], out[m]])
+    return form._functions[key]
 
 
 IN_GRAPH_SOLVERS = ("enumerate", "active_set", "qrqp")
@@ -663,15 +380,13 @@ def step_function(form: Formulation, solver: str, name: str = "ik_step", free_br
     and the whole function only where ``inside`` is 0 gives the same answers, without the
     switch's cost on the common path."""
     symbols = _in_graph_symbols(form, solver)
-    q, targets, dt, v_bias, w_bias = symbols
+    q, targets, dt, v_bias, w_bias, params = symbols
 
     def build(box=None):
-        v, slack, residual, base, errors = _solve(
-            form, solver, q, targets, dt, v_bias, w_bias, None, name, box
-        )
-        q_next = _finish(form, q, v, dt, targets)
+        v, slack, residual, base, errors = _solve(form, solver, symbols, None, name, box)
+        q_next = form.finish(q, v, dt, targets, params)
         finite = ca.fabs(ca.sum1(q_next) + ca.sum1(errors) + ca.sum1(base)) < ca.inf
-        after = form.error_expressions(q_next, targets)
+        after = form.error_expressions(q_next, targets, params)
         return [q_next, v, ca.vertcat(base, slack, residual, finite, errors, after)]
 
     names_out = ["q_next", "v", "stats"]
@@ -702,31 +417,35 @@ def chunk_function(
     Box-only QPs try the free minimiser first (:func:`_switched`), for the whole chunk at once
     (one SX function, no switch per iteration) and, when some iteration's leaves the box,
     iteration by iteration: the answers are those of the iterations made one by one."""
-    q, targets, _, _, _ = _in_graph_symbols(form, solver, variables)
+    q, targets, _, _, _, params = _in_graph_symbols(form, solver, variables)
     one, zeros = ca.DM(1.0), ca.DM.zeros(form.n)
 
     def build(box=None):
         qk, worst = q, ca.DM(0.0)
         for _ in range(iterations):
-            v, _, residual, _, _ = _solve(
-                form, solver, qk, targets, one, zeros, ca.DM(0.0), variables, name, box
-            )
-            qk, worst = _finish(form, qk, v, one, targets), ca.fmax(worst, residual)
+            args = (qk, targets, one, zeros, ca.DM(0.0), params)
+            v, _, residual, _, _ = _solve(form, solver, args, variables, name, box)
+            qk, worst = form.finish(qk, v, one, targets, params), ca.fmax(worst, residual)
         return [qk, worst]
 
-    names = (["q", "targets"], ["q_next", "residual"])
+    names = (["q", "targets", "params"], ["q_next", "residual"])
+    symbols = [q, targets, params]
     if not _switchable(form, solver):
-        return ca.Function(f"{name}_{iterations}", [q, targets], build(), *names)
+        return ca.Function(f"{name}_{iterations}", symbols, build(), *names)
     if iterations == 1:
-        return _switched(form, solver, f"{name}_1", [q, targets], build, *names)
+        return _switched(form, solver, f"{name}_1", symbols, build, *names)
     one_by_one = chunk_function(form, solver, 1, variables, name)
-    Q, T = ca.MX.sym("q", form.n), ca.MX.sym("targets", form.target_size)
+    Q, T, P = (
+        ca.MX.sym("q", form.n),
+        ca.MX.sym("targets", form.target_size),
+        ca.MX.sym("params", form.param_size),
+    )
     qk, worst = Q, ca.DM(0.0)
     for _ in range(iterations):
-        qk, residual = one_by_one(qk, T)
+        qk, residual = one_by_one(qk, T, P)
         worst = ca.fmax(worst, residual)
-    slow = ca.Function(f"{name}_{iterations}_stepwise", [Q, T], [qk, worst], *names)
-    return _switched(form, solver, f"{name}_{iterations}", [q, targets], build, *names, slow=slow)
+    slow = ca.Function(f"{name}_{iterations}_stepwise", [Q, T, P], [qk, worst], *names)
+    return _switched(form, solver, f"{name}_{iterations}", symbols, build, *names, slow=slow)
 
 
 def iterations_function(
@@ -740,13 +459,14 @@ def iterations_function(
     chunk = chunk_function(form, solver, iterations, variables, name)
     q, targets = ca.MX.sym("q", form.n), ca.MX.sym("targets", form.target_size)
     tolerances = ca.MX.sym("tolerances", len(form.error_parts))
-    qk, worst = chunk(q, targets)
-    errors, violation = form.error_expressions(qk, targets), form.violation_expression(qk)
+    params = ca.MX.sym("params", form.param_size)
+    qk, worst = chunk(q, targets, params)
+    errors, violation = form.error_expressions(qk, targets, params), form.violation_expression(qk, params)
     return ca.Function(
         name,
-        [q, targets, tolerances],
+        [q, targets, tolerances, params],
         [qk, errors, violation, worst, merit_expression(errors, violation, tolerances)],
-        ["q", "targets", "tolerances"],
+        ["q", "targets", "tolerances", "params"],
         ["q_next", "errors", "violation", "residual", "merit"],
     )
 
@@ -756,12 +476,13 @@ def measure_function(form: Formulation, name: str = "ik_measure") -> ca.Function
     violation, and the merit (:func:`merit_expression`)."""
     q, targets = ca.SX.sym("q", form.n), ca.SX.sym("targets", form.target_size)
     tolerances = ca.SX.sym("tolerances", len(form.error_parts))
-    errors, violation = form.error_expressions(q, targets), form.violation_expression(q)
+    params = ca.SX.sym("params", form.param_size)
+    errors, violation = form.error_expressions(q, targets, params), form.violation_expression(q, params)
     return ca.Function(
         name,
-        [q, targets, tolerances],
+        [q, targets, tolerances, params],
         [errors, violation, merit_expression(errors, violation, tolerances)],
-        ["q", "targets", "tolerances"],
+        ["q", "targets", "tolerances", "params"],
         ["errors", "violation", "merit"],
     )
 

@@ -54,7 +54,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ..cache import CompiledFunction, CompileInfo, compile_function
+from ..cache import ENGINES, CompiledFunction, CompileInfo, compile_function
 from ..errors import InputError, SolverError
 from ..fast import BufferedFunction, PerThread
 from ..qp.backends import FALLBACK
@@ -62,18 +62,18 @@ from ..reach import reach_shell
 from ..robot import Robot
 from ..validation import as_count, as_positive, as_vector
 from .escape import escape_motion
-from .limits import Constraint, default_constraints
+from .formulation import Formulation, Problem, StepSettings
+from .limits import Constraint, LinearJointLimit, default_constraints
 from .qp import (
     CONSTRAINT_TOL,
     RESIDUAL_TOL,
-    Formulation,
     PythonQP,
-    StepSettings,
     chunk_function,
     in_graph_solver,
     iterations_function,
     measure_function,
     merit_expression,
+    qp_data,
 )
 from .tasks import PoseTask, PositionTask, PostureTask, Task
 
@@ -168,25 +168,30 @@ class IKResult:
         return "\n".join(lines)
 
 
+def ik_settings(robot: Robot) -> StepSettings:
+    """The full IK's settings: the Levenberg–Marquardt μ, the trust region, μ0 = 1e-9 L²."""
+    L = robot.characteristic_length
+    return StepSettings(
+        damping=0.0,
+        sigma_threshold=1e-300,
+        regularization=1e-9 * L * L,
+        levenberg_marquardt=LEVENBERG_MARQUARDT,
+        trust=TRUST,
+        displacement=True,
+    )
+
+
 class _Engine:
-    """Compiled LM-QP iterations for one robot, tasks, constraints and solver, built once and
-    shared (``robot.memo``); per-thread buffers."""
+    """Compiled LM-QP iterations for one shape of problem and solver, built once and shared
+    (``toolkit.cache.ENGINES``); per-thread buffers. The numbers come in at each call."""
 
     def __init__(
-        self, robot: Robot, tasks, constraints, solver: str, compile: bool, leading_calls: int = LEADING_CALLS
+        self, problem: Problem, solver: str, compile: bool, leading_calls: int = LEADING_CALLS
     ) -> None:
-        L = robot.characteristic_length
+        robot = problem.robot
         self.leading_calls = leading_calls
         """Calls of ITERATIONS_PER_CALL iterations in the leading call."""
-        settings = StepSettings(
-            damping=0.0,
-            sigma_threshold=1e-300,
-            regularization=1e-9 * L * L,
-            levenberg_marquardt=LEVENBERG_MARQUARDT,
-            trust=TRUST,
-            displacement=True,
-        )
-        form = Formulation(robot, list(tasks), list(constraints), settings)
+        form = Formulation(problem)
         self.robot, self.form, self.solver, self.compile = robot, form, solver, compile
         self.parts = form.error_parts
         firsts = {kind: i for i, (k, kind) in reversed(list(enumerate(self.parts))) if k == 0}
@@ -195,6 +200,10 @@ class _Engine:
         self.first_rotation: int | None = firsts.get("rotation")
         self.rotates = any(kind == "rotation" for _, kind in self.parts)
         """A task has a rotation: :func:`solve_ik` makes the unbounded first attempts."""
+        free_owners = problem.owners[: 2 + len(problem.tasks)]
+        self.free_param_size = sum(int(o.parameter_values().size) for o in free_owners)
+        """The size of the parameters of the same tasks without constraints (a prefix)."""
+        self.limits = [c for c in problem.constraints if isinstance(c, LinearJointLimit)]
         tool_positions = all(isinstance(t, PositionTask) and t.frame == "tool" for t in form.tasks)
         moving = list(robot.moving_joints)  # the RRPR's θ4 does not move the tool: not in the QP
         variables = moving if tool_positions and len(moving) < form.n else None
@@ -217,6 +226,7 @@ class _Engine:
         self._main = f
         evaluate = compile_function(measure_function(form), mode)
         position = compile_function(robot.casadi.position, mode)
+        self._problem = problem  # the first problem of this shape: the unbounded attempt's shape
         self._workspaces = PerThread(lambda: _EngineWorkspace(f, lead, evaluate, position, python_qp, form))
         self.lower, self.upper = robot.lower.tolist(), robot.upper.tolist()
         """The joint limits as plain floats (for the per-call checks)."""
@@ -245,17 +255,27 @@ class _Engine:
         if self.kind is None:
             return None
         if self._free is None:  # the same engine for every thread: keeping it is safe
-            self._free = _engine(self.robot, self.form.tasks, [], self.solver, self.compile, FREE_CALLS)
+            p = self._problem
+            self._free = _engine(
+                Problem(self.robot, p.tasks, [], p.settings), self.solver, self.compile, FREE_CALLS
+            )
         return self._free
 
     def free_attempt(
-        self, start: np.ndarray, targets: np.ndarray, tolerances: tuple, max_iterations: int
+        self,
+        start: np.ndarray,
+        targets: np.ndarray,
+        tolerances: tuple,
+        params: np.ndarray,
+        max_iterations: int,
     ) -> tuple[int, np.ndarray, tuple | None]:
         """The unbounded first attempt from ``start``: (iterations spent, its path, and if it
         succeeded (merit, q, errors, violation) at its answer, wrapped into the joint limits when
-        they are among the constraints, else None)."""
+        they are among the constraints, else None). Its parameters are the first
+        ``free_param_size`` of ``params`` (the constraints' come last)."""
         free = self.free()
-        lead = None if free is None else free.lead(start, targets, tolerances, max_iterations)
+        free_params = params[: self.free_param_size]
+        lead = None if free is None else free.lead(start, targets, tolerances, free_params, max_iterations)
         if lead is None:
             return 0, np.zeros((0, self.n)), None
         state, done, _, (_, q, _, _, _), _, path = lead
@@ -265,7 +285,7 @@ class _Engine:
         wrapped = self.robot.wrap_into_limits(q) if self.form.joint_limits else q
         if wrapped is None:
             return iterations, path, None
-        errors, violation, value = self.measure(wrapped, targets, tolerances)
+        errors, violation, value = self.measure(wrapped, targets, tolerances, params)
         return iterations, path, ((value, wrapped, errors, violation) if value <= 1 else None)
 
     def tolerances(self, tol: float, tol_rotation: float) -> tuple[float, ...]:
@@ -313,11 +333,12 @@ class _Engine:
         return w.p_out
 
     def measure(
-        self, q: np.ndarray, targets: np.ndarray, tolerances: tuple
+        self, q: np.ndarray, targets: np.ndarray, tolerances: tuple, params: np.ndarray
     ) -> tuple[np.ndarray, float, float]:
         """(the tasks' error norms, the largest constraint violation, the merit) at q."""
         w = self._workspaces.get()
         w.set_tolerances(tolerances)
+        w.set_params(params)
         e = w.evaluate
         e.flat_inputs[0][:] = q
         e.flat_inputs[1][:] = targets
@@ -325,7 +346,9 @@ class _Engine:
         errors, violation, merit = e.flat_outputs
         return errors.copy(), float(violation[0]), float(merit[0])
 
-    def lead(self, q0: np.ndarray, targets: np.ndarray, tolerances: tuple, max_iterations: int):
+    def lead(
+        self, q0: np.ndarray, targets: np.ndarray, tolerances: tuple, params: np.ndarray, max_iterations: int
+    ):
         """The start of the loop in one compiled call (:func:`leading_function`), or None
         without a compiled function (or if it failed: then start over). Returns (state, calls
         done, projected, (merit, q, errors, violation, position) after them, the same of the
@@ -335,6 +358,7 @@ class _Engine:
         if f is None:
             return None
         w.set_tolerances(tolerances)
+        w.set_params(params)
         inputs, out = f.flat_inputs, f.flat_outputs
         inputs[0][:] = q0
         inputs[1][:] = targets
@@ -358,10 +382,11 @@ class _Engine:
         return state, done, projected > 0, now, best, path
 
     def run(
-        self, q: np.ndarray, targets: np.ndarray, tolerances: tuple
+        self, q: np.ndarray, targets: np.ndarray, tolerances: tuple, params: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, float, float]:
         """One call from q: (q after it, the errors there, the violation there, the merit there)."""
         w = self._workspaces.get()
+        w.set_params(params)
         if w.f is not None:
             w.set_tolerances(tolerances)
             f = w.f
@@ -379,6 +404,7 @@ class _Engine:
             data.flat_inputs[0][:] = q
             data.flat_inputs[1][:] = targets
             data.flat_inputs[2][0] = 1.0
+            data.flat_inputs[5][:] = params
             data.evaluate()
             H, g, A, lA, uA, lb, ub = data.outputs[:7]
             try:
@@ -388,9 +414,9 @@ class _Engine:
             except SolverError:  # the backend's failure: no progress from it
                 break
             q = np.clip(q + delta, self.robot.lower, self.robot.upper)
-            for c in self.form.linear_limits:  # exactly within the rows, as qp._finish
+            for c in self.limits:  # exactly within the rows, as Formulation.finish
                 q = np.clip(c.pull_inside_values(q), self.robot.lower, self.robot.upper)
-        return (q, *self.measure(q, targets, tolerances))
+        return (q, *self.measure(q, targets, tolerances, params))
 
 
 def leading_function(
@@ -418,15 +444,15 @@ def leading_function(
     """
     chunk = chunk_function(form, solver, ITERATIONS_PER_CALL, variables, f"{name}_chunk")
     n, m = form.n, len(form.error_parts)
-    lower, upper = ca.DM(form.robot.lower), ca.DM(form.robot.upper)
     # the loop's state as one SX vector: [state, done, active, merit, violation, best merit,
     # best violation, q (n), errors (m), best q (n), best errors (m)]; its updates are SX
     # functions (straight-line scalar code), the chunks of iterations calls between them
     raw, targets = ca.SX.sym("q", n), ca.SX.sym("targets", form.target_size)
-    tolerances = ca.SX.sym("tolerances", m)
+    tolerances, params = ca.SX.sym("tolerances", m), ca.SX.sym("params", form.param_size)
+    lower, upper = form.symbols(params)[0]["lower"], form.symbols(params)[0]["upper"]
 
     def measure(q):
-        errors, violation = form.error_expressions(q, targets), form.violation_expression(q)
+        errors, violation = form.error_expressions(q, targets, params), form.violation_expression(q, params)
         return errors, violation, merit_expression(errors, violation, tolerances)
 
     q = ca.fmin(ca.fmax(raw, lower), upper)
@@ -435,7 +461,7 @@ def leading_function(
     state = ca.if_else(active, RUNNING, CONVERGED)
     s0 = ca.vertcat(state, 0, active, value, violation, value, violation, q, errors, q, errors)
     projected = ca.sum1(ca.fabs(q - raw)) > 0
-    start = ca.Function(f"{name}_start", [raw, targets, tolerances], [s0, q, projected])
+    start = ca.Function(f"{name}_start", [raw, targets, tolerances, params], [s0, q, projected])
 
     s = ca.SX.sym("s", 7 + 2 * (n + m))
     qk, worst, allowed = ca.SX.sym("qk", n), ca.SX.sym("worst"), ca.SX.sym("allowed")
@@ -466,7 +492,9 @@ def leading_function(
         ca.if_else(better, qk, best_q),
         ca.if_else(better, e_k, best_errors),
     )
-    update = ca.Function(f"{name}_update", [s, qk, worst, allowed, targets, tolerances], [s_new, q_new])
+    update = ca.Function(
+        f"{name}_update", [s, qk, worst, allowed, targets, tolerances, params], [s_new, q_new]
+    )
     position = form.robot.casadi.position
     projected = ca.SX.sym("projected")
     info = ca.vertcat(state, done, projected, violation, value, best_violation, best_merit)
@@ -475,17 +503,18 @@ def leading_function(
 
     raw, targets = ca.MX.sym("q", n), ca.MX.sym("targets", form.target_size)
     tolerances, budget = ca.MX.sym("tolerances", m), ca.MX.sym("max_iterations")
-    state, q, projected = start(raw, targets, tolerances)
+    params = ca.MX.sym("params", form.param_size)
+    state, q, projected = start(raw, targets, tolerances, params)
     path = [q]
     for k in range(calls):
-        qk, worst = chunk(q, targets)
-        state, q = update(state, qk, worst, ITERATIONS_PER_CALL * k < budget, targets, tolerances)
+        qk, worst = chunk(q, targets, params)
+        state, q = update(state, qk, worst, ITERATIONS_PER_CALL * k < budget, targets, tolerances, params)
         path.append(q)
     return ca.Function(
         name,
-        [raw, targets, tolerances, budget],
+        [raw, targets, tolerances, budget, params],
         [ca.vertcat(finish(state, projected), *path)],
-        ["q", "targets", "tolerances", "max_iterations"],
+        ["q", "targets", "tolerances", "max_iterations", "params"],
         ["out"],
     )
 
@@ -514,11 +543,21 @@ class _EngineWorkspace:
         self.lead = None if lead is None else BufferedFunction(lead)
         self.evaluate = BufferedFunction(evaluate)
         self.tolerances: tuple | None = None
+        self.params: np.ndarray | None = None
         self.position = BufferedFunction(position)
         self.p_in, self.p_out = self.position.flat_inputs[0], self.position.flat_outputs[0]
         self.form, self.solver = form, solver or FALLBACK
         self.qp = None if solver is None else PythonQP(form.n, form.k, solver)
         self._data: BufferedFunction | None = None
+
+    def set_params(self, params: np.ndarray) -> None:
+        """Write the problem's numbers into the functions' inputs (when they are another array:
+        :meth:`Problem.values` gives one array per change)."""
+        if params is not self.params:
+            for f, k in ((self.f, 3), (self.lead, 4), (self.evaluate, 3)):
+                if f is not None:
+                    f.flat_inputs[k][:] = params
+            self.params = params
 
     def set_tolerances(self, tolerances: tuple) -> None:
         """Write the tolerances into the functions' inputs (when they changed)."""
@@ -532,7 +571,7 @@ class _EngineWorkspace:
     def data(self) -> BufferedFunction:
         """The QP-data function's buffers (made on first use)."""
         if self._data is None:
-            self._data = BufferedFunction(self.form.data())
+            self._data = BufferedFunction(qp_data(self.form))
         return self._data
 
     def python_qp(self) -> PythonQP:
@@ -548,12 +587,10 @@ def _vec(v: np.ndarray) -> str:
     return "[" + ", ".join(f"{0.0 if abs(x) < 1e-12 * big else x:.4g}" for x in v) + "]"
 
 
-def _engine(
-    robot: Robot, tasks, constraints, solver: str, compile: bool, leading_calls: int = LEADING_CALLS
-) -> _Engine:
-    tasks_key, constraints_key = tuple(t.key() for t in tasks), tuple(c.key() for c in constraints)
-    key = ("ik_engine", tasks_key, constraints_key, solver, compile, leading_calls)
-    return robot.memo.get(key, lambda: _Engine(robot, tasks, constraints, solver, compile, leading_calls))
+def _engine(problem: Problem, solver: str, compile: bool, leading_calls: int = LEADING_CALLS) -> _Engine:
+    """The engine of ``problem``'s shape, built once (the engine cache is bounded)."""
+    key = ("ik_engine", problem.shape_key(), solver, compile, leading_calls)
+    return ENGINES.get(key, lambda: _Engine(problem, solver, compile, leading_calls))
 
 
 def _spread_starts(robot: Robot, count: int, constraints) -> list[np.ndarray]:
@@ -571,7 +608,7 @@ def _spread_starts(robot: Robot, count: int, constraints) -> list[np.ndarray]:
         fill = rng.uniform(robot.lower, robot.upper, size=(count - len(starts), robot.dof))
         return tuple(starts) + tuple(fill)
 
-    key = ("ik_starts", count, tuple(c.key() for c in constraints))
+    key = ("ik_starts", count, tuple((c.shape_key(), c.parameter_values().tobytes()) for c in constraints))
     return list(robot.memo.get(key, draw))
 
 
@@ -600,10 +637,15 @@ def _task_list(tasks) -> list[Task]:
     return list(tasks)
 
 
-def _default_tasks(robot: Robot, kind: str) -> list[Task]:
-    """The same task objects each call (their cache keys are computed once)."""
-    make = PoseTask if kind == "pose" else PositionTask
-    return list(robot.memo.get(("default_tasks", kind), lambda: (make("tool"),)))
+def _default_problem(robot: Robot, kind: str) -> Problem:
+    """The problem of a point or pose target without tasks or constraints given: the tool's
+    position or pose task, the robot's default constraints and the full IK's settings (the same
+    objects each call: their numbers are read once)."""
+    task = PoseTask("tool") if kind == "pose" else PositionTask("tool")
+    return robot.memo.get(
+        ("ik_default_problem", kind),
+        lambda: Problem(robot, [task], default_constraints(robot), ik_settings(robot)),
+    )
 
 
 def solve_ik(
@@ -673,24 +715,26 @@ def solve_ik(
         max_iterations = as_count(max_iterations, "max_iterations", minimum=1, maximum=MAX_ITERATIONS)
     if not (type(restarts) is int and 0 <= restarts <= MAX_RESTARTS):
         restarts = as_count(restarts, "restarts", maximum=MAX_RESTARTS)
-    if tasks is None and constraints is None:  # the default tasks and constraints: built once
-        key = ("ik_default_engine", kind, solver, compile)
+    if tasks is None and constraints is None:  # the default tasks and constraints: made once
+        problem = _default_problem(robot, kind)
         engine = robot.memo.get(
-            key,
-            lambda: _engine(robot, _default_tasks(robot, kind), default_constraints(robot), solver, compile),
+            ("ik_default_engine", kind, solver, compile), lambda: _engine(problem, solver, compile)
         )
     else:
-        task_list = _default_tasks(robot, kind) if tasks is None else _task_list(tasks)
+        default = _default_problem(robot, "pose" if kind == "pose" else "position")
+        task_list = default.tasks if tasks is None else _task_list(tasks)
         constraint_list = default_constraints(robot) if constraints is None else list(constraints)
-        engine = _engine(robot, task_list, constraint_list, solver, compile)
-    constraint_list = engine.form.constraints
+        problem = Problem(robot, task_list, constraint_list, default.settings)
+        engine = _engine(problem, solver, compile)
+    constraint_list = problem.constraints
+    params = problem.values()
     if tool_target is not None and tasks is None:
         targets = tool_target  # the position task's target is the point itself
     else:
         if engine.no_target:
             raise InputError("no task has a target", field="tasks")
-        targets = np.empty(engine.form.target_size)
-        engine.form.write_targets(target, targets)
+        targets = np.empty(problem.target_size)
+        problem.write_targets(target, targets)
     tolerance_list = engine.tolerances(tol, tol_rotation)
 
     if type(q0) is np.ndarray and q0.shape == engine.q_shape and q0.dtype == np.float64:
@@ -705,7 +749,7 @@ def solve_ik(
     free_answer = None
     if free_first:  # the unbounded attempt (its iterations counted)
         iterations, free_path, free_answer = engine.free_attempt(
-            start, targets, tolerance_list, max_iterations
+            start, targets, tolerance_list, params, max_iterations
         )
     if free_answer is not None:  # its answer, wrapped into the limits, holds everything: done
         value, q, errors, violation = free_answer
@@ -713,10 +757,10 @@ def solve_ik(
         projected = engine.into_limits(start)[1]
         leading_path = np.vstack([free_path, q])
     else:
-        lead = engine.lead(start, targets, tolerance_list, max_iterations - iterations)
+        lead = engine.lead(start, targets, tolerance_list, params, max_iterations - iterations)
         if lead is None:
             q, projected = engine.into_limits(start)
-            errors, violation, value = engine.measure(q, targets, tolerance_list)
+            errors, violation, value = engine.measure(q, targets, tolerance_list, params)
             leading_path = q.reshape(1, -1).copy()
             best = (value, q, errors, violation, None)
             stalled = False
@@ -733,7 +777,9 @@ def solve_ik(
         if stalled:  # the leading calls ended on a stall
             stalled = False
         else:
-            q_new, errors, violation, new_value = engine.run(q, targets, tolerance_list)  # fresh arrays
+            q_new, errors, violation, new_value = engine.run(
+                q, targets, tolerance_list, params
+            )  # fresh arrays
             iterations += engine.iterations_per_call
             if new_value < best[0]:
                 best = (new_value, q_new, errors, violation, None)
@@ -754,7 +800,7 @@ def solve_ik(
                 f"singular stall at iteration {iterations}: moved {needed:.4g} along the null "
                 f"motion {_vec(direction)}"
             )
-            errors, violation, value = engine.measure(q, targets, tolerance_list)
+            errors, violation, value = engine.measure(q, targets, tolerance_list, params)
             position = None
             path.append(q)
             continue
@@ -772,7 +818,7 @@ def solve_ik(
             escapes.append(
                 f"stall at iteration {iterations}: restarted from the closed-form solution {_vec(q)}"
             )
-            errors, violation, value = engine.measure(q, targets, tolerance_list)
+            errors, violation, value = engine.measure(q, targets, tolerance_list, params)
             position = None
             path.append(q)
             continue
@@ -785,7 +831,7 @@ def solve_ik(
         escapes.append(f"stall at iteration {iterations}: restart from {_vec(q)}")
         if free_first:  # the unbounded attempt from this start too
             spent, free_path, free_answer = engine.free_attempt(
-                q, targets, tolerance_list, max_iterations - iterations
+                q, targets, tolerance_list, params, max_iterations - iterations
             )
             iterations += spent
             path.extend(free_path)
@@ -794,7 +840,7 @@ def solve_ik(
                 position = None
                 path.append(q)
                 continue
-        errors, violation, value = engine.measure(q, targets, tolerance_list)
+        errors, violation, value = engine.measure(q, targets, tolerance_list, params)
         position = None
         path.append(q)
     best_value, q, errors, violation, position = (
@@ -807,7 +853,7 @@ def solve_ik(
         status = "unreachable"
     else:
         status = "not_found"
-        first = engine.form.tasks[0]
+        first = problem.tasks[0]
         if isinstance(first, (PositionTask, PoseTask)) and first.frame == "tool":
             point = targets[9:12] if isinstance(first, PoseTask) else targets[:3]
             if reach_shell(robot).excludes(point, margin=tol):

@@ -14,6 +14,11 @@ task                   rows  error                                       target
 ``PostureTask``        dof   q_ref − q                                   q_ref (optional)
 =====================  ====  ==========================================  =================
 
+A task's numbers (``weight``, ``gain``, ``orientation_weight``, ``q_ref``) are parameters
+(:mod:`toolkit.ik.parameters`): set them on a task a solver holds and its next step uses them,
+with nothing built again. Its frame, axes and ``null_space`` are its shape: fixed when it is
+made.
+
 Frames by name: ``tool`` and every DH frame ``frame0`` … ``frameN`` (``Robot.frame_names``
 where the robot defines it); an unknown name is an error that lists them.
 """
@@ -21,7 +26,6 @@ where the robot defines it); an unknown name is an error that lists them.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -29,6 +33,7 @@ import numpy as np
 from ..errors import InputError
 from ..linalg import angular_jacobian, rotation_log
 from ..validation import as_positive, as_vector
+from .parameters import Parameter, Parameterized
 
 AXES = "xyz"
 
@@ -79,12 +84,19 @@ def frame_function(robot, frame: str) -> ca.Function:
     return robot.memo.get(("frame_function", frame), build)
 
 
-def _gain_weight(weight: float, gain: float) -> tuple[float, float]:
-    weight = as_positive(weight, "weight", allow_zero=True)
-    gain = as_positive(gain, "gain")
+def _weight(task, value) -> float:
+    return as_positive(value, "weight", allow_zero=True)
+
+
+def _gain(task, value) -> float:
+    gain = as_positive(value, "gain")
     if gain > 1:
         raise InputError(f"must be in (0, 1], got {gain}", field="gain")
-    return weight, gain
+    return gain
+
+
+def _orientation_weight(task, value) -> float:
+    return as_positive(value, "orientation_weight")
 
 
 def _rotation(value, name: str) -> list[float]:
@@ -118,34 +130,14 @@ def _rotation_columns(rows: list[list[float]], name: str) -> list[float]:
     return [a, d, g, b, e, h, c, f, i]
 
 
-def freeze(value):
-    """A hashable copy of a task's or constraint's parameter (arrays as tuples)."""
-    if isinstance(value, np.ndarray):
-        return (value.shape, tuple(value.ravel().tolist()))
-    if isinstance(value, (list, tuple)):
-        return tuple(freeze(v) for v in value)
-    return value
+class Task(Parameterized):
+    """Base of the tasks: ``rows``, ``target_size``, the CasADi residual and the target parser.
 
-
-class Keyed:
-    """Objects that say what they are: ``key()`` is equal for equal settings (a cache key)."""
-
-    def key(self) -> tuple:
-        """Computed once (the settings do not change after construction and binding)."""
-        cached = self.__dict__.get("_key")
-        if cached is None:
-            items = sorted((k, freeze(v)) for k, v in vars(self).items() if not k.startswith("_"))
-            cached = self.__dict__["_key"] = (type(self).__name__, *items)
-        return cached
-
-
-class Task(Keyed):
-    """Base of the tasks: ``rows``, ``target_size``, the CasADi residual and the target parser."""
+    ``weight`` [its error's unit⁻² s²] and ``gain`` (in (0, 1]) are parameters of every task.
+    """
 
     rows: int
     target_size: int
-    weight: float
-    gain: float
     needs_target: bool = True
     null_space: bool = False
     label: str = "task"
@@ -153,11 +145,15 @@ class Task(Keyed):
     """What each of :meth:`error_norms` measures: ``position`` [m], ``rotation`` [rad] or
     ``posture`` (the tolerances of the full IK apply to the first two)."""
 
-    def error_norms(self, e) -> list:
-        """The norms of the error's parts (see ``parts``), CasADi expressions."""
+    weight = Parameter(_weight, "Weight of the task's cost.")
+    gain = Parameter(_gain, "Fraction of the error to remove per step, in (0, 1].")
+
+    def error_norms(self, e, p: dict | None = None) -> list:
+        """The norms of the error's parts (see ``parts``), CasADi expressions (``p``: the task's
+        parameters as symbols, by name)."""
         return [ca.norm_2(e)]
 
-    def residual(self, robot, q, target):
+    def residual(self, robot, q, target, p: dict | None = None):
         """(e, J): the error (rows,) and its Jacobian (rows × dof) at q, CasADi expressions."""
         raise NotImplementedError
 
@@ -176,8 +172,13 @@ class Task(Keyed):
         """(frame, axes) when the task is a position task (the singular escape applies), else None."""
         return None
 
+    def __repr__(self) -> str:
+        shown = ", ".join(f"{k}={getattr(self, k)!r}" for k in self._repr_fields)
+        return f"{type(self).__name__}({shown})"
 
-@dataclass(eq=False)
+    _repr_fields: tuple[str, ...] = ("weight", "gain")
+
+
 class PositionTask(Task):
     """The origin of ``frame`` towards a point [m, world]: ``weight · ‖J v − gain (p* − p)/dt‖²``.
 
@@ -188,27 +189,32 @@ class PositionTask(Task):
         axes: The world axes to track, a subset of ``"xyz"`` (``"xy"``: a planar task of 2 rows).
     """
 
-    frame: str = "tool"
-    weight: float = 1.0
-    gain: float = 1.0
-    axes: str = "xyz"
+    _repr_fields = ("frame", "weight", "gain", "axes")
 
-    def __post_init__(self) -> None:
-        self.weight, self.gain = _gain_weight(self.weight, self.gain)
-        if not self.axes or any(a not in AXES for a in self.axes) or len(set(self.axes)) != len(self.axes):
-            raise InputError(f"expected distinct letters of 'xyz', got {self.axes!r}", field="axes")
-        self._rows = [AXES.index(a) for a in self.axes]
-        self.rows = len(self._rows)
-        self.target_size = 3
-        self.label = f"position of {self.frame}" + ("" if self.axes == AXES else f" ({self.axes})")
+    def __init__(
+        self, frame: str = "tool", weight: float = 1.0, gain: float = 1.0, axes: str = "xyz"
+    ) -> None:
+        if (
+            not isinstance(axes, str)
+            or not axes
+            or any(a not in AXES for a in axes)
+            or len(set(axes)) != len(axes)
+        ):
+            raise InputError(f"expected distinct letters of 'xyz', got {axes!r}", field="axes")
+        self.frame, self.axes = frame, axes
+        self.weight, self.gain = weight, gain
+        self._rows = [AXES.index(a) for a in axes]
+        self.rows, self.target_size = len(self._rows), 3
+        self.label = f"position of {frame}" + ("" if axes == AXES else f" ({axes})")
+        self._seal()
 
     def bind(self, robot) -> None:
         check_frame(robot, self.frame)
 
-    def residual(self, robot, q, target):
-        p = frame_transform(robot, self.frame, q)[:3, 3]
-        J = ca.jacobian(p, q)
-        return (target - p)[self._rows], J[self._rows, :]
+    def residual(self, robot, q, target, p: dict | None = None):
+        position = frame_transform(robot, self.frame, q)[:3, 3]
+        J = ca.jacobian(position, q)
+        return (target - position)[self._rows], J[self._rows, :]
 
     def parse_target(self, robot, value, name: str) -> np.ndarray:
         return as_vector(value, 3, name)
@@ -217,7 +223,6 @@ class PositionTask(Task):
         return self.frame, self.axes
 
 
-@dataclass(eq=False)
 class OrientationTask(Task):
     """The rotation of ``frame`` towards R* (3 × 3): error ``log(R* Rᵀ)`` in world axes [rad].
 
@@ -227,20 +232,20 @@ class OrientationTask(Task):
         gain: Fraction of the error to remove per step, in (0, 1].
     """
 
-    frame: str = "tool"
-    weight: float = 1.0
-    gain: float = 1.0
+    _repr_fields = ("frame", "weight", "gain")
+    parts = ("rotation",)
 
-    def __post_init__(self) -> None:
-        self.weight, self.gain = _gain_weight(self.weight, self.gain)
+    def __init__(self, frame: str = "tool", weight: float = 1.0, gain: float = 1.0) -> None:
+        self.frame = frame
+        self.weight, self.gain = weight, gain
         self.rows, self.target_size = 3, 9
-        self.label = f"orientation of {self.frame}"
-        self.parts = ("rotation",)
+        self.label = f"orientation of {frame}"
+        self._seal()
 
     def bind(self, robot) -> None:
         check_frame(robot, self.frame)
 
-    def residual(self, robot, q, target):
+    def residual(self, robot, q, target, p: dict | None = None):
         R = frame_transform(robot, self.frame, q)[:3, :3]
         R_target = ca.reshape(target, 3, 3)
         return rotation_log(R_target @ R.T), frame_angular_jacobian(robot, self.frame, q, R)
@@ -249,7 +254,6 @@ class OrientationTask(Task):
         return np.array(_rotation(value, name))
 
 
-@dataclass(eq=False)
 class PoseTask(Task):
     """Position and rotation of ``frame`` towards a 4 × 4 transform: 6 rows, the rotation rows
     weighted by ``orientation_weight`` [m²/rad²] relative to the position rows.
@@ -261,31 +265,35 @@ class PoseTask(Task):
         orientation_weight: Relative weight of the rotation error.
     """
 
-    frame: str = "tool"
-    weight: float = 1.0
-    gain: float = 1.0
-    orientation_weight: float = 1.0
+    _repr_fields = ("frame", "weight", "gain", "orientation_weight")
+    parts = ("position", "rotation")
+    orientation_weight = Parameter(
+        _orientation_weight, "Weight of the rotation rows relative to the position rows."
+    )
 
-    def __post_init__(self) -> None:
-        self.weight, self.gain = _gain_weight(self.weight, self.gain)
-        self.orientation_weight = as_positive(self.orientation_weight, "orientation_weight")
+    def __init__(
+        self, frame: str = "tool", weight: float = 1.0, gain: float = 1.0, orientation_weight: float = 1.0
+    ) -> None:
+        self.frame = frame
+        self.weight, self.gain, self.orientation_weight = weight, gain, orientation_weight
         self.rows, self.target_size = 6, 12
-        self.label = f"pose of {self.frame}"
-        self.parts = ("position", "rotation")
+        self.label = f"pose of {frame}"
+        self._seal()
 
-    def error_norms(self, e) -> list:
-        return [ca.norm_2(e[:3]), ca.norm_2(e[3:]) / float(np.sqrt(self.orientation_weight))]
+    def error_norms(self, e, p: dict | None = None) -> list:
+        p = self.parameter_symbols(p)
+        return [ca.norm_2(e[:3]), ca.norm_2(e[3:]) / ca.sqrt(p["orientation_weight"])]
 
     def bind(self, robot) -> None:
         check_frame(robot, self.frame)
 
-    def residual(self, robot, q, target):
+    def residual(self, robot, q, target, p: dict | None = None):
         T = frame_transform(robot, self.frame, q)
-        R, p = T[:3, :3], T[:3, 3]
+        R, position = T[:3, :3], T[:3, 3]
         R_target, p_target = ca.reshape(target[:9], 3, 3), target[9:12]
-        s = float(np.sqrt(self.orientation_weight))
-        e = ca.vertcat(p_target - p, s * rotation_log(R_target @ R.T))
-        J = ca.vertcat(ca.jacobian(p, q), s * frame_angular_jacobian(robot, self.frame, q, R))
+        s = ca.sqrt(self.parameter_symbols(p)["orientation_weight"])
+        e = ca.vertcat(p_target - position, s * rotation_log(R_target @ R.T))
+        J = ca.vertcat(ca.jacobian(position, q), s * frame_angular_jacobian(robot, self.frame, q, R))
         return e, J
 
     def parse_target(self, robot, value, name: str) -> np.ndarray:
@@ -293,15 +301,21 @@ class PoseTask(Task):
         if T is None or T.shape != (4, 4):
             raise InputError("expected a 4 × 4 homogeneous transform of finite numbers", field=name)
         *rows, last = T.tolist()
-        p = [r[3] for r in rows]
-        if not (last == [0.0, 0.0, 0.0, 1.0] and math.isfinite(sum(p))):
+        position = [r[3] for r in rows]
+        if not (last == [0.0, 0.0, 0.0, 1.0] and math.isfinite(sum(position))):
             raise InputError(
                 "expected a 4 × 4 homogeneous transform (last row [0, 0, 0, 1]) of finite numbers", field=name
             )
-        return np.array(_rotation_columns([r[:3] for r in rows], name) + p)
+        return np.array(_rotation_columns([r[:3] for r in rows], name) + position)
 
 
-@dataclass(eq=False)
+def _q_ref(task, value):
+    if value is None:
+        return None
+    dof = task.__dict__.get("_dof")
+    return as_vector(value, dof, "q_ref").copy()
+
+
 class PostureTask(Task):
     """A pull of the joints towards ``q_ref`` (default: the middle of the limits).
 
@@ -311,31 +325,37 @@ class PostureTask(Task):
     never changes what they get (the RRPR's θ4, the motions a singularity leaves free).
 
     Args:
-        q_ref: Joint values to pull towards [rad or m]; a step's target for this task, when
-            given, replaces it.
+        q_ref: Joint values to pull towards [rad or m] (a parameter: the step's default target
+            for this task; a step's target for it, when given, replaces it).
         weight: Weight of the term.
         gain: Fraction of the gap to close per step, in (0, 1].
         null_space: Act in the null space of the other tasks only.
     """
 
-    q_ref: object = None
-    weight: float = 1e-2
-    gain: float = 1.0
-    null_space: bool = False
+    _repr_fields = ("q_ref", "weight", "gain", "null_space")
+    parts = ("posture",)
+    needs_target = False
+    q_ref = Parameter(
+        _q_ref, "Joint values to pull towards [rad or m] (None: the middle of the limits).", compiled=False
+    )
 
-    def __post_init__(self) -> None:
-        self.weight, self.gain = _gain_weight(self.weight, self.gain)
-        self.needs_target = False
+    def __init__(self, q_ref=None, weight: float = 1e-2, gain: float = 1.0, null_space: bool = False) -> None:
+        self.null_space = bool(null_space)
+        self.q_ref, self.weight, self.gain = q_ref, weight, gain
         self.label = "posture" + (" (null space)" if self.null_space else "")
-        self.parts = ("posture",)
         self.rows = self.target_size = -1  # known once bound to a robot
+        self._seal()
 
     def bind(self, robot) -> None:
-        self.rows = self.target_size = robot.dof
+        dof = self.__dict__.get("_dof")
+        if dof is not None and dof != robot.dof:
+            raise InputError(f"this task is bound to an arm of {dof} joints, not {robot.dof}", field="tasks")
+        self.__dict__["_dof"] = robot.dof
+        self.__dict__["rows"] = self.__dict__["target_size"] = robot.dof
         if self.q_ref is not None:
-            self.q_ref = as_vector(self.q_ref, robot.dof, "q_ref").copy()
+            self.q_ref = self.q_ref  # checked against the arm now
 
-    def residual(self, robot, q, target):
+    def residual(self, robot, q, target, p: dict | None = None):
         return target - q, ca.DM.eye(robot.dof)
 
     def parse_target(self, robot, value, name: str) -> np.ndarray:
