@@ -32,9 +32,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..ik import solve as _solve
 from ..ik.escape import escape_motions
-from ..ik.qp import RESIDUAL_TOL, measure_function
+from ..ik.qp import RESIDUAL_TOL
+from ..ik.solve import (
+    DEFAULT_RESTARTS,
+    INFO,
+    ITERATIONS_PER_CALL,
+    MAX_ITERATIONS,
+    MAX_RESTARTS,
+    STALL_RATIO,
+    CallState,
+    default_problem,
+    engine_for,
+    solve_ik,
+)
 from ..robot import Robot
 from ..validation import as_count, as_positive
 from .chunks import MAX_ITEMS, as_rows, as_workers, mapped
@@ -93,42 +104,20 @@ class IKBatchResult:
 
 
 def _engine_and_functions(robot: Robot, pose: bool, solver: str, compile: bool):
-    """The engine ``solve_ik`` uses for these targets, and its leading, iteration and measure
-    functions mapped over chunks (built as the engine builds them); and the unbounded first
-    attempt's leading function mapped, where ``solve_ik`` makes that attempt (else None)."""
-    problem = _solve._default_problem(robot, "pose" if pose else "position")
-    engine = _solve._engine(problem, solver, compile)
+    """The problem and engine ``solve_ik`` uses for these targets, and its leading, iteration
+    and measure functions mapped over chunks (built as the engine builds them); and the unbounded
+    first attempt's engine and leading function mapped, where ``solve_ik`` makes that attempt."""
+    problem = default_problem(robot, "pose" if pose else "position")
+    engine = engine_for(problem, solver, compile)
     key = ("ik_batch", pose, solver, engine.kind)
-    form = engine.form
     leads = [mapped(robot, key + ("lead",), engine.leading_function, c, compile) for c in CHUNKS]
     runs = [mapped(robot, key + ("run",), engine.iterations_function, c, compile) for c in CHUNKS]
-    measures = [mapped(robot, key + ("measure",), lambda: measure_function(form), c, compile) for c in CHUNKS]
+    measures = [mapped(robot, key + ("measure",), engine.measure_function, c, compile) for c in CHUNKS]
     free = engine.free() if engine.rotates else None
     frees = None
     if free is not None:
         frees = [mapped(robot, key + ("free_lead",), free.leading_function, c, compile) for c in CHUNKS]
     return problem, engine, leads, runs, measures, (free, frees)
-
-
-def _free_attempts(robot, engine, free, frees, measures, q0, flat, tolerances, budget, params):
-    """``_Engine.free_attempt`` for every target: (accepted (N,), the answers q, errors and merit
-    of the accepted rows, iterations spent (N,))."""
-    (lead,) = _ladder(frees, q0, flat, tolerances, budget, params[:, : engine.free_param_size])
-    at = free.lead_layout
-    info, q = lead[:, at["info"]], lead[:, at["q_now"]]
-    done = np.where(np.isfinite(info[:, 1]), info[:, 1], 0.0)  # a failed call: none (as solve_ik)
-    spent = done.astype(np.int32) * free.iterations_per_call
-    wrapped, inside = robot.wrap_into_limits_rows(q)  # (the batch's constraints have the limits)
-    accepted = (info[:, 0] == _solve.CONVERGED) & inside
-    idx = np.flatnonzero(accepted)
-    errors, merit = np.zeros((0, len(engine.parts))), np.zeros(0)
-    if len(idx):
-        errors, _, merit = _ladder(measures, wrapped[idx], flat[idx], tolerances[idx], params[idx])
-        merit = merit[:, 0]
-        good = merit <= 1
-        accepted[idx[~good]] = False
-        errors, merit = errors[good], merit[good]
-    return accepted, wrapped[accepted], errors, merit, spent
 
 
 def _ladder(functions, *inputs: np.ndarray) -> list[np.ndarray]:
@@ -170,9 +159,9 @@ class _Calls:
                 self.runs, self.q[idx], self.flat[idx], self.tolerances[idx], self.params[idx]
             )
             new_value = new_value[:, 0]
-            self.iterations[idx] += _solve.ITERATIONS_PER_CALL
+            self.iterations[idx] += ITERATIONS_PER_CALL
             failed = ~(residual[:, 0] <= RESIDUAL_TOL)
-            progress = new_value < _solve.STALL_RATIO * self.value[idx]
+            progress = new_value < STALL_RATIO * self.value[idx]
             self.q[idx], self.errors[idx], self.value[idx] = q_next, e_next, new_value
             self.position[idx] = np.nan
             done = (new_value <= 1) & ~failed
@@ -184,14 +173,185 @@ class _Calls:
         return stalled, lost
 
 
+class _Block:
+    """One block of targets on ``solve_ik``'s common path, vectorised: its engine and mapped
+    functions, the flat targets, tolerances, numbers and budgets per row, and the arrays the
+    phases update (q, errors, merit, iterations, tool positions — NaN once q moved)."""
+
+    def __init__(self, robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -> None:
+        self.robot, self.targets, self.q0, self.options = robot, targets, q0, options
+        self.pose, self.compile = targets.ndim == 3, options["compile"]
+        n = self.n = targets.shape[0]
+        self.problem, self.engine, self.leads, self.runs, self.measures, (self.free, self.frees) = (
+            _engine_and_functions(robot, self.pose, options["solver"], self.compile)
+        )
+        self.flat = np.empty((n, self.problem.target_size)) if self.pose else targets
+        for k in range(n) if self.pose else ():  # the targets vector, as solve_ik writes it
+            self.problem.write_targets(targets[k], self.flat[k])
+        self.tolerances = np.tile(self.engine.tolerances(options["tol"], options["tol_rotation"]), (n, 1))
+        self.params = np.tile(self.problem.values(), (n, 1))
+        self.budget = np.full((n, 1), float(options["max_iterations"]))
+
+    def free_attempts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``IKEngine.free_attempt`` for every row: (accepted (N,), the accepted rows' q, errors and
+        merit, iterations spent (N,))."""
+        engine, free = self.engine, self.free
+        (lead,) = _ladder(
+            self.frees,
+            self.q0,
+            self.flat,
+            self.tolerances,
+            self.budget,
+            self.params[:, : engine.free_param_size],
+        )
+        info, q = lead[:, free.layout.info], lead[:, free.layout.q_now]
+        calls = info[:, INFO["calls"]]
+        done = np.where(np.isfinite(calls), calls, 0.0)  # a failed call: none (as solve_ik)
+        spent = done.astype(np.int32) * free.iterations_per_call
+        wrapped, inside = self.robot.wrap_into_limits_rows(q)  # (the batch's constraints have the limits)
+        accepted = (info[:, INFO["state"]] == CallState.CONVERGED) & inside
+        idx = np.flatnonzero(accepted)
+        errors, merit = np.zeros((0, len(engine.parts))), np.zeros(0)
+        if len(idx):
+            errors, _, merit = _ladder(
+                self.measures, wrapped[idx], self.flat[idx], self.tolerances[idx], self.params[idx]
+            )
+            merit = merit[:, 0]
+            good = merit <= 1
+            accepted[idx[~good]] = False
+            errors, merit = errors[good], merit[good]
+        return accepted, wrapped[accepted], errors, merit, spent
+
+    def leading(self) -> np.ndarray:
+        """The unbounded attempts (where ``solve_ik`` makes them), then the start and the first
+        calls of the loop; sets q, errors, position, merit and iterations; returns each row's
+        :class:`CallState` (a converged row's answer is its last iterate)."""
+        n, at = self.n, self.engine.layout
+        accepted, spent = np.zeros(n, bool), np.zeros(n, np.int32)
+        if self.free is not None:
+            accepted, q_free, errors_free, merit_free, spent = self.free_attempts()
+        lead = np.full((n, at.path.stop), np.nan)
+        rest = np.flatnonzero(~accepted)
+        if len(rest):
+            budget = self.budget[rest] - spent[rest, None]
+            (lead[rest],) = _ladder(
+                self.leads, self.q0[rest], self.flat[rest], self.tolerances[rest], budget, self.params[rest]
+            )
+        info = lead[:, at.info]
+        self.q, self.errors, self.position = lead[:, at.q_now], lead[:, at.errors], lead[:, at.position]
+        state_at, calls_at, merit_at = INFO["state"], INFO["calls"], INFO["merit"]
+        if accepted.any():  # answered by the unbounded attempt: converged there
+            info[accepted, state_at], info[accepted, calls_at], info[accepted, merit_at] = (
+                CallState.CONVERGED,
+                0.0,
+                merit_free,
+            )
+            self.q[accepted], self.errors[accepted] = q_free, errors_free
+        self.value = info[:, merit_at]
+        self.iterations = info[:, calls_at].astype(np.int32) * ITERATIONS_PER_CALL + spent
+        return info[:, state_at]
+
+    def calls(self) -> _Calls:
+        return _Calls(
+            self.runs,
+            self.flat,
+            self.tolerances,
+            self.params,
+            self.options["max_iterations"],
+            self.q,
+            self.errors,
+            self.value,
+            self.iterations,
+            self.position,
+        )
+
+    def restart_stalled(self, stalled: np.ndarray) -> np.ndarray:
+        """``solve_ik``'s first stall for all the ``stalled`` rows at once: where its null-motion
+        escape does not apply, its closed-form restart; returns the rows restarted (their merit
+        measured again), the others are left to ``solve_ik``."""
+        restarted = np.zeros(self.n, bool)
+        robot = self.robot
+        if self.pose or not self.options["use_closed_form"] or robot.closed_form is None or not stalled.any():
+            return restarted
+        idx = np.flatnonzero(stalled)
+        positions = lambda rows: evaluate_rows(robot, ("position",), rows, self.compile)[0]  # noqa: E731
+        (J,) = evaluate_rows(robot, ("jacobian",), self.q[idx], self.compile)
+        _, _, escapes = escape_motions(robot, self.q[idx], self.targets[idx], positions, J)
+        idx = idx[~escapes]
+        restart, found = closed_form_restarts(
+            robot, self.targets[idx], self.q0[idx], self.problem.constraints, self.compile
+        )
+        self.q[idx[found]], restarted[idx[found]] = restart[found], True
+        if restarted.any():
+            idx = np.flatnonzero(restarted)
+            self.errors[idx], _, merit = _ladder(
+                self.measures, self.q[idx], self.flat[idx], self.tolerances[idx], self.params[idx]
+            )
+            self.value[idx], self.position[idx] = merit[:, 0], np.nan
+        return restarted
+
+    def write(self, out: dict, rows: np.ndarray) -> None:
+        """The answers of ``rows`` (every tolerance held there) into ``out``."""
+        parts = self.engine.parts
+        first = next((i for i, (k, kind) in enumerate(parts) if k == 0 and kind == "position"), 0)
+        out["q"][rows] = self.q[rows]
+        out["converged"][rows] = True
+        out["error"][rows] = self.errors[rows, first]
+        out["iterations"][rows] = self.iterations[rows]
+        out["position"][rows] = self.position[rows]
+        unknown = rows & np.isnan(self.position[:, 0])
+        if unknown.any():
+            (out["position"][unknown],) = evaluate_rows(
+                self.robot, ("position",), self.q[unknown], self.compile
+            )
+
+
+def _common_path(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict, out: dict) -> np.ndarray:
+    """The rows ``solve_ik`` solves without escapes (or with its first closed-form restart),
+    vectorised and written into ``out``; returns the rows left to ``solve_ik`` itself."""
+    block = _Block(robot, targets, q0, options)
+    state = block.leading()
+    calls = block.calls()
+    straggler = state == CallState.FAILED
+    stalled = state == CallState.STALLED
+    new_stalls, lost = calls.run(state == CallState.RUNNING)  # the rows still running, call by call
+    straggler |= lost
+    stalled |= new_stalls
+    restarted = block.restart_stalled(stalled)
+    straggler |= stalled & ~restarted  # a null-motion escape, or no closed form: solve_ik does it all
+    if restarted.any():
+        new_stalls, lost = calls.run(restarted & (block.value > 1))
+        straggler |= new_stalls | lost  # a second stall: solve_ik's further escapes
+    out["escaped"] |= restarted
+    # a row whose answer is not finite (an absurd target): solve_ik says what is wrong
+    straggler |= ~(np.isfinite(block.q).all(axis=1) & np.isfinite(block.errors).all(axis=1))
+    block.write(out, ~straggler)
+    return straggler
+
+
+def _stragglers(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict, out: dict, rows) -> None:
+    """``solve_ik`` itself for ``rows`` (same escapes, restarts and statuses), into ``out``."""
+    keys = ("tol", "max_iterations", "solver", "use_closed_form", "restarts", "compile", "tol_rotation")
+    for k in np.flatnonzero(rows):
+        try:
+            result = solve_ik(robot, targets[k], q0[k], **{key: options[key] for key in keys})
+        except InputError:  # this row's own problem: reported with its index by the caller
+            out["refused"][k] = True
+            continue
+        out["q"][k] = result.q
+        out["converged"][k] = result.converged
+        out["error"][k] = result.error
+        out["status"][k] = STATUS_CODES[result.status]
+        out["iterations"][k] = result.iterations
+        out["position"][k] = result.position
+        out["escaped"][k] = True
+
+
 def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -> dict:
     """Solve one block of targets (N, 3) or (N, 4, 4) from starts (N, dof)."""
-    pose = targets.ndim == 3
-    solver, compile = options["solver"], options["compile"]
     n = targets.shape[0]
-    out_q = np.empty((n, robot.dof))
     out = {
-        "q": out_q,
+        "q": np.empty((n, robot.dof)),
         "converged": np.zeros(n, bool),
         "error": np.empty(n),
         "status": np.zeros(n, np.int8),
@@ -200,111 +360,9 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
         "escaped": np.zeros(n, bool),
         "refused": np.zeros(n, bool),
     }
-    straggler = np.zeros(n, bool)
-    if solver in ("auto", "casadi", "enumerate", "active_set", "qrqp") and n:
-        problem, engine, leads, runs, measures, (free, frees) = _engine_and_functions(
-            robot, pose, solver, compile
-        )
-        flat = np.empty((n, problem.target_size)) if pose else targets
-        for k in range(n) if pose else ():  # the targets vector, as solve_ik writes it
-            problem.write_targets(targets[k], flat[k])
-        tolerances = np.tile(engine.tolerances(options["tol"], options["tol_rotation"]), (n, 1))
-        params = np.tile(problem.values(), (n, 1))
-        budget = np.full((n, 1), float(options["max_iterations"]))
-        # solve_ik's unbounded first attempt, where it makes one
-        accepted, spent = np.zeros(n, bool), np.zeros(n, np.int32)
-        if free is not None:
-            accepted, q_free, errors_free, merit_free, spent = _free_attempts(
-                robot, engine, free, frees, measures, q0, flat, tolerances, budget, params
-            )
-        # the start and the first calls, as solve_ik makes them (one compiled call per chunk)
-        # (a converged target's answer is its last iterate: the loop stops at the first merit ≤ 1)
-        at = engine.lead_layout
-        lead = np.full((n, at["path"].stop), np.nan)
-        rest = np.flatnonzero(~accepted)
-        if len(rest):
-            (lead[rest],) = _ladder(
-                leads, q0[rest], flat[rest], tolerances[rest], budget[rest] - spent[rest, None], params[rest]
-            )
-        info, q, errors, position = (lead[:, at[k]] for k in ("info", "q_now", "errors", "position"))
-        if accepted.any():  # answered by the unbounded attempt: converged there
-            info[accepted, 0], info[accepted, 1], info[accepted, 4] = _solve.CONVERGED, 0.0, merit_free
-            q[accepted], errors[accepted] = q_free, errors_free
-        state, value = info[:, 0], info[:, 4]
-        iterations = info[:, 1].astype(np.int32) * _solve.ITERATIONS_PER_CALL + spent
-        calls = _Calls(
-            runs, flat, tolerances, params, options["max_iterations"], q, errors, value, iterations, position
-        )
-        straggler |= state == _solve.FAILED
-        stalled = state == _solve.STALLED
-        running = state == _solve.RUNNING
-        new_stalls, lost = calls.run(running)  # the targets still running, call by call
-        straggler |= lost
-        stalled |= new_stalls
-        # a first stall: solve_ik's null-motion escape or closed-form restart, decided for all at once;
-        # then call by call again
-        restarted = np.zeros(n, bool)
-        escape_ok = not pose and options["use_closed_form"] and robot.closed_form is not None
-        if escape_ok and stalled.any():
-            idx = np.flatnonzero(stalled)
-            (J,) = evaluate_rows(robot, ("jacobian",), q[idx], compile)
-            _, _, escapes = escape_motions(  # solve_ik's null-motion escape, where it applies
-                robot,
-                q[idx],
-                targets[idx],
-                lambda rows: evaluate_rows(robot, ("position",), rows, compile)[0],
-                J,
-            )
-            idx = idx[~escapes]
-            restart, found = closed_form_restarts(robot, targets[idx], q0[idx], problem.constraints, compile)
-            q[idx[found]], restarted[idx[found]] = restart[found], True
-        straggler |= stalled & ~restarted  # a null-motion escape, or no closed form: solve_ik does it all
-        if restarted.any():
-            idx = np.flatnonzero(restarted)
-            errors[idx], _, merit = _ladder(measures, q[idx], flat[idx], tolerances[idx], params[idx])
-            value[idx], position[idx] = merit[:, 0], np.nan
-            new_stalls, lost = calls.run(restarted & (value > 1))
-            straggler |= new_stalls | lost  # a second stall: solve_ik's further escapes
-        out["escaped"] |= restarted
-        # a row whose answer is not finite (an absurd target): solve_ik says what is wrong
-        straggler |= ~(np.isfinite(q).all(axis=1) & np.isfinite(errors).all(axis=1))
-        parts = engine.parts
-        first = next((i for i, (k, kind) in enumerate(parts) if k == 0 and kind == "position"), 0)
-        fast = ~straggler
-        out_q[fast] = q[fast]
-        out["converged"][fast] = True
-        out["error"][fast] = errors[fast, first]
-        out["iterations"][fast] = iterations[fast]
-        out["position"][fast] = position[fast]
-        unknown = fast & np.isnan(position[:, 0])
-        if unknown.any():
-            (out["position"][unknown],) = evaluate_rows(robot, ("position",), q[unknown], compile)
-    else:
-        straggler[:] = True
-    for k in np.flatnonzero(straggler):
-        try:
-            result = _solve.solve_ik(
-                robot,
-                targets[k],
-                q0[k],
-                tol=options["tol"],
-                max_iterations=options["max_iterations"],
-                solver=solver,
-                use_closed_form=options["use_closed_form"],
-                restarts=options["restarts"],
-                compile=compile,
-                tol_rotation=options["tol_rotation"],
-            )
-        except InputError:  # this row's own problem: reported with its index by the caller
-            out["refused"][k] = True
-            continue
-        out_q[k] = result.q
-        out["converged"][k] = result.converged
-        out["error"][k] = result.error
-        out["status"][k] = STATUS_CODES[result.status]
-        out["iterations"][k] = result.iterations
-        out["position"][k] = result.position
-        out["escaped"][k] = True
+    in_graph = options["solver"] in ("auto", "casadi", "enumerate", "active_set", "qrqp")
+    straggler = _common_path(robot, targets, q0, options, out) if in_graph and n else np.ones(n, bool)
+    _stragglers(robot, targets, q0, options, out, straggler)
     return out
 
 
@@ -333,7 +391,7 @@ def solve_ik_batch(
     max_iterations: int = 300,
     solver: str = "auto",
     use_closed_form: bool = True,
-    restarts: int = _solve.DEFAULT_RESTARTS,
+    restarts: int = DEFAULT_RESTARTS,
     compile: bool = True,
     tol_rotation: float = 1e-8,
     workers: int | None = None,
@@ -360,27 +418,18 @@ def solve_ik_batch(
     """
     targets = _as_targets(targets)
     n = targets.shape[0]
-    if q0s is None:
-        q0 = np.broadcast_to((robot.lower + robot.upper) / 2, (n, robot.dof)).copy()
-    elif np.ndim(q0s) == 1:
-        q0 = np.broadcast_to(as_rows(q0s, robot.dof, "q0s")[0], (n, robot.dof)).copy()
-    else:
-        q0 = as_rows(q0s, robot.dof, "q0s")
-        if q0.shape[0] != n:
-            raise InputError(f"expected {n} starts (one per target), got {q0.shape[0]}", field="q0s")
+    q0 = _starts(robot, q0s, n)
     options = {
         "tol": as_positive(tol, "tol"),
         "tol_rotation": as_positive(tol_rotation, "tol_rotation"),
-        "max_iterations": as_count(
-            max_iterations, "max_iterations", minimum=1, maximum=_solve.MAX_ITERATIONS
-        ),
-        "restarts": as_count(restarts, "restarts", maximum=_solve.MAX_RESTARTS),
+        "max_iterations": as_count(max_iterations, "max_iterations", minimum=1, maximum=MAX_ITERATIONS),
+        "restarts": as_count(restarts, "restarts", maximum=MAX_RESTARTS),
         "solver": str(solver),
         "use_closed_form": bool(use_closed_form),
         "compile": bool(compile),
     }
     if n:  # a bad solver name fails here, in one line, before any work is shipped
-        _solve.solve_ik(robot, targets[0], q0[0], **{k: v for k, v in options.items()})
+        solve_ik(robot, targets[0], q0[0], **options)
     out = row_map(
         robot,
         _ik_task,
@@ -392,22 +441,40 @@ def solve_ik_batch(
         task_rows=max(64, min(BLOCK, -(-n // (2 * as_workers(workers))))),  # every thread gets work
         what="targets",
     )
-    refused = out.pop("refused", np.zeros(0, bool))
-    if refused.any():  # say which row, and what solve_ik says of it
+    _say_refused(robot, targets, q0, options, out.pop("refused", np.zeros(0, bool)))
+    return IKBatchResult(**out) if out else _empty(robot)
+
+
+def _starts(robot: Robot, q0s, n: int) -> np.ndarray:
+    """The starts (n, dof): the middle of the limits, one start for all, or one per target."""
+    if q0s is None:
+        return np.broadcast_to((robot.lower + robot.upper) / 2, (n, robot.dof)).copy()
+    if np.ndim(q0s) == 1:
+        return np.broadcast_to(as_rows(q0s, robot.dof, "q0s")[0], (n, robot.dof)).copy()
+    q0 = as_rows(q0s, robot.dof, "q0s")
+    if q0.shape[0] != n:
+        raise InputError(f"expected {n} starts (one per target), got {q0.shape[0]}", field="q0s")
+    return q0
+
+
+def _say_refused(robot: Robot, targets, q0, options: dict, refused: np.ndarray) -> None:
+    """For the first refused row, what solve_ik says of it, with the row's index."""
+    if refused.any():
         k = int(np.flatnonzero(refused)[0])
         try:
-            _solve.solve_ik(robot, targets[k], q0[k], **options)
+            solve_ik(robot, targets[k], q0[k], **options)
         except InputError as exc:
             raise InputError(f"row {k}: {exc.message}", field="targets") from None
-    if not out:
-        z = np.zeros(0)
-        return IKBatchResult(
-            np.zeros((0, robot.dof)),
-            z.astype(bool),
-            z,
-            z.astype(np.int8),
-            z.astype(np.int32),
-            np.zeros((0, 3)),
-            z.astype(bool),
-        )
-    return IKBatchResult(**out)
+
+
+def _empty(robot: Robot) -> IKBatchResult:
+    z = np.zeros(0)
+    return IKBatchResult(
+        np.zeros((0, robot.dof)),
+        z.astype(bool),
+        z,
+        z.astype(np.int8),
+        z.astype(np.int32),
+        np.zeros((0, 3)),
+        z.astype(bool),
+    )

@@ -1,0 +1,273 @@
+""":func:`solve_ik`: parse the call, run the strategies of :mod:`.strategies` in their order, report.
+
+The status is ``converged``; ``unreachable`` only with a proof (the closed form has no solution
+within the limits, or the target lies outside the reach shell,
+:func:`toolkit.reach.reach_shell`), the nearest point found reported; or ``not_found`` (the
+iterations and restarts ran out: a solution may exist; the best point is reported).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...errors import InputError
+from ...reach import reach_shell
+from ...robot import Robot
+from ...validation import as_count, as_positive, as_vector
+from ..formulation import Problem
+from ..limits import Constraint, default_constraints
+from ..tasks import PoseTask, PositionTask, Task
+from .engine import Iterate, default_problem, engine_for
+from .result import IKResult
+from .search import Search, State
+from .strategies import begin, escape, iterate
+
+MAX_ITERATIONS = 100_000
+MAX_RESTARTS = 1_000
+"""Bounds on the work one call may ask for."""
+DEFAULT_RESTARTS = 50
+"""Restarts from spread configurations after a stall, by default (the Puma's pose IK needs up
+to about 10 in 300 random targets; they cost nothing when not needed)."""
+_SHAPE3 = (3,)
+
+
+@dataclass(frozen=True)
+class IKOptions:
+    """The options of :func:`solve_ik`, checked (see its arguments)."""
+
+    tol: float = 1e-9
+    tol_rotation: float = 1e-8
+    max_iterations: int = 300
+    solver: str = "auto"
+    use_closed_form: bool = True
+    restarts: int = DEFAULT_RESTARTS
+    nearest_closed_form: bool = False
+    compile: bool = True
+
+    @classmethod
+    def checked(cls, **options: object) -> IKOptions:
+        """The options, each checked in plain Python where it is already right (the hot path)."""
+        o = cls(**options)
+        tol, tol_rotation, iterations, restarts = o.tol, o.tol_rotation, o.max_iterations, o.restarts
+        if not (type(tol) is float and 0 < tol < math.inf):
+            tol = as_positive(tol, "tol")
+        if not (type(tol_rotation) is float and 0 < tol_rotation < math.inf):
+            tol_rotation = as_positive(tol_rotation, "tol_rotation")
+        if not (type(iterations) is int and 1 <= iterations <= MAX_ITERATIONS):
+            iterations = as_count(iterations, "max_iterations", minimum=1, maximum=MAX_ITERATIONS)
+        if not (type(restarts) is int and 0 <= restarts <= MAX_RESTARTS):
+            restarts = as_count(restarts, "restarts", maximum=MAX_RESTARTS)
+        if (tol, tol_rotation, iterations, restarts) == (o.tol, o.tol_rotation, o.max_iterations, o.restarts):
+            return o
+        return cls(
+            tol,
+            tol_rotation,
+            iterations,
+            o.solver,
+            o.use_closed_form,
+            restarts,
+            o.nearest_closed_form,
+            o.compile,
+        )
+
+
+def _default_kind(target) -> tuple[str, np.ndarray | None]:
+    """("position", the point) for a 3-vector target, ("pose", None) for a 4 × 4 transform."""
+    if type(target) is np.ndarray:
+        if target.shape == _SHAPE3 and target.dtype == np.float64 and math.isfinite(sum(target.tolist())):
+            return "position", target  # the hot path: a finite point as it is
+        shape = target.shape
+    elif isinstance(target, str):
+        raise InputError(f"expected a point or a 4 × 4 transform, got {target!r}", field="target")
+    else:
+        shape = np.shape(target)
+    if shape == (4, 4):
+        return "pose", None
+    return "position", as_vector(target, 3, "target")
+
+
+def _task_list(tasks) -> list[Task]:
+    """``tasks`` as a list of Task objects, or an InputError."""
+    if isinstance(tasks, (str, bytes)) or not isinstance(tasks, Sequence):
+        raise InputError(
+            f"expected a list of tasks (PositionTask, PoseTask, …), got {tasks!r}", field="tasks"
+        )
+    for task in tasks:
+        if not isinstance(task, Task):
+            raise InputError(f"not a task: {task!r} (use PositionTask, PoseTask, …)", field="tasks")
+    return list(tasks)
+
+
+def _problem(robot: Robot, kind: str, tasks, constraints) -> Problem:
+    """The problem of this call: the robot's default one (made once) when no tasks or constraints
+    are given, else a new one (of a known shape, its engine is found, not built)."""
+    if tasks is None and constraints is None:
+        return default_problem(robot, kind)
+    default = default_problem(robot, "pose" if kind == "pose" else "position")
+    task_list = default.tasks if tasks is None else _task_list(tasks)
+    constraint_list = default_constraints(robot) if constraints is None else list(constraints)
+    return Problem(robot, task_list, constraint_list, default.settings)
+
+
+def _search(robot: Robot, target, q0, tasks, constraints, o: IKOptions) -> Search:
+    """Everything one call solves, parsed and checked."""
+    kind, tool_target = _default_kind(target) if tasks is None else ("tasks", None)
+    problem = _problem(robot, kind, tasks, constraints)
+    if tasks is None and constraints is None:
+        engine = robot.memo.get(
+            ("ik_default_engine", kind, o.solver, o.compile), lambda: engine_for(problem, o.solver, o.compile)
+        )
+    else:
+        engine = engine_for(problem, o.solver, o.compile)
+    if tool_target is not None and tasks is None:
+        targets = tool_target  # the position task's target is the point itself
+    else:
+        if engine.no_target:
+            raise InputError("no task has a target", field="tasks")
+        targets = np.empty(problem.target_size)
+        problem.write_targets(target, targets)
+    if type(q0) is np.ndarray and q0.shape == engine.q_shape and q0.dtype == np.float64:
+        start = q0 if math.isfinite(sum(q0.tolist())) else as_vector(q0, engine.n, "q0")
+    else:
+        start = (robot.lower + robot.upper) / 2 if q0 is None else as_vector(q0, engine.n, "q0")
+    tolerances = engine.tolerances(o.tol, o.tol_rotation)
+    return Search(
+        robot,
+        engine,
+        problem,
+        targets,
+        problem.values(),
+        tolerances,
+        start,
+        tool_target if tasks is None else None,
+        o.max_iterations,
+        o.restarts,
+        o.use_closed_form,
+    )
+
+
+def _status(search: Search, state: State, answer: Iterate, tol: float) -> str:
+    """``converged``, ``unreachable`` (with a proof) or ``not_found``."""
+    if answer.merit <= 1:
+        return "converged"
+    if state.unreachable:
+        return "unreachable"
+    first = search.problem.tasks[0]
+    if isinstance(first, (PositionTask, PoseTask)) and first.frame == "tool":
+        point = search.targets[9:12] if isinstance(first, PoseTask) else search.targets[:3]
+        if reach_shell(search.robot).excludes(point, margin=tol):
+            return "unreachable"
+    return "not_found"
+
+
+def _result(search: Search, state: State, o: IKOptions) -> IKResult:
+    """The :class:`IKResult` of a finished search."""
+    engine, answer = search.engine, state.final()
+    q = answer.q  # the solver's own array (the path is copied into its own, below)
+    position = engine.position(q).copy() if answer.position is None else answer.position
+    errors = answer.errors.tolist()
+    position_error = errors[engine.first_position] if engine.first_position is not None else None
+    rotation_error = errors[engine.first_rotation] if engine.first_rotation is not None else None
+    error = position_error if position_error is not None else errors[0]
+    if not math.isfinite(error):
+        raise InputError("IK produced a non-finite result", field="target")
+    converged = answer.merit <= 1
+    result = IKResult(
+        q=q,
+        converged=converged,
+        iterations=state.iterations,
+        error=error,
+        status=_status(search, state, answer, o.tol),
+        position=position,
+        active_limits=engine.at_limits(q),
+        escapes=state.escapes,
+        nearest_point=None if converged else position,
+        projected_start=state.projected,
+        restarts=state.restarts_tried,
+        orientation_error=rotation_error,
+        violation=float(answer.violation),
+        path=np.vstack([state.leading_path, *state.path]) if state.path else state.leading_path,
+    )
+    if o.nearest_closed_form and search.robot.closed_form is not None and search.tool_target is not None:
+        solutions = search.robot.ik(search.tool_target, q_hint=q)
+        if solutions:
+            result.closed_form = min(solutions, key=lambda s: float(np.linalg.norm(s - q)))
+    return result
+
+
+def solve_ik(
+    robot: Robot,
+    target,
+    q0=None,
+    *,
+    tasks: Sequence[Task] | None = None,
+    constraints: Sequence[Constraint] | None = None,
+    tol: float = 1e-9,
+    tol_rotation: float = 1e-8,
+    max_iterations: int = 300,
+    solver: str = "auto",
+    use_closed_form: bool = True,
+    restarts: int = DEFAULT_RESTARTS,
+    nearest_closed_form: bool = False,
+    compile: bool = True,
+) -> IKResult:
+    """Joint values within the limits and constraints that reach ``target``.
+
+    Args:
+        robot: The arm.
+        target: A tool point [m, world] (a position task), a 4 × 4 world ← tool transform (a
+            pose task), or with ``tasks``: the first task's target, or one per task (None for
+            tasks without one).
+        q0: Start (default: the middle of the limits); projected onto the limits if outside.
+        tasks: The tasks (default: from ``target``); their numbers are inputs: a call with new
+            weights on a known shape builds nothing.
+        constraints: The constraints (default: the joint limits and the robot file's
+            ``joint_constraints``).
+        tol: Position tolerance [m].
+        tol_rotation: Rotation tolerance [rad] of orientation and pose tasks.
+        max_iterations: Budget of QP iterations, all restarts included.
+        solver: ``"auto"`` (compiled; the exact enumeration for QPs of ≤ 4 joints, the
+            active-set passes for larger box-only ones, else CasADi's qrqp), ``"enumerate"``,
+            ``"active_set"``, ``"qrqp"``, ``"proxqp"`` or a qpsolvers name (one Python-side QP per
+            iteration; ProxSuite's tolerance limits the final position error to about 1e-8 m,
+            so use ``tol`` ≥ 1e-7 with it).
+        use_closed_form: Allow the closed-form restart (arms with a closed form).
+        restarts: Restarts from spread configurations after a stall.
+        nearest_closed_form: Also report the closed-form solution nearest to the result.
+        compile: Compile the iterations to C when a compiler exists (``TOOLKIT_COMPILE`` says
+            whether in the background, the default).
+
+    Returns:
+        An :class:`IKResult`.
+
+    Thread-safe: calls from several threads share the compiled engine of their problem's shape
+    and each evaluate through their own buffers.
+
+    Raises:
+        InputError: for a bad target, start or option (``restarts`` and ``max_iterations``
+            are bounded by ``MAX_RESTARTS`` and ``MAX_ITERATIONS``).
+    """
+    o = IKOptions.checked(
+        tol=tol,
+        tol_rotation=tol_rotation,
+        max_iterations=max_iterations,
+        solver=solver,
+        use_closed_form=use_closed_form,
+        restarts=restarts,
+        nearest_closed_form=nearest_closed_form,
+        compile=compile,
+    )
+    search = _search(robot, target, q0, tasks, constraints, o)
+    state = begin(search)
+    while state.running(search):
+        if state.stalled:  # the leading calls ended on a stall
+            state.stalled = False
+        elif not iterate(search, state):
+            continue
+        if not escape(search, state):
+            break
+    return _result(search, state, o)
