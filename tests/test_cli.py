@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pinocchio as pin
 
+import toolkit
+
 
 def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
     return subprocess.run(
@@ -93,5 +95,54 @@ def test_an_unknown_key_lists_the_valid_ones(tmp_path):
     result = run("run", str(bad))
     assert result.returncode == 2 and result.stderr == (
         f"toolkit: error: {bad}: inputs.circle.radiuss: unknown key "
-        "(valid: centre_q, normal, offset, period, radius)\n"
+        "(did you mean 'radius'? valid: centre_q, normal, offset, period, radius)\n"
     )
+
+
+def test_check_lists_every_mistake_at_once_with_did_you_mean(tmp_path):
+    first = tmp_path / "my2r.yaml"
+    first.write_text(
+        "name: my2r\njoints:\n  - {name: q1, type: revolute, theta: 0, d: 0, a: 0.3, alfa: 0,\n"
+        "     limits: {lower: -3, upper: 3, velocity: 2, effort: 5}}\n"
+    )
+    result = run("check", str(first))
+    assert result.returncode == 2 and result.stderr.count("\n") == 1
+    line = result.stderr
+    assert line.startswith(
+        f"toolkit: error: {first}: joints[0].alfa: unknown key (did you mean 'alpha'? valid: a, "
+    )
+    for words in (
+        "params: missing field",
+        "base: missing field",
+        "joints[0].alpha: missing field",
+        "bodies: missing field",
+    ):
+        assert words in line, line
+    no_g = tmp_path / "no_g.yaml"
+    no_g.write_text(first.read_text().replace("alfa", "alpha") + "params: {L: 1}\nbase: [[1]]\nbodies: []\n")
+    assert "params.g: missing parameter 'g'" in run("check", str(no_g)).stderr
+    for args, words in [
+        (("check", "phantomm"), "unknown robot 'phantomm' (did you mean 'phantom'? bundled: "),
+        (("check", "omni.urdff"), "(did you mean 'omni.urdf'?"),
+        (
+            ("run", "phantom_4_static"),
+            "phantom_4_static: no such problem file or directory (did you mean 'phantom_4_statics'?)",
+        ),
+        (
+            ("view", "phantom_4_static"),
+            "unknown problem or robot 'phantom_4_static' (did you mean 'phantom_4_statics'?",
+        ),
+    ]:
+        result = run(*args, cwd=tmp_path)
+        assert result.returncode == 2 and words in result.stderr and result.stderr.count("\n") == 1, (
+            result.stderr
+        )
+
+
+def test_bundled_robot_files_load_by_name_outside_the_checkout(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    omni = toolkit.load_robot("omni.urdf", tool="tip")
+    assert omni.dof == 3 and Path(omni.description.source) == toolkit.bundled.path("omni.urdf")
+    assert toolkit.bundled.path("omni.urdf").is_file() and toolkit.bundled.path("phantom_4_statics").is_file()
+    result = run("check", "robots/omni.urdf", cwd=tmp_path)
+    assert result.returncode == 2 and "a bundled file is named without a folder: 'omni.urdf'" in result.stderr

@@ -132,3 +132,23 @@ bodies:
     assert "position: casadi vs closed form" not in report.gaps
     with pytest.raises(toolkit.InputError, match="no closed-form IK"):
         robot.ik([0.3, 0.0, 0.2])
+
+
+def test_every_schema_mistake_in_one_error_unknown_keys_first(tmp_path):
+    def mutate(data):
+        del data["base"]
+        data["joints"][1]["alfa"] = data["joints"][1].pop("alpha")
+        del data["bodies"][0]["mass"]
+        data["colour"] = "red"
+
+    file = _write(tmp_path, mutate)
+    with pytest.raises(toolkit.RobotFileError) as info:
+        toolkit.load_robot(file)
+    parts = info.value.message.split("; ")
+    assert info.value.field == "joints[1].alfa" and parts[0].startswith("unknown key (did you mean 'alpha'?")
+    assert parts[1].startswith("colour: unknown key (valid: base, bodies, ")  # nothing close to 'colour'
+    assert set(parts[2:]) == {
+        "base: missing field",
+        "joints[1].alpha: missing field",
+        "bodies[0].mass: missing field",
+    }

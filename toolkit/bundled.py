@@ -34,3 +34,23 @@ def bundled_robots() -> list[str]:
 def bundled_problems() -> list[str]:
     """Names of the bundled problem files, without ``.yaml``, sorted."""
     return sorted(p.stem for p in problems_dir().glob("*.yaml"))
+
+
+def path(name: str) -> Path:
+    """The path of a bundled file by its name, wherever the package is installed: a robot
+    (``"phantom"``, ``"omni.urdf"``), a problem (``"phantom_4_statics"``) or a sweep file.
+
+    Raises:
+        ToolkitError: when no bundled file has that name (the message names the close ones).
+    """
+    from .errors import ToolkitError
+    from .suggest import did_you_mean
+
+    folders = [robots_dir(), problems_dir(), data_dir() / "sweeps"]
+    for folder in folders:
+        for candidate in (folder / name, folder / f"{name}.yaml"):
+            if candidate.is_file():
+                return candidate
+    names = [p.name for folder in folders for p in folder.glob("*.*")] + bundled_robots() + bundled_problems()
+    hint = did_you_mean(name, names)
+    raise ToolkitError(f"no bundled file named {name!r}" + (f" ({hint})" if hint else ""))

@@ -139,13 +139,21 @@ def _view_scene(args: argparse.Namespace):
     """The scene ``toolkit view`` shows: a problem's result, or a robot at ``--q``."""
     import numpy as np
 
+    from .bundled import bundled_problems, bundled_robots
     from .problem import is_problem_file, load_problem, resolve_problem, run_problem
     from .robot import load_robot
+    from .suggest import did_you_mean
     from .validation import as_vector
     from .viewer import problem_scene, robot_scene
 
     target = args.target
     path = resolve_problem(target)
+    if path is None and not Path(target).suffix and target not in bundled_robots():
+        hint = did_you_mean(target, bundled_problems() + bundled_robots())
+        raise ToolkitError(
+            f"unknown problem or robot {target!r} ({hint + ' ' if hint else ''}toolkit problems lists the "
+            f"problems; robots: {', '.join(bundled_robots())}; or give a file)"
+        )
     if path is not None and is_problem_file(path):
         if args.q is not None:
             raise ToolkitError("a problem file sets its own configuration", field="--q")

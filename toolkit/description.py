@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, TypeVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, PlainValidator, StrictStr, ValidationError
@@ -34,6 +34,7 @@ from .chain import IDENTITY_PLACEMENT, Placement, Step, float_algebra
 from .dh import row_steps
 from .errors import RobotFileError
 from .expressions import ExpressionError, evaluate
+from .suggest import did_you_mean, unknown_key
 from .yamlio import MAX_FILE_BYTES, load_yaml
 
 URDF_SUFFIXES = (".urdf",)
@@ -281,19 +282,77 @@ def first_error(exc: ValidationError) -> tuple[str, str, object]:
     return _field_path(loc), msg, err.get("input")
 
 
+_Spec = TypeVar("_Spec", bound=BaseModel)
+
+
+def every_error(exc: ValidationError, model: type[BaseModel]) -> list[tuple[str, str, object]]:
+    """Every (field path, message, bad value) of a validation, once each: unknown keys first
+    (each with the close valid keys: a typo explains a missing field), then the rest in the
+    schema's order."""
+    found: dict[str, tuple[str, str, object]] = {}
+    for err in exc.errors():
+        loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith(("list[", "dict["))))
+        where = _field_path(loc)
+        if err["type"] == "extra_forbidden":
+            msg = unknown_key(model, where)
+        elif err["type"] == "missing":
+            msg = "missing field"
+        else:
+            msg = err["msg"].removeprefix("Value error, ")
+        found.setdefault(where, (where, msg, err.get("input")))
+    errors = list(found.values())
+    return [e for e in errors if e[1].startswith("unknown key")] + [
+        e for e in errors if not e[1].startswith("unknown key")
+    ]
+
+
+def _validated(raw: dict, model: type[_Spec], file: str) -> _Spec:
+    """The file checked against its schema; else one error listing every mistake in it (and a
+    missing ``params.g``), the first as its field."""
+    spec, errors = None, []
+    try:
+        spec = model.model_validate(raw)
+    except ValidationError as exc:
+        errors = every_error(exc, model)
+    params = raw.get("params", None if model.model_fields["params"].is_required() else {})
+    if isinstance(params, dict) and "g" not in params:
+        errors.append(("params.g", "missing parameter 'g' (gravity [m/s²])", None))
+    if spec is not None and not errors:
+        return spec
+    (where, msg, value), rest = errors[0], errors[1:]
+    text = "; ".join([msg] + [f"{w}: {m}" if w else m for w, m, _ in rest])
+    raise RobotFileError(text, file=file, field=where or None, value=value)
+
+
+def _bundled_files() -> list[str]:
+    return sorted(p.name for p in robots_dir().iterdir() if p.suffix in YAML_SUFFIXES + URDF_SUFFIXES)
+
+
 def find_robot_file(name_or_path: str | Path) -> Path:
-    """Path of a bundled robot by name (``"phantom"``), or of a given YAML or URDF file."""
+    """Path of a bundled robot by name (``"phantom"``), of a given YAML or URDF file, or of a
+    bundled file by its file name (``"omni.urdf"``: :func:`toolkit.bundled.path`) when no such
+    file is here."""
     candidate = Path(name_or_path)
     if candidate.suffix in YAML_SUFFIXES + URDF_SUFFIXES or candidate.exists():
-        if not candidate.is_file():
-            raise RobotFileError("no such robot file", file=str(candidate))
-        return candidate
+        if candidate.is_file():
+            return candidate
+        bundled = robots_dir() / candidate.name
+        if len(candidate.parts) == 1 and bundled.is_file():
+            return bundled
+        if bundled.is_file():
+            hint = f"a bundled file is named without a folder: {candidate.name!r}"
+        else:
+            hint = did_you_mean(candidate.name, _bundled_files()) if len(candidate.parts) == 1 else ""
+        raise RobotFileError("no such robot file" + (f" ({hint})" if hint else ""), file=str(candidate))
     bundled = robots_dir() / f"{name_or_path}.yaml"
     if bundled.is_file():
         return bundled
+    urdfs = [f for f in _bundled_files() if f.endswith(URDF_SUFFIXES)]  # a YAML's name is the robot's
+    hint = did_you_mean(str(name_or_path), bundled_robots() + urdfs)
     known = ", ".join(bundled_robots())
     raise RobotFileError(
-        f"unknown robot {str(name_or_path)!r} (bundled: {known}; or give a path to a .yaml or .urdf file)"
+        f"unknown robot {str(name_or_path)!r} ({hint + ' ' if hint else ''}bundled: {known}; "
+        "or give a path to a .yaml or .urdf file)"
     )
 
 
@@ -330,11 +389,7 @@ def load_description(
     if not isinstance(raw, dict):
         raise RobotFileError("expected a mapping with name, params, base, joints, bodies", file=file)
     if "urdf" in raw:
-        try:
-            uspec = UrdfRobotSpec.model_validate(raw)
-        except ValidationError as exc:
-            where, msg, value = first_error(exc)
-            raise RobotFileError(msg, file=file, field=where, value=value) from None
+        uspec = _validated(raw, UrdfRobotSpec, file)
         params_ = _params(uspec.params, params or {}, file)
         urdf_path = (
             (path.parent / uspec.urdf).resolve() if not Path(uspec.urdf).is_absolute() else Path(uspec.urdf)
@@ -349,11 +404,7 @@ def load_description(
         raise RobotFileError(
             "tool= is for URDF robots (a DH file's tool is its `tool:` transform)", file=file
         )
-    try:
-        spec = RobotSpec.model_validate(raw)
-    except ValidationError as exc:
-        where, msg, value = first_error(exc)
-        raise RobotFileError(msg, file=file, field=where, value=value) from None
+    spec = _validated(raw, RobotSpec, file)
     return _resolve_dh(spec, file, _params(spec.params, params or {}, file))
 
 

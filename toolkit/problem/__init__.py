@@ -15,6 +15,7 @@ from ..description import first_error
 from ..errors import InputError, ProblemFileError, RobotFileError, SolverError
 from ..expressions import ExpressionError, evaluate
 from ..robot import Robot, load_robot
+from ..suggest import did_you_mean, unknown_key
 from ..yamlio import load_yaml
 from .runners import RUNNERS, Context, Outcome
 from .schema import KINDS, CheckSpec, ProblemSpec
@@ -123,41 +124,12 @@ class ProblemResult:
         return format_result(self)
 
 
-def _keys_at(model: type[BaseModel] | None, where: str) -> list[str]:
-    """The keys a model accepts at the mapping that holds field path ``where`` (``circle.radiuss``
-    → the circle's keys), or [] when that is not a model."""
-    parts = [part for part in re.sub(r"\[\d+\]", "", where).split(".") if part][:-1]
-    for part in parts:
-        field_info = model.model_fields.get(part) if model is not None else None
-        if field_info is None:
-            return []
-        model = next(
-            (t for t in _types(field_info.annotation) if isinstance(t, type) and issubclass(t, BaseModel)),
-            None,
-        )
-    return sorted(model.model_fields) if model is not None else []
-
-
-def _types(annotation) -> list:
-    """An annotation and the types inside it (``X | None``, ``list[X]``)."""
-    import typing
-
-    found, todo = [], [annotation]
-    while todo:
-        t = todo.pop()
-        found.append(t)
-        todo += list(typing.get_args(t))
-    return found
-
-
 def _validation_error(
     exc: ValidationError, file: str, prefix: str = "", model: type[BaseModel] | None = None
 ) -> ProblemFileError:
     where, msg, value = first_error(exc)
     if msg == "unknown key" and model is not None and where:
-        keys = _keys_at(model, where)
-        if keys:
-            msg = f"unknown key (valid: {', '.join(keys)})"
+        msg = unknown_key(model, where)
     return ProblemFileError(
         msg, file=file, field=f"{prefix}{where}" if where else prefix.rstrip(".") or None, value=value
     )
@@ -633,8 +605,22 @@ def problem_files(path: str | Path) -> list[Path]:
             raise ProblemFileError("no *.yaml problem files in this directory", file=str(path))
         return files
     if not path.exists():
-        raise ProblemFileError("no such problem file or directory", file=str(path))
+        raise ProblemFileError("no such problem file or directory" + _near(path), file=str(path))
     return [path]
+
+
+def _near(path: Path) -> str:
+    """`` (did you mean 'phantom_4_statics'?)`` for a mistyped problem: the bundled names, or the
+    files beside it; or ``""``."""
+    from ..bundled import bundled_problems
+
+    if len(path.parts) == 1:
+        hint = did_you_mean(path.stem, bundled_problems())
+    elif path.parent.is_dir():
+        hint = did_you_mean(path.name, [p.name for p in path.parent.glob("*.y*ml")])
+    else:
+        hint = ""
+    return f" ({hint})" if hint else ""
 
 
 __all__ = [
