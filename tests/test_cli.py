@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pinocchio as pin
 
 import toolkit
@@ -97,6 +98,46 @@ def test_an_unknown_key_lists_the_valid_ones(tmp_path):
         f"toolkit: error: {bad}: inputs.circle.radiuss: unknown key "
         "(did you mean 'radius'? valid: centre_q, normal, offset, period, radius)\n"
     )
+
+
+def _forward(q, L0=0.20, L1=0.30, L2=0.25):
+    """The template's arm from its figure: a waist about z, then the upper arm L1 and the
+    forearm L2 in the vertical plane the waist turns, the shoulder L0 above the floor."""
+    r = L1 * np.cos(q[1]) + L2 * np.cos(q[1] + q[2])
+    return np.array([r * np.cos(q[0]), r * np.sin(q[0]), L0 + L1 * np.sin(q[1]) + L2 * np.sin(q[1] + q[2])])
+
+
+def _gravity(q, L1=0.30, L2=0.25, m2=0.8, m3=0.5, g=9.81):
+    """∂V/∂q of the same arm, the centres of mass halfway along the links."""
+    c2, c23 = np.cos(q[1]), np.cos(q[1] + q[2])
+    return g * np.array([0.0, m2 * L1 / 2 * c2 + m3 * (L1 * c2 + L2 / 2 * c23), m3 * L2 / 2 * c23])
+
+
+def test_new_robot_writes_a_file_that_check_passes(tmp_path):
+    rng = np.random.default_rng(3)
+    for convention, file in (("standard", "arm.yaml"), ("modified", "arm2.yaml"), ("urdf", "arm.urdf")):
+        name = Path(file).stem
+        made = run("new", "robot", name, "--dh", convention, "-o", file, cwd=tmp_path)
+        assert made.returncode == 0 and f"toolkit check {file}" in made.stdout, made.stderr
+        text = (tmp_path / file).read_text()
+        assert text.count("#" if convention != "urdf" else "<!--") >= 3, "it says what each part is"
+        checked = run("check", file, "--samples", "50", cwd=tmp_path)
+        assert checked.returncode == 0 and "FAILED" not in checked.stdout, checked.stdout + checked.stderr
+        arm = toolkit.load_robot(tmp_path / file)
+        assert arm.name == name and arm.dof == 3
+        for q in rng.uniform(arm.lower, arm.upper, (20, 3)):
+            np.testing.assert_allclose(arm.position(q), _forward(q), atol=1e-12)
+            np.testing.assert_allclose(arm.gravity(q), _gravity(q), atol=1e-12)
+    default = run("new", "robot", "my_arm", cwd=tmp_path)
+    assert default.returncode == 0 and (tmp_path / "my_arm.yaml").is_file()
+    again = run("new", "robot", "my_arm", cwd=tmp_path)
+    assert (
+        again.returncode == 2
+        and again.stderr
+        == "toolkit: error: my_arm.yaml: already exists (give another -o FILE, or remove it)\n"
+    )
+    bad = run("new", "robot", "my arm", cwd=tmp_path)
+    assert bad.returncode == 2 and bad.stderr.startswith("toolkit: error: NAME: a robot's name is a word")
 
 
 def test_check_lists_every_mistake_at_once_with_did_you_mean(tmp_path):

@@ -11,6 +11,7 @@ file, unknown robot or key, bad vector), reported on stderr in one line
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -205,6 +206,16 @@ def _cmd_problems(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_new_robot(args: argparse.Namespace) -> int:
+    from .templates import write_robot_template
+
+    path = write_robot_template(args.name, args.dh, args.output)
+    kind = {"standard": "standard-DH", "modified": "modified-DH", "urdf": "URDF"}[args.dh]
+    check = f"toolkit check {shlex.quote(str(path))}"
+    print(f"wrote {path}: a commented {kind} robot file; edit it, then: {check}")
+    return 0
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
     from .bundled import problems_dir
     from .report import write_report
@@ -300,6 +311,19 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("problems", help="list the bundled problems (toolkit run NAME runs one)")
     p.set_defaults(func=_cmd_problems)
+
+    p = sub.add_parser("new", help="write a commented template: toolkit new robot NAME")
+    kinds = p.add_subparsers(dest="what", required=True, parser_class=_Parser)
+    q = kinds.add_parser("robot", help="a robot file that toolkit check passes, to edit")
+    q.add_argument("name", metavar="NAME", help="the robot's name (also the file's, NAME.yaml or NAME.urdf)")
+    q.add_argument(
+        "--dh",
+        choices=("standard", "modified", "urdf"),
+        default="standard",
+        help="standard DH (default), modified DH (Craig), or a URDF",
+    )
+    q.add_argument("-o", "--output", metavar="FILE", help="file to write (default NAME.yaml, NAME.urdf)")
+    q.set_defaults(func=_cmd_new_robot)
 
     p = sub.add_parser("report", help="run every problem and write a report with plots")
     p.add_argument(
