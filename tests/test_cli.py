@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import shlex
 import subprocess
 import sys
 from pathlib import Path
@@ -178,6 +179,28 @@ def test_check_lists_every_mistake_at_once_with_did_you_mean(tmp_path):
         assert result.returncode == 2 and words in result.stderr and result.stderr.count("\n") == 1, (
             result.stderr
         )
+
+
+def test_problems_prints_commands_that_work(tmp_path):
+    from toolkit.cli import build_parser
+
+    listing = run("problems", cwd=tmp_path).stdout.splitlines()
+    names = [line.split()[0] for line in listing if line and not line.startswith((" ", "60 "))]
+    assert names[:3] == [
+        "phantom_1_dh_transforms",
+        "phantom_1_forward_model",
+        "phantom_1_forward_model_formula",
+    ]
+    assert (
+        names.index("rrpr_1_2_dh_frames") < names.index("rrpr_11_contact") < names.index("phantom_workspace")
+    )
+    commands = [shlex.split(line.split("#")[0]) for line in listing if line.strip().startswith("toolkit ")]
+    assert len(commands) == 3
+    for command in commands:
+        build_parser().parse_args(command[1:])  # argparse's mistakes exit: these parse
+    one = run(*commands[0][1:], cwd=tmp_path)
+    assert one.returncode == 0 and "PASSED" in one.stdout
+    assert len(toolkit.problem.problem_files(commands[1][2])) == len(names) == 60
 
 
 def test_bundled_robot_files_load_by_name_outside_the_checkout(tmp_path, monkeypatch):

@@ -196,13 +196,21 @@ def _cmd_view(args: argparse.Namespace) -> int:
 def _cmd_problems(args: argparse.Namespace) -> int:
     from .bundled import problems_dir
     from .problem import problem_files
+    from .problem.order import sheet_key
     from .yamlio import load_yaml
 
-    files = problem_files(problems_dir())
+    raw = {f: load_yaml(f, ToolkitError) for f in problem_files(problems_dir())}
+    files = sorted(raw, key=lambda f: sheet_key(f, *(raw[f].get(k, "") for k in ("source", "kind", "robot"))))
     width = max(len(f.stem) for f in files)
     for f in files:
-        print(f"{f.stem:<{width}}  {load_yaml(f, ToolkitError).get('title', '')}")
-    print(f"{len(files)} bundled problems: toolkit run NAME runs one, toolkit run {problems_dir()} all")
+        print(f"{f.stem:<{width}}  {raw[f].get('title', '')}")
+    print(f"{len(files)} bundled problems, in the sheet's order; to run them:")
+    for command, what in (
+        (f"toolkit run {files[0].stem}", "one, by its name"),
+        (f"toolkit run {shlex.quote(str(problems_dir()))} -q", "all of them (the summary line only)"),
+        ("toolkit report -o report", "all of them, into report/index.html with figures and scenes"),
+    ):
+        print(f"  {command:<{width + 12}}  # {what}")
     return 0
 
 
