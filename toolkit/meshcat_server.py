@@ -21,6 +21,30 @@ import time
 from dataclasses import dataclass
 
 LOOPBACK = "127.0.0.1"
+OVERLAY_COMMAND = b"toolkit_overlay"
+"""The ZeroMQ command that sets the HTML shown over the live scene (the legend)."""
+PAGE_PATH = "/toolkit/"
+"""The live page: meshcat's viewer, and the overlay, which the server sends it over the scene's
+websocket (a ``toolkit_overlay`` message) on connecting and whenever it changes."""
+_LIVE_PAGE = """<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>toolkit scene</title>
+<style>body {margin: 0;} #meshcat-pane {width: 100vw; height: 100vh; overflow: hidden;}</style>
+</head><body><div id="meshcat-pane"></div><div id="toolkit-live"></div>
+<script src="/static/main.min.js"></script>
+<script>
+  var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+  var toolkitHandle = viewer.handle_command.bind(viewer);
+  viewer.handle_command = function (command) {
+    if (command.type !== "toolkit_overlay") { return toolkitHandle(command); }
+    var box = document.getElementById("toolkit-live");  // the legend over the scene
+    box.innerHTML = command.html;
+    box.querySelectorAll("script").forEach(function (old) {
+      var s = document.createElement("script"); s.text = old.text; old.replaceWith(s);
+    });
+  };
+  viewer.connect();
+</script></body></html>
+"""
 
 
 @dataclass
@@ -44,6 +68,13 @@ class Server:
 
     def __hash__(self) -> int:
         return id(self)
+
+    @staticmethod
+    def set_overlay(vis, html: str) -> None:
+        """Show ``html`` over the scene on the live page (``vis``: a meshcat ``Visualizer``
+        connected to this server)."""
+        vis.window.zmq_socket.send_multipart([OVERLAY_COMMAND, b"", html.encode("utf-8")])
+        vis.window.zmq_socket.recv()
 
 
 _RUNNING: set[Server] = set()
@@ -115,14 +146,42 @@ def main(argv: list[str] | None = None) -> None:
     _die_with_parent(args.parent)
     signal.signal(signal.SIGTERM, lambda *_: os._exit(0))
 
+    import tornado.web
+    import umsgpack
+
     class LoopbackBridge(ZMQWebSocketBridge):
+        overlay = b""  # the msgpack message that shows it
+
         def make_app(self):
             app = super().make_app()
+
+            class Page(tornado.web.RequestHandler):
+                def get(self):
+                    self.set_header("Cache-Control", "no-store")
+                    self.write(_LIVE_PAGE)
+
+            app.add_handlers(r".*", [(PAGE_PATH, Page)])
             listen = app.listen
             app.listen = lambda port, **kwargs: listen(port, address=LOOPBACK, **kwargs)
             return app
 
+        def handle_zmq(self, frames):
+            if frames[0] == OVERLAY_COMMAND and len(frames) == 3:
+                html = frames[2].decode("utf-8")
+                self.overlay = umsgpack.packb({"type": "toolkit_overlay", "html": html})
+                for websocket in self.websocket_pool:
+                    websocket.write_message(self.overlay, binary=True)
+                self.zmq_socket.send(b"ok")
+                return
+            super().handle_zmq(frames)
+
+        def send_scene(self, websocket):
+            super().send_scene(websocket)
+            if self.overlay:
+                websocket.write_message(self.overlay, binary=True)
+
     bridge = LoopbackBridge(host=LOOPBACK)
+    bridge.web_url = bridge.web_url.replace("/static/", PAGE_PATH)
     print(f"zmq_url={bridge.zmq_url}")
     print(f"web_url={bridge.web_url}")
     bridge.run()

@@ -4,13 +4,15 @@
 what a problem's result says: the target and the solver's real path (its iterates, animated),
 the tracked circle, the desired and achieved forces, the wall, and at a singular start or end
 the lost direction. A scene is live in the browser (``scene.url()``, or inline in a notebook)
-or a self-contained page (``scene.page()``: the scene, a legend and a replay button).
+or a self-contained page (``scene.page()``); both show the legend over the scene and, when
+animated, a replay button (meshcat's own controls behind a button). ``scene.state()`` reads
+back what it draws (:mod:`toolkit.scene_state`).
 
-Every scene has a base plate, a grid at the arm's scale (its spacing in the legend), a 5 cm
-scale bar (black, on the plate) and a camera that frames the arm and what is drawn around it.
-Colours: links grey, a prismatic joint a blue carriage on a light rail, joint axes yellow,
-target red, desired force red, achieved force green, lost direction magenta, the tool's path
-blue, tool frame x/y/z red/green/blue.
+Every scene has a base plate, a grid and a scale bar of the same round length (near a fifth
+of the arm's size), the world axes at the origin and a camera that frames the arm and what is
+drawn around it. Colours: links grey, a prismatic joint a blue carriage on a light rail, joint
+axes yellow, target red, desired force red, achieved force green, lost direction magenta, the
+tool's path blue, tool frame and world axes x/y/z red/green/blue.
 """
 
 from __future__ import annotations
@@ -33,8 +35,6 @@ GREY, YELLOW, RED, GREEN, BLUE, MAGENTA, ORANGE = (
     0xF08C00,
 )
 DARK, RAIL, CARRIAGE, PLATE, GRID = 0x333333, 0xC8D0DC, 0x2F6FB0, 0x6B6B6B, 0xB0B4BA
-SCALE_BAR = 0.05
-"""Length of the scale bar [m]."""
 FOV = 45.0
 """Vertical field of view the scenes set on meshcat's camera [deg] (its default, 75°, distorts a
 close arm)."""
@@ -67,16 +67,25 @@ def _at(point) -> np.ndarray:
     return T
 
 
-def nice_step(length: float) -> float:
-    """The 1, 2 or 5 × 10^k nearest above ``length`` [m] (grid spacing)."""
+def round_below(length: float) -> float:
+    """The largest 1, 2 or 5 × 10^k not above ``length`` [m] (the scale bar)."""
     k = np.floor(np.log10(length))
-    for m in (1.0, 2.0, 5.0, 10.0):
-        if m * 10**k >= length * 0.999:
+    for m in (5.0, 2.0, 1.0):
+        if m * 10**k <= length * 1.001:
             return float(m * 10**k)
-    return float(10 ** (k + 1))
+    return float(10 ** (k - 1) * 5)
 
 
-_PAGE_EXTRA = """
+def _length_text(length: float) -> str:
+    """``5 cm``, ``20 cm``, ``1 m``, ``5 mm`` (a round length)."""
+    if length >= 1:
+        return f"{length:g} m"
+    if length >= 0.01:
+        return f"{100 * length:g} cm"
+    return f"{1000 * length:g} mm"
+
+
+_OVERLAY = """
 <style>
   #toolkit-overlay {{position: absolute; left: 12px; top: 12px; max-width: 46%; font: 13px/1.35 sans-serif;
     color: #222; background: rgba(255, 255, 255, 0.88); border-radius: 6px; padding: 8px 10px;
@@ -84,15 +93,51 @@ _PAGE_EXTRA = """
   #toolkit-overlay b {{font-size: 14px;}}
   #toolkit-overlay .sw {{display: inline-block; width: 12px; height: 12px; margin-right: 6px;
     vertical-align: -2px; border-radius: 2px;}}
-  #toolkit-overlay button {{margin-top: 6px; font: 13px sans-serif; cursor: pointer;}}
+  #toolkit-overlay button {{margin-top: 6px; margin-right: 6px; font: 13px sans-serif; cursor: pointer;}}
+  .dg.main {{display: none;}}  /* meshcat's "Open Controls" bar; the button below shows it */
+  body.toolkit-controls .dg.main {{display: block;}}
   {shot_css}
 </style>
-<div id="toolkit-overlay"><b>{title}</b>{rows}{button}</div>
+<div id="toolkit-overlay"><b>{title}</b>{rows}<br>{button}<button
+  onclick="document.body.classList.toggle('toolkit-controls')">meshcat controls</button></div>
 <script>
   function toolkitReplay() {{ viewer.animator.reset(); viewer.animator.play(); }}
   {shot_js}
 </script>
 """
+MESHCAT_JS = "meshcat.min.js"
+"""File name of meshcat's viewer script beside linked scene pages (:meth:`Scene.linked_page`)."""
+_LINKED_PAGE = """<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>{title}</title>
+<style>body {{margin: 0;}} #meshcat-pane {{width: 100vw; height: 100vh; overflow: hidden;}}</style>
+</head><body><div id="meshcat-pane"></div>
+<script src="{script}"></script>
+<script>
+  var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+  (async function () {{  // the scene's commands: deflated, each behind its length (4 bytes)
+    const packed = Uint8Array.from(atob("{data}"), c => c.charCodeAt(0));
+    const stream = new Blob([packed]).stream().pipeThrough(new DecompressionStream("deflate"));
+    const bytes = new Uint8Array(await new Response(stream).arrayBuffer());
+    const view = new DataView(bytes.buffer);
+    for (let at = 0; at < bytes.length;) {{
+      const n = view.getUint32(at, true);
+      viewer.handle_command_bytearray(bytes.slice(at + 4, at + 4 + n));
+      at += 4 + n;
+    }}
+  }})();
+</script>
+{overlay}
+</body></html>
+"""
+
+
+def meshcat_script() -> str:
+    """meshcat's viewer script (about 0.85 MB), for :meth:`Scene.linked_page`."""
+    from importlib import resources
+
+    return resources.files("meshcat").joinpath("viewer/dist/main.min.js").read_text()
+
+
 _SHOT_CSS = ".dg {display: none !important;} #toolkit-overlay button {display: none;}"
 _SHOT_JS = """
   var toolkitTries = 0;  // the page's commands arrive asynchronously: wait for the animation
@@ -114,7 +159,9 @@ class Scene:
 
     Everything is drawn under the node ``world``, which :meth:`look_at` shifts so that the
     point looked at is at meshcat's origin: its orbit camera always looks at the origin.
-    ``legend`` holds (colour, text) rows shown by :meth:`page` and :meth:`legend_text`.
+    ``legend`` holds (colour, text) rows, shown on the page (static and live) and by
+    :meth:`legend_text`; ``arms`` the configuration of each arm drawn (``"robot"``: the solid
+    one; ghosts by their prefix).
     """
 
     def __init__(self, title: str = "") -> None:
@@ -131,15 +178,22 @@ class Scene:
         self.clear(title)
 
     def clear(self, title: str = "") -> None:
-        """Empty the scene (to draw another in it without starting another server)."""
-        self.vis.delete()
+        """Empty the scene: every object, transform, property and the animation, on the server and
+        in a browser showing it live (to draw another scene without starting another server)."""
+        from meshcat.animation import Animation
+
+        self.vis.delete()  # the drawing, in a live browser too
+        self.vis.set_animation(Animation(), play=False)  # a live browser's animation
+        self.vis["/"].delete()  # the server's whole tree, its animation too (a browser ignores it)
         self.vis["/Background"].set_property("top_color", [0.97, 0.97, 0.97])
         self.vis["/Background"].set_property("bottom_color", [0.85, 0.87, 0.9])
-        self.vis["/Axes"].set_property("visible", False)
+        self.vis["/Axes"].set_property("visible", False)  # drawn at the arm's scale instead
         self.vis["/Grid"].set_property("visible", False)  # 0.5 m squares: drawn at the arm's scale instead
         self.title = title
         self.legend: dict[str, tuple[int, str]] = {}
+        self.arms: dict[str, np.ndarray] = {}
         self.animated = False
+        self._publish()
 
     def __enter__(self) -> Scene:
         return self
@@ -147,7 +201,11 @@ class Scene:
     def __exit__(self, *exc) -> None:
         self.close()
 
+    def __repr__(self) -> str:
+        return f"Scene({self.title!r}, url={self.url()!r})"
+
     def url(self) -> str:
+        """The live page (legend and replay button on it)."""
         return self.vis.url()
 
     def close(self) -> None:
@@ -158,46 +216,72 @@ class Scene:
         """meshcat's own self-contained page of the scene (no legend)."""
         return self.vis.static_html()
 
-    def page(self, screenshot: bool = False) -> str:
-        """A self-contained page: the scene, a legend with the title and, when animated, a
-        replay button. ``screenshot``: the motion shown at its end, meshcat's controls hidden."""
+    def state(self):
+        """What the scene draws, read back from its page (:class:`toolkit.scene_state.SceneState`)."""
+        from .scene_state import read_page
+
+        return read_page(self.static_html())
+
+    def _overlay(self, screenshot: bool = False) -> str:
         swatch = '<br><span class="sw" style="background:#{:06x}"></span>{}'
         rows = "".join(swatch.format(c, html_module.escape(t)) for c, t in self.legend.values())
-        button = (
-            '<br><button onclick="toolkitReplay()">&#9654; replay the motion</button>'
-            if self.animated
-            else ""
-        )
-        extra = _PAGE_EXTRA.format(
+        replay = '<button onclick="toolkitReplay()">&#9654; replay the motion</button>'
+        button = replay if self.animated else ""
+        return _OVERLAY.format(
             title=html_module.escape(self.title),
             rows=rows,
             button=button,
             shot_css=_SHOT_CSS if screenshot else "",
             shot_js=_SHOT_JS if screenshot else "",
         )
+
+    def _publish(self) -> None:
+        """Send the legend to the live page (:mod:`toolkit.meshcat_server` shows it there)."""
+        self.server.set_overlay(self.vis, self._overlay())
+
+    def page(self, screenshot: bool = False) -> str:
+        """A self-contained page: the scene, a legend with the title and, when animated, a
+        replay button (meshcat's controls behind a button). ``screenshot``: the motion shown at
+        its end, the buttons and controls hidden."""
         page = self.static_html()
         title = f"<title>{html_module.escape(self.title or 'toolkit scene')}</title>"
         page = page.replace("<title>MeshCat</title>", title, 1)
         at = page.rfind("</body>")
-        return page[:at] + extra + page[at:]
+        return page[:at] + self._overlay(screenshot) + page[at:]
+
+    def linked_page(self, meshcat_js: str = MESHCAT_JS) -> str:
+        """The page of :meth:`page` for a folder of scenes: meshcat's viewer loaded from
+        ``meshcat_js`` (a URL relative to the page; :func:`meshcat_script` is its text, write it
+        there once) and the scene's commands compressed (about a sixth of their size; the
+        browser inflates them, as Chromium ≥ 80, Firefox ≥ 113 and Safari ≥ 16.4 do)."""
+        import base64
+        import zlib
+
+        from .scene_state import command_bytes
+
+        blobs = command_bytes(self.static_html())
+        packed = b"".join(len(b).to_bytes(4, "little") + b for b in blobs)
+        data = base64.b64encode(zlib.compress(packed, 9)).decode("ascii")
+        return _LINKED_PAGE.format(
+            title=html_module.escape(self.title or "toolkit scene"),
+            script=html_module.escape(meshcat_js, quote=True),
+            data=data,
+            overlay=self._overlay(),
+        )
 
     def legend_text(self) -> str:
         """The legend in one line (for a terminal)."""
         return "; ".join(t for _, t in self.legend.values())
 
-    def _repr_html_(self) -> str:  # inline in a notebook: the live scene, then its legend
-        rows = "".join(
-            f'<span style="color:#{c:06x}">&#9632;</span> {html_module.escape(t)}&nbsp; '
-            for c, t in self.legend.values()
-        )
+    def _repr_html_(self) -> str:  # inline in a notebook: the live scene, its legend on it
         return (
             '<div style="height: 420px; width: 100%; resize: both; overflow: hidden">'
             f'<iframe src="{self.url()}" style="width: 100%; height: 100%; border: none"></iframe></div>'
-            f'<div style="font: 12px sans-serif">{rows}</div>'
         )
 
     def add_legend(self, key: str, color: int, text: str) -> None:
         self.legend[key] = (color, text)
+        self._publish()
 
     # -- primitives --------------------------------------------------------------------
     def segment(self, name: str, a, b, radius: float, color: int, opacity: float = 1.0) -> None:
@@ -295,6 +379,9 @@ def _link_radius(robot: Robot) -> float:
 
 AXIS_HALF_LENGTH = 0.12
 """Half length of a drawn joint axis, as a fraction of the arm's size."""
+TARGET_SIZE, ITERATE_SIZE = 1.5, 0.8
+"""Radii of the target ball (translucent: the tool point shows inside) and of the solver's
+iterate dots, in link radii (the link radius is 2 % of the arm's size)."""
 
 
 def _with(q: np.ndarray, k: int, value: float) -> np.ndarray:
@@ -305,7 +392,14 @@ def _with(q: np.ndarray, k: int, value: float) -> np.ndarray:
 
 def _parts(robot: Robot, q) -> list[_Part]:
     """The arm at q as rigid parts: pedestal, joints, axes, links (a prismatic joint as a rail
-    fixed to the link before it and a carriage that slides on it), and the tool frame."""
+    fixed to the link before it and a carriage that slides on it), and the tool frame; a part
+    of no length (a base on the floor) is left out."""
+    parts = _all_parts(robot, q)
+    return [p for p in parts if not (p.shape == "cylinder" and p.size[0] < 1e-9)]
+
+
+def _all_parts(robot: Robot, q) -> list[_Part]:
+    """Every part of :func:`_parts`, those of no length included."""
     q = np.asarray(q, float)
     frames = robot.frames(q)
     origins = [f[:3, 3] for f in frames]
@@ -395,6 +489,7 @@ def draw_robot(scene: Scene, robot: Robot, q, prefix: str = "robot", opacity: fl
     moves it afterwards. ``opacity`` < 1 draws a ghost (a start configuration)."""
     import meshcat.geometry as g
 
+    scene.arms[prefix] = np.array(q, float)
     for part in _parts(robot, q):
         if opacity < 1:
             if part.shape == "triad":
@@ -402,8 +497,6 @@ def draw_robot(scene: Scene, robot: Robot, q, prefix: str = "robot", opacity: fl
             part.opacity = min(part.opacity, opacity)
         node = scene.node(f"{prefix}/{part.name}")
         if part.shape == "cylinder":
-            if part.size[0] < 1e-9:
-                continue
             node.set_object(g.Cylinder(part.size[0], part.size[1]), _material(part.color, part.opacity))
         elif part.shape == "sphere":
             node.set_object(g.Sphere(part.size[0]), _material(part.color, part.opacity))
@@ -426,14 +519,15 @@ def set_configuration(scene: Scene, robot: Robot, q, prefix: str = "robot") -> N
 
 
 def _ground(scene: Scene, robot: Robot, points: np.ndarray) -> np.ndarray:
-    """Base plate under the arm's base, a grid at the arm's scale and a 5 cm scale bar, at z = 0
-    (or under the lowest point drawn). Returns points that the camera should see (the bar, the
-    plate's front edge)."""
+    """Base plate under the arm's base, a grid at the arm's scale, a scale bar (a round length
+    near a fifth of the arm's size) and the world axes at the origin, at z = 0 (or under the
+    lowest point drawn). Returns points that the camera should see (the bar, the plate's edge,
+    the axes)."""
     import meshcat.geometry as g
 
     base = robot.frames((robot.lower + robot.upper) / 2)[0][:3, 3]
     floor = min(0.0, float(points[:, 2].min()) - 0.01 * _scale(robot))
-    step = nice_step(_scale(robot) / 8)
+    bar = step = scale_bar_length(robot)  # the grid's squares are the bar's length too
     lo = np.floor((points[:, :2].min(axis=0) - step) / step) * step
     hi = np.ceil((points[:, :2].max(axis=0) + step) / step) * step
     lines = []
@@ -448,22 +542,39 @@ def _ground(scene: Scene, robot: Robot, points: np.ndarray) -> np.ndarray:
     T[:3, 3] = [base[0], base[1], floor - 0.002]
     scene.node("ground/plate").set_object(g.Cylinder(0.004, plate), _material(PLATE, 1.0))
     scene.node("ground/plate").set_transform(T)
-    corner = np.array([base[0] + 1.1 * plate, base[1] - 1.1 * plate, floor + 0.002])
-    T = _at(corner + [SCALE_BAR / 2, 0, 0])
-    scene.box("ground/scale_bar", T, [SCALE_BAR, 0.004, 0.004], 0x000000)
-    for end in (0, SCALE_BAR):
+    thick = 0.05 * bar
+    corner = np.array([base[0] + 1.1 * plate, base[1] - 1.1 * plate, floor + thick / 2])
+    scene.box("ground/scale_bar", _at(corner + [bar / 2, 0, 0]), [bar, thick, thick], 0x000000)
+    for end in (0, bar):
         scene.box(
-            f"ground/scale_tick{int(end > 0)}", _at(corner + [end, 0, 0.004]), [0.002, 0.004, 0.012], 0x000000
+            f"ground/scale_tick{int(end > 0)}",
+            _at(corner + [end, 0, thick]),
+            [thick / 2, thick, 3 * thick],
+            0x000000,
         )
+    origin = np.array([0.0, 0.0, floor + 0.004])  # on the plate
+    arrow = 1.6 * plate  # out beyond the plate's edge
+    for name, axis, color in zip("xyz", np.eye(3), (RED, GREEN, BLUE)):
+        scene.arrow(f"ground/world_axis_{name}", origin, arrow * axis, color, 0.3 * _link_radius(robot))
     scene.add_legend(
-        "ground", 0x000000, f"black bar 5 cm; grid squares {100 * step:g} cm; plate under the base"
+        "ground",
+        0x000000,
+        f"black bar and grid squares {_length_text(bar)}; world axes x/y/z "
+        "red/green/blue arrows from the origin; plate under the base",
     )
-    return np.array([corner, corner + [SCALE_BAR, 0, 0], [base[0] + plate, base[1] - plate, floor]])
+    edges = [corner, corner + [bar, 0, 0], [base[0] + plate, base[1] - plate, floor]]
+    return np.array(edges + [origin + arrow * axis for axis in np.eye(3)])
 
 
-def _frame_camera(scene: Scene, points: np.ndarray, direction=VIEW, aspect: float = 4 / 3) -> None:
+def scale_bar_length(robot: Robot) -> float:
+    """The scale bar's length [m]: a round length near a fifth of the arm's size."""
+    return round_below(_scale(robot) / 5)
+
+
+def _frame_camera(scene: Scene, points: np.ndarray, direction=VIEW, aspect: float = 1.0) -> None:
     """Aim the camera at the centre of the points' bounding box, along ``direction``, from the
-    nearest distance at which every point is in the view (with a margin)."""
+    nearest distance at which every point is in the view (with a margin) of a window at least
+    ``aspect`` times as wide as tall."""
     lo, hi = points.min(axis=0), points.max(axis=0)
     centre = (lo + hi) / 2
     d = np.asarray(direction, float) / np.linalg.norm(direction)
@@ -493,8 +604,25 @@ def _view_direction(normals: list[np.ndarray]) -> np.ndarray:
     return d
 
 
+def _part_points(part: _Part) -> list[np.ndarray]:
+    """Points on the outside of a drawn part (for the camera to take in)."""
+    T = part.T
+    if part.shape == "cylinder":
+        half, radius = part.size[0] / 2, part.size[1]
+        local = [[0, s * half, 0] for s in (-1, 1)] + [[s * radius, 0, 0] for s in (-1, 1)]
+    elif part.shape == "sphere":
+        local = [list(s * part.size[0] * e) for e in np.eye(3) for s in (-1, 1)]
+    elif part.shape == "triad":
+        local = [[0, 0, 0]] + [list(part.size[0] * e) for e in np.eye(3)]
+    else:
+        local = [[sx * part.size[0] / 2, sy * part.size[1] / 2, 0] for sx in (-1, 1) for sy in (-1, 1)]
+    return [T[:3, :3] @ np.asarray(p, float) + T[:3, 3] for p in local]
+
+
 def _arm_points(robot: Robot, qs) -> list[np.ndarray]:
-    return [f[:3, 3] for q in qs for f in robot.frames(q)]
+    """The outside of the arm drawn at each configuration of ``qs``: its links, joints, axes and
+    tool frame."""
+    return [p for q in qs for part in _parts(robot, q) for p in _part_points(part)]
 
 
 def robot_scene(robot: Robot, q, title: str | None = None) -> Scene:
@@ -527,6 +655,14 @@ def _animate(scene: Scene, robot: Robot, qs: np.ndarray, fps: int = 30) -> None:
                 frame[f"world/robot/{part.name}"].set_transform(part.T)
     scene.vis.set_animation(anim, play=True, repetitions=1)
     scene.animated = True
+    scene._publish()  # the live page's replay button
+
+
+def _every(qs: np.ndarray, frames: int) -> np.ndarray:
+    """About ``frames`` rows of ``qs``, evenly spaced, the last row always among them (where the
+    animation ends is the configuration drawn)."""
+    rows = np.unique(np.r_[np.arange(0, len(qs), max(1, len(qs) // frames)), len(qs) - 1])
+    return qs[rows]
 
 
 def _resample(qs: np.ndarray, frames: int) -> np.ndarray:
@@ -627,7 +763,7 @@ def problem_scene(result, live: bool = False, scene: Scene | None = None) -> Sce
         targets = np.asarray(series["target"])
         if len(targets) > 1:
             scene.polyline("target/path", targets, RED)
-        scene.sphere("target/point", targets[-1], 0.35 * _link_radius(robot) + 0.002, RED, opacity=0.85)
+        scene.sphere("target/point", targets[-1], TARGET_SIZE * _link_radius(robot), RED, opacity=0.6)
         extra += list(targets)
         scene.add_legend("target", RED, "target" + (" circle" if len(targets) > 1 else " point"))
     if len(qs) > 1 and kind in ("tracking", "ik_qp", "force_servo"):
@@ -636,14 +772,14 @@ def problem_scene(result, live: bool = False, scene: Scene | None = None) -> Sce
         text = "the tool's path"
         if kind == "ik_qp":
             for k, x in enumerate(qs):
-                scene.sphere(f"iterates/{k}", robot.position(x), 0.25 * _link_radius(robot), BLUE)
+                scene.sphere(f"iterates/{k}", robot.position(x), ITERATE_SIZE * _link_radius(robot), BLUE)
             text = (
                 f"the tool's path through the solver's {len(qs)} iterates (dots), joints interpolated between"
             )
         scene.add_legend("path", BLUE, text)
     if len(qs) > 1 and kind in ("tracking", "ik_qp", "force_servo"):
         frames = 90 if kind == "ik_qp" else 150
-        _animate(scene, robot, _resample(qs, frames) if kind == "ik_qp" else qs[:: max(1, len(qs) // frames)])
+        _animate(scene, robot, _resample(qs, frames) if kind == "ik_qp" else _every(qs, frames))
     if "force_desired" in series and np.ndim(series["force_desired"]) == 2:
         _forces(
             scene,
@@ -707,8 +843,9 @@ def chromium() -> str | None:
 def screenshot(html, png, width: int = 1200, height: int = 900, timeout: float = 40.0, attempts: int = 3):
     """Render a static scene page in headless Chromium (software WebGL) and save a PNG.
 
-    ``html`` is a page's path, or a :class:`Scene` (its :meth:`Scene.page` for a screenshot:
-    the motion at its end, meshcat's control bar hidden, rendered from a temporary file).
+    ``html`` is a page's path, a live page's URL (``scene.url()``), or a :class:`Scene` (its
+    :meth:`Scene.page` for a screenshot: the motion at its end, the buttons hidden, rendered
+    from a temporary file).
     A render takes a few seconds; headless Chromium now and then hangs on an animated page
     (seen here about once in twenty renders), so each attempt has ``timeout`` [s] and a new
     profile, and up to ``attempts`` are made.
@@ -740,14 +877,17 @@ def screenshot(html, png, width: int = 1200, height: int = 900, timeout: float =
         f"--screenshot={Path(png).resolve()}",
     ]
 
-    def render(page: Path, profile: str) -> None:
-        command = [binary, *flags, f"--user-data-dir={profile}", page.resolve().as_uri()]
+    def render(page: Path | str, profile: str) -> None:
+        address = page if isinstance(page, str) else page.resolve().as_uri()
+        command = [binary, *flags, f"--user-data-dir={profile}", address]
         subprocess.run(command, check=True, capture_output=True, timeout=timeout)
 
     with tempfile.TemporaryDirectory() as tmp:
         if isinstance(html, Scene):
             page = Path(tmp) / "scene.html"
             page.write_text(html.page(screenshot=True))
+        elif isinstance(html, str) and html.startswith(("http://", "https://")):
+            page = html
         else:
             page = Path(html)
         for attempt in range(max(attempts, 1)):
