@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import matplotlib.image as mpimg
@@ -35,8 +36,16 @@ def test_each_kind_of_plot(tmp_path):
         assert _not_blank(plots.sigma_map(load_robot(robot), tmp_path / f"{robot}_sigma.png", resolution=40))
 
 
-def test_report_lists_every_problem(tmp_path):
-    index, passed, total = write_report(ROOT / "problems", tmp_path / "report", screenshots=False)
+BUDGET = 10_000_000
+"""The report with its figures [bytes]."""
+THUMBNAIL_BYTES = 30_000
+"""Most bytes a scene's thumbnail may take (each counted twice: embedded and beside)."""
+
+
+def test_report_lists_every_problem_in_the_sheet_order_within_its_budget(tmp_path, bundled_results):
+    index, passed, total = write_report(
+        ROOT / "problems", tmp_path / "report", screenshots=False, results=bundled_results
+    )
     assert index.name == "index.html"
     assert passed == total == len(problem_files(ROOT / "problems"))
     text = (tmp_path / "report" / "index.md").read_text()
@@ -51,20 +60,35 @@ def test_report_lists_every_problem(tmp_path):
     assert 'src="figures/' not in page and page.count('href="figures/') >= total
     for scene in figures.glob("*_scene.html"):
         assert f'href="figures/{scene.name}"' in page
+        assert '<script src="meshcat.min.js">' in scene.read_text(), "the pages share one copy of meshcat"
+    sources = re.findall(r"^`[^`]+` — (.+?), robot", text, flags=re.M)
+    sheet = [s for s in sources if s.startswith("sheet ")]
+    assert sources[: len(sheet)] == sheet, "the sheet's questions first"
+    questions = [(s.split()[1], int(re.search(r"Q(\d+)", s).group(1))) for s in sheet]
+    assert questions == sorted(questions, key=lambda aq: (aq[0] != "PHANTOM", aq[1]))
+    assert questions[0] == ("PHANTOM", 1) and questions[-1] == ("RRPR", 11)
+    size = sum(f.stat().st_size for f in (tmp_path / "report").rglob("*") if f.is_file())
+    with_thumbnails = size + total * THUMBNAIL_BYTES * 2.4  # each embedded (base64: 4/3) and beside
+    assert with_thumbnails < BUDGET, f"{size:,} bytes, {with_thumbnails:,.0f} with the thumbnails"
 
 
-def test_report_screenshots_its_scenes(tmp_path):
+def test_report_screenshots_its_scenes(tmp_path, bundled_results):
     from toolkit.viewer import chromium
 
     if chromium() is None:
         import pytest
 
         pytest.skip("chromium not installed")
-    problems = tmp_path / "problems"
-    problems.mkdir()
-    for name in ("phantom_4_free_force", "rrpr_7_singularity_d3_zero"):
-        (problems / f"{name}.yaml").write_text((ROOT / "problems" / f"{name}.yaml").read_text())
-    index, passed, total = write_report(problems, tmp_path / "report")
-    shots = sorted((tmp_path / "report" / "figures").glob("*_scene.png"))
-    assert passed == total == 2 and len(shots) == 2 and all(_not_blank(s) for s in shots)
-    assert index.read_text().count('src="data:image/png;base64,') == 2
+    chosen = [
+        r
+        for r in bundled_results
+        if Path(r.problem.file).stem in ("phantom_4_free_force", "rrpr_7_singularity_d3_zero")
+    ]
+    index, passed, total = write_report(None, tmp_path / "report", results=chosen)
+    shots = sorted((tmp_path / "report" / "figures").glob("*_scene.jpg"))
+    assert passed == total == 2 and len(shots) == 2
+    for shot in shots:
+        image = mpimg.imread(shot)
+        assert image.shape[:2] == (480, 640) and np.std(image / 255) > 0.02
+        assert 5_000 < shot.stat().st_size < THUMBNAIL_BYTES, shot.stat().st_size
+    assert index.read_text().count('src="data:image/jpeg;base64,') == 2

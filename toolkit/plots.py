@@ -20,12 +20,20 @@ from .singularity import singular_set  # noqa: E402
 
 
 def _save(fig, path: Path, layout: bool = True) -> Path:
+    """Write the figure as a PNG of 256 colours (a third of the bytes of a full-colour one, the
+    same to the eye) and close it."""
+    from PIL import Image  # matplotlib's own dependency
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     if layout:
         fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+    with Image.open(path) as image:
+        rgb = image.convert("RGB")
+    reduced = rgb.quantize(256, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+    reduced.save(path, optimize=True)
     return path
 
 

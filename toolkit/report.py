@@ -1,9 +1,10 @@
 """The report of ``make demo``: every bundled problem run, its answer, its checks and plots.
 
-Writes ``OUT/index.html`` (self-contained: figures and scene screenshots embedded; open it in
+Writes ``OUT/index.html`` (self-contained: figures and scene thumbnails embedded; open it in
 a browser), ``OUT/index.md`` (the same in Markdown, figures linked), the figures and one
-meshcat scene page per problem in ``OUT/figures/`` (linked from both), and
-``OUT/results.json`` (the same JSON as ``toolkit run --json``).
+meshcat scene page per problem in ``OUT/figures/`` (linked from both; the pages share one copy
+of meshcat's viewer script there), and ``OUT/results.json`` (the same JSON as ``toolkit run
+--json``). Problems come in the sheet's order (:func:`sheet_order`).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from pathlib import Path
 from . import plots
 from .errors import ToolkitError
 from .problem import JSON_VERSION, load_problem, problem_files, run_problem
+from .problem.order import sheet_order
 
 _STYLE = """
 body {font: 15px/1.45 system-ui, sans-serif; max-width: 1100px; margin: 2em auto; padding: 0 1em;
@@ -24,29 +26,44 @@ body {font: 15px/1.45 system-ui, sans-serif; max-width: 1100px; margin: 2em auto
 table {border-collapse: collapse; font-size: 13px;} td, th {border: 1px solid #ccc; padding: 3px 7px;}
 th {background: #f1f3f5;} pre {background: #f6f8fa; padding: 8px; overflow-x: auto; font-size: 12px;}
 blockquote {border-left: 4px solid #ccd; margin: 0.5em 0; padding: 0 0.8em; color: #444;}
-img {max-width: 100%; border: 1px solid #ddd;} .scene img {max-width: 560px;}
+img {max-width: 100%; border: 1px solid #ddd;} .scene img {max-width: 640px;}
 .ok {color: #1a7f37;} .failed {color: #cf222e; font-weight: bold;} h2 {margin-top: 2em;}
 """
+THUMBNAIL = (640, 480)
+"""Size of a scene's screenshot in the report [px] (rendered at 1200 × 900, then reduced)."""
+
+
+def _thumbnail(png: Path) -> Path:
+    """The screenshot reduced to :data:`THUMBNAIL` as a JPEG (a sixth of the PNG's bytes)."""
+    from PIL import Image  # matplotlib's own dependency; loaded on use
+
+    jpg = png.with_suffix(".jpg")
+    with Image.open(png) as image:
+        image.convert("RGB").resize(THUMBNAIL, Image.Resampling.LANCZOS).save(jpg, quality=80, optimize=True)
+    png.unlink()
+    return jpg
 
 
 def _scene_files(result, figures: Path, scene, shots: bool) -> tuple[Path, Path | None]:
-    """The problem's meshcat scene as a page and, when ``shots``, a screenshot of it."""
+    """The problem's meshcat scene (drawn in ``scene``, cleared first) as a page linked to the
+    folder's copy of meshcat's script and, when ``shots``, a thumbnail of its screenshot."""
     from .viewer import problem_scene, screenshot
 
     stem = Path(result.problem.file).stem
     page = figures / f"{stem}_scene.html"
     problem_scene(result, scene=scene)
-    page.write_text(scene.page())
+    page.write_text(scene.linked_page())
     if not shots:
         return page, None
     try:
-        return page, screenshot(scene, figures / f"{stem}_scene.png")
+        return page, _thumbnail(screenshot(scene, figures / f"{stem}_scene.png"))
     except (OSError, subprocess.SubprocessError):
         return page, None
 
 
-def _data_uri(png: Path) -> str:
-    return "data:image/png;base64," + base64.b64encode(png.read_bytes()).decode("ascii")
+def _data_uri(image: Path) -> str:
+    kind = "jpeg" if image.suffix == ".jpg" else "png"
+    return f"data:image/{kind};base64," + base64.b64encode(image.read_bytes()).decode("ascii")
 
 
 def _checks_summary(result) -> str:
@@ -56,51 +73,72 @@ def _checks_summary(result) -> str:
 
 
 def write_report(
-    problems_path: str | Path, output: str | Path, progress=None, screenshots: bool | None = None
+    problems_path: str | Path,
+    output: str | Path,
+    progress=None,
+    screenshots: bool | None = None,
+    results: list | None = None,
 ) -> tuple[Path, int, int]:
     """Run every problem under ``problems_path`` and write the report to ``output``.
 
     Args:
         screenshots: screenshot every scene in headless Chromium (about 4 s each); default:
             when Chromium is installed.
+        results: the problems' results, already run (then ``problems_path`` is not read).
 
     Returns:
         (path of index.html, problems passed, problems run).
     """
-    from .viewer import Scene, chromium
+    from .viewer import MESHCAT_JS, chromium, meshcat_script
 
     out = Path(output)
     figures = out / "figures"
     try:
         figures.mkdir(parents=True, exist_ok=True)
-        (out / ".write-test").write_text("")
-        (out / ".write-test").unlink()
+        (figures / MESHCAT_JS).write_text(meshcat_script())
     except OSError as exc:
         raise ToolkitError(f"cannot write the report there: {exc.strerror or exc}", file=str(out)) from None
     shots = chromium() is not None if screenshots is None else screenshots
-    problems = [load_problem(f) for f in problem_files(problems_path)]
+    if results is None:
+        problems = [load_problem(f) for f in problem_files(problems_path)]
+    else:
+        problems = [r.problem for r in results]
     bar = progress(len(problems), "report") if progress else None
-    results = []
-    with Scene() as scene:  # one server, cleared for each problem
-        for problem in problems:
-            result = run_problem(problem, progress=bar.partial(Path(problem.file).name) if bar else None)
-            pngs = plots.for_result(result, figures)
-            page, shot = _scene_files(result, figures, scene, shots)
-            results.append((result, pngs, page, shot))
-            if bar:
-                bar.step(Path(problem.file).name)
+    written = _answer_all(problems, results, figures, shots, bar)
     if bar:
         bar.close()
-    passed = sum(r.passed for r, *_ in results)
-    _write_markdown(out, results, passed)
-    _write_html(out, results, passed)
+    passed = sum(r.passed for r, *_ in written)
+    _write_markdown(out, written, passed)
+    _write_html(out, written, passed)
     payload = {
         "version": JSON_VERSION,
-        "problems": [r.to_json() for r, *_ in results],
-        "summary": {"passed": passed, "failed": len(results) - passed},
+        "problems": [r.to_json() for r, *_ in written],
+        "summary": {"passed": passed, "failed": len(written) - passed},
     }
-    (out / "results.json").write_text(json.dumps(payload, indent=2, ensure_ascii=False))
-    return out / "index.html", passed, len(results)
+    compact = json.dumps(payload, separators=(",", ":"), ensure_ascii=False)  # half the bytes of indent=2
+    (out / "results.json").write_text(compact)
+    return out / "index.html", passed, len(written)
+
+
+def _answer_all(problems: list, results: list | None, figures: Path, shots: bool, bar) -> list[tuple]:
+    """Each problem run (or its result taken from ``results``), its figures and its scene
+    written, in the sheet's order: (result, figures, scene page, thumbnail or None) each."""
+    from .viewer import Scene
+
+    written = []
+    with Scene() as scene:  # one server; each problem drawn after a clear() that empties it all
+        for k in sorted(range(len(problems)), key=lambda k: sheet_order(problems[k])):
+            name = Path(problems[k].file).name
+            if results is None:
+                result = run_problem(problems[k], progress=bar.partial(name) if bar else None)
+            else:
+                result = results[k]
+            pngs = plots.for_result(result, figures)
+            page, shot = _scene_files(result, figures, scene, shots)
+            written.append((result, pngs, page, shot))
+            if bar:
+                bar.step(name)
+    return written
 
 
 INTRO = (
