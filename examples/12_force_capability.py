@@ -25,15 +25,16 @@ print(
     f"  isotropic {cap.isotropic:.3f} N: the datasheet's continuous 0.88 N; the 3.3 N peak is a direction's"
 )
 slice_map = capability_map(omni, omni.position(q), extent=0.06, resolution=15 if QUICK else 41, q_ref=q)
+# rows of the map run along z (axis_v), columns along y (axis_u); out of reach: not drawn (NaN)
+force = np.where(slice_map.reachable, slice_map.isotropic, np.nan)
+print(f"  slice x = x0: {np.sum(~slice_map.reachable)} of {force.size} points out of reach, left blank")
 fig, ax = plt.subplots(figsize=(5.5, 4.5))
-image = ax.imshow(
-    slice_map.isotropic.T,
-    origin="lower",
-    extent=[-0.06, 0.06, -0.06, 0.06],
-    cmap="viridis",
-)
+image = ax.pcolormesh(1e3 * slice_map.u, 1e3 * slice_map.v, force, shading="auto", cmap="viridis")
 fig.colorbar(image, label="isotropic force [N]")
-ax.set_xlabel("y − y₀ [m]")
-ax.set_ylabel("z − z₀ [m]")
-ax.set_title("Omni: the force it can give in every direction, x = x₀")
+ax.plot(0, 0, "r*", ms=10, label="the pose q")
+ax.set_aspect("equal")
+ax.set_xlabel("y − y₀ [mm] (away from the waist axis)")
+ax.set_ylabel("z − z₀ [mm]")
+ax.set_title("Omni: the force it can give in every direction, x = x₀\n(blank: out of reach)")
+ax.legend(loc="lower left")
 save(fig, "12_force_capability.png")
