@@ -20,3 +20,14 @@ def test_readme_snippets_print_what_the_readme_shows(monkeypatch):
     runner.run(test)
     failed, attempted = runner.summarize(verbose=False)
     assert failed == 0, f"{failed} of {attempted} README examples differ"
+
+
+def test_readme_shows_the_robot_template_that_check_passes(tmp_path):
+    """The README's template is what `toolkit new robot NAME` writes, and it loads."""
+    import toolkit
+    from toolkit.templates import robot_template
+
+    block = next(b for b in re.findall(r"```yaml\n(.*?)```", README.read_text(), flags=re.S) if "NAME" in b)
+    assert block == robot_template("NAME")
+    (tmp_path / "NAME.yaml").write_text(block)
+    assert toolkit.load_robot(tmp_path / "NAME.yaml").dof == 3

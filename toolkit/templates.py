@@ -25,7 +25,7 @@ _HEAD = """\
 # except where it says "optional".
 name: {name}
 description: a 3R arm from the toolkit's template   # optional, one line
-convention: {dh}                 # dh: standard DH; mdh: modified DH (Craig)
+convention: {dh:<21}# dh: standard DH; mdh: modified DH (Craig)
 params:                          # named numbers used below (g is required)
   L0: 0.20                       # [m] height of the shoulder above the floor
   L1: 0.30                       # [m] upper arm
