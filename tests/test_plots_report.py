@@ -92,3 +92,20 @@ def test_report_screenshots_its_scenes(tmp_path, bundled_results):
         assert image.shape[:2] == (480, 640) and np.std(image / 255) > 0.02
         assert 5_000 < shot.stat().st_size < THUMBNAIL_BYTES, shot.stat().st_size
     assert index.read_text().count('src="data:image/jpeg;base64,') == 2
+
+
+def test_tracking_figures_shade_what_explains_the_error(bundled_results):
+    """The spans shaded: where the keep-out plane binds (as often as the check counts it), and
+    the stretched-arm span of the boundary circle, where σ_min is below the IK's threshold (5 %
+    of the arm's size) and the error grows to centimetres."""
+    by_name = {Path(r.problem.file).stem: r for r in bundled_results}
+    plane = by_name["phantom_keep_out_plane"]
+    spans = {label: on for on, label, _ in plots._tracking_spans(plane.outcome.series, plane.problem.robot)}
+    on = spans["on the constraint 'ceiling'"]
+    assert np.isclose(on.mean(), plane.outcome.results["constraint_active_fraction"][0])
+    boundary = by_name["phantom_tracking_circle_boundary"]
+    s, robot = boundary.outcome.series, boundary.problem.robot
+    near = next(on for on, label, _ in plots._tracking_spans(s, robot) if label.startswith("near-singular"))
+    late = s["t"] > 1.2
+    assert near[late].all() and s["error"][late].max() > 0.01
+    assert np.all(np.asarray(s["sigma_min"])[near] < 0.05 * robot.characteristic_length)

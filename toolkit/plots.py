@@ -94,6 +94,7 @@ def workspace(result, path: Path, resolution: int = SLICE_RESOLUTION) -> Path:
                     fontsize=7,
                     color=color,
                 )
+        cylinder = _axis_cylinder(ax, result, a, b, i, j, fixed)
         ax.set_aspect("equal")
         ax.set_xlabel("xyz"[i] + " [m]")
         ax.set_ylabel("xyz"[j] + " [m]")
@@ -111,10 +112,43 @@ def workspace(result, path: Path, resolution: int = SLICE_RESOLUTION) -> Path:
             [], [], marker="X", ls="", color="tab:red", label="probe: not reachable (hollow: off the slice)"
         ),
     ]
+    if cylinder is not None:
+        handles.insert(
+            3,
+            plt.Line2D(
+                [],
+                [],
+                ls="-.",
+                color="tab:purple",
+                lw=1.2,
+                label=f"nearest reachable distance from the axis of joint 1: {cylinder:.3g} m (a cylinder)",
+            ),
+        )
     fig.suptitle(f"{result.problem.robot.name}: {result.problem.spec.title}", fontsize=11)
-    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=8, frameon=False)
-    fig.tight_layout(rect=(0, 0.09, 1, 1))
+    fig.legend(handles=handles, loc="lower center", ncol=2, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.12, 1, 0.95))  # room for the legend below, the title above
     return _save(fig, path, layout=False)
+
+
+def _axis_cylinder(ax, result, a: np.ndarray, b: np.ndarray, i: int, j: int, fixed: int) -> float | None:
+    """When no sample comes nearer the axis of joint 1 than 5 % of the reach, that cylinder is
+    out of reach too (the RRPR's offset L2 along the axis of joint 2): its trace on the slice,
+    dash-dot; returns its radius [m], or None."""
+    s, robot = result.outcome.series, result.problem.robot
+    if not robot.description.joints[0].revolute:
+        return None
+    frame = robot.frames((robot.lower + robot.upper) / 2)[0]  # joint 1 turns about its z
+    origin, axis = frame[:3, 3], frame[:3, 2]
+    points = np.asarray(s["points"])
+    radius = float(np.linalg.norm(np.cross(points - origin, axis), axis=1).min())
+    if radius < 0.05 * result.outcome.results["reach_max"]:
+        return None
+    A, B = np.meshgrid(a, b)
+    grid = np.zeros(A.shape + (3,))
+    grid[..., i], grid[..., j], grid[..., fixed] = A, B, np.asarray(s["centre"], float)[fixed]
+    distance = np.linalg.norm(np.cross(grid - origin, axis), axis=-1)
+    ax.contour(A, B, distance, levels=[radius], colors=["tab:purple"], linestyles=["-."], linewidths=1.2)
+    return radius
 
 
 def sigma_map(robot: Robot, path: Path, resolution: int = 120) -> Path:
@@ -183,35 +217,57 @@ def _joint_unit(robot: Robot) -> str:
     return "rad, prismatic m"
 
 
-def _shade(ax, t: np.ndarray, on: np.ndarray, label: str) -> None:
-    """Shade the spans of t where ``on`` holds."""
+def _shade(ax, t: np.ndarray, on: np.ndarray, label: str | None, color: str = "tab:orange") -> None:
+    """Shade the spans of t where ``on`` holds (the label on the first span only)."""
     on = np.asarray(on, bool)
     edges = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(int), [0]])))
     for k, (start, stop) in enumerate(zip(edges[::2], edges[1::2])):
         ax.axvspan(
             t[start],
             t[min(stop, len(t) - 1)],
-            color="tab:orange",
+            color=color,
             alpha=0.18,
             lw=0,
             label=label if k == 0 else None,
         )
 
 
+def _tracking_spans(s: dict, robot: Robot) -> list[tuple[np.ndarray, str, str]]:
+    """The spans a tracking figure shades: (where, label, colour) for a joint at its limit, each
+    constraint row on its boundary (a keep-out plane, a coupled limit), and σ_min below the
+    threshold where the IK damps (near a singular configuration)."""
+    spans = [
+        (np.asarray(s.get("at_limit", np.zeros(len(s["t"]), bool))), "a joint at its limit", "tab:orange")
+    ]
+    for con, on in zip(s.get("constraints", []), s.get("constraint_active", [])):
+        spans.append((np.asarray(on), f"on the constraint {con.name!r}", "tab:green"))
+    if "sigma_threshold" in s:
+        eps = s["sigma_threshold"]
+        spans.append(
+            (
+                np.asarray(s["sigma_min"]) < eps,
+                f"near-singular: σ_min < {eps:.3g} m/rad (the IK damps)",
+                "tab:purple",
+            )
+        )
+    return [(on, label, color) for on, label, color in spans if on.any()]
+
+
 def tracking(result, path: Path) -> Path:
-    """Tracking error and joint positions against their limits over time (spans with a joint at
-    a limit shaded), and the target circle against the path achieved, in the circle's plane."""
+    """Tracking error and joint positions against their limits over time (shaded: a joint at a
+    limit, a constraint binding, near a singular configuration), and the target circle against
+    the path achieved in the circle's plane, with the trace of any keep-out plane."""
     s, robot = result.outcome.series, result.problem.robot
     fig = plt.figure(figsize=(12, 6.4))
     grid = fig.add_gridspec(2, 2, width_ratios=[1.6, 1])
     ax_err, ax_q = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[1, 0])
-    ax_path = fig.add_subplot(grid[:, 1])
-    at_limit = s.get("at_limit", np.zeros(len(s["t"]), bool))
+    spans = _tracking_spans(s, robot)
     ax_err.semilogy(s["t"], np.maximum(s["error"], 1e-12), color="tab:blue")
     ax_err.set_ylabel("tracking error [m]")
     ax_err.set_title(result.problem.spec.title, fontsize=10)
     for ax in (ax_err, ax_q):
-        _shade(ax, s["t"], at_limit, "a joint at its limit")
+        for on, label, color in spans:
+            _shade(ax, s["t"], on, label if ax is ax_err else None, color)
     for j, name in enumerate(robot.joint_names):
         (line,) = ax_q.plot(s["t"], s["q"][:, j], label=name)
         for limit in (robot.lower[j], robot.upper[j]):
@@ -219,44 +275,72 @@ def tracking(result, path: Path) -> Path:
     ax_q.set_ylabel(f"joint values [{_joint_unit(robot)}]\n(limits dashed)")
     ax_q.set_xlabel("t [s]")
     ax_q.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.0, 0.5), frameon=False)
-    if at_limit.any():
+    if spans:
         ax_err.legend(fontsize=8, loc="lower right")
+    _tracking_path(fig.add_subplot(grid[:, 1]), s, robot, spans)
+    return _save(fig, path)
+
+
+def _tracking_path(ax, s: dict, robot: Robot, spans) -> None:
+    """The target circle and the achieved path in the circle's plane [mm], the points in a
+    shaded span marked in its colour, and the trace of each keep-out plane."""
     targets = np.asarray(s["target"])
     achieved = np.array([robot.position(q) for q in s["q"]])
     centre = targets.mean(axis=0)
     normal = np.cross(targets[len(targets) // 4] - centre, targets[0] - centre)
     normal = normal / max(np.linalg.norm(normal), 1e-12)
-    u = (targets[0] - centre) / max(np.linalg.norm(targets[0] - centre), 1e-12)
-    v = np.cross(normal, u)
-    ax_path.plot(
-        1e3 * (targets - centre) @ u, 1e3 * (targets - centre) @ v, color="tab:red", lw=1.5, label="target"
+    up = np.array([0.0, 0, 1]) - normal[2] * normal  # world z, in the circle's plane
+    if np.linalg.norm(up) > 0.3:  # a steep circle: drawn with up as up
+        v = up / np.linalg.norm(up)
+        u = np.cross(v, normal)
+        labels = ("across, in the circle's plane [mm]", "up (world z, in the circle's plane) [mm]")
+    else:
+        u = (targets[0] - centre) / max(np.linalg.norm(targets[0] - centre), 1e-12)
+        v = np.cross(normal, u)
+        labels = ("along the circle's first radius [mm]", "across it, in the circle's plane [mm]")
+
+    def flat(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # [mm] along u, v
+        rel = np.atleast_2d(points) - centre
+        return 1e3 * rel @ u, 1e3 * rel @ v
+
+    ax.plot(*flat(targets), color="tab:red", lw=1.5, label="target")
+    ax.plot(*flat(achieved), color="tab:blue", lw=1, label="achieved")
+    for on, label, color in spans:
+        ax.plot(*flat(achieved[on]), ".", ms=2, color=color, label=f"achieved, {label}")
+    ax.plot(*flat(achieved[0]), "o", color="tab:blue", ms=5, label="start")
+    reach = float(np.abs(np.concatenate([*flat(targets), *flat(achieved)])).max())  # [mm]
+    for con in s.get("constraints", []):
+        if hasattr(con, "normal") and con.frame == "tool":
+            _plane_trace(ax, con, centre, u, v, 1.15 * reach)
+    ax.set_xlim(-1.2 * reach, 1.2 * reach)
+    ax.set_ylim(-1.2 * reach, 1.2 * reach)
+    ax.set_aspect("equal")
+    ax.set_xlabel(labels[0])
+    ax.set_ylabel(labels[1])
+    ax.set_title("target vs achieved, in the circle's plane", fontsize=10)
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=1, frameon=False)
+
+
+def _plane_trace(ax, con, centre: np.ndarray, u: np.ndarray, v: np.ndarray, half: float) -> None:
+    """The line where a tool half-space's plane ``normal · p = offset`` cuts the circle's plane
+    (coordinates along u, v [mm] from ``centre``), the forbidden side hatched."""
+    n, d = np.asarray(con.normal), con.offset
+    a, b, c0 = n @ u, n @ v, d - n @ centre  # a x + b y = c0 (x, y in m)
+    if np.hypot(a, b) < 1e-9:
+        return
+    along = np.array([-b, a]) / np.hypot(a, b)
+    foot = c0 * np.array([a, b]) / (a * a + b * b)
+    ends = np.array([foot * 1e3 - half * along, foot * 1e3 + half * along])
+    axis = np.flatnonzero(np.isclose(np.abs(n), 1.0))
+    if len(axis):
+        rule = f"{'xyz'[axis[0]]} {'≤' if n[axis[0]] > 0 else '≥'} {np.sign(n[axis[0]]) * d:.3g} m"
+    else:
+        rule = f"n·p ≤ {d:.3g} m, n = {np.round(n, 3).tolist()}"
+    ax.plot(
+        ends[:, 0], ends[:, 1], color="k", lw=1.2, label=f"keep-out plane {con.name!r}: {rule} (grey beyond)"
     )
-    ax_path.plot(
-        1e3 * (achieved - centre) @ u, 1e3 * (achieved - centre) @ v, color="tab:blue", lw=1, label="achieved"
-    )
-    lim = achieved[at_limit]
-    if len(lim):
-        ax_path.plot(
-            1e3 * (lim - centre) @ u,
-            1e3 * (lim - centre) @ v,
-            ".",
-            ms=2,
-            color="tab:orange",
-            label="achieved, a joint at its limit",
-        )
-    ax_path.plot(
-        *(1e3 * np.array([(achieved[0] - centre) @ u, (achieved[0] - centre) @ v])),
-        "o",
-        color="tab:blue",
-        ms=5,
-        label="start",
-    )
-    ax_path.set_aspect("equal")
-    ax_path.set_xlabel("along the circle's first radius [mm]")
-    ax_path.set_ylabel("across it, in the circle's plane [mm]")
-    ax_path.set_title("target vs achieved, in the circle's plane", fontsize=10)
-    ax_path.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, frameon=False)
-    return _save(fig, path)
+    out = 0.15 * half * np.array([a, b]) / np.hypot(a, b)  # towards the forbidden side, n·p > d
+    ax.fill(*np.vstack([ends, ends[::-1] + out]).T, color="k", alpha=0.08, lw=0)
 
 
 def wall(result, path: Path) -> Path:
@@ -271,20 +355,23 @@ def wall(result, path: Path) -> Path:
         figsize=(8.5, 7.6 if sweep else 6.2),
         gridspec_kw={"height_ratios": [1, 1, 0.42] if sweep else [1, 1]},
     )
-    inputs = problem.runs[0]
     K = _wall_stiffness(result)
-    axes[0].plot(s["t"], s["force_desired"], label="desired K δ − B v", color="tab:red")
-    axes[0].plot(s["t"], s["force_produced"], label="produced by the motors", color="tab:green", alpha=0.8)
+    t, depth = s["t"], np.asarray(s["penetration"])
+    inside = depth > 0
+    contact = float(t[np.argmax(inside)]) if inside.any() else None
+    axes[0].plot(t, s["force_desired"], label="desired K δ − B v", color="tab:red")
+    axes[0].plot(t, s["force_produced"], label="produced by the motors", color="tab:green", alpha=0.8)
     axes[0].set_ylabel("force along the normal [N]")
-    axes[0].legend(fontsize=8, loc="lower right")
     axes[0].set_title(
-        f"{problem.spec.title}\nwall K = {K:g} N/m, hand pushes at t = {float(inputs.hand.push_time):g} s",
-        fontsize=10,
+        f"{problem.spec.title}\nwall K = {K:g} N/m; {_hand_text(problem, contact)}", fontsize=10
     )
-    axes[1].plot(s["t"], 1e3 * s["penetration"], color="tab:blue", lw=0.9)
-    axes[1].axhline(0, color="k", lw=0.8)
-    axes[1].set_ylabel("penetration δ [mm]")
+    axes[1].plot(t, 1e3 * np.maximum(depth, 0.0), color="tab:blue", lw=0.9)
+    axes[1].set_ylabel("penetration δ [mm]\n(0 outside the wall)")
     axes[1].set_xlabel("t [s]")
+    for ax in axes[:2]:
+        if contact is not None:
+            ax.axvline(contact, color="k", ls=":", lw=1, label=f"contact from t = {contact:.2f} s")
+    axes[0].legend(fontsize=8, loc="lower right")
     counts = getattr(problem.options, "encoder_counts", None)
     note = (
         f"the small steps and ripple: δ is computed from encoder angles ({counts:,} counts/rev, "
@@ -308,6 +395,18 @@ def wall(result, path: Path) -> Path:
         ax.set_title(f"largest stable K: {out['largest_stable_stiffness']:g} N/m", fontsize=9)
         ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.55), ncol=4, frameon=False)
     return _save(fig, path)
+
+
+def _hand_text(problem, contact: float | None) -> str:
+    """What the hand does, from the problem's inputs: its reference moves ``push`` over
+    ``push_time``, then holds; and when the stylus touches the wall."""
+    hand = problem.runs[0].hand
+    try:
+        push, ramp = 1e3 * float(np.linalg.norm(np.array(hand.push, dtype=float))), float(hand.push_time)
+        text = f"the hand's reference moves {push:.3g} mm over 0–{ramp:g} s, then holds"
+    except (TypeError, ValueError):  # expressions: the run resolved them, the figure does not
+        text = "the hand pushes"
+    return text + ("" if contact is None else f"; contact from t = {contact:.2f} s")
 
 
 def _wall_stiffness(result) -> float:

@@ -297,25 +297,37 @@ def _file_constraints(c: Context) -> list:
     return default_constraints(c.robot) + made
 
 
-def _constraint_results(c: Context, constraints, qs: np.ndarray, dt: float | None = None) -> dict:
-    """For checks: the largest violation of each row constraint (the robot file's
-    ``joint_constraints``, then the problem file's ``options.constraints``) over the iterates
-    qs (k, dof), and the fraction of them on its boundary (within 1e-6 of it; for a half-space
-    in the differential IK, within twice the margin the step keeps from it)."""
-    extra = [con for con in constraints if isinstance(con, (LinearJointLimit, HalfSpace))]
-    worst, active = [], []
-    for con in extra:
+def _constraint_rows(c: Context, constraints, qs: np.ndarray, dt: float | None = None) -> list[tuple]:
+    """Each row constraint (the robot file's ``joint_constraints``, then the problem file's
+    ``options.constraints``) with, over the iterates qs (k, dof), its violation per iterate and
+    whether it is on its boundary (within 1e-6 of it; for a half-space in the differential IK,
+    within twice the margin the step keeps from it): (constraint, violation, on) each."""
+    rows = []
+    for con in constraints:
         if isinstance(con, LinearJointLimit):
             values = qs @ con.G.T
             gap = np.maximum(con.lower - values, values - con.upper).max(axis=1)
             near = np.min(np.abs(np.concatenate([values - con.lower, values - con.upper], axis=1)), axis=1)
-        else:
+        elif isinstance(con, HalfSpace):
             values = np.array([con.value(c.robot, q) for q in qs])
             band = 1e-6 + (0.0 if dt is None else 2 * HalfSpace.margin(c.robot, dt))
             gap, near = values, np.abs(values) / band * 1e-6
-        worst.append(float(max(gap.max(), 0.0)))
-        active.append(float(np.mean(near <= 1e-6)))
-    return {"constraint_violation": worst, "constraint_active_fraction": active} if extra else {}
+        else:
+            continue
+        rows.append((con, gap, near <= 1e-6))
+    return rows
+
+
+def _constraint_results(c: Context, constraints, qs: np.ndarray, dt: float | None = None) -> dict:
+    """For checks: the largest violation of each row constraint over the iterates qs and the
+    fraction of them on its boundary (:func:`_constraint_rows`)."""
+    rows = _constraint_rows(c, constraints, qs, dt)
+    if not rows:
+        return {}
+    return {
+        "constraint_violation": [float(max(gap.max(), 0.0)) for _, gap, _ in rows],
+        "constraint_active_fraction": [float(np.mean(on)) for _, _, on in rows],
+    }
 
 
 def _ik_qp(c: Context) -> Outcome:
@@ -446,10 +458,14 @@ def _tracking(c: Context) -> Outcome:
         **_constraint_results(c, constraints, qs, dt),
         "start_error": float(np.linalg.norm(r.position(c.q(i.q0, "inputs.q0")) - targets[0])),
     }
+    series = {"t": t, "q": qs, "error": errors, "target": targets, "sigma_min": sigmas, "at_limit": at_limit}
+    rows = _constraint_rows(c, constraints, qs, dt)  # for the figure: where each one binds
+    series.update(constraints=[con for con, _, _ in rows], constraint_active=[on for _, _, on in rows])
+    series["sigma_threshold"] = ik.form.settings.sigma_threshold  # [m/rad] below it the IK damps
     return Outcome(
         results,
         {"max_error": "m", "rms_error": "m", "final_error": "m", "min_sigma": "m/rad", "start_error": "m"},
-        {"t": t, "q": qs, "error": errors, "target": targets, "sigma_min": sigmas, "at_limit": at_limit},
+        series,
     )
 
 
