@@ -253,7 +253,9 @@ def _check_arm(state, robot, prefix: str, q: np.ndarray, where: str) -> None:
 def test_every_problem_scene_draws_the_model_at_the_problem_configuration(bundled_results):
     """For each bundled problem: the arm drawn at the configuration the file gives, its joints,
     axes and tool frame where Pinocchio puts them, ghosts too; an animation only on the arm's
-    own parts, ending where the arm is drawn (what a student sees once the motion has played)."""
+    own parts, ending where the arm is drawn (what a student sees once the motion has played);
+    the camera sees the arm's links at 75 % of their length or more (the stretched PHANTOM of Q3
+    seen from the default view was 56 %: it looked steep)."""
     with Scene() as scene:
         for result in bundled_results:
             problem, where = result.problem, Path(result.problem.file).name
@@ -273,6 +275,11 @@ def test_every_problem_scene_draws_the_model_at_the_problem_configuration(bundle
             ]
             assert not stray, f"{where}: animated but not drawn: {stray}"
             assert bool(state.tracks) == scene.animated, where
+            x, y, z = state.properties["/Cameras/default/rotated/<object>", "position"]  # y-up
+            view = np.array([x, -z, y]) / np.linalg.norm([x, y, z])
+            links = np.diff([f[:3, 3] for f in problem.robot.frames(scene.arms["robot"])], axis=0)
+            seen = np.linalg.norm(links - np.outer(links @ view, view), axis=1).sum()
+            assert seen >= 0.75 * np.linalg.norm(links, axis=1).sum(), f"{where}: the arm seen end-on"
             for path in state.animated_paths:
                 np.testing.assert_allclose(
                     state.pose(path, end=True), state.pose(path), atol=1e-9, err_msg=where

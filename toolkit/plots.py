@@ -17,6 +17,7 @@ import sympy as sp  # noqa: E402
 
 from .robot import Robot  # noqa: E402
 from .singularity import singular_set  # noqa: E402
+from .viewer import half_space_text  # noqa: E402
 
 
 def _save(fig, path: Path, layout: bool = True) -> Path:
@@ -331,11 +332,7 @@ def _plane_trace(ax, con, centre: np.ndarray, u: np.ndarray, v: np.ndarray, half
     along = np.array([-b, a]) / np.hypot(a, b)
     foot = c0 * np.array([a, b]) / (a * a + b * b)
     ends = np.array([foot * 1e3 - half * along, foot * 1e3 + half * along])
-    axis = np.flatnonzero(np.isclose(np.abs(n), 1.0))
-    if len(axis):
-        rule = f"{'xyz'[axis[0]]} {'≤' if n[axis[0]] > 0 else '≥'} {np.sign(n[axis[0]]) * d:.3g} m"
-    else:
-        rule = f"n·p ≤ {d:.3g} m, n = {np.round(n, 3).tolist()}"
+    rule = half_space_text(n, d)
     ax.plot(
         ends[:, 0], ends[:, 1], color="k", lw=1.2, label=f"keep-out plane {con.name!r}: {rule} (grey beyond)"
     )

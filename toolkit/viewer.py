@@ -35,6 +35,8 @@ GREY, YELLOW, RED, GREEN, BLUE, MAGENTA, ORANGE = (
     0xF08C00,
 )
 DARK, RAIL, CARRIAGE, PLATE, GRID = 0x333333, 0xC8D0DC, 0x2F6FB0, 0x6B6B6B, 0xB0B4BA
+PLANE_COLOR = 0x7A5AA0
+"""Keep-out planes (translucent violet)."""
 FOV = 45.0
 """Vertical field of view the scenes set on meshcat's camera [deg] (its default, 75°, distorts a
 close arm)."""
@@ -562,7 +564,10 @@ def _ground(scene: Scene, robot: Robot, points: np.ndarray) -> np.ndarray:
         f"black bar and grid squares {_length_text(bar)}; world axes x/y/z "
         "red/green/blue arrows from the origin; plate under the base",
     )
-    edges = [corner, corner + [bar, 0, 0], [base[0] + plate, base[1] - plate, floor]]
+    rim = [
+        base * [1, 1, 0] + [plate * np.cos(a), plate * np.sin(a), floor] for a in np.linspace(0, 2 * np.pi, 9)
+    ]
+    edges = [corner, corner + [bar, 0, 0], *rim]
     return np.array(edges + [origin + arrow * axis for axis in np.eye(3)])
 
 
@@ -585,23 +590,51 @@ def _frame_camera(scene: Scene, points: np.ndarray, direction=VIEW, aspect: floa
     rel = points - centre
     depth = rel @ d
     need = np.maximum(np.abs(rel @ right) / (tan_v * aspect), np.abs(rel @ up) / tan_v) + depth
-    distance = max(1.2 * float(need.max()), 0.05)
-    # aim a little above the middle: the legend covers the top left of the page
-    scene.look_at(centre + 0.06 * distance * tan_v * up, distance, d)
+    distance = max(1.25 * float(need.max()), 0.05)
+    # aim above the middle, the scene low in the view: the legend covers the top left of the page
+    scene.look_at(centre + 0.15 * distance * tan_v * up, distance, d)
 
 
-def _view_direction(normals: list[np.ndarray]) -> np.ndarray:
-    """The default view, tilted until it sees every plane (normal) at 35° or more."""
-    d = VIEW / np.linalg.norm(VIEW)
+def _turned(direction: np.ndarray, degrees: float) -> np.ndarray:
+    c, s = np.cos(np.radians(degrees)), np.sin(np.radians(degrees))
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ direction
+
+
+def _view_azimuth(segments: list[tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
+    """The default view turned about the vertical (15° steps) to see the segments (the arm's
+    links, the target's path) least foreshortened: the largest total length on the image, ties
+    to the nearest turn (a link pointing at the camera looks steeper or shorter than it is)."""
+    base = VIEW / np.linalg.norm(VIEW)
+    vectors = np.array([b - a for a, b in segments]).reshape(-1, 3)
+    best, best_score = base, -np.inf
+    for degrees in sorted(range(-180, 180, 15), key=abs):
+        d = _turned(base, degrees)
+        seen = np.linalg.norm(vectors - np.outer(vectors @ d, d), axis=1).sum()
+        if seen > best_score * (1 + 1e-3):  # a turn must gain more than round-off
+            best, best_score = d, seen
+    return best
+
+
+def _view_direction(normals: list[np.ndarray], segments=()) -> np.ndarray:
+    """The view that sees the segments best (:func:`_view_azimuth`), tilted until it sees every
+    plane (normal) at 35° or more."""
+    start = _view_azimuth(list(segments)) if len(segments) else VIEW / np.linalg.norm(VIEW)
+    d = start
     for n in normals:
         n = n / np.linalg.norm(n)
         side = 1.0 if d @ n >= 0 else -1.0
         t = 0.0
         while abs(d @ n) < np.sin(np.radians(35)) and t < 5:
             t += 0.1
-            d = VIEW / np.linalg.norm(VIEW) + t * side * n
+            d = start + t * side * n
             d /= np.linalg.norm(d)
     return d
+
+
+def _links(robot: Robot, q) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The arm's links at q, as segments between consecutive frame origins."""
+    origins = [f[:3, 3] for f in robot.frames(q)]
+    return list(zip(origins[:-1], origins[1:]))
 
 
 def _part_points(part: _Part) -> list[np.ndarray]:
@@ -632,7 +665,7 @@ def robot_scene(robot: Robot, q, title: str | None = None) -> Scene:
     draw_robot(scene, robot, q)
     points = np.array(_arm_points(robot, [q, robot.lower, robot.upper]))
     seen = _ground(scene, robot, points)
-    _frame_camera(scene, np.vstack([_arm_points(robot, [q]), seen]))
+    _frame_camera(scene, np.vstack([_arm_points(robot, [q]), seen]), _view_direction([], _links(robot, q)))
     return scene
 
 
@@ -742,8 +775,7 @@ def problem_scene(result, live: bool = False, scene: Scene | None = None) -> Sce
     """The scene of a problem's result (see the module docstring), in ``scene`` (cleared) if
     given, else in a new one."""
     problem = result.problem
-    robot, kind = problem.robot, problem.kind
-    series = result.outcome.series
+    robot, kind, series = problem.robot, problem.kind, result.outcome.series
     qs = np.asarray(series.get("q", np.zeros((0, robot.dof))))
     if kind == "ik_qp" and series.get("path") is not None:
         qs = np.asarray(series["path"])
@@ -758,60 +790,119 @@ def problem_scene(result, live: bool = False, scene: Scene | None = None) -> Sce
     moving = len(qs) > 1 and kind in ("ik_qp", "tracking", "force_servo")
     if not moving and kind != "ik_closed_form":
         qs = qs[-1:]  # several configurations of a file: the scene shows the last one
+        runs = len(problem.runs)
+        more = f" (the last of the file's {runs} configurations)" if runs > 1 else ""
+        scene.add_legend("shown", DARK, f"the arm at q = {np.array2string(q, precision=3)}{more}")
     extra = [robot.position(x) for x in qs[:: max(1, len(qs) // 50)]]
-    if "target" in series:
-        targets = np.asarray(series["target"])
-        if len(targets) > 1:
-            scene.polyline("target/path", targets, RED)
-        scene.sphere("target/point", targets[-1], TARGET_SIZE * _link_radius(robot), RED, opacity=0.6)
-        extra += list(targets)
-        scene.add_legend("target", RED, "target" + (" circle" if len(targets) > 1 else " point"))
-    if len(qs) > 1 and kind in ("tracking", "ik_qp", "force_servo"):
-        path = np.array([robot.position(x) for x in _resample(qs, 200)])
-        scene.polyline("tool_path", path, BLUE)
-        text = "the tool's path"
-        if kind == "ik_qp":
-            for k, x in enumerate(qs):
-                scene.sphere(f"iterates/{k}", robot.position(x), ITERATE_SIZE * _link_radius(robot), BLUE)
-            text = (
-                f"the tool's path through the solver's {len(qs)} iterates (dots), joints interpolated between"
-            )
-        scene.add_legend("path", BLUE, text)
-    if len(qs) > 1 and kind in ("tracking", "ik_qp", "force_servo"):
-        frames = 90 if kind == "ik_qp" else 150
-        _animate(scene, robot, _resample(qs, frames) if kind == "ik_qp" else _every(qs, frames))
+    normals: list[np.ndarray] = []
+    _draw_targets(scene, robot, series, extra)
+    if moving:
+        _draw_motion(scene, robot, kind, qs)
     if "force_desired" in series and np.ndim(series["force_desired"]) == 2:
-        _forces(
-            scene,
-            robot,
-            q,
-            [
-                ("desired", series["force_desired"][-1], RED, "desired force"),
-                ("achieved", series["force_achieved"][-1], GREEN, "achieved force"),
-            ],
-            extra,
-        )
-    normals = []
-    if "wall_point" in series:
-        normals.append(np.asarray(series["wall_normal"], float))
-        T = np.eye(4)
-        T[:3, :3] = _align_y(series["wall_normal"]) @ np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])
-        T[:3, 3] = series["wall_point"]
+        forces = [
+            ("desired", series["force_desired"][-1], RED, "desired force"),
+            ("achieved", series["force_achieved"][-1], GREEN, "achieved force"),
+        ]
+        _forces(scene, robot, q, forces, extra)
+    _draw_wall(scene, robot, q, series, extra, normals)
+    _draw_half_spaces(scene, robot, series, extra, normals)
+    _draw_other_arms(scene, robot, kind, qs, extra)
+    if kind in ("haptic_rendering", "force_capability"):
+        from .haptics.draw import draw_haptic_scene  # matplotlib-free, but loads the haptics on use
+
+        extra += draw_haptic_scene(scene, series)
+    _lost_directions(scene, robot, q, "final" if moving else "shown", extra)
+    points = np.array(_arm_points(robot, [qs[0], q]) + extra)
+    seen = _ground(scene, robot, np.vstack([points, _arm_points(robot, [robot.lower, robot.upper])]))
+    segments = _links(robot, q)
+    if "target" in series and len(series["target"]) > 1:
+        path = np.asarray(series["target"])[:: max(1, len(series["target"]) // 100)]
+        segments += list(zip(path[:-1], path[1:]))
+    _frame_camera(scene, np.vstack([points, seen]), _view_direction(normals, segments))
+    return scene
+
+
+def _draw_targets(scene: Scene, robot: Robot, series: dict, extra: list) -> None:
+    """The target point (a translucent red ball) and, for a circle, its path."""
+    if "target" not in series:
+        return
+    targets = np.asarray(series["target"])
+    if len(targets) > 1:
+        scene.polyline("target/path", targets, RED)
+    scene.sphere("target/point", targets[-1], TARGET_SIZE * _link_radius(robot), RED, opacity=0.6)
+    extra += list(targets)
+    scene.add_legend("target", RED, "target" + (" circle" if len(targets) > 1 else " point"))
+
+
+def _draw_motion(scene: Scene, robot: Robot, kind: str, qs: np.ndarray) -> None:
+    """The tool's path along ``qs`` (and the full IK's iterates as dots), and the arm animated
+    along it, ending on the configuration drawn."""
+    path = np.array([robot.position(x) for x in _resample(qs, 200)])
+    scene.polyline("tool_path", path, BLUE)
+    text = "the tool's path"
+    if kind == "ik_qp":
+        for k, x in enumerate(qs):
+            scene.sphere(f"iterates/{k}", robot.position(x), ITERATE_SIZE * _link_radius(robot), BLUE)
+        text = f"the tool's path through the solver's {len(qs)} iterates (dots), joints interpolated between"
+    scene.add_legend("path", BLUE, text)
+    _animate(scene, robot, _resample(qs, 90) if kind == "ik_qp" else _every(qs, 150))
+
+
+def _plane_box(scene: Scene, name: str, point, normal, side: float, color: int, opacity: float) -> None:
+    """A thin square of side ``side`` [m] centred at ``point`` in the plane of ``normal``."""
+    T = np.eye(4)
+    T[:3, :3] = _align_y(np.asarray(normal, float)) @ np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])
+    T[:3, 3] = point
+    scene.box(name, T, [side, side, 0.002], color, opacity=opacity)
+
+
+def _draw_wall(scene: Scene, robot: Robot, q, series: dict, extra: list, normals: list) -> None:
+    """A force servo's virtual wall and its desired and produced forces."""
+    if "wall_point" not in series:
+        return
+    normals.append(np.asarray(series["wall_normal"], float))
+    side = 0.4 * _scale(robot)
+    _plane_box(scene, "wall", series["wall_point"], series["wall_normal"], side, ORANGE, 0.5)
+    extra += [series["wall_point"] + side / 2 * np.array(v) for v in ((1, 1, 0), (-1, -1, 0))]
+    scene.add_legend("wall", ORANGE, "virtual wall (its surface)")
+    desired, produced = series["force_vectors"]
+    forces = [
+        ("desired", desired, RED, "desired force K δ"),
+        ("produced", produced, GREEN, "force the motors make"),
+    ]
+    _forces(scene, robot, q, forces, extra)
+
+
+def _draw_half_spaces(scene: Scene, robot: Robot, series: dict, extra: list, normals: list) -> None:
+    """Each keep-out plane of the tool (a tracking problem's half-space constraints), a
+    translucent square about the target's path."""
+    planes = [c for c in series.get("constraints", []) if hasattr(c, "normal") and c.frame == "tool"]
+    around = np.asarray(series.get("target", [robot.position((robot.lower + robot.upper) / 2)])).mean(axis=0)
+    for k, plane in enumerate(planes):
+        point = around - (plane.normal @ around - plane.offset) * plane.normal  # the nearest on the plane
         side = 0.4 * _scale(robot)
-        scene.box("wall", T, [side, side, 0.002], ORANGE, opacity=0.5)
-        extra += [series["wall_point"] + side / 2 * np.array(v) for v in ((1, 1, 0), (-1, -1, 0))]
-        scene.add_legend("wall", ORANGE, "virtual wall (its surface)")
-        desired, produced = series["force_vectors"]
-        _forces(
-            scene,
-            robot,
-            q,
-            [
-                ("desired", desired, RED, "desired force K δ"),
-                ("produced", produced, GREEN, "force the motors make"),
-            ],
-            extra,
-        )
+        _plane_box(scene, f"keep_out/{k}", point, plane.normal, side, PLANE_COLOR, 0.35)
+        normals.append(plane.normal)
+        extra += [point + side / 2 * np.cross(plane.normal, e) for e in np.eye(3)]
+        rule = half_space_text(plane.normal, plane.offset)
+        scene.add_legend(f"keep_out{k}", PLANE_COLOR, f"keep-out plane {plane.name!r}: the tool keeps {rule}")
+
+
+def half_space_text(normal, offset: float) -> str:
+    """``z ≤ 0.34 m`` for a half-space ``normal · p ≤ offset`` along an axis, else
+    ``n·p ≤ 0.1 m, n = [...]``."""
+    n = np.asarray(normal, float)
+    axis = np.flatnonzero(np.isclose(np.abs(n), 1.0))
+    if len(axis):
+        k = int(axis[0])
+        return f"{'xyz'[k]} {'≤' if n[k] > 0 else '≥'} {np.sign(n[k]) * offset:.3g} m"
+    return f"n·p ≤ {offset:.3g} m, n = {np.round(n, 3).tolist()}"
+
+
+def _draw_other_arms(scene: Scene, robot: Robot, kind: str, qs: np.ndarray, extra: list) -> None:
+    """The start of a solver's path as a faint arm (its lost direction if singular), or the
+    other closed-form solutions as faint arms."""
+    q = qs[-1]
     if len(qs) > 1 and kind in ("ik_qp", "tracking") and np.linalg.norm(qs[0] - q) > 1e-6:
         draw_robot(scene, robot, qs[0], prefix="start", opacity=0.3)
         scene.add_legend("start", GREY, "the arm at the start (faint), at the end (solid)")
@@ -822,15 +913,6 @@ def problem_scene(result, live: bool = False, scene: Scene | None = None) -> Sce
         scene.add_legend(
             "solutions", GREY, f"{len(qs)} closed-form solutions: the last solid, the others faint"
         )
-    if result.problem.kind in ("haptic_rendering", "force_capability"):
-        from .haptics.draw import draw_haptic_scene
-
-        extra += draw_haptic_scene(scene, series)
-    _lost_directions(scene, robot, q, "final" if moving else "shown", extra)
-    points = np.array(_arm_points(robot, [qs[0], q]) + extra)
-    seen = _ground(scene, robot, np.vstack([points, _arm_points(robot, [robot.lower, robot.upper])]))
-    _frame_camera(scene, np.vstack([points, seen]), _view_direction(normals))
-    return scene
 
 
 def chromium() -> str | None:
