@@ -39,7 +39,7 @@ def _thumbnail(png: Path) -> Path:
 
     jpg = png.with_suffix(".jpg")
     with Image.open(png) as image:
-        image.convert("RGB").resize(THUMBNAIL, Image.Resampling.LANCZOS).save(jpg, quality=80, optimize=True)
+        image.convert("RGB").resize(THUMBNAIL, Image.Resampling.LANCZOS).save(jpg, quality=75, optimize=True)
     png.unlink()
     return jpg
 
