@@ -114,17 +114,8 @@ def workspace(result, path: Path, resolution: int = SLICE_RESOLUTION) -> Path:
         ),
     ]
     if cylinder is not None:
-        handles.insert(
-            3,
-            plt.Line2D(
-                [],
-                [],
-                ls="-.",
-                color="tab:purple",
-                lw=1.2,
-                label=f"nearest reachable distance from the axis of joint 1: {cylinder:.3g} m (a cylinder)",
-            ),
-        )
+        text = f"nearest reachable distance from the axis of joint 1: {cylinder:.3g} m (a cylinder)"
+        handles.insert(3, plt.Line2D([], [], ls="-.", color="tab:purple", lw=1.2, label=text))
     fig.suptitle(f"{result.problem.robot.name}: {result.problem.spec.title}", fontsize=11)
     fig.legend(handles=handles, loc="lower center", ncol=2, fontsize=8, frameon=False)
     fig.tight_layout(rect=(0, 0.12, 1, 0.95))  # room for the legend below, the title above

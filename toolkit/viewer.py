@@ -926,8 +926,7 @@ def screenshot(html, png, width: int = 1200, height: int = 900, timeout: float =
     """Render a static scene page in headless Chromium (software WebGL) and save a PNG.
 
     ``html`` is a page's path, a live page's URL (``scene.url()``), or a :class:`Scene` (its
-    :meth:`Scene.page` for a screenshot: the motion at its end, the buttons hidden, rendered
-    from a temporary file).
+    :meth:`Scene.page` for a screenshot: the motion at its end, the buttons hidden).
     A render takes a few seconds; headless Chromium now and then hangs on an animated page
     (seen here about once in twenty renders), so each attempt has ``timeout`` [s] and a new
     profile, and up to ``attempts`` are made.

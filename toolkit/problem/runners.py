@@ -459,14 +459,15 @@ def _tracking(c: Context) -> Outcome:
         "start_error": float(np.linalg.norm(r.position(c.q(i.q0, "inputs.q0")) - targets[0])),
     }
     series = {"t": t, "q": qs, "error": errors, "target": targets, "sigma_min": sigmas, "at_limit": at_limit}
-    rows = _constraint_rows(c, constraints, qs, dt)  # for the figure: where each one binds
-    series.update(constraints=[con for con, _, _ in rows], constraint_active=[on for _, _, on in rows])
-    series["sigma_threshold"] = ik.form.settings.sigma_threshold  # [m/rad] below it the IK damps
-    return Outcome(
-        results,
-        {"max_error": "m", "rms_error": "m", "final_error": "m", "min_sigma": "m/rad", "start_error": "m"},
-        series,
-    )
+    series.update(_binding(c, constraints, qs, dt), sigma_threshold=ik.form.settings.sigma_threshold)
+    units = {"max_error": "m", "rms_error": "m", "final_error": "m", "min_sigma": "m/rad", "start_error": "m"}
+    return Outcome(results, units, series)
+
+
+def _binding(c: Context, constraints, qs: np.ndarray, dt: float) -> dict:
+    """For the figure: each row constraint and, per step, whether it binds."""
+    rows = _constraint_rows(c, constraints, qs, dt)
+    return {"constraints": [con for con, _, _ in rows], "constraint_active": [on for _, _, on in rows]}
 
 
 def _statics(c: Context) -> Outcome:
