@@ -11,6 +11,7 @@ file, unknown robot or key, bad vector), reported on stderr in one line
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -139,13 +140,21 @@ def _view_scene(args: argparse.Namespace):
     """The scene ``toolkit view`` shows: a problem's result, or a robot at ``--q``."""
     import numpy as np
 
+    from .bundled import bundled_problems, bundled_robots
     from .problem import is_problem_file, load_problem, resolve_problem, run_problem
     from .robot import load_robot
+    from .suggest import did_you_mean
     from .validation import as_vector
     from .viewer import problem_scene, robot_scene
 
     target = args.target
     path = resolve_problem(target)
+    if path is None and not Path(target).suffix and target not in bundled_robots():
+        hint = did_you_mean(target, bundled_problems() + bundled_robots())
+        raise ToolkitError(
+            f"unknown problem or robot {target!r} ({hint + ' ' if hint else ''}toolkit problems lists the "
+            f"problems; robots: {', '.join(bundled_robots())}; or give a file)"
+        )
     if path is not None and is_problem_file(path):
         if args.q is not None:
             raise ToolkitError("a problem file sets its own configuration", field="--q")
@@ -183,13 +192,31 @@ def _cmd_view(args: argparse.Namespace) -> int:
 def _cmd_problems(args: argparse.Namespace) -> int:
     from .bundled import problems_dir
     from .problem import problem_files
+    from .problem.order import sheet_key
     from .yamlio import load_yaml
 
-    files = problem_files(problems_dir())
+    raw = {f: load_yaml(f, ToolkitError) for f in problem_files(problems_dir())}
+    files = sorted(raw, key=lambda f: sheet_key(f, *(raw[f].get(k, "") for k in ("source", "kind", "robot"))))
     width = max(len(f.stem) for f in files)
     for f in files:
-        print(f"{f.stem:<{width}}  {load_yaml(f, ToolkitError).get('title', '')}")
-    print(f"{len(files)} bundled problems: toolkit run NAME runs one, toolkit run {problems_dir()} all")
+        print(f"{f.stem:<{width}}  {raw[f].get('title', '')}")
+    print(f"{len(files)} bundled problems, in the sheet's order; to run them:")
+    for command, what in (
+        (f"toolkit run {files[0].stem}", "one, by its name"),
+        (f"toolkit run {shlex.quote(str(problems_dir()))} -q", "all of them (the summary line only)"),
+        ("toolkit report -o report", "all of them, into report/index.html with figures and scenes"),
+    ):
+        print(f"  {command:<{width + 12}}  # {what}")
+    return 0
+
+
+def _cmd_new_robot(args: argparse.Namespace) -> int:
+    from .templates import write_robot_template
+
+    path = write_robot_template(args.name, args.dh, args.output)
+    kind = {"standard": "standard-DH", "modified": "modified-DH", "urdf": "URDF"}[args.dh]
+    check = f"toolkit check {shlex.quote(str(path))}"
+    print(f"wrote {path}: a commented {kind} robot file; edit it, then: {check}")
     return 0
 
 
@@ -321,6 +348,19 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("problems", help="list the bundled problems (toolkit run NAME runs one)")
     p.set_defaults(func=_cmd_problems)
+
+    p = sub.add_parser("new", help="write a commented template: toolkit new robot NAME")
+    kinds = p.add_subparsers(dest="what", required=True, parser_class=_Parser)
+    q = kinds.add_parser("robot", help="a robot file that toolkit check passes, to edit")
+    q.add_argument("name", metavar="NAME", help="the robot's name (also the file's, NAME.yaml or NAME.urdf)")
+    q.add_argument(
+        "--dh",
+        choices=("standard", "modified", "urdf"),
+        default="standard",
+        help="standard DH (default), modified DH (Craig), or a URDF",
+    )
+    q.add_argument("-o", "--output", metavar="FILE", help="file to write (default NAME.yaml, NAME.urdf)")
+    q.set_defaults(func=_cmd_new_robot)
 
     p = sub.add_parser("report", help="run every problem and write a report with plots")
     p.add_argument(
