@@ -40,3 +40,52 @@ def test_casadi_functions_are_public_and_named(phantom):
     np.testing.assert_allclose(np.array(f([0.1, 0.2, 0.3])), phantom.jacobian([0.1, 0.2, 0.3]))
     for name in phantom.casadi.names:
         assert phantom.casadi[name].n_in() == 1
+
+
+def test_import_toolkit_is_light():
+    """``import toolkit`` loads none of the heavy optional parts (checked in a new process):
+    they come on first use of the names that need them."""
+    import subprocess
+    import sys
+
+    heavy = ("sympy", "matplotlib", "meshcat", "dask", "distributed", "pydantic", "pinocchio", "scipy")
+    code = (
+        "import sys, toolkit; "
+        f"print([m for m in {heavy!r} if m in sys.modules]); "
+        "toolkit.load_robot('phantom').pinocchio(); toolkit.singular_set; toolkit.haptics.HapticLoop; "
+        "print(sorted(m for m in ('sympy', 'pydantic', 'pinocchio') if m in sys.modules))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    before, after = done.stdout.strip().splitlines()
+    assert before == "[]", f"import toolkit loaded {before}"
+    assert after == "['pinocchio', 'pydantic', 'sympy']"  # and they do come when asked for
+
+
+def test_each_entry_module_imports_on_its_own():
+    """Each module a user may import first does so in a new interpreter (no import cycle that only
+    the package's own import order hides)."""
+    import subprocess
+    import sys
+
+    modules = [
+        "toolkit.servo", "toolkit.haptics", "toolkit.haptics.device", "toolkit.problem", "toolkit.batch",
+        "toolkit.viewer", "toolkit.report", "toolkit.cli", "toolkit.singular_sets", "toolkit.plots",
+        "toolkit.consistency", "toolkit.forces", "toolkit.ik", "toolkit.ik.solve", "toolkit.statics.compiled",
+    ]  # fmt: skip
+    code = (
+        "import os, sys\n"
+        "for name in sys.argv[1:]:\n"
+        "    pid = os.fork()\n"
+        "    if pid == 0:\n"
+        "        import importlib\n"
+        "        try:\n"
+        "            importlib.import_module(name)\n"
+        "        except Exception as exc:\n"
+        "            print(name, repr(exc)); os._exit(1)\n"
+        "        os._exit(0)\n"
+        "    if os.waitpid(pid, 0)[1]:\n"
+        "        sys.exit(1)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code, *modules], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stdout + done.stderr

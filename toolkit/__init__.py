@@ -4,11 +4,11 @@ Built on Pinocchio, CasADi, ProxSuite, qpsolvers and meshcat. Start with
 ``toolkit.load_robot("phantom")``; see the README for a tour.
 """
 
-from . import haptics
-from .batch import IKBatchResult, solve_ik_batch
+import importlib
+import importlib.util
+
 from .bundled import bundled_problems, bundled_robots
 from .cache import CacheInfo, cache_info
-from .consistency import ConsistencyReport, check_consistency
 from .errors import (
     DeviceError,
     HapticFault,
@@ -19,15 +19,58 @@ from .errors import (
     ToolkitError,
 )
 from .forces import ForceResult, allocate_force, contact_torques, gravity_compensation
-from .haptics import ForceCapability, HapticLoop, SimulatedDevice, force_capability
 from .ik import DifferentialIK, IKResult, StepResult, solve_ik
 from .ik.limits import HalfSpace, JointLimits, LinearJointLimit, VelocityLimits
 from .ik.tasks import OrientationTask, PoseTask, PositionTask, PostureTask
-from .problem import Problem, ProblemResult, load_problem, run_problem
 from .robot import Robot, load_robot
-from .servo import ForceServo, Hand, MotorModel, VirtualWall, simulate_wall, sweep_wall_stiffness
-from .singularity import SingularityReport, SingularSet, singular_set, singularity
-from .viewer import Scene, show
+from .singularity import SingularityReport, singularity
+
+_LAZY = {
+    # imported on first use, so that ``import toolkit`` loads no SymPy, matplotlib, meshcat, Dask
+    # or pydantic (measured in benchmarks/bench_startup.py, checked in tests/test_api.py)
+    "ForceCapability": ("toolkit.haptics", "ForceCapability"),
+    "HapticLoop": ("toolkit.haptics", "HapticLoop"),
+    "SimulatedDevice": ("toolkit.haptics", "SimulatedDevice"),
+    "force_capability": ("toolkit.haptics", "force_capability"),
+    "IKBatchResult": ("toolkit.batch", "IKBatchResult"),
+    "solve_ik_batch": ("toolkit.batch", "solve_ik_batch"),
+    "ConsistencyReport": ("toolkit.consistency", "ConsistencyReport"),
+    "check_consistency": ("toolkit.consistency", "check_consistency"),
+    "Problem": ("toolkit.problem", "Problem"),
+    "ProblemResult": ("toolkit.problem", "ProblemResult"),
+    "load_problem": ("toolkit.problem", "load_problem"),
+    "run_problem": ("toolkit.problem", "run_problem"),
+    "ForceServo": ("toolkit.servo", "ForceServo"),
+    "Hand": ("toolkit.servo", "Hand"),
+    "MotorModel": ("toolkit.servo", "MotorModel"),
+    "VirtualWall": ("toolkit.servo", "VirtualWall"),
+    "simulate_wall": ("toolkit.servo", "simulate_wall"),
+    "sweep_wall_stiffness": ("toolkit.servo", "sweep_wall_stiffness"),
+    "SingularSet": ("toolkit.singular_sets", "SingularSet"),
+    "singular_set": ("toolkit.singular_sets", "singular_set"),
+    "Scene": ("toolkit.viewer", "Scene"),
+    "show": ("toolkit.viewer", "show"),
+}
+
+
+def __getattr__(name: str):
+    """The names of ``_LAZY`` and the submodules, imported when first asked for (PEP 562)."""
+    if name in _LAZY:
+        module, attribute = _LAZY[name]
+    elif not name.startswith("_") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
+        module, attribute = f"{__name__}.{name}", None
+    else:
+        raise AttributeError(f"module 'toolkit' has no attribute {name!r}")
+    value = importlib.import_module(module)
+    if attribute is not None:
+        value = getattr(value, attribute)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
 
 __all__ = [
     "CacheInfo",

@@ -16,14 +16,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .closed_form import ClosedForm, family
-from .description import RobotDescription, load_description
 from .errors import InputError, RobotFileError
 from .fast import BufferedFunction, Memo, PerThread
-from .pinocchio_bridge import build_pinocchio, to_urdf
 from .symbolic import SymbolicModel, build_symbolic
 from .validation import as_vector
 
 if TYPE_CHECKING:
+    from .description import RobotDescription
     from .ik.limits import LinearJointLimit
 
 _IDENTITIES = itertools.count(1)
@@ -335,10 +334,14 @@ class Robot:
     def pinocchio(self):
         """A new Pinocchio ``Model`` of the same file, with its named frames and ``tool``
         (for a URDF robot: Pinocchio's own reading of the URDF)."""
+        from .pinocchio_bridge import build_pinocchio  # noqa: PLC0415 - Pinocchio on use: a light import
+
         return build_pinocchio(self.description)
 
     def to_urdf(self) -> str:
         """URDF text of the robot (end frame ``tool``)."""
+        from .pinocchio_bridge import to_urdf  # noqa: PLC0415 - Pinocchio on use: a light import
+
         return to_urdf(self.description)
 
 
@@ -361,4 +364,6 @@ def load_robot(
     Raises:
         RobotFileError: naming the file and the field (or URDF element) when the file is not valid.
     """
+    from .description import load_description  # noqa: PLC0415 - pydantic on use: a light import
+
     return Robot(load_description(name_or_path, params, tool))

@@ -36,7 +36,7 @@ import pinocchio as pin
 
 from .errors import InputError
 from .forces import allocate_force
-from .haptics.shapes import MAX_DAMPING, MAX_STIFFNESS
+from .materials import MAX_DAMPING, MAX_STIFFNESS
 from .robot import Robot
 from .validation import as_count, as_positive, as_vector
 

@@ -170,6 +170,14 @@ def singularity(robot: Robot, q, tol: float = DEFAULT_TOL, task: str = "position
     )
 
 
-from .singular_sets import SingularFactor, SingularSet, singular_set  # noqa: E402  (the symbolic part)
+def __getattr__(name: str):
+    """``singular_set``, ``SingularSet`` and ``SingularFactor`` of :mod:`toolkit.singular_sets`
+    (SymPy), imported when first asked for: the numeric report above needs none of it."""
+    if name in ("SingularFactor", "SingularSet", "singular_set"):
+        from . import singular_sets  # noqa: PLC0415 - keeps SymPy out of ``import toolkit``
 
-__all__ = ["SingularFactor", "SingularSet", "SingularityReport", "singular_set", "singularity"]
+        return getattr(singular_sets, name)
+    raise AttributeError(f"module 'toolkit.singularity' has no attribute {name!r}")
+
+
+__all__ = ["SingularityReport", "singularity"]

@@ -28,12 +28,15 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
 from .chain import Matrix, axis_alignment, matmul, motion, transform_point
-from .description import RobotDescription
+
+if TYPE_CHECKING:
+    from .description import RobotDescription
 from .errors import InputError
 
 TOOL = "tool"

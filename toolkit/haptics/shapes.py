@@ -28,14 +28,9 @@ import numpy as np
 
 from ..errors import InputError
 from ..ik.limits import HalfSpace
+from ..materials import MAX_DAMPING, MAX_FRICTION, MAX_STIFFNESS
 from ..validation import as_positive, as_vector
 
-MAX_STIFFNESS = 1e6
-"""Largest stiffness a shape or fixture accepts [N/m] (a thousand times the Omni's 700 N/m)."""
-MAX_DAMPING = 1e4
-"""Largest damping accepted [N·s/m]."""
-MAX_FRICTION = 10.0
-"""Largest Coulomb coefficient accepted."""
 MAX_ITEMS = 256
 """Most shapes and fixtures in one scene."""
 
