@@ -8,7 +8,8 @@ then it is swapped, atomically, for the compiled one (``version`` counts the swa
 by ``TOOLKIT_COMPILE``:
 
 - ``background`` (the default): a cached library is loaded at once; otherwise one build
-  thread compiles the function while the caller goes on;
+  thread compiles the function while the caller goes on, starting ``BUILD_DELAY`` (1 s) after
+  it was asked for (a short run ends first, and starts no compiler);
 - ``sync``: the caller waits for the build (benchmarks, tests);
 - ``off``: never compiled.
 
@@ -44,6 +45,8 @@ import subprocess
 import sys
 import tempfile
 import threading
+import time
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -60,6 +63,9 @@ MAX_RECORD_BYTES = 65_536
 """Largest record read (a record is a few hundred bytes)."""
 BUILD_TIMEOUT = 900.0
 """Longest compile [s] before it is abandoned (the function stays interpreted)."""
+BUILD_DELAY = 1.0
+"""Seconds a background build waits after it is asked for: a short run (a command-line call, a
+test) ends before it starts, and spends no compiler time on code it would not use."""
 AGREEMENT = 1e-9
 """Relative gap between compiled and interpreted answers at the check input beyond which a
 library is refused."""
@@ -258,6 +264,7 @@ class _Job:
     command: list[str]
     directory: Path
     name: str = field(init=False)
+    queued: float = 0.0
 
     def __post_init__(self) -> None:
         self.name = self.function.name()
@@ -362,12 +369,14 @@ class _Builder:
     def put(self, job: _Job) -> None:
         with _LOCK:
             self.pending += 1
+        job.queued = time.monotonic()
         self.jobs.put(job)
 
     def _run(self) -> None:
         while True:
             job = self.jobs.get()
             try:
+                time.sleep(max(0.0, job.queued + BUILD_DELAY - time.monotonic()))
                 _wait_until_quiet()
                 job.build_and_load(background=True)
             except Exception as exc:  # noqa: BLE001 - a build must never kill the builder
@@ -390,8 +399,6 @@ def _builder() -> _Builder:
 
 def wait_for_builds(timeout: float | None = None) -> bool:
     """Wait until no background build is pending (at most ``timeout`` [s]); True if none is."""
-    import time
-
     deadline = None if timeout is None else time.monotonic() + timeout
     while _BUILDER is not None and _BUILDER.pending:
         if deadline is not None and time.monotonic() > deadline:
@@ -721,8 +728,6 @@ class EngineCache:
     (tens of ms), never a compile (the disk cache has those)."""
 
     def __init__(self) -> None:
-        from collections import OrderedDict
-
         self._items: OrderedDict[object, object] = OrderedDict()
         self._building: dict[object, threading.Lock] = {}
         self.hits = self.misses = 0
