@@ -205,25 +205,8 @@ def load_sweep(path: str | Path) -> Sweep:
     """
     path = Path(path)
     file = str(path)
-    if not path.is_file():
-        raise SweepFileError("no such sweep file", file=file)
-    raw = load_yaml(path, SweepFileError)
-    if not isinstance(raw, dict):
-        raise SweepFileError("expected a mapping with robot, parameters, criterion", file=file)
-    try:
-        spec = SweepSpec.model_validate(raw)
-    except ValidationError as exc:
-        where, msg, value = first_error(exc)
-        raise SweepFileError(msg, file=file, field=where, value=value) from None
-    robot_ref = spec.robot
-    if robot_ref.endswith((".yaml", ".yml", ".urdf")) and not Path(robot_ref).is_absolute():
-        robot_ref = str(path.parent / robot_ref)
-    try:
-        robot = load_robot(robot_ref, params=spec.params or None)
-    except RobotFileError as exc:
-        raise SweepFileError(
-            str(exc), file=file, field="robot" if "params" not in str(exc) else "params"
-        ) from None
+    spec = _spec(path, file)
+    robot = _robot(spec, path, file)
     if not spec.parameters:
         raise SweepFileError("name at least one parameter to sweep", file=file, field="parameters")
     for name in spec.parameters:
@@ -235,32 +218,7 @@ def load_sweep(path: str | Path) -> Sweep:
     if designs > MAX_DESIGNS:
         raise SweepFileError(f"{designs:,} designs: at most {MAX_DESIGNS:,}", file=file, field="parameters")
     c = spec.criterion
-    box = None
-    if c.kind == "isotropic_force":
-        if c.box is None:
-            raise SweepFileError("isotropic_force needs a box", file=file, field="criterion.box")
-        if len(c.box.centre) != 3 or len(c.box.half_sizes) != 3:
-            raise SweepFileError(
-                "centre and half_sizes take 3 numbers each", file=file, field="criterion.box"
-            )
-        if any(h < 0 or not math.isfinite(h) for h in c.box.half_sizes):
-            raise SweepFileError(
-                "half sizes must be finite and ≥ 0", file=file, field="criterion.box.half_sizes"
-            )
-        if not 1 <= c.points <= MAX_POINTS:
-            raise SweepFileError(
-                f"must be between 1 and {MAX_POINTS}, got {c.points:,}", file=file, field="criterion.points"
-            )
-        box = (tuple(c.box.centre), tuple(c.box.half_sizes))
-        per_design = c.points**3
-    else:
-        if c.box is not None:
-            raise SweepFileError(f"{c.kind} takes no box", file=file, field="criterion.box")
-        if not 1 <= spec.samples <= MAX_SAMPLES:
-            raise SweepFileError(
-                f"must be between 1 and {MAX_SAMPLES:,}, got {spec.samples:,}", file=file, field="samples"
-            )
-        per_design = spec.samples
+    box, per_design = _criterion_work(spec, file)
     if not (math.isfinite(c.voxel) and 1e-4 <= c.voxel <= 1.0):
         raise SweepFileError(f"must be within 1e-4 .. 1 m, got {c.voxel}", file=file, field="criterion.voxel")
     if designs * per_design > MAX_WORK:
@@ -275,6 +233,57 @@ def load_sweep(path: str | Path) -> Sweep:
     return Sweep(
         file, spec.title, robot, names, values, c.kind, box, c.points, c.voxel, spec.samples, spec.seed
     )
+
+
+def _spec(path: Path, file: str) -> SweepSpec:
+    """The file's contents, checked against the schema."""
+    if not path.is_file():
+        raise SweepFileError("no such sweep file", file=file)
+    raw = load_yaml(path, SweepFileError)
+    if not isinstance(raw, dict):
+        raise SweepFileError("expected a mapping with robot, parameters, criterion", file=file)
+    try:
+        return SweepSpec.model_validate(raw)
+    except ValidationError as exc:
+        where, msg, value = first_error(exc)
+        raise SweepFileError(msg, file=file, field=where, value=value) from None
+
+
+def _robot(spec: SweepSpec, path: Path, file: str) -> Robot:
+    """The sweep's robot (a relative robot file is read beside the sweep file)."""
+    robot_ref = spec.robot
+    if robot_ref.endswith((".yaml", ".yml", ".urdf")) and not Path(robot_ref).is_absolute():
+        robot_ref = str(path.parent / robot_ref)
+    try:
+        return load_robot(robot_ref, params=spec.params or None)
+    except RobotFileError as exc:
+        raise SweepFileError(
+            str(exc), file=file, field="robot" if "params" not in str(exc) else "params"
+        ) from None
+
+
+def _criterion_work(spec: SweepSpec, file: str) -> tuple[tuple | None, int]:
+    """(the box of an isotropic-force criterion, or None; the evaluations per design), checked."""
+    c = spec.criterion
+    if c.kind != "isotropic_force":
+        if c.box is not None:
+            raise SweepFileError(f"{c.kind} takes no box", file=file, field="criterion.box")
+        if not 1 <= spec.samples <= MAX_SAMPLES:
+            raise SweepFileError(
+                f"must be between 1 and {MAX_SAMPLES:,}, got {spec.samples:,}", file=file, field="samples"
+            )
+        return None, spec.samples
+    if c.box is None:
+        raise SweepFileError("isotropic_force needs a box", file=file, field="criterion.box")
+    if len(c.box.centre) != 3 or len(c.box.half_sizes) != 3:
+        raise SweepFileError("centre and half_sizes take 3 numbers each", file=file, field="criterion.box")
+    if any(h < 0 or not math.isfinite(h) for h in c.box.half_sizes):
+        raise SweepFileError("half sizes must be finite and ≥ 0", file=file, field="criterion.box.half_sizes")
+    if not 1 <= c.points <= MAX_POINTS:
+        raise SweepFileError(
+            f"must be between 1 and {MAX_POINTS}, got {c.points:,}", file=file, field="criterion.points"
+        )
+    return (tuple(c.box.centre), tuple(c.box.half_sizes)), c.points**3
 
 
 def _known(robot: Robot, name: str, file: str) -> None:

@@ -152,58 +152,79 @@ def workspace_map(
     voxel = as_positive(voxel, "voxel")
     chunk = as_count(chunk, "chunk", minimum=1, maximum=10**7)
     seed = as_count(seed, "seed", maximum=2**63 - 1)
-    budget = as_budget(memory_budget)
     workers = as_workers(workers)
-    centre, radius = reach_ball(robot)
-    origin = centre - radius - voxel / 2
-    n_side = int(math.ceil((2 * radius + voxel) / voxel))
-    if n_side**3 > MAX_VOXELS:
-        raise InputError(f"{n_side**3:,} voxels: more than {MAX_VOXELS:,}; use a larger voxel", field="voxel")
-    shape = (n_side, n_side, n_side)
-    grid_bytes = n_side**3 * (16 if dexterity else 8)
-    task_bytes = min(chunk, samples) * BYTES_PER_SAMPLE
-    room = budget - grid_bytes
-    if room < task_bytes:
-        raise InputError(
-            f"a grid of {grid_bytes / 2**20:,.1f} MiB and a chunk of {task_bytes / 2**20:,.1f} MiB "
-            f"do not fit the memory budget of {budget / 2**20:,.0f} MiB: use a larger voxel, "
-            "a smaller chunk or a larger memory_budget",
-            field="memory_budget",
-        )
-    window = int(max(1, min(2 * workers, room // task_bytes)))
-    counts_grid = np.zeros(n_side**3, dtype=np.int64)
-    best_grid = np.zeros(n_side**3) if dexterity else None
-    lower, upper = np.full(3, np.inf), np.full(3, -np.inf)
+    g = _Grid.of(robot, voxel, dexterity, min(chunk, samples), as_budget(memory_budget), workers)
     sizes = chunk_counts(samples, chunk)
-    kept = 0
-    grid = (origin, voxel, shape)
     results = run_tasks(
         robot,
         _workspace_task,
         len(sizes),
-        lambda k: (sizes[k], seed, k, grid, dexterity, compile),
+        lambda k: (sizes[k], seed, k, (g.origin, voxel, g.shape), dexterity, compile),
         client=client,
         workers=workers,
-        window=window,
+        window=g.window,
         progress=progress,
     )
+    counts, best, lower, upper, kept = _accumulate(results, g.cells, dexterity)
+    return WorkspaceMap(
+        origin=g.origin,
+        voxel=voxel,
+        shape=g.shape,
+        counts=counts.reshape(g.shape),
+        sigma_min=None if best is None else best.reshape(g.shape),
+        samples=samples,
+        kept=kept,
+        volume=int(np.count_nonzero(counts)) * voxel**3,
+        lower=lower,
+        upper=upper,
+        peak_bytes=int(g.grid_bytes + g.window * g.task_bytes),
+    )
+
+
+@dataclass(frozen=True)
+class _Grid:
+    """The voxel grid over the reach ball and how many chunks may be in flight within the budget."""
+
+    origin: np.ndarray
+    shape: tuple[int, int, int]
+    cells: int
+    grid_bytes: int
+    task_bytes: int
+    window: int
+
+    @classmethod
+    def of(cls, robot: Robot, voxel: float, dexterity: bool, chunk: int, budget: int, workers: int) -> _Grid:
+        centre, radius = reach_ball(robot)
+        n_side = int(math.ceil((2 * radius + voxel) / voxel))
+        if n_side**3 > MAX_VOXELS:
+            raise InputError(
+                f"{n_side**3:,} voxels: more than {MAX_VOXELS:,}; use a larger voxel", field="voxel"
+            )
+        grid_bytes = n_side**3 * (16 if dexterity else 8)
+        task_bytes = chunk * BYTES_PER_SAMPLE
+        room = budget - grid_bytes
+        if room < task_bytes:
+            raise InputError(
+                f"a grid of {grid_bytes / 2**20:,.1f} MiB and a chunk of {task_bytes / 2**20:,.1f} MiB "
+                f"do not fit the memory budget of {budget / 2**20:,.0f} MiB: use a larger voxel, "
+                "a smaller chunk or a larger memory_budget",
+                field="memory_budget",
+            )
+        window = int(max(1, min(2 * workers, room // task_bytes)))
+        return cls(centre - radius - voxel / 2, (n_side,) * 3, n_side**3, grid_bytes, task_bytes, window)
+
+
+def _accumulate(results, cells: int, dexterity: bool):
+    """The chunks' voxel counts (and best σ_min) summed into the grid: (counts, best or None,
+    lower and upper corners of the points reached, points kept)."""
+    counts_grid = np.zeros(cells, dtype=np.int64)
+    best_grid = np.zeros(cells) if dexterity else None
+    lower, upper = np.full(3, np.inf), np.full(3, -np.inf)
+    kept = 0
     for ids, counts, best, low, high, n in results:
         counts_grid[ids] += counts
         if best_grid is not None:
             best_grid[ids] = np.maximum(best_grid[ids], best)
         lower, upper = np.minimum(lower, low), np.maximum(upper, high)
         kept += n
-    occupied = int(np.count_nonzero(counts_grid))
-    return WorkspaceMap(
-        origin=origin,
-        voxel=voxel,
-        shape=shape,
-        counts=counts_grid.reshape(shape),
-        sigma_min=None if best_grid is None else best_grid.reshape(shape),
-        samples=samples,
-        kept=kept,
-        volume=occupied * voxel**3,
-        lower=lower,
-        upper=upper,
-        peak_bytes=int(grid_bytes + window * task_bytes),
-    )
+    return counts_grid, best_grid, lower, upper, kept

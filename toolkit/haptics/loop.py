@@ -398,17 +398,15 @@ class _Run:
         starts, ends = rec.arrays["start"], rec.arrays["end"]
         clock, stopping, main_alive = time.perf_counter, loop._stop.is_set, self.main.is_alive
         self.warm_up()
-        overruns, start = 0, clock()
-        deadline = last_read = start
-        if self.watchdog is not None:
-            self.watchdog.start()
+        start = clock()
+        self.deadline, self.overruns, last_read = start, 0, start
+        watchdog = self.watchdog
+        if watchdog is not None:
+            watchdog.start()
         for k in range(self.n):
             if stopping() or not main_alive():
                 break
-            now = clock()
-            if self.realtime:
-                while now < deadline:
-                    now = clock()
+            now = self.wait() if self.realtime else clock()
             starts[k] = now
             elapsed = max(now - last_read, T) if self.realtime else T
             last_read = now
@@ -417,19 +415,33 @@ class _Run:
             except _Tripped:
                 break
             rec.done = k + 1
-            if self.watchdog is not None:
-                self.watchdog.kick()
+            if watchdog is not None:
+                watchdog.kick()
             if self.realtime:
-                end = ends[k] = clock()
-                deadline += T
-                if end > deadline:  # the next tick starts late: skip to the next deadline ahead
-                    overruns += 1
-                    deadline += math.ceil((end - deadline) / T) * T
+                ends[k] = self.schedule(clock())
         duration = clock() - start
-        if self.watchdog is not None:
-            self.watchdog.stop()
+        if watchdog is not None:
+            watchdog.stop()
         loop._send_zero()  # before the result's arithmetic, not after
-        return rec.result(rec.timing(overruns, loop.rate, duration) if self.realtime else None)
+        return rec.result(rec.timing(self.overruns, loop.rate, duration) if self.realtime else None)
+
+    def wait(self) -> float:
+        """Spin to the next deadline; the time it is reached [s, perf_counter]."""
+        clock, deadline = time.perf_counter, self.deadline
+        now = clock()
+        while now < deadline:
+            now = clock()
+        return now
+
+    def schedule(self, end: float) -> float:
+        """The next deadline after a tick that ended at ``end``: one period on, or, after an
+        overrun, the next one still ahead (no burst of late ticks). Returns ``end``."""
+        T = self.loop.period
+        self.deadline += T
+        if end > self.deadline:
+            self.overruns += 1
+            self.deadline += math.ceil((end - self.deadline) / T) * T
+        return end
 
     def warm_up(self) -> None:
         """Build this thread's buffers of the statics (nothing is sent), so that the first
