@@ -14,6 +14,10 @@ before and after it, and the map's own bound (grid + chunks in flight).
 
 from __future__ import annotations
 
+import os
+
+os.environ.setdefault("TOOLKIT_COMPILE", "sync")  # warm figures: the compiled code, built before timing
+
 import argparse
 import json
 import resource

@@ -5,6 +5,10 @@ Run: ``make bench`` or ``.venv/bin/python benchmarks/bench_forces.py``.
 
 from __future__ import annotations
 
+import os
+
+os.environ.setdefault("TOOLKIT_COMPILE", "sync")  # warm figures: the compiled code, built before timing
+
 import numpy as np
 import pinocchio as pin
 from peers import median_us

@@ -9,6 +9,10 @@ compensation, command, and the device's own simulation over the period (ABA subs
 
 from __future__ import annotations
 
+import os
+
+os.environ.setdefault("TOOLKIT_COMPILE", "sync")  # warm figures: the compiled code, built before timing
+
 import argparse
 import json
 import platform

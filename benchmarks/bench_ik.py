@@ -10,6 +10,10 @@ Run: ``make bench`` or ``.venv/bin/python benchmarks/bench_ik.py [N]``.
 
 from __future__ import annotations
 
+import os
+
+os.environ.setdefault("TOOLKIT_COMPILE", "sync")  # warm figures: the compiled code, built before timing
+
 import json
 import logging
 import sys

@@ -6,6 +6,10 @@ Run: ``make bench`` or ``.venv/bin/python benchmarks/bench_open_core.py [N_POSES
 
 from __future__ import annotations
 
+import os
+
+os.environ.setdefault("TOOLKIT_COMPILE", "sync")  # warm figures: the compiled code, built before timing
+
 import json
 import logging
 import sys

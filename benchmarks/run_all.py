@@ -6,6 +6,10 @@ Run: ``make bench`` (installs the bench extras: pin-pink, ikpy, roboticstoolbox-
 
 from __future__ import annotations
 
+import os
+
+os.environ.setdefault("TOOLKIT_COMPILE", "sync")  # warm figures: the compiled code, built before timing
+
 import json
 import platform
 import sys
@@ -18,6 +22,7 @@ import bench_diffik  # noqa: E402
 import bench_forces  # noqa: E402
 import bench_ik  # noqa: E402
 import bench_open_core  # noqa: E402
+import bench_startup  # noqa: E402
 
 
 def main() -> None:
@@ -49,6 +54,8 @@ def main() -> None:
     results.update(bench_capability.main())
     print()
     results.update(bench_open_core.main())
+    print()
+    results.update(bench_startup.main())
     out = Path(__file__).parent / "results"
     out.mkdir(exist_ok=True)
     (out / "latest.json").write_text(json.dumps(results, indent=2))
