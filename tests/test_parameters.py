@@ -193,3 +193,53 @@ def test_steps_from_random_numbers_stay_finite_and_within_the_limits(phantom):
         plane.offset = rng.uniform(0.0, 0.5)
         step = ik.step(q, phantom.position(q) + rng.normal(0, 0.05, 3), 1e-3)
         assert np.all(np.isfinite(step.q)) and phantom.within_limits(step.q, tol=1e-12)
+
+
+def _pinocchio_statics(robot, q, F):
+    """(p, J, τ = Jᵀ F + g) of the tool point by Pinocchio."""
+    import pinocchio as pin
+
+    model = robot.pinocchio()
+    data, fid = model.createData(), model.getFrameId("tool")
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacements(model, data)
+    J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+    g = pin.computeGeneralizedGravity(model, data, q)
+    return data.oMf[fid].translation.copy(), J, J.T @ F + g
+
+
+def test_robots_of_one_structure_share_their_compiled_code():
+    """load_robot with other link lengths and masses (the same file's structure): after the first,
+    no engine or function is built for solve_ik, DifferentialIK or allocate_force, and each answer
+    is that robot's, checked against Pinocchio's model of it (not the first robot's)."""
+    base = toolkit.load_robot("puma560")
+    q0 = (base.lower + base.upper) / 2 + 0.2
+    F = np.array([1.0, -2.0, 3.0])
+    toolkit.solve_ik(base, base.position(q0 + 0.1), q0=q0)
+    toolkit.DifferentialIK(base, compile=False).step(q0, base.position(q0), 1e-3)
+    toolkit.allocate_force(base, q0, F)
+    shared = ("ik_compiled", "diffik", "allocator")  # the compiled code (the rest: per-robot wrappers)
+    before = len(cache._HANDLES), [cache.ENGINES.built[kind] for kind in shared]
+    rng = np.random.default_rng(5)
+    for _ in range(4):
+        params = {name: value * rng.uniform(0.8, 1.25) for name, value in base.params.items() if value}
+        robot = toolkit.load_robot("puma560", params=params)
+        assert robot.structure == base.structure
+        p, J, tau = _pinocchio_statics(robot, q0, F)
+        target = _pinocchio_statics(robot, np.clip(q0 + rng.normal(0, 0.2, 6), base.lower, base.upper), F)[0]
+        result = toolkit.solve_ik(robot, target, q0=q0)
+        assert result.converged
+        np.testing.assert_allclose(_pinocchio_statics(robot, result.q, F)[0], target, atol=1e-8)
+        nearby = p + 1e-5 * (target - p) / np.linalg.norm(target - p)  # within the speed limits
+        step = toolkit.DifferentialIK(robot, compile=False, damping=0.0).step(q0, nearby, 1e-3)
+        H = J.T @ J + 1e-9 * robot.characteristic_length**2 * np.eye(6)  # inside every limit: no bound
+        np.testing.assert_allclose(step.v, np.linalg.solve(H, J.T @ (nearby - p) / 1e-3), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(toolkit.allocate_force(robot, q0, F).tau, tau, rtol=0, atol=1e-10)
+        assert (len(cache._HANDLES), [cache.ENGINES.built[kind] for kind in shared]) == before, params
+
+
+def test_another_structure_builds_its_own_code(phantom):
+    """A zero length removes a term of the chain (another structure); a joint range changes no
+    expression (the same)."""
+    assert toolkit.load_robot("phantom", params={"L1": 0.0}).structure != phantom.structure
+    assert toolkit.load_robot("phantom", params={"L2": 0.2}).structure == phantom.structure

@@ -46,7 +46,7 @@ import sys
 import tempfile
 import threading
 import time
-from collections import OrderedDict
+from collections import Counter, OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -731,6 +731,8 @@ class EngineCache:
         self._items: OrderedDict[object, object] = OrderedDict()
         self._building: dict[object, threading.Lock] = {}
         self.hits = self.misses = 0
+        self.built: Counter[str] = Counter()
+        """Engines built so far, by kind (a key's first entry: ``ik_compiled``, ``diffik``…)."""
 
     @property
     def limit(self) -> int:
@@ -760,6 +762,7 @@ class EngineCache:
             value = factory()
             with _LOCK:
                 self.misses += 1
+                self.built[str(key[0]) if isinstance(key, tuple) and key else "other"] += 1
                 self._items[key] = value
                 self._building.pop(key, None)
                 while len(self._items) > self.limit:

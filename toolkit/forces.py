@@ -306,7 +306,7 @@ def allocate_force(
     q, F_env = _request(robot, q, F, force_on)
     rows = _rows(robot, effort_constraints)
     ws = allocator(robot, rows).workspaces.get()
-    ratio, within, tau_sum, gravity_ok, force_max = ws.evaluate(q, F_env, rows)
+    ratio, within, tau_sum, gravity_ok, force_max = ws.evaluate(q, F_env, rows, robot.parametric.values)
     _check_request(robot, q, F_env, tau_sum, force_max)
     tau, g, F_env = ws.tau.copy(), ws.g.copy(), F_env.copy()
     free = _free_force(ws.J, F_env, ratio, tol)

@@ -18,7 +18,7 @@ import numpy as np
 from .closed_form import ClosedForm, family
 from .errors import InputError, RobotFileError
 from .fast import BufferedFunction, Memo, PerThread
-from .symbolic import SymbolicModel, build_symbolic
+from .symbolic import ParametricModel, SymbolicModel, build_parametric, build_symbolic
 from .validation import as_vector
 
 if TYPE_CHECKING:
@@ -161,6 +161,19 @@ class Robot:
     def closed_form(self) -> ClosedForm | None:
         """The closed forms of the arm's family (``robot file: closed_form``), or None."""
         return self._closed_form
+
+    @property
+    def parametric(self) -> ParametricModel:
+        """The model's functions of (q, r), r the file's numbers (built on first use): what the
+        solvers compile, so that robots of one :attr:`structure` share their compiled code."""
+        return self.memo.get(("parametric",), lambda: build_parametric(self.description))
+
+    @property
+    def structure(self) -> tuple:
+        """What the solvers' compiled code depends on in this robot: the expressions of its
+        :attr:`parametric` model and the joints that move the tool. Two robots of one file with
+        other parameter values (``load_robot(..., params=...)``) or joint ranges share it."""
+        return (self.parametric.structure, self.moving_joints)
 
     @property
     def frame_names(self) -> list[str]:

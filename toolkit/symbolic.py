@@ -20,10 +20,15 @@ name                      input                  output
 ``frame(name)`` gives the ``T_world_<name>`` function of any named frame (see
 :attr:`SymbolicModel.frame_names`). The *drawing frames* are, for each joint k, its frame
 with z along its axis and origin on it (for standard DH: DH frame k−1), then the tool frame.
+
+:func:`build_parametric` builds the same functions of (q, r), r the file's numbers
+(:class:`Inputs`): what the solvers compile, so that robots of one *structure* — the same file
+with other lengths, masses or joint ranges — share the compiled code, their numbers an input.
 """
 
 from __future__ import annotations
 
+import hashlib
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -47,8 +52,46 @@ def _to_sx(matrix: Matrix) -> ca.SX:
     return ca.vertcat(*[ca.horzcat(*row) for row in matrix])
 
 
-def _floats(T: np.ndarray) -> Matrix:
-    return [[float(v) for v in row] for row in T]
+class Constants:
+    """The description's numbers as Python floats (folded into the expressions)."""
+
+    def scalar(self, value: float, structural: bool = True) -> float:
+        return float(value)
+
+    def vector(self, values, structural: bool = True) -> list:
+        return [self.scalar(v, structural) for v in values]
+
+    def matrix(self, T: np.ndarray) -> Matrix:
+        return [[float(v) for v in row] for row in T]
+
+
+class Inputs(Constants):
+    """The description's numbers as entries of one input vector ``r``, each a symbol, except, in
+    the placements, the exact 0, 1 and −1: they stay constants, the chain's *structure* (what
+    its expressions skip or keep; a quarter-turn twist, a zero DH length). Masses and centres
+    of mass are always inputs (the file may give a centre of mass that a length moves: the
+    Puma's link 3 is at x = a3 − 0.0203 = 0). Two robots whose files differ only in other
+    numbers build the same expressions of (q, r)."""
+
+    def __init__(self) -> None:
+        self.symbols: list[ca.SX] = []
+        self.values: list[float] = []
+
+    def scalar(self, value: float, structural: bool = True):
+        value = float(value)
+        if structural and value in (0.0, 1.0, -1.0):
+            return value
+        symbol = ca.SX.sym(f"r{len(self.symbols)}")
+        self.symbols.append(symbol)
+        self.values.append(value)
+        return symbol
+
+    def matrix(self, T: np.ndarray) -> Matrix:
+        return [self.vector(row) for row in np.asarray(T)[:3]] + [[0, 0, 0, 1]]
+
+    @property
+    def r(self) -> ca.SX:
+        return ca.vertcat(*self.symbols) if self.symbols else ca.SX(0, 1)
 
 
 @dataclass(frozen=True)
@@ -66,16 +109,18 @@ class ChainFrames:
     tool: Matrix
 
 
-def chain_frames(desc: RobotDescription, q: ca.SX) -> ChainFrames:
-    """Every link frame of the chain as nested lists of SX scalars."""
-    links = [_floats(desc.base)]
+def chain_frames(desc: RobotDescription, q: ca.SX, numbers: Constants | None = None) -> ChainFrames:
+    """Every link frame of the chain as nested lists of SX scalars (the description's numbers
+    read through ``numbers``: constants by default)."""
+    numbers = numbers or Constants()
+    links = [numbers.matrix(desc.base)]
     placed = []
     for i, joint in enumerate(desc.joints):
-        F = matmul(links[-1], _floats(joint.placement.matrix))
+        F = matmul(links[-1], numbers.matrix(joint.placement.matrix))
         placed.append(F)
         value = (ca.cos(q[i]), ca.sin(q[i])) if joint.revolute else q[i]
         links.append(matmul(F, motion(joint.type, [float(a) for a in joint.axis], value)))
-    tool = matmul(links[-1], _floats(desc.tool_placement.matrix))
+    tool = matmul(links[-1], numbers.matrix(desc.tool_placement.matrix))
     return ChainFrames(links, placed, tool)
 
 
@@ -137,65 +182,142 @@ def _function_name(frame: str) -> str:
     return "frame_" + re.sub(r"\W", "_", frame)
 
 
-def build_symbolic(desc: RobotDescription) -> SymbolicModel:
-    """Build every CasADi ``Function`` of the robot from its description."""
-    n = desc.dof
-    q = ca.SX.sym("q", n)
-    chain = chain_frames(desc, q)
+def _expressions(desc: RobotDescription, q: ca.SX, numbers: Constants) -> dict:
+    """Every expression of the model, dense, by name (``frames``: the named frames' T_world)."""
+    chain = chain_frames(desc, q, numbers)
     T_tool = _to_sx(chain.tool)
     p = T_tool[:3, 3]
-    J = ca.jacobian(p, q)
-    linear, angular = [], []
+    linear, angular, drawing = [], [], []
     for i, joint in enumerate(desc.joints):
         F = _to_sx(chain.joints[i])
         z = F[:3, :3] @ ca.DM(np.asarray(joint.axis, dtype=float))
-        origin = F[:3, 3]
-        if joint.revolute:
-            linear.append(ca.cross(z, p - origin))
-            angular.append(z)
-        else:
-            linear.append(z)
-            angular.append(ca.SX.zeros(3, 1))
-    J_geo = ca.horzcat(*linear)
-    J_pose = ca.vertcat(J_geo, ca.horzcat(*angular))
-    V = 0
-    coms = []
-    for body in desc.bodies:
-        com = transform_point(chain.links[body.joint], [float(c) for c in body.com])
-        coms.append(ca.vertcat(*com))
-        V = V + body.mass * desc.gravity * com[2]
-    V = V + 0 * q[0]
-    com_positions = ca.densify(ca.horzcat(*coms) + 0 * q[0]) if coms else ca.DM.zeros(3, 0)
-    g = ca.gradient(V, q)
-    drawing = []
-    for i, joint in enumerate(desc.joints):
+        linear.append(ca.cross(z, p - F[:3, 3]) if joint.revolute else z)
+        angular.append(z if joint.revolute else ca.SX.zeros(3, 1))
         align = np.eye(4)
         align[:3, :3] = axis_alignment(joint.axis)
-        drawing.append(_to_sx(chain.joints[i]) @ ca.DM(align))
+        drawing.append(F @ ca.DM(align))
     drawing.append(T_tool)
-    all_frames = ca.horzcat(*drawing)
-    qn = ["q"]
-    T_tool, p, J, J_geo, J_pose, g, all_frames = (
-        ca.densify(x) for x in (T_tool, p, J, J_geo, J_pose, g, all_frames)
-    )
-    named: dict[str, ca.Function] = {}
-    for frame in desc.frames:
-        if frame.name == TOOL:
-            continue
-        T = ca.densify(_to_sx(matmul(chain.links[frame.joint], _floats(frame.placement.matrix))))
-        named[frame.name] = ca.Function(_function_name(frame.name), [q], [T], qn, ["T_world_frame"])
-    named[TOOL] = ca.Function(_function_name(TOOL), [q], [T_tool], qn, ["T_world_frame"])
-    return SymbolicModel(
-        fk=ca.Function("fk", [q], [T_tool], qn, ["T_world_tool"]),
-        position=ca.Function("position", [q], [p], qn, ["p_world"]),
-        jacobian=ca.Function("jacobian", [q], [J], qn, ["J"]),
-        jacobian_geometric=ca.Function("jacobian_geometric", [q], [J_geo], qn, ["J"]),
-        gravity=ca.Function("gravity", [q], [g], qn, ["g"]),
-        potential=ca.Function("potential", [q], [V], qn, ["V"]),
-        frames=ca.Function("frames", [q], [all_frames], qn, ["frames"]),
-        kinematics=ca.Function("kinematics", [q], [p, J], qn, ["p_world", "J"]),
-        q=q,
-        jacobian_pose=ca.Function("jacobian_pose", [q], [J_pose], qn, ["J"]),
-        frame_functions=MappingProxyType(named),
-        com_positions=ca.Function("com_positions", [q], [com_positions], qn, ["com_world"]),
-    )
+    V, coms = 0, []
+    for body in desc.bodies:
+        com = transform_point(chain.links[body.joint], numbers.vector(body.com, structural=False))
+        coms.append(ca.vertcat(*com))
+        V = V + numbers.scalar(body.mass * desc.gravity, structural=False) * com[2]
+    V = V + 0 * q[0]
+    J_geo = ca.horzcat(*linear)
+    named = {
+        frame.name: _to_sx(matmul(chain.links[frame.joint], numbers.matrix(frame.placement.matrix)))
+        for frame in desc.frames
+        if frame.name != TOOL
+    }
+    named[TOOL] = T_tool
+    dense = {
+        "T_tool": T_tool,
+        "p": p,
+        "J": ca.jacobian(p, q),
+        "J_geo": J_geo,
+        "J_pose": ca.vertcat(J_geo, ca.horzcat(*angular)),
+        "g": ca.gradient(V, q),
+        "frames": ca.horzcat(*drawing),
+        "coms": ca.horzcat(*coms) + 0 * q[0] if coms else ca.DM.zeros(3, 0),
+    }
+    out = {name: ca.densify(value) for name, value in dense.items()}
+    out["V"] = V
+    out["named"] = {name: ca.densify(T) for name, T in named.items()}
+    return out
+
+
+_FUNCTIONS = (
+    # name, expression, output name
+    ("fk", "T_tool", "T_world_tool"),
+    ("position", "p", "p_world"),
+    ("jacobian", "J", "J"),
+    ("jacobian_geometric", "J_geo", "J"),
+    ("gravity", "g", "g"),
+    ("potential", "V", "V"),
+    ("frames", "frames", "frames"),
+    ("jacobian_pose", "J_pose", "J"),
+    ("com_positions", "coms", "com_world"),
+)
+
+
+def _model(desc: RobotDescription, numbers: Constants) -> SymbolicModel:
+    """The model's functions of q (and, for :class:`Inputs`, of the numbers' vector r)."""
+    q = ca.SX.sym("q", desc.dof)
+    e = _expressions(desc, q, numbers)
+    inputs, names = [q], ["q"]
+    if isinstance(numbers, Inputs):
+        inputs, names = [q, numbers.r], ["q", "r"]
+
+    def function(name: str, outputs: list, output_names: list[str]) -> ca.Function:
+        return ca.Function(name, inputs, outputs, names, output_names)
+
+    functions = {name: function(name, [e[key]], [out]) for name, key, out in _FUNCTIONS}
+    functions["kinematics"] = function("kinematics", [e["p"], e["J"]], ["p_world", "J"])
+    named = {
+        frame: function(_function_name(frame), [T], ["T_world_frame"]) for frame, T in e["named"].items()
+    }
+    return SymbolicModel(q=q, frame_functions=MappingProxyType(named), **functions)
+
+
+def build_symbolic(desc: RobotDescription) -> SymbolicModel:
+    """Build every CasADi ``Function`` of the robot (of q) from its description."""
+    return _model(desc, Constants())
+
+
+@dataclass(frozen=True)
+class ParametricModel:
+    """The robot's functions of (q, r): r holds the description's numbers (:class:`Inputs`), so
+    that robots of the same *structure* (the same file but for its numbers) share them, and
+    the solvers' compiled code with them.
+
+    Attributes:
+        model: The functions, each with inputs ``q`` and ``r``.
+        values: r for this robot.
+        structure: A digest of the expressions: equal for two robots exactly when their
+            functions of (q, r) are the same.
+    """
+
+    model: SymbolicModel
+    values: np.ndarray
+    structure: str
+
+    def at(self, r) -> BoundModel:
+        """The functions at this r (a symbol or a value), called with q alone."""
+        return BoundModel(self.model, r)
+
+
+class BoundModel:
+    """A :class:`ParametricModel`'s functions at a fixed r, with :class:`SymbolicModel`'s
+    interface (``fk(q)``, ``frame(name)(q)``, ``frame_names``…)."""
+
+    __slots__ = ("_model", "_r")
+
+    def __init__(self, model: SymbolicModel, r) -> None:
+        self._model, self._r = model, r
+
+    def __getattr__(self, name: str):
+        if name.startswith("_") or name not in (*self._model.names, "com_positions"):
+            raise AttributeError(name)
+        f = getattr(self._model, name)
+        return lambda q: f(q, self._r)
+
+    @property
+    def frame_names(self) -> tuple[str, ...]:
+        return self._model.frame_names
+
+    def frame(self, name: str):
+        f = self._model.frame(name)
+        return lambda q: f(q, self._r)
+
+
+def build_parametric(desc: RobotDescription) -> ParametricModel:
+    """The robot's :class:`ParametricModel`."""
+    numbers = Inputs()
+    model = _model(desc, numbers)
+    q, r = model.q, numbers.r
+    functions = [getattr(model, name) for name in model.names] + list(model.frame_functions.values())
+    outputs = [out for f in functions for out in f.call([q, r])]
+    names = [f"{f.name()}:{f.name_out(k)}" for f in functions for k in range(f.n_out())]
+    everything = ca.Function("structure", [q, r], outputs, ["q", "r"], names)
+    structure = hashlib.sha256(everything.serialize().encode()).hexdigest()
+    return ParametricModel(model, np.asarray(numbers.values, dtype=float), structure)

@@ -26,7 +26,7 @@ from typing import TypeVar
 import casadi as ca
 import numpy as np
 
-from ..cache import CompiledFunction, compile_function
+from ..cache import ENGINES, CompiledFunction, compile_function
 from ..errors import InputError
 from ..fast import PerThread, PerThreadFunction, function_buffer
 from ..validation import as_count, as_number_array
@@ -213,6 +213,14 @@ def mapped(robot, key: object, function: Callable[[], ca.Function], chunk: int, 
     return robot.memo.get(
         ("batch_mapped", key, chunk, compile), lambda: MappedFunction(function(), chunk, compile)
     )
+
+
+def shared_mapped(key: object, function: Callable[[], ca.Function], chunk: int, compile: bool):
+    """The :class:`MappedFunction` of ``function()`` by ``key``, built once for every robot: for
+    functions whose robot numbers are inputs (``key`` then holds the problem's shape), kept in
+    the bounded engine cache (``toolkit.cache.ENGINES``)."""
+    build = lambda: MappedFunction(function(), chunk, compile)  # noqa: E731
+    return ENGINES.get(("batch_mapped", key, chunk, compile), build)
 
 
 def ordered(work: Callable[[int], T], count: int, workers: int, window: int | None = None) -> Iterator[T]:

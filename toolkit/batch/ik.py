@@ -48,7 +48,7 @@ from ..ik.solve import (
 )
 from ..robot import Robot
 from ..validation import as_count, as_positive
-from .chunks import MAX_ITEMS, as_rows, as_workers, mapped
+from .chunks import MAX_ITEMS, as_rows, as_workers, shared_mapped
 from .kinematics import evaluate_rows, row_map
 from .restarts import closed_form_restarts
 
@@ -109,14 +109,14 @@ def _engine_and_functions(robot: Robot, pose: bool, solver: str, compile: bool):
     first attempt's engine and leading function mapped, where ``solve_ik`` makes that attempt."""
     problem = default_problem(robot, "pose" if pose else "position")
     engine = engine_for(problem, solver, compile)
-    key = ("ik_batch", pose, solver, engine.kind)
-    leads = [mapped(robot, key + ("lead",), engine.leading_function, c, compile) for c in CHUNKS]
-    runs = [mapped(robot, key + ("run",), engine.iterations_function, c, compile) for c in CHUNKS]
-    measures = [mapped(robot, key + ("measure",), engine.measure_function, c, compile) for c in CHUNKS]
+    key = ("ik_batch", problem.shape_key(), solver, engine.kind)  # robots of one structure share them
+    leads = [shared_mapped(key + ("lead",), engine.leading_function, c, compile) for c in CHUNKS]
+    runs = [shared_mapped(key + ("run",), engine.iterations_function, c, compile) for c in CHUNKS]
+    measures = [shared_mapped(key + ("measure",), engine.measure_function, c, compile) for c in CHUNKS]
     free = engine.free() if engine.rotates else None
     frees = None
     if free is not None:
-        frees = [mapped(robot, key + ("free_lead",), free.leading_function, c, compile) for c in CHUNKS]
+        frees = [shared_mapped(key + ("free_lead",), free.leading_function, c, compile) for c in CHUNKS]
     return problem, engine, leads, runs, measures, (free, frees)
 
 

@@ -95,18 +95,33 @@ class StepSettings(Parameterized):
 
 
 class RobotNumbers(Parameterized):
-    """The robot's numbers a step reads, as parameters: joint limits [rad or m], speed limits
-    [rad/s or m/s] and its characteristic length [m] (``Robot.characteristic_length``)."""
+    """The robot's numbers a step reads, as parameters: its geometry (the file's numbers, see
+    :class:`toolkit.symbolic.Inputs`), joint limits [rad or m], speed limits [rad/s or m/s] and
+    its characteristic length [m] (``Robot.characteristic_length``)."""
 
+    geometry = Parameter(lambda owner, v: np.asarray(v, dtype=float), "The chain's numbers (r).")
     lower = Parameter(lambda owner, v: np.asarray(v, dtype=float), "Lower joint limits.")
     upper = Parameter(lambda owner, v: np.asarray(v, dtype=float), "Upper joint limits.")
     velocity = Parameter(lambda owner, v: np.asarray(v, dtype=float), "Joint speed limits.")
     length = Parameter(lambda owner, v: float(v), "The arm's characteristic length [m].")
 
     def __init__(self, robot) -> None:
+        self.geometry = robot.parametric.values
         self.lower, self.upper = robot.lower, robot.upper
         self.velocity, self.length = robot.velocity_limit, robot.characteristic_length
         self._seal()
+
+
+class SymbolicArm:
+    """What tasks and constraints build their expressions from inside a solver: the robot's
+    :attr:`~toolkit.robot.Robot.parametric` model at the symbols of its numbers (``casadi``,
+    called with q alone), its joint count and frame names. It holds no number of the robot."""
+
+    __slots__ = ("casadi", "dof", "frame_names")
+
+    def __init__(self, robot, geometry) -> None:
+        self.casadi = robot.parametric.at(geometry)
+        self.dof, self.frame_names = robot.dof, list(robot.frame_names)
 
 
 def _checked(robot, tasks, constraints) -> tuple[list[Task], list[Constraint]]:
@@ -145,8 +160,9 @@ class Problem:
         self._defaults: tuple[int, np.ndarray] | None = None
 
     def shape_key(self) -> tuple:
-        """What the compiled functions of this problem depend on (with the robot's identity)."""
-        return (self.robot.identity, *(owner.shape_key() for owner in self.owners))
+        """What the compiled functions of this problem depend on: the robot's structure, the
+        kinds and sizes of the tasks, constraints and settings (not their numbers)."""
+        return (self.robot.structure, *(owner.shape_key() for owner in self.owners))
 
     def values(self) -> np.ndarray:
         """The ``params`` vector now (read-only; made again after a parameter change)."""
@@ -221,10 +237,10 @@ class Formulation:
     problem of that shape; its numbers are inputs, never read from the objects)."""
 
     def __init__(self, problem: Problem) -> None:
-        self.robot = problem.robot
+        self._robot = problem.robot  # its structure only: SymbolicArm reads no number of it
         self.tasks, self.constraints, self.settings = problem.tasks, problem.constraints, problem.settings
         self.owners = problem.owners
-        self.n = self.robot.dof
+        self.n = problem.robot.dof
         self.target_slices, self.target_size = problem.target_slices, problem.target_size
         self.param_size = int(problem.values().size)
         self.error_parts = problem.error_parts
@@ -259,15 +275,19 @@ class Formulation:
             c["robot"] = numbers
         return numbers, settings, tasks, constraints
 
+    def arm(self, params) -> SymbolicArm:
+        """The robot at the geometry symbols of ``params`` (see :class:`SymbolicArm`)."""
+        return SymbolicArm(self._robot, self.symbols(params)[0]["geometry"])
+
     # -- the functions of symbolic q (built once; callable on any expression) ---------------
     def errors_function(self) -> ca.Function:
         """q, targets, params → the tasks' error norms (see ``error_parts``)."""
         if "errors" not in self._functions:
             q, targets, params = self._symbols()
             _, _, task_p, _ = self.symbols(params)
-            out = []
+            arm, out = self.arm(params), []
             for task, s, p in zip(self.tasks, self.target_slices, task_p):
-                e, _ = task.residual(self.robot, q, targets[s], p)
+                e, _ = task.residual(arm, q, targets[s], p)
                 out.extend(task.error_norms(e, p))
             self._functions["errors"] = ca.Function("errors", [q, targets, params], [ca.vertcat(*out)])
         return self._functions["errors"]
@@ -319,9 +339,9 @@ class Formulation:
         eye = ca.DM.eye(self.n)
         H = (st["regularization"] + w_bias) * eye
         g = -w_bias * v_bias
-        primary, errors, posture = [], [], []
+        primary, errors, posture, arm = [], [], [], self.arm(params)
         for task, s, p in zip(self.tasks, self.target_slices, task_p):
-            e, J = task.residual(self.robot, q, targets[s], p)
+            e, J = task.residual(arm, q, targets[s], p)
             errors.extend(task.error_norms(e, p))
             if isinstance(task, PostureTask) and task.null_space:
                 posture.append((e, p))
@@ -402,10 +422,9 @@ class Formulation:
             return ca.DM.zeros(0, self.n), ca.DM.zeros(0, 1), ca.DM.zeros(0, 1)
         mode = self.settings.displacement if displacement is None else displacement
         _, _, _, constraint_p = self.symbols(params)
+        arm = self.arm(params)
         parts = [
-            c.rows(self.robot, q, dt, mode, p)
-            for c, p in zip(self.constraints, constraint_p)
-            if c.row_count > 0
+            c.rows(arm, q, dt, mode, p) for c, p in zip(self.constraints, constraint_p) if c.row_count > 0
         ]
         return tuple(ca.vertcat(*[part[i] for part in parts]) for i in range(3))
 

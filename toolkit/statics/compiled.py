@@ -1,6 +1,7 @@
 """The compiled statics of :func:`toolkit.allocate_force`: τ = Jᵀ F + g and the checks of the
-rows in one call, and the exact nearest force by enumeration; one of each per robot and number
-of rows, the rows' numbers an input (``toolkit.cache.ENGINES``)."""
+rows in one call, and the exact nearest force by enumeration; one of each per robot structure
+(:attr:`toolkit.robot.Robot.structure`) and number of rows, the robot's and the rows' numbers
+inputs (``toolkit.cache.ENGINES``)."""
 
 from __future__ import annotations
 
@@ -25,11 +26,11 @@ def _rows_symbols(k: int, n: int, sym=ca.SX.sym):
 
 
 def _statics_function(robot, k: int) -> ca.Function:
-    n = robot.dof
-    q, F = ca.SX.sym("q", n), ca.SX.sym("F", 3)
+    n, model = robot.dof, robot.parametric.model
+    q, F, r = ca.SX.sym("q", n), ca.SX.sym("F", 3), ca.SX.sym("r", model.kinematics.size1_in(1))
     rows, lo, hi, R = _rows_symbols(k, n)
-    _, J = robot.casadi.kinematics(q)
-    g = robot.casadi.gravity(q)
+    _, J = model.kinematics(q, r)
+    g = model.gravity(q, r)
     sigma_min, sigma_max = singular_value_range(J)
     ratio = ca.DM(0.0) if n < 3 else sigma_min / ca.fmax(sigma_max, 1e-300)  # < 3 joints: always lost
     tau = J.T @ F + g
@@ -38,9 +39,9 @@ def _statics_function(robot, k: int) -> ca.Function:
     flags = ca.vertcat(ratio, within, ca.sum1(tau), gravity_ok, ca.mmax(ca.fabs(F)))
     return ca.Function(
         "statics",
-        [q, F, rows],
+        [q, F, rows, r],
         [ca.densify(tau), ca.densify(J), ca.densify(g), flags],
-        ["q", "F", "rows"],
+        ["q", "F", "rows", "r"],
         ["tau", "J", "g", "flags"],
     )
 
@@ -64,8 +65,8 @@ def _nearest_function(robot, k: int) -> ca.Function:
 
 
 class Allocator:
-    """The compiled statics of one robot and number of rows, shared by threads (each evaluates
-    through its own :class:`Workspace`)."""
+    """The compiled statics of one robot structure and number of rows, shared by threads (each
+    evaluates through its own :class:`Workspace`) and by the robots of that structure."""
 
     def __init__(self, robot, k: int) -> None:
         self.robot, self.k = robot, k
@@ -81,8 +82,8 @@ class Allocator:
 
 
 def allocator(robot, rows: EffortRows) -> Allocator:
-    """The :class:`Allocator` of ``robot`` and as many rows as ``rows``, built once."""
-    key = ("allocator", robot.identity, rows.k)
+    """The :class:`Allocator` of ``robot``'s structure and as many rows as ``rows``, built once."""
+    key = ("allocator", robot.structure, rows.k)
     return ENGINES.get(key, lambda: Allocator(robot, rows.k))
 
 
@@ -92,19 +93,24 @@ class Workspace:
     def __init__(self, allocator: Allocator) -> None:
         self.allocator = allocator
         self.f = BufferedFunction(allocator.statics)
-        self.q_in, self.F_in, self.rows_in = self.f.flat_inputs
+        self.q_in, self.F_in, self.rows_in, self.r_in = self.f.flat_inputs
         self.tau, _, self.g, self.flags = self.f.flat_outputs
         self.J = self.f.outputs[1]
         self._rows: np.ndarray | None = None
+        self._geometry: np.ndarray | None = None
         self._nearest: BufferedFunction | None = None
         self.qps: dict[str, DenseQP] = {}
 
-    def evaluate(self, q: np.ndarray, F: np.ndarray, rows: EffortRows) -> list[float]:
-        """The statics at (q, F) within ``rows``: their flags (``FLAGS``), the outputs in the
-        buffers ``tau``, ``J``, ``g``."""
+    def evaluate(self, q: np.ndarray, F: np.ndarray, rows: EffortRows, geometry: np.ndarray) -> list[float]:
+        """The statics at (q, F) within ``rows`` of the robot of numbers ``geometry``
+        (``Robot.parametric.values``): their flags (``FLAGS``), the outputs in the buffers
+        ``tau``, ``J``, ``g``."""
         if rows.values is not self._rows:  # the rows' numbers: written when they are other ones
             self.rows_in[:] = rows.values
             self._rows = rows.values
+        if geometry is not self._geometry:  # so are the robot's
+            self.r_in[:] = geometry
+            self._geometry = geometry
         self.q_in[:] = q
         self.F_in[:] = F
         self.f.evaluate()

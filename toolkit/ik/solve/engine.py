@@ -162,8 +162,9 @@ def default_problem(robot: Robot, kind: str) -> Problem:
 
 
 def engine_for(problem: Problem, solver: str, compile: bool, leading_calls: int = LEADING_CALLS) -> IKEngine:
-    """The :class:`IKEngine` of ``problem``'s shape, built once (the engine cache is bounded)."""
-    key = ("ik_engine", problem.shape_key(), solver, compile, leading_calls)
+    """The :class:`IKEngine` of ``problem``'s robot and shape (the engine cache is bounded); its
+    compiled functions are those of every robot of the same structure (:func:`compiled_for`)."""
+    key = ("ik_engine", problem.robot.identity, problem.shape_key(), solver, compile, leading_calls)
     return ENGINES.get(key, lambda: IKEngine(problem, solver, compile, leading_calls))
 
 
@@ -175,17 +176,61 @@ def _variables(problem: Problem, form: Formulation) -> list[int] | None:
     return moving if tool_positions and len(moving) < form.n else None
 
 
+@dataclass(frozen=True)
+class Compiled:
+    """The compiled functions of one shape of problem and solver, shared by every robot of the
+    same structure (their numbers are inputs): the formulation, the in-graph solver's name (None
+    for a Python-side one), the joints solved for, and the functions (``main``: the iterations,
+    ``lead``: the leading calls, ``measure``: errors, violation and merit; ``position``: the tool
+    point of (q, r))."""
+
+    form: Formulation
+    kind: str | None
+    variables: list[int] | None
+    main: CompiledFunction | None
+    lead: CompiledFunction | None
+    measure: CompiledFunction
+    position: CompiledFunction
+
+    @classmethod
+    def build(cls, problem: Problem, solver: str, mode: str | None, leading_calls: int) -> Compiled:
+        form = Formulation(problem)
+        variables = _variables(problem, form)
+        kind, main, lead = None, None, None
+        if solver in IN_GRAPH:
+            kind = in_graph_solver(form, variables) if solver in ("auto", "casadi") else solver
+            iterations = iterations_function(form, kind, ITERATIONS_PER_CALL, variables, "ik_iterations")
+            main = compile_function(iterations, mode)
+            lead = compile_function(leading_function(form, kind, variables, leading_calls), mode)
+        else:
+            PythonQP(form.n, form.k, solver)  # fail now if the backend is missing
+        measure = compile_function(_measure_function(form), mode)
+        position = compile_function(problem.robot.parametric.model.position, mode)
+        return cls(form, kind, variables, main, lead, measure, position)
+
+
+def compiled_for(
+    problem: Problem, solver: str, compile: bool, leading_calls: int = LEADING_CALLS
+) -> Compiled:
+    """The :class:`Compiled` functions of ``problem``'s shape, built once (bounded cache)."""
+    key = ("ik_compiled", problem.shape_key(), solver, compile, leading_calls)
+    mode = None if compile else "off"
+    return ENGINES.get(key, lambda: Compiled.build(problem, solver, mode, leading_calls))
+
+
 class IKEngine:
-    """Compiled LM-QP iterations for one shape of problem and solver, shared by threads (each
-    calls through its own buffers). The numbers, targets and tolerances come in at each call."""
+    """The full IK's compiled iterations for one robot and shape of problem and solver, shared by
+    threads (each calls through its own buffers). The numbers, targets and tolerances come in
+    at each call; the compiled functions are shared with the robots of the same structure."""
 
     def __init__(
         self, problem: Problem, solver: str, compile: bool, leading_calls: int = LEADING_CALLS
     ) -> None:
         robot = self.robot = problem.robot
-        self.form = form = Formulation(problem)
+        self.compiled = c = compiled_for(problem, solver, compile, leading_calls)
+        self.form, self.kind, self.variables = c.form, c.kind, c.variables
         self.solver, self.compile, self.leading_calls = solver, compile, leading_calls
-        self.parts = form.error_parts
+        self.parts = self.form.error_parts
         firsts = {kind: i for i, (k, kind) in reversed(list(enumerate(self.parts))) if k == 0}
         self.first_position: int | None = firsts.get("position")
         """Index, in the errors, of the first task's position error (None if it has none)."""
@@ -197,8 +242,10 @@ class IKEngine:
         )
         """The size of the same tasks' parameters without the constraints' (a prefix)."""
         self.limits = [c for c in problem.constraints if isinstance(c, LinearJointLimit)]
-        self.variables = _variables(problem, form)
-        self.kind = self._functions(problem, None if compile else "off")
+        self.iterations_per_call = ITERATIONS_PER_CALL if self.kind is not None else 1
+        self._main = c.main
+        geometry = robot.parametric.values
+        self._workspaces = PerThread(lambda: _EngineWorkspace(c, geometry, solver))
         self.n, self.q_shape = robot.dof, (robot.dof,)
         self.joint_names = list(robot.joint_names)
         self.lower, self.upper = robot.lower.tolist(), robot.upper.tolist()
@@ -209,26 +256,6 @@ class IKEngine:
         self._tolerances: dict[tuple[float, float], tuple[float, ...]] = {}
         self._free: IKEngine | None = None
         self._problem = problem  # the first problem of this shape: the unbounded attempt's shape
-
-    def _functions(self, problem: Problem, mode: str | None) -> str | None:
-        """Build the compiled functions and the per-thread buffers; the in-graph solver's name
-        (None for a Python-side one)."""
-        form, solver = self.form, self.solver
-        kind, f, lead = None, None, None
-        if solver in IN_GRAPH:
-            kind = in_graph_solver(form, self.variables) if solver in ("auto", "casadi") else solver
-            self.kind = kind
-            f = compile_function(self.iterations_function(), mode)
-            lead = compile_function(self.leading_function(), mode)
-        else:
-            PythonQP(form.n, form.k, solver)  # fail now if the backend is missing
-        self.iterations_per_call = ITERATIONS_PER_CALL if kind is not None else 1
-        self._main = f
-        evaluate = compile_function(_measure_function(form), mode)
-        position = compile_function(problem.robot.casadi.position, mode)
-        python_qp = None if kind is not None else solver
-        self._workspaces = PerThread(lambda: _EngineWorkspace(f, lead, evaluate, position, python_qp, form))
-        return kind
 
     @property
     def compile_info(self) -> CompileInfo:
@@ -450,7 +477,7 @@ def leading_function(
     return ca.Function(
         name,
         [raw, targets, tolerances, budget, params],
-        [ca.vertcat(finish(state, projected), *path)],
+        [ca.vertcat(finish(state, projected, params), *path)],
         ["q", "targets", "tolerances", "max_iterations", "params"],
         ["out"],
     )
@@ -489,11 +516,11 @@ def _loop_functions(form: Formulation, name: str) -> tuple[ca.Function, ca.Funct
     state, done, _, value, violation, best_merit, best_violation = (s[i] for i in range(7))
     q, errors = s[7 : 7 + n], s[7 + n : 7 + n + m]
     best_q, best_errors = s[7 + n + m : 7 + 2 * n + m], s[7 + 2 * n + m :]
-    position = form.robot.casadi.position
+    position = form.arm(params).casadi.position
     projected = ca.SX.sym("projected")
     info = ca.vertcat(state, done, projected, violation, value, best_violation, best_merit)
     parts = [info, q, errors, position(q), best_q, best_errors, position(best_q)]
-    finish = ca.Function(f"{name}_finish", [s, projected], [ca.vertcat(*parts)])
+    finish = ca.Function(f"{name}_finish", [s, projected, params], [ca.vertcat(*parts)])
     return start, update, finish
 
 
@@ -531,18 +558,21 @@ def _update(s, qk, worst, allowed, measured, n: int, m: int):
 
 
 class _EngineWorkspace:
-    """One thread's buffers of an :class:`IKEngine`."""
+    """One thread's buffers of an :class:`IKEngine` (the robot's numbers ``geometry`` written
+    once into the tool point's function)."""
 
-    def __init__(self, f, lead, evaluate, position, solver: str | None, form: Formulation) -> None:
-        self.f = None if f is None else BufferedFunction(f)
-        self.lead = None if lead is None else BufferedFunction(lead)
-        self.evaluate = BufferedFunction(evaluate)
+    def __init__(self, c: Compiled, geometry: np.ndarray, solver: str) -> None:
+        self.f = None if c.main is None else BufferedFunction(c.main)
+        self.lead = None if c.lead is None else BufferedFunction(c.lead)
+        self.evaluate = BufferedFunction(c.measure)
         self.tolerances: tuple | None = None
         self.params: np.ndarray | None = None
-        self.position = BufferedFunction(position)
+        self.position = BufferedFunction(c.position)
+        self.position.flat_inputs[1][:] = geometry
         self.p_in, self.p_out = self.position.flat_inputs[0], self.position.flat_outputs[0]
-        self.form, self.solver = form, solver or FALLBACK
-        self.qp = None if solver is None else PythonQP(form.n, form.k, solver)
+        python_qp = None if c.kind is not None else solver
+        self.form, self.solver = c.form, python_qp or FALLBACK
+        self.qp = None if python_qp is None else PythonQP(c.form.n, c.form.k, python_qp)
         self._data: BufferedFunction | None = None
 
     def set_inputs(self, tolerances: tuple, params: np.ndarray) -> None:
