@@ -21,8 +21,10 @@ browser:
 	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
 	  else echo "chromium missing and not root: the browser test will be skipped"; fi; }
 
+# one pytest worker per core (pytest-xdist): most tests wait on subprocesses, Chromium or the
+# compiler, so two workers on two cores take about half the time of one
 test: $(STAMP) browser
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto
 
 demo: $(STAMP)
 	$(BIN)/toolkit check phantom --samples 300

@@ -75,7 +75,9 @@ BROKEN = [
 
 
 @pytest.mark.parametrize(
-    ("path", "value", "field", "words"), BROKEN, ids=[f"{b[0]}={b[1]!r}"[:40] for b in BROKEN]
+    ("path", "value", "field", "words"),
+    BROKEN,
+    ids=[f"{b[0]}={'(deleted)' if b[1] is _DELETE else repr(b[1])}"[:40] for b in BROKEN],
 )
 def test_broken_file_names_file_and_field(tmp_path, path, value, field, words):
     file = _write(tmp_path, _set(path, value))
