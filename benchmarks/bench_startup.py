@@ -44,10 +44,10 @@ print(time.perf_counter() - start)
 """
 
 
-def _cold(code: str, *args: str) -> list[list[str]]:
-    """The printed words of ``code`` run in REPEATS new processes, each with an empty cache."""
+def _cold(code: str, *args: str, repeats: int = REPEATS) -> list[list[str]]:
+    """The printed words of ``code`` run in ``repeats`` new processes, each with an empty cache."""
     out = []
-    for _ in range(REPEATS):
+    for _ in range(repeats):
         with tempfile.TemporaryDirectory() as cache:
             env = {**os.environ, "TOOLKIT_CACHE": cache, "TOOLKIT_COMPILE": "background"}
             done = subprocess.run(
@@ -107,6 +107,14 @@ def _warm_new_numbers() -> dict[str, float]:
         ik.step(q, target, 1e-3)
 
     moved = timed(move)
+    toolkit.solve_ik(r, target)
+    cache.wait_for_builds(600)
+    new_design = timed(  # a design sweep: the same file, another length each call
+        lambda k: toolkit.solve_ik(
+            d := toolkit.load_robot("phantom", params={"L2": 0.13 + 1e-4 * k}), d.position(q)
+        ),
+        n=50,
+    )
     engines = len(cache.ENGINES)
     for k in range(1000):
         toolkit.DifferentialIK(
@@ -116,6 +124,7 @@ def _warm_new_numbers() -> dict[str, float]:
         "new_halfspace_offset_ik_s": new_ik,
         "new_task_weight_ik_s": new_weight,
         "plane_offset_set_and_step_s": moved,
+        "new_link_length_load_and_solve_ik_s": new_design,
         "engines_added_by_1000_offsets": len(cache.ENGINES) - engines,
     }
 
@@ -123,7 +132,7 @@ def _warm_new_numbers() -> dict[str, float]:
 def main() -> dict:
     print("startup and new numbers (goals of 'Numbers are inputs'; cold: new processes, empty cache)")
     results: dict[str, float | str] = {}
-    results["import_s"] = _median(_cold(IMPORT))
+    results["import_s"] = _median(_cold(IMPORT, repeats=3 * REPEATS))  # short: more of them
     for name, args in (
         ("phantom", ("phantom",)),
         ("puma560", ("puma560",)),
@@ -143,6 +152,12 @@ def main() -> dict:
         ("new HalfSpace offset: new DifferentialIK + step", "new_halfspace_offset_ik_s", 1e-3, "s"),
         ("new task weight: new DifferentialIK + step", "new_task_weight_ik_s", 1e-3, "s"),
         ("plane.offset = x, then step", "plane_offset_set_and_step_s", 1e-3, "s"),
+        (
+            "new L2: load_robot(params=…) + solve_ik (no build)",
+            "new_link_length_load_and_solve_ik_s",
+            0.1,
+            "s",
+        ),
         ("engines added by 1,000 offsets", "engines_added_by_1000_offsets", 1, ""),
     ]
     print(f"  {'metric':52} {'measured':>12} {'goal':>10}  met")
