@@ -3,6 +3,9 @@ to convergence, so that it compiles into straight-line code.
 
 - :func:`extreme_eigenvalues`: smallest and largest eigenvalue of a symmetric matrix of any
   size (closed forms up to 3 × 3, cyclic Jacobi sweeps beyond);
+- :func:`eigenvalue_bounds`: a lower bound of the smallest and an upper bound of the largest
+  eigenvalue of a symmetric positive semi-definite matrix, for a few hundred operations (the
+  Jacobi sweeps of a 6 × 6 take about 9,000): enough to know that a step needs no damping;
 - :func:`rotation_log`: the rotation vector of a rotation matrix (the log map), robust at
   0 and at π;
 - :func:`angular_jacobian`: the world-axes angular-velocity Jacobian of a rotation R(q).
@@ -73,6 +76,45 @@ def extreme_eigenvalues(M):
     if n == 3:
         return _sym3(M)
     return _jacobi(M)
+
+
+def eigenvalue_bounds(G):
+    """(ℓ, u) with ℓ ≤ λ_min(G) and λ_max(G) ≤ u for a symmetric positive semi-definite G.
+
+    ``u = tr G``; ``ℓ = 1/‖G⁻¹‖_F`` (‖G⁻¹‖₂ = 1/λ_min ≤ ‖G⁻¹‖_F ≤ √n/λ_min, so ℓ is within a
+    factor √n of λ_min), G⁻¹ from its LDLᵀ factors; ℓ = 0 when a pivot is not positive (G
+    singular to round-off)."""
+    n = G.shape[0]
+    L = [[ca.SX(0.0)] * n for _ in range(n)]
+    d = []
+    for j in range(n):
+        dj = G[j, j] - sum((L[j][k] ** 2 * d[k] for k in range(j)), ca.SX(0.0))
+        d.append(dj)
+        safe = ca.if_else(dj > 1e-300, dj, 1.0)
+        for i in range(j + 1, n):
+            L[i][j] = (G[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0.0))) / safe
+    Z = [[ca.SX(1.0 if i == j else 0.0) for j in range(n)] for i in range(n)]  # Z = L⁻¹ (unit lower)
+    for i in range(n):
+        for j in range(i):
+            Z[i][j] = -sum((L[i][k] * Z[k][j] for k in range(j, i)), ca.SX(0.0))
+    inv_d = [1.0 / ca.if_else(dk > 1e-300, dk, 1.0) for dk in d]
+    frobenius2 = ca.SX(0.0)
+    for i in range(n):  # (G⁻¹)_ij = Σ_k Z_ki Z_kj / d_k, k ≥ max(i, j)
+        for j in range(i, n):
+            entry = sum((Z[k][i] * Z[k][j] * inv_d[k] for k in range(j, n)), ca.SX(0.0))
+            frobenius2 = frobenius2 + (1 if i == j else 2) * entry**2
+    positive = d[0] > 1e-300
+    for dk in d[1:]:
+        positive = ca.logic_and(positive, dk > 1e-300)
+    lower = ca.if_else(positive, 1.0 / ca.sqrt(ca.fmax(frobenius2, 1e-300)), 0.0)
+    return lower, ca.trace(G)
+
+
+def singular_value_bounds(J):
+    """(ℓ, u) with ℓ ≤ σ_min(J) and σ_max(J) ≤ u (:func:`eigenvalue_bounds` of the Gram matrix)."""
+    m, n = J.shape
+    lower, upper = eigenvalue_bounds(J @ J.T if m <= n else J.T @ J)
+    return ca.sqrt(lower), ca.sqrt(ca.fmax(upper, 0.0))
 
 
 def singular_value_range(J):

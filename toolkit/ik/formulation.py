@@ -34,7 +34,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError
-from ..linalg import singular_value_range
+from ..linalg import singular_value_bounds, singular_value_range
 from ..qp.enumeration import MAX_ENUMERATED, enumerated_qp_size
 from ..validation import as_positive
 from .limits import Constraint, JointLimits, LinearJointLimit, VelocityLimits
@@ -218,6 +218,12 @@ class Problem:
         return [(k, part) for k, t in enumerate(self.tasks) for part in t.parts]
 
 
+UNDAMPED_RATIO = 1e-2
+"""σ_min / σ_max at or above which (with σ_min ≥ ε) a step's fast branch skips the exact σ_min: far
+from the escape's 1e-3 (``toolkit.ik.diffik.ESCAPE_SIGMA_RATIO``), and a Gram matrix conditioned
+well enough (κ ≤ 1e4) for its LDLᵀ bound to hold to round-off."""
+
+
 def parameter_symbols(owners: list[Parameterized], params) -> list[dict]:
     """Each owner's parameters as named slices of the ``params`` symbol (arrays reshaped)."""
     out, at = [], 0
@@ -275,6 +281,13 @@ class Formulation:
             c["robot"] = numbers
         return numbers, settings, tasks, constraints
 
+    def targets_valid(self, targets):
+        """1 where every task's target passes its ``target_valid`` (rotations are rotations)."""
+        flag = ca.DM(1.0)
+        for task, s in zip(self.tasks, self.target_slices):
+            flag = ca.logic_and(flag, task.target_valid(targets[s]))
+        return flag
+
     def arm(self, params) -> SymbolicArm:
         """The robot at the geometry symbols of ``params`` (see :class:`SymbolicArm`)."""
         return SymbolicArm(self._robot, self.symbols(params)[0]["geometry"])
@@ -291,6 +304,16 @@ class Formulation:
                 out.extend(task.error_norms(e, p))
             self._functions["errors"] = ca.Function("errors", [q, targets, params], [ca.vertcat(*out)])
         return self._functions["errors"]
+
+    def sigma_function(self) -> ca.Function:
+        """q, targets, params → σ_min, σ_max of the tasks' stacked Jacobian, exactly (what a step's
+        fast branch skips where it proves no damping is needed, :attr:`bounds_sigma`)."""
+        if "sigma" not in self._functions:
+            q, targets, params = self._symbols()
+            d = self.expressions(q, ca.DM(1.0), targets, ca.DM.zeros(self.n), ca.DM(0.0), params)
+            outputs = [d["sigma_min"], d["sigma_max"]]
+            self._functions["sigma"] = ca.Function("sigma", [q, targets, params], outputs)
+        return self._functions["sigma"]
 
     def violation_function(self) -> ca.Function:
         """q, params → the largest violation of the row constraints at q [their units], 0 inside."""
@@ -352,10 +375,10 @@ class Formulation:
                 primary.append((ca.sqrt(p["weight"]) * J, e))
         J_s = ca.vertcat(*[J for J, _ in primary]) if primary else None
         sigma_min, sigma_max, lam2 = self._damping(J_s, primary, st)
-        H = H + lam2 * eye
+        H_free, H = H, H + lam2 * eye
         for e, p in posture:
             N = eye if J_s is None else eye - J_s.T @ ca.solve(J_s @ J_s.T + self._mu(numbers), J_s)
-            H = H + p["weight"] * N
+            H, H_free = H + p["weight"] * N, H_free + p["weight"] * N
             g = g - p["weight"] * (N @ (p["gain"] * e / dt))
         lb, ub = self._box(q, dt, params)
         A, lA, uA = self._rows(q, dt, params)
@@ -373,7 +396,28 @@ class Formulation:
             "sigma_max": sigma_max,
             "damping": lam2,
             "outside": outside,
+            "H_free": H_free,
+            "undamped": self._undamped(J_s, st),
         }
+
+    @property
+    def bounds_sigma(self) -> bool:
+        """The step's fast branch bounds σ_min instead of computing it (:meth:`_undamped`): a
+        differential IK whose stacked Jacobian has more than 3 rows (the Jacobi sweeps of its
+        Gram matrix cost about 9,000 operations for 6 rows; the bounds about 700)."""
+        rows = sum(t.rows for t in self.tasks if t.needs_target and not isinstance(t, PostureTask))
+        return not self.settings.displacement and rows > 3
+
+    def _undamped(self, J_s, st: dict):
+        """1 where the bounds of :func:`~toolkit.linalg.singular_value_bounds` prove that
+        σ_min ≥ ε (so λ² = 0: ``H_free`` is the QP's H) with room for the bounds' round-off,
+        and that σ_min ≥ UNDAMPED_RATIO σ_max (far from a singularity: no escape); else 0, and
+        the step computes σ_min exactly. Always 1 without :attr:`bounds_sigma`."""
+        if J_s is None or not self.bounds_sigma:
+            return ca.DM(1.0)
+        floor, ceiling = singular_value_bounds(J_s)
+        margin = ca.logic_and(floor >= st["sigma_threshold"] * (1 + 1e-3), floor >= UNDAMPED_RATIO * ceiling)
+        return ca.if_else(margin, 1.0, 0.0)
 
     def _mu(self, numbers: dict):
         """The posture projector's regularisation, (1e-6 L)² I."""

@@ -27,6 +27,8 @@ before enumerating. The answer is the same, to round-off (each is the exact solu
 
 from __future__ import annotations
 
+import math
+
 import casadi as ca
 import numpy as np
 
@@ -224,6 +226,9 @@ def _solve(form: Formulation, solver: str, args: tuple, variables, name: str, bo
         d = form.expressions(q, dt, targets, v_bias, w_bias, params)
         H, g, lb, ub = d["H"][sub, sub], d["g"][sub], _finite(d["lb"][sub]), _finite(d["ub"][sub])
         base = ca.vertcat(d["sigma_min"], d["damping"], d["outside"], d["sigma_max"])
+        if isinstance(box, _FreeFirst) and form.bounds_sigma:  # no σ: λ² = 0 where "undamped"
+            H, base = d["H_free"][sub, sub], ca.vertcat(math.nan, 0.0, d["outside"], math.nan)
+            box.inside.append(d["undamped"] > 0)
         if form.box_only:
             x, residual = (box or _box_solver(solver, form.settings.displacement))(H, g, lb, ub)
             return _scatter(x, sub, n), ca.DM(0.0), residual, base, d["errors"]
@@ -385,7 +390,9 @@ def step_function(form: Formulation, solver: str, name: str = "ik_step", free_br
     def build(box=None):
         v, slack, residual, base, errors = _solve(form, solver, symbols, None, name, box)
         q_next = form.finish(q, v, dt, targets, params)
-        finite = ca.fabs(ca.sum1(q_next) + ca.sum1(errors) + ca.sum1(base)) < ca.inf
+        # σ_min and σ_max (base[0], base[3]) are NaN where the fast branch did not compute them
+        finite = ca.fabs(ca.sum1(q_next) + ca.sum1(errors) + base[1] + base[2]) < ca.inf
+        finite = ca.logic_and(finite, form.targets_valid(targets))  # hot paths pass them unparsed
         after = form.error_expressions(q_next, targets, params)
         return [q_next, v, ca.vertcat(base, slack, residual, finite, errors, after)]
 

@@ -112,6 +112,17 @@ def _rotation(value, name: str) -> list[float]:
     return _rotation_columns(R.tolist(), name)
 
 
+ROTATION_TOL = 1e-9
+"""Largest entry of Rᵀ R − I of a target rotation (and det R > 0)."""
+
+
+def rotation_valid(R):
+    """1 where the 3 × 3 CasADi expression R is a rotation to ROTATION_TOL, else 0 (the test of
+    :func:`_rotation_columns`, in the compiled step)."""
+    gap = ca.mmax(ca.fabs(R.T @ R - ca.DM.eye(3)))
+    return ca.if_else(ca.logic_and(gap <= ROTATION_TOL, ca.det(R) > 0), 1.0, 0.0)
+
+
 def _rotation_columns(rows: list[list[float]], name: str) -> list[float]:
     (a, b, c), (d, e, f), (g, h, i) = rows
     gap = max(  # of Rᵀ R − I (symmetric: six entries); NaN for a NaN entry (refused below too)
@@ -123,7 +134,7 @@ def _rotation_columns(rows: list[list[float]], name: str) -> list[float]:
         abs(b * c + e * f + h * i),
     )
     det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-    if not (gap <= 1e-9 and det > 0):
+    if not (gap <= ROTATION_TOL and det > 0):
         raise InputError(
             "not a rotation of finite numbers: Rᵀ R must be I and det R = +1 (to 1e-9)", field=name
         )
@@ -164,6 +175,12 @@ class Task(Parameterized):
     def default_target(self, robot) -> np.ndarray | None:
         """The target used when none is given (None: one must be given)."""
         return None
+
+    def target_valid(self, target):
+        """1 where the flat target (a CasADi expression) is one :meth:`parse_target` accepts in
+        what finiteness does not cover (a rotation is one), else 0: the compiled step's check
+        of targets it is given without :meth:`parse_target` (the hot paths)."""
+        return ca.DM(1.0)
 
     def bind(self, robot) -> None:
         """Check the task against ``robot`` (frame names, sizes); raise InputError if it does not fit."""
@@ -250,6 +267,9 @@ class OrientationTask(Task):
         R_target = ca.reshape(target, 3, 3)
         return rotation_log(R_target @ R.T), frame_angular_jacobian(robot, self.frame, q, R)
 
+    def target_valid(self, target):
+        return rotation_valid(ca.reshape(target[:9], 3, 3))
+
     def parse_target(self, robot, value, name: str) -> np.ndarray:
         return np.array(_rotation(value, name))
 
@@ -295,6 +315,9 @@ class PoseTask(Task):
         e = ca.vertcat(p_target - position, s * rotation_log(R_target @ R.T))
         J = ca.vertcat(ca.jacobian(position, q), s * frame_angular_jacobian(robot, self.frame, q, R))
         return e, J
+
+    def target_valid(self, target):
+        return rotation_valid(ca.reshape(target[:9], 3, 3))
 
     def parse_target(self, robot, value, name: str) -> np.ndarray:
         T = np.asarray(value, dtype=float) if not isinstance(value, str) else None
