@@ -9,6 +9,9 @@ PlaCo 0.10 needs pin 3.8, so this runs in a venv of its own (``benchmarks/.venv-
 
 It times what one 1 kHz step costs in PlaCo: set q, update kinematics, move the position
 target, solve (joint and velocity limits on), on the same 20 mm circle as bench_diffik.py.
+
+``bench_placo.py URDF --pose FRAME q1,q2,…`` times a frame (pose) task instead, from the given
+joint values, the frame's position moved on the 20 mm circle of ``bench_arms.py``.
 """
 
 from __future__ import annotations
@@ -51,5 +54,42 @@ def main(urdf: str, calls: int = 3000) -> float:
     return us
 
 
+def pose(urdf: str, frame: str, q0: list[float], calls: int = 3000) -> float:
+    """The median time [µs] of one frame-task step (joint and velocity limits on)."""
+    robot = placo.RobotWrapper(urdf, placo.Flags.ignore_collisions)
+    solver = placo.KinematicsSolver(robot)
+    solver.mask_fbase(True)
+    solver.enable_joint_limits(True)
+    solver.enable_velocity_limits(True)
+    solver.dt = 1e-3
+    for name, value in zip(list(robot.joint_names())[: len(q0)], q0):
+        robot.set_joint(name, value)
+    robot.update_kinematics()
+    start = robot.get_T_world_frame(frame).copy()
+    task = solver.add_frame_task(frame, start)
+    task.configure(frame, "soft", 1.0, 1.0)
+    targets = []
+    for a in np.linspace(0, 2 * np.pi, 1000):
+        T = start.copy()
+        T[:3, 3] += 0.02 * np.array([np.cos(a) - 1, np.sin(a), 0.0])
+        targets.append(T)
+    state_q = robot.state.q.copy()
+    times = np.empty(calls)
+    for k in range(calls + 50):
+        t = time.perf_counter()
+        robot.state.q = state_q
+        robot.update_kinematics()
+        task.T_world_frame = targets[k % len(targets)]
+        solver.solve(True)
+        state_q = robot.state.q
+        if k >= 50:
+            times[k - 50] = time.perf_counter() - t
+    return float(np.median(times) * 1e6)
+
+
 if __name__ == "__main__":
-    main(sys.argv[1])
+    if "--pose" in sys.argv:
+        at = sys.argv.index("--pose")
+        print(pose(sys.argv[1], sys.argv[at + 1], [float(x) for x in sys.argv[at + 2].split(",")]))
+    else:
+        main(sys.argv[1])

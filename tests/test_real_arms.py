@@ -15,6 +15,10 @@ from .conftest import random_q
 
 ROBOTS = Path(__file__).parent / "robots"
 ARMS = {"ur5": "tool0", "panda": "panda_hand"}
+REGULAR = {  # configurations well away from singularities (σ_min 0.2 of the pose Jacobian)
+    "ur5": [0.1, -1.2, 1.5, -0.8, 1.4, 0.3],
+    "panda": [0.1, -0.4, 0.1, -2.0, 0.1, 1.8, 0.5],
+}
 
 
 @pytest.fixture(scope="module", params=sorted(ARMS))
@@ -69,3 +73,67 @@ def test_pose_ik_reaches_poses_of_random_configurations(arm):
         assert np.linalg.norm(reached.translation - T[:3, 3]) <= 1e-6
         assert np.linalg.norm(pin.log3(reached.rotation.T @ T[:3, :3])) <= 1e-5
     assert misses <= 1
+
+
+def _pinocchio_pose(model, data, fid, robot, q):
+    """(T, J): the tool frame's pose and its 6 × n Jacobian (linear, then angular; world axes)."""
+    qf = _full_q(model, robot, q)
+    pin.computeJointJacobians(model, data, qf)
+    pin.framesForwardKinematics(model, data, qf)
+    columns = [model.joints[model.getJointId(n)].idx_v for n in robot.joint_names]
+    J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:, columns]
+    return data.oMf[fid].homogeneous, J
+
+
+def test_a_pose_step_is_its_qp_written_out(arm):
+    """Steps of a pose task along a 1 cm circle: v = (JᵀJ + μ0 I)⁻¹ Jᵀ e / dt with Pinocchio's J
+    and e = (p* − p, log(R* Rᵀ)) where no limit binds and σ_min ≥ ε (no damping); σ_min is
+    numpy's; step_fast gives the same q."""
+    robot, path, tool = arm
+    model = pin.buildModelFromUrdf(str(path))
+    data, fid = model.createData(), model.getFrameId(tool)
+    ik = toolkit.DifferentialIK(robot, [toolkit.PoseTask("tool")])
+    L, dt = robot.characteristic_length, 1e-3
+    q = np.array(REGULAR[robot.name])
+    checked = 0
+    for a in np.linspace(0.0, 2 * np.pi, 40):
+        T, J = _pinocchio_pose(model, data, fid, robot, q)
+        target = T.copy()
+        target[:3, 3] += 2e-6 * np.array([np.cos(a), np.sin(a), 0.5])
+        step = ik.step(q, target, dt)
+        s = np.linalg.svd(J, compute_uv=False)
+        np.testing.assert_allclose(step.sigma_min, s.min(), rtol=1e-10)
+        e = np.concatenate([target[:3, 3] - T[:3, 3], pin.log3(target[:3, :3] @ T[:3, :3].T)])
+        v = np.linalg.solve(J.T @ J + 1e-9 * L * L * np.eye(robot.dof), J.T @ e / dt)
+        if s.min() >= ik.settings.sigma_threshold and np.all(np.abs(v) < robot.velocity_limit):
+            np.testing.assert_allclose(step.v, v, rtol=0, atol=1e-9 * max(1.0, np.abs(v).max()))
+            checked += 1
+        np.testing.assert_array_equal(ik.step_fast(q, target, dt), step.q)
+        q = step.q
+    assert checked >= 30
+
+
+def test_near_a_wrist_singularity_the_step_is_damped_and_its_sigma_exact():
+    robot = toolkit.load_robot(ROBOTS / "ur5.urdf", tool="tool0")
+    ik = toolkit.DifferentialIK(robot, [toolkit.PoseTask("tool")])
+    q = np.array([0.1, -1.2, 1.5, -0.8, 1e-4, 0.3])  # θ5 ≈ 0: wrist axes 4 and 6 aligned
+    T = robot.fk(q)
+    T[:3, 3] += [1e-4, 0.0, 0.0]
+    step = ik.step(q, T, 1e-3)
+    J = np.vstack([robot.jacobian(q), np.asarray(robot.casadi.jacobian_pose(q))[3:]])
+    sigma = np.linalg.svd(J, compute_uv=False).min()
+    assert sigma < ik.settings.sigma_threshold and step.damping > 0
+    np.testing.assert_allclose(step.sigma_min, sigma, rtol=0, atol=1e-10)  # from the Gram matrix: absolute
+
+
+def test_pose_targets_that_are_not_transforms_are_refused(arm):
+    robot, _, _ = arm
+    ik = toolkit.DifferentialIK(robot, [toolkit.PoseTask("tool")])
+    q = (robot.lower + robot.upper) / 2
+    bad = robot.fk(q)
+    bad[:3, :3] *= 1.001  # not a rotation
+    with pytest.raises(toolkit.InputError, match="not a rotation"):
+        ik.step(q, bad, 1e-3)
+    assert np.isnan(ik.step_fast(q, bad, 1e-3)).all()  # step_fast checks nothing: NaN, never a q
+    with pytest.raises(toolkit.InputError, match="4 × 4"):
+        ik.step_fast(q, robot.fk(q)[:3], 1e-3)

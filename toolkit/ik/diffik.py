@@ -25,13 +25,14 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
 from ..cache import ENGINES, CompiledFunction, CompileInfo, compile_function
 from ..errors import InputError, SolverError
-from ..fast import BufferedFunction, PerThread
+from ..fast import BufferedFunction, PerThread, PerThreadFunction
 from ..qp.backends import FALLBACK
 from ..robot import Robot
 from ..validation import as_positive, as_vector
@@ -40,7 +41,7 @@ from .formulation import Formulation, Problem, StepSettings
 from .limits import Constraint, LinearJointLimit, default_constraints
 from .parameters import GENERATION
 from .qp import RESIDUAL_TOL, STAT_NAMES, PythonQP, in_graph_solver, qp_data, step_function
-from .tasks import PositionTask, Task, frame_function
+from .tasks import PoseTask, PositionTask, Task, frame_function
 
 MIN_DT = 1e-9
 """The shortest step accepted by :meth:`DifferentialIK.step` [s] (shorter ones overflow the QP)."""
@@ -58,7 +59,7 @@ FIRST_RETRY = 8
 """Steps made with the whole compiled step after its free minimiser's branch missed, before
 that branch is tried again (where the limits bind, they bind for a while: the branch would
 only add its cost)."""
-_SHAPE3 = (3,)
+_SHAPE3, _SHAPE44, _LAST_ROW = (3,), (4, 4), [0.0, 0.0, 0.0, 1.0]
 
 
 class StepResult:
@@ -80,16 +81,26 @@ class StepResult:
         slack: The largest relaxation of a constraint row [its units per s].
 
     The numbers are read from the step's statistics when asked for (a step in a 1 kHz loop
-    makes one of these and may read none of them); they are read-only.
+    makes one of these and may read none of them); they are read-only. ``sigma_min`` of a step
+    whose compiled code only bounded it (more than 3 task rows, far from a singularity) is
+    computed when first read.
     """
 
-    __slots__ = ("q", "v", "escape", "status", "_stats", "_m")
+    __slots__ = ("q", "v", "escape", "status", "_stats", "_m", "_sigma")
 
     def __init__(
-        self, q: np.ndarray, v: np.ndarray, stats: list[float], n_errors: int, escape=None, status: str = "ok"
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        stats: list[float],
+        n_errors: int,
+        escape=None,
+        status: str = "ok",
+        sigma=None,
     ) -> None:
         self.q, self.v, self.escape, self.status = q, v, escape, status
         self._stats, self._m = stats, n_errors  # STAT_NAMES, the errors before, the errors after
+        self._sigma = sigma  # (solver, q, targets) of the start where the stats' σ_min is NaN
 
     @property
     def error(self) -> float:
@@ -104,7 +115,11 @@ class StepResult:
     @property
     def sigma_min(self) -> float:
         """Smallest singular value of the stacked Jacobian at the start."""
-        return self._stats[_SIGMA_MIN]
+        value = self._stats[_SIGMA_MIN]
+        if value != value and self._sigma is not None:  # NaN: the step proved it large, not computed
+            ik, q, targets = self._sigma
+            value = self._stats[_SIGMA_MIN] = ik.sigma_range(q, targets)[0]
+        return value
 
     @property
     def damping(self) -> float:
@@ -285,6 +300,7 @@ class DifferentialIK:
         """σ_min/σ_max at or below which a step looks for an escape (−inf: never; σ ≥ 0, and
         −inf · 0 is NaN, so not even at a zero Jacobian)."""
         self._single_position = len(self.tasks) == 1 and isinstance(self.tasks[0], PositionTask)
+        self._single_pose = len(self.tasks) == 1 and isinstance(self.tasks[0], PoseTask)
         self._q_shape = (robot.dof,)
         self._n_errors = len(self.form.error_parts)
 
@@ -326,6 +342,24 @@ class DifferentialIK:
         return (lambda x: np.asarray(T(x))[:3, 3]), (lambda x: np.asarray(J(x)))
 
     # -- targets -----------------------------------------------------------------------
+    def _take_target(self, w: _Workspace, target) -> None:
+        """Write the step's target into the buffers (a single position task's float64 point is
+        written by :meth:`step` itself): a float64 4 × 4 transform for a single pose task with an
+        in-graph solver as it is (the hot path: the compiled step's ``finite`` flag catches a
+        NaN or a rotation that is not one, and :meth:`step` then says which), anything else
+        through the tasks' parsers."""
+        if (
+            self._single_pose
+            and w.in_graph
+            and type(target) is np.ndarray
+            and target.shape == _SHAPE44
+            and target.dtype == np.float64
+            and target[3].tolist() == _LAST_ROW
+        ):
+            w.pose_t[...] = target[:3].T
+            return
+        self._write_targets(w, target)
+
     def _write_targets(self, w: _Workspace, target) -> None:
         """Write the step's target(s) into the buffer (the first task's, or one per task). A
         float64 point for a single position task is written by :meth:`step` itself (its
@@ -442,11 +476,12 @@ class DifferentialIK:
         ):
             w.point[...] = target  # the hot path (a NaN is caught by the step's finite flag)
         else:
-            self._write_targets(w, target)
+            self._take_target(w, target)
         q_next, v, stats = self._evaluate(w, q, dt)
         info = stats.tolist()
-        if info[6] != 1.0:  # NaN or inf somewhere: say which
+        if info[6] != 1.0:  # NaN or inf somewhere, or a target rotation that is not one: say which
             as_vector(q, self.form.n, "q")
+            self.problem.write_targets(target, np.empty(self.problem.target_size))
             as_vector(w.targets, None, "target")
             raise InputError("the step's result is not finite (values too large?)", field="q")
         escape = None
@@ -456,11 +491,31 @@ class DifferentialIK:
                 q_next, v, stats = self._evaluate(w, q, dt)
                 w.v_bias[:], w.w_bias[0] = 0.0, 0.0
                 info = stats.tolist()
+        sigma = (self, q.copy(), w.targets.copy()) if info[0] != info[0] else None  # NaN: not computed
         if info[5] <= RESIDUAL_TOL:
-            return StepResult(
-                q_next.copy(), v.copy(), info, self._n_errors, escape, "relaxed" if info[4] > 0 else "ok"
-            )
-        return StepResult(q.copy(), np.zeros(self.form.n), info, self._n_errors, escape, "failed")
+            status = "relaxed" if info[4] > 0 else "ok"
+            return StepResult(q_next.copy(), v.copy(), info, self._n_errors, escape, status, sigma)
+        return StepResult(q.copy(), np.zeros(self.form.n), info, self._n_errors, escape, "failed", sigma)
+
+    @cached_property
+    def _sigma(self) -> PerThreadFunction:
+        """The exact σ function's per-thread buffers (built when first needed: interpreted)."""
+        return PerThreadFunction(self.form.sigma_function())
+
+    def sigma_range(self, q, target=None) -> tuple[float, float]:
+        """(σ_min, σ_max) of the tasks' stacked, weighted Jacobian at q (``target`` as for
+        :meth:`step`; a flat target vector is taken as it is)."""
+        q = as_vector(q, self.form.n, "q")
+        w = self._workspace()
+        if isinstance(target, np.ndarray) and target.shape == (self.problem.target_size,):
+            targets = target
+        else:
+            targets = np.empty(self.problem.target_size)
+            self.problem.write_targets(target, targets)
+        f = self._sigma.get()
+        f.flat_inputs[0][:], f.flat_inputs[1][:], f.flat_inputs[2][:] = q, targets, w.params
+        f.evaluate()
+        return float(f.flat_outputs[0][0]), float(f.flat_outputs[1][0])
 
     def _escape(self, w: _Workspace, q: np.ndarray, dt: float) -> np.ndarray | None:
         """The null-motion bias at an exact singularity (see :mod:`toolkit.ik.escape`), set into
@@ -481,18 +536,35 @@ class DifferentialIK:
         return escape
 
     def step_fast(self, q: np.ndarray, target: np.ndarray, dt: float) -> np.ndarray:
-        """The hot-path step for a single position task: no argument checks, no escape, no report.
+        """The hot-path step: no argument checks, no escape, no report.
 
-        ``q`` and ``target`` must be float arrays of the right lengths and ``dt`` ≥ 1e-9 s:
-        nothing is checked. A NaN or an infinity in them, or a result that is not finite (values
-        too large), gives a q of NaN (never a valid-looking q). The returned array is this
+        ``q`` and ``target`` must be float arrays of the right shapes — a point (3,) for a single
+        position task, a 4 × 4 transform for a single pose task (its rotation taken as it is),
+        else what :meth:`step` takes (then checked) — and ``dt`` ≥ 1e-9 s: nothing else is
+        checked. A NaN or an infinity in them, or a result that is not finite (values too
+        large), gives a q of NaN (never a valid-looking q). The returned array is this
         thread's buffer, overwritten by its next call: copy it to keep it. A failed QP solve
         (in-graph solvers check each one) holds q.
+
+        Raises:
+            InputError: for a target of another shape.
         """
         w = self._workspaces.get()
         if w.generation != GENERATION.value:
             w.refresh()
-        w.point[...] = target
+        try:
+            if self._single_position:
+                w.point[...] = target
+            elif self._single_pose and target.shape == _SHAPE44:
+                w.pose_t[...] = target[:3].T
+            else:
+                self.problem.write_targets(target, w.targets)
+        except (ValueError, TypeError, IndexError, AttributeError):
+            shape = "a point (3,)" if self._single_position else "a 4 × 4 transform"
+            message = (
+                f"expected {shape} as a float array, got {type(target).__name__} of shape {np.shape(target)}"
+            )
+            raise InputError(message, field="target") from None
         q_next, _, stats = self._evaluate(w, q, dt)
         if stats.item(6) != 1.0:  # an input, or the result, was not finite
             q_next[:] = np.nan
@@ -541,6 +613,9 @@ class _Workspace:
         self.q_in, self.targets, self.dt_in, self.v_bias, self.w_bias, self.params = self.f.flat_inputs
         self.point = self.targets[:3]
         """The first three targets (a position task's point), a view."""
+        self.pose_t = self.targets[:12].reshape(4, 3) if self.targets.size >= 12 else None
+        """A first pose task's targets as the transpose of a transform's top three rows (they
+        hold R by columns, then the translation), a view."""
         if self.first is not None:
             self.first_q_next, self.first_v, self.first_stats, self.first_inside = self.first.flat_outputs
         self.in_graph = engine.in_graph

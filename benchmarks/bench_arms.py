@@ -1,0 +1,137 @@
+"""Real arms: the UR5 and the Panda of example-robot-data (tests/robots/, meshes removed), the
+toolkit against PlaCo (its own venv: ``make bench-placo``) and pink, in one run.
+
+Run: ``.venv/bin/python benchmarks/bench_arms.py`` (``make bench`` runs it too).
+
+- **step**: one differential-IK step of a pose task on the tool frame, joint and velocity
+  limits on, the frame's position moved on a 20 mm circle at 1 kHz; the toolkit's public
+  ``step`` and ``step_fast``, PlaCo's frame task (set q, update kinematics, solve) and pink's
+  ``solve_ik`` (DAQP). The PlaCo figure is the median of ``PLACO_RUNS`` runs of its own, made
+  between the toolkit's.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("TOOLKIT_COMPILE", "sync")  # warm figures: the compiled code, built before timing
+
+import json
+import logging
+import statistics
+import subprocess
+from pathlib import Path
+
+import numpy as np
+from peers import median_us
+
+import toolkit
+from toolkit.ik.tasks import PoseTask
+
+HERE = Path(__file__).resolve().parent
+ROBOTS = HERE.parent / "tests" / "robots"
+ARMS = {
+    "ur5": ("tool0", [0.1, -1.2, 1.5, -0.8, 1.4, 0.3]),
+    "panda": ("panda_hand", [0.1, -0.4, 0.1, -2.0, 0.1, 1.8, 0.5]),
+}
+PLACO_RUNS = 3
+DT = 1e-3
+
+
+def circle(T0: np.ndarray, n: int = 1000) -> list[np.ndarray]:
+    """Poses of T0's orientation, their origins on a 20 mm circle through T0's."""
+    out = []
+    for a in np.linspace(0, 2 * np.pi, n):
+        T = T0.copy()
+        T[:3, 3] += 0.02 * np.array([np.cos(a) - 1, np.sin(a), 0.0])
+        out.append(T)
+    return out
+
+
+def loop(step, q0: np.ndarray, targets: list[np.ndarray]):
+    """A call that makes the next step along the circle from the last q."""
+    state = {"k": 0, "q": q0.copy()}
+
+    def call():
+        state["k"] = (state["k"] + 1) % len(targets)
+        state["q"] = step(state["q"], targets[state["k"]])
+
+    return call
+
+
+def placo_step(name: str, frame: str, q0: list[float]) -> float | None:
+    """PlaCo's frame-task step [µs] in its venv, or None without it."""
+    python = HERE / ".venv-placo" / "bin" / "python"
+    if not python.exists():
+        return None
+    command = [str(python), str(HERE / "bench_placo.py"), str(ROBOTS / f"{name}.urdf"), "--pose", frame]
+    done = subprocess.run([*command, ",".join(map(str, q0))], capture_output=True, text=True, timeout=600)
+    return float(done.stdout.split()[-1]) if done.returncode == 0 else None
+
+
+class PinkPose:
+    """pink's solve_ik with a FrameTask (position and orientation cost 1) on the same URDF."""
+
+    def __init__(self, robot: toolkit.Robot, frame: str) -> None:
+        import pink
+        from pink.tasks import FrameTask
+
+        self.pink, self.frame = pink, frame
+        self.model = robot.pinocchio()
+        self.task = FrameTask("tool", position_cost=1.0, orientation_cost=1.0)
+        self.conf = pink.Configuration(self.model, self.model.createData(), np.zeros(robot.dof))
+
+    def step(self, q: np.ndarray, T: np.ndarray) -> np.ndarray:
+        import pinocchio as pin
+
+        self.conf.update(q)
+        self.task.set_target(pin.SE3(T[:3, :3].copy(), T[:3, 3].copy()))
+        v = self.pink.solve_ik(self.conf, [self.task], DT, solver="daqp", safety_break=False)
+        return q + v * DT
+
+
+def steps(name: str) -> dict[str, float]:
+    """The step times [µs] of one arm."""
+    frame, q0 = ARMS[name]
+    robot = toolkit.load_robot(ROBOTS / f"{name}.urdf", tool=frame)
+    q = np.array(q0)
+    targets = circle(robot.fk(q))
+    ik = toolkit.DifferentialIK(robot, [PoseTask("tool")])
+    rows = {
+        "toolkit step": loop(lambda q, T: ik.step(q, T, DT).q, q, targets),
+        "toolkit step_fast": loop(lambda q, T: ik.step_fast(q, T, DT).copy(), q, targets),
+    }
+    try:
+        rows["pink solve_ik (daqp)"] = loop(PinkPose(robot, frame).step, q, targets)
+    except ImportError:
+        pass
+    results: dict[str, list[float]] = {label: [] for label in rows}
+    placo: list[float] = []
+    for _ in range(PLACO_RUNS):  # interleaved: the machine's drift hits both alike
+        for label, call in rows.items():
+            results[label].append(median_us(call, calls=2000))
+        found = placo_step(name, frame, q0)
+        if found is not None:
+            placo.append(found)
+    out = {label: statistics.median(values) for label, values in results.items()}
+    if placo:
+        out["PlaCo frame task"] = statistics.median(placo)
+    return out
+
+
+def main() -> dict:
+    logging.disable(logging.WARNING)  # pink logs each step that leaves a joint limit
+    results = {}
+    print("real arms: pose-task step, 20 mm circle, dt = 1 ms (medians, µs)")
+    for name in ARMS:
+        found = steps(name)
+        results[name] = found
+        placo = found.get("PlaCo frame task")
+        for label, us in found.items():
+            ratio = f"   PlaCo/this = {placo / us:5.2f}×" if placo else ""
+            print(f"  {name:6} {label:<24} {us:8.2f} µs{ratio}")
+    return {"arms_step_us": results}
+
+
+if __name__ == "__main__":
+    print(json.dumps(main(), indent=2))
