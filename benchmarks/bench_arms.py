@@ -8,6 +8,11 @@ Run: ``.venv/bin/python benchmarks/bench_arms.py`` (``make bench`` runs it too).
   ``step`` and ``step_fast``, PlaCo's frame task (set q, update kinematics, solve) and pink's
   ``solve_ik`` (DAQP). The PlaCo figure is the median of ``PLACO_RUNS`` runs of its own, made
   between the toolkit's.
+- **pose IK**: ``solve_ik`` at its default tolerances against the Robotics Toolbox's C++
+  ``ik_LM`` with its default searches (100, joint limits on) and ``tol=1e-13`` (its default,
+  1e-6 on ½|e|², stops 1.4 mm away) on the same URDF, poses of random
+  configurations within the limits from random starts; an answer counts when Pinocchio's FK of
+  it is within 1e-6 m and 1e-5 rad of the pose and it is within the limits.
 """
 
 from __future__ import annotations
@@ -20,6 +25,8 @@ import json
 import logging
 import statistics
 import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -119,19 +126,88 @@ def steps(name: str) -> dict[str, float]:
     return out
 
 
-def main() -> dict:
+class Checker:
+    """Whether an answer reaches a pose: Pinocchio's FK of the same URDF, 1e-6 m and 1e-5 rad,
+    within the limits."""
+
+    def __init__(self, robot: toolkit.Robot, name: str, frame: str) -> None:
+        import pinocchio as pin
+
+        self.pin, self.robot = pin, robot
+        self.model = pin.buildModelFromUrdf(str(ROBOTS / f"{name}.urdf"))
+        self.data, self.fid = self.model.createData(), self.model.getFrameId(frame)
+        self.index = [self.model.joints[self.model.getJointId(j)].idx_q for j in robot.joint_names]
+
+    def __call__(self, q, T: np.ndarray) -> bool:
+        if q is None or not np.all(np.isfinite(q)) or not self.robot.within_limits(q, tol=1e-12):
+            return False
+        full = self.pin.neutral(self.model)
+        full[self.index] = q
+        self.pin.framesForwardKinematics(self.model, self.data, full)
+        A = self.data.oMf[self.fid]
+        angle = np.linalg.norm(self.pin.log3(A.rotation.T @ T[:3, :3]))
+        return bool(np.linalg.norm(A.translation - T[:3, 3]) <= 1e-6 and angle <= 1e-5)
+
+
+def pose_ik(name: str, n: int) -> dict[str, dict[str, float]]:
+    """Success and median, mean and p95 times [µs] of the toolkit's and the Toolbox's pose IK."""
+    frame, _ = ARMS[name]
+    robot = toolkit.load_robot(ROBOTS / f"{name}.urdf", tool=frame)
+    rng = np.random.default_rng(2028)
+    poses = [robot.fk(q) for q in rng.uniform(robot.lower, robot.upper, (n, robot.dof))]
+    starts = rng.uniform(robot.lower, robot.upper, (n, robot.dof))
+    good = Checker(robot, name, frame)
+    solvers = {"toolkit solve_ik": lambda T, q0: toolkit.solve_ik(robot, T, q0).q}
+    try:
+        import roboticstoolbox as rtb
+
+        ets = rtb.Robot.URDF(str(ROBOTS / f"{name}.urdf")).ets(end=frame)
+        solvers["Toolbox C++ ik_LM"] = lambda T, q0: np.asarray(  # E = ½|e|² ≤ 1e-13: |e| ≤ 4.5e-7
+            ets.ik_LM(T, q0=q0, joint_limits=True, tol=1e-13)[0]
+        )
+    except ImportError:
+        print("  (roboticstoolbox-python not installed: make bench)")
+    solvers["toolkit solve_ik"](poses[0], starts[0])  # build and compile once
+    out = {}
+    for label, solve in solvers.items():
+        ok, times = [], []
+        for T, q0 in zip(poses, starts):
+            t = time.perf_counter()
+            q = solve(T, q0)
+            times.append(time.perf_counter() - t)
+            ok.append(good(q, T))
+        us = np.array(times) * 1e6
+        out[label] = {
+            "success": float(np.mean(ok)),
+            "median_us": float(np.median(us)),
+            "mean_us": float(np.mean(us)),
+            "p95_us": float(np.percentile(us, 95)),
+        }
+    return out
+
+
+def main(n: int = 500) -> dict:
     logging.disable(logging.WARNING)  # pink logs each step that leaves a joint limit
-    results = {}
+    results: dict[str, dict] = {"arms_step_us": {}, "arms_pose_ik": {}}
     print("real arms: pose-task step, 20 mm circle, dt = 1 ms (medians, µs)")
     for name in ARMS:
         found = steps(name)
-        results[name] = found
+        results["arms_step_us"][name] = found
         placo = found.get("PlaCo frame task")
         for label, us in found.items():
             ratio = f"   PlaCo/this = {placo / us:5.2f}×" if placo else ""
             print(f"  {name:6} {label:<24} {us:8.2f} µs{ratio}")
-    return {"arms_step_us": results}
+    print(f"real arms: pose IK, {n} poses of random configurations from random starts (1e-6 m, 1e-5 rad)")
+    for name in ARMS:
+        found = pose_ik(name, n)
+        results["arms_pose_ik"][name] = found
+        for label, row in found.items():
+            print(
+                f"  {name:6} {label:<20} {100 * row['success']:6.1f} %   median {row['median_us']:8.1f}"
+                f"   mean {row['mean_us']:8.1f}   p95 {row['p95_us']:9.1f} µs"
+            )
+    return results
 
 
 if __name__ == "__main__":
-    print(json.dumps(main(), indent=2))
+    print(json.dumps(main(int(sys.argv[1]) if len(sys.argv) > 1 else 500), indent=2))

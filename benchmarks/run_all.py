@@ -17,6 +17,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
 
+import bench_arms  # noqa: E402
 import bench_capability  # noqa: E402
 import bench_diffik  # noqa: E402
 import bench_forces  # noqa: E402
@@ -56,6 +57,8 @@ def main() -> None:
     results.update(bench_open_core.main())
     print()
     results.update(bench_startup.main())
+    print()
+    results.update(bench_arms.main())
     out = Path(__file__).parent / "results"
     out.mkdir(exist_ok=True)
     (out / "latest.json").write_text(json.dumps(results, indent=2))
