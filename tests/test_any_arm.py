@@ -90,8 +90,14 @@ def test_models_answer(arm):
     with pytest.raises(toolkit.InputError, match="unknown frame 'nope' \\(frames: frame0, frame1"):
         robot.frame("nope", q)
     assert robot.within_limits(q) and robot.joint_constraints == []
-    with pytest.raises(toolkit.InputError, match="no closed-form IK"):
-        robot.ik(robot.position(q))
+    if robot.dof == 6:  # a 6R arm's closed form is found from its kinematics: of the tool pose
+        assert robot.closed_form_target == "pose"
+        with pytest.raises(toolkit.InputError, match="closed form of the tool pose"):
+            robot.ik(robot.position(q))
+        assert any(np.abs(s - q).max() < 1e-9 for s in robot.ik(robot.fk(q), q_hint=q))
+    else:
+        with pytest.raises(toolkit.InputError, match="no closed-form IK"):
+            robot.ik(robot.position(q))
     assert robot.pinocchio().nq == n
     report = toolkit.check_consistency(robot, samples=30)
     assert report.ok, str(report)

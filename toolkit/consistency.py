@@ -118,7 +118,10 @@ def check_consistency(robot: Robot, samples: int = 300, seed: int = 0) -> Consis
         record("jacobian: pinocchio vs URDF", J_pin, J_urdf)
         record("gravity: pinocchio vs URDF", g_pin, g_urdf)
         record("jacobian: analytic vs geometric", J, robot.jacobian(q, "geometric"))
-        if cf is not None:
+        if robot.closed_form_target == "pose":  # a family found from the kinematics
+            best = min((np.max(np.abs(s - q)) for s in robot.ik(T, q_hint=q)), default=np.inf)
+            record("ik: q in ik(fk(q)) (pose)", best, 0.0)
+        elif cf is not None:
             record("position: casadi vs closed form", T[:3, 3], cf.position(P, q))
             record("jacobian: casadi vs closed form", J, cf.jacobian(P, q))
             record("gravity: casadi vs closed form", g, cf.gravity(P, q))

@@ -51,7 +51,7 @@ def _reachable_slice(result, i: int, j: int, fixed: int, resolution: int):
     a = np.linspace(centre[i] - 1.08 * reach, centre[i] + 1.08 * reach, resolution)
     b = np.linspace(centre[j] - 1.08 * reach, centre[j] + 1.08 * reach, resolution)
     mask = np.zeros((resolution, resolution), bool)
-    if robot.closed_form is not None:
+    if robot.closed_form_target == "position":
         p = centre.copy()
         for r_, y in enumerate(b):
             for c_, x in enumerate(a):

@@ -15,11 +15,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .closed_form import ClosedForm, family
+from .closed_form import ClosedForm, PoseClosedForm, detect, family, target_of
 from .errors import InputError, RobotFileError
 from .fast import BufferedFunction, Memo, PerThread
 from .symbolic import ParametricModel, SymbolicModel, build_parametric, build_symbolic
-from .validation import as_vector
+from .validation import as_transform, as_vector
 
 if TYPE_CHECKING:
     from .description import RobotDescription
@@ -30,6 +30,11 @@ LIMIT_SNAP = 1e-10
 """Closed-form solutions this close outside a joint limit [rad or m] are put on the limit
 (the round-off of a boundary configuration); farther ones are not solutions."""
 TWO_PI = 2 * math.pi
+REACHED_TOL = 1e-9
+"""A closed-form solution's tool point is within this of the target [m] (by the forward model)."""
+ROTATION_TOL = 1e-9
+"""A closed-form solution's tool rotation is within this of the target's (largest entry of the
+difference of the two rotation matrices, about the angle between them [rad])."""
 
 
 class Robot:
@@ -59,8 +64,8 @@ class Robot:
             (j.revolute, j.lower, j.upper, j.lower - LIMIT_SNAP, j.upper + LIMIT_SNAP)
             for j in description.joints
         ]
-        self._closed_form: ClosedForm | None = (
-            family(description.closed_form) if description.closed_form else None
+        self._closed_form: ClosedForm | PoseClosedForm | None = (
+            family(description.closed_form) if description.closed_form else detect(description)
         )
         self._check_finite()
 
@@ -78,7 +83,7 @@ class Robot:
                         "are some numbers absurdly large?",
                         file=self.description.source,
                     )
-        if self._closed_form is not None:
+        if self._closed_form is not None and target_of(self._closed_form) == "position":
             for name in ("position", "jacobian", "gravity"):
                 try:
                     getattr(self._closed_form, name)(self.description.params, samples[2])
@@ -158,9 +163,17 @@ class Robot:
         return tuple(k for k in range(self.dof) if norms[k] > 0)
 
     @property
-    def closed_form(self) -> ClosedForm | None:
-        """The closed forms of the arm's family (``robot file: closed_form``), or None."""
+    def closed_form(self) -> ClosedForm | PoseClosedForm | None:
+        """The closed forms of the arm: the family its file names (``closed_form:``, of the tool
+        point), else the one found from its kinematics (``spherical_wrist`` or ``parallel_axes``,
+        of the tool pose: :func:`toolkit.closed_form.detect`), or None."""
         return self._closed_form
+
+    @property
+    def closed_form_target(self) -> str | None:
+        """What :meth:`ik` solves for: ``"position"`` (a tool point), ``"pose"`` (a 4 × 4 tool
+        transform) or None (no closed form)."""
+        return None if self._closed_form is None else target_of(self._closed_form)
 
     @property
     def parametric(self) -> ParametricModel:
@@ -269,40 +282,75 @@ class Robot:
         return all(c.violation(self, q) <= tol for c in self.joint_constraints)
 
     # -- closed-form inverse kinematics ------------------------------------------------
-    def ik(self, p, q_hint=None) -> list[np.ndarray]:
-        """Every closed-form solution of ``position(q) = p`` within the joint limits.
+    def ik(self, target, q_hint=None) -> list[np.ndarray]:
+        """Every closed-form solution within the joint limits: of ``position(q) = p`` for a family
+        of the tool point, of ``fk(q) = T`` for a family of the tool pose (:attr:`closed_form_target`).
 
         Args:
-            p: Target tool point in world axes [m].
-            q_hint: Values for free joints (the RRPR's θ4) and a reference for revolute
-                angles; defaults to 0.
+            target: The tool point p in world axes [m] (3,), or the world ← tool transform T
+                (4 × 4) [m].
+            q_hint: Values for free joints (the RRPR's θ4, a wrist at a singular pose) and a
+                reference for revolute angles; defaults to 0.
 
         Returns:
             The solutions, each within the limits and verified by the forward model to
-            1e-9 m; coincident ones (on a boundary) once; ``[]`` when ``p`` is unreachable.
+            1e-9 m (and 1e-9 in rotation); coincident ones (on a boundary) once; ``[]`` when the
+            target is unreachable. Each is one angle modulo 2π per joint: the nearest to
+            ``q_hint`` where a joint's range spans more than a turn (the Puma's q6).
 
         Raises:
-            InputError: for a bad ``p`` or ``q_hint``, or a robot with no closed form.
+            InputError: for a bad target (``p``, ``T``) or ``q_hint``, a target of the other kind
+                than the family's, or a robot with no closed form.
         """
-        p = as_vector(p, 3, "p")
-        hint = None if q_hint is None else self._q(q_hint, "q_hint")
-        if self._closed_form is None:
+        kind = self.closed_form_target
+        if kind is None:
             raise InputError(
                 f"robot {self.name!r} has no closed-form IK (set closed_form in its file, "
                 "or use toolkit.solve_ik)",
                 field="closed_form",
             )
+        if kind == "pose":
+            if np.shape(target) == (3,):
+                raise InputError(
+                    f"robot {self.name!r} has a closed form of the tool pose "
+                    f"({self._closed_form.name}): give a 4 × 4 transform",
+                    field="T",
+                )
+            target = as_transform(target, "T")
+        elif np.shape(target) == (4, 4):
+            raise InputError(
+                f"robot {self.name!r} has a closed form of the tool point ({self._closed_form.name}): "
+                "give a point (3,)",
+                field="p",
+            )
+        else:
+            target = as_vector(target, 3, "p")
+        hint = None if q_hint is None else self._q(q_hint, "q_hint")
         with np.errstate(all="ignore"):  # an overflowing candidate is dropped below, not warned of
-            candidates = self._closed_form.solve(self.description.params, p, hint)
+            candidates = self._closed_form.solve(self.description.params, target, hint)
+        return self._solutions(candidates, target, hint)
+
+    def _solutions(
+        self, candidates: list[np.ndarray], target: np.ndarray, reference: np.ndarray | None
+    ) -> list[np.ndarray]:
+        """The candidates wrapped into the limits (nearest ``reference`` where a joint turns more
+        than 2π), reaching ``target`` (a point or a transform) by the forward model and holding
+        the joint constraints, each once."""
         solutions: list[np.ndarray] = []
         kept: list[list[float]] = []
-        target = p.tolist()
+        pose = target.shape == (4, 4)
+        point = (target[:3, 3] if pose else target).tolist()
         for q in candidates:
-            q = self.wrap_into_limits(q)
+            q = self.wrap_into_limits(q, reference)
             if q is None:
                 continue
-            reached = self._eval("position", q).reshape(-1).tolist()
-            if math.dist(reached, target) > 1e-9:
+            if pose:
+                T = self._eval("fk", q)
+                if math.dist(T[:3, 3].tolist(), point) > REACHED_TOL:
+                    continue
+                if not float(np.abs(T[:3, :3] - target[:3, :3]).max()) <= ROTATION_TOL:
+                    continue
+            elif math.dist(self._eval("position", q).reshape(-1).tolist(), point) > REACHED_TOL:
                 continue
             # within the box by wrap_into_limits: only the joint constraints are left to check
             if not all(c.violation(self, q) <= LIMIT_SNAP for c in self.joint_constraints):
@@ -313,17 +361,21 @@ class Robot:
                 kept.append(values)
         return solutions
 
-    def wrap_into_limits(self, q: np.ndarray) -> np.ndarray | None:
+    def wrap_into_limits(self, q: np.ndarray, reference: np.ndarray | None = None) -> np.ndarray | None:
         """q (dof,) with revolute angles wrapped by 2π into the limits and round-off
         (LIMIT_SNAP) snapped onto them, within the box (as :meth:`ik` does to its solutions);
-        None if a joint cannot be brought inside."""
+        None if a joint cannot be brought inside. A joint whose range spans more than 2π has
+        several such angles: the lowest, or with ``reference`` (dof,) the one nearest it."""
         values = q.tolist()  # plain floats: a few scalar operations per joint
+        near = None if reference is None else reference.tolist()
         for i, (revolute, lower, upper, low, high) in enumerate(self._joint_ranges):
             x = values[i]
             if not math.isfinite(x):  # a closed form overflowed (an absurd target)
                 return None
             if revolute:
                 x += TWO_PI * math.ceil((low - x) / TWO_PI)
+                if near is not None and x + TWO_PI <= high:  # more than one turn fits
+                    x += TWO_PI * min(max(round((near[i] - x) / TWO_PI), 0), math.floor((high - x) / TWO_PI))
             if x < low or x > high:
                 return None
             values[i] = min(max(x, lower), upper)

@@ -90,3 +90,30 @@ def as_number_array(value: object, name: str, expected: str) -> np.ndarray:
         return array.astype(float)
     except (TypeError, ValueError):
         raise InputError(f"expected {expected}", field=name) from None
+
+
+RIGID_TOL = 1e-9
+"""How far from a rotation (|Rᵀ R − I|, entries) the rotation part of a transform may be."""
+
+
+def as_transform(value: object, name: str) -> np.ndarray:
+    """``value`` as a 4 × 4 homogeneous transform of finite numbers: last row [0, 0, 0, 1], its
+    rotation part a rotation (Rᵀ R = I to RIGID_TOL, det R > 0).
+
+    Raises:
+        InputError: naming ``name`` otherwise.
+    """
+    T = as_number_array(value, name, "a 4 × 4 homogeneous transform of finite numbers")
+    if T.shape != (4, 4):
+        raise InputError(f"expected a 4 × 4 homogeneous transform, got shape {T.shape}", field=name)
+    if not np.all(np.isfinite(T)):
+        raise InputError("expected a 4 × 4 homogeneous transform of finite numbers", field=name)
+    if T[3].tolist() != [0.0, 0.0, 0.0, 1.0]:
+        raise InputError(f"the last row must be [0, 0, 0, 1], got {T[3].tolist()}", field=name)
+    R = T[:3, :3]
+    if not (np.abs(R.T @ R - np.eye(3)).max() <= RIGID_TOL and np.linalg.det(R) > 0):
+        raise InputError(
+            f"the rotation part is not a rotation: Rᵀ R must be I and det R = +1 (to {RIGID_TOL:g})",
+            field=name,
+        )
+    return T

@@ -271,7 +271,9 @@ class _Block:
         measured again), the others are left to ``solve_ik``."""
         restarted = np.zeros(self.n, bool)
         robot = self.robot
-        if self.pose or not self.options["use_closed_form"] or robot.closed_form is None or not stalled.any():
+        if self.pose or not self.options["use_closed_form"] or robot.closed_form_target != "position":
+            return restarted
+        if not stalled.any():
             return restarted
         idx = np.flatnonzero(stalled)
         positions = lambda rows: evaluate_rows(robot, ("position",), rows, self.compile)[0]  # noqa: E731

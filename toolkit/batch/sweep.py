@@ -342,7 +342,7 @@ def box_points(box, points: int) -> np.ndarray:
 def box_isotropic_force(robot: Robot, points: np.ndarray) -> tuple[float, float]:
     """(the smallest over the points of the best isotropic force there [N], the share of points
     reached): the best over the IK solutions within the limits at each point."""
-    if robot.closed_form is not None:
+    if robot.closed_form_target == "position":
         solutions = [robot.ik(p) for p in points]
         owner = np.array([k for k, s in enumerate(solutions) for _ in s], dtype=int)
         q = np.array([q for s in solutions for q in s]).reshape(-1, robot.dof)

@@ -1,9 +1,18 @@
-"""What a closed-form family is: a small Protocol that any module can meet.
+"""What a closed-form family is: small Protocols that any module can meet.
 
-A family is one module in :mod:`toolkit.closed_form` with these names; the registry
-(:mod:`toolkit.closed_form.registry`) finds it by itself, and a robot file names it with
-``closed_form: NAME``. Every function takes the robot's parameters (a mapping of name →
-float, SI units) first.
+Two kinds, told apart by their ``target``:
+
+- a family of the **tool point** (:class:`ClosedForm`, ``target`` ``"position"``, the default
+  when a module does not say): one module in :mod:`toolkit.closed_form` with these names,
+  written for one arm of the sheet; a robot file names it with ``closed_form: NAME``. Every
+  function takes the robot's parameters (a mapping of name → float, SI units) first.
+- a family of the **tool pose** (:class:`PoseClosedForm`, ``target`` ``"pose"``), found from
+  the kinematics: a *detector* module (:class:`Detector`) looks at a chain's joint lines at
+  q = 0 (:mod:`toolkit.closed_form.screws`) and, when they form its class of arms, returns a
+  family object whose numbers are those lines: no parameter names, so a URDF arm is found
+  as well as a DH file. ``Robot`` asks the detectors when its file names no family.
+
+The registry (:mod:`toolkit.closed_form.registry`) finds both kinds of module by itself.
 """
 
 from __future__ import annotations
@@ -43,6 +52,50 @@ class ClosedForm(Protocol):
 
     def solve(self, params: Mapping[str, float], p: np.ndarray, q_hint=None) -> list[np.ndarray]:
         """Every q with ``position(q) = p``, joint limits not applied (``q_hint`` fills free joints)."""
+
+
+@runtime_checkable
+class PoseClosedForm(Protocol):
+    """A family of the tool pose, found from a chain's geometry (``spherical_wrist``,
+    ``parallel_axes``).
+
+    Attributes:
+        name: The class of arms (``Robot.closed_form.name``).
+        target: ``"pose"``: ``solve`` takes a 4 × 4 world ← tool transform.
+        parameters: ``()``: the numbers are the chain's lines, held by the object.
+        singular_factors: The factors of det J of the 6 × 6 pose Jacobian, with their meaning.
+    """
+
+    name: str
+    target: str
+    parameters: tuple[str, ...]
+    singular_factors: Sequence[SingularFactor]
+
+    def solve(self, params: Mapping[str, float], T: np.ndarray, q_hint=None) -> list[np.ndarray]:
+        """Every q with ``T_world_tool(q) = T``, joint limits not applied (``q_hint`` fills the
+        joints a singular pose leaves free)."""
+
+    def solve_rows(
+        self, params: Mapping[str, float], T: np.ndarray, q_hint: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``solve`` for poses (N, 4, 4): candidates (N, K, dof) and where each is one (N, K)."""
+
+
+@runtime_checkable
+class Detector(Protocol):
+    """A module that recognises a class of arms: ``detect(description)`` is its
+    :class:`PoseClosedForm` for a chain of the class, else None."""
+
+    name: str
+
+    def detect(self, description) -> PoseClosedForm | None:
+        """The family of this chain, or None."""
+
+
+def target_of(family: ClosedForm | PoseClosedForm) -> str:
+    """``"position"`` (a family of the tool point: ``Robot.ik(p)``) or ``"pose"``
+    (``Robot.ik(T)``)."""
+    return getattr(family, "target", "position")
 
 
 # A family may also define ``solve_rows(params, p (N, 3), q_hint (N, dof) or None)`` returning

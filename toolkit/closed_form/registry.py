@@ -1,7 +1,8 @@
 """The closed-form families, found by themselves: each module of this package that meets
-:class:`~toolkit.closed_form.base.ClosedForm` is one, under its ``name``.
+:class:`~toolkit.closed_form.base.ClosedForm` is one, under its ``name``; each that meets
+:class:`~toolkit.closed_form.base.Detector` recognises a class of arms from the kinematics.
 
-A third family is a third module here; nothing else changes.
+A third family (or class of arms) is a third module here; nothing else changes.
 """
 
 from __future__ import annotations
@@ -12,23 +13,41 @@ from collections.abc import Mapping
 from functools import cache
 from types import MappingProxyType
 
-from .base import ClosedForm
+from .base import ClosedForm, Detector, PoseClosedForm
 
-_NOT_FAMILIES = frozenset({"base", "registry"})
+_NOT_FAMILIES = frozenset({"base", "registry", "screws"})
+
+
+def _modules() -> list:
+    package = importlib.import_module(__package__)
+    names = sorted(m.name for m in pkgutil.iter_modules(package.__path__))
+    return [
+        importlib.import_module(f"{__package__}.{name}")
+        for name in names
+        if name not in _NOT_FAMILIES and not name.startswith("_")
+    ]
 
 
 @cache
 def families() -> Mapping[str, ClosedForm]:
-    """Every family, by name (read-only)."""
-    package = importlib.import_module(__package__)
-    found: dict[str, ClosedForm] = {}
-    for info in sorted(pkgutil.iter_modules(package.__path__), key=lambda m: m.name):
-        if info.name in _NOT_FAMILIES or info.name.startswith("_"):
-            continue
-        module = importlib.import_module(f"{__package__}.{info.name}")
-        if isinstance(module, ClosedForm):
-            found[module.name] = module
-    return MappingProxyType(found)
+    """Every family a robot file may name, by name (read-only)."""
+    return MappingProxyType({m.name: m for m in _modules() if isinstance(m, ClosedForm)})
+
+
+@cache
+def detectors() -> Mapping[str, Detector]:
+    """Every class of arms recognised from the kinematics, by name (read-only)."""
+    return MappingProxyType({m.name: m for m in _modules() if isinstance(m, Detector)})
+
+
+def detect(description) -> PoseClosedForm | None:
+    """The closed-form family of a chain found from its geometry (the first detector, by name,
+    that recognises it), or None."""
+    for detector in detectors().values():
+        found = detector.detect(description)
+        if found is not None:
+            return found
+    return None
 
 
 def family(name: str) -> ClosedForm:

@@ -399,8 +399,10 @@ def capability_map(
     if extent <= 0:
         raise InputError(f"must be > 0, got {extent}", field="extent")
     n = as_count(resolution, "resolution", minimum=2, maximum=int(np.sqrt(MAX_MAP_POINTS)))
-    if robot.closed_form is None:
-        raise InputError(f"robot {robot.name!r} has no closed-form IK for the map", field="robot")
+    if robot.closed_form_target != "position":
+        raise InputError(
+            f"robot {robot.name!r} has no closed-form IK of the tool point for the map", field="robot"
+        )
     ref = (robot.lower + robot.upper) / 2 if q_ref is None else as_vector(q_ref, robot.dof, "q_ref")
     grid = np.linspace(-extent, extent, n)
     points = origin + grid[None, :, None] * eu + grid[:, None, None] * ev  # rows: v, cols: u

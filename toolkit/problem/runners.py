@@ -152,7 +152,7 @@ def _forward_model(c: Context) -> Outcome:
         results[f"R_0_{i}"] = T_0_i[:3, :3].copy()
         units[f"T_{i - 1}_{i}"] = units[f"T_0_{i}"] = "m"
     cf = r.closed_form
-    if cf is not None:
+    if r.closed_form_target == "position":
         results["closed_form_gap"] = float(np.max(np.abs(cf.position(r.params, q) - T[:3, 3])))
         units["closed_form_gap"] = "m"
         if hasattr(cf, "position_vector_loop"):
@@ -267,7 +267,7 @@ def _target_along_lost_direction(c: Context, spec) -> np.ndarray:
     inward = -u if u @ (p - origin) > 0 else u
     if spec.side == "reachable":
         for d in (inward, -inward):
-            if r.closed_form is None or r.ik(p + offset * d, q_hint=q):
+            if r.closed_form_target != "position" or r.ik(p + offset * d, q_hint=q):
                 return p + offset * d
     return p + offset * (inward if spec.side == "inward" else -inward)
 
@@ -516,7 +516,7 @@ def _gravity(c: Context) -> Outcome:
         "com_positions": coms,
         "com_heights": coms[:, 2].copy(),
     }
-    if r.closed_form is not None:
+    if r.closed_form_target == "position":
         results["closed_form_gap"] = float(
             np.max(np.abs(r.closed_form.gravity(r.params, q) - results["tau"]))
         )
@@ -710,7 +710,9 @@ def _workspace(c: Context) -> Outcome:
         points[k] = r.position(q)
     dist = np.linalg.norm(points - centre, axis=1)
     probes = [c.vector(p, 3, f"inputs.probes[{k}]") for k, p in enumerate(i.probes)]
-    reachable = [bool(r.ik(p)) if r.closed_form is not None else solve_ik(r, p).converged for p in probes]
+    reachable = [
+        bool(r.ik(p)) if r.closed_form_target == "position" else solve_ik(r, p).converged for p in probes
+    ]
     results = {
         "reach_min": float(dist.min()),
         "reach_max": float(dist.max()),
@@ -736,9 +738,9 @@ def _boundary(c: Context, centre: np.ndarray) -> dict[str, object]:
     ``boundary_step`` farther and nearer along the radius have any closed-form solution (limits
     not applied: the model's own domain)."""
     r, i = c.robot, c.inputs
-    if r.closed_form is None:
+    if r.closed_form_target != "position":
         raise ProblemFileError(
-            f"robot {r.name!r} has no closed form to test boundary points with",
+            f"robot {r.name!r} has no closed form of the tool point to test boundary points with",
             file=c.file,
             field="inputs.boundary_q",
         )

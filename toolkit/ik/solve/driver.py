@@ -76,7 +76,8 @@ class IKOptions:
 
 
 def _default_kind(target) -> tuple[str, np.ndarray | None]:
-    """("position", the point) for a 3-vector target, ("pose", None) for a 4 × 4 transform."""
+    """("position", the point) for a 3-vector target, ("pose", None) for a 4 × 4 transform
+    (checked when the problem reads it)."""
     if type(target) is np.ndarray:
         if target.shape == _SHAPE3 and target.dtype == np.float64 and math.isfinite(sum(target.tolist())):
             return "position", target  # the hot path: a finite point as it is
@@ -147,6 +148,7 @@ def _search(robot: Robot, target, q0, tasks, constraints, o: IKOptions) -> Searc
         o.max_iterations,
         o.restarts,
         o.use_closed_form,
+        tool_pose=np.array(target, dtype=float) if kind == "pose" else None,
     )
 
 
@@ -192,8 +194,9 @@ def _result(search: Search, state: State, o: IKOptions) -> IKResult:
         violation=float(answer.violation),
         path=np.vstack([state.leading_path, *state.path]) if state.path else state.leading_path,
     )
-    if o.nearest_closed_form and search.robot.closed_form is not None and search.tool_target is not None:
-        solutions = search.robot.ik(search.tool_target, q_hint=q)
+    target = search.closed_form_target if o.nearest_closed_form else None
+    if target is not None:
+        solutions = search.robot.ik(target, q_hint=q)
         if solutions:
             result.closed_form = min(solutions, key=lambda s: float(np.linalg.norm(s - q)))
     return result
@@ -235,9 +238,12 @@ def solve_ik(
             ``"active_set"``, ``"qrqp"``, ``"proxqp"`` or a qpsolvers name (one Python-side QP per
             iteration; ProxSuite's tolerance limits the final position error to about 1e-8 m,
             so use ``tol`` ≥ 1e-7 with it).
-        use_closed_form: Allow the closed-form restart (arms with a closed form).
+        use_closed_form: Allow the closed-form restart (arms with a closed form of the target's
+            kind: a point, or a pose for the 6R arms whose closed form is found from the
+            kinematics).
         restarts: Restarts from spread configurations after a stall.
-        nearest_closed_form: Also report the closed-form solution nearest to the result.
+        nearest_closed_form: Also report the closed-form solution nearest to the result (a
+            point target with a family of the tool point, a pose target with one of the pose).
         compile: Compile the iterations to C when a compiler exists (``TOOLKIT_COMPILE`` says
             whether in the background, the default).
 

@@ -16,7 +16,8 @@ from .engine import IKEngine, Iterate
 class Search:
     """What one call solves: the engine and problem, the flat targets, the problem's numbers, the
     tolerance of each error, the start, the tool point target (None unless the problem is a
-    point for the tool) and the options of the call."""
+    point for the tool), the options of the call and the tool pose target (None unless the
+    problem is a pose for the tool)."""
 
     robot: Robot
     engine: IKEngine
@@ -29,6 +30,17 @@ class Search:
     max_iterations: int
     restarts: int
     use_closed_form: bool
+    tool_pose: np.ndarray | None = None
+
+    @property
+    def closed_form_target(self) -> np.ndarray | None:
+        """What the robot's closed form solves for, when the problem is that: the tool point (a
+        family of the point, ``Robot.ik(p)``) or the tool pose (a family of the pose,
+        ``Robot.ik(T)``); else None."""
+        kind = self.robot.closed_form_target
+        if kind == "position":
+            return self.tool_target
+        return self.tool_pose if kind == "pose" else None
 
     def measured(self, q: np.ndarray) -> Iterate:
         """q as an :class:`Iterate` of this problem."""

@@ -10,8 +10,9 @@ in order, when the error stops decreasing before the tolerance (a stall).
 - :data:`ESCAPES`, tried in this order at a stall, each saying whether it applied:
   :func:`null_motion_escape` (a position task of the tool at a singular configuration whose
   lost direction carries the error: move along the null motion, to the side with room in the
-  limits), :func:`closed_form_restart` (arms with a closed form: start again from the
-  solution nearest the start; none within the limits proves the target unreachable), and
+  limits), :func:`closed_form_restart` (arms with a closed form of the target, a point or a
+  pose: start again from the solution nearest the start; none within the limits proves the
+  target unreachable, for a pose when no candidate is singular), and
   :func:`spread_restart` (the next of ``restarts`` spread starts within the constraints, each
   with its own unbounded attempt).
 """
@@ -111,21 +112,22 @@ def null_motion_escape(search: Search, state: State) -> Outcome:
 
 def closed_form_restart(search: Search, state: State) -> Outcome:
     """Once: from the closed-form solution nearest the start; when there is none within the
-    limits, the target is unreachable (the search goes on only for the nearest point)."""
-    robot = search.robot
-    if search.tool_target is None or not search.use_closed_form or robot.closed_form is None:
-        return Outcome.SKIPPED
-    if state.tried_closed_form:
+    limits, the target is unreachable (the search goes on only for the nearest point) — for a
+    pose, when that is a proof (:func:`closed_form_proves_unreachable`)."""
+    target = search.closed_form_target
+    if target is None or not search.use_closed_form or state.tried_closed_form:
         return Outcome.SKIPPED
     state.tried_closed_form = True
-    restart = nearest_closed_form_solution(
-        robot, search.tool_target, search.start, search.problem.constraints
-    )
+    robot = search.robot
+    restart = nearest_closed_form_solution(robot, target, search.start, search.problem.constraints)
     if restart is None:
-        state.unreachable = True
-        state.escapes.append(
-            "closed form: no solution within the joint limits; looking for the nearest reachable point"
-        )
+        if closed_form_proves_unreachable(robot, target, search.start):
+            state.unreachable = True
+            state.escapes.append(
+                "closed form: no solution within the joint limits; looking for the nearest reachable point"
+            )
+        else:
+            state.escapes.append("closed form: no solution within the joint limits at a singular pose")
         return Outcome.CONTINUE
     state.move(
         search,
@@ -179,13 +181,38 @@ def escape(search: Search, state: State) -> bool:
 def nearest_closed_form_solution(
     robot: Robot, target: np.ndarray, start: np.ndarray, constraints
 ) -> np.ndarray | None:
-    """The closed-form solution for the tool point ``target`` that holds every constraint and lies
-    nearest to ``start`` (where :func:`toolkit.solve_ik` restarts after a stall), or None."""
+    """The closed-form solution for ``target`` (the tool point, or the tool pose (4 × 4) for a
+    family of the pose) that holds every constraint and lies nearest to ``start`` (where
+    :func:`toolkit.solve_ik` restarts after a stall), or None."""
     solutions = [s for s in robot.ik(target, q_hint=start) if _holds(robot, s, constraints)]
     if not solutions:
         return None
     reference = start.tolist()
     return min(solutions, key=lambda s: math.dist(s.tolist(), reference))
+
+
+SINGULAR_RATIO = 1e-6
+"""σ_min / σ_max of the pose Jacobian below this: a closed-form candidate may stand for a
+continuum of solutions (a free joint took the hint)."""
+
+
+def closed_form_proves_unreachable(robot: Robot, target: np.ndarray, start: np.ndarray) -> bool:
+    """Whether "no closed-form solution within the constraints" proves ``target`` unreachable.
+
+    For a point (the sheet's families), always: they give every solution. For a pose, when
+    every candidate of the family (limits not applied) is regular: the solutions are then
+    isolated and the family gives them all; at a singular pose a candidate stands for a
+    continuum of solutions, of which it shows one (its free joint at the hint).
+    """
+    if target.shape != (4, 4):
+        return True
+    with np.errstate(all="ignore"):
+        candidates = robot.closed_form.solve(robot.description.params, target, start)
+    for q in candidates:
+        sigma = np.linalg.svd(robot.jacobian_pose(q), compute_uv=False)
+        if not sigma[-1] > SINGULAR_RATIO * sigma[0]:
+            return False
+    return True
 
 
 def _holds(robot: Robot, q: np.ndarray, constraints) -> bool:
