@@ -4,13 +4,19 @@ factor, exact quarter turns, non-square Jacobians, the time budget."""
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 import sympy as sp
 
 import toolkit
 from toolkit.consistency import random_configurations
+
+from .test_any_arm import UR5
+
+ROBOTS = Path(__file__).parent / "robots"
 
 ELBOW_3R = """
 name: offset3r
@@ -53,7 +59,7 @@ def _check_examples(robot, s, samples=3000):
         if f.example is not None:
             assert robot.within_limits(f.example), (robot.name, f.equation, f.example)
             assert abs(float(fun(*f.example))) <= 1e-9 * max(scale, 1e-300)
-            report = toolkit.singularity(robot, f.example)
+            report = toolkit.singularity(robot, f.example, task=s.task)
             assert report.rank < s.rank and report.singular
             assert "no configuration" not in f.meaning
 
@@ -175,3 +181,85 @@ bodies: [{mass: 1, com: [0, 0, 0]}, {mass: 1, com: [0, 0, 0]}]
     path.write_text(text)
     s = toolkit.singular_set(toolkit.load_robot(path))
     assert s.rank == 2 and not s.factors and "rank 2 at most" in s.everywhere
+
+
+# -- the pose Jacobian ---------------------------------------------------------------------
+
+
+def _pose_arm(name: str, tmp_path) -> toolkit.Robot:
+    if name == "ur5_urdf":
+        return toolkit.load_robot(ROBOTS / "ur5.urdf", tool="tool0")
+    if name == "ur5_dh":
+        path = tmp_path / "ur5.yaml"
+        path.write_text(UR5)
+        return toolkit.load_robot(path)
+    return toolkit.load_robot(name)
+
+
+def _known_factors(name: str, P: dict):
+    """The known factors of det J of the pose Jacobian, (meaning, f(q)), written from the arms'
+    tables: the Puma's (Corke's DH: the wrist sin q5, the elbow d4 cos q3 + a3 sin q3, the
+    shoulder a2 cos q2 + a3 cos(q2 + q3) − d4 sin(q2 + q3): the wrist centre over axis 1); the
+    UR5's (Hawkins: the wrist sin q5, the elbow sin q3, the shoulder a2 cos q2 + a3 cos(q2 + q3)
+    + d5 sin(q2 + q3 + q4), the URDF's a2, a3 of the other sign)."""
+    if name == "puma560":
+        return [
+            ("wrist", lambda q: np.sin(q[4])),
+            ("elbow", lambda q: P["d4"] * np.cos(q[2]) + P["a3"] * np.sin(q[2])),
+            (
+                "shoulder",
+                lambda q: (
+                    P["a2"] * np.cos(q[1]) + P["a3"] * np.cos(q[1] + q[2]) - P["d4"] * np.sin(q[1] + q[2])
+                ),
+            ),
+        ]
+    a2, a3, d5 = (P["a2"], P["a3"], P["d5"]) if name == "ur5_dh" else (0.425, 0.39225, -0.09465)
+    return [
+        ("wrist", lambda q: np.sin(q[4])),
+        ("elbow", lambda q: np.sin(q[2])),
+        (
+            "shoulder",
+            lambda q: a2 * np.cos(q[1]) + a3 * np.cos(q[1] + q[2]) + d5 * np.sin(q[1] + q[2] + q[3]),
+        ),
+    ]
+
+
+def _proportional(a: np.ndarray, b: np.ndarray) -> bool:
+    scale = np.dot(a, b) / np.dot(b, b)
+    return bool(np.allclose(a, scale * b, rtol=0, atol=1e-9 * np.abs(a).max()))
+
+
+@pytest.mark.parametrize("name", ["puma560", "ur5_dh", "ur5_urdf"])
+def test_pose_singular_sets_have_the_known_factors(name, tmp_path):
+    """det J of the 6 × 6 pose Jacobian within the default budget: the wrist, elbow and shoulder
+    factors, each equal to the known one up to a constant and named by the closed-form family;
+    their product is det J of Pinocchio's frame Jacobian up to a constant; the determinant is
+    det J of the CasADi pose Jacobian itself (det J does not depend on the frame or the point)."""
+    robot = _pose_arm(name, tmp_path)
+    s = toolkit.singular_set(robot, task="pose")
+    assert s.task == "pose" and s.of == "det J" and s.rank == 6 and len(s.factors) == 3
+    Q = random_configurations(robot, 60, seed=4)
+    found = {f.equation: np.array([_values(robot, f)(*q) for q in Q], dtype=float) for f in s.factors}
+    for meaning, known in _known_factors(name, robot.params):
+        theirs = np.array([known(q) for q in Q])
+        (match,) = [f for f in s.factors if _proportional(found[f.equation], theirs)]
+        assert match.meaning.startswith(meaning + ":"), (match.equation, match.meaning)
+    model = robot.pinocchio()
+    data, frame = model.createData(), model.getFrameId("tool")
+    ratios = []
+    for k, q in enumerate(Q):
+        pin.computeJointJacobians(model, data, q)
+        pin.framesForwardKinematics(model, data, q)
+        J = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
+        ratios.append(np.linalg.det(J) / np.prod([v[k] for v in found.values()]))
+    assert np.ptp(ratios) <= 1e-9 * np.abs(ratios).max()
+    subs = {sp.Symbol(k, real=True): v for k, v in robot.params.items()}
+    det = sp.lambdify([sp.Symbol(n, real=True) for n in robot.joint_names], s.determinant.subs(subs), "numpy")
+    for q in Q[:20]:
+        assert np.isclose(float(det(*q)), np.linalg.det(robot.jacobian_pose(q)), rtol=1e-9, atol=1e-12)
+    _check_examples(robot, s)
+
+
+def test_pose_task_is_checked(tmp_path):
+    with pytest.raises(toolkit.InputError, match="^task: unknown task 'twist'"):
+        toolkit.singular_set(toolkit.load_robot("puma560"), task="twist")

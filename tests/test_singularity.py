@@ -132,3 +132,47 @@ def test_symbolic_determinant_agrees_with_the_casadi_model(robot):
     for q in random_q(robot, 30):
         J = robot.jacobian(q)[:, :3]
         assert np.isclose(float(f(*q)), np.linalg.det(J), atol=1e-14)
+
+
+# -- naming the singularity at q -------------------------------------------------------------
+
+
+def _meanings(report) -> list[str]:
+    return [meaning.split(":")[0] for _, meaning in report.factors]
+
+
+def test_pose_singularities_are_named(tmp_path):
+    """At configurations written from the arms' tables (not from the code): the UR5's wrist at
+    q5 = 0, elbow at q3 = 0, shoulder where a2 cos q2 + a3 cos(q2 + q3) + d5 sin(q2 + q3 + q4) = 0;
+    the Puma's wrist at q5 = 0, elbow where d4 cos q3 + a3 sin q3 = 0."""
+    from .test_any_arm import UR5
+
+    path = tmp_path / "ur5.yaml"
+    path.write_text(UR5)
+    ur5, puma = toolkit.load_robot(path), toolkit.load_robot("puma560")
+    q = np.array([0.3, -1.1, 1.2, 0.4, 0.9, 0.2])
+    assert not toolkit.singularity(ur5, q, task="pose").singular
+    assert toolkit.singularity(ur5, q, task="pose").factors == []
+    wrist = toolkit.singularity(ur5, [0.3, -1.1, 1.2, 0.4, 0.0, 0.2], task="pose")
+    assert wrist.singular and _meanings(wrist) == ["wrist"]
+    assert any(f.startswith("on the singular set") and "wrist:" in f for f in wrist.findings)
+    assert _meanings(toolkit.singularity(ur5, [0.3, -1.1, 0.0, 0.4, 0.9, 0.2], task="pose")) == ["elbow"]
+    P = ur5.params
+    q2, q3 = -1.5, -0.2  # q4 solving the shoulder factor: sin(q2 + q3 + q4) = −(a2 c2 + a3 c23) / d5
+    q4 = np.arcsin(-(P["a2"] * np.cos(q2) + P["a3"] * np.cos(q2 + q3)) / P["d5"]) - q2 - q3
+    shoulder = toolkit.singularity(ur5, [0.3, q2, q3, q4, 0.9, 0.2], task="pose")
+    assert shoulder.singular and _meanings(shoulder) == ["shoulder"]
+    both = toolkit.singularity(ur5, [0.3, -1.1, 0.0, 0.4, 0.0, 0.2], task="pose")
+    assert sorted(_meanings(both)) == ["elbow", "wrist"]
+    assert _meanings(toolkit.singularity(puma, [0.1, 0.5, -0.3, 0.4, 0.0, 0.2], task="pose")) == ["wrist"]
+    Pp = puma.params
+    elbow = toolkit.singularity(puma, [0.1, 0.5, np.arctan2(-Pp["d4"], Pp["a3"]), 0.4, 0.7, 0.2], task="pose")
+    assert elbow.singular and _meanings(elbow) == ["elbow"]
+    # the position Jacobian has its own factors: the pose family's are not named for it
+    assert toolkit.singularity(ur5, [0.3, -1.1, 1.2, 0.4, 0.0, 0.2]).factors == []
+
+
+def test_the_sheet_families_name_their_factors(phantom):
+    report = toolkit.singularity(phantom, [0.2, 0.5, 0.0])
+    assert report.singular and [eq for eq, _ in report.factors] == ["sin(theta3) = 0"]
+    assert toolkit.singularity(phantom, [0.2, 0.5, 0.7]).factors == []

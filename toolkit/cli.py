@@ -67,7 +67,7 @@ def _cmd_singularities(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot, tool=args.tool)
     q = None if args.at is None else as_vector(args.at, robot.dof, "--at")
     tol = as_positive(args.tol, "--tol")
-    print(singular_set(robot, budget=as_positive(args.budget, "--budget")))
+    print(singular_set(robot, budget=as_positive(args.budget, "--budget"), task=args.task))
     if q is not None:
         print(singularity(robot, q, tol=tol, task=args.task))
     return 0
@@ -410,7 +410,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--at", type=float, nargs="+", metavar="Q", help="also report the Jacobian at these joint values"
     )
     p.add_argument("--tol", type=float, default=1e-6, help="relative σ_min/σ_max below which q is singular")
-    p.add_argument("--task", choices=("position", "pose"), default="position", help="the Jacobian at --at")
+    p.add_argument(
+        "--task",
+        choices=("position", "pose"),
+        default="position",
+        help="the Jacobian: of the tool point or of the tool pose (the set, and at --at)",
+    )
     p.add_argument(
         "--budget", type=float, default=10.0, help="seconds the symbolic work may take (default 10)"
     )

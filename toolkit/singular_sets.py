@@ -1,13 +1,21 @@
-"""The symbolic singular set: where the tool point's Jacobian loses rank, over the joint space.
+"""The symbolic singular set: where the tool point's Jacobian (``task="position"``, 3 × n) or the
+tool's pose Jacobian (``task="pose"``, 6 × n) loses rank, over the joint space.
 
 The tool position is built by the same chain code as the CasADi model
 (:mod:`toolkit.chain`), with SymPy symbols where the CasADi model has numbers: the
-parameters stay symbols, floats become exact (a float within round-off of a multiple of
-π/2 is that multiple of π), and cos q, sin q of each revolute joint are polynomial
-variables, so that everything factors exactly. Columns that are identically zero (joints
-that do not move the tool point, like the RRPR's θ4 or a wrist) are left out.
+parameters stay symbols, floats become exact (a float angle within 1e-9 rad of a multiple of
+π/12 is that multiple of π: a URDF writes π/2 as 1.57079632679), and cos q, sin q of each
+revolute joint are polynomial variables, so that everything factors exactly. Columns that are
+identically zero (joints that do not move the tool point, like the RRPR's θ4 or a wrist) are
+left out.
 
-J (3 × n) has a generic rank r (3 for most arms; n for a 2-joint arm). It drops below r
+The pose Jacobian's determinant does not change with the frame it is written in nor with the
+point whose velocity it gives (each change multiplies J by a matrix of determinant 1), so it
+is written in the frame of the middle link m = n // 2, about the origin of joint m + 1: each
+column then depends only on the joints between it and link m, and the entries stay small (the
+Puma's and the UR5's det J, factored, in about a second).
+
+J (3 × n, or 6 × n) has a generic rank r (3 for most arms; n for a 2-joint arm). It drops below r
 exactly where every r × r minor vanishes. With one minor (n = r = 3) that is det J. With
 several (a 2R arm; a 6R arm whose wrist moves the tool point), the factors common to all
 minors (their gcd) are the hypersurfaces of the set; the minors divided by the gcd may also
@@ -32,10 +40,12 @@ from itertools import combinations
 import numpy as np
 import sympy as sp
 
-from .chain import Algebra, compose, matmul, motion, quarter_turns
-from .errors import SolverError
+from .chain import IDENTITY, Algebra, Step, compose, matmul, motion
+from .closed_form import target_of
+from .errors import InputError, SolverError
 from .expressions import evaluate
 from .robot import Robot
+from .singularity import TASKS, fmt_vector, singularity, task_jacobian
 
 DEFAULT_BUDGET = 10.0
 """Seconds the symbolic work may take before it is refused."""
@@ -43,6 +53,8 @@ MAX_PRODUCT_TERMS = 3_000_000
 """A minor whose expansion would multiply more terms than this is refused (it would take minutes)."""
 MAX_FACTOR_TERMS = 4000
 """A polynomial with more terms than this is not factored (SymPy would take minutes)."""
+ANGLE_SNAP = 1e-9
+"""A float angle within this [rad] of a multiple of π/12 is that multiple, exactly."""
 ON_FACTOR_TOL = 1e-10
 """|f(q)| ≤ this × (sum of |coefficients| of f) counts as on the factor."""
 SEARCH_STARTS = 48
@@ -89,6 +101,7 @@ class SingularSet:
         parameter_factors: Factors of parameters only (singular everywhere if one is zero).
         of: What ``determinant`` is (``det J``, ``gcd of the 3 × 3 minors of J (3 × 6)``).
         rank: The generic rank of J.
+        task: ``"position"`` (J of the tool point, 3 × n) or ``"pose"`` (6 × n).
         residual: Where J loses rank off the factors, in words (the minors divided by the gcd,
             all zero together: a smaller set), or "" when J is square.
         residual_example: A configuration within the limits there, if one was found.
@@ -104,15 +117,17 @@ class SingularSet:
     residual: str = ""
     residual_example: np.ndarray | None = None
     everywhere: str = ""
+    task: str = "position"
 
     def __str__(self) -> str:
-        lines = [f"singular set of {self.robot!r}: {self.of} = {self.determinant}"]
+        which = "" if self.task == "position" else " (pose Jacobian)"
+        lines = [f"singular set of {self.robot!r}{which}: {self.of} = {self.determinant}"]
         if self.everywhere:
             lines.append(f"  {self.everywhere}")
         if self.factors:
             lines.append(
                 "singular where any of these vanishes:"
-                if self.rank == 3
+                if self.rank == (3 if self.task == "position" else 6)
                 else f"J loses rank (below {self.rank}) where any of these vanishes:"
             )
             lines += [f"  {f}" for f in self.factors]
@@ -164,12 +179,9 @@ def _exact_number(value: float) -> sp.Expr:
 
 def _exact_angle(value: object) -> sp.Expr:
     if isinstance(value, float):
-        k = quarter_turns(value)
-        if k is not None:
-            return sp.pi * k / 2
         twelfths = value / (math.pi / _SPECIAL_ANGLES)
         j = round(twelfths)
-        if j and abs(twelfths - j) < 1e-13 * max(1.0, abs(twelfths)):
+        if abs(value - j * math.pi / _SPECIAL_ANGLES) <= ANGLE_SNAP:
             return sp.pi * j / _SPECIAL_ANGLES
         return _exact_number(value)
     return _exact(value)
@@ -234,6 +246,99 @@ def _symbolic_position(robot: Robot, clock: _Clock):
     return [sp.expand(T[k][3]) for k in range(3)], variables, P
 
 
+def _variables(robot: Robot, P: dict) -> list[_Variable]:
+    """The polynomial variables of the joints: (c, s) of a revolute one, x of a prismatic one."""
+    variables = []
+    for i, joint in enumerate(robot.description.joints, start=1):
+        display = sp.Symbol(joint.name if joint.name not in P else f"{joint.name}_q", real=True)
+        if joint.revolute:
+            c, s = sp.symbols(f"_c{i} _s{i}", real=True)
+            variables.append(_Variable(i - 1, joint.name, True, display, c, s, None))
+        else:
+            variables.append(
+                _Variable(i - 1, joint.name, False, display, None, None, sp.Symbol(f"_x{i}", real=True))
+            )
+    return variables
+
+
+def _joint_motion(robot: Robot, v: _Variable, undo: bool = False):
+    """Joint v's motion (4 × 4), or its inverse: the rotation by −q is (c, −s)."""
+    axis = [_exact(float(a)) for a in robot.description.joints[v.index].axis]
+    if v.revolute:
+        return motion("revolute", axis, (v.c, -v.s if undo else v.s))
+    return motion("prismatic", axis, -v.x if undo else v.x)
+
+
+def _undone(steps: tuple[Step, ...]) -> list[Step] | None:
+    """The steps of a joint placement's inverse: reversed, each undone (None for a whole
+    transform, ``M``)."""
+
+    def minus(arg):
+        return f"-({arg})" if isinstance(arg, str) else -arg
+
+    out: list[Step] = []
+    for kind, arg in reversed(steps):
+        if kind == "T":
+            out.append(("T", tuple(minus(a) for a in arg)))
+        elif kind in ("Rx", "Ry", "Rz", "Tx", "Ty", "Tz"):
+            out.append((kind, minus(arg)))
+        else:  # a whole transform: not a step of a joint placement (base and tool only)
+            return None
+    return out
+
+
+def _pose_columns(robot: Robot, clock: _Clock):
+    """The joints' twists (velocity of a reference point, then angular velocity: 6 entries each)
+    in the frame of link m = n // 2, about the origin of joint m + 1 (see the module docstring)."""
+    desc = robot.description
+    P = {k: sp.Symbol(k, real=True) for k in desc.params}
+    alg = _algebra(P)
+    variables = _variables(robot, P)
+    n, m = desc.dof, desc.dof // 2
+    undone = {k: _undone(desc.joints[k - 1].placement.steps) for k in range(1, m + 1)}
+    if any(steps is None for steps in undone.values()):
+        m = 0  # the world frame: nothing to undo
+    frames = {}  # joint k's frame in link m's (k ≤ m: after its motion, which keeps its axis)
+    T = IDENTITY
+    for k in range(m + 1, n + 1):
+        frames[k] = T = _expand(matmul(T, compose(desc.joints[k - 1].placement.steps, alg)))
+        T = _expand(matmul(T, _joint_motion(robot, variables[k - 1])))
+        clock.check(f"the twists, joint {k} of {n}")
+    T = IDENTITY
+    for k in range(m, 0, -1):
+        frames[k] = T
+        T = _expand(matmul(T, _joint_motion(robot, variables[k - 1], undo=True)))
+        T = _expand(matmul(T, compose(undone[k], alg)))
+        clock.check(f"the twists, joint {k} of {n}")
+    x = [frames[m + 1][i][3] for i in range(3)] if m < n else [0, 0, 0]
+    columns = []
+    for v in variables:
+        F = frames[v.index + 1]
+        axis = [_exact(float(a)) for a in desc.joints[v.index].axis]
+        w = [sp.expand(sum(F[i][j] * axis[j] for j in range(3))) for i in range(3)]
+        if not v.revolute:
+            columns.append(w + [0, 0, 0])
+            continue
+        r = [x[i] - F[i][3] for i in range(3)]
+        columns.append(
+            [sp.expand(w[(i + 1) % 3] * r[(i + 2) % 3] - w[(i + 2) % 3] * r[(i + 1) % 3]) for i in range(3)]
+            + w
+        )
+    return columns, variables, P
+
+
+def _position_columns(robot: Robot, clock: _Clock):
+    """The columns of the tool point's Jacobian (3 entries each), world axes."""
+    p, variables, P = _symbolic_position(robot, clock)
+    columns = []
+    for v in variables:
+        if v.revolute:
+            columns.append([sp.expand(-v.s * sp.diff(pk, v.c) + v.c * sp.diff(pk, v.s)) for pk in p])
+        else:
+            columns.append([sp.expand(sp.diff(pk, v.x)) for pk in p])
+    return columns, variables, P
+
+
 def _trivial(poly: sp.Poly, units: set) -> bool:
     """Whether ``poly`` is a constant times powers of cos² + sin² (checked when it is small)."""
     if poly.is_ground:
@@ -250,10 +355,37 @@ def _det(M: list[list[sp.Poly]]) -> sp.Poly:
         return M[0][0]
     if r == 2:
         return M[0][0] * M[1][1] - M[0][1] * M[1][0]
+    if r > 3:
+        return _laplace(M)
     a, b, c = M[0]
     d, e, f = M[1]
     g, h, i = M[2]
     return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+
+
+def _laplace(M: list[list[sp.Poly]]) -> sp.Poly:
+    """det M by Laplace expansion along the columns, each minor (a set of rows of the columns
+    left) made once: 2ʳ minors, where the permutations would be r!; zero entries skipped."""
+    r = len(M)
+    memo: dict[tuple[int, ...], sp.Poly] = {}
+
+    def minor(rows: tuple[int, ...]) -> sp.Poly:  # rows × the last len(rows) columns
+        col = r - len(rows)
+        if col == r - 1:
+            return M[rows[0]][col]
+        if rows not in memo:
+            total = None
+            for k, row in enumerate(rows):
+                if M[row][col].is_zero:
+                    continue
+                term = M[row][col] * minor(rows[:k] + rows[k + 1 :])
+                if k % 2:
+                    term = -term
+                total = term if total is None else total + term
+            memo[rows] = M[0][0] * 0 if total is None else total
+        return memo[rows]
+
+    return minor(tuple(range(r)))
 
 
 def _product_terms(M: list[list[sp.Poly]]) -> int:
@@ -261,79 +393,105 @@ def _product_terms(M: list[list[sp.Poly]]) -> int:
     from itertools import permutations
 
     r = len(M)
-    sizes = [[max(1, len(p.terms())) for p in row] for row in M]
+    sizes = [[0 if p.is_zero else len(p.terms()) for p in row] for row in M]
     return sum(math.prod(sizes[k][perm[k]] for k in range(r)) for perm in permutations(range(r)))
 
 
-def _generic_rank(robot: Robot, columns: list[int]) -> int:
+def _generic_rank(robot: Robot, columns: list[int], task: str) -> int:
     rng = np.random.default_rng(12345)
     best = 0
     for q in rng.uniform(robot.lower, robot.upper, size=(6, robot.dof)):
-        J = robot.jacobian(q)[:, columns]
+        J = task_jacobian(robot, q, task)[:, columns]
         s = np.linalg.svd(J, compute_uv=False)
         if s.size and s[0] > 0:
             best = max(best, int(np.sum(s > 1e-9 * s[0])))
     return best
 
 
-def singular_set(robot: Robot, budget: float = DEFAULT_BUDGET) -> SingularSet:
-    """Derive where the tool point's Jacobian loses rank, symbolically, each factor explained.
+def singular_set(robot: Robot, budget: float = DEFAULT_BUDGET, task: str = "position") -> SingularSet:
+    """Derive where the task Jacobian loses rank, symbolically, each factor explained.
 
     Args:
         robot: Any arm.
         budget: Seconds the symbolic work may take [s].
+        task: ``"position"`` (the tool point's Jacobian, 3 × n) or ``"pose"`` (the 6 × n Jacobian
+            of the tool's velocity and angular velocity).
 
     Returns:
         The factors of det J (square J) or of the gcd of the maximal minors, each with its
         meaning and an example within the limits; the residual set of a non-square J.
 
     Raises:
+        InputError: for a bad budget or task.
         SolverError: past the budget, or when a minor is too big to expand (one line).
     """
     from .validation import as_positive
 
     clock = _Clock(robot, as_positive(budget, "budget"))
-    p, variables, P = _symbolic_position(robot, clock)
-    columns, kept = [], []
-    for v in variables:
-        if v.revolute:
-            col = [sp.expand(-v.s * sp.diff(pk, v.c) + v.c * sp.diff(pk, v.s)) for pk in p]
-        else:
-            col = [sp.expand(sp.diff(pk, v.x)) for pk in p]
-        if any(e != 0 for e in col):
-            columns.append(col)
-            kept.append(v)
+    if task not in TASKS:
+        raise InputError(f"unknown task {task!r} (use one of {', '.join(TASKS)})", field="task")
+    m = 3 if task == "position" else 6
+    columns, variables, P = (_position_columns if task == "position" else _pose_columns)(robot, clock)
+    kept = [(col, v) for col, v in zip(columns, variables) if any(e != 0 for e in col)]
     clock.check("the Jacobian")
     joints = _Joints.of(robot, variables)
-    to_trig = joints.to_trig
     n = len(kept)
-    rank = _generic_rank(robot, [v.index for v in kept]) if n else 0
-    shape = f"J (3 × {n})" if n == robot.dof else f"J (3 × {n} moving joints of {robot.dof})"
+    rank = _generic_rank(robot, [v.index for _, v in kept], task) if n else 0
+    moving = "" if n == robot.dof else f" moving joints of {robot.dof}"
+    shape = f"J ({m} × {n}{moving})"
     if rank == 0:
+        never = "the tool point never moves" if task == "position" else "the tool never moves"
         return SingularSet(
-            robot.name, sp.Integer(0), [], [], "J", rank=0, everywhere="the tool point never moves: J = 0"
+            robot.name, sp.Integer(0), [], [], "J", rank=0, everywhere=f"{never}: J = 0", task=task
         )
     everywhere = ""
-    if rank < 3:
+    if rank < m:
         everywhere = (
-            f"J has rank {rank} at most (fewer than 3 independent columns): the tool point cannot move "
-            f"along {3 - rank} direction{'s' if 3 - rank > 1 else ''} anywhere; below, where the rank "
+            f"J has rank {rank} at most (fewer than {m} independent columns): the tool cannot move "
+            f"along {m - rank} direction{'s' if m - rank > 1 else ''} anywhere; below, where the rank "
             "drops further"
         )
-    if rank == 3 and n == 3:
-        of = "det J"
-    else:
-        of = f"gcd of the {rank} × {rank} minors of {shape}"
-    entries = [columns[k][i] for i in range(3) for k in range(n)]
+    of = "det J" if rank == m == n else f"gcd of the {rank} × {rank} minors of {shape}"
+    entries = [col[i] for i in range(m) for col, _ in kept]
     try:
         polys, _opt = sp.parallel_poly_from_expr(entries)
     except sp.PolificationFailed:  # constant entries only (a Cartesian arm)
         polys, _opt = sp.parallel_poly_from_expr(entries, sp.Dummy("unused"))
-    Jp = [[polys[i * n + k] for k in range(n)] for i in range(3)]
+    Jp = [[polys[i * n + k] for k in range(n)] for i in range(m)]
     units = {sp.expand(v.c**2 + v.s**2) for v in variables if v.revolute}
+    gcd, total = _gcd_of_minors(Jp, rank, shape, units, clock)
+    if len(gcd.terms()) > MAX_FACTOR_TERMS:
+        raise clock.refuse(f"{of} has {len(gcd.terms())} terms, too many to factor")
+    joint_factors, param_factors = _split_factors(gcd, units, set(joints.to_trig), set(P.values()))
+    clock.check("factoring")
+    on = [_on(joints, _numeric(robot, f, P)) for f in joint_factors]
+    factors = [
+        _factor(robot, f, joints, P, clock, rank, on[:i] + on[i + 1 :], task)
+        for i, f in enumerate(joint_factors)
+    ]
+    factors.sort(key=lambda f: (len(f.joints), f.equation))
+    det_trig = sp.factor(sp.trigsimp(sp.factor(gcd.as_expr()).subs(joints.to_trig)))
+    residual, residual_example = "", None
+    if total > 1:
+        residual = (
+            f"where all {total} of the {rank} × {rank} minors vanish together"
+            if not factors
+            else f"where all {total} of the {rank} × {rank} minors divided by the gcd vanish together"
+        )
+        residual_example = _rank_drop_example(robot, rank, clock, task, [v.index for _, v in kept])
+    return SingularSet(
+        robot.name, det_trig, factors, param_factors, of, rank, residual, residual_example, everywhere, task
+    )
+
+
+def _gcd_of_minors(
+    Jp: list[list[sp.Poly]], rank: int, shape: str, units: set, clock: _Clock
+) -> tuple[sp.Poly, int]:
+    """The gcd of the rank × rank minors of Jp (the smallest first; stopped once it is trivial),
+    and how many minors there are."""
     candidates = []
-    for rows in combinations(range(3), rank):
-        for cols in combinations(range(n), rank):
+    for rows in combinations(range(len(Jp)), rank):
+        for cols in combinations(range(len(Jp[0])), rank):
             M = [[Jp[i][k] for k in cols] for i in rows]
             candidates.append((_product_terms(M), M))
     candidates.sort(key=lambda c: c[0])  # the smallest minors first: their gcd is the cheapest bound
@@ -358,37 +516,23 @@ def singular_set(robot: Robot, budget: float = DEFAULT_BUDGET) -> SingularSet:
         raise clock.refuse(
             f"every {rank} × {rank} minor of {shape} is zero, yet J has rank {rank} numerically"
         )
-    if len(gcd.terms()) > MAX_FACTOR_TERMS:
-        raise clock.refuse(f"{of} has {len(gcd.terms())} terms, too many to factor")
+    return gcd, total
+
+
+def _split_factors(gcd: sp.Poly, units: set, joint_symbols: set, parameters: set) -> tuple[list, list]:
+    """The factors of the gcd in the joints, and those of the parameters alone (cos² + sin² and
+    numbers left out)."""
     _, factor_list = sp.factor_list(gcd.as_expr())
-    clock.check("factoring")
-    joint_symbols = set(to_trig)
     joint_factors, param_factors = [], []
     for base_factor, _power in factor_list:
         if sp.expand(base_factor) in units:
             continue
         if not (base_factor.free_symbols & joint_symbols):
-            if base_factor.free_symbols & set(P.values()):
+            if base_factor.free_symbols & parameters:
                 param_factors.append(base_factor)
             continue
         joint_factors.append(base_factor)
-    on = [_on(joints, _numeric(robot, f, P)) for f in joint_factors]
-    factors = [
-        _factor(robot, f, joints, P, clock, rank, on[:i] + on[i + 1 :]) for i, f in enumerate(joint_factors)
-    ]
-    factors.sort(key=lambda f: (len(f.joints), f.equation))
-    det_trig = sp.factor(sp.trigsimp(sp.factor(gcd.as_expr()).subs(to_trig)))
-    residual, residual_example = "", None
-    if total > 1:
-        residual = (
-            f"where all {total} of the {rank} × {rank} minors vanish together"
-            if not factors
-            else f"where all {total} of the {rank} × {rank} minors divided by the gcd vanish together"
-        )
-        residual_example = _rank_drop_example(robot, rank, clock)
-    return SingularSet(
-        robot.name, det_trig, factors, param_factors, of, rank, residual, residual_example, everywhere
-    )
+    return joint_factors, param_factors
 
 
 @dataclass
@@ -435,7 +579,14 @@ class _Joints:
 
 
 def _factor(
-    robot: Robot, base_factor: sp.Expr, joints: _Joints, P: dict, clock: _Clock, rank: int, others: list
+    robot: Robot,
+    base_factor: sp.Expr,
+    joints: _Joints,
+    P: dict,
+    clock: _Clock,
+    rank: int,
+    others: list,
+    task: str = "position",
 ) -> SingularFactor:
     trig = sp.simplify(sp.trigsimp(base_factor.subs(joints.to_trig)))
     if trig.could_extract_minus_sign():
@@ -443,12 +594,13 @@ def _factor(
     involved = joints.involved(base_factor)
     numeric = _numeric(robot, base_factor, P)
     # an example on this factor alone says most; one where others vanish too will do
-    example = _example(robot, numeric, joints, involved, rank, clock, others)
+    example = _example(robot, numeric, joints, involved, rank, clock, others, task)
     if example is None and others:
-        example = _example(robot, numeric, joints, involved, rank, clock, [])
+        example = _example(robot, numeric, joints, involved, rank, clock, [], task)
     clock.check("the examples")
     names = [robot.joint_names[i] for i in involved]
-    return SingularFactor(trig, f"{trig} = 0", names, _meaning(robot, numeric, joints, example), example)
+    meaning = _meaning(robot, numeric, joints, example, task)
+    return SingularFactor(trig, f"{trig} = 0", names, meaning, example)
 
 
 def _numeric(robot: Robot, base_factor: sp.Expr, P: dict) -> sp.Expr:
@@ -469,11 +621,10 @@ def _example(
     rank: int,
     clock: _Clock,
     others: list,
+    task: str = "position",
 ) -> np.ndarray | None:
     """A configuration within the limits on the factor (and on none of ``others``, a list of
     (f, tolerance)), checked singular; None if none is found."""
-    from .singularity import singularity
-
     if not involved:
         return None
     f, tol = _on(joints, numeric)
@@ -491,7 +642,7 @@ def _example(
             return False
         if any(abs(float(value(q[None, :], g)[0])) <= 1e3 * g_tol for g, g_tol in others):
             return False
-        return singularity(robot, q).rank < rank
+        return singularity(robot, q, task=task).rank < rank
 
     def accept(q: np.ndarray) -> bool:
         clean = np.where(np.abs(q) < 1e-12, 0.0, q)  # round-off of a zero, for the reader
@@ -546,26 +697,28 @@ def _golden(value, Q: np.ndarray, j: int) -> np.ndarray:
     return (a + b) / 2
 
 
-def _rank_drop_example(robot: Robot, rank: int, clock: _Clock) -> np.ndarray | None:
+def _rank_drop_example(
+    robot: Robot, rank: int, clock: _Clock, task: str, moving: list[int]
+) -> np.ndarray | None:
     """A configuration within the limits where J's rank is below ``rank``: Levenberg–Marquardt
     on the vector of its ``rank`` × ``rank`` minors from random starts, kept in the box; checked
     by :func:`~toolkit.singularity.singularity`. None if none is found."""
-    from .singularity import singularity
-
     rng = np.random.default_rng(7)
     lo, hi = robot.lower, robot.upper
-    moving = list(robot.moving_joints)
-    subsets = [(r, c) for r in combinations(range(3), rank) for c in combinations(range(len(moving)), rank)]
+    rows = 3 if task == "position" else 6
+    subsets = [
+        (r, c) for r in combinations(range(rows), rank) for c in combinations(range(len(moving)), rank)
+    ]
 
     def minors(q: np.ndarray) -> np.ndarray:
-        J = robot.jacobian(q)[:, moving]
+        J = task_jacobian(robot, q, task)[:, moving]
         return np.array([np.linalg.det(J[np.ix_(r, c)]) for r, c in subsets])
 
     for start in rng.uniform(lo, hi, size=(16, robot.dof)):
         q, damping = start.copy(), 1e-3
         r = minors(q)
         for _ in range(40):
-            if robot.within_limits(q) and singularity(robot, q).rank < rank:
+            if robot.within_limits(q) and singularity(robot, q, task=task).rank < rank:
                 return q
             h = 1e-7
             A = np.empty((len(r), len(moving)))
@@ -585,12 +738,17 @@ def _rank_drop_example(robot: Robot, rank: int, clock: _Clock) -> np.ndarray | N
     return None
 
 
-def _meaning(robot: Robot, numeric: sp.Expr, joints: _Joints, example: np.ndarray | None) -> str:
-    from .singularity import fmt_vector, singularity
+MATCH_TOL = 1e-9
+"""A factor matches a family's known one when they agree to this (relative) up to a constant: the
+round-off of the family's own lines (a URDF's π/2 to 11 digits) against the exact model."""
 
+
+def _meaning(robot: Robot, numeric: sp.Expr, joints: _Joints, example: np.ndarray | None, task: str) -> str:
+    """The family's words for the factor (a family of the same task's target), else what the
+    Jacobian says at the example."""
     params = robot.description.params
     family = robot.closed_form
-    if family is not None:
+    if family is not None and target_of(family) == task:
         f = joints.function(numeric)
         rng = np.random.default_rng(0)
         samples = rng.uniform(robot.lower, robot.upper, size=(20, robot.dof))
@@ -598,11 +756,11 @@ def _meaning(robot: Robot, numeric: sp.Expr, joints: _Joints, example: np.ndarra
         for _label, known, meaning in family.singular_factors:
             theirs = np.array([known(params, q) for q in samples])
             scale = np.dot(ours, theirs) / max(np.dot(theirs, theirs), 1e-300)
-            if np.allclose(ours, scale * theirs, atol=1e-12 * max(1.0, np.abs(ours).max())):
+            if np.allclose(ours, scale * theirs, rtol=0, atol=MATCH_TOL * max(np.abs(ours).max(), 1e-300)):
                 return meaning
     if example is None:
         return "no configuration within the joint limits was found on this set"
-    report = singularity(robot, example)
+    report = singularity(robot, example, task=task)
     moving = set(robot.moving_joints)
     said = [
         f"lost direction (world) {fmt_vector(u)}, a force along it costs no torque"

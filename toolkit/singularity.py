@@ -12,7 +12,12 @@ size; default 1e-6); the arm is *singular* when the rank is below m. Then:
   costs no motor torque (τ = Jᵀ F), the structure carries it;
 - the *null motions* are the right singular vectors beyond the rank (n > rank, e.g. the
   RRPR's θ4 or a 2R arm's nothing): joint motions that do not move the tool; each one, v,
-  also says which torques cannot be made: vᵀ τ = 0 for every τ = Jᵀ F.
+  also says which torques cannot be made: vᵀ τ = 0 for every τ = Jᵀ F;
+- the *factors* are the known factors of det J that vanish at q, with what they mean: those
+  of the arm's closed-form family for its task (the sheet's families for the position, the
+  6R families found from the kinematics for the pose: wrist, elbow, shoulder). A factor
+  vanishes when |f(q)| ≤ ``tol`` × its largest value at 32 random configurations within the
+  limits (its scale).
 
 The symbolic singular set over the whole joint space is :mod:`toolkit.singular_sets`.
 """
@@ -23,11 +28,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .closed_form import target_of
 from .errors import InputError
 from .robot import Robot
 from .validation import as_positive
 
 DEFAULT_TOL = 1e-6
+SCALE_SAMPLES = 32
+"""Random configurations whose largest |f| is a factor's scale."""
 TASKS = ("position", "pose")
 _FORCE_NAMES = {"position": ("F_x", "F_y", "F_z"), "pose": ("F_x", "F_y", "F_z", "M_x", "M_y", "M_z")}
 
@@ -50,6 +58,8 @@ class SingularityReport:
         findings: Sentences a person reads.
         rank: The rank of J at ``tol``.
         task: ``"position"`` (m = 3) or ``"pose"`` (m = 6).
+        factors: ``(equation, meaning)`` of each known factor of det J that vanishes at q (see
+            the module docstring).
     """
 
     q: np.ndarray
@@ -65,6 +75,7 @@ class SingularityReport:
     findings: list[str] = field(default_factory=list)
     rank: int = 0
     task: str = "position"
+    factors: list[tuple[str, str]] = field(default_factory=list)
 
     def __str__(self) -> str:
         ratio = self.sigma_min / self.sigma[0] if self.sigma[0] > 0 else 0.0
@@ -115,6 +126,27 @@ def analyse(J: np.ndarray, tol: float) -> tuple[np.ndarray, int, np.ndarray, np.
     return sigma, rank, lost, null
 
 
+def vanishing_factors(robot: Robot, q: np.ndarray, task: str, tol: float) -> list[tuple[str, str]]:
+    """``(equation, meaning)`` of the closed-form family's factors of det J (for ``task``) that
+    vanish at q: |f(q)| ≤ tol × the factor's scale (cached per robot)."""
+    family = robot.closed_form
+    if family is None or target_of(family) != task:
+        return []
+    params = robot.description.params
+
+    def scales() -> tuple[float, ...]:
+        rng = np.random.default_rng(0)
+        samples = rng.uniform(robot.lower, robot.upper, size=(SCALE_SAMPLES, robot.dof))
+        return tuple(max(abs(float(f(params, x))) for x in samples) for _, f, _ in family.singular_factors)
+
+    sizes = robot.memo.get(("singular_factor_scales", task), scales)
+    return [
+        (equation, meaning)
+        for (equation, f, meaning), size in zip(family.singular_factors, sizes)
+        if abs(float(f(params, q))) <= tol * size
+    ]
+
+
 def singularity(robot: Robot, q, tol: float = DEFAULT_TOL, task: str = "position") -> SingularityReport:
     """Singularity report of ``robot`` at ``q`` (see the module docstring for ``tol``).
 
@@ -134,6 +166,9 @@ def singularity(robot: Robot, q, tol: float = DEFAULT_TOL, task: str = "position
     sigma, rank, lost, null = analyse(J, tol)
     det = float(np.linalg.det(J)) if m == n else None
     findings = []
+    factors = vanishing_factors(robot, q, task, tol)
+    for equation, meaning in factors:
+        findings.append(f"on the singular set {equation}: {meaning}")
     names = robot.joint_names
     forces = _FORCE_NAMES[task]
     scale = np.abs(J).max() if J.size else 0.0
@@ -167,6 +202,7 @@ def singularity(robot: Robot, q, tol: float = DEFAULT_TOL, task: str = "position
         findings=findings,
         rank=rank,
         task=task,
+        factors=factors,
     )
 
 
