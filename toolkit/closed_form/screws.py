@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+_EYE3 = np.eye(3)
 PARALLEL_TOL = 1e-9
 """|ω_i × ω_j| below this: the axes are parallel [sine of the angle]."""
 MEET_TOL = 1e-9
@@ -111,11 +112,25 @@ def foot(point: np.ndarray, axis: np.ndarray, x: np.ndarray) -> np.ndarray:
 # -- rotations -----------------------------------------------------------------------------
 
 
+_SKEWS: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def skew(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """[axis]× and its square (3 × 3 each), made once per axis (a chain has a few)."""
+    key = axis.tobytes()
+    found = _SKEWS.get(key)
+    if found is None:
+        if len(_SKEWS) > 4096:  # many arms in one process: start again
+            _SKEWS.clear()
+        K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+        found = _SKEWS[key] = (K, K @ K)
+    return found
+
+
 def rotations(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
     """Rotations by ``angle`` (N,) [rad] about the unit ``axis`` (3,): (N, 3, 3) (Rodrigues)."""
-    c, s = np.cos(angle)[:, None, None], np.sin(angle)[:, None, None]
-    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    return np.eye(3) + s * K + (1 - c) * (K @ K)
+    K, K2 = skew(axis)
+    return _EYE3 + np.sin(angle)[:, None, None] * K + (1 - np.cos(angle))[:, None, None] * K2
 
 
 def rotate(axis: np.ndarray, point: np.ndarray, angle: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -156,10 +171,17 @@ def forward(geometry: ChainGeometry, Q: np.ndarray) -> np.ndarray:
     return T @ geometry.home
 
 
-def motion_product(geometry: ChainGeometry, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """E_1(q_1) ⋯ E_n(q_n) (N, 4, 4) at the rows of Q (N, n), and the space Jacobian (N, 6, n):
-    column k the twist of joint k at q, (ω_k, p_k × ω_k) [rad, m] (its angular then linear part,
-    about the world origin)."""
+def motion_product(geometry: ChainGeometry, Q: np.ndarray) -> np.ndarray:
+    """E_1(q_1) ⋯ E_n(q_n) (N, 4, 4) at the rows of Q (N, n)."""
+    T = np.broadcast_to(np.eye(4), (len(Q), 4, 4))
+    for k in range(geometry.dof):
+        T = T @ motions(geometry, k, Q[:, k])
+    return T
+
+
+def space_jacobian(geometry: ChainGeometry, Q: np.ndarray) -> np.ndarray:
+    """The space Jacobian (N, 6, n) at the rows of Q (N, n): column k the twist of joint k at q,
+    (ω_k, p_k × ω_k) [rad, m] (its angular then linear part, about the world origin)."""
     T = np.broadcast_to(np.eye(4), (len(Q), 4, 4))
     J = np.empty((len(Q), 6, geometry.dof))
     for k in range(geometry.dof):
@@ -168,28 +190,29 @@ def motion_product(geometry: ChainGeometry, Q: np.ndarray) -> tuple[np.ndarray, 
         J[:, :3, k] = axis if geometry.revolute[k] else 0.0
         J[:, 3:, k] = cross(point, axis) if geometry.revolute[k] else axis
         T = T @ motions(geometry, k, Q[:, k])
-    return T, J
+    return J
 
 
 POLISH_REACH = 1e-6
 """A candidate farther than this from its pose (twist norm [m or rad]), or whose step would be
 longer than this [rad or m], is not polished."""
-
-
+POLISHED = 1e-14
+"""A candidate this close to its pose already (twist norm / the arm's size) is left as it is."""
 PINV_RCOND = 1e-10
 """Singular values below this × the largest are left out of the polishing step."""
 
 
 def polish(geometry: ChainGeometry, G: np.ndarray, Q: np.ndarray, ok: np.ndarray) -> np.ndarray:
     """Q (N, K, n) after one Gauss–Newton step of each candidate marked ``ok`` towards the motion
-    G (N, 4, 4): a closed form's round-off near a singularity (√ of a small difference) is
-    1e-12, the step leaves the round-off of the forward model (1e-16)."""
+    G (N, 4, 4) that is not there already: a closed form's round-off near a singularity (√ of a
+    small difference) is 1e-12, the step leaves the round-off of the forward model (1e-16)."""
     rows, cols = np.nonzero(ok)
     if not len(rows):
         return Q
     q = Q[rows, cols]
-    A, J = motion_product(geometry, q)
-    D = G[rows] @ rigid_inverse(A)  # I + [ξ] to first order: the twist still to make
+    D = G[rows] @ rigid_inverse(
+        motion_product(geometry, q)
+    )  # I + [ξ] to first order: the twist still to make
     R = D[:, :3, :3]
     xi = np.concatenate(
         [
@@ -198,13 +221,18 @@ def polish(geometry: ChainGeometry, G: np.ndarray, Q: np.ndarray, ok: np.ndarray
         ],
         1,
     )
+    size = np.linalg.norm(xi, axis=1)
+    todo = (size > POLISHED * max(1.0, geometry.scale)) & (size <= POLISH_REACH * max(1.0, geometry.scale))
+    if not todo.any():
+        return Q
     # the pseudo-inverse without the (near-)zero singular values: at a singular pose, no drift
     # along the null motion away from the hint's value of a free joint
-    step = (np.linalg.pinv(J, rcond=PINV_RCOND) @ xi[:, :, None])[:, :, 0]
-    near = np.linalg.norm(xi, axis=1) <= POLISH_REACH * max(1.0, geometry.scale)
-    near &= np.abs(step).max(axis=1) <= POLISH_REACH
+    J = space_jacobian(geometry, q[todo])
+    step = (np.linalg.pinv(J, rcond=PINV_RCOND) @ xi[todo][:, :, None])[:, :, 0]
+    short = np.abs(step).max(axis=1) <= POLISH_REACH
     out = Q.copy()
-    out[rows[near], cols[near]] = q[near] + step[near]
+    where = np.flatnonzero(todo)[short]
+    out[rows[where], cols[where]] = q[where] + step[short]
     return out
 
 
@@ -253,7 +281,7 @@ def angle_between(axis: np.ndarray, x: np.ndarray, y: np.ndarray, hint: np.ndarr
     (their parts across the axis; x and y (N, 3) relative to a point of the axis); ``hint``
     where x or y lies on the axis (shorter than FREE_TOL × ``scale``)."""
     xp, yp = _across(axis, x), _across(axis, y)
-    theta = np.arctan2(cross(xp, yp) @ axis, dot(xp, yp))
+    theta = np.arctan2(dot(xp, yp @ skew(axis)[0]), dot(xp, yp))  # axis · (x × y) = x · (y × axis)
     free = np.minimum(dot(xp, xp), dot(yp, yp)) <= (FREE_TOL * scale) ** 2
     return np.where(free, hint, theta)
 
@@ -277,7 +305,7 @@ def plane_angles(
     """
     along = x @ axis
     xp = x - along[:, None] * axis
-    A, B = xp @ h, cross(axis, xp) @ h
+    A, B = xp @ h, xp @ cross(h, axis)  # h · (axis × x) = x · (h × axis)
     C = d - along * float(h @ axis)
     rho = np.hypot(A, B)
     size = np.maximum(np.sqrt(dot(x, x)) + np.abs(d), 1e-300)
