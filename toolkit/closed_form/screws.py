@@ -13,7 +13,9 @@ robot file of the class (DH, modified DH or URDF).
 The subproblems are those of Paden and Kahan, as collected by Murray, Li and Sastry, *A
 Mathematical Introduction to Robotic Manipulation* (CRC, 1994), §3.3, with the fourth of
 Elias and Wen, "IK-Geo: unified robot inverse kinematics using subproblem decomposition"
-(Mechanism and Machine Theory 2025, arXiv:2211.05737). Each works on arrays of N rows and
+(arXiv:2211.05737, 2022), who also class 6R arms by intersecting and parallel axes, as
+Ostermeier, Külz and Althoff do automatically ("Automatic geometric decomposition for
+analytical inverse kinematics", IEEE RA-L 2025). Each works on arrays of N rows and
 gives both of its solutions, with a mask of those that exist; where the angle is not
 determined (a point on the axis: a singular target), it takes the caller's ``hint``. An
 equation within ``tol`` (relative) of solvable is solved on its boundary.
