@@ -45,7 +45,7 @@ def _entry_points(r: toolkit.Robot) -> dict[str, tuple]:
         "Robot.frames": (r.frames, dict(q=list(q))),
         "Robot.frame": (r.frame, dict(name="tool", q=list(q))),
         "Robot.com_positions": (r.com_positions, dict(q=list(q))),
-        "Robot.ik": (r.ik, dict(p=list(p), q_hint=list(q))),
+        "Robot.ik": (r.ik, dict(target=list(p), q_hint=list(q))),
         "Robot.within_limits": (r.within_limits, dict(q=list(q), tol=0.0)),
         "load_robot": (toolkit.load_robot, dict(name_or_path="phantom", params={"L1": 0.0})),
         "check_consistency": (toolkit.check_consistency, dict(robot=r, samples=2, seed=0)),
@@ -79,7 +79,7 @@ def _entry_points(r: toolkit.Robot) -> dict[str, tuple]:
         ),
         "DifferentialIK": (
             toolkit.DifferentialIK,
-            dict(robot=r, gain=1.0, damping=0.01, sigma_threshold=0.01, posture=list(q), posture_weight=0.01),
+            dict(robot=r, gain=1.0, damping=0.01, sigma_threshold=0.01),
         ),
         "DifferentialIK.step": (toolkit.DifferentialIK(r).step, dict(q=list(q), target=list(p), dt=1e-3)),
         "DifferentialIK.qp": (toolkit.DifferentialIK(r).qp, dict(q=list(q), target=list(p), dt=1e-3)),
@@ -156,7 +156,14 @@ def _entry_points(r: toolkit.Robot) -> dict[str, tuple]:
         "PassivityController": (haptics.PassivityController, dict(period=1e-3, max_damping=5.0)),
         "HapticLoop": (
             haptics.HapticLoop,
-            dict(device=haptics.SimulatedDevice(r), scene=haptics.Scene([]), rate=1000.0, proxy_iterations=4),
+            dict(
+                device=haptics.SimulatedDevice(r),
+                scene=haptics.Scene([]),
+                rate=1000.0,
+                proxy_iterations=4,
+                watchdog=3.0,
+                ramp_in=0.5,
+            ),
         ),
         "HapticLoop.run": (
             haptics.HapticLoop(haptics.SimulatedDevice(r), haptics.Scene([])).run,
@@ -224,11 +231,13 @@ NOT_YET = {  # files of another change of this issue (the haptic loop and the IK
     ("solve_ik", "target"): "ik/solve.py: np.shape(target) of a ragged list raises ValueError",
     ("UserHand", "path"): "haptics/device.py: np.asarray(path, dtype=float) before any check",
     ("HalfSpace", "offset"): "ik/limits.py: math.isfinite(10**400) raises OverflowError",
-    ("LinearJointLimit", "upper"): "ik/limits.py: a NaN upper bound is reported as 'lower'",
     ("HapticLoop", "proxy_iterations"): "haptics/loop.py: reported as the Proxy's 'iterations'",
     ("allocate_force", "weights"): "forces.py: weights are checked on the saturated path only",
-    ("PostureTask", "q_ref"): "ik/tasks.py: q_ref is checked when the task is bound to a robot",
 }
+
+
+ALIASES = {("Robot.ik", "target"): ("p: ", "T: ")}
+"""Arguments whose messages use the formula's symbol (the sheet's p, T), not the argument's name."""
 
 
 def _variants(value: object):
@@ -269,7 +278,7 @@ def _wrong_calls(entry_points: dict, pairs: set | None) -> list[str]:
                 try:
                     fn(**{**kwargs, arg: bad})
                 except toolkit.ToolkitError as exc:
-                    if arg not in str(exc):
+                    if not any(f"{word}" in str(exc) for word in ALIASES.get((name, arg), (arg,))):
                         wrong.append(f"{call}: the message does not name {arg!r}: {exc}")
                 except Exception as exc:  # noqa: BLE001 (what the test is about)
                     wrong.append(f"{call}: {type(exc).__name__}: {exc}")

@@ -11,11 +11,12 @@ file, unknown robot or key, bad vector), reported on stderr in one line
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from .errors import ToolkitError
+from .errors import HapticFault, ToolkitError
 
 MAX_CHECK_SAMPLES = 100_000
 """Most configurations ``toolkit check`` compares (about 20 s; ``consistency.MAX_SAMPLES``)."""
@@ -86,7 +87,7 @@ def _cmd_singularities(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot, tool=args.tool)
     q = None if args.at is None else as_vector(args.at, robot.dof, "--at")
     tol = as_positive(args.tol, "--tol")
-    print(singular_set(robot, budget=as_positive(args.budget, "--budget")))
+    print(singular_set(robot, budget=as_positive(args.budget, "--budget"), task=args.task))
     if q is not None:
         print(singularity(robot, q, tol=tol, task=args.task))
     return 0
@@ -159,13 +160,21 @@ def _view_scene(args: argparse.Namespace):
     """The scene ``toolkit view`` shows: a problem's result, or a robot at ``--q``."""
     import numpy as np
 
+    from .bundled import bundled_problems, bundled_robots
     from .problem import is_problem_file, load_problem, resolve_problem, run_problem
     from .robot import load_robot
+    from .suggest import did_you_mean
     from .validation import as_vector
     from .viewer import problem_scene, robot_scene
 
     target = args.target
     path = resolve_problem(target)
+    if path is None and not Path(target).suffix and target not in bundled_robots():
+        hint = did_you_mean(target, bundled_problems() + bundled_robots())
+        raise ToolkitError(
+            f"unknown problem or robot {target!r} ({hint + ' ' if hint else ''}toolkit problems lists the "
+            f"problems; robots: {', '.join(bundled_robots())}; or give a file)"
+        )
     if path is not None and is_problem_file(path):
         if args.q is not None:
             raise ToolkitError("a problem file sets its own configuration", field="--q")
@@ -190,13 +199,9 @@ def _cmd_view(args: argparse.Namespace) -> int:
             return 0
         print(f"meshcat scene of {what} at {scene.url()}  (Ctrl-C to stop)", flush=True)
         print(f"legend: {scene.legend_text()}", flush=True)
-        import signal
         import time
 
-        def stop(signum, frame):  # SIGTERM: leave through the same path as Ctrl-C
-            raise KeyboardInterrupt
-
-        signal.signal(signal.SIGTERM, stop)  # the CLI owns this process; the library never does this
+        _interrupt_on_sigterm()
         try:
             while True:
                 time.sleep(1.0)
@@ -207,13 +212,31 @@ def _cmd_view(args: argparse.Namespace) -> int:
 def _cmd_problems(args: argparse.Namespace) -> int:
     from .bundled import problems_dir
     from .problem import problem_files
+    from .problem.order import sheet_key
     from .yamlio import load_yaml
 
-    files = problem_files(problems_dir())
+    raw = {f: load_yaml(f, ToolkitError) for f in problem_files(problems_dir())}
+    files = sorted(raw, key=lambda f: sheet_key(f, *(raw[f].get(k, "") for k in ("source", "kind", "robot"))))
     width = max(len(f.stem) for f in files)
     for f in files:
-        print(f"{f.stem:<{width}}  {load_yaml(f, ToolkitError).get('title', '')}")
-    print(f"{len(files)} bundled problems: toolkit run NAME runs one, toolkit run {problems_dir()} all")
+        print(f"{f.stem:<{width}}  {raw[f].get('title', '')}")
+    print(f"{len(files)} bundled problems, in the sheet's order; to run them:")
+    for command, what in (
+        (f"toolkit run {files[0].stem}", "one, by its name"),
+        (f"toolkit run {shlex.quote(str(problems_dir()))} -q", "all of them (the summary line only)"),
+        ("toolkit report -o report", "all of them, into report/index.html with figures and scenes"),
+    ):
+        print(f"  {command:<{width + 12}}  # {what}")
+    return 0
+
+
+def _cmd_new_robot(args: argparse.Namespace) -> int:
+    from .templates import write_robot_template
+
+    path = write_robot_template(args.name, args.dh, args.output)
+    kind = {"standard": "standard-DH", "modified": "modified-DH", "urdf": "URDF"}[args.dh]
+    check = f"toolkit check {shlex.quote(str(path))}"
+    print(f"wrote {path}: a commented {kind} robot file; edit it, then: {check}")
     return 0
 
 
@@ -244,16 +267,49 @@ def _cmd_haptics(args: argparse.Namespace) -> int:
         raise ToolkitError(f"must be in (0, {MAX_SECONDS:g}] s, got {seconds:g}", field="--seconds")
     if args.rate is not None and not 1 <= args.rate <= MAX_RATE:
         raise ToolkitError(f"must be between 1 and {MAX_RATE:g} Hz, got {args.rate:g}", field="--rate")
+    if not 1 <= args.watchdog <= 10_000:
+        raise ToolkitError(f"must be between 1 and 10,000 periods, got {args.watchdog:g}", field="--watchdog")
     loop, _ = build_haptic_loop(
-        Context(problem.robot, problem.inputs, problem.options, problem.file), args.rate
+        Context(problem.robot, problem.inputs, problem.options, problem.file), args.rate, args.watchdog
     )
     realtime = not args.simulated_time
     mode = "realtime" if realtime else "as fast as it goes (not realtime)"
     print(
         f"{args.file}: {problem.spec.title}\nrunning {seconds:g} s at {loop.rate:g} Hz, {mode}...", flush=True
     )
-    result = loop.run(seconds, realtime=realtime)
+    _interrupt_on_sigterm()
+    try:
+        result = loop.run(seconds, realtime=realtime)
+    except HapticFault as fault:  # the device is already at zero torque
+        if fault.run is not None:
+            print(f"before the fault: {fault.run}")
+        raise
+    except KeyboardInterrupt:
+        print(f"interrupted; zero torque sent. {loop.last_run}", flush=True)
+        return 130
     print(result)
+    return 0
+
+
+def _interrupt_on_sigterm() -> None:
+    """SIGTERM leaves through the same path as Ctrl-C (the CLI owns this process; the library
+    never installs handlers)."""
+    import signal
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, interrupt)
+
+
+def _cmd_cache(args: argparse.Namespace) -> int:
+    from . import cache
+
+    if args.action == "clear":
+        removed = cache.clear_disk()
+        print(f"removed {removed} libraries from {cache.cache_dir()}")
+        return 0
+    print(cache.cache_info())
     return 0
 
 
@@ -319,6 +375,19 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("problems", help="list the bundled problems (toolkit run NAME runs one)")
     p.set_defaults(func=_cmd_problems)
 
+    p = sub.add_parser("new", help="write a commented template: toolkit new robot NAME")
+    kinds = p.add_subparsers(dest="what", required=True, parser_class=_Parser)
+    q = kinds.add_parser("robot", help="a robot file that toolkit check passes, to edit")
+    q.add_argument("name", metavar="NAME", help="the robot's name (also the file's, NAME.yaml or NAME.urdf)")
+    q.add_argument(
+        "--dh",
+        choices=("standard", "modified", "urdf"),
+        default="standard",
+        help="standard DH (default), modified DH (Craig), or a URDF",
+    )
+    q.add_argument("-o", "--output", metavar="FILE", help="file to write (default NAME.yaml, NAME.urdf)")
+    q.set_defaults(func=_cmd_new_robot)
+
     p = sub.add_parser("report", help="run every problem and write a report with plots")
     p.add_argument(
         "path",
@@ -336,6 +405,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rate", type=float, help="loop rate [Hz] (default: the file's options.rate)")
     p.add_argument(
         "--simulated-time", action="store_true", help="run the ticks as fast as they go (no timing table)"
+    )
+    p.add_argument(
+        "--watchdog",
+        type=float,
+        default=3.0,
+        help="realtime deadline of a tick, in periods: later, zero torque and a fault (default: 3)",
     )
     p.set_defaults(func=_cmd_haptics)
 
@@ -361,7 +436,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--at", type=float, nargs="+", metavar="Q", help="also report the Jacobian at these joint values"
     )
     p.add_argument("--tol", type=float, default=1e-6, help="relative σ_min/σ_max below which q is singular")
-    p.add_argument("--task", choices=("position", "pose"), default="position", help="the Jacobian at --at")
+    p.add_argument(
+        "--task",
+        choices=("position", "pose"),
+        default="position",
+        help="the Jacobian: of the tool point or of the tool pose (the set, and at --at)",
+    )
     p.add_argument(
         "--budget", type=float, default=10.0, help="seconds the symbolic work may take (default 10)"
     )
@@ -382,6 +462,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="run on a Dask cluster: tcp://host:8786, or 'local' for a LocalCluster",
     )
     p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser("cache", help="the compile cache: what it holds, or empty it")
+    p.add_argument(
+        "action", choices=("info", "clear"), help="info: sizes and counts; clear: remove every entry"
+    )
+    p.set_defaults(func=_cmd_cache)
     return parser
 
 

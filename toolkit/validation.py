@@ -73,6 +73,15 @@ def name_problem(name: str) -> str | None:
     return None
 
 
+def _floats(items: list, name: str) -> np.ndarray:
+    """Real numbers as a float array; an integer beyond the floats (10**400) named by its entry."""
+    try:
+        return np.asarray(items, dtype=float)
+    except OverflowError:
+        k = next(k for k, item in enumerate(items) if beyond_floats(item))
+        raise InputError(f"entry {k} is too large for a float: {shown(items[k])}", field=name) from None
+
+
 def as_vector(value: object, length: int | None, name: str, check_finite: bool = True) -> np.ndarray:
     """``value`` as a float vector of ``length`` finite entries.
 
@@ -102,11 +111,7 @@ def as_vector(value: object, length: int | None, name: str, check_finite: bool =
     for k, item in enumerate(items):
         if isinstance(item, bool) or not isinstance(item, numbers.Real):
             raise InputError(f"entry {k} is not a number: {item!r}", field=name)
-    try:
-        array = np.asarray(items, dtype=float)
-    except OverflowError:  # an integer beyond the floats (10**400)
-        k = next(k for k, item in enumerate(items) if beyond_floats(item))
-        raise InputError(f"entry {k} is too large for a float: {shown(items[k])}", field=name) from None
+    array = _floats(items, name)
     if np.ndim(value) > 1:
         raise InputError(f"expected a flat vector, got shape {np.shape(value)}", field=name)
     if length is not None and array.shape != (length,):
@@ -178,3 +183,30 @@ def as_number_array(value: object, name: str, expected: str) -> np.ndarray:
     if array.dtype.kind not in "iuf":
         raise InputError(f"expected {expected}", field=name)
     return array.astype(float)
+
+
+RIGID_TOL = 1e-9
+"""How far from a rotation (|Rᵀ R − I|, entries) the rotation part of a transform may be."""
+
+
+def as_transform(value: object, name: str) -> np.ndarray:
+    """``value`` as a 4 × 4 homogeneous transform of finite numbers: last row [0, 0, 0, 1], its
+    rotation part a rotation (Rᵀ R = I to RIGID_TOL, det R > 0).
+
+    Raises:
+        InputError: naming ``name`` otherwise.
+    """
+    T = as_number_array(value, name, "a 4 × 4 homogeneous transform of finite numbers")
+    if T.shape != (4, 4):
+        raise InputError(f"expected a 4 × 4 homogeneous transform, got shape {T.shape}", field=name)
+    if not np.all(np.isfinite(T)):
+        raise InputError("expected a 4 × 4 homogeneous transform of finite numbers", field=name)
+    if T[3].tolist() != [0.0, 0.0, 0.0, 1.0]:
+        raise InputError(f"the last row must be [0, 0, 0, 1], got {T[3].tolist()}", field=name)
+    R = T[:3, :3]
+    if not (np.abs(R.T @ R - np.eye(3)).max() <= RIGID_TOL and np.linalg.det(R) > 0):
+        raise InputError(
+            f"the rotation part is not a rotation: Rᵀ R must be I and det R = +1 (to {RIGID_TOL:g})",
+            field=name,
+        )
+    return T

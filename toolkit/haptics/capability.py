@@ -39,8 +39,9 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
+from ..cache import compile_function
 from ..errors import InputError
-from ..fast import PerThreadFunction, compiled
+from ..fast import PerThreadFunction
 from ..robot import Robot
 from ..validation import as_count, as_number_array, as_positive, as_vector
 
@@ -193,7 +194,7 @@ class _Capability:
         _, J = robot.casadi.kinematics(q)
         g = robot.casadi.gravity(q)
         f = ca.Function("capability_statics", [q], [ca.densify(J), ca.densify(g)], ["q"], ["J", "g"])
-        self.function = PerThreadFunction(compiled(f)[0])
+        self.function = PerThreadFunction(compile_function(f))
         self.tau_max = np.array(robot.effort_limit, dtype=float)
         self.moving = np.array(robot.moving_joints, dtype=int)
         self.triples = np.array(list(itertools.combinations(range(len(self.moving)), 3)), dtype=int)
@@ -201,7 +202,7 @@ class _Capability:
         self.dof = robot.dof
         self.corners = None
         if len(self.moving) == 3:
-            self.corners = PerThreadFunction(compiled(self._corners(q, J, g))[0])
+            self.corners = PerThreadFunction(compile_function(self._corners(q, J, g)))
 
     def _corners(self, q, J, g) -> ca.Function:
         m = [int(j) for j in self.moving]
@@ -399,8 +400,10 @@ def capability_map(
     if extent <= 0:
         raise InputError(f"must be > 0, got {extent}", field="extent")
     n = as_count(resolution, "resolution", minimum=2, maximum=int(np.sqrt(MAX_MAP_POINTS)))
-    if robot.closed_form is None:
-        raise InputError(f"robot {robot.name!r} has no closed-form IK for the map", field="robot")
+    if robot.closed_form_target != "position":
+        raise InputError(
+            f"robot {robot.name!r} has no closed-form IK of the tool point for the map", field="robot"
+        )
     ref = (robot.lower + robot.upper) / 2 if q_ref is None else as_vector(q_ref, robot.dof, "q_ref")
     grid = np.linspace(-extent, extent, n)
     points = origin + grid[None, :, None] * eu + grid[:, None, None] * ev  # rows: v, cols: u

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import bisect
 import math
+import threading
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -34,8 +35,10 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InputError, SolverError
-from ..fast import BufferedFunction, compiled
+from .. import cache
+from ..cache import CompiledFunction, compile_function
+from ..errors import DeviceError, InputError
+from ..fast import BufferedFunction
 from ..robot import Robot
 from ..servo import ForceServo, MotorModel
 from ..validation import as_count, as_positive, as_vector
@@ -125,7 +128,7 @@ class UserHand:
         return position, [(c - b) / span for b, c in zip(o0, o1)]
 
 
-def _substep_function(robot: Robot) -> ca.Function:
+def _substep_function(robot: Robot) -> CompiledFunction:
     """One substep's currents and joint torques, compiled (built once per robot).
 
     Inputs: q, v (dof), i (the currents [A]), tau_d (the command [N·m]), pull (the hand's
@@ -166,7 +169,7 @@ def _substep_function(robot: Robot) -> ca.Function:
         ["q", "v", "i", "tau_d", "pull", "hand", "motor", "limit", "decay", "b"],
         ["i_next", "tau", "flags"],
     )
-    return compiled(f)[0]
+    return compile_function(f)
 
 
 class SimulatedDevice:
@@ -183,7 +186,9 @@ class SimulatedDevice:
         torque_loop_gain, motor: The amplifiers' torque loop (:class:`toolkit.servo.ForceServo`).
         gravity: Simulate gravity (the loop compensates it).
 
-    Not shared by threads: a device belongs to one servo loop.
+    Not shared by threads: a device belongs to one servo loop. ``read`` and ``command`` may
+    be called from other threads (the loop's watchdog commands zero from its own), but two
+    threads calling :meth:`advance` at once get a ``DeviceError``, not a mixed simulation.
     """
 
     def __init__(
@@ -227,6 +232,8 @@ class SimulatedDevice:
         self.weight = -self.hand_mass * np.asarray(self.model.gravity.linear)  # carried by the user
         self._weight = self.weight.tolist()
         self._substep = self._substep_buffers()
+        self._epoch = cache.epoch()
+        self._advancing = threading.Lock()  # held by the one thread integrating
         self.reset(q0)
 
     def _substep_buffers(self) -> BufferedFunction:
@@ -305,13 +312,29 @@ class SimulatedDevice:
         semi-implicit Euler step.
 
         Raises:
-            SolverError: when the simulation diverges (speeds above 10⁴ rad/s).
+            DeviceError: when the simulation diverges (speeds above 10⁴ rad/s), or when another
+                thread is advancing this device at the same time.
         """
         if not (type(dt) is float and 0.0 < dt <= MAX_ADVANCE):
             dt = as_positive(dt, "dt")
             if dt > MAX_ADVANCE:
                 raise InputError(f"must be at most {MAX_ADVANCE:g} s, got {dt:g}", field="dt")
+        if not self._advancing.acquire(blocking=False):
+            raise DeviceError(
+                "advance() called from two threads at once: a device belongs to one servo loop",
+                field="device",
+            )
+        try:
+            self._integrate(dt)
+        finally:
+            self._advancing.release()
+
+    def _integrate(self, dt: float) -> None:
+        """:meth:`advance`'s integration (its caller holds the device)."""
         steps, h = self._steps(dt)
+        if self._epoch != cache.epoch():  # a compiled function was swapped in: use it if ours
+            self._epoch = cache.epoch()
+            self._substep.rebind()
         f, inputs, outputs = self._substep, self._in, self._out
         q, v, i, tau_d, pull = inputs["q"], inputs["v"], inputs["i"], inputs["tau_d"], inputs["pull"]
         i_out, tau, flags = outputs["i_next"], outputs["tau"], outputs["flags"]
@@ -333,7 +356,7 @@ class SimulatedDevice:
             q += h * v
         self.t += dt
         if not all(abs(x) < 1e4 for x in v.tolist()):  # NaN fails too
-            raise SolverError(f"the simulation diverged at t = {self.t:.4f} s (speeds {v})", field="device")
+            raise DeviceError(f"the simulation diverged at t = {self.t:.4f} s (speeds {v})", field="device")
         self.q, self.v, self.current = q.copy(), v.copy(), i.copy()
         self._read_encoders(dt)
 
@@ -398,11 +421,11 @@ class OpenHapticsDevice:
     force, 700 N/m stiffness and 5 N·s/m damping.
 
     Raises:
-        SolverError: always here (no OpenHaptics runtime on this machine).
+        DeviceError: always here (no OpenHaptics runtime on this machine).
     """
 
     def __init__(self, robot: Robot, device_name: str = "Default Device") -> None:
-        raise SolverError(
+        raise DeviceError(
             "OpenHaptics is not available here: install the OpenHaptics SDK and its device driver, "
             "then implement toolkit.haptics.Device on the HD API (see OpenHapticsDevice's docstring)",
             field="device",

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ProblemFileError
+from ..errors import InputError, ProblemFileError
 from ..expressions import MATH_FUNCTIONS, ExpressionError, evaluate
 from ..forces import allocate_force
 from ..ik import DifferentialIK, solve_ik
@@ -152,7 +152,7 @@ def _forward_model(c: Context) -> Outcome:
         results[f"R_0_{i}"] = T_0_i[:3, :3].copy()
         units[f"T_{i - 1}_{i}"] = units[f"T_0_{i}"] = "m"
     cf = r.closed_form
-    if cf is not None:
+    if r.closed_form_target == "position":
         results["closed_form_gap"] = float(np.max(np.abs(cf.position(r.params, q) - T[:3, 3])))
         units["closed_form_gap"] = "m"
         if hasattr(cf, "position_vector_loop"):
@@ -267,7 +267,7 @@ def _target_along_lost_direction(c: Context, spec) -> np.ndarray:
     inward = -u if u @ (p - origin) > 0 else u
     if spec.side == "reachable":
         for d in (inward, -inward):
-            if r.closed_form is None or r.ik(p + offset * d, q_hint=q):
+            if r.closed_form_target != "position" or r.ik(p + offset * d, q_hint=q):
                 return p + offset * d
     return p + offset * (inward if spec.side == "inward" else -inward)
 
@@ -297,25 +297,37 @@ def _file_constraints(c: Context) -> list:
     return default_constraints(c.robot) + made
 
 
-def _constraint_results(c: Context, constraints, qs: np.ndarray, dt: float | None = None) -> dict:
-    """For checks: the largest violation of each row constraint (the robot file's
-    ``joint_constraints``, then the problem file's ``options.constraints``) over the iterates
-    qs (k, dof), and the fraction of them on its boundary (within 1e-6 of it; for a half-space
-    in the differential IK, within twice the margin the step keeps from it)."""
-    extra = [con for con in constraints if isinstance(con, (LinearJointLimit, HalfSpace))]
-    worst, active = [], []
-    for con in extra:
+def _constraint_rows(c: Context, constraints, qs: np.ndarray, dt: float | None = None) -> list[tuple]:
+    """Each row constraint (the robot file's ``joint_constraints``, then the problem file's
+    ``options.constraints``) with, over the iterates qs (k, dof), its violation per iterate and
+    whether it is on its boundary (within 1e-6 of it; for a half-space in the differential IK,
+    within twice the margin the step keeps from it): (constraint, violation, on) each."""
+    rows = []
+    for con in constraints:
         if isinstance(con, LinearJointLimit):
             values = qs @ con.G.T
             gap = np.maximum(con.lower - values, values - con.upper).max(axis=1)
             near = np.min(np.abs(np.concatenate([values - con.lower, values - con.upper], axis=1)), axis=1)
-        else:
+        elif isinstance(con, HalfSpace):
             values = np.array([con.value(c.robot, q) for q in qs])
             band = 1e-6 + (0.0 if dt is None else 2 * HalfSpace.margin(c.robot, dt))
             gap, near = values, np.abs(values) / band * 1e-6
-        worst.append(float(max(gap.max(), 0.0)))
-        active.append(float(np.mean(near <= 1e-6)))
-    return {"constraint_violation": worst, "constraint_active_fraction": active} if extra else {}
+        else:
+            continue
+        rows.append((con, gap, near <= 1e-6))
+    return rows
+
+
+def _constraint_results(c: Context, constraints, qs: np.ndarray, dt: float | None = None) -> dict:
+    """For checks: the largest violation of each row constraint over the iterates qs and the
+    fraction of them on its boundary (:func:`_constraint_rows`)."""
+    rows = _constraint_rows(c, constraints, qs, dt)
+    if not rows:
+        return {}
+    return {
+        "constraint_violation": [float(max(gap.max(), 0.0)) for _, gap, _ in rows],
+        "constraint_active_fraction": [float(np.mean(on)) for _, _, on in rows],
+    }
 
 
 def _ik_qp(c: Context) -> Outcome:
@@ -446,11 +458,16 @@ def _tracking(c: Context) -> Outcome:
         **_constraint_results(c, constraints, qs, dt),
         "start_error": float(np.linalg.norm(r.position(c.q(i.q0, "inputs.q0")) - targets[0])),
     }
-    return Outcome(
-        results,
-        {"max_error": "m", "rms_error": "m", "final_error": "m", "min_sigma": "m/rad", "start_error": "m"},
-        {"t": t, "q": qs, "error": errors, "target": targets, "sigma_min": sigmas, "at_limit": at_limit},
-    )
+    series = {"t": t, "q": qs, "error": errors, "target": targets, "sigma_min": sigmas, "at_limit": at_limit}
+    series.update(_binding(c, constraints, qs, dt), sigma_threshold=ik.form.settings.sigma_threshold)
+    units = {"max_error": "m", "rms_error": "m", "final_error": "m", "min_sigma": "m/rad", "start_error": "m"}
+    return Outcome(results, units, series)
+
+
+def _binding(c: Context, constraints, qs: np.ndarray, dt: float) -> dict:
+    """For the figure: each row constraint and, per step, whether it binds."""
+    rows = _constraint_rows(c, constraints, qs, dt)
+    return {"constraints": [con for con, _, _ in rows], "constraint_active": [on for _, _, on in rows]}
 
 
 def _statics(c: Context) -> Outcome:
@@ -499,7 +516,7 @@ def _gravity(c: Context) -> Outcome:
         "com_positions": coms,
         "com_heights": coms[:, 2].copy(),
     }
-    if r.closed_form is not None:
+    if r.closed_form_target == "position":
         results["closed_form_gap"] = float(
             np.max(np.abs(r.closed_form.gravity(r.params, q) - results["tau"]))
         )
@@ -535,19 +552,31 @@ def _force_servo(c: Context) -> Outcome:
     w = i.wall
     normal = c.unit(w.normal, "inputs.wall.normal")
     point = r.position(q0) + c.vector(w.offset, 3, "inputs.wall.offset")
-    wall = VirtualWall(
-        point,
-        normal,
-        c.scalar(w.stiffness, "inputs.wall.stiffness"),
-        c.scalar(w.damping, "inputs.wall.damping"),
-    )
     h = i.hand
-    hand = Hand(
-        c.scalar(h.stiffness, "inputs.hand.stiffness"),
-        c.scalar(h.damping, "inputs.hand.damping"),
-        tuple(c.vector(h.push, 3, "inputs.hand.push")),
-        c.scalar(h.push_time, "inputs.hand.push_time"),
-    )
+    try:
+        wall = VirtualWall(
+            point,
+            normal,
+            c.scalar(w.stiffness, "inputs.wall.stiffness"),
+            c.scalar(w.damping, "inputs.wall.damping"),
+        )
+        hand = Hand(
+            c.scalar(h.stiffness, "inputs.hand.stiffness"),
+            c.scalar(h.damping, "inputs.hand.damping"),
+            tuple(c.vector(h.push, 3, "inputs.hand.push")),
+            c.scalar(h.push_time, "inputs.hand.push_time"),
+        )
+    except InputError as exc:  # a spring's bad number: name the file's field
+        raise ProblemFileError(
+            exc.message, file=c.file, field=f"inputs.{exc.field}", value=exc.value
+        ) from None
+    for k, stiffness in enumerate([] if o.sweep is None else o.sweep):
+        try:
+            VirtualWall(point, normal, c.scalar(stiffness, f"options.sweep[{k}]"), wall.damping)
+        except InputError as exc:
+            raise ProblemFileError(
+                exc.message, file=c.file, field=f"options.sweep[{k}]", value=stiffness
+            ) from None
     duration = c.scalar(i.duration, "inputs.duration")
     servo = ForceServo(r, torque_loop_gain=o.torque_loop_gain)
     kwargs = dict(duration=duration, period=o.period, hand=hand, servo=servo, encoder_counts=o.encoder_counts)
@@ -681,7 +710,9 @@ def _workspace(c: Context) -> Outcome:
         points[k] = r.position(q)
     dist = np.linalg.norm(points - centre, axis=1)
     probes = [c.vector(p, 3, f"inputs.probes[{k}]") for k, p in enumerate(i.probes)]
-    reachable = [bool(r.ik(p)) if r.closed_form is not None else solve_ik(r, p).converged for p in probes]
+    reachable = [
+        bool(r.ik(p)) if r.closed_form_target == "position" else solve_ik(r, p).converged for p in probes
+    ]
     results = {
         "reach_min": float(dist.min()),
         "reach_max": float(dist.max()),
@@ -707,9 +738,9 @@ def _boundary(c: Context, centre: np.ndarray) -> dict[str, object]:
     ``boundary_step`` farther and nearer along the radius have any closed-form solution (limits
     not applied: the model's own domain)."""
     r, i = c.robot, c.inputs
-    if r.closed_form is None:
+    if r.closed_form_target != "position":
         raise ProblemFileError(
-            f"robot {r.name!r} has no closed form to test boundary points with",
+            f"robot {r.name!r} has no closed form of the tool point to test boundary points with",
             file=c.file,
             field="inputs.boundary_q",
         )
@@ -793,8 +824,6 @@ def _force_capability(c: Context) -> Outcome:
 def _haptic_items(c: Context, start: np.ndarray) -> tuple[list, list]:
     """The scene's items from the file (positions from the start tool point), and the open-core
     half-spaces among them (for the violation check)."""
-    from ..errors import InputError
-
     items, half_spaces = [], []
     for k, spec in enumerate(c.inputs.scene):
         where = f"inputs.scene[{k}]"
@@ -867,13 +896,13 @@ def _haptic_item(c: Context, spec, where: str, k: int, start, items: list, half_
         items.append(GuidancePath(points, max_force=cap, **material, **name))
 
 
-def build_haptic_loop(c: Context, rate: float | None = None):
+def build_haptic_loop(c: Context, rate: float | None = None, watchdog: float | None = 3.0):
     """The device, scene and loop a ``haptic_rendering`` problem describes: (loop, half-spaces).
+    ``watchdog``: the loop's deadline in periods (None: none).
 
     Raises:
         ProblemFileError: naming the field of a bad shape, hand or option.
     """
-    from ..errors import InputError
     from ..haptics import HapticLoop, PassivityController, Scene, SimulatedDevice, UserHand
 
     r, i, o = c.robot, c.inputs, c.options
@@ -899,7 +928,7 @@ def build_haptic_loop(c: Context, rate: float | None = None):
         )
         rate = o.rate if rate is None else rate
         pc = PassivityController(1.0 / rate, max_damping=o.max_damping) if o.passivity else None
-        loop = HapticLoop(device, Scene(items), rate=rate, passivity=pc)
+        loop = HapticLoop(device, Scene(items), rate=rate, passivity=pc, watchdog=watchdog)
     except InputError as exc:
         field_name = exc.field or ""
         where = "inputs.hand" if field_name.startswith("hand") else "inputs.scene"

@@ -1,9 +1,15 @@
 """Dense QPs solved from Python by name: ProxSuite (``"proxqp"``) or any qpsolvers backend.
 
 ``min ½ xᵀ H x + gᵀ x  s.t.  lower_A ≤ A x ≤ upper_A,  lower ≤ x ≤ upper`` (±inf allowed).
-ProxSuite's dense QP is allocated once and warm-started from the previous solution (one
-object per thread: it keeps that state); its status is checked after every solve, and a
-misled warm start is retried cold. Other names go through ``qpsolvers.solve_qp``.
+``"daqp"`` is DAQP, called directly: exact and deterministic, the toolkit's own fallback
+(``FALLBACK``). ``"proxqp"`` is ProxSuite: by default each solve is made by a new solver
+object with no initial guess (``update`` on a kept object, even cold and with its
+preconditioner made again, carried state over: the same QP solved after others came out 1e-15
+apart, or infeasible); ProxSuite 0.8 itself still gives some QPs one of two answers, 1e-15
+apart, from one fresh solve to the next. ``warm_start=True`` starts from the previous solution
+instead (faster on a sequence of near QPs, and history-dependent to ProxSuite's tolerance);
+a misled warm start is retried cold. The status is checked after every solve. Other names go
+through ``qpsolvers.solve_qp``.
 """
 
 from __future__ import annotations
@@ -16,9 +22,16 @@ BIG = 1e20
 """Stands for an infinite bound where ProxSuite needs finite numbers."""
 
 
+FALLBACK = "daqp"
+"""The Python-side solver of the toolkit's own fallbacks (a compiled solve that failed its
+check, the nearest force when gravity alone breaks a limit): DAQP, called directly — exact and
+deterministic, so that an answer never depends on what was solved before. (ProxSuite 0.8
+gave the same QP two different answers in 30 fresh solves, and ``update`` carries state.)"""
+
+
 def check_solver(solver: str) -> None:
     """Raise a :class:`SolverError` that says what to install if ``solver`` is not available."""
-    if solver == "proxqp":
+    if solver in ("proxqp", FALLBACK):
         return
     import qpsolvers
 
@@ -40,32 +53,39 @@ class DenseQP:
         m: Rows of A.
         solver: ``"proxqp"`` or a qpsolvers backend name.
         eps_abs: Absolute tolerance (ProxSuite, OSQP).
+        warm_start: ProxSuite starts from its previous solution (see the module docstring).
     """
 
-    def __init__(self, n: int, m: int, solver: str, eps_abs: float = 1e-10) -> None:
+    def __init__(self, n: int, m: int, solver: str, eps_abs: float = 1e-10, warm_start: bool = False) -> None:
         check_solver(solver)
         self.n, self.m, self.solver, self.eps_abs = n, m, solver, eps_abs
+        self.warm_start = bool(warm_start)
         self.multipliers = np.zeros(m)
         """The rows' multipliers of the last solve (ProxSuite: z, > 0 at an upper bound)."""
         if solver == "proxqp":
             import proxsuite
 
             self._proxsuite = proxsuite
-            self.qp = self._new()
+            self.qp = self._new(self.warm_start)
             self._initialized = False
+        elif solver == FALLBACK:
+            import daqp
+
+            self._daqp = daqp
         else:
             import qpsolvers
 
             self._solve_qp = qpsolvers.solve_qp
 
-    def _new(self):
+    def _new(self, warm: bool):
         p = self._proxsuite
         qp = p.proxqp.dense.QP(self.n, 0, self.m, box_constraints=True)
         qp.settings.eps_abs = self.eps_abs
         qp.settings.eps_rel = 0.0
         qp.settings.max_iter = 10_000
         qp.settings.verbose = False
-        qp.settings.initial_guess = p.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        guess = p.proxqp.InitialGuess
+        qp.settings.initial_guess = guess.WARM_START_WITH_PREVIOUS_RESULT if warm else guess.NO_INITIAL_GUESS
         return qp
 
     def solve(self, H, g, A, lower_A, upper_A, lower, upper) -> np.ndarray:
@@ -76,6 +96,8 @@ class DenseQP:
         """
         if self.solver == "proxqp":
             return self._solve_prox(H, g, A, lower_A, upper_A, lower, upper)
+        if self.solver == FALLBACK:
+            return self._solve_daqp(H, g, A, lower_A, upper_A, lower, upper)
         kwargs = {"eps_abs": self.eps_abs, "eps_rel": 0.0} if self.solver in ("osqp",) else {}
         rows_l, rows_u = np.isfinite(lower_A), np.isfinite(upper_A)
         G = np.vstack([-A[rows_l], A[rows_u]]) if self.m else None
@@ -87,21 +109,41 @@ class DenseQP:
             raise SolverError(f"QP solver {self.solver!r} found no solution", field="solver")
         return np.asarray(x, dtype=float)
 
+    def _solve_daqp(self, H, g, A, lower_A, upper_A, lower, upper) -> np.ndarray:
+        """DAQP, called directly (its bounds first, then its rows): an exact dual active-set
+        method, deterministic."""
+        upper_all = np.concatenate((upper, upper_A)) if self.m else np.asarray(upper, dtype=float)
+        lower_all = np.concatenate((lower, lower_A)) if self.m else np.asarray(lower, dtype=float)
+        rows = np.ascontiguousarray(A if self.m else np.zeros((0, self.n)), dtype=float)
+        x, _, flag, info = self._daqp.solve(
+            np.ascontiguousarray(H, dtype=float), np.asarray(g, dtype=float), rows, upper_all, lower_all
+        )
+        if flag < 1 or not np.all(np.isfinite(x)):
+            raise SolverError(f"DAQP did not solve the QP (exit flag {flag})", field="solver")
+        self.multipliers = np.asarray(info["lam"], dtype=float)[self.n :].copy()
+        return np.asarray(x, dtype=float).copy()
+
     def _solve_prox(self, H, g, A, lower_A, upper_A, lower, upper) -> np.ndarray:
         solved = self._proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
         c = lambda a: np.minimum(np.maximum(a, -BIG), BIG)  # noqa: E731 (ProxSuite wants finite bounds)
         args = (H, g, None, None, A if self.m else None, c(lower_A), c(upper_A), c(lower), c(upper))
-        if not self._initialized:
+        if not self.warm_start:  # a new solver object: nothing of an earlier solve carries over
+            self.qp = self._new(False)
+            self.qp.init(*args)
+        elif not self._initialized:
             self.qp.init(*args)
             self._initialized = True
         else:
             self.qp.update(H=H, g=g, C=args[4], l=args[5], u=args[6], l_box=args[7], u_box=args[8])
         self.qp.solve()
-        if self.qp.results.info.status != solved:  # a warm start can mislead ProxSuite: start cold
-            self.qp = self._new()
+        if self.qp.results.info.status != solved and self.warm_start:  # a misled warm start: go cold
+            self.qp = self._new(False)
             self.qp.init(*args)
             self.qp.solve()
-            if self.qp.results.info.status != solved:
-                raise SolverError(f"ProxSuite did not solve the QP ({self.qp.results.info.status})")
+            self.qp.settings.initial_guess = (
+                self._proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            )
+        if self.qp.results.info.status != solved:
+            raise SolverError(f"ProxSuite did not solve the QP ({self.qp.results.info.status})")
         self.multipliers = self.qp.results.z[: self.m].copy()
         return self.qp.results.x.copy()
