@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import shutil
 import subprocess
 import sys
@@ -25,21 +26,18 @@ def test_ruff(command):
     assert result.returncode == 0, result.stdout + result.stderr
 
 
-CORE = [
-    "toolkit/ik",
-    "toolkit/batch",
-    "toolkit/statics",
-    "toolkit/forces.py",
-    "toolkit/cache.py",
-    "toolkit/haptics/loop.py",
-]
 MAX_FUNCTION_LINES = 60
+LONG_FUNCTIONS = {
+    "toolkit/description.py:_resolve_dh": "one branch per kind of DH row and field, each a file error",
+    "toolkit/description.py:_from_urdf": "a URDF's joints, limits, bodies and frames in one pass",
+    "toolkit/urdf.py:read_urdf": "one branch per URDF element, each named in its error",
+}
+"""The functions allowed over MAX_FUNCTION_LINES (with ruff's C901 exceptions in pyproject.toml,
+at most five in all), and why."""
 
 
 def _length(node) -> int:
     """A function's lines without its docstring."""
-    import ast
-
     n = node.end_lineno - node.lineno + 1
     first = node.body[0] if node.body else None
     if isinstance(first, ast.Expr) and isinstance(getattr(first, "value", None), ast.Constant):
@@ -48,19 +46,26 @@ def _length(node) -> int:
     return n
 
 
-def test_functions_of_the_solver_core_are_short():
-    """Every function of the solver core is at most 60 lines (its docstring aside); ruff holds
-    their complexity to 10 (pyproject.toml)."""
-    import ast
-
+def test_functions_are_short():
+    """Every function of the package is at most 60 lines (its docstring aside), but the few
+    listed with their reason; ruff holds their complexity to 10 (pyproject.toml)."""
     long = []
-    for root in CORE:
-        path = ROOT / root
-        for file in sorted(path.rglob("*.py")) if path.is_dir() else [path]:
-            for node in ast.walk(ast.parse(file.read_text())):
-                if (
-                    isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))
-                    and _length(node) > MAX_FUNCTION_LINES
-                ):
-                    long.append(f"{file.relative_to(ROOT)}:{node.lineno} {node.name} ({_length(node)} lines)")
+    for file in sorted((ROOT / "toolkit").rglob("*.py")):
+        for node in ast.walk(ast.parse(file.read_text())):
+            if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                continue
+            name = f"{file.relative_to(ROOT).as_posix()}:{node.name}"
+            if _length(node) > MAX_FUNCTION_LINES and name not in LONG_FUNCTIONS:
+                long.append(f"{name} line {node.lineno} ({_length(node)} lines)")
     assert not long, "\n".join(long)
+
+
+def test_few_listed_exceptions():
+    """At most five places are exempt from the length or the complexity limit: the functions
+    listed above and the files ruff's C901 ignores (pyproject.toml, each with its reason)."""
+    lines = (ROOT / "pyproject.toml").read_text().splitlines()
+    complex_files = {line.split("=")[0].strip().strip('"') for line in lines if '= ["C901"]' in line}
+    exempt = {f for f in complex_files if f.startswith("toolkit/")} | {
+        n.split(":")[0] for n in LONG_FUNCTIONS
+    }
+    assert len(exempt) <= 5 and len(LONG_FUNCTIONS) <= 5, sorted(exempt)

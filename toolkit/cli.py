@@ -350,13 +350,20 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="toolkit", description=__doc__.split("\n\n")[0].replace("\n", " "))
     parser.add_argument("--version", action="version", version=f"toolkit {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    _add_problem_commands(sub)
+    _add_authoring_commands(sub)
+    _add_robot_commands(sub)
+    _add_tool_commands(sub)
+    return parser
 
+
+def _add_problem_commands(sub) -> None:
+    """The commands on problem files: run, view, problems, report."""
     p = sub.add_parser("run", help="run problem files, print results, check expectations")
     p.add_argument("path", metavar="FILE|DIR|NAME", help=PROBLEM_HELP)
     p.add_argument("--json", metavar="OUT", help="also write every result as JSON to OUT")
     p.add_argument("-q", "--quiet", action="store_true", help="print only the summary line")
     p.set_defaults(func=_cmd_run)
-
     p = sub.add_parser(
         "view", help="meshcat scene of a problem or of a robot at --q: live, or a static page with --html"
     )
@@ -371,10 +378,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tool", help=TOOL_HELP)
     p.add_argument("--html", metavar="OUT.html", help="write a self-contained static page instead")
     p.set_defaults(func=_cmd_view)
-
     p = sub.add_parser("problems", help="list the bundled problems (toolkit run NAME runs one)")
     p.set_defaults(func=_cmd_problems)
+    p = sub.add_parser("report", help="run every problem and write a report with plots")
+    p.add_argument(
+        "path",
+        metavar="DIR",
+        nargs="?",
+        default=None,
+        help="problems directory (default: the bundled problems)",
+    )
+    p.add_argument("-o", "--output", default="report", help="report folder (default: report)")
+    p.set_defaults(func=_cmd_report)
 
+
+def _add_authoring_commands(sub) -> None:
+    """The commands that write templates and run haptic loops: new, haptics."""
     p = sub.add_parser("new", help="write a commented template: toolkit new robot NAME")
     kinds = p.add_subparsers(dest="what", required=True, parser_class=_Parser)
     q = kinds.add_parser("robot", help="a robot file that toolkit check passes, to edit")
@@ -387,18 +406,6 @@ def build_parser() -> argparse.ArgumentParser:
     )
     q.add_argument("-o", "--output", metavar="FILE", help="file to write (default NAME.yaml, NAME.urdf)")
     q.set_defaults(func=_cmd_new_robot)
-
-    p = sub.add_parser("report", help="run every problem and write a report with plots")
-    p.add_argument(
-        "path",
-        metavar="DIR",
-        nargs="?",
-        default=None,
-        help="problems directory (default: the bundled problems)",
-    )
-    p.add_argument("-o", "--output", default="report", help="report folder (default: report)")
-    p.set_defaults(func=_cmd_report)
-
     p = sub.add_parser("haptics", help="run a haptic_rendering problem's loop in real time, print its timing")
     p.add_argument("file", metavar="FILE", help="a problem file of kind haptic_rendering")
     p.add_argument("--seconds", type=float, help="how long to run (default: the file's options.seconds, 10)")
@@ -414,19 +421,20 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=_cmd_haptics)
 
+
+def _add_robot_commands(sub) -> None:
+    """The commands on robot files: export-urdf, check, singularities."""
     p = sub.add_parser("export-urdf", help="write the URDF of a robot file (end frame 'tool')")
     p.add_argument("robot", help=ROBOT_HELP)
     p.add_argument("--tool", help=TOOL_HELP)
     p.add_argument("-o", "--output", required=True, help="URDF file to write, or - for stdout")
     p.set_defaults(func=_cmd_export_urdf)
-
     p = sub.add_parser("check", help="CasADi vs Pinocchio vs URDF vs closed forms, worst gaps")
     p.add_argument("robot", help=ROBOT_HELP)
     p.add_argument("--tool", help=TOOL_HELP)
     p.add_argument("--samples", type=int, default=300, help="random configurations (default 300)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.set_defaults(func=_cmd_check)
-
     p = sub.add_parser(
         "singularities", help="the symbolic singular set (det J factored), each factor explained"
     )
@@ -447,6 +455,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=_cmd_singularities)
 
+
+def _add_tool_commands(sub) -> None:
+    """The commands of the tools around: sweep, cache."""
     p = sub.add_parser("sweep", help="a design sweep (parameters, criterion, samples) from a YAML file")
     p.add_argument("file", metavar="FILE", help="a sweep file (see toolkit.batch.sweep)")
     p.add_argument(
@@ -462,13 +473,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="run on a Dask cluster: tcp://host:8786, or 'local' for a LocalCluster",
     )
     p.set_defaults(func=_cmd_sweep)
-
     p = sub.add_parser("cache", help="the compile cache: what it holds, or empty it")
     p.add_argument(
         "action", choices=("info", "clear"), help="info: sizes and counts; clear: remove every entry"
     )
     p.set_defaults(func=_cmd_cache)
-    return parser
 
 
 def _version() -> str:

@@ -163,17 +163,7 @@ def to_urdf(desc: RobotDescription) -> str:
         f.name == "world" and f.joint == 0 and f.placement.is_identity for f in desc.frames
     )  # a URDF whose root link is called world
     taken: set[str] = {"world", TOOL} | {j.name for j in desc.joints}
-    link_names: list[str] = []
-    for k in range(n + 1):
-        if k == 0 and root_is_link0:
-            link_names.append("world")
-            continue
-        same = [
-            f.name for f in desc.frames if f.joint == k and f.placement.is_identity and f.name not in taken
-        ]
-        name = same[0] if same else _unique(f"link{k}" if k else "frame0", taken | frame_names)
-        taken.add(name)
-        link_names.append(name)
+    link_names = _link_names(desc, root_is_link0, taken, frame_names)
     masses: dict[int, list] = {k: [] for k in range(n + 1)}
     for body in desc.bodies:
         masses[body.joint].append(body)
@@ -190,17 +180,7 @@ def to_urdf(desc: RobotDescription) -> str:
         out.append(f'  <link name="{_escape(name)}">{_lumped(masses[k])}</link>')
         if k == 0:
             continue
-        joint = desc.joints[k - 1]
-        kind = "revolute" if joint.revolute else "prismatic"
-        axis = " ".join(f"{v:.17g}" for v in joint.axis)
-        out.append(
-            f'  <joint name="{_escape(joint.name)}" type="{kind}">'
-            f'<parent link="{_escape(link_names[k - 1])}"/>'
-            f'<child link="{_escape(name)}"/>{_origin(joint.placement.matrix)}<axis xyz="{axis}"/>'
-            f'<limit lower="{joint.lower:.17g}" upper="{joint.upper:.17g}" '
-            f'effort="{joint.effort:.17g}" velocity="{joint.velocity:.17g}"/>'
-            f'<dynamics damping="{joint.damping:.17g}"/></joint>'
-        )
+        out.append(_joint_element(desc.joints[k - 1], link_names[k - 1], name))
     for frame in desc.frames:
         if frame.name in link_names or frame.name == TOOL:
             continue
@@ -221,6 +201,39 @@ def to_urdf(desc: RobotDescription) -> str:
     )
     out.append("</robot>")
     return "\n".join(out) + "\n"
+
+
+def _link_names(
+    desc: RobotDescription, root_is_link0: bool, taken: set[str], frame_names: set[str]
+) -> list[str]:
+    """The URDF names of chain links 0..n (added to ``taken``): a named frame that coincides
+    with the link, else ``link{k}`` (``frame0`` for link 0, ``world`` for a root called so)."""
+    names: list[str] = []
+    for k in range(desc.dof + 1):
+        if k == 0 and root_is_link0:
+            names.append("world")
+            continue
+        same = [
+            f.name for f in desc.frames if f.joint == k and f.placement.is_identity and f.name not in taken
+        ]
+        name = same[0] if same else _unique(f"link{k}" if k else "frame0", taken | frame_names)
+        taken.add(name)
+        names.append(name)
+    return names
+
+
+def _joint_element(joint, parent: str, child: str) -> str:
+    """The ``<joint>`` element of a chain joint between links ``parent`` and ``child``."""
+    kind = "revolute" if joint.revolute else "prismatic"
+    axis = " ".join(f"{v:.17g}" for v in joint.axis)
+    return (
+        f'  <joint name="{_escape(joint.name)}" type="{kind}">'
+        f'<parent link="{_escape(parent)}"/>'
+        f'<child link="{_escape(child)}"/>{_origin(joint.placement.matrix)}<axis xyz="{axis}"/>'
+        f'<limit lower="{joint.lower:.17g}" upper="{joint.upper:.17g}" '
+        f'effort="{joint.effort:.17g}" velocity="{joint.velocity:.17g}"/>'
+        f'<dynamics damping="{joint.damping:.17g}"/></joint>'
+    )
 
 
 def _lumped(bodies: list) -> str:

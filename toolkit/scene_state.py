@@ -11,6 +11,7 @@ from __future__ import annotations
 import base64
 import re
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 
@@ -31,28 +32,31 @@ def _quaternion_matrix(x: float, y: float, z: float, w: float) -> np.ndarray:
 def _without_uuids(obj: dict) -> dict:
     """The object's JSON with its uuids replaced by their order of appearance (they are random)."""
     uuids: dict[str, int] = {}
+    _collect_uuids(obj, uuids)
+    return cast(dict, _replace_uuids(obj, uuids))
 
-    def collect(x) -> None:
-        if isinstance(x, dict):
-            if isinstance(x.get("uuid"), str):
-                uuids.setdefault(x["uuid"], len(uuids))
-            for v in x.values():
-                collect(v)
-        elif isinstance(x, list):
-            for v in x:
-                collect(v)
 
-    def replace(x):
-        if isinstance(x, dict):
-            return {k: replace(v) for k, v in x.items()}
-        if isinstance(x, list):
-            return [replace(v) for v in x]
-        if isinstance(x, str) and x in uuids:
-            return f"#{uuids[x]}"
-        return x
+def _collect_uuids(x: object, uuids: dict[str, int]) -> None:
+    """Number each ``uuid`` of the JSON tree x in the order of appearance, into ``uuids``."""
+    if isinstance(x, dict):
+        if isinstance(x.get("uuid"), str):
+            uuids.setdefault(x["uuid"], len(uuids))
+        for v in x.values():
+            _collect_uuids(v, uuids)
+    elif isinstance(x, list):
+        for v in x:
+            _collect_uuids(v, uuids)
 
-    collect(obj)
-    return replace(obj)
+
+def _replace_uuids(x: object, uuids: dict[str, int]) -> object:
+    """The JSON tree x with each string that is a numbered uuid replaced by ``#number``."""
+    if isinstance(x, dict):
+        return {k: _replace_uuids(v, uuids) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_replace_uuids(v, uuids) for v in x]
+    if isinstance(x, str) and x in uuids:
+        return f"#{uuids[x]}"
+    return x
 
 
 @dataclass

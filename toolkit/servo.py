@@ -293,27 +293,11 @@ def simulate_wall(
     substeps = as_count(substeps, "substeps", minimum=1, maximum=1000)
     hand = hand or Hand()
     servo = servo or ForceServo(robot)
-    model = robot.pinocchio()
-    data = model.createData()
-    fid = model.getFrameId("tool")
-    b = np.array([j.damping for j in robot.description.joints])
-    kt_n = servo.torque_per_amp
-    h = period / substeps
-    counts = (
-        None
-        if encoder_counts is None
-        else as_count(encoder_counts, "encoder_counts", minimum=1, maximum=10**9)
-    )
-    resolution = None if counts is None else 2 * np.pi / counts
-    v = np.zeros(robot.dof)
-    i = np.zeros(robot.dof)
-    start = robot.position(q)
-    q_meas_prev = q.copy()
-    rows = {
-        k: []
-        for k in ("t", "q", "p", "depth", "Fd", "Fp")
-        + ("q_measured", "jacobian", "gravity", "tau_desired", "current", "tau_measured", "voltage")
-    }
+    resolution = _encoder_resolution(encoder_counts)
+    plant = _Plant(robot, servo, hand, robot.position(q), period / substeps, substeps)
+    model, data, fid, kt_n = plant.model, plant.data, plant.fid, servo.torque_per_amp
+    v, i, q_meas_prev = np.zeros(robot.dof), np.zeros(robot.dof), q.copy()
+    rows: dict[str, list] = {k: [] for k in _RECORDED}
     sat_u = sat_i = sat_f = 0
     for k in range(steps):
         if progress is not None and k % 100 == 0:
@@ -327,28 +311,8 @@ def simulate_wall(
         F_d, depth = wall.force(p_meas, J_meas @ v_meas)
         tau_d, force_saturated, g = servo.desired_torques(q_meas, F_d)
         sat_f += force_saturated
-        tick = {  # recorded as the servo sees them at the tick; the physics does not use these
-            "q_measured": q_meas.copy(),
-            "jacobian": J_meas.copy(),
-            "gravity": g.copy(),
-            "tau_desired": tau_d.copy(),
-            "current": i.copy(),
-            "tau_measured": kt_n * i,
-            "voltage": servo.voltage(tau_d, i),
-        }
-        limited = saturated = False
-        for sub in range(substeps):
-            i, sat = servo.current_step(tau_d, i, v, h)
-            saturated |= sat
-            limited |= bool(np.any(np.abs(i) > servo.current_limit))
-            i = np.clip(i, -servo.current_limit, servo.current_limit)
-            tau_m = kt_n * i
-            p, J = _tool_kinematics(model, data, fid, q)
-            p_ref, v_ref = hand.reference(start, t + sub * h)
-            F_hand = hand.stiffness * (p_ref - p) + hand.damping * (v_ref - J @ v)
-            a = pin.aba(model, data, q, v, tau_m - b * v + J.T @ F_hand)
-            v = v + h * a
-            q = q + h * v
+        tick = _servo_view(servo, q_meas, J_meas, g, tau_d, i)
+        q, v, i, limited, saturated = plant.period(q, v, i, tau_d, t)
         sat_i += limited
         sat_u += saturated
         F_produced = np.linalg.lstsq(J_meas.T, kt_n * i - g, rcond=None)[0]
@@ -366,6 +330,71 @@ def simulate_wall(
             break
     arrays = {k: np.array(v_) for k, v_ in rows.items()}
     return _summarise(arrays, wall, sat_u, sat_i, sat_f)
+
+
+_RECORDED = ("t", "q", "p", "depth", "Fd", "Fp") + (
+    "q_measured",
+    "jacobian",
+    "gravity",
+    "tau_desired",
+    "current",
+    "tau_measured",
+    "voltage",
+)
+"""The rows :func:`simulate_wall` records per servo period."""
+
+
+def _encoder_resolution(encoder_counts: int | None) -> float | None:
+    """One encoder count [rad], or None for exact angles."""
+    if encoder_counts is None:
+        return None
+    return 2 * np.pi / as_count(encoder_counts, "encoder_counts", minimum=1, maximum=10**9)
+
+
+def _servo_view(servo: ForceServo, q_meas, J_meas, g, tau_d, i) -> dict[str, np.ndarray]:
+    """What the servo sees at a tick, recorded (copies; the physics does not use them)."""
+    return {
+        "q_measured": q_meas.copy(),
+        "jacobian": J_meas.copy(),
+        "gravity": g.copy(),
+        "tau_desired": tau_d.copy(),
+        "current": i.copy(),
+        "tau_measured": servo.torque_per_amp * i,
+        "voltage": servo.voltage(tau_d, i),
+    }
+
+
+class _Plant:
+    """The arm, its motors' current loop and the user's hand over one servo period: ``substeps``
+    explicit Euler steps of ``h`` [s] of the forward dynamics (Pinocchio's ABA), the motor
+    currents [A] driven by the servo's voltage law toward ``tau_d`` [N·m]."""
+
+    def __init__(
+        self, robot: Robot, servo: ForceServo, hand: Hand, start: np.ndarray, h: float, substeps: int
+    ):
+        self.model = robot.pinocchio()
+        self.data = self.model.createData()
+        self.fid = self.model.getFrameId("tool")
+        self.damping = np.array([j.damping for j in robot.description.joints])
+        self.servo, self.hand, self.start, self.h, self.substeps = servo, hand, start, h, substeps
+
+    def period(self, q, v, i, tau_d, t: float):
+        """One period from time ``t`` [s]: (q, v, i, whether a current was limited, whether the
+        voltage saturated)."""
+        servo, hand, h = self.servo, self.hand, self.h
+        limited = saturated = False
+        for sub in range(self.substeps):
+            i, sat = servo.current_step(tau_d, i, v, h)
+            saturated |= sat
+            limited |= bool(np.any(np.abs(i) > servo.current_limit))
+            i = np.clip(i, -servo.current_limit, servo.current_limit)
+            p, J = _tool_kinematics(self.model, self.data, self.fid, q)
+            p_ref, v_ref = hand.reference(self.start, t + sub * h)
+            F_hand = hand.stiffness * (p_ref - p) + hand.damping * (v_ref - J @ v)
+            tau = servo.torque_per_amp * i - self.damping * v + J.T @ F_hand
+            v = v + h * pin.aba(self.model, self.data, q, v, tau)
+            q = q + h * v
+        return q, v, i, limited, saturated
 
 
 def _tool_kinematics(model: pin.Model, data: pin.Data, fid: int, q: np.ndarray):

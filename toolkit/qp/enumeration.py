@@ -12,7 +12,7 @@ of C. Larger problems use CasADi's active-set ``qrqp`` instead (:mod:`toolkit.ik
 
 from __future__ import annotations
 
-from itertools import product
+from itertools import combinations, product
 
 import casadi as ca
 
@@ -105,78 +105,104 @@ def enumerated_qp(H, g, lb, ub, C, lo, hi, eps: float = 1e-12, min_rows: int = 0
     Returns:
         (x, measure).
     """
-    from itertools import combinations
-
     n, k = H.shape[0], C.shape[0]
     if n > MAX_ENUMERATED:
         raise ValueError(f"enumeration is for n ≤ {MAX_ENUMERATED}, got {n}")
     scale = 1.0 / ca.fmax(ca.trace(H), 1e-300)
     row_norm = [ca.norm_2(C[r, :]) + 1e-300 for r in range(k)]
-    best = None
+    qp, best = (H, g, lb, ub, C, lo, hi), None
+    for active_set in _active_sets(n, k, min_rows, free_only):
+        found = _candidate(qp, eps, active_set)
+        if found is None:
+            continue
+        x, mu = found
+        xv = ca.vertcat(*x)
+        terms = _kkt_terms(qp, active_set, x, xv, mu, scale, row_norm)
+        best = _keep_best(best, xv, ca.mmax(ca.vertcat(*terms, 0)))
+    return best
+
+
+def _active_sets(n: int, k: int, min_rows: int, free_only: bool):
+    """Every active set of :func:`enumerated_qp`: (pattern, rows, sides), the pattern one of
+    0 (free), −1 (at lb), 1 (at ub) per variable, and as many rows as free variables at most,
+    each at its lower (−1) or upper (1) bound."""
     for pattern in [(0,) * n] if free_only else product((0, -1, 1), repeat=n):
-        free = [i for i, s in enumerate(pattern) if s == 0]
-        bound = [i for i in range(n) if pattern[i] != 0]
-        xa = {i: (lb[i] if pattern[i] < 0 else ub[i]) for i in bound}
-        for size in range(min_rows, min(len(free), k) + 1):
+        free = pattern.count(0)
+        for size in range(min_rows, min(free, k) + 1):
             for rows in combinations(range(k), size):
                 for sides in product((-1, 1), repeat=size):
-                    x = [None] * n
-                    for i in bound:
-                        x[i] = xa[i]
-                    mu = []
-                    if free:
-                        Hff = ca.vertcat(*[ca.horzcat(*[H[i, j] for j in free]) for i in free])
-                        r = ca.vertcat(*[g[i] + sum((H[i, j] * xa[j] for j in bound), 0) for i in free])
-                        if size:
-                            Cs = ca.vertcat(*[ca.horzcat(*[C[row, j] for j in free]) for row in rows])
-                            b = ca.vertcat(
-                                *[
-                                    (hi[row] if side > 0 else lo[row])
-                                    - sum((C[row, j] * xa[j] for j in bound), 0)
-                                    for row, side in zip(rows, sides)
-                                ]
-                            )
-                            Hinv_r = ca.solve(Hff, r)
-                            Hinv_Ct = ca.solve(Hff, Cs.T)
-                            M = Cs @ Hinv_Ct
-                            # regularised; a row with no free variable (M = 0) gets a huge μ
-                            reg = eps * ca.trace(M) + 1e-300
-                            mu_v = ca.solve(M + reg * ca.DM.eye(size), -b - Cs @ Hinv_r)
-                            xf = -Hinv_r - Hinv_Ct @ mu_v
-                            mu = [mu_v[j] for j in range(size)]
-                        else:
-                            xf = -ca.solve(Hff, r)
-                        for m, i in enumerate(free):
-                            x[i] = xf[m]
-                    elif size:
-                        continue
-                    xv = ca.vertcat(*x)
-                    stationary = H @ xv + g
-                    for row, m in zip(rows, mu):
-                        stationary = stationary + C[row, :].T * m
-                    terms = []
-                    for i, s in enumerate(pattern):
-                        if s == 0:
-                            terms += [lb[i] - x[i], x[i] - ub[i]]
-                        elif s < 0:
-                            terms.append(-stationary[i] * scale)
-                        else:
-                            terms.append(stationary[i] * scale)
-                    cx = C @ xv
-                    active = dict(zip(rows, sides))
-                    for row in range(k):
-                        if row in active:
-                            target = hi[row] if active[row] > 0 else lo[row]
-                            terms.append(ca.fabs(cx[row] - target) / row_norm[row])
-                        else:
-                            terms += [
-                                (lo[row] - cx[row]) / row_norm[row],
-                                (cx[row] - hi[row]) / row_norm[row],
-                            ]
-                    for (row, side), m in zip(active.items(), mu):
-                        terms.append(-side * m * row_norm[row] * scale)
-                    best = _keep_best(best, xv, ca.mmax(ca.vertcat(*terms, 0)))
-    return best
+                    yield pattern, rows, sides
+
+
+def _candidate(qp: tuple, eps: float, active_set: tuple):
+    """The stationary point of one active set of the QP ``(H, g, lb, ub, C, lo, hi)``: (x as a
+    list of n expressions, the active rows' multipliers μ), or None for rows with no free
+    variable to move."""
+    H, g, lb, ub, C, lo, hi = qp
+    pattern, rows, sides = active_set
+    n, size = H.shape[0], len(rows)
+    free = [i for i, s in enumerate(pattern) if s == 0]
+    bound = [i for i in range(n) if pattern[i] != 0]
+    xa = {i: (lb[i] if pattern[i] < 0 else ub[i]) for i in bound}
+    x: list = [None] * n
+    for i in bound:
+        x[i] = xa[i]
+    if not free:
+        return None if size else (x, [])
+    mu = []
+    Hff = ca.vertcat(*[ca.horzcat(*[H[i, j] for j in free]) for i in free])
+    r = ca.vertcat(*[g[i] + sum((H[i, j] * xa[j] for j in bound), 0) for i in free])
+    if size:
+        Cs = ca.vertcat(*[ca.horzcat(*[C[row, j] for j in free]) for row in rows])
+        b = ca.vertcat(
+            *[
+                (hi[row] if side > 0 else lo[row]) - sum((C[row, j] * xa[j] for j in bound), 0)
+                for row, side in zip(rows, sides)
+            ]
+        )
+        Hinv_r = ca.solve(Hff, r)
+        Hinv_Ct = ca.solve(Hff, Cs.T)
+        M = Cs @ Hinv_Ct
+        # regularised; a row with no free variable (M = 0) gets a huge μ
+        reg = eps * ca.trace(M) + 1e-300
+        mu_v = ca.solve(M + reg * ca.DM.eye(size), -b - Cs @ Hinv_r)
+        xf = -Hinv_r - Hinv_Ct @ mu_v
+        mu = [mu_v[j] for j in range(size)]
+    else:
+        xf = -ca.solve(Hff, r)
+    for m, i in enumerate(free):
+        x[i] = xf[m]
+    return x, mu
+
+
+def _kkt_terms(qp: tuple, active_set: tuple, x: list, xv, mu: list, scale, row_norm: list) -> list:
+    """The KKT violations of a candidate, in units of x: free variables outside their box, box
+    multipliers of the wrong sign, rows outside their bounds (or off the bound they are active
+    at), row multipliers of the wrong sign. Their max is ~0 at the solution."""
+    H, g, lb, ub, C, lo, hi = qp
+    pattern, rows, sides = active_set
+    stationary = H @ xv + g
+    for row, m in zip(rows, mu):
+        stationary = stationary + C[row, :].T * m
+    terms = []
+    for i, s in enumerate(pattern):
+        if s == 0:
+            terms += [lb[i] - x[i], x[i] - ub[i]]
+        elif s < 0:
+            terms.append(-stationary[i] * scale)
+        else:
+            terms.append(stationary[i] * scale)
+    cx = C @ xv
+    active = dict(zip(rows, sides))
+    for row in range(C.shape[0]):
+        if row in active:
+            target = hi[row] if active[row] > 0 else lo[row]
+            terms.append(ca.fabs(cx[row] - target) / row_norm[row])
+        else:
+            terms += [(lo[row] - cx[row]) / row_norm[row], (cx[row] - hi[row]) / row_norm[row]]
+    for (row, side), m in zip(active.items(), mu):
+        terms.append(-side * m * row_norm[row] * scale)
+    return terms
 
 
 def enumerated_projection_qp(w, x0, A, lower, upper, tolerance: float = 1e-10):
@@ -197,8 +223,6 @@ def enumerated_projection_qp(w, x0, A, lower, upper, tolerance: float = 1e-10):
     feasible — here the zero force is, when gravity alone is within the limits), the one
     violating them least is returned.
     """
-    from itertools import combinations
-
     m, k = A.shape
     winv = 1 / w
     lo = ca.vertcat(*[lower[i] for i in range(k)])
