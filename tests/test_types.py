@@ -1,0 +1,36 @@
+"""The package type-checks: mypy at 0 errors over every module not yet on the ratchet list of
+pyproject.toml (``[[tool.mypy.overrides]]``, which may only shrink)."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+MYPY = shutil.which("mypy", path=str(Path(sys.executable).parent))
+RATCHET_START = 40
+"""Modules on the ratchet list when mypy was added."""
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(MYPY is None, reason="mypy not installed (pip install -e '.[test]')")
+def test_mypy_passes(tmp_path):
+    result = subprocess.run(
+        [MYPY, "--cache-dir", str(tmp_path / "mypy")], cwd=ROOT, capture_output=True, text=True
+    )
+    assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-2000:]
+
+
+def test_the_ratchet_only_shrinks():
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["mypy"]
+    (ratchet,) = [o for o in config["overrides"] if o.get("ignore_errors")]
+    modules = ratchet["module"]
+    assert len(modules) <= RATCHET_START and len(set(modules)) == len(modules)
+    for name in modules:  # each names a module that exists
+        path = ROOT / Path(*name.split("."))
+        assert path.with_suffix(".py").exists() or (path / "__init__.py").exists(), name
