@@ -81,7 +81,8 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
 def _cmd_singularities(args: argparse.Namespace) -> int:
     from .robot import load_robot
-    from .singularity import singular_set, singularity
+    from .singular_sets import singular_set
+    from .singularity import singularity
     from .validation import as_positive, as_vector
 
     robot = load_robot(args.robot, tool=args.tool)

@@ -8,35 +8,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import sympy as sp
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import sympy as sp  # noqa: E402
-
-from .robot import Robot  # noqa: E402
-from .singularity import singular_set  # noqa: E402
-from .viewer import half_space_text  # noqa: E402
-
-
-def _save(fig, path: Path, layout: bool = True) -> Path:
-    """Write the figure as a PNG of 256 colours (a third of the bytes of a full-colour one, the
-    same to the eye) and close it."""
-    from PIL import Image  # matplotlib's own dependency
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if layout:
-        fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    with Image.open(path) as image:
-        rgb = image.convert("RGB")
-    reduced = rgb.quantize(256, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
-    reduced.save(path, optimize=True)
-    return path
-
+from .figure_style import plt, save_figure, shade_spans
+from .robot import Robot
+from .singular_sets import singular_set
+from .viewer import half_space_text
 
 SLICE_RESOLUTION = 110
 """Grid points per side of a workspace slice."""
@@ -119,7 +97,7 @@ def workspace(result, path: Path, resolution: int = SLICE_RESOLUTION) -> Path:
     fig.suptitle(f"{result.problem.robot.name}: {result.problem.spec.title}", fontsize=11)
     fig.legend(handles=handles, loc="lower center", ncol=2, fontsize=8, frameon=False)
     fig.tight_layout(rect=(0, 0.12, 1, 0.95))  # room for the legend below, the title above
-    return _save(fig, path, layout=False)
+    return save_figure(fig, path, layout=False)
 
 
 def _axis_cylinder(ax, result, a: np.ndarray, b: np.ndarray, i: int, j: int, fixed: int) -> float | None:
@@ -200,28 +178,13 @@ def sigma_map(robot: Robot, path: Path, resolution: int = 120) -> Path:
         f"{robot.name}: σ_min over joint space, singular set drawn" + (f"\n({held})" if held else "")
     )
     ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, frameon=False)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _joint_unit(robot: Robot) -> str:
     if all(j.revolute for j in robot.description.joints):
         return "rad"
     return "rad, prismatic m"
-
-
-def _shade(ax, t: np.ndarray, on: np.ndarray, label: str | None, color: str = "tab:orange") -> None:
-    """Shade the spans of t where ``on`` holds (the label on the first span only)."""
-    on = np.asarray(on, bool)
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(int), [0]])))
-    for k, (start, stop) in enumerate(zip(edges[::2], edges[1::2])):
-        ax.axvspan(
-            t[start],
-            t[min(stop, len(t) - 1)],
-            color=color,
-            alpha=0.18,
-            lw=0,
-            label=label if k == 0 else None,
-        )
 
 
 def _tracking_spans(s: dict, robot: Robot) -> list[tuple[np.ndarray, str, str]]:
@@ -259,7 +222,7 @@ def tracking(result, path: Path) -> Path:
     ax_err.set_title(result.problem.spec.title, fontsize=10)
     for ax in (ax_err, ax_q):
         for on, label, color in spans:
-            _shade(ax, s["t"], on, label if ax is ax_err else None, color)
+            shade_spans(ax, s["t"], on, label if ax is ax_err else None, color)
     for j, name in enumerate(robot.joint_names):
         (line,) = ax_q.plot(s["t"], s["q"][:, j], label=name)
         for limit in (robot.lower[j], robot.upper[j]):
@@ -270,7 +233,7 @@ def tracking(result, path: Path) -> Path:
     if spans:
         ax_err.legend(fontsize=8, loc="lower right")
     _tracking_path(fig.add_subplot(grid[:, 1]), s, robot, spans)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _tracking_path(ax, s: dict, robot: Robot, spans) -> None:
@@ -382,7 +345,7 @@ def wall(result, path: Path) -> Path:
         ax.set_xlabel("wall stiffness K of the sweep [N/m]")
         ax.set_title(f"largest stable K: {out['largest_stable_stiffness']:g} N/m", fontsize=9)
         ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.55), ncol=4, frameon=False)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _hand_text(problem, contact: float | None) -> str:

@@ -206,14 +206,4 @@ def singularity(robot: Robot, q, tol: float = DEFAULT_TOL, task: str = "position
     )
 
 
-def __getattr__(name: str):
-    """``singular_set``, ``SingularSet`` and ``SingularFactor`` of :mod:`toolkit.singular_sets`
-    (SymPy), imported when first asked for: the numeric report above needs none of it."""
-    if name in ("SingularFactor", "SingularSet", "singular_set"):
-        from . import singular_sets  # noqa: PLC0415 - keeps SymPy out of ``import toolkit``
-
-        return getattr(singular_sets, name)
-    raise AttributeError(f"module 'toolkit.singularity' has no attribute {name!r}")
-
-
 __all__ = ["SingularityReport", "singularity"]

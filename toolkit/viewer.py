@@ -23,6 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .robot import Robot
+from .scene_math import align_y as _align_y
+from .scene_math import segment_transform as _segment_transform
 from .singularity import singularity
 
 GREY, YELLOW, RED, GREEN, BLUE, MAGENTA, ORANGE = (
@@ -42,25 +44,6 @@ FOV = 45.0
 close arm)."""
 VIEW = np.array([1.0, -1.15, 0.75])
 """Default direction from the point looked at to the camera (world axes): front right, above."""
-
-
-def _align_y(direction: np.ndarray) -> np.ndarray:
-    """A rotation taking the y axis (meshcat cylinders' axis) to ``direction``."""
-    y = np.array([0.0, 1.0, 0.0])
-    d = direction / np.linalg.norm(direction)
-    v, c = np.cross(y, d), float(y @ d)
-    if np.linalg.norm(v) < 1e-12:
-        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
-    K = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
-    return np.eye(3) + K + K @ K / (1 + c)
-
-
-def _segment_transform(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    T = np.eye(4)
-    if np.linalg.norm(b - a) > 1e-12:
-        T[:3, :3] = _align_y(b - a)
-    T[:3, 3] = (a + b) / 2
-    return T
 
 
 def _at(point) -> np.ndarray:

@@ -265,3 +265,9 @@ def ordered(work: Callable[[int], T], count: int, workers: int, window: int | No
         finally:
             for future in pending.values():
                 future.cancel()
+
+
+def chunk_counts(samples: int, chunk: int) -> list[int]:
+    """Sizes of the chunks of ``samples`` draws, ``chunk`` each but the last."""
+    full, rest = divmod(samples, chunk)
+    return [chunk] * full + ([rest] if rest else [])

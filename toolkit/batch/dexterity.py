@@ -17,7 +17,8 @@ import numpy as np
 
 from ..robot import Robot
 from ..validation import as_count
-from .chunks import MAX_ITEMS, as_budget, as_rows
+from .chunks import MAX_ITEMS, as_budget, as_rows, chunk_counts
+from .distribute import run_tasks
 from .kinematics import evaluate_rows, row_map
 
 
@@ -115,8 +116,6 @@ def gci(
         chunk: Configurations per task.
         workers, client, compile: as :func:`toolkit.batch.kinematics_batch`.
     """
-    from .distribute import run_tasks
-    from .workspace import chunk_counts
 
     samples = as_count(samples, "samples", minimum=1, maximum=MAX_ITEMS)
     chunk = as_count(chunk, "chunk", minimum=1, maximum=10**7)

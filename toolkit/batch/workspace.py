@@ -23,7 +23,7 @@ import numpy as np
 from ..errors import InputError
 from ..robot import Robot
 from ..validation import as_count, as_positive
-from .chunks import MAX_ITEMS, as_budget, as_workers
+from .chunks import MAX_ITEMS, as_budget, as_workers, chunk_counts
 from .dexterity import dexterity_rows, uniform_configurations
 from .distribute import run_tasks
 from .kinematics import evaluate_rows
@@ -84,12 +84,6 @@ def reach_ball(robot: Robot) -> tuple[np.ndarray, float]:
     strokes = sum(max(abs(j.lower), abs(j.upper)) for j in desc.joints if not j.revolute)
     radius = float(sum(np.linalg.norm(t) for t in offsets) + strokes)
     return np.asarray(desc.base, dtype=float)[:3, 3].copy(), max(radius, 1e-3)
-
-
-def chunk_counts(samples: int, chunk: int) -> list[int]:
-    """Sizes of the chunks of ``samples`` draws, ``chunk`` each but the last."""
-    full, rest = divmod(samples, chunk)
-    return [chunk] * full + ([rest] if rest else [])
 
 
 def _workspace_task(

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..scene_math import align_y
 from .shapes import Box, GuidanceLine, GuidancePath, Plane, Sphere
 
 SHAPE, FIXTURE, PROXY, DEVICE = 0xF08C00, 0xC000C0, 0x2A9D3A, 0x1F5FD0
@@ -38,9 +39,7 @@ def draw_haptic_scene(scene, series) -> list[np.ndarray]:
 
 
 def _shapes(scene, haptic_scene, near: np.ndarray) -> list[np.ndarray]:
-    import meshcat.geometry as g
-
-    from ..viewer import _align_y
+    import meshcat.geometry as g  # meshcat loads on use
 
     material = g.MeshLambertMaterial(color=SHAPE, opacity=0.45, transparent=True)
     points = []
@@ -56,7 +55,7 @@ def _shapes(scene, haptic_scene, near: np.ndarray) -> list[np.ndarray]:
         elif isinstance(shape, Plane):  # a thin slab just inside the solid, centred under the proxy
             node.set_object(g.Box([PLANE_SIZE, PLANE_SIZE, 0.002]), material)
             z_to_y = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])
-            T[:3, :3] = _align_y(shape.normal) @ z_to_y
+            T[:3, :3] = align_y(shape.normal) @ z_to_y
             T[:3, 3] = shape.support(near)[0] - 0.001 * shape.normal
         node.set_transform(T)
         points.append(T[:3, 3])

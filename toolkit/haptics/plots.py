@@ -1,5 +1,5 @@
 """Figures of the haptics problems (matplotlib, Agg): force against penetration, and the
-capability slice. Imported by :func:`toolkit.plots.for_result`; matplotlib loads on use."""
+capability slice. Imported by :func:`toolkit.plots.for_result`."""
 
 from __future__ import annotations
 
@@ -7,14 +7,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..figure_style import plt, save_figure, shade_spans
+
 
 def force_penetration(result, path: Path) -> Path:
     """The rendered force's magnitude against the penetration ‖x_f − x_d‖, each tick in contact,
     with the line K δ of each stiffness; below, the force and the penetration over time (each
     on its own axes, contact shaded); with a stiffness sweep, how much the force swings at each
     stiffness, without and with the passivity controller."""
-    from ..plots import _save, _shade, plt
-
     s, problem = result.outcome.series, result.problem
     depth, force = s["haptic_penetration"], np.linalg.norm(s["haptic_force"], axis=1)
     contact = s["haptic_contacts"] > 0
@@ -38,13 +38,13 @@ def force_penetration(result, path: Path) -> Path:
     ):
         ax.plot(t, values, color=color, lw=0.9)
         ax.set_ylabel(label, fontsize=8)
-        _shade(ax, t, contact, "in contact" if ax is axes[1] else None, "tab:gray")
+        shade_spans(ax, t, contact, "in contact" if ax is axes[1] else None, "tab:gray")
         ax.set_xlim(t[0], t[-1])
     axes[1].legend(fontsize=7, loc="upper left")
     axes[2].set_xlabel("t [s]")
     if sweep is not None:
         _sweep_panel(axes[3], sweep)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _force_law(ax, s: dict, depth: np.ndarray, force: np.ndarray, contact: np.ndarray) -> None:
@@ -101,7 +101,6 @@ def _sweep_panel(ax, sweep) -> None:
 
 def capability_slice(result, path: Path) -> Path:
     """The isotropic force over the slice of the workspace (reachable points), the pose marked."""
-    from ..plots import _save, plt
 
     s = result.outcome.series
     m = s["capability_map"]
@@ -116,7 +115,7 @@ def capability_slice(result, path: Path) -> Path:
     ax.set_aspect("equal")
     ax.set_title(f"{result.problem.robot.name}: isotropic force on a slice of the workspace", fontsize=9)
     ax.legend(fontsize=8, loc="upper right")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def for_result(result, folder: Path) -> list[Path]:

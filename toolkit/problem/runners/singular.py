@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...singularity import singular_set, singularity
+from ...singular_sets import singular_set
+from ...singularity import singularity
 from .context import Context, Outcome, joint_unit
 
 
