@@ -69,3 +69,37 @@ def test_few_listed_exceptions():
         n.split(":")[0] for n in LONG_FUNCTIONS
     }
     assert len(exempt) <= 5 and len(LONG_FUNCTIONS) <= 5, sorted(exempt)
+
+
+def _imports(root: Path) -> dict[str, set[str]]:
+    """Each module of the package → the package modules it imports (at the top or inside a
+    function)."""
+    modules = {}
+    for file in (root / "toolkit").rglob("*.py"):
+        parts = file.relative_to(root).with_suffix("").parts
+        modules[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = file
+    edges: dict[str, set[str]] = {m: set() for m in modules}
+    for name, file in modules.items():
+        package = name.split(".") if file.name == "__init__.py" else name.split(".")[:-1]
+        for node in ast.walk(ast.parse(file.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                base = package[: len(package) - node.level + 1] if node.level else []
+                target = ".".join(base + ([node.module] if node.module else []))
+                found = [target] + [f"{target}.{alias.name}" for alias in node.names]
+            elif isinstance(node, ast.Import):
+                found = [alias.name for alias in node.names]
+            else:
+                continue
+            edges[name] |= {f for f in found if f in modules and f != name}
+    return edges
+
+
+def test_no_two_modules_import_each_other():
+    """No import cycle between two modules (a package and its own submodules aside), even
+    through an import inside a function: the shared piece lives a floor below both."""
+    edges = _imports(ROOT)
+    related = lambda a, b: a.startswith(b + ".") or b.startswith(a + ".")  # noqa: E731
+    pairs = sorted(
+        {tuple(sorted((a, b))) for a in edges for b in edges[a] if a in edges[b] and not related(a, b)}
+    )
+    assert not pairs, pairs
