@@ -13,6 +13,8 @@ import pytest
 
 import toolkit
 
+pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
+
 PLANAR_2R = """
 name: planar2r
 params: {l1: 0.3, l2: 0.2, g: 9.81}

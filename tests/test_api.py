@@ -42,6 +42,7 @@ def test_casadi_functions_are_public_and_named(phantom):
         assert phantom.casadi[name].n_in() == 1
 
 
+@pytest.mark.slow
 def test_import_toolkit_is_light():
     """``import toolkit`` loads none of the heavy optional parts (checked in a new process):
     they come on first use of the names that need them."""
@@ -62,6 +63,7 @@ def test_import_toolkit_is_light():
     assert after == "['pinocchio', 'pydantic', 'sympy']"  # and they do come when asked for
 
 
+@pytest.mark.slow
 def test_each_entry_module_imports_on_its_own():
     """Each module a user may import first does so in a new interpreter (no import cycle that only
     the package's own import order hides)."""

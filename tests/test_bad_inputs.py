@@ -22,6 +22,8 @@ import toolkit
 from toolkit import batch, haptics
 from toolkit.ik import limits, tasks
 
+pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
+
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "toolkit" / "data"
 HUGE = 10**400

@@ -96,6 +96,7 @@ def _max_force_lp(J, g, tau, u):
     return res.x[0]
 
 
+@pytest.mark.slow
 def test_capability_against_linear_programs_and_the_sheet(phantom):
     q = random_q(phantom, 60, seed=7)
     q[0] = 0.0
@@ -174,6 +175,7 @@ def _same(batch, reference):
         assert np.abs(batch.position[k] - r.position).max() <= 1e-12, k
 
 
+@pytest.mark.slow
 def test_solve_ik_batch_equals_solve_ik(phantom):
     rng = np.random.default_rng(11)
     q_targets = random_q(phantom, 400, seed=12)
@@ -192,6 +194,7 @@ def test_solve_ik_batch_equals_solve_ik(phantom):
     assert str(batch).startswith("400 targets: ") and "needed solve_ik's escapes" in str(batch)
 
 
+@pytest.mark.slow
 def test_solve_ik_batch_on_an_arm_with_a_joint_that_does_not_move_the_tool(rrpr):
     q_targets = random_q(rrpr, 40, seed=13)
     targets = kinematics_batch(rrpr, q_targets, "position")["position"]
@@ -199,6 +202,7 @@ def test_solve_ik_batch_on_an_arm_with_a_joint_that_does_not_move_the_tool(rrpr)
     _same(solve_ik_batch(rrpr, targets, starts), _reference(rrpr, targets, starts))
 
 
+@pytest.mark.slow
 def test_solve_ik_batch_makes_solve_iks_unbounded_first_attempts():
     """Pose targets of an arm without a closed form: the unbounded attempt answers most rows,
     the bounded lead the others, solve_ik the stalls; every row is solve_ik's."""

@@ -11,6 +11,8 @@ from toolkit.batch.sweep import load_sweep, run_sweep
 
 from .conftest import random_q
 
+pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
+
 distributed = pytest.importorskip("distributed")
 
 

@@ -23,6 +23,8 @@ import pytest
 import toolkit
 from toolkit import cache
 
+pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
+
 ROOT = Path(__file__).resolve().parent.parent
 HAS_CC = cache.compiler_command() is not None
 needs_cc = pytest.mark.skipif(not HAS_CC, reason="no C compiler on this machine")

@@ -10,8 +10,11 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+import pytest
 
 import toolkit
+
+pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
 
 
 def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:

@@ -52,6 +52,7 @@ def test_the_families_are_found_from_the_geometry(arm):
     assert not set(detectors()) & set(families())  # not names a robot file gives
 
 
+@pytest.mark.slow
 def test_every_candidate_of_ten_thousand_poses_reaches_its_pose(arm):
     """10,000 poses of random configurations (limits not applied, as the family's): every
     candidate reaches its pose to 1e-12 by the forward model, the configuration the pose came from
@@ -92,6 +93,7 @@ def test_candidates_against_pinocchio(arm):
             assert np.abs(data.oMf[frame].homogeneous - T).max() <= 1e-12
 
 
+@pytest.mark.slow
 def test_numerical_ik_finds_no_solution_the_closed_form_lacks(arm):
     """Pose IK without the closed form, from many starts: each answer is one of ``robot.ik``'s."""
     rng = np.random.default_rng(3)

@@ -34,6 +34,7 @@ def configurations(robot, outside: bool):
 
 @pytest.mark.parametrize("name", ["phantom", "rrpr"])
 @pytest.mark.parametrize("outside", [False, True])
+@pytest.mark.slow
 def test_step_never_leaves_limits_or_returns_nan(name, outside):
     robot, ik = ROBOTS[name], SOLVERS[name]
     target = st.tuples(*[st.floats(-2.0, 2.0)] * 3).map(np.array)
@@ -66,6 +67,7 @@ def test_step_from_exact_singular_configurations(name):
             assert robot.within_limits(result.q) and np.all(np.isfinite(result.q))
 
 
+@pytest.mark.slow
 def test_tracking_converges_to_a_reachable_target(phantom):
     ik = SOLVERS["phantom"]
     for q0, qt in zip(random_q(phantom, 10, seed=5), random_q(phantom, 10, seed=6)):

@@ -14,6 +14,8 @@ import pytest
 import toolkit
 from toolkit.problem import load_problem, run_problem
 
+pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
+
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPTS = sorted((ROOT / "examples").glob("[0-9]*.py"))
 

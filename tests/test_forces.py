@@ -119,6 +119,7 @@ def test_bad_arguments(phantom, kwargs, field):
 
 
 @pytest.mark.parametrize("solver", ["casadi", "proxqp"])
+@pytest.mark.slow
 def test_near_singular_saturated_allocations_stay_within_limits(phantom, solver):
     """Regression: a warm-started ProxSuite once declared these QPs infeasible near θ3 = 0."""
     rng = np.random.default_rng(5)
@@ -157,6 +158,7 @@ def test_both_saturated_solvers_agree_and_are_optimal(name):
     assert compared > 100
 
 
+@pytest.mark.slow
 def test_the_nearest_force_is_the_exact_projection_also_from_far_away(phantom):
     """The saturated nearest force against an exact rational projection of the same floats
     (tests/exact_projection.py), for requests of 10 N to 10⁶ N: within 1e-12 ‖F‖ (round-off

@@ -34,6 +34,8 @@ from hypothesis import strategies as st
 
 import toolkit
 
+pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
+
 DATA = Path(toolkit.__file__).parent / "data"
 ROBOTS = sorted((DATA / "robots").glob("*.yaml"))
 PROBLEMS = sorted((DATA / "problems").glob("*.yaml"))

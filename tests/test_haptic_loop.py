@@ -190,6 +190,7 @@ def test_running_is_true_while_the_thread_lives_and_a_second_start_is_refused(ph
     assert not [t for t in threading.enumerate() if t.name.startswith("haptic-")]
 
 
+@pytest.mark.slow
 def test_the_device_refuses_two_threads_advancing_it(phantom):
     """Two threads advancing one simulated device: a DeviceError, not a mixed simulation."""
     device = SimulatedDevice(phantom, Q_NOMINAL)
@@ -247,6 +248,7 @@ def run_script(body: str) -> subprocess.CompletedProcess:
     )
 
 
+@pytest.mark.slow
 def test_ctrl_c_during_run_sends_zero_before_it_raises():
     """SIGINT while run() waits: KeyboardInterrupt is raised only after the zero command, the
     loop says it is not running, and a new run can start (one thread per device)."""
@@ -266,6 +268,7 @@ def test_ctrl_c_during_run_sends_zero_before_it_raises():
     assert "THREADS []" in done.stdout and "LAST [0.0, 0.0, 0.0]" in done.stdout
 
 
+@pytest.mark.slow
 def test_ctrl_c_that_ends_the_program_leaves_zero_torque():
     """SIGINT, not caught: the program exits on KeyboardInterrupt with the device at zero."""
     done = run_script(
@@ -278,6 +281,7 @@ def test_ctrl_c_that_ends_the_program_leaves_zero_torque():
     assert "LAST [0.0, 0.0, 0.0]" in done.stdout
 
 
+@pytest.mark.slow
 def test_the_end_of_the_main_thread_stops_a_started_loop_with_zero():
     """start() then the script ends (or raises): the loop notices within a tick, sends zero,
     and the interpreter exits instead of pushing on for the 20 s asked."""

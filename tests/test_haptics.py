@@ -184,6 +184,7 @@ def _segment_outside(scene: Scene, a: np.ndarray, b: np.ndarray) -> bool:
     st.lists(st.tuples(*[st.floats(-0.006, 0.006)] * 3), min_size=5, max_size=60),
     st.floats(0.0, 0.8),
 )
+@pytest.mark.slow
 def test_the_proxy_never_enters_a_shape(steps, friction):
     """Random hand trajectories (steps up to 6 mm per tick, through the shapes and their edges):
     the proxy is outside every shape at every tick, and so is its path between ticks."""
@@ -438,6 +439,7 @@ def test_loop_and_device_bad_input(phantom):
         OpenHapticsDevice(phantom)
 
 
+@pytest.mark.slow
 def test_cli_haptics_prints_the_timing_table():
     def cli(*args):
         return subprocess.run(

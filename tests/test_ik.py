@@ -11,6 +11,7 @@ from .conftest import random_q
 
 
 @pytest.mark.parametrize("name", ["phantom", "rrpr"])
+@pytest.mark.slow
 def test_ten_thousand_random_reachable_targets(name):
     robot = toolkit.load_robot(name)
     targets, starts = random_q(robot, 10_000, seed=11), random_q(robot, 10_000, seed=12)
@@ -112,6 +113,7 @@ def test_bad_arguments(phantom, kwargs, field):
         toolkit.solve_ik(phantom, **kwargs)
 
 
+@pytest.mark.slow
 def test_solve_ik_never_leaves_limits_or_returns_nan():
     from hypothesis import given, settings
     from hypothesis import strategies as st

@@ -11,6 +11,7 @@ from toolkit.ik.limits import LinearJointLimit
 
 
 @pytest.mark.parametrize("solver", ["auto", "qrqp", "proxqp"])
+@pytest.mark.slow
 def test_omni_steps_along_its_parallelogram_end_exactly_within_it(solver):
     """Steps that track targets beyond the Omni's parallelogram limit ride on the row; each ends
     with the row's violation exactly 0 and within the box (before: 1e-11 outside in a third

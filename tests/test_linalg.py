@@ -10,6 +10,7 @@ from toolkit.linalg import singular_value_bounds, singular_value_range
 
 
 @pytest.mark.parametrize("shape", [(4, 6), (6, 6), (6, 7), (7, 6), (5, 5)])
+@pytest.mark.slow
 def test_singular_value_bounds_hold_and_are_tight(shape):
     """ℓ ≤ σ_min and σ_max ≤ u on random matrices, near-rank-deficient ones among them (where the
     Gram matrix is conditioned to 1e6, the range the steps use it in); ℓ within m^(1/4) of
@@ -38,6 +39,7 @@ def test_a_singular_matrix_has_a_zero_floor():
     assert float(bounds(A)[0]) == 0.0
 
 
+@pytest.mark.slow
 def test_singular_value_range_is_exact():
     J = ca.SX.sym("J", 6, 7)
     exact = ca.Function("range", [J], list(singular_value_range(J)))

@@ -46,6 +46,7 @@ def _length(node) -> int:
     return n
 
 
+@pytest.mark.slow
 def test_functions_are_short():
     """Every function of the package is at most 60 lines (its docstring aside), but the few
     listed with their reason; ruff holds their complexity to 10 (pyproject.toml)."""

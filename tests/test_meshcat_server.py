@@ -6,7 +6,11 @@ import threading
 import time
 import urllib.request
 
+import pytest
+
 import toolkit
+
+pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
 
 
 def test_a_scene_made_in_a_thread_keeps_its_server_after_the_thread_ends(phantom):

@@ -23,6 +23,7 @@ def test_omni_is_its_urdf_joint_values_and_tip(omni):
     assert {"base", "torso", "upper_arm", "lower_arm", "tip", "tool"} <= set(omni.frame_names)
 
 
+@pytest.mark.slow
 def test_omni_against_its_urdf_through_pinocchio(omni):
     """Pinocchio reads omni.urdf itself; its `tip` frame is the Omni's tool, to 1e-12."""
     model = pin.buildModelFromUrdf(str(robots_dir() / "omni.urdf"))
@@ -98,6 +99,7 @@ def test_phantom_says_how_it_differs_from_the_omni():
         assert words in head, words
 
 
+@pytest.mark.slow
 def test_omni_singular_set_examples(omni):
     s = toolkit.singular_set(omni)
     equations = [f.equation for f in s.factors]

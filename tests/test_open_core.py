@@ -88,6 +88,7 @@ def test_frames_by_name_and_unknown_names_list_the_valid_ones(phantom):
         PositionTask(axes="xw")
 
 
+@pytest.mark.slow
 def test_task_size_comes_from_the_task(phantom):
     """2, 3, 6 and dof rows: the stacked QP has the right H, and σ_min is from the task's J."""
     planar = toolkit.load_robot("tests/robots/planar2.yaml")
@@ -114,6 +115,7 @@ def _constraints(phantom):
     ]
 
 
+@pytest.mark.slow
 def test_a_step_never_violates_a_constraint_from_inside_nor_goes_further_out_from_outside(phantom):
     extra = _constraints(phantom)
     ik = toolkit.DifferentialIK(phantom, constraints=default_constraints(phantom) + extra)
@@ -187,6 +189,7 @@ def test_the_step_solves_its_own_qp(phantom):
 
 
 @pytest.mark.parametrize("name", ["phantom", "tests/robots/arm5r.yaml"])
+@pytest.mark.slow
 def test_the_box_only_step_solves_its_own_qp_and_reports_it(name):
     """Small moves (the free minimiser is inside the box: its branch alone answers) and large
     ones (the velocity limits bind: the whole step runs), against ProxSuite, the forward model
@@ -215,6 +218,7 @@ def test_the_box_only_step_solves_its_own_qp_and_reports_it(name):
     assert large_at_bound > 50  # and most large ones reach a speed limit: both branches ran
 
 
+@pytest.mark.slow
 def test_python_side_backends_give_the_same_steps(phantom):
     cons = default_constraints(phantom) + _constraints(phantom)
     ours = toolkit.DifferentialIK(phantom, constraints=cons, escape=False)
@@ -252,6 +256,7 @@ def test_failed_solves_are_reported_never_silent(phantom):
 
 
 @pytest.mark.parametrize("name", ["phantom", "rrpr"])
+@pytest.mark.slow
 def test_constrained_full_ik_stays_inside_every_constraint(name):
     robot = toolkit.load_robot(name)
     if name == "phantom":
@@ -340,6 +345,7 @@ def test_the_unbounded_attempt_never_answers_outside_a_constraint():
     assert converged >= 30
 
 
+@pytest.mark.slow
 def test_position_ik_of_a_five_joint_arm():
     arm = toolkit.load_robot("tests/robots/arm5r.yaml")
     ok = 0

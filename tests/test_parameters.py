@@ -29,6 +29,7 @@ def fresh_step(robot, tasks, constraints, q, target, dt, **options):
     return ik.step(q, target, dt).q
 
 
+@pytest.mark.slow
 def test_a_changed_number_acts_at_the_next_step_as_a_fresh_engine_would(phantom):
     """Weights, gains, the plane's normal and offset, a limit's bounds, the speed scale and the
     damping settings, each changed between two steps of one DifferentialIK: no engine and no
@@ -96,6 +97,7 @@ def test_the_weight_and_gain_act_as_the_qp_says(phantom):
         np.testing.assert_allclose(ik.step(q, target, dt).v, v, rtol=1e-9, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_a_moving_plane_is_kept_out_of_at_every_step_with_one_engine(phantom):
     """1,000 steps toward a point 1 cm above the tool, each with the keep-out plane moved (a wall
     going up and down by 3 mm at 6 cm/s, the tool riding on it): after every step the tool is on
@@ -164,6 +166,7 @@ def test_shape_settings_are_fixed_when_made():
     assert PoseTask("tool", orientation_weight=3.0).shape_key() == PoseTask("tool").shape_key()
 
 
+@pytest.mark.slow
 def test_engines_stay_within_their_bound(phantom, monkeypatch):
     """DifferentialIKs of many shapes (a growing number of planes): the engine cache holds at most
     its limit, the least recently used first out."""
@@ -178,6 +181,7 @@ def test_engines_stay_within_their_bound(phantom, monkeypatch):
     assert toolkit.cache_info().engine_limit == 3
 
 
+@pytest.mark.slow
 def test_steps_from_random_numbers_stay_finite_and_within_the_limits(phantom):
     """Random weights, gains, scales and planes set between steps (a live tuning session): every
     step is finite and within the joint limits."""
@@ -208,6 +212,7 @@ def _pinocchio_statics(robot, q, F):
     return data.oMf[fid].translation.copy(), J, J.T @ F + g
 
 
+@pytest.mark.slow
 def test_robots_of_one_structure_share_their_compiled_code():
     """load_robot with other link lengths and masses (the same file's structure): after the first,
     no engine or function is built for solve_ik, DifferentialIK or allocate_force, and each answer

@@ -7,10 +7,13 @@ from pathlib import Path
 
 import matplotlib.image as mpimg
 import numpy as np
+import pytest
 
 from toolkit import plots
 from toolkit.problem import load_problem, problem_files, run_problem
 from toolkit.report import write_report
+
+pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
 
 ROOT = Path(__file__).resolve().parent.parent
 

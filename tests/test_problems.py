@@ -13,6 +13,8 @@ import pytest
 import toolkit
 from toolkit.problem import load_problem, problem_files, run_problem
 
+pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
+
 ROOT = Path(__file__).resolve().parent.parent
 PROBLEMS = ROOT / "problems"
 BROKEN = sorted((Path(__file__).parent / "broken_problems").glob("*.yaml"))

@@ -6,6 +6,10 @@ import doctest
 import re
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
+
 README = Path(__file__).resolve().parent.parent / "README.md"
 
 

@@ -54,6 +54,7 @@ def test_kinematics_and_gravity_match_pinocchio_reading_the_file(arm):
         np.testing.assert_allclose(robot.gravity(q), g, atol=1e-10)
 
 
+@pytest.mark.slow
 def test_pose_ik_reaches_poses_of_random_configurations(arm):
     """solve_ik on 40 poses of random configurations: each answer within the limits, reaching
     the pose by Pinocchio's FK to 1e-6 m and 1e-5 rad."""
@@ -85,6 +86,7 @@ def _pinocchio_pose(model, data, fid, robot, q):
     return data.oMf[fid].homogeneous, J
 
 
+@pytest.mark.slow
 def test_a_pose_step_is_its_qp_written_out(arm):
     """Steps of a pose task along a 1 cm circle: v = (JᵀJ + μ0 I)⁻¹ Jᵀ e / dt with Pinocchio's J
     and e = (p* − p, log(R* Rᵀ)) where no limit binds and σ_min ≥ ε (no damping); σ_min is

@@ -20,6 +20,8 @@ from toolkit.reach import reach_shell
 
 from .conftest import random_q
 
+pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
+
 ROOT = Path(__file__).resolve().parent.parent
 TEST_ROBOTS = Path(__file__).parent / "robots"
 THREADS = 4

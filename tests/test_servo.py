@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import toolkit
 from toolkit.servo import passivity_bound
+
+pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
 
 Q0 = np.array([0.0, 0.6, 0.7])
 

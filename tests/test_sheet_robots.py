@@ -64,6 +64,7 @@ def _problem(tmp_path, robot: str, kind: str, q) -> Path:
 
 
 @pytest.mark.parametrize("name", ["phantom", "rrpr"])
+@pytest.mark.slow
 def test_each_dh_transform_against_its_row(tmp_path, name):
     robot = toolkit.load_robot(name)
     joints = robot.description.joints
@@ -85,6 +86,7 @@ def test_each_dh_transform_against_its_row(tmp_path, name):
 
 
 @pytest.mark.parametrize("name", ["phantom", "rrpr"])
+@pytest.mark.slow
 def test_centre_of_mass_heights_give_the_potential_and_pinocchios_gravity(tmp_path, name):
     """Σ m g h = V (the CasADi model), and ∂(Σ m g h)/∂q by central differences = Pinocchio's
     computeGeneralizedGravity; the whole centre of mass against Pinocchio's."""

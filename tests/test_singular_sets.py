@@ -15,6 +15,8 @@ from toolkit.consistency import random_configurations
 
 from .test_any_arm import UR5
 
+pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
+
 ROBOTS = Path(__file__).parent / "robots"
 
 ELBOW_3R = """

@@ -67,6 +67,7 @@ def _factor_values(robot, factor, q):
     return float(factor.expression.subs(subs))
 
 
+@pytest.mark.slow
 def test_phantom_singular_set_has_both_factors(phantom):
     s = toolkit.singular_set(phantom)
     equations = [f.equation for f in s.factors]
@@ -92,6 +93,7 @@ def test_phantom_singular_set_has_both_factors(phantom):
     np.testing.assert_allclose(ratios, -P["L2"] * P["L3"], rtol=1e-10)
 
 
+@pytest.mark.slow
 def test_rrpr_singular_set_has_both_factors(rrpr):
     s = toolkit.singular_set(rrpr)
     assert [f.equation for f in s.factors] == ["d3 = 0", "L3*cos(theta2) + d3*sin(theta2) = 0"]
@@ -102,6 +104,7 @@ def test_rrpr_singular_set_has_both_factors(rrpr):
             assert np.linalg.svd(rrpr.jacobian([0.2, t2, d3, 0.0]))[1][-1] < 1e-12
 
 
+@pytest.mark.slow
 def test_singular_set_of_an_arm_without_closed_form(tmp_path):
     """A 3R arm with no bundled meanings still gets its factors and a numeric meaning."""
     text = """
@@ -124,6 +127,7 @@ bodies: [{mass: 1, com: [0, 0, 0]}, {mass: 1, com: [0, 0, 0]}, {mass: 1, com: [0
     assert all("null motion" in f.meaning for f in s.factors)
 
 
+@pytest.mark.slow
 def test_symbolic_determinant_agrees_with_the_casadi_model(robot):
     """The SymPy det J, at the file's parameter values, against det of the CasADi Jacobian."""
     s = toolkit.singular_set(robot)

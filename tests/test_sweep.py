@@ -14,6 +14,8 @@ import toolkit
 from toolkit.batch.sweep import box_points, load_sweep, run_sweep
 from toolkit.bundled import data_dir
 
+pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
+
 SMALL = """
 title: small
 robot: phantom

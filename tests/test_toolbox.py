@@ -12,6 +12,8 @@ import yaml
 import toolkit
 from toolkit.consistency import random_configurations
 
+pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
+
 rtb = pytest.importorskip("roboticstoolbox", reason="roboticstoolbox-python not installed (the bench extra)")
 
 SAMPLES = 1000

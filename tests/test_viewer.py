@@ -16,6 +16,8 @@ import toolkit
 from toolkit.problem import load_problem, run_problem
 from toolkit.viewer import MAGENTA, Scene, chromium, problem_scene, robot_scene, screenshot
 
+pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
+
 ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM = chromium()
 

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
