@@ -6,7 +6,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: test demo bench bench-placo browser clean docs-figures
+.PHONY: test demo bench bench-placo browser clean docs docs-figures
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -33,6 +33,14 @@ demo: $(STAMP)
 	$(BIN)/toolkit report problems -o report
 	@echo "open file://$(CURDIR)/report/index.html in a browser (report/index.md is the same in Markdown)"
 
+# the documentation site, warnings as errors (a broken reference or a missing page fails it); its
+# file-format tables, JSON Schemas, problem-kind tables and figures are made by the build
+# (docs/_generated/), the pages' code is run by tests/test_docs.py
+docs: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[test,docs]'
+	$(BIN)/python -m sphinx -W --keep-going -b html docs docs/_build/html
+	@echo "open file://$(CURDIR)/docs/_build/html/index.html in a browser"
+
 docs-figures: demo
 	cp report/figures/phantom_singular_set.png docs/phantom_sigma_min.png
 	cp report/figures/rrpr_5_unreachable_ball.png docs/rrpr_unreachable_ball.png
@@ -48,4 +56,4 @@ bench-placo: $(STAMP)
 	$(MAKE) bench
 
 clean:
-	rm -rf $(VENV) build *.egg-info .pytest_cache .hypothesis report benchmarks/results
+	rm -rf $(VENV) build *.egg-info .pytest_cache .hypothesis report benchmarks/results docs/_build docs/_generated
