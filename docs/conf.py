@@ -45,7 +45,12 @@ napoleon_use_rtype = False
 # Attributes as fields: dataclass fields with docstrings of their own are not described twice
 napoleon_use_ivar = True
 
-nitpicky = False
-nitpick_ignore: list[tuple[str, str]] = []
+# every cross-reference must resolve (-W makes a broken one fail the build); one that names a
+# real object left out of the reference (a private helper, another project's type) is shown
+# unlinked by docs/_ext/toolkit_docs.py, one that names nothing fails
+nitpicky = True
+nitpick_ignore = [
+    ("py:class", "Vector"),  # toolkit.haptics.proxy's alias of tuple[float, float, float], in signatures
+]
 
 doctest_global_setup = "import numpy as np\nimport toolkit\n"

@@ -4,6 +4,7 @@ sources are complete (every page in a toctree, every public name documented)."""
 from __future__ import annotations
 
 import doctest
+import importlib
 import re
 from pathlib import Path
 
@@ -50,8 +51,6 @@ def test_every_public_name_has_a_docstring():
 def test_every_public_name_is_in_the_api_reference():
     """Each name of ``toolkit.__all__`` is in the reference: by its own directive, or as a member
     of a module documented whole (``automodule`` with ``:members:``)."""
-    import importlib
-
     text = "\n".join(p.read_text() for p in (DOCS / "reference").rglob("*.md"))
     whole = re.findall(r"\.\. automodule:: ([\w.]+)\n\s+:members:", text)
     modules = [importlib.import_module(m) for m in whole]
@@ -72,11 +71,8 @@ def test_the_how_to_shows_the_robot_template_that_check_passes(tmp_path):
     assert toolkit.load_robot(tmp_path / "NAME.yaml").dof == 3
 
 
-def test_every_schema_field_is_described(tmp_path):
-    """The file-format pages describe every field of the three schemas (the build stops
-    otherwise): checked here without building, and the JSON Schemas carry the descriptions."""
+def _extension():
     pytest.importorskip("sphinx")
-    import json
     import sys
 
     sys.path.insert(0, str(DOCS / "_ext"))
@@ -84,7 +80,34 @@ def test_every_schema_field_is_described(tmp_path):
         import toolkit_docs
     finally:
         sys.path.remove(str(DOCS / "_ext"))
-    toolkit_docs._file_formats(tmp_path)
+    return toolkit_docs
+
+
+def test_an_unlinkable_reference_fails_unless_it_names_something_real():
+    """The build (nitpicky, -W) shows a reference to a real but undocumented object as code,
+    and fails on one that names nothing: a typo or a renamed function."""
+    ext = _extension()
+    importlib.import_module("toolkit.haptics")  # as autodoc has when the references resolve
+
+    def ref(target, module="toolkit", cls=""):
+        node = {"refdomain": "py", "reftarget": target, "py:module": module, "py:class": cls}
+        return ext.unlinked_if_real(None, None, node, "contnode")
+
+    assert ref("np.ndarray") == "contnode"  # another project's type
+    assert ref("wall_run", module="toolkit.haptics") == "contnode"  # in toolkit.haptics.stability
+    assert ref("error_norms", module="toolkit.ik.tasks", cls="OrientationTask") == "contnode"
+    assert ref("toolkit.ik.qp") == "contnode"  # an internal module
+    assert ref("wall_runs", module="toolkit.haptics") is None
+    assert ref("toolkit.solve_ik_fast") is None
+    assert ref("NoSuchClass") is None
+
+
+def test_every_schema_field_is_described(tmp_path):
+    """The file-format pages describe every field of the three schemas (the build stops
+    otherwise): checked here without building, and the JSON Schemas carry the descriptions."""
+    import json
+
+    _extension()._file_formats(tmp_path)
     schema = json.loads((tmp_path / "static" / "schemas" / "robot-file.schema.json").read_text())
     limits = schema["$defs"]["LimitsSpec"]["properties"]
     assert limits["effort"]["description"].endswith("[N·m or N]")

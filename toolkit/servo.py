@@ -206,7 +206,7 @@ class WallSimulation:
         t: Time [s]. q: Joint values [rad]. p: Tool point [m].
         penetration: δ [m] (negative: not touching). force_desired: F_d [N].
         force_produced: Force the motors actually make at the tool [N], ``J⁻ᵀ (τ_m − g)``.
-        voltage_saturated / current_limited / force_saturated: Periods where u, i or the
+        voltage_saturated, current_limited, force_saturated: Periods where u, i or the
             desired force hit their limits.
         stable: The contact settled (no growing or sustained oscillation).
         signals: What the servo read, computed and commanded at each tick (the start of

@@ -16,8 +16,10 @@ the build.
 
 from __future__ import annotations
 
+import importlib
 import json
 import re
+import sys
 import types
 import typing
 from pathlib import Path
@@ -302,10 +304,54 @@ def no_inline_type(app, what, name, obj, options, lines: list[str]) -> None:
         lines[:] = original
 
 
+def _exists(dotted: str) -> bool:
+    """Whether ``dotted`` names an importable module or an attribute of one."""
+    parts = dotted.split(".")
+    for k in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:k]))
+        except ImportError:
+            continue
+        try:
+            for name in parts[k:]:
+                obj = getattr(obj, name)
+        except AttributeError:
+            return False
+        return True
+    return False
+
+
+ALIASES = {"np": "numpy", "ca": "casadi", "sp": "sympy"}
+
+
+def _scopes(module: str, cls: str) -> list[str]:
+    """Where a reference made in ``module`` (and ``cls``) may name something: the class, the
+    module, the modules below it (a package documented with its imported members, or a name
+    the docs show at the top level), the builtins, and nowhere (a full name)."""
+    below = sorted(m for m in sys.modules if module and m.startswith(module + "."))
+    return [f"{module}.{cls}" if cls else "", module, *below, "builtins", ""]
+
+
+def unlinked_if_real(app, env, node, contnode):
+    """A Python reference Sphinx cannot link: shown as plain code when it names a real object
+    (a private helper, an internal module, another project's type), else left to fail the
+    build (a typo, a renamed or removed name)."""
+    if node.get("refdomain") != "py":
+        return None
+    target = node["reftarget"].lstrip(".~")
+    head, _, rest = target.partition(".")
+    target = ALIASES.get(head, head) + (f".{rest}" if rest else "")
+    for scope in _scopes(node.get("py:module") or "", node.get("py:class") or ""):
+        if (scope or target) and _exists(f"{scope}.{target}" if scope else target):
+            return contnode
+    return None
+
+
 def setup(app: Sphinx) -> dict:
     app.connect("config-inited", generate)
     app.connect("autodoc-process-docstring", literal_bars, priority=400)  # before napoleon (500)
     app.connect("autodoc-process-docstring", keep_original, priority=400)
+    app.connect("missing-reference", unlinked_if_real, priority=900)  # after every resolver
     app.connect("autodoc-process-docstring", split_shared_fields, priority=600)  # after it
     app.connect("autodoc-process-docstring", no_inline_type, priority=600)
     return {"version": "1", "parallel_read_safe": True}
