@@ -25,10 +25,12 @@ import typing
 from pathlib import Path
 
 import numpy as np
+from docutils import nodes
 from field_docs import FIELDS
 from pydantic import BaseModel
 from sphinx.application import Sphinx
 from sphinx.errors import ExtensionError
+from sphinx.transforms import SphinxTransform
 
 FIGURES = {  # bundled problem -> figure name used by the pages
     "phantom_singular_set": "phantom_sigma_min.png",
@@ -347,8 +349,29 @@ def unlinked_if_real(app, env, node, contnode):
     return None
 
 
+class OptionsAsCode(SphinxTransform):
+    """``--html`` in the argparse help text of the CLI page, as code: smart quotes would
+    otherwise print an option as an en dash and a word (``–html``)."""
+
+    default_priority = 700  # before SmartQuotes (750)
+    OPTION = re.compile(r"(?<![\w-])(--?[A-Za-z][\w-]*)")
+
+    def apply(self) -> None:
+        if self.env.docname != "reference/cli":
+            return
+        for text in list(self.document.findall(nodes.Text)):
+            if isinstance(text.parent, (nodes.literal, nodes.literal_block, nodes.FixedTextElement)):
+                continue
+            parts = self.OPTION.split(str(text))
+            if len(parts) == 1:
+                continue
+            new = [nodes.literal(p, p) if k % 2 else nodes.Text(p) for k, p in enumerate(parts) if p]
+            text.parent.replace(text, new)
+
+
 def setup(app: Sphinx) -> dict:
     app.connect("config-inited", generate)
+    app.add_transform(OptionsAsCode)
     app.connect("autodoc-process-docstring", literal_bars, priority=400)  # before napoleon (500)
     app.connect("autodoc-process-docstring", keep_original, priority=400)
     app.connect("missing-reference", unlinked_if_real, priority=900)  # after every resolver
