@@ -41,10 +41,9 @@ docs: $(STAMP)
 	$(BIN)/python -m sphinx -W --keep-going -b html docs docs/_build/html
 	@echo "open file://$(CURDIR)/docs/_build/html/index.html in a browser"
 
+# the README's one picture (the site's figures are drawn by `make docs`, not committed)
 docs-figures: demo
 	cp report/figures/phantom_singular_set.png docs/phantom_sigma_min.png
-	cp report/figures/rrpr_5_unreachable_ball.png docs/rrpr_unreachable_ball.png
-	cp report/figures/phantom_virtual_wall_sweep.png docs/phantom_wall_sweep.png
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[test,bench]'

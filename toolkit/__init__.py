@@ -1,7 +1,8 @@
 """toolkit: IK, singularity handling and force control of small serial arms.
 
 Built on Pinocchio, CasADi, ProxSuite, qpsolvers and meshcat. Start with
-``toolkit.load_robot("phantom")``; see the README for a tour.
+``toolkit.load_robot("phantom")``; the documentation (``docs/``, built by ``make docs``)
+has the tutorials and the reference.
 """
 
 import importlib

@@ -97,7 +97,7 @@ class ProblemResult:
         return "passed" if self.passed else "failed"
 
     def to_json(self) -> dict:
-        """The stable JSON shape of one problem (see the README)."""
+        """The stable JSON shape of one problem (see docs/reference/problem-file.md)."""
         p = self.problem
         return {
             "file": p.file,

@@ -1,7 +1,7 @@
 # Beyond the sheet: the real Omni's force capability from its effort limits (OpenHaptics' clamps
 # 200/350/200 mN·m, robots/omni.yaml), against its published figures: 3.3 N peak (CHAI3D,
 # CPhantomDevices.cpp; datasheet) and 0.88 N continuous (datasheet), params peak_force and
-# continuous_force of the file. At the nominal pose q = (0, 0.6, 0.4) (the README's example, near
+# continuous_force of the file. At the nominal pose q = (0, 0.6, 0.4) (the docs' example, near
 # the middle of the workspace) the isotropic force, the force the device renders in every
 # direction, is the continuous figure; its strongest directions reach past the peak figure.
 title: Omni — force capability from the effort limits, against the published 3.3 N peak and 0.88 N continuous
