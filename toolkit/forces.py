@@ -1,7 +1,7 @@
 """Force allocation, gravity compensation and the contact form of the statics.
 
-Conventions (SPEC §2): F is the force the tool applies *on the environment*, in
-world axes [N]; the joint efforts that produce it and hold the arm are
+Conventions (docs/explanation/conventions.md, Statics): F is the force the tool applies *on
+the environment*, in world axes [N]; the joint efforts that produce it and hold the arm are
 ``τ = Jᵀ F + g(q)`` [N·m or N]. The sheet's contact form, with the force of the
 environment on the robot, is the same law: ``τ = g(q) − Jᵀ F_env→robot``
 (``force_on="robot"``).

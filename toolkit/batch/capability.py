@@ -11,7 +11,7 @@ form (this module's own computation, exact, vectorised over configurations):
   ``|α J_iᵀ u + g_i| ≤ τ_max,i`` for all i (infinite along a direction the structure holds at no
   torque, as at a singularity).
 
-These are the definitions of SPEC §9.4's ``force_capability(robot, q)``
+These are the definitions of :func:`toolkit.force_capability`
 (``.isotropic``, ``.max_force(u)``); until that function is merged, this module computes them
 itself. ``capability_map(..., measure=fn)`` evaluates any per-configuration function
 ``fn(robot, q) → float`` in the same batch machinery instead (e.g.

@@ -1,4 +1,4 @@
-"""Closed forms of arm families, written from the exercise sheet (SPEC §3–4).
+"""Closed forms of arm families, written from the exercise sheet (docs/tutorials/sheet.md).
 
 Each family is a module giving ``position``, ``jacobian``, ``gravity`` and ``solve`` (IK) as
 plain numpy functions of the robot's parameters, independent of the chain machinery, so the

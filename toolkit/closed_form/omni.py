@@ -4,7 +4,8 @@ Omni URDF's joint values.
 The URDF's tool point (the gimbal centre) is the sheet's tool point with L1 = 0 (the URDF's
 two 7.5 mm offsets along the shoulder axis cancel there) and θ3 = elbow − ``elbow_offset``
 (the URDF's elbow origin is turned by −1.5 rad); θ1 = waist, θ2 = shoulder. So the formulas
-of :mod:`toolkit.closed_form.phantom` (SPEC §3), written independently of the URDF, check it.
+of :mod:`toolkit.closed_form.phantom` (docs/tutorials/sheet.md, the PHANTOM), written
+independently of the URDF, check it.
 
 Parameters: ``L0``, ``L2``, ``L3`` [m], ``elbow_offset`` [rad], ``m2``, ``m3`` [kg], ``d2``,
 ``d3`` [m], ``g`` [m/s²]. Joint values waist, shoulder, elbow [rad].

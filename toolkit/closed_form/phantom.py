@@ -1,4 +1,4 @@
-"""PHANTOM (3R haptic interface): closed forms of the sheet, corrected (SPEC §3).
+"""PHANTOM (3R haptic interface): closed forms of the sheet, corrected (docs/tutorials/sheet.md, the PHANTOM).
 
 Parameters: ``L0`` (shoulder height), ``L1`` (offset along the shoulder axis),
 ``L2``, ``L3`` (arm lengths) [m]; masses ``m2``, ``m3`` [kg], centre-of-mass
@@ -140,7 +140,7 @@ def solve_rows(P: Mapping[str, float], p: np.ndarray, q_hint: np.ndarray | None 
     return Q, ok
 
 
-# Factors of det J, each with what it means (SPEC §3); matched against the symbolic
+# Factors of det J, each with what it means (docs/tutorials/sheet.md, Q3); matched against the symbolic
 # singular set by value, up to a constant factor.
 singular_factors = (
     (

@@ -1,4 +1,5 @@
-"""RRPR arm (sheet "Ex2"): closed forms of the sheet, corrected and generalised (SPEC §4).
+"""RRPR arm (sheet "Ex2"): closed forms of the sheet, corrected and generalised
+(docs/tutorials/sheet.md, the RRPR arm).
 
 Parameters: ``L0``..``L3`` [m], masses ``m2``, ``m3`` (and ``m4``, a point mass at O4,
 if the file has it) [kg], ``lambda2``, ``lambda3`` [m], ``g``. Joint values θ1, θ2 [rad],

@@ -1,8 +1,8 @@
 """Force capability: every force the tool can apply at a configuration, as an exact polytope.
 
 At joint values q the tool applies F [N, world, on the environment] with the efforts
-``τ = Jᵀ F + g(q)`` (SPEC §2); within the effort limits ``|τ_j| ≤ τ_max,j`` the forces it can
-apply are the polytope
+``τ = Jᵀ F + g(q)`` (docs/explanation/conventions.md, Statics); within the effort limits
+``|τ_j| ≤ τ_max,j`` the forces it can apply are the polytope
 
     P(q) = { F : −τ_max − g ≤ Jᵀ F ≤ τ_max − g }
 
@@ -22,7 +22,7 @@ j-th column of J. Everything below is exact (closed forms, no optimisation):
   √n times farther along some directions).
 
 At a singular configuration P is unbounded along the lost directions (forces the structure
-carries at no torque, SPEC §3): ``bounded`` is False, ``vertices`` is empty and
+carries at no torque, docs/tutorials/sheet.md, Q4): ``bounded`` is False, ``vertices`` is empty and
 ``max_force`` along a lost direction is ``inf``.
 
 Compared with ``pycapacity.robot.force_polytope`` (vertex enumeration by a general

@@ -16,7 +16,7 @@ and its user:
   ``L di/dt = u − R i − N k_t q̇`` integrated exactly), each amplifier's current limit
   (the torque constants k_t, gear ratios N and current limits of the robot file); at rest
   the motors make ``G/(1+G)`` of the command (G the loop gain, 20 by default: 95 %);
-- the encoders: ``encoder_counts`` per revolution (15,000 on the Omni, SPEC §8), angles
+- the encoders: ``encoder_counts`` per revolution (15,000 on the Omni: docs/explanation/sources.md), angles
   rounded to the count; speeds by differences of successive readings over the period,
   optionally low-passed (first order, ``velocity_cutoff`` [Hz]);
 - the user's hand (:class:`UserHand`): a mass carried with the stylus and a spring–damper
