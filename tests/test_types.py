@@ -13,8 +13,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 MYPY = shutil.which("mypy", path=str(Path(sys.executable).parent))
-RATCHET_START = 40
-"""Modules on the ratchet list when mypy was added."""
+RATCHET_START = 31
+"""Modules on the ratchet list at most (40 when mypy was added; lower it as modules get clean)."""
 
 
 @pytest.mark.slow

@@ -15,6 +15,7 @@ import shlex
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any, NoReturn
 
 from .errors import HapticFault, ToolkitError
 
@@ -28,7 +29,7 @@ TOOL_HELP = "for a URDF: the link that ends the chain (default: its only leaf li
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # argparse's own mistakes: exit 2, one line
+    def error(self, message: str) -> NoReturn:  # argparse's own mistakes: exit 2, one line
         self.exit(2, f"toolkit: error: {message}\n")
 
 
@@ -216,7 +217,7 @@ def _cmd_problems(args: argparse.Namespace) -> int:
     from .problem.order import sheet_key
     from .yamlio import load_yaml
 
-    raw = {f: load_yaml(f, ToolkitError) for f in problem_files(problems_dir())}
+    raw: dict[Path, Any] = {f: load_yaml(f, ToolkitError) for f in problem_files(problems_dir())}
     files = sorted(raw, key=lambda f: sheet_key(f, *(raw[f].get(k, "") for k in ("source", "kind", "robot"))))
     width = max(len(f.stem) for f in files)
     for f in files:
@@ -263,7 +264,8 @@ def _cmd_haptics(args: argparse.Namespace) -> int:
             file=args.file,
             field="kind",
         )
-    seconds = problem.options.seconds if args.seconds is None else args.seconds
+    options: Any = problem.options  # a haptic_rendering problem's options
+    seconds = options.seconds if args.seconds is None else args.seconds
     if not 0 < seconds <= MAX_SECONDS:
         raise ToolkitError(f"must be in (0, {MAX_SECONDS:g}] s, got {seconds:g}", field="--seconds")
     if args.rate is not None and not 1 <= args.rate <= MAX_RATE:

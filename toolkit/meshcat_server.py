@@ -104,6 +104,7 @@ def start(timeout: float = 20.0) -> Server:
     )
     urls: dict[str, str] = {}
     deadline = time.monotonic() + timeout
+    assert process.stdout is not None and process.stderr is not None  # both piped above
     while len(urls) < 2:
         line = process.stdout.readline()
         if not line:

@@ -92,18 +92,19 @@ def _fill_defaults(root: ET.Element, desc: RobotDescription) -> None:
         if element.get("type") in ("revolute", "prismatic"):
             limit = element.find("limit")
             limit = ET.SubElement(element, "limit") if limit is None else limit
-            joint = chain.get(element.get("name"))
+            joint = chain.get(element.get("name", ""))
             for key in ("effort", "velocity"):
                 if limit.get(key) is None:
                     limit.set(key, repr(getattr(joint, key)) if joint is not None else "0")
 
 
 def _from_urdf(desc: RobotDescription) -> pin.Model:
+    assert desc.urdf_text is not None  # called for a description read from a URDF
     root = ET.fromstring(desc.urdf_text)
     _fill_defaults(root, desc)
     chain = {j.name: j for j in desc.joints}
     for element in root.findall("joint"):
-        joint = chain.get(element.get("name"))
+        joint = chain.get(element.get("name", ""))
         if joint is not None and element.get("type") == "continuous":
             element.set("type", "revolute")
             limit = element.find("limit")

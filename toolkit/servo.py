@@ -30,6 +30,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 import pinocchio as pin
@@ -159,7 +160,9 @@ class ForceServo:
             )
         self.robot = robot
         self.motor = motor or MotorModel()
-        self.torque_per_amp = np.array([j.gear_ratio * j.torque_constant for j in joints])  # N·m/A
+        # an actuator block sets all three numbers (checked above through torque_constant)
+        ratios = [cast(float, j.gear_ratio) * cast(float, j.torque_constant) for j in joints]
+        self.torque_per_amp = np.array(ratios)  # N·m/A
         self.current_limit = np.array([j.current_limit for j in joints])
         self.gain = (
             as_positive(torque_loop_gain, "torque_loop_gain") * self.motor.resistance / self.torque_per_amp

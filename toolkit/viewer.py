@@ -947,6 +947,7 @@ def screenshot(html, png, width: int = 1200, height: int = 900, timeout: float =
         subprocess.run(command, check=True, capture_output=True, timeout=timeout)
 
     with tempfile.TemporaryDirectory() as tmp:
+        page: Path | str
         if isinstance(html, Scene):
             page = Path(tmp) / "scene.html"
             page.write_text(html.page(screenshot=True))

@@ -252,6 +252,7 @@ def enumerated_projection_qp(w, x0, A, lower, upper, tolerance: float = 1e-10):
                 violation = ca.mmax(ca.vertcat(*[excess[i] for i in range(k) if i not in rows], 0))
                 distance = ca.dot(w * x, x) - 2 * ca.dot(w * x0, x)  # ‖x − x0‖²_W − ‖x0‖²_W
                 best = _keep_nearest(best, x, violation, distance)
+    assert best is not None  # the empty active set (size 0) is always a candidate
     return best[0]
 
 

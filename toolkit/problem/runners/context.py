@@ -100,5 +100,6 @@ def joint_unit(robot: Robot) -> str:
 class Outcome:
     results: dict[str, object]
     units: dict[str, str] = field(default_factory=dict)
-    series: dict[str, np.ndarray] = field(default_factory=dict)
+    series: dict[str, Any] = field(default_factory=dict)
+    """Time series and samples for plots (arrays), and the objects figures draw (scenes, sweeps)."""
     variables: dict[str, object] = field(default_factory=dict)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ...errors import InputError, ProblemFileError
@@ -28,7 +30,8 @@ MAX_HAPTIC_TICKS = 200_000
 def _haptic_items(c: Context, start: np.ndarray) -> tuple[list, list]:
     """The scene's items from the file (positions from the start tool point), and the open-core
     half-spaces among them (for the violation check)."""
-    items, half_spaces = [], []
+    items: list = []
+    half_spaces: list[HalfSpace] = []
     for k, spec in enumerate(c.inputs.scene):
         where = f"inputs.scene[{k}]"
         try:
@@ -49,11 +52,11 @@ def _haptic_item(c: Context, spec, where: str, k: int, start, items: list, half_
             raise ProblemFileError(f"a {spec.type} needs {name}", file=c.file, field=f"{where}.{name}")
         return c.vector(value, length, f"{where}.{name}") if length else c.scalar(value, f"{where}.{name}")
 
-    material = {
+    material: dict[str, Any] = {
         "stiffness": c.scalar(spec.stiffness, f"{where}.stiffness"),
         "damping": c.scalar(spec.damping, f"{where}.damping"),
     }
-    name = {"name": spec.name or f"{spec.type} {k}"}
+    name: dict[str, Any] = {"name": spec.name or f"{spec.type} {k}"}
     t = spec.type
     if t in ("plane", "half_space"):
         normal = c.unit(need("normal"), f"{where}.normal")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 
 from ...errors import ProblemFileError
@@ -48,7 +50,7 @@ def _bound(c: Context, value, where: str) -> float:
 
 def _file_constraints(c: Context) -> list:
     """The robot's own limits (``default_constraints``) and the file's ``options.constraints``."""
-    made = []
+    made: list[LinearJointLimit | HalfSpace] = []
     for k, spec in enumerate(c.options.constraints):
         where = f"options.constraints[{k}]"
         if spec.type == "linear_joint_limit":
@@ -75,7 +77,7 @@ def _constraint_rows(c: Context, constraints, qs: np.ndarray, dt: float | None =
             near = np.min(np.abs(np.concatenate([values - con.lower, values - con.upper], axis=1)), axis=1)
         elif isinstance(con, HalfSpace):
             values = np.array([con.value(c.robot, q) for q in qs])
-            band = 1e-6 + (0.0 if dt is None else 2 * HalfSpace.margin(c.robot, dt))
+            band = 1e-6 + (0.0 if dt is None else 2 * cast(float, HalfSpace.margin(c.robot, dt)))
             gap, near = values, np.abs(values) / band * 1e-6
         else:
             continue

@@ -107,7 +107,11 @@ def run_force_capability(c: Context) -> Outcome:
         results["peak"] = cap.peak
     units = {k: "N" for k in ("isotropic", "peak", "vertices", "max_force", "ellipsoid_radii")}
     units.update({"gravity": effort_unit(r), "tau_max": effort_unit(r), "position": "m"})
-    series = {"q": q[None, :], "capability_vertices": cap.vertices, "capability_position": r.position(q)}
+    series: dict[str, Any] = {
+        "q": q[None, :],
+        "capability_vertices": cap.vertices,
+        "capability_position": r.position(q),
+    }
     if i.slice is not None:
         sl = i.slice
         where = "inputs.slice"
