@@ -278,19 +278,19 @@ expect:
 
 def test_stacking_of_formulas_over_arrays():
     """A list of formulas over ticks becomes (ticks, ...) with the list's axes last."""
-    from toolkit.problem import _resolve
+    from toolkit.problem.checks import resolve
 
     problem = load_problem(PROBLEMS / "phantom_4_statics.yaml")
     x = np.linspace(0, 1, 5)
-    vector = _resolve(problem, [0, "cos(a)", "2*a"], "v", {"a": x})
+    vector = resolve(problem, [0, "cos(a)", "2*a"], "v", {"a": x})
     np.testing.assert_array_equal(vector, np.stack([0 * x, np.cos(x), 2 * x], axis=-1))
-    matrix = _resolve(problem, [["a", 0], [1, "-a"]], "m", {"a": x})
+    matrix = resolve(problem, [["a", 0], [1, "-a"]], "m", {"a": x})
     assert matrix.shape == (5, 2, 2)
     np.testing.assert_array_equal(matrix[:, 0, 0], x)
     np.testing.assert_array_equal(matrix[:, 1, 1], -x)
     np.testing.assert_array_equal(matrix[:, 0, 1], 0)
     np.testing.assert_array_equal(matrix[:, 1, 0], 1)
-    np.testing.assert_array_equal(_resolve(problem, [[1, 2], [3, 4]], "m", {}), [[1, 2], [3, 4]])
+    np.testing.assert_array_equal(resolve(problem, [[1, 2], [3, 4]], "m", {}), [[1, 2], [3, 4]])
 
 
 def test_boundary_points_are_told_from_interior_ones(tmp_path):
