@@ -758,3 +758,39 @@ def test_an_is_check_against_a_vector_is_one_line(tmp_path):
         "expect:\n  - {quantity: saturated, op: is, value: [1, 2]}\n",
     )
     _one_line_exit_2(_cli("run", str(path)), f"{path}: expect[0].value: op 'is' compares one value")
+
+
+@pytest.mark.parametrize("scale", [1e200, 1e-160, 3.0])
+def test_a_scaled_normal_or_direction_is_the_unit_one(scale):
+    """‖v‖ of a normal or a direction is taken without overflow or underflow (before, 1e200
+    gave a zero normal, a half-space silently ignored, an infinite force; 1e-160 a normal of
+    length 1.0000056)."""
+    from toolkit import haptics
+    from toolkit.ik.limits import HalfSpace
+
+    unit = np.array([0.0, 0.0, 1.0])
+    plane = haptics.Plane(scale * unit, 0.1 * scale)  # n · p < offset: the same plane at any scale
+    np.testing.assert_array_equal(plane.normal, unit)
+    assert plane.offset == pytest.approx(0.1, rel=1e-15)
+    half = HalfSpace("tool", scale * unit, 0.2 * scale)
+    np.testing.assert_array_equal(half.normal, unit)
+    assert half.offset == pytest.approx(0.2, rel=1e-15)
+    robot = toolkit.load_robot("phantom")
+    cap = toolkit.force_capability(robot, [0.1, 0.5, 0.3])
+    assert cap.max_force(scale * np.array([0.0, 1.0, 0.0])) == pytest.approx(
+        cap.max_force([0, 1, 0]), rel=1e-14
+    )
+
+
+@pytest.mark.parametrize("name", [None, 3, 2.5, b"phantom"])
+def test_load_robot_of_something_not_a_name_is_one_line(name):
+    with pytest.raises(toolkit.InputError, match="expected a bundled robot's name or a file's path"):
+        toolkit.load_robot(name)
+
+
+@pytest.mark.parametrize("length", ["L2", "L3"])
+def test_a_zero_link_length_under_a_closed_form_is_refused_at_load(length):
+    """The PHANTOM's closed form divides by L2 L3: a zero length was a ZeroDivisionError at the
+    first robot.ik (and a traceback from toolkit check)."""
+    with pytest.raises(toolkit.RobotFileError, match="closed_form.*does not fit this arm"):
+        toolkit.load_robot("phantom", params={length: 0.0})

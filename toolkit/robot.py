@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -84,10 +85,12 @@ class Robot:
                         file=self.description.source,
                     )
         if self._closed_form is not None and target_of(self._closed_form) == "position":
-            for name in ("position", "jacobian", "gravity"):
-                try:
-                    getattr(self._closed_form, name)(self.description.params, samples[2])
-                except (IndexError, ValueError, KeyError) as exc:
+            family, params = self._closed_form, self.description.params
+            for name in ("position", "jacobian", "gravity", "solve"):
+                try:  # solve at the tool point of the sample: a zero length divides by zero
+                    x = np.ravel(self._eval("position", samples[2])) if name == "solve" else samples[2]
+                    getattr(family, name)(params, x)
+                except (IndexError, ValueError, KeyError, ArithmeticError) as exc:
                     raise RobotFileError(
                         f"the closed form {self.description.closed_form!r} does not fit this arm ({exc})",
                         file=self.description.source,
@@ -437,4 +440,9 @@ def load_robot(
     """
     from .description import load_description  # noqa: PLC0415 - pydantic on use: a light import
 
+    if not isinstance(name_or_path, (str, os.PathLike)):
+        raise InputError(
+            f"expected a bundled robot's name or a file's path, got {type(name_or_path).__name__}",
+            field="name_or_path",
+        )
     return Robot(load_description(name_or_path, params, tool))

@@ -39,7 +39,7 @@ from .errors import InputError
 from .forces import allocate_force
 from .materials import MAX_DAMPING, MAX_STIFFNESS
 from .robot import Robot
-from .validation import as_count, as_positive, as_vector
+from .validation import as_count, as_positive, as_vector, unit_vector
 
 MIN_PERIOD = 1e-6
 """Shortest servo period accepted [s] (1 MHz)."""
@@ -481,10 +481,9 @@ def sweep_wall_stiffness(
     q0 = as_vector(q0, robot.dof, "q0")
     ks = as_vector(stiffnesses, None, "stiffnesses")
     point = as_vector(wall_point, 3, "wall_point")
-    normal = as_vector(wall_normal, 3, "wall_normal")
-    if not np.any(normal):
+    normal = unit_vector(as_vector(wall_normal, 3, "wall_normal"))
+    if normal is None:
         raise InputError("must not be zero", field="wall_normal")
-    normal = normal / np.linalg.norm(normal)
     damping = as_positive(damping, "damping", allow_zero=True)
     nominal_maximum = as_positive(nominal_maximum, "nominal_maximum")
 

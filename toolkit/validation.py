@@ -122,6 +122,16 @@ def as_vector(value: object, length: int | None, name: str, check_finite: bool =
     return array
 
 
+def unit_vector(v: np.ndarray) -> np.ndarray | None:
+    """v / ‖v‖ for a finite vector v, or None when v is zero. v is scaled by its largest entry
+    first, so that ‖v‖ neither overflows (entries of 1e200) nor underflows (1e-200)."""
+    largest = float(np.max(np.abs(v))) if v.size else 0.0
+    if largest == 0.0:
+        return None
+    scaled = v / largest
+    return scaled / float(np.linalg.norm(scaled))
+
+
 def as_positive(value: object, name: str, *, allow_zero: bool = False) -> float:
     """``value`` as a finite float > 0 (or ≥ 0)."""
     if type(value) is float and value > 0 and value != math.inf:

@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..robot import Robot
-from ..validation import as_number_array, as_vector
+from ..validation import as_number_array, as_vector, unit_vector
 from .chunks import as_budget, as_rows
 from .kinematics import evaluate_rows, row_map
 
@@ -118,11 +118,9 @@ def capability_map(
     """
     q = as_rows(q, robot.dof, "q", as_budget(memory_budget))
     if direction is not None:
-        direction = as_vector(direction, 3, "direction")
-        norm = float(np.linalg.norm(direction))
-        if norm == 0:
+        direction = unit_vector(as_vector(direction, 3, "direction"))
+        if direction is None:
             raise InputError("the direction must not be zero", field="direction")
-        direction = direction / norm
     return row_map(
         robot,
         _capability_task,

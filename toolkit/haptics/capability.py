@@ -43,7 +43,7 @@ from ..cache import compile_function
 from ..errors import InputError
 from ..fast import PerThreadFunction
 from ..robot import Robot
-from ..validation import as_count, as_number_array, as_positive, as_vector
+from ..validation import as_count, as_number_array, as_positive, as_vector, unit_vector
 
 SINGULAR_TOL = 1e-9
 """|det M| / (‖m1‖ ‖m2‖ ‖m3‖) below which three columns count as dependent (Hadamard's
@@ -173,11 +173,10 @@ class ForceCapability:
 
 
 def _unit(u: np.ndarray, name: str) -> np.ndarray:
-    u = as_vector(u, 3, name)
-    norm = float(np.linalg.norm(u))
-    if norm == 0:
+    unit = unit_vector(as_vector(u, 3, name))
+    if unit is None:
         raise InputError("must not be zero", field=name)
-    return u / norm
+    return unit
 
 
 class _Capability:

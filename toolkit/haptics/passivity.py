@@ -33,17 +33,16 @@ import numpy as np
 from ..errors import InputError
 from ..robot import Robot
 from ..servo import tool_damping
-from ..validation import as_finite, as_positive, as_vector
+from ..validation import as_finite, as_positive, as_vector, unit_vector
 
 
 def passivity_bound(robot: Robot, q, normal, period: float = 1e-3, damping: float = 0.0) -> float:
     """Colgate's bound ``K < 2 (b − |B|) / T`` [N/m] for a wall of normal ``normal`` at ``q``,
     with b the device's own damping at the tool along it [N·s/m] and B the wall's damping."""
     period = as_positive(period, "period")
-    n = as_vector(normal, 3, "normal")
-    if np.linalg.norm(n) == 0:
+    n = unit_vector(as_vector(normal, 3, "normal"))
+    if n is None:
         raise InputError("must not be zero", field="normal")
-    n = n / np.linalg.norm(n)
     b = tool_damping(robot, q, n)
     return 2 * (b - abs(as_finite(damping, "damping"))) / period
 

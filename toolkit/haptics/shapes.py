@@ -29,7 +29,7 @@ import numpy as np
 from ..errors import InputError
 from ..ik.limits import HalfSpace
 from ..materials import MAX_DAMPING, MAX_FRICTION, MAX_STIFFNESS
-from ..validation import as_number_array, as_positive, as_vector
+from ..validation import as_number_array, as_positive, as_vector, unit_vector
 
 MAX_ITEMS = 256
 """Most shapes and fixtures in one scene."""
@@ -48,11 +48,10 @@ def _material(stiffness, damping, friction) -> tuple[float, float, float]:
 
 
 def _unit(v, name: str) -> np.ndarray:
-    v = as_vector(v, 3, name)
-    norm = float(np.linalg.norm(v))
-    if norm == 0:
+    u = unit_vector(as_vector(v, 3, name))
+    if u is None:
         raise InputError("must not be zero", field=name)
-    return v / norm
+    return u
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,7 +111,7 @@ class Plane(Shape):
     ) -> None:
         raw = as_vector(normal, 3, "normal")
         n = _unit(raw, "normal")
-        d = float(as_vector([offset], 1, "offset")[0]) / float(np.linalg.norm(raw))
+        d = float(as_vector([offset], 1, "offset")[0]) / float(raw @ n)  # ‖raw‖, without overflow
         object.__setattr__(self, "normal", n)
         object.__setattr__(self, "offset", d)
         object.__setattr__(self, "_normal", tuple(n.tolist()))

@@ -34,7 +34,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import InputError
-from ..validation import as_number_array, as_positive, as_vector
+from ..validation import as_number_array, as_positive, as_vector, unit_vector
 from .parameters import Parameter, Parameterized
 from .tasks import check_frame, frame_function, frame_transform
 
@@ -247,11 +247,10 @@ class LinearJointLimit(Constraint):
 
 
 def _normal(plane, value) -> np.ndarray:
-    n = as_vector(value, 3, "normal")
-    norm = float(np.linalg.norm(n))
-    if norm == 0:
+    n = unit_vector(as_vector(value, 3, "normal"))
+    if n is None:
         raise InputError("must not be zero", field="normal")
-    return n / norm
+    return n
 
 
 def _offset(plane, value) -> float:
@@ -284,9 +283,9 @@ class HalfSpace(Constraint):
     def __init__(self, frame: str = "tool", normal=(0.0, 0.0, 1.0), offset: float = 0.0, name=None) -> None:
         if not isinstance(frame, str):
             raise InputError(f"expected a frame name, got {frame!r}", field="frame")
-        length = float(np.linalg.norm(as_vector(normal, 3, "normal")))
-        self.normal = normal
-        self.offset = _offset(self, offset) / (length or 1.0)
+        raw = as_vector(normal, 3, "normal")
+        self.normal = raw  # the unit normal (a zero one is refused)
+        self.offset = _offset(self, offset) / float(raw @ self.normal)  # ‖raw‖, without overflow
         self.frame = frame
         self.name = name or f"half-space of {frame}"
         self._seal()

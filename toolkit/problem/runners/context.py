@@ -12,6 +12,7 @@ import numpy as np
 from ...errors import ProblemFileError
 from ...expressions import MATH_FUNCTIONS, ExpressionError, evaluate
 from ...robot import Robot
+from ...validation import unit_vector
 
 
 @dataclass
@@ -46,11 +47,10 @@ class Context:
 
     def unit(self, values, where: str) -> np.ndarray:
         """A 3-vector, normalised; a zero vector is refused."""
-        v = self.vector(values, 3, where)
-        norm = float(np.linalg.norm(v))
-        if norm == 0:
+        u = unit_vector(self.vector(values, 3, where))
+        if u is None:
             raise ProblemFileError("must not be zero", file=self.file, field=where, value=values)
-        return v / norm
+        return u
 
     def q(self, values, where: str) -> np.ndarray:
         """A configuration, within the joint limits unless ``options.outside_limits``."""
