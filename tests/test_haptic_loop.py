@@ -118,6 +118,37 @@ def test_the_watchdog_zeroes_a_blocked_tick_before_it_returns(phantom):
     assert first_zero >= 40 and len(caught.value.run.t) <= 40
 
 
+class StuckDriver(RecordingDevice):
+    """A driver whose ``command`` blocks from its 41st call until ``unplug`` is set (a USB link
+    gone mid-run): the zero command cannot get through either."""
+
+    def __init__(self, robot) -> None:
+        super().__init__(robot)
+        self.unplug = threading.Event()
+
+    def command(self, tau) -> None:
+        if len(self.commands) >= 40:
+            self.unplug.wait(timeout=60.0)
+        super().command(tau)
+
+
+def test_a_driver_whose_command_blocks_ends_the_run_with_a_fault_that_says_so(phantom):
+    """The watchdog's zero cannot reach a device whose ``command`` blocks: run() still ends, in
+    a watchdog fault saying zero torque is not confirmed (before, run() never returned)."""
+    device = StuckDriver(phantom)
+    loop = HapticLoop(device, floor_above(device), watchdog=200)
+    try:
+        with pytest.raises(toolkit.HapticFault) as caught:
+            loop.run(2.0, realtime=True)
+        assert caught.value.reason == "watchdog" and "NOT confirmed" in str(caught.value)
+    finally:
+        device.unplug.set()  # the link back: the blocked tick and the zero go through
+    deadline = time.monotonic() + 30.0
+    while loop.running and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert not loop.running and not np.any(device.commands[-1])
+
+
 def test_stop_during_a_blocked_tick_cannot_outlast_the_watchdog(phantom):
     """stop() cannot end a blocked tick, but the watchdog zeroes the device meanwhile."""
     device = RecordingDevice(phantom)

@@ -31,7 +31,11 @@ place: a real device must then rely on its amplifiers' own watchdog.
 **Watchdog** (realtime runs, ``watchdog`` periods, 3 by default): when no tick has completed
 for that long, a separate thread commands zero torque, and the run ends with a
 ``HapticFault`` (``reason="watchdog"``) as soon as the watchdog has fired, even while the
-loop's thread is still blocked; the blocked tick's own command is then never sent.
+loop's thread is still blocked; the blocked tick's own command is then never sent. When the
+device's own ``command`` is what blocks, the zero cannot get through either: the fault then
+says "zero torque NOT confirmed" (after 2 s), and the amplifiers' watchdog must act. A tick
+blocked for ever (in the callback or the driver) also keeps the interpreter from exiting, its
+zero sent: a second Ctrl-C ends it.
 
 **Timing policy** (``realtime=True``): absolute deadlines ``t0 + k T`` on
 ``time.perf_counter()``, reached by spinning (busy-waiting) on it, not by ``time.sleep``,
@@ -325,15 +329,28 @@ class HapticLoop:
         if isinstance(self._outcome, LoopResult):
             self.last_run = self._outcome
 
+    def _zero_within(self, timeout: float) -> bool:
+        """:meth:`_send_zero` from a thread of its own, waited for ``timeout`` [s]: whether the
+        device took the zero command (False when its ``command`` blocks, as the tick's did)."""
+        sent = threading.Event()
+
+        def send() -> None:
+            self._send_zero()
+            sent.set()
+
+        threading.Thread(target=send, name="haptic-zero", daemon=True).start()
+        return sent.wait(timeout)
+
     def _on_watchdog(self, late: float) -> None:
         """The watchdog's thread: no tick completed for ``late`` [s]."""
         self._tripped = True  # read under the lock by the tick about to command
-        self._send_zero()
+        confirmed = self._zero_within(2 * RELEASE_WAIT)  # the lock's wait, then a blocked command
         recording = self._recording
         self._finish(
             HapticFault(
                 f"no tick completed for {late * 1e3:.1f} ms (watchdog at {self.watchdog:g} periods "
-                f"of {self.period * 1e3:g} ms)",
+                f"of {self.period * 1e3:g} ms)"
+                + ("" if confirmed else "; the device's command() did not return: zero torque NOT confirmed"),
                 reason="watchdog",
                 run=None if recording is None else recording.result(),
             )
