@@ -194,6 +194,15 @@ BROKEN = [
     ('effort="50"', 'effort="0"', "joint[slide].limit.effort", "robot YAML"),
     ('<link name="hand">', '<link name="slider">', "link[slider]", "duplicate link"),
     ("</robot>", "", "line", "not valid XML"),
+    # Python's float() reads these; Pinocchio's URDF parser refuses them (a traceback before)
+    ('velocity="0.5"', 'velocity="\u0663"', "joint[slide].limit.velocity", "expected 1"),
+    ('velocity="0.5"', 'velocity="1_0"', "joint[slide].limit.velocity", "expected 1"),
+    (
+        '<origin xyz="0.08 0 0.01" rpy="0 0 0"/></joint>',
+        '<origin xyz="0.08 0 0.01" rpy="0 0 0"/><mimic joint="turn" multiplier="nan"/></joint>',
+        "joint 'to_tip'.mimic.multiplier",
+        "finite",
+    ),
 ]
 
 

@@ -18,6 +18,7 @@ joint bound, never a RecursionError).
 from __future__ import annotations
 
 import math
+import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 
@@ -104,10 +105,9 @@ class _Reader:
             return list(default)
         text = element.get(attr, "")
         parts = text.split()
-        try:
-            values = [float(p) for p in parts]
-        except ValueError:
-            raise self.error(f"expected {count} numbers, got {text!r}", f"{where}.{attr}", text) from None
+        if not all(_NUMBER.fullmatch(p) for p in parts):  # Python's float() also takes "٣" and "1_0"
+            raise self.error(f"expected {count} numbers, got {text!r}", f"{where}.{attr}", text)
+        values = [float(p) for p in parts]
         if len(values) != count:
             raise self.error(f"expected {count} numbers, got {text!r}", f"{where}.{attr}", text)
         if not all(math.isfinite(v) for v in values):
@@ -132,6 +132,21 @@ class _Reader:
         if element is None or element.get(attr) is None:
             return default
         return self.numbers(element, attr, 1, where)[0]
+
+
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[+-]?(?:inf|nan)", re.ASCII | re.IGNORECASE)
+"""A number as URDF parsers read it (ASCII digits; inf and nan are read, then refused as not finite)."""
+
+
+def _check_mimics(reader: _Reader, root: ET.Element) -> None:
+    """Every ``<mimic>`` (off the chain too: Pinocchio's parser reads them all) with finite,
+    bounded ``multiplier`` and ``offset``."""
+    for joint in root.findall("joint"):
+        mimic = joint.find("mimic")
+        if mimic is not None:
+            where = f"joint {joint.get('name', '?')!r}.mimic"
+            reader.number(mimic, "multiplier", where)
+            reader.number(mimic, "offset", where)
 
 
 def _listed(names: list[str], most: int = 12) -> str:
@@ -186,6 +201,7 @@ def read_urdf(text: str, file: str, tool: str | None = None) -> UrdfChain:
     """
     reader = _Reader(file)
     root = _parse(reader, text)
+    _check_mimics(reader, root)
     if root.tag != "robot":
         raise reader.error(f"the root element must be <robot>, got <{root.tag}>")
     if root.get("name") is not None:
