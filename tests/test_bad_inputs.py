@@ -794,3 +794,20 @@ def test_a_zero_link_length_under_a_closed_form_is_refused_at_load(length):
     first robot.ik (and a traceback from toolkit check)."""
     with pytest.raises(toolkit.RobotFileError, match="closed_form.*does not fit this arm"):
         toolkit.load_robot("phantom", params={length: 0.0})
+
+
+class _Unreadable(list):
+    """A list that cannot be iterated (going through its entries is the failure)."""
+
+    def __iter__(self):
+        raise AssertionError("the entries were read")
+
+
+def test_a_vector_of_another_length_is_refused_without_reading_it():
+    """A q of 10⁷ entries took 16 s to be refused (each entry checked, then the length): the
+    length of a list or an array is now checked first."""
+    robot = toolkit.load_robot("phantom")
+    with pytest.raises(toolkit.InputError, match="expected 3 values, got 10000000"):
+        robot.position(_Unreadable([0.0] * 10**7))
+    with pytest.raises(toolkit.InputError, match="expected 3 values, got 7"):
+        toolkit.solve_ik(robot, [0.1, 0.1, 0.2], np.zeros(7))

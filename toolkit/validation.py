@@ -82,6 +82,21 @@ def _floats(items: list, name: str) -> np.ndarray:
         raise InputError(f"entry {k} is too large for a float: {shown(items[k])}", field=name) from None
 
 
+def _refuse_other_length(value: object, length: int | None, name: str) -> None:
+    """Refuse a flat list, tuple or array of another length than ``length``, from its length
+    alone (without reading its entries); other values are left to the full checks."""
+    if length is None:
+        return
+    if isinstance(value, np.ndarray):
+        size = int(value.size) if value.ndim == 1 else None
+    elif isinstance(value, (list, tuple)) and not (value and isinstance(value[0], (list, tuple, np.ndarray))):
+        size = len(value)
+    else:
+        size = None
+    if size is not None and size != length:
+        raise InputError(f"expected {length} values, got {size}", field=name)
+
+
 def as_vector(value: object, length: int | None, name: str, check_finite: bool = True) -> np.ndarray:
     """``value`` as a float vector of ``length`` finite entries.
 
@@ -102,6 +117,7 @@ def as_vector(value: object, length: int | None, name: str, check_finite: bool =
         return value  # the hot path: already a finite float vector of the right length
     if isinstance(value, (str, bytes)) or isinstance(value, bool):
         raise InputError(f"expected a vector of {length or 'some'} numbers, got {value!r}", field=name)
+    _refuse_other_length(value, length, name)  # before copying 10⁷ entries to find out
     try:
         items = list(np.asarray(value, dtype=object).reshape(-1)) if not np.isscalar(value) else [value]
     except (TypeError, ValueError):
