@@ -206,8 +206,11 @@ def test_a_compiler_command_with_flags_works_and_a_bad_one_is_reported(tmp_path)
     assert with_flags["compiled"], with_flags
     record = json.loads(Path(with_flags["info"]).with_suffix(".json").read_text())
     assert record["command"] == [cc, "-O0", "-g"]
-    missing = statics(tmp_path / "missing", "phantom", CC="no-such-compiler-anywhere -O2")
-    assert not missing["compiled"] and "compilation failed" in missing["info"]
+    failing = run(STATICS, tmp_path / "failing", "phantom", CC="false")  # a compiler that fails
+    assert failing.returncode == 0 and not json.loads(failing.stdout.splitlines()[-1])["compiled"]
+    assert failing.stderr.count("RuntimeWarning: toolkit: compiling failed; running interpreted") == 1
+    missing = run(STATICS, tmp_path / "missing", "phantom", CC="no-such-compiler-anywhere -O2")
+    assert missing.returncode != 0 and "CC: names no program on the PATH" in missing.stderr
     bad = run(
         "import toolkit, numpy as np; toolkit.allocate_force(toolkit.load_robot('phantom'), "
         "np.zeros(3), np.zeros(3))",

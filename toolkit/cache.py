@@ -46,6 +46,7 @@ import sys
 import tempfile
 import threading
 import time
+import warnings
 from collections import Counter, OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -159,6 +160,8 @@ def compiler_command() -> list[str] | None:
         raise CompileSettingError(f"cannot be split into a command ({exc}): {cc!r}", field="CC") from None
     if not command:
         raise CompileSettingError("is empty (unset it, or name a C compiler)", field="CC")
+    if shutil.which(command[0]) is None:
+        raise CompileSettingError(f"names no program on the PATH: {cc!r}", field="CC")
     return command
 
 
@@ -309,6 +312,7 @@ class _Job:
             _build(self.function, self.name, self.command, self.library, self.record, self.key)
         except (OSError, subprocess.SubprocessError, BuildError) as exc:
             _count("failures")
+            _warn_once(f"compiling failed; running interpreted (slower): {exc}")
             self.handle._settle(None, CompileInfo(False, f"compilation failed ({exc}): interpreted"))
             return
         _count("builds")
@@ -324,6 +328,19 @@ class _Job:
             return
         self.handle._settle(loaded, CompileInfo(True, str(self.library)))
         enforce_budget(self.directory, cache_budget(), keep=self.library)
+
+
+_WARNED: set[str] = set()
+
+
+def _warn_once(message: str) -> None:
+    """A RuntimeWarning the first time this process meets a build failure (the answers stay
+    right, interpreted; :func:`cache_info` counts every failure)."""
+    with _LOCK:
+        if _WARNED:
+            return
+        _WARNED.add(message)
+    warnings.warn(f"toolkit: {message}", RuntimeWarning, stacklevel=2)
 
 
 class BuildError(Exception):
