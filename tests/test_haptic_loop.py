@@ -175,6 +175,7 @@ def test_stop_during_a_blocked_tick_cannot_outlast_the_watchdog(phantom):
         (lambda q, dq: (q, dq + np.inf), "not finite"),
         (lambda q, dq: (q + np.array([0.0, 1.0, 0.0]), dq), "jumped"),
         (lambda q, dq: (q[:2], dq[:2]), "expected 3"),
+        (lambda q, dq: (q, dq + np.array([1e300, 0.0, 0.0])), r"read a speed of 1e\+300/s"),
     ],
 )
 def test_implausible_readings_are_faults_never_rendered(phantom, bad, what):

@@ -254,10 +254,10 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 def _cmd_haptics(args: argparse.Namespace) -> int:
     from .haptics.loop import MAX_RATE, MAX_SECONDS
-    from .problem import load_problem
+    from .problem import load_problem, resolve_problem
     from .problem.runners import Context, build_haptic_loop
 
-    problem = load_problem(args.file)
+    problem = load_problem(resolve_problem(args.file) or args.file)  # a bundled name, as run takes
     if problem.kind != "haptic_rendering":
         raise ToolkitError(
             f"toolkit haptics runs a haptic_rendering problem, not {problem.kind!r}",

@@ -99,6 +99,12 @@ class ReadingCheck:
             raise HapticFault(
                 f"the device read values that are not finite: q = {q}, dq = {dq}", reason="reading"
             )
+        for j, (speed, limit) in enumerate(zip(speeds, self.max_speed)):
+            if abs(speed) > limit:  # a finite but impossible speed (1e300 rad/s) is not rendered
+                raise HapticFault(
+                    f"joint {j} read a speed of {speed:.4g}/s, above the plausible {limit:.4g}/s",
+                    reason="reading",
+                )
         previous, self.previous = self.previous, values
         if previous is None:
             return
