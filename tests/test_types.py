@@ -13,7 +13,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 MYPY = shutil.which("mypy", path=str(Path(sys.executable).parent))
-RATCHET_START = 30
+RATCHET_START = 25
 """Modules on the ratchet list at most (40 when mypy was added; lower it as modules get clean)."""
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -113,7 +114,8 @@ def check_consistency(robot: Robot, samples: int = 300, seed: int = 0) -> Consis
         gap = float(np.max(np.abs(a - b))) if a.shape == b.shape else np.inf  # never broadcast
         gaps[key] = max(gaps.get(key, 0.0), gap)
 
-    cf, P = robot.closed_form, robot.description.params
+    cf: Any = robot.closed_form  # a family of the tool point, where it is used below
+    P = robot.description.params
     frames = _frame_ids(model, robot.frame_names)
     for q in random_configurations(robot, samples, seed):
         T, J, g = robot.fk(q), robot.jacobian(q), robot.gravity(q)

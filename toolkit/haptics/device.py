@@ -29,7 +29,7 @@ import bisect
 import math
 import threading
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import casadi as ca
 import numpy as np
@@ -227,7 +227,7 @@ class SimulatedDevice:
                 self.hand_mass, frame.placement.translation.copy(), np.zeros((3, 3))
             )
         self.data = self.model.createData()
-        self._circuit = None
+        self._circuit: tuple[float, int, float] | None = None
         self.b = np.array([j.damping for j in robot.description.joints])
         self.weight = -self.hand_mass * np.asarray(self.model.gravity.linear)  # carried by the user
         self._weight = self.weight.tolist()
@@ -241,8 +241,9 @@ class SimulatedDevice:
         robot, s, hand = self.robot, self.servo, self.hand
         f = BufferedFunction(robot.memo.get(("haptics_device_substep",), lambda: _substep_function(robot)))
         r_loop = s.motor.resistance + s.gain * s.torque_per_amp
-        self._in = dict(zip(f.function.name_in(), f.flat_inputs))
-        self._out = dict(zip(f.function.name_out(), f.flat_outputs))
+        function: Any = f.function  # a CasADi Function, compiled or not: both have names
+        self._in = dict(zip(function.name_in(), f.flat_inputs))
+        self._out = dict(zip(function.name_out(), f.flat_outputs))
         self._in["pull"][:] = 0.0
         self._in["hand"][:] = (0.0, 0.0) if hand is None else (hand.stiffness, hand.damping)
         self._in["motor"][:] = np.concatenate(

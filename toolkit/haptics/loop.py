@@ -61,6 +61,7 @@ import threading
 import time
 import weakref
 from collections.abc import Callable
+from typing import cast
 
 import numpy as np
 
@@ -291,6 +292,7 @@ class HapticLoop:
         if isinstance(outcome, HapticFault):
             self._fault = outcome
             raise outcome
+        assert outcome is not None  # _ended is set after _finish
         return outcome
 
     # -- safety --------------------------------------------------------------------------
@@ -362,7 +364,7 @@ class HapticLoop:
         with self._outcome_lock:
             if self._outcome is None:
                 self._outcome = outcome
-                self.last_run = outcome if isinstance(outcome, LoopResult) else outcome.run
+                self.last_run = outcome if isinstance(outcome, LoopResult) else cast(LoopResult, outcome.run)
         self._ended.set()
 
     def _main(self, ticks: int, realtime: bool) -> None:
@@ -500,7 +502,7 @@ class _Run:
     def call_back(self, state: TickState) -> np.ndarray:
         """The user's callback; its force, checked (a fault if it raised or left a bad force)."""
         try:
-            self.loop.callback(state)
+            cast(Callable, self.loop.callback)(state)  # called only when there is one
             F = np.asarray(state.force, dtype=float)
         except BaseException as exc:  # noqa: BLE001 - SystemExit, KeyboardInterrupt included
             raise HapticFault(f"the callback raised {exc!r}", reason="callback") from exc

@@ -134,7 +134,8 @@ def stiffness_sweep(
     if not 1 <= len(ks) <= MAX_SWEEP:
         raise InputError(f"give between 1 and {MAX_SWEEP} stiffnesses, got {len(ks)}", field="stiffnesses")
     tail = as_positive(tail, "tail")
-    runs, flags = [], {False: [], True: []}
+    runs: list = []
+    flags: dict[bool, list] = {False: [], True: []}
     for k, K in enumerate(ks):
         row = {}
         for pc in (False, True):

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any, cast
 
 from pydantic import BaseModel
 
@@ -29,7 +30,7 @@ from .runners import MAX_HAPTIC_TICKS, MAX_TRACKING_STEPS
 def _number(value: object, params: dict[str, float]) -> float | None:
     """A file's number or expression, or None when it is not one (the run reports that)."""
     try:
-        x = float(evaluate(value, params, functions=MATH_FUNCTIONS))
+        x = float(evaluate(cast(Any, value), params, functions=MATH_FUNCTIONS))
     except (ExpressionError, ZeroDivisionError, OverflowError, TypeError, ValueError):
         return None
     return x if math.isfinite(x) else None
