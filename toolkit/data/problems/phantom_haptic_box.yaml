@@ -1,7 +1,7 @@
 # Beyond the sheet: a box standing on a floor, rendered by the proxy on the simulated PHANTOM at
 # 1 kHz. The hand goes down to the floor, then sideways into the box: the proxy stops in the
 # edge where the floor meets the box's side (two contacts at once), with Coulomb friction on the
-# floor; then it is pushed down into the box's top edge.
+# floor; then it moves up along the box's side, ending 2 mm below its top.
 title: "PHANTOM — a box on a floor: faces, the edge between two shapes, friction"
 source: beyond the sheet (god-object with friction, Salisbury et al. 1995)
 question: Does the proxy handle the edge between the floor and the box, and the box's own edge, without entering either?

@@ -1,6 +1,6 @@
 # Beyond the sheet (issue "the open core"): a keep-out plane, a HalfSpace constraint
 # normal · p ≤ offset on the tool point, linearised per step with a margin for its curvature.
-# The 3 cm vertical circle rises 2 cm above z = 0.34 m; the tool must slide along the plane
+# The vertical circle (radius 3 cm) rises 8.4 mm above z = 0.34 m; the tool must slide along the plane
 # there (never more than 1e-6 m above it at 1 kHz) and follow the circle below it.
 title: PHANTOM — tracking a circle under a keep-out plane z ≤ 0.34 m
 source: beyond the sheet (virtual fixtures)
