@@ -167,14 +167,21 @@ def test_interpreted_step_matches_the_compiled_one(phantom):
         )
 
 
-def test_no_compiler_falls_back_cleanly(phantom, monkeypatch, tmp_path):
+def test_a_failing_compiler_falls_back_cleanly_and_a_missing_one_is_refused(phantom, monkeypatch, tmp_path):
+    from toolkit.cache import CompileSettingError
     from toolkit.fast import compiled
 
-    monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
+    failing = tmp_path / "failing-cc"
+    failing.write_text("#!/bin/sh\nexit 1\n")
+    failing.chmod(0o755)
+    monkeypatch.setenv("CC", str(failing))
     monkeypatch.setenv("TOOLKIT_CACHE", str(tmp_path / "cache"))
     f, info = compiled(phantom.casadi.kinematics)
     assert not info.compiled and "compilation failed" in info.detail
     assert f is phantom.casadi.kinematics
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
+    with pytest.raises(CompileSettingError, match="names no program on the PATH"):
+        compiled(phantom.casadi.kinematics)
 
 
 @pytest.mark.parametrize("n", [2, 3, 4])
