@@ -79,6 +79,54 @@ def test_every_candidate_of_ten_thousand_poses_reaches_its_pose(arm):
         assert pairwise.min() > 1e-6
 
 
+def _compiled_rows(arm: toolkit.Robot, T: np.ndarray, hints: np.ndarray, nearest: float):
+    """The compiled pose IK's four outputs for many poses (its CasADi function, mapped)."""
+    f = arm.pose_ik_function.function.map(len(T))
+    out = f(np.concatenate(list(T), axis=1), hints.T, nearest)
+    Q_raw, ok_raw, Q, ok = (np.array(x) for x in out)
+    as_rows = lambda Q: Q.reshape(6, len(T), 8).transpose(1, 2, 0)  # noqa: E731
+    return as_rows(Q_raw), ok_raw.T > 0, as_rows(Q), ok.T > 0
+
+
+def test_the_compiled_closed_form_is_the_numpy_family(arm):
+    """The compiled branches (straight-line SX) against the numpy family, the reference: the same
+    candidates exist, each reaches its pose to 1e-12, and they are the same to 1e-12 where the
+    pose is regular (near a singularity both are exact to round-off, their difference that
+    round-off times the condition number)."""
+    rng = np.random.default_rng(40)
+    Q0 = rng.uniform(-np.pi, np.pi, size=(2000, 6))
+    Q0[:100, 4] = 0.0  # the wrist singular (the UR5's sin θ5 = 0, the Puma's axes 4 and 6 aligned)
+    T = _fk(arm, Q0)
+    hints = rng.uniform(-1, 1, size=Q0.shape)
+    expected, expected_ok = arm.closed_form.solve_rows(arm.params, T, hints)
+    Q, ok, _, _ = _compiled_rows(arm, T, hints, 0.0)
+    assert np.array_equal(ok, expected_ok)
+    assert np.abs(_fk(arm, Q[ok]) - T[np.nonzero(ok)[0]]).max() <= 1e-12
+    rows, cols = np.nonzero(ok)
+    J = kinematics_batch(arm, expected[rows, cols], "jacobian_pose", compile=False)["jacobian_pose"]
+    sigma = np.linalg.svd(J, compute_uv=False)
+    regular = sigma[:, -1] >= 1e-3 * sigma[:, 0]
+    gaps = _angle_gap(Q[rows, cols], expected[rows, cols])
+    assert regular.mean() > 0.9 and gaps[regular].max() <= 1e-12
+    assert np.all(gaps <= 1e-9)
+
+
+def test_robot_ik_is_the_numpy_family_with_its_checks(arm):
+    """``robot.ik`` (compiled) against the numpy family's candidates through the same checks
+    (wrapped into the limits near the hint, verified by the forward model, each once)."""
+    rng = np.random.default_rng(41)
+    for q in rng.uniform(arm.lower, arm.upper, size=(150, 6)):
+        T, hint = arm.fk(q), rng.uniform(arm.lower, arm.upper)
+        for h in (hint, None):
+            expected = arm._solutions(arm.closed_form.solve(arm.params, T, h), T, h)
+            found = arm.ik(T, q_hint=h)
+            assert len(found) == len(expected)
+            for s in expected:  # the same solutions, each joint on the same turn
+                assert min(np.abs(f - s).max() for f in found) <= 1e-9
+    info = arm.pose_ik_function.source.info
+    assert isinstance(arm.pose_ik_function.source, toolkit.cache.CompiledFunction), info
+
+
 def test_candidates_against_pinocchio(arm):
     """A sample of candidates, reaching their poses by Pinocchio's forward model (Pinocchio's own
     reading of the file for the URDF arm)."""

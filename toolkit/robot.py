@@ -15,9 +15,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .cache import compile_function
 from .closed_form import ClosedForm, PoseClosedForm, detect, family, target_of
+from .closed_form.compiled import pose_ik_function
 from .errors import InputError, RobotFileError
-from .fast import BufferedFunction, Memo, PerThread
+from .fast import BufferedFunction, Memo, PerThread, PerThreadFunction
 from .symbolic import ParametricModel, SymbolicModel, build_parametric, build_symbolic
 from .validation import as_transform, as_vector
 
@@ -296,7 +298,9 @@ class Robot:
             The solutions, each within the limits and verified by the forward model to
             1e-9 m (and 1e-9 in rotation); coincident ones (on a boundary) once; ``[]`` when the
             target is unreachable. Each is one angle modulo 2π per joint: the nearest to
-            ``q_hint`` where a joint's range spans more than a turn (the Puma's q6).
+            ``q_hint`` where a joint's range spans more than a turn (the Puma's q6). A family
+            of the pose is solved by its compiled form (:attr:`pose_ik_function`, tens of µs),
+            whose answers are the numpy family's to round-off.
 
         Raises:
             InputError: for a bad target (``p``, ``T``) or ``q_hint``, a target of the other kind
@@ -326,9 +330,40 @@ class Robot:
         else:
             target = as_vector(target, 3, "p")
         hint = None if q_hint is None else self._q(q_hint, "q_hint")
+        if kind == "pose" and hasattr(self._closed_form, "symbolic_candidates"):
+            return self._pose_solutions(target, hint)
         with np.errstate(all="ignore"):  # an overflowing candidate is dropped below, not warned of
             candidates = self._closed_form.solve(self.description.params, target, hint)
         return self._solutions(candidates, target, hint)
+
+    @property
+    def pose_ik_function(self) -> PerThreadFunction:
+        """The pose family's compiled IK (:func:`toolkit.closed_form.compiled.pose_ik_function`:
+        every branch polished, wrapped into the limits and checked by ``fk``), made on first use
+        and interpreted until its C code is ready; per-thread buffers."""
+
+        def build() -> PerThreadFunction:
+            f = pose_ik_function(
+                self._closed_form, self.casadi["fk"], self._joint_ranges, REACHED_TOL, ROTATION_TOL
+            )
+            return PerThreadFunction(compile_function(f))
+
+        return self.memo.get(("pose_ik",), build)
+
+    def _pose_solutions(self, T: np.ndarray, hint: np.ndarray | None) -> list[np.ndarray]:
+        """:meth:`ik` of a pose through :attr:`pose_ik_function`: its verified candidates (each
+        once) that hold the joint constraints."""
+        f = self.pose_ik_function.get()
+        f.inputs[0][:] = T
+        f.flat_inputs[1][:] = 0.0 if hint is None else hint
+        f.flat_inputs[2][0] = 0.0 if hint is None else 1.0
+        f.evaluate()
+        Q, ok = f.outputs[2], f.flat_outputs[3].tolist()
+        solutions = [Q[:, k].copy() for k in range(len(ok)) if ok[k]]
+        constraints = self.joint_constraints
+        if constraints:
+            return [q for q in solutions if all(c.violation(self, q) <= LIMIT_SNAP for c in constraints)]
+        return solutions
 
     def _solutions(
         self, candidates: list[np.ndarray], target: np.ndarray, reference: np.ndarray | None

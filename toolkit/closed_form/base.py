@@ -102,3 +102,7 @@ def target_of(family: ClosedForm | PoseClosedForm) -> str:
 # ``(Q (N, K, dof), ok (N, K))``: ``solve`` for many points at once, row i's candidates being
 # ``solve``'s for p[i]. The batch solvers use it when it is there, and loop over ``solve``
 # otherwise.
+#
+# A family of the pose may also define ``symbolic_candidates(G, hint)``: its branches for one
+# rigid motion G = T · M⁻¹ (4 × 4 CasADi SX) as [(q (dof SX scalars), ok)]; ``Robot.ik`` then
+# compiles them (:mod:`toolkit.closed_form.compiled`) instead of calling ``solve``.

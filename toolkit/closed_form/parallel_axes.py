@@ -34,8 +34,10 @@ point in the plane through axis 1 parallel to u) and the wrist (axis 6 parallel 
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 
+from . import screws_sx as sx
 from .screws import (
     ChainGeometry,
     ScrewFamily,
@@ -152,6 +154,42 @@ class ParallelAxes(ScrewFamily):
         s2, s3, s4 = self.signs
         q4 = (twice(phi) - s2 * q2 - s3 * q3) * s4  # H turns by φ = Σ ±q_k about u
         return np.stack([q2, q3, q4], axis=1), ok
+
+    def symbolic_candidates(self, G: ca.SX, hint: ca.SX) -> list[tuple[list, ca.SX]]:
+        """The 8 candidates of ``candidates`` for one motion G (4 × 4 SX), in its order, as SX:
+        [(q (6 scalars), ok)] (:mod:`toolkit.closed_form.screws_sx`)."""
+        g = self.geometry
+        u, z1, p1, z5, z6 = g.axes[1], g.axes[0], g.points[0], g.axes[4], g.axes[5]
+        a = ca.mtimes(G[:3, :3], sx.vector(self.wrist)) + G[:3, 3]
+        d = float(u @ (self.wrist - p1))
+        out = []
+        for back, ok1 in sx.plane_angles(z1, u, a - sx.vector(p1), d, -hint[0]):
+            R1t_G = ca.mtimes(sx.rotation(z1, -back).T, G[:3, :3])
+            for q5, ok5 in sx.plane_angles(z5, u, z6, sx.dot(ca.mtimes(R1t_G, sx.vector(z6)), u), hint[4]):
+                seen = ca.mtimes(R1t_G.T, sx.vector(u))
+                q6 = sx.angle_between(z6, seen, ca.mtimes(sx.rotation(z5, q5).T, sx.vector(u)), hint[5])
+                for (q2, q3, q4), arm_ok in self._arm_sx(G, -back, q5, q6, hint):
+                    out.append(([-back, q2, q3, q4, q5, q6], ca.logic_and(ca.logic_and(ok1, ok5), arm_ok)))
+        return out
+
+    def _arm_sx(self, G: ca.SX, q1, q5, q6, hint: ca.SX) -> list:
+        """``_arm`` for one motion and (q1, q5, q6): [((q2, q3, q4), ok)] in its order."""
+        g = self.geometry
+        u, p2, p4 = g.axes[1], g.points[1], g.points[3]
+        H = ca.mtimes(
+            ca.mtimes(sx.rigid_inverse(sx.motion(g, 0, q1)), G),
+            sx.rigid_inverse(ca.mtimes(sx.motion(g, 4, q5), sx.motion(g, 5, q6))),
+        )
+        b = ca.mtimes(H[:3, :3], sx.vector(p4)) + H[:3, 3]
+        y = sx.foot(p2, u, b)
+        phi = sx.angle_between(u, self._across_u, ca.mtimes(H[:3, :3], sx.vector(self._across_u)), hint[3])
+        s2, s3, s4 = self.signs
+        out = []
+        for q3, ok in sx.distance_angles(g.axes[2], g.points[2], p4, y, sx.norm(b - y), hint[2]):
+            elbow = sx.rotate(g.axes[2], g.points[2], q3, p4)
+            q2 = sx.angle_between(u, elbow - sx.vector(p2), b - sx.vector(p2), hint[1], g.scale)
+            out.append(((q2, q3, (phi - s2 * q2 - s3 * q3) * s4), ok))
+        return out
 
     def _factors(self, q) -> tuple[float, float, float]:
         """(shoulder, elbow, wrist) factors of det J at q [m, m², 1]."""

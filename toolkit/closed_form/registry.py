@@ -15,7 +15,7 @@ from types import MappingProxyType
 
 from .base import ClosedForm, Detector, PoseClosedForm
 
-_NOT_FAMILIES = frozenset({"base", "registry", "screws"})
+_NOT_FAMILIES = frozenset({"base", "compiled", "registry", "screws", "screws_sx"})
 
 
 def _modules() -> list:

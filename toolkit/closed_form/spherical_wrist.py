@@ -30,8 +30,10 @@ position Jacobian of joints 1-3, whose determinant is a shoulder factor times an
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 
+from . import screws_sx as sx
 from .screws import (
     ChainGeometry,
     ScrewFamily,
@@ -149,6 +151,48 @@ class SphericalWrist(ScrewFamily):
         elbow = rotate(g.axes[2], g.points[2], q3, np.broadcast_to(self.centre, (4 * n, 3)))
         q2 = angle_between(u, elbow - p2, twice(w1) - p2, twice(h2)[:, 1], g.scale)
         return np.stack([twice(-back), q2, q3], axis=1), twice(ok1) & ok3
+
+    def symbolic_candidates(self, G: ca.SX, hint: ca.SX) -> list[tuple[list, ca.SX]]:
+        """The 8 candidates of ``candidates`` for one motion G (4 × 4 SX), in its order, as SX:
+        [(q (6 scalars), ok)] (:mod:`toolkit.closed_form.screws_sx`)."""
+        axes = self.geometry.axes
+        w = ca.mtimes(G[:3, :3], sx.vector(self.centre)) + G[:3, 3]
+        arms = self._arm_sx(w, hint) if self.shoulder is not None else self._offset_arm_sx(w, hint)
+        out = []
+        for (q1, q2, q3), ok in arms:
+            R123 = ca.mtimes(
+                ca.mtimes(sx.rotation(axes[0], q1), sx.rotation(axes[1], q2)), sx.rotation(axes[2], q3)
+            )
+            for wrist, wrist_ok in sx.wrist_angles(self.geometry, ca.mtimes(R123.T, G[:3, :3]), hint):
+                out.append(([q1, q2, q3, *wrist], ca.logic_and(ok, wrist_ok)))
+        return out
+
+    def _arm_sx(self, w: ca.SX, hint: ca.SX) -> list:
+        """``_arm`` for one wrist centre w: [((q1, q2, q3), ok)] in its order."""
+        g, o = self.geometry, self.shoulder
+        out = []
+        for q3, ok3 in sx.distance_angles(g.axes[2], g.points[2], self.centre, o, sx.norm(w - o), hint[2]):
+            elbow = sx.rotate(g.axes[2], g.points[2], q3, self.centre)
+            for q1, q2, ok12 in sx.two_axes_angles(g.axes[0], g.axes[1], elbow - o, w - o, hint[0], hint[1]):
+                out.append(((q1, q2, q3), ca.logic_and(ok12, ok3)))
+        return out
+
+    def _offset_arm_sx(self, w: ca.SX, hint: ca.SX) -> list:
+        """``_offset_arm`` for one wrist centre w: [((q1, q2, q3), ok)] in its order."""
+        g = self.geometry
+        u, p1, p2 = g.axes[1], g.points[0], g.points[1]
+        d = float(u @ (self.centre - p1))
+        out = []
+        for back, ok1 in sx.plane_angles(g.axes[0], u, w - p1, d, -hint[0]):
+            w1 = sx.rotate(g.axes[0], p1, back, w)  # E_1⁻¹ w
+            y = sx.foot(p2, u, w1)
+            for q3, ok3 in sx.distance_angles(
+                g.axes[2], g.points[2], self.centre, y, sx.norm(w1 - y), hint[2]
+            ):
+                elbow = sx.rotate(g.axes[2], g.points[2], q3, self.centre)
+                q2 = sx.angle_between(u, elbow - p2, w1 - p2, hint[1], g.scale)
+                out.append(((-back, q2, q3), ca.logic_and(ok1, ok3)))
+        return out
 
     def _factors(self, q) -> tuple[float, float, float]:
         """(shoulder, elbow, wrist) factors of det J at q: −shoulder · elbow · wrist = det J
