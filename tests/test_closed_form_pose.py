@@ -13,6 +13,7 @@ import pytest
 import toolkit
 from toolkit.batch import kinematics_batch
 from toolkit.closed_form import detect, detectors, families
+from toolkit.validation import RIGID_TOL, as_transform
 
 from .test_any_arm import PLANAR_2R, UR5
 
@@ -243,3 +244,32 @@ def test_solve_ik_reports_the_nearest_pose_solution(arm):
         if result.converged:
             np.testing.assert_allclose(result.closed_form, result.q, atol=1e-6)
             assert np.abs(arm.fk(result.closed_form) - arm.fk(q)).max() <= 1e-9
+
+
+def _accepted(value) -> bool:
+    try:
+        as_transform(value, "T")
+    except toolkit.InputError:
+        return False
+    return True
+
+
+def test_transforms_as_float_arrays_and_as_lists_are_checked_alike():
+    """as_transform's float-array path and its general path accept the same matrices: rotations
+    (Pinocchio's exp3) off by half and by four RIGID_TOL, a reflection, bad last rows, NaN, inf."""
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = pin.exp3(rng.normal(size=3)), rng.normal(size=3)
+        cases = {True: [T, T @ np.diag([1 + RIGID_TOL / 4, 1, 1, 1])], False: []}
+        cases[False].append(T @ np.diag([1 + 2 * RIGID_TOL, 1, 1, 1]))
+        cases[False].append(T @ np.diag([1, 1, -1, 1]))  # a reflection: det R = -1
+        for k, value in ((15, 2.0), (0, np.nan), (7, np.inf), (12, 1e-3)):  # flat index
+            bad = T.copy()
+            bad.flat[k] = value
+            cases[False].append(bad)
+        for expected, matrices in cases.items():
+            for M in matrices:
+                assert _accepted(M) is _accepted(M.tolist()) is expected, M
+                if expected:
+                    assert np.array_equal(as_transform(M, "T"), M) and as_transform(M, "T") is not M

@@ -103,6 +103,8 @@ def as_transform(value: object, name: str) -> np.ndarray:
     Raises:
         InputError: naming ``name`` otherwise.
     """
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (4, 4) and _rigid(value):
+        return value.copy()  # the hot path: the same checks in plain floats (a few µs, not 12)
     T = as_number_array(value, name, "a 4 × 4 homogeneous transform of finite numbers")
     if T.shape != (4, 4):
         raise InputError(f"expected a 4 × 4 homogeneous transform, got shape {T.shape}", field=name)
@@ -117,3 +119,19 @@ def as_transform(value: object, name: str) -> np.ndarray:
             field=name,
         )
     return T
+
+
+def _rigid(T: np.ndarray) -> bool:
+    """Whether the float 4 × 4 T passes :func:`as_transform`'s checks, in plain floats (False
+    when unsure: the numpy checks then decide and say what is wrong)."""
+    r0, r1, r2, last = T.tolist()
+    if last != [0.0, 0.0, 0.0, 1.0] or not math.isfinite(sum(r0) + sum(r1) + sum(r2)):
+        return False
+    columns = [(r0[k], r1[k], r2[k]) for k in range(3)]
+    for i in range(3):
+        for j in range(i, 3):
+            a, b = columns[i], columns[j]
+            if not abs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] - (i == j)) <= RIGID_TOL:
+                return False
+    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = columns
+    return a0 * (b1 * c2 - b2 * c1) - a1 * (b0 * c2 - b2 * c0) + a2 * (b0 * c1 - b1 * c0) > 0
