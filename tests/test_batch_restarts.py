@@ -3,6 +3,8 @@ escapes for many targets at once, against the one-target functions they stand fo
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -13,6 +15,7 @@ from toolkit.closed_form import phantom as phantom_family
 from toolkit.ik.escape import escape_motion, escape_motions
 from toolkit.ik.limits import HalfSpace, JointLimits, LinearJointLimit, VelocityLimits, default_constraints
 from toolkit.ik.solve import closed_form_restart
+from toolkit.ik.solve.strategies import nearest_closed_form_solution
 
 from .conftest import random_q
 
@@ -70,6 +73,26 @@ def test_closed_form_restarts_are_solve_iks(arm):
         assert found[i] == (expected is not None), i
         if expected is not None:
             assert np.abs(q[i] - expected).max() <= 1e-12, i
+
+
+def test_closed_form_rows_of_poses_are_robot_ik():
+    """UR5 poses (over one full compiled chunk and a padded rest, some pushed out of reach): each
+    row's solutions are ``robot.ik``'s, the restart ``solve_ik``'s nearest solution."""
+    ur5 = toolkit.load_robot(Path(__file__).parent / "robots" / "ur5.urdf", tool="tool0")
+    rng = np.random.default_rng(9)
+    poses = kinematics_batch(ur5, random_q(ur5, 300, seed=9), "fk")["fk"]
+    poses[:60, :3, 3] += rng.normal(0.0, 0.4, (60, 3))
+    hints = random_q(ur5, 300, seed=10)
+    Q, ok = closed_form_rows(ur5, poses, hints)
+    constraints = default_constraints(ur5)
+    q, found = closed_form_restarts(ur5, poses, hints, constraints)
+    for i in range(len(poses)):
+        _same_sets(Q[i][ok[i]], ur5.ik(poses[i], q_hint=hints[i]))
+        expected = nearest_closed_form_solution(ur5, poses[i], hints[i], constraints)
+        assert found[i] == (expected is not None), i
+        if expected is not None:
+            assert np.abs(q[i] - expected).max() <= 1e-12, i
+    assert ok[60:].any(axis=1).all() and not ok[:60].any(axis=1).all()
 
 
 def test_wrap_into_limits_rows_wraps_by_two_pi_and_refuses_what_stays_outside(arm):

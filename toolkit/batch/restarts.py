@@ -1,13 +1,15 @@
-"""The closed-form IK of many tool points at once, and ``solve_ik``'s closed-form restart
-decision for many stalled targets.
+"""The closed-form IK of many tool points or poses at once, and ``solve_ik``'s closed-form
+restart decision for many stalled targets.
 
 :meth:`toolkit.Robot.ik` and :func:`toolkit.ik.solve.closed_form_restart` work one target at a
-time in plain floats. Here the same steps run on arrays: the family's candidates (its
-``solve_rows`` when it has one, else its ``solve`` target by target), wrapped into the limits
-(:meth:`Robot.wrap_into_limits_rows`), checked by the forward model to 1e-9 m (the compiled map) and
-against the joint constraints, coincident ones kept once; then the one holding every
-constraint nearest to the start. The answers are those of one target at a time, up to the
-round-off of numpy's array functions against Python's ``math``.
+time in plain floats. Here the same steps run on arrays: for a family of the tool point, its
+candidates (its ``solve_rows`` when it has one, else its ``solve`` target by target), wrapped
+into the limits (:meth:`Robot.wrap_into_limits_rows`), checked by the forward model to 1e-9 m
+(the compiled map) and against the joint constraints, coincident ones kept once; for a family of
+the pose, ``Robot.ik``'s own compiled function (:attr:`Robot.pose_ik_function`) mapped over the
+poses, then the joint constraints. Then the one holding every constraint nearest to the start.
+The answers are those of one target at a time, up to the round-off of numpy's array functions
+against Python's ``math``.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import numpy as np
 
 from ..ik.qp import CONSTRAINT_TOL
 from ..robot import LIMIT_SNAP, Robot
+from .chunks import mapped
 from .kinematics import evaluate_rows
 
 REACHED_TOL = 1e-9
@@ -39,6 +42,8 @@ def closed_form_rows(
         ``(Q, ok)``: candidates (N, K, dof) and whether each is a solution (N, K); row i's
         solutions are ``robot.ik(points[i], q_hint=hints[i])``'s (each once).
     """
+    if robot.closed_form_target == "pose":
+        return pose_rows(robot, points, hints, compile)
     family, params = robot.closed_form, robot.description.params
     n = len(points)
     solve_rows = getattr(family, "solve_rows", None)
@@ -60,6 +65,36 @@ def closed_form_rows(
         for j in range(k):
             same = ok[:, j] & (np.abs(Q[:, k] - Q[:, j]).max(axis=1) <= SAME_TOL)
             ok[:, k] &= ~same
+    return Q, ok
+
+
+POSE_CHUNKS = (128, 8)
+"""Poses per compiled call of the mapped pose IK: full chunks of the first size, the rest in the
+second."""
+
+
+def pose_rows(
+    robot: Robot, poses: np.ndarray, hints: np.ndarray, compile: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`Robot.ik` of many poses (N, 4, 4) with hints (N, dof): candidates (N, 8, dof) and
+    whether each is a solution (N, 8), row i's solutions ``robot.ik(poses[i], q_hint=hints[i])``."""
+    n = len(poses)
+    Q, ok = np.zeros((n, 8, robot.dof)), np.zeros((n, 8), bool)
+    big, small = (
+        mapped(robot, ("pose_ik",), lambda: robot.pose_ik_function.source.interpreted, c, compile)
+        for c in POSE_CHUNKS
+    )
+    cut = n - n % big.chunk
+    spans = [(a, big) for a in range(0, cut, big.chunk)] + [(a, small) for a in range(cut, n, small.chunk)]
+    for a, f in spans:
+        b = min(a + f.chunk, n)
+        _, _, found, good = f(poses[a:b], hints[a:b], np.ones((b - a, 1)))
+        Q[a:b], ok[a:b] = np.swapaxes(found, 1, 2), good > 0
+    rows, cols = np.nonzero(ok)
+    good = np.ones(len(rows), bool)
+    for constraint in robot.joint_constraints:
+        good &= constraint.violations(robot, Q[rows, cols]) <= LIMIT_SNAP
+    ok[rows[~good], cols[~good]] = False
     return Q, ok
 
 
