@@ -162,8 +162,8 @@ def test_workspace_map_drops_samples_outside_coupled_limits_and_keeps_to_its_bud
         workspace_map(omni, 10**10)
 
 
-def _reference(robot, targets, starts):
-    return [toolkit.solve_ik(robot, p, q0) for p, q0 in zip(targets, starts)]
+def _reference(robot, targets, starts, **options):
+    return [toolkit.solve_ik(robot, p, q0, **options) for p, q0 in zip(targets, starts)]
 
 
 def _same(batch, reference):
@@ -200,13 +200,13 @@ def test_solve_ik_batch_on_an_arm_with_a_joint_that_does_not_move_the_tool(rrpr)
 
 
 def test_solve_ik_batch_makes_solve_iks_unbounded_first_attempts():
-    """Pose targets of an arm without a closed form: the unbounded attempt answers most rows,
-    the bounded lead the others, solve_ik the stalls; every row is solve_ik's."""
+    """Pose targets without the closed form: the unbounded attempt answers most rows, the
+    bounded lead the others, the escapes the stalls; every row is solve_ik's."""
     puma = toolkit.load_robot("puma560")
     q_targets, starts = random_q(puma, 60, seed=51), random_q(puma, 60, seed=52)
     poses = np.array([puma.fk(q) for q in q_targets])
-    batch = solve_ik_batch(puma, poses, starts)
-    _same(batch, _reference(puma, poses, starts))
+    batch = solve_ik_batch(puma, poses, starts, use_closed_form=False)
+    _same(batch, _reference(puma, poses, starts, use_closed_form=False))
     assert 0 < batch.escaped.sum() < len(batch) and batch.converged.mean() >= 0.95
     points = kinematics_batch(puma, q_targets, "position")["position"]  # a position task too
     _same(solve_ik_batch(puma, points[:30], starts[:30]), _reference(puma, points[:30], starts[:30]))

@@ -246,6 +246,21 @@ def test_solve_ik_reports_the_nearest_pose_solution(arm):
             assert np.abs(arm.fk(result.closed_form) - arm.fk(q)).max() <= 1e-9
 
 
+def test_solve_ik_answers_a_reachable_pose_by_the_closed_form_first(arm):
+    """A pose of a random configuration from a random start: solve_ik answers with ``robot.ik``'s
+    solution nearest the start, without an iteration; without the closed form it iterates."""
+    rng = np.random.default_rng(21)
+    for q, start in zip(
+        rng.uniform(arm.lower, arm.upper, (20, 6)), rng.uniform(arm.lower, arm.upper, (20, 6))
+    ):
+        T = arm.fk(q)
+        nearest = min(arm.ik(T, q_hint=start), key=lambda s: np.linalg.norm(s - start))
+        result = toolkit.solve_ik(arm, T, start)
+        assert result.converged and result.iterations == 0 and not result.escapes
+        assert np.abs(result.q - nearest).max() <= 1e-12
+    assert toolkit.solve_ik(arm, T, start, use_closed_form=False).iterations > 0
+
+
 def _accepted(value) -> bool:
     try:
         as_transform(value, "T")

@@ -1,10 +1,13 @@
 """The named steps of :func:`toolkit.solve_ik`: how it starts, how it iterates, and what it tries,
 in order, when the error stops decreasing before the tolerance (a stall).
 
-- :func:`begin`: the *unbounded first attempt* (task sets with a rotation: the iterations
-  without the joint limits or the constraints, the answer wrapped by 2π into the limits and
-  taken if every tolerance and constraint holds there), then the *leading call* (the start
-  projected onto the limits and the loop's first calls in one compiled call);
+- :func:`begin`: for a pose target of an arm with a closed form of the pose, the *closed
+  form first* (:func:`closed_form_first`: the solution nearest the start, taken when every
+  tolerance holds there, else the iterations polish it); otherwise the *unbounded first
+  attempt* (task sets with a rotation: the iterations without the joint limits or the
+  constraints, the answer wrapped by 2π into the limits and taken if every tolerance and
+  constraint holds there), then the *leading call* (the start projected onto the limits and
+  the loop's first calls in one compiled call);
 - :func:`iterate`: one call of ITERATIONS_PER_CALL bounded iterations; a call that does not
   cut the merit by STALL_RATIO is a stall;
 - :data:`ESCAPES`, tried in this order at a stall, each saying whether it applied:
@@ -49,8 +52,38 @@ def _vec(v: np.ndarray) -> str:
     return "[" + ", ".join(f"{0.0 if abs(x) < 1e-12 * big else x:.4g}" for x in v) + "]"
 
 
+def closed_form_first(search: Search) -> State | None:
+    """A pose target of an arm with a closed form of the pose (and ``use_closed_form``): the
+    closed-form solution nearest the start within the constraints, measured; the search is done
+    there when every tolerance holds (no iteration), else the leading call starts from it (the
+    iterations polish it). None when the arm has no such closed form or it has no solution
+    within the constraints (the iterations look then: at a singular pose a solution may lie
+    off the candidates)."""
+    robot, target = search.robot, search.tool_pose
+    if target is None or not search.use_closed_form or robot.closed_form_target != "pose":
+        return None
+    q = nearest_closed_form_solution(robot, target, search.start, search.problem.constraints)
+    if q is None:
+        return None
+    engine = search.engine
+    start, projected = engine.into_limits(search.start)
+    now = search.measured(q)
+    if now.merit <= 1:
+        state = State(now=now, best=now, projected=projected, tried_closed_form=True)
+        state.leading_path = np.vstack([start, q])
+        return state
+    state = _lead(search, q, 0)
+    state.projected, state.tried_closed_form = projected, True
+    state.leading_path = np.vstack([start, state.leading_path])
+    return state
+
+
 def begin(search: Search) -> State:
-    """The unbounded first attempt (when the tasks rotate), then the leading call."""
+    """The closed form first (a pose of an arm with a closed form of the pose), or the unbounded
+    first attempt (when the tasks rotate), then the leading call."""
+    first = closed_form_first(search)
+    if first is not None:
+        return first
     engine, budget = search.engine, search.max_iterations
     attempt = None
     if engine.rotates:
@@ -60,25 +93,29 @@ def begin(search: Search) -> State:
             state.projected = engine.into_limits(search.start)[1]
             state.leading_path = np.vstack([attempt.path, attempt.answer.q])
             return state
-    spent = 0 if attempt is None else attempt.iterations
-    lead = engine.lead(search.start, search.targets, search.tolerances, search.params, budget - spent)
-    if lead is None:  # no compiled leading call (a Python-side solver), or it failed
-        q, projected = engine.into_limits(search.start)
-        now = search.measured(q)
-        state = State(
-            now=now, best=now, iterations=spent, projected=projected, leading_path=q.reshape(1, -1).copy()
-        )
-    else:  # the start and the first calls, compiled in one: go on from where they stopped
-        state = State(
-            now=lead.now, best=lead.best, iterations=spent + lead.calls * engine.iterations_per_call
-        )
-        state.stalled, state.projected, state.leading_path = (
-            lead.state == CallState.STALLED,
-            lead.projected,
-            lead.path,
-        )
+    state = _lead(search, search.start, 0 if attempt is None else attempt.iterations)
     if attempt is not None and len(attempt.path):
         state.leading_path = np.vstack([attempt.path, state.leading_path])
+    return state
+
+
+def _lead(search: Search, start: np.ndarray, spent: int) -> State:
+    """The leading call from ``start``, ``spent`` iterations of the budget gone."""
+    engine = search.engine
+    lead = engine.lead(start, search.targets, search.tolerances, search.params, search.max_iterations - spent)
+    if lead is None:  # no compiled leading call (a Python-side solver), or it failed
+        q, projected = engine.into_limits(start)
+        now = search.measured(q)
+        return State(
+            now=now, best=now, iterations=spent, projected=projected, leading_path=q.reshape(1, -1).copy()
+        )
+    # the start and the first calls, compiled in one: go on from where they stopped
+    state = State(now=lead.now, best=lead.best, iterations=spent + lead.calls * engine.iterations_per_call)
+    state.stalled, state.projected, state.leading_path = (
+        lead.state == CallState.STALLED,
+        lead.projected,
+        lead.path,
+    )
     return state
 
 
@@ -184,11 +221,9 @@ def nearest_closed_form_solution(
     """The closed-form solution for ``target`` (the tool point, or the tool pose (4 × 4) for a
     family of the pose) that holds every constraint and lies nearest to ``start`` (where
     :func:`toolkit.solve_ik` restarts after a stall), or None."""
-    solutions = [s for s in robot.ik(target, q_hint=start) if _holds(robot, s, constraints)]
-    if not solutions:
-        return None
     reference = start.tolist()
-    return min(solutions, key=lambda s: math.dist(s.tolist(), reference))
+    solutions = sorted(robot.ik(target, q_hint=start), key=lambda s: math.dist(s.tolist(), reference))
+    return next((s for s in solutions if _holds(robot, s, constraints)), None)  # the nearest that holds
 
 
 SINGULAR_RATIO = 1e-6
