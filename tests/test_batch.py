@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import importlib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -210,6 +212,52 @@ def test_solve_ik_batch_makes_solve_iks_unbounded_first_attempts():
     assert 0 < batch.escaped.sum() < len(batch) and batch.converged.mean() >= 0.95
     points = kinematics_batch(puma, q_targets, "position")["position"]  # a position task too
     _same(solve_ik_batch(puma, points[:30], starts[:30]), _reference(puma, points[:30], starts[:30]))
+
+
+ROBOTS = Path(__file__).parent / "robots"
+
+
+def _serial_calls(monkeypatch) -> list:
+    """The rows ``solve_ik_batch`` hands to ``solve_ik`` itself (its stragglers), recorded."""
+    module = importlib.import_module("toolkit.batch.ik")
+    stragglers, calls = module._stragglers, []
+
+    def recorded(robot, targets, q0, options, out, rows):
+        calls.extend(np.flatnonzero(rows))
+        return stragglers(robot, targets, q0, options, out, rows)
+
+    monkeypatch.setattr(module, "_stragglers", recorded)
+    return calls
+
+
+def test_solve_ik_batch_makes_the_ur5s_escapes_on_arrays(monkeypatch):
+    """UR5 poses (the closed form first) and tool points (stalls escaped by null motions and
+    the closed-form restart): every row is solve_ik's and none is left to solve_ik."""
+    ur5 = toolkit.load_robot(ROBOTS / "ur5.urdf", tool="tool0")
+    q_targets, starts = random_q(ur5, 60, seed=61), random_q(ur5, 60, seed=62)
+    poses = kinematics_batch(ur5, q_targets, "fk")["fk"]
+    points = poses[:, :3, 3].copy()
+    references = _reference(ur5, poses, starts), _reference(ur5, points, starts)
+    serial = _serial_calls(monkeypatch)
+    for targets, reference in zip((poses, points), references):
+        batch = solve_ik_batch(ur5, targets, starts)
+        _same(batch, reference)
+        assert batch.converged.all()
+    assert batch.escaped.sum() > 0 and serial == []
+
+
+def test_solve_ik_batch_makes_spread_restarts_of_pose_targets_on_arrays(monkeypatch):
+    """Panda poses (no closed form): stalls escaped by spread restarts, each with its unbounded
+    attempt; every row is solve_ik's, few (a failed KKT check) left to solve_ik."""
+    panda = toolkit.load_robot(ROBOTS / "panda.urdf", tool="panda_hand")
+    q_targets, starts = random_q(panda, 40, seed=63), random_q(panda, 40, seed=64)
+    poses = kinematics_batch(panda, q_targets, "fk")["fk"]
+    reference = _reference(panda, poses, starts)
+    serial = _serial_calls(monkeypatch)
+    batch = solve_ik_batch(panda, poses, starts)
+    _same(batch, reference)
+    assert batch.escaped.sum() >= 5 and len(serial) <= 2
+    assert max(r.restarts for r in reference) >= 1
 
 
 def test_solve_ik_batch_default_and_shared_starts(phantom):
