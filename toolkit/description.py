@@ -22,25 +22,33 @@ the field (or the URDF element).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any, Literal, TypeVar
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, PlainValidator, StrictStr, ValidationError
+from pydantic import AfterValidator, BaseModel, ConfigDict, PlainValidator, StrictStr, ValidationError
 
 from .bundled import bundled_robots, robots_dir
 from .chain import IDENTITY_PLACEMENT, Placement, Step, float_algebra
+from .coupled_limits import conflict
 from .dh import row_steps
-from .errors import RobotFileError
+from .errors import InputError, RobotFileError
 from .expressions import ExpressionError, evaluate
 from .suggest import did_you_mean, unknown_key
+from .validation import MAX_MAGNITUDE, as_finite, exists, is_file, name_problem
 from .yamlio import MAX_FILE_BYTES, load_yaml
 
 URDF_SUFFIXES = (".urdf",)
 YAML_SUFFIXES = (".yaml", ".yml")
 DEFAULT_GRAVITY = 9.81
 """[m/s²] for a URDF loaded on its own (a robot YAML gives ``g``)."""
+MAX_JOINTS = 16
+"""Most joints of a robot (YAML or URDF chain): more than twice a 7-joint arm's. Building the
+models grows fast with the joint count (measured here, a first DifferentialIK with its C
+compilation: 2 s at 7 joints, 19 s at 16, 171 s at 24; 380 s at 64 joints without compiling),
+so a larger file is refused at load rather than left to run for minutes."""
 
 
 def _scalar(value: object) -> object:
@@ -55,14 +63,18 @@ def _number(value: object) -> float:
     return float(value)
 
 
+def _name(value: str) -> str:
+    problem = name_problem(value)
+    if problem is not None:
+        raise ValueError(problem)
+    return value
+
+
+Name = Annotated[StrictStr, AfterValidator(_name)]
+"""A robot, joint, link or constraint name, or a file path: non-empty, printable characters only."""
 Scalar = Annotated[Any, PlainValidator(_scalar)]
 """A number, or an expression string over the file's parameters."""
 Number = Annotated[float, PlainValidator(_number)]
-
-
-MAX_MAGNITUDE = 1e6
-"""Largest magnitude of any number in a robot file (SI units): beyond it, the squares and
-products of the models overflow or lose all precision; no small arm needs it."""
 
 
 class _Strict(BaseModel):
@@ -83,7 +95,7 @@ class ActuatorSpec(_Strict):
 
 
 class JointSpec(_Strict):
-    name: StrictStr
+    name: Name
     type: Literal["revolute", "prismatic"]
     theta: Scalar
     d: Scalar
@@ -101,7 +113,7 @@ class BodySpec(_Strict):
 
 
 class ConstraintSpec(_Strict):
-    name: StrictStr
+    name: Name
     coefficients: list[Scalar] | dict[StrictStr, Scalar]
     lower: Scalar
     upper: Scalar
@@ -111,7 +123,7 @@ class ConstraintSpec(_Strict):
 class RobotSpec(_Strict):
     """A DH file."""
 
-    name: StrictStr
+    name: Name
     description: StrictStr = ""
     closed_form: StrictStr | None = None
     convention: Literal["dh", "mdh"] = "dh"
@@ -139,11 +151,11 @@ class UrdfJointSpec(_Strict):
 class UrdfRobotSpec(_Strict):
     """A YAML that points at a URDF."""
 
-    name: StrictStr
+    name: Name
     description: StrictStr = ""
     closed_form: StrictStr | None = None
-    urdf: StrictStr
-    tool: StrictStr | None = None
+    urdf: Name
+    tool: Name | None = None
     params: dict[StrictStr, Number] = {}
     joints: dict[StrictStr, UrdfJointSpec] = {}
     joint_constraints: list[ConstraintSpec] = []
@@ -333,19 +345,19 @@ def find_robot_file(name_or_path: str | Path) -> Path:
     bundled file by its file name (``"omni.urdf"``: :func:`toolkit.bundled.path`) when no such
     file is here."""
     candidate = Path(name_or_path)
-    if candidate.suffix in YAML_SUFFIXES + URDF_SUFFIXES or candidate.exists():
-        if candidate.is_file():
+    if candidate.suffix in YAML_SUFFIXES + URDF_SUFFIXES or exists(candidate):
+        if is_file(candidate):
             return candidate
         bundled = robots_dir() / candidate.name
-        if len(candidate.parts) == 1 and bundled.is_file():
+        if len(candidate.parts) == 1 and is_file(bundled):
             return bundled
-        if bundled.is_file():
+        if is_file(bundled):
             hint = f"a bundled file is named without a folder: {candidate.name!r}"
         else:
             hint = did_you_mean(candidate.name, _bundled_files()) if len(candidate.parts) == 1 else ""
         raise RobotFileError("no such robot file" + (f" ({hint})" if hint else ""), file=str(candidate))
     bundled = robots_dir() / f"{name_or_path}.yaml"
-    if bundled.is_file():
+    if is_file(bundled):
         return bundled
     urdfs = [f for f in _bundled_files() if f.endswith(URDF_SUFFIXES)]  # a YAML's name is the robot's
     hint = did_you_mean(str(name_or_path), bundled_robots() + urdfs)
@@ -394,7 +406,7 @@ def load_description(
         urdf_path = (
             (path.parent / uspec.urdf).resolve() if not Path(uspec.urdf).is_absolute() else Path(uspec.urdf)
         )
-        if not urdf_path.is_file():
+        if not is_file(urdf_path):
             raise RobotFileError(
                 f"no such URDF file {uspec.urdf!r}", file=file, field="urdf", value=uspec.urdf
             )
@@ -423,7 +435,10 @@ def _params(declared: dict[str, float], overrides: dict[str, float], file: str) 
                 file=file,
                 field=f"params.{key}",
             )
-        params[key] = float(value)
+        try:
+            params[key] = as_finite(value, "params")
+        except InputError as exc:
+            raise RobotFileError(exc.message, file=file, field=f"params.{key}", value=value) from None
     for key, value in params.items():
         if not math.isfinite(value) or abs(value) > MAX_MAGNITUDE:
             raise RobotFileError(
@@ -496,6 +511,8 @@ def _resolve_dh(spec: RobotSpec, file: str, params: dict[str, float]) -> RobotDe
         _resolve_transform(spec.tool, file, num, "tool")
     if not spec.joints:
         raise RobotFileError("a robot needs at least one joint", file=file, field="joints")
+    if len(spec.joints) > MAX_JOINTS:
+        raise RobotFileError(f"{len(spec.joints):,} joints; at most {MAX_JOINTS}", file=file, field="joints")
     conv = spec.convention
     rows: list[tuple[Step, ...]] = []
     joints = []
@@ -572,7 +589,6 @@ def _resolve_dh(spec: RobotSpec, file: str, params: dict[str, float]) -> RobotDe
                 joint=i + 1,
             )
         )
-    names = [j.name for j in resolved]
     return RobotDescription(
         name=spec.name,
         params=params,
@@ -586,7 +602,7 @@ def _resolve_dh(spec: RobotSpec, file: str, params: dict[str, float]) -> RobotDe
         base_placement=Placement.of((("M", tuple(tuple(r) for r in spec.base)),), algebra),
         tool_placement=Placement.of(tool_steps, algebra),
         frames=frames,
-        joint_constraints=_constraints(spec.joint_constraints, names, num, file),
+        joint_constraints=_constraints(spec.joint_constraints, resolved, num, file),
     )
 
 
@@ -607,8 +623,11 @@ def _unique_names(names: list[str], file: str) -> None:
 
 
 def _constraints(
-    rows: list[ConstraintSpec], names: list[str], num: _Numbers, file: str
+    rows: list[ConstraintSpec], joints: Sequence[Joint], num: _Numbers, file: str
 ) -> tuple[ConstraintRow, ...]:
+    """The rows, resolved and checked: each must leave some configuration within the joint
+    limits, and so must all of them together (:mod:`toolkit.coupled_limits`)."""
+    names = [j.name for j in joints]
     out = []
     for i, row in enumerate(rows):
         w = f"joint_constraints[{i}]"
@@ -648,6 +667,16 @@ def _constraints(
             )
         coefficients.setflags(write=False)
         out.append(ConstraintRow(row.name, coefficients, lower, upper, row.source))
+    box = np.array([j.lower for j in joints]), np.array([j.upper for j in joints])
+    found = conflict([(r.coefficients, r.lower, r.upper) for r in out], *box)
+    if found is not None:
+        which, reason = found
+        raise RobotFileError(
+            f"no configuration within the joint limits satisfies "
+            f"{' and '.join(repr(out[i].name) for i in which)}: {reason}",
+            file=file,
+            field="joint_constraints" + (f"[{which[0]}]" if len(which) == 1 else ""),
+        )
     return tuple(out)
 
 
@@ -677,6 +706,13 @@ def _from_urdf(
     from .urdf import read_urdf
 
     chain = read_urdf(text, urdf_file, tool)
+    if len(chain.joints) > MAX_JOINTS:
+        raise RobotFileError(
+            f"{len(chain.joints):,} movable joints from {chain.root!r} to {chain.tool!r}; "
+            f"at most {MAX_JOINTS}",
+            file=urdf_file,
+            field="tool",
+        )
     if not chain.joints:
         raise RobotFileError(
             f"no movable joint between the root link {chain.root!r} and {chain.tool!r}",
@@ -737,7 +773,7 @@ def _from_urdf(
         )
     bodies = tuple(Body(b.mass, b.com, b.inertia, b.joint) for b in chain.bodies)
     frames = tuple(NamedFrame(f.name, f.joint, f.placement) for f in chain.frames)
-    constraints = () if spec is None else _constraints(spec.joint_constraints, names, num, file)
+    constraints = () if spec is None else _constraints(spec.joint_constraints, joints, num, file)
     return RobotDescription(
         name=name or chain.name,
         params=params,

@@ -21,7 +21,7 @@ from .closed_form.compiled import pose_ik_function
 from .errors import InputError, RobotFileError
 from .fast import BufferedFunction, Memo, PerThread, PerThreadFunction
 from .symbolic import ParametricModel, SymbolicModel, build_parametric, build_symbolic
-from .validation import as_transform, as_vector
+from .validation import as_positive, as_transform, as_vector
 
 if TYPE_CHECKING:
     from .description import RobotDescription
@@ -278,6 +278,8 @@ class Robot:
     def within_limits(self, q, tol: float = 0.0) -> bool:
         """Whether ``lower − tol ≤ q ≤ upper + tol`` and every joint constraint holds within ``tol``."""
         q = self._q(q)
+        if not (type(tol) is float and 0.0 <= tol < math.inf):
+            tol = as_positive(tol, "tol", allow_zero=True)
         values = q.tolist()
         if not all(lo - tol <= x <= hi + tol for x, lo, hi in zip(values, self._lower, self._upper)):
             return False
@@ -313,15 +315,19 @@ class Robot:
                 "or use toolkit.solve_ik)",
                 field="closed_form",
             )
+        try:
+            shape = np.shape(target)
+        except ValueError:  # a ragged list: as_vector names it
+            shape = None
         if kind == "pose":
-            if np.shape(target) == (3,):
+            if shape == (3,):
                 raise InputError(
                     f"robot {self.name!r} has a closed form of the tool pose "
                     f"({self._closed_form.name}): give a 4 × 4 transform",
                     field="T",
                 )
             target = as_transform(target, "T")
-        elif np.shape(target) == (4, 4):
+        elif shape == (4, 4):
             raise InputError(
                 f"robot {self.name!r} has a closed form of the tool point ({self._closed_form.name}): "
                 "give a point (3,)",

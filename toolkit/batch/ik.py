@@ -25,7 +25,7 @@ from ..errors import InputError
 from ..ik.solve import DEFAULT_RESTARTS, MAX_ITERATIONS, MAX_RESTARTS, solve_ik
 from ..robot import Robot
 from ..validation import as_count, as_positive
-from .chunks import MAX_ITEMS, as_rows, as_workers
+from .chunks import as_budget, as_rows, as_workers
 from .ik_loop import STATUS_NAMES, BatchSearch
 from .kinematics import row_map
 
@@ -117,19 +117,17 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
     return out
 
 
-def _as_targets(targets) -> np.ndarray:
+def _shape(value: object) -> tuple[int, ...]:
+    """``np.shape(value)``, or () for a ragged or odd value (then refused by as_rows)."""
     try:
-        shape = np.shape(targets)
+        return np.shape(value)
     except (TypeError, ValueError):
-        shape = ()
-    if len(shape) == 3 and shape[1:] == (4, 4):
-        array = np.ascontiguousarray(targets, dtype=float)
-        if not np.all(np.isfinite(array)):
-            raise InputError("every entry must be finite", field="targets")
-        if shape[0] > MAX_ITEMS:
-            raise InputError(f"at most {MAX_ITEMS:,} targets, got {shape[0]:,}", field="targets")
-        return array
-    return as_rows(targets, 3, "targets")
+        return ()
+
+
+def _as_targets(targets, budget: int) -> np.ndarray:
+    width = (4, 4) if len(_shape(targets)) == 3 else 3
+    return as_rows(targets, width, "targets", budget)
 
 
 def solve_ik_batch(
@@ -167,9 +165,10 @@ def solve_ik_batch(
     Raises:
         InputError: for bad targets, starts or options (one line naming the argument).
     """
-    targets = _as_targets(targets)
+    budget = as_budget(memory_budget)
+    targets = _as_targets(targets, budget)
     n = targets.shape[0]
-    q0 = _starts(robot, q0s, n)
+    q0 = _starts(robot, q0s, n, budget)
     options = {
         "tol": as_positive(tol, "tol"),
         "tol_rotation": as_positive(tol_rotation, "tol_rotation"),
@@ -196,13 +195,14 @@ def solve_ik_batch(
     return IKBatchResult(**out) if out else _empty(robot)
 
 
-def _starts(robot: Robot, q0s, n: int) -> np.ndarray:
-    """The starts (n, dof): the middle of the limits, one start for all, or one per target."""
+def _starts(robot: Robot, q0s, n: int, budget: int) -> np.ndarray:
+    """The starts (n, dof): the middle of the limits, one start for all, or one per target (their
+    row count checked against the memory budget before any copy)."""
     if q0s is None:
         return np.broadcast_to((robot.lower + robot.upper) / 2, (n, robot.dof)).copy()
-    if np.ndim(q0s) == 1:
+    if len(_shape(q0s)) == 1:
         return np.broadcast_to(as_rows(q0s, robot.dof, "q0s")[0], (n, robot.dof)).copy()
-    q0 = as_rows(q0s, robot.dof, "q0s")
+    q0 = as_rows(q0s, robot.dof, "q0s", budget)
     if q0.shape[0] != n:
         raise InputError(f"expected {n} starts (one per target), got {q0.shape[0]}", field="q0s")
     return q0

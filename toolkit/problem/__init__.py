@@ -16,9 +16,11 @@ from ..errors import InputError, ProblemFileError, RobotFileError, SolverError
 from ..expressions import ExpressionError, evaluate
 from ..robot import Robot, load_robot
 from ..suggest import did_you_mean, unknown_key
+from ..validation import exists, is_dir, is_file
 from ..yamlio import load_yaml
 from .runners import RUNNERS, Context, Outcome
 from .schema import KINDS, CheckSpec, ProblemSpec
+from .work import check_work
 
 JSON_VERSION = 1
 
@@ -158,7 +160,7 @@ def load_problem(path: str | Path) -> Problem:
     """
     path = Path(path)
     file = str(path)
-    if not path.is_file():
+    if not is_file(path):
         raise ProblemFileError("no such problem file", file=file)
     raw = load_yaml(path, ProblemFileError)
     if not isinstance(raw, dict):
@@ -187,7 +189,7 @@ def load_problem(path: str | Path) -> Problem:
     try:
         robot = load_robot(robot_ref, params=spec.params or None)
     except RobotFileError as exc:
-        if exc.file is not None and not Path(exc.file).is_file():  # the file named by `robot`
+        if exc.file is not None and not is_file(Path(exc.file)):  # the file named by `robot`
             raise ProblemFileError(
                 f"no such robot file: {exc.file}", file=file, field="robot", value=spec.robot
             ) from None
@@ -195,6 +197,7 @@ def load_problem(path: str | Path) -> Problem:
             field_name = "params" + (exc.field or "").removeprefix("params") if exc.field else "robot"
             raise ProblemFileError(exc.message, file=file, field=field_name, value=spec.robot) from None
         raise ProblemFileError(str(exc), file=file, field="robot", value=spec.robot) from None  # inside it
+    check_work(file, spec.kind, runs or [inputs], options, robot.description.params)
     return Problem(file=file, spec=spec, inputs=inputs, options=options, robot=robot, runs=runs)
 
 
@@ -439,14 +442,20 @@ def _holds(problem: Problem, outcome: Outcome, spec: CheckSpec, where: str) -> t
         strict = op not in ("is", "contains")
         expected = _resolve(problem, spec.value, f"{where}.value", _names(problem, outcome), strict)
     if op == "is":
-        passed = bool(actual == expected) if not isinstance(actual, np.ndarray) else False
+        try:
+            if isinstance(expected, np.ndarray):  # numbers: bool(x == array) is ambiguous
+                raise ValueError
+            passed = bool(actual == expected) if not isinstance(actual, np.ndarray) else False
+        except ValueError:  # a list of arrays against a list
+            raise ProblemFileError(
+                "op 'is' compares one value (a status, a name, a boolean, a number) or a list of booleans "
+                "or names: use '==' for numbers",
+                file=problem.file,
+                field=f"{where}.value",
+                value=spec.value,
+            ) from None
     elif op == "contains":
-        items = list(actual) if isinstance(actual, (list, tuple, np.ndarray)) else [actual]
-        if isinstance(expected, str):
-            passed = any(isinstance(i, str) and expected in i for i in items)
-        else:
-            e = np.asarray(expected, dtype=float)
-            passed = any(np.shape(i) == e.shape and np.allclose(i, e, atol=tol, rtol=0) for i in items)
+        passed = _contains(problem, actual, expected, spec, where)
     else:
         a, e = _numeric(problem, actual, expected, spec.quantity, where)
         if op == "==":
@@ -459,6 +468,43 @@ def _holds(problem: Problem, outcome: Outcome, spec: CheckSpec, where: str) -> t
             na, ne = np.linalg.norm(a), np.linalg.norm(e)
             passed = bool(na > 0 and ne > 0 and abs(a.ravel() @ e.ravel()) >= (1 - tol) * na * ne)
     return actual, expected, passed
+
+
+def _is_numeric(value: object) -> bool:
+    if isinstance(value, (bool, np.bool_)):
+        return False
+    try:
+        return np.asarray(value).dtype.kind in "iuf"
+    except (TypeError, ValueError):  # a ragged list
+        return False
+
+
+def _contains(problem: Problem, actual, expected, spec: CheckSpec, where: str) -> bool:
+    """Whether a result (a list, an array or one value) holds ``expected``: a substring of one
+    of its strings, a boolean among its booleans, or an array equal to one of its numeric items
+    within ``tol``. A value of another type than every item is a mistake of the file."""
+    items = list(actual) if isinstance(actual, (list, tuple, np.ndarray)) else [actual]
+    if isinstance(expected, str):
+        return any(isinstance(i, str) and expected in i for i in items)
+    if isinstance(expected, bool):
+        comparable = [i for i in items if isinstance(i, (bool, np.bool_))]
+        found = any(bool(i) is expected for i in comparable)
+    elif expected is not None and _is_numeric(expected):
+        e = np.asarray(expected, dtype=float)
+        comparable = [i for i in items if _is_numeric(i)]
+        found = any(np.shape(i) == e.shape and np.allclose(i, e, atol=spec.tol, rtol=0) for i in comparable)
+    else:
+        comparable, found = [], False
+    if items and not comparable:
+        kinds = sorted({type(i).__name__ for i in items})
+        raise ProblemFileError(
+            f"{spec.quantity} holds {', '.join(kinds)}: it cannot contain {spec.value!r} (give a string to "
+            "find in its text, a boolean or numbers like its items)",
+            file=problem.file,
+            field=f"{where}.value",
+            value=spec.value,
+        )
+    return found
 
 
 def _check(problem: Problem, outcomes: list[Outcome], spec: CheckSpec, where: str) -> CheckResult:
@@ -578,18 +624,18 @@ def resolve_problem(ref: str | Path) -> Path | None:
     from ..bundled import problems_dir
 
     path = Path(ref)
-    if path.exists():
+    if exists(path):
         return path
     if len(path.parts) == 1:
         bundled = problems_dir() / (path.name if path.suffix == ".yaml" else f"{path.name}.yaml")
-        if bundled.is_file():
+        if is_file(bundled):
             return bundled
     return None
 
 
 def is_problem_file(path: Path) -> bool:
     """Whether ``path`` is a YAML file whose top level has a ``kind`` (robot files have none)."""
-    if not path.is_file() or path.suffix not in (".yaml", ".yml"):
+    if not is_file(path) or path.suffix not in (".yaml", ".yml"):
         return False
     raw = load_yaml(path, ProblemFileError)
     return isinstance(raw, dict) and "kind" in raw
@@ -599,12 +645,12 @@ def problem_files(path: str | Path) -> list[Path]:
     """The problem files of a path: itself, every ``*.yaml`` of a directory (sorted), or the
     bundled problem of that name."""
     path = resolve_problem(path) or Path(path)
-    if path.is_dir():
+    if is_dir(path):
         files = sorted(path.glob("*.yaml"), key=_natural)
         if not files:
             raise ProblemFileError("no *.yaml problem files in this directory", file=str(path))
         return files
-    if not path.exists():
+    if not exists(path):
         raise ProblemFileError("no such problem file or directory" + _near(path), file=str(path))
     return [path]
 
