@@ -21,6 +21,7 @@ import os
 
 os.environ.setdefault("TOOLKIT_COMPILE", "sync")  # warm figures: the compiled code, built before timing
 
+import argparse
 import json
 import logging
 import statistics
@@ -33,6 +34,7 @@ import numpy as np
 from peers import median_us
 
 import toolkit
+from toolkit.batch import kinematics_batch, solve_ik_batch
 from toolkit.ik.tasks import PoseTask
 
 HERE = Path(__file__).resolve().parent
@@ -186,9 +188,72 @@ def pose_ik(name: str, n: int) -> dict[str, dict[str, float]]:
     return out
 
 
-def main(n: int = 500) -> dict:
-    logging.disable(logging.WARNING)  # pink logs each step that leaves a joint limit
-    results: dict[str, dict] = {"arms_step_us": {}, "arms_pose_ik": {}}
+def batch_vs_loop(name: str, n: int) -> dict[str, dict[str, float]]:
+    """``solve_ik_batch`` against the loop of ``solve_ik`` on n poses and on their n tool points,
+    from the same random starts: µs per target, the ratio and how far the answers differ."""
+    frame, _ = ARMS[name]
+    robot = toolkit.load_robot(ROBOTS / f"{name}.urdf", tool=frame)
+    rng = np.random.default_rng(2029)
+    poses = kinematics_batch(robot, rng.uniform(robot.lower, robot.upper, (n, robot.dof)), "fk")["fk"]
+    starts = rng.uniform(robot.lower, robot.upper, (n, robot.dof))
+    out = {}
+    for kind, targets in (("poses", poses), ("positions", np.ascontiguousarray(poses[:, :3, 3]))):
+        solve_ik_batch(robot, targets[:20], starts[:20])  # build and compile once
+        t = time.perf_counter()
+        batch = solve_ik_batch(robot, targets, starts)
+        batch_s = time.perf_counter() - t
+        t = time.perf_counter()
+        loop = [toolkit.solve_ik(robot, target, q0) for target, q0 in zip(targets, starts)]
+        loop_s = time.perf_counter() - t
+        statuses = batch.status_names()
+        differ = sum(
+            (b != r.status) or (i != r.iterations) for b, i, r in zip(statuses, batch.iterations, loop)
+        )
+        out[kind] = {
+            "batch_us": batch_s / n * 1e6,
+            "loop_us": loop_s / n * 1e6,
+            "speedup": loop_s / batch_s,
+            "converged": float(batch.converged.mean()),
+            "max_dq": max(float(np.abs(batch.q[k] - r.q).max()) for k, r in enumerate(loop)),
+            "rows_differing": int(differ),
+        }
+    return out
+
+
+def closed_form(name: str, n: int) -> dict[str, float] | None:
+    """``robot.ik(T)`` on n poses of random configurations: median and mean time [µs], the mean,
+    least and most solutions, and how often the configuration is among them (modulo 2π); None
+    without a closed form of the pose."""
+    frame, _ = ARMS[name]
+    robot = toolkit.load_robot(ROBOTS / f"{name}.urdf", tool=frame)
+    if robot.closed_form_target != "pose":
+        return None
+    rng = np.random.default_rng(2030)
+    qs = rng.uniform(robot.lower, robot.upper, (n, robot.dof))
+    poses = kinematics_batch(robot, qs, "fk")["fk"]
+    robot.ik(poses[0])  # build and compile once
+    times, counts, found = [], [], 0
+    for q, T in zip(qs, poses):
+        t = time.perf_counter()
+        solutions = robot.ik(T)
+        times.append(time.perf_counter() - t)
+        counts.append(len(solutions))
+        found += any(float(np.abs((s - q + np.pi) % (2 * np.pi) - np.pi).max()) <= 1e-9 for s in solutions)
+    us = np.array(times) * 1e6
+    return {
+        "median_us": float(np.median(us)),
+        "mean_us": float(np.mean(us)),
+        "solutions_mean": float(np.mean(counts)),
+        "solutions_min": int(min(counts)),
+        "solutions_max": int(max(counts)),
+        "configuration_found": found / n,
+    }
+
+
+PARTS = ("step", "pose-ik", "batch", "closed-form")
+
+
+def _print_steps(results: dict) -> None:
     print("real arms: pose-task step, 20 mm circle, dt = 1 ms (medians, µs)")
     for name in ARMS:
         found = steps(name)
@@ -197,6 +262,9 @@ def main(n: int = 500) -> dict:
         for label, us in found.items():
             ratio = f"   PlaCo/this = {placo / us:5.2f}×" if placo else ""
             print(f"  {name:6} {label:<24} {us:8.2f} µs{ratio}")
+
+
+def _print_pose_ik(results: dict, n: int) -> None:
     print(f"real arms: pose IK, {n} poses of random configurations from random starts (1e-6 m, 1e-5 rad)")
     for name in ARMS:
         found = pose_ik(name, n)
@@ -206,8 +274,74 @@ def main(n: int = 500) -> dict:
                 f"  {name:6} {label:<20} {100 * row['success']:6.1f} %   median {row['median_us']:8.1f}"
                 f"   mean {row['mean_us']:8.1f}   p95 {row['p95_us']:9.1f} µs"
             )
+
+
+def _print_batch(results: dict, n: int) -> None:
+    print(f"real arms: solve_ik_batch against the loop of solve_ik, {n} targets from random starts")
+    for name in ARMS:
+        found = batch_vs_loop(name, n)
+        results["arms_batch"][name] = found
+        for kind, row in found.items():
+            print(
+                f"  {name:6} {kind:<10} batch {row['batch_us']:8.1f} µs   loop {row['loop_us']:8.1f} µs"
+                f"   {row['speedup']:5.2f}×   {100 * row['converged']:6.2f} % converged   max |Δq| "
+                f"{row['max_dq']:.1e}, {row['rows_differing']} rows differing"
+            )
+
+
+def _print_closed_form(results: dict, n: int) -> None:
+    print(f"real arms: closed-form pose IK robot.ik(T), {n} poses of random configurations")
+    for name in ARMS:
+        row = closed_form(name, n)
+        results["arms_closed_form"][name] = row
+        if row is None:
+            print(f"  {name:6} no closed form of the pose (not a 6R arm of a known class)")
+            continue
+        print(
+            f"  {name:6} median {row['median_us']:7.1f} µs   mean {row['mean_us']:7.1f} µs   solutions "
+            f"{row['solutions_mean']:.2f} ({row['solutions_min']}–{row['solutions_max']})   "
+            f"configuration among them {100 * row['configuration_found']:.2f} %"
+        )
+
+
+def main(n: int = 500, batch: int = 2000, closed: int = 1000, parts: tuple[str, ...] = PARTS) -> dict:
+    """Run the ``parts`` (of PARTS) with n pose-IK poses, ``batch`` batch targets and ``closed``
+    closed-form poses per arm; print each table and return the results."""
+    logging.disable(logging.WARNING)  # pink logs each step that leaves a joint limit
+    results: dict[str, dict] = {
+        "arms_step_us": {},
+        "arms_pose_ik": {},
+        "arms_batch": {},
+        "arms_closed_form": {},
+    }
+    if "step" in parts:
+        _print_steps(results)
+    if "pose-ik" in parts:
+        _print_pose_ik(results, n)
+    if "batch" in parts:
+        _print_batch(results, batch)
+    if "closed-form" in parts:
+        _print_closed_form(results, closed)
     return results
 
 
+def _arguments() -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--poses", type=int, default=500, help="pose-IK poses per arm (default 500)")
+    parser.add_argument(
+        "--batch", type=int, default=2000, help="batch targets per arm and kind (default 2000)"
+    )
+    parser.add_argument("--closed-form", type=int, default=1000, help="closed-form poses (default 1000)")
+    parser.add_argument("--parts", default=",".join(PARTS), help=f"comma-separated, of {', '.join(PARTS)}")
+    parser.add_argument("--json", metavar="OUT", help="also write the results to OUT")
+    return parser.parse_args()
+
+
 if __name__ == "__main__":
-    print(json.dumps(main(int(sys.argv[1]) if len(sys.argv) > 1 else 500), indent=2))
+    args = _arguments()
+    unknown = set(args.parts.split(",")) - set(PARTS)
+    if unknown:
+        sys.exit(f"bench_arms: error: --parts: unknown {', '.join(sorted(unknown))} (of {', '.join(PARTS)})")
+    found = main(args.poses, args.batch, args.closed_form, tuple(args.parts.split(",")))
+    if args.json:
+        Path(args.json).write_text(json.dumps(found, indent=2))
