@@ -137,3 +137,24 @@ def test_pose_targets_that_are_not_transforms_are_refused(arm):
     assert np.isnan(ik.step_fast(q, bad, 1e-3)).all()  # step_fast checks nothing: NaN, never a q
     with pytest.raises(toolkit.InputError, match="4 × 4"):
         ik.step_fast(q, robot.fk(q)[:3], 1e-3)
+
+
+def test_the_default_budget_reaches_a_panda_pose_that_300_iterations_miss():
+    """A Panda pose whose search from this start stalls 8 times in 300 iterations: the default
+    budget (DEFAULT_MAX_ITERATIONS) reaches it, by Pinocchio's FK to 1e-6 m and 1e-5 rad."""
+    path = ROBOTS / "panda.urdf"
+    robot = toolkit.load_robot(path, tool="panda_hand")
+    q = [0.4812947474803435, 0.4638466748335017, 0.7181973195229459, -0.3282105584539279]
+    q += [-0.005584444172318737, 3.349362233521082, 1.9620574053684678]
+    start = [-2.786514583481876, 1.2636646676826926, 2.4115678485922873, -0.14016035489690326]
+    start += [-0.9245897501329019, 0.516703373584137, -1.4596783313606536]
+    T = robot.fk(q)
+    assert not toolkit.solve_ik(robot, T, start, max_iterations=300).converged
+    result = toolkit.solve_ik(robot, T, start)
+    assert result.converged and 300 < result.iterations <= toolkit.ik.solve.DEFAULT_MAX_ITERATIONS
+    assert robot.within_limits(result.q, tol=1e-12)
+    model = pin.buildModelFromUrdf(str(path))
+    data, fid = model.createData(), model.getFrameId("panda_hand")
+    pin.framesForwardKinematics(model, data, _full_q(model, robot, result.q))
+    assert np.linalg.norm(data.oMf[fid].translation - T[:3, 3]) <= 1e-6
+    assert np.linalg.norm(pin.log3(data.oMf[fid].rotation.T @ T[:3, :3])) <= 1e-5

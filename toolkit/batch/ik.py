@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..ik.solve import DEFAULT_RESTARTS, MAX_ITERATIONS, MAX_RESTARTS, solve_ik
+from ..ik.solve import DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, MAX_ITERATIONS, MAX_RESTARTS, solve_ik
 from ..robot import Robot
 from ..validation import as_count, as_positive
 from .chunks import as_budget, as_rows, as_workers
@@ -137,7 +137,7 @@ def solve_ik_batch(
     client: object = None,
     *,
     tol: float = 1e-9,
-    max_iterations: int = 300,
+    max_iterations: int = DEFAULT_MAX_ITERATIONS,
     solver: str = "auto",
     use_closed_form: bool = True,
     restarts: int = DEFAULT_RESTARTS,

@@ -164,7 +164,7 @@ class IKOptions(CommonOptions):
     solver: StrictStr = "auto"
     use_closed_form: StrictBool = True
     restarts: Annotated[int, Field(ge=0, le=1000)] = 50
-    max_iterations: Annotated[int, Field(ge=1, le=100_000)] = 300
+    max_iterations: Annotated[int, Field(ge=1, le=100_000)] = 1000  # solve_ik's DEFAULT_MAX_ITERATIONS
 
 
 class CircleSpec(Strict):

@@ -9,7 +9,14 @@
 :func:`toolkit.solve_ik_batch` drives the same engine and strategies on arrays of targets.
 """
 
-from .driver import DEFAULT_RESTARTS, MAX_ITERATIONS, MAX_RESTARTS, IKOptions, solve_ik
+from .driver import (
+    DEFAULT_MAX_ITERATIONS,
+    DEFAULT_RESTARTS,
+    MAX_ITERATIONS,
+    MAX_RESTARTS,
+    IKOptions,
+    solve_ik,
+)
 from .engine import (
     INFO,
     ITERATIONS_PER_CALL,
@@ -29,6 +36,7 @@ closed_form_restart = nearest_closed_form_solution
 """The closed-form solution :func:`solve_ik` restarts from (the name batch and tests know)."""
 
 __all__ = [
+    "DEFAULT_MAX_ITERATIONS",
     "DEFAULT_RESTARTS",
     "INFO",
     "ITERATIONS_PER_CALL",

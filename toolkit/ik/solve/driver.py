@@ -32,6 +32,10 @@ MAX_RESTARTS = 1_000
 DEFAULT_RESTARTS = 50
 """Restarts from spread configurations after a stall, by default (the Puma's pose IK needs up
 to about 10 in 300 random targets; they cost nothing when not needed)."""
+DEFAULT_MAX_ITERATIONS = 1000
+"""QP iterations one call may spend by default, restarts included. The Panda's pose IK from
+random starts needs more than 300 on 0.3 % of random poses (up to 492 in 2,000; 300 left
+99.7 % converged); a call that converges stops early, so only the failures pay for it."""
 _SHAPE3 = (3,)
 
 
@@ -41,7 +45,7 @@ class IKOptions:
 
     tol: float = 1e-9
     tol_rotation: float = 1e-8
-    max_iterations: int = 300
+    max_iterations: int = DEFAULT_MAX_ITERATIONS
     solver: str = "auto"
     use_closed_form: bool = True
     restarts: int = DEFAULT_RESTARTS
@@ -211,7 +215,7 @@ def solve_ik(
     constraints: Sequence[Constraint] | None = None,
     tol: float = 1e-9,
     tol_rotation: float = 1e-8,
-    max_iterations: int = 300,
+    max_iterations: int = DEFAULT_MAX_ITERATIONS,
     solver: str = "auto",
     use_closed_form: bool = True,
     restarts: int = DEFAULT_RESTARTS,
