@@ -21,7 +21,10 @@ from toolkit.batch import (
     solve_ik_batch,
     workspace_map,
 )
+from toolkit.batch.ik_loop import flat_targets
 from toolkit.batch.payload import with_limits
+from toolkit.ik.solve import default_problem
+from toolkit.ik.tasks import ROTATION_TOL
 
 from .conftest import random_q
 
@@ -258,6 +261,23 @@ def test_solve_ik_batch_makes_spread_restarts_of_pose_targets_on_arrays(monkeypa
     _same(batch, reference)
     assert batch.escaped.sum() >= 5 and len(serial) <= 2
     assert max(r.restarts for r in reference) >= 1
+
+
+def test_flat_pose_targets_are_write_targets_row_by_row():
+    """The batch's flat pose targets equal Problem.write_targets' bit for bit, a rotation off by
+    0.3 ROTATION_TOL (accepted) among them; a row that is not a rotation is refused as there."""
+    puma = toolkit.load_robot("puma560")
+    problem = default_problem(puma, "pose")
+    poses = kinematics_batch(puma, random_q(puma, 50, seed=71), "fk")["fk"]
+    poses[3, :3, :3] *= 1 + 0.3 * ROTATION_TOL
+    flat = flat_targets(problem, poses)
+    for k, T in enumerate(poses):
+        expected = np.empty(problem.target_size)
+        problem.write_targets(T, expected)
+        assert np.array_equal(flat[k], expected), k
+    poses[7, :3, :3] *= 1.001
+    with pytest.raises(toolkit.InputError, match="not a rotation"):
+        flat_targets(problem, poses)
 
 
 def test_solve_ik_batch_default_and_shared_starts(phantom):

@@ -23,9 +23,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..ik.escape import escape_motions
+from ..ik.formulation import Problem
 from ..ik.qp import RESIDUAL_TOL
 from ..ik.solve import INFO, ITERATIONS_PER_CALL, STALL_RATIO, CallState, default_problem, engine_for
 from ..ik.solve.strategies import MAX_NULL_ESCAPES, closed_form_proves_unreachable, spread_starts
+from ..ik.tasks import ROTATION_TOL, PoseTask
 from ..reach import reach_shell
 from ..robot import Robot
 from .chunks import shared_mapped
@@ -53,6 +55,28 @@ def engine_and_functions(robot: Robot, pose: bool, solver: str, compile: bool):
     if free is not None:
         frees = [shared_mapped(key + ("free_lead",), free.leading_function, c, compile) for c in CHUNKS]
     return problem, engine, leads, runs, measures, (free, frees)
+
+
+def flat_targets(problem: Problem, poses: np.ndarray) -> np.ndarray:
+    """The flat target vectors (N, target_size) of poses (N, 4, 4), as ``solve_ik`` writes each
+    (:meth:`Problem.write_targets`): for a lone pose task its rotation by columns, then its
+    origin, on arrays. A row not clearly a rotation (a gap over half of ROTATION_TOL, det R
+    under ½, another last row) and any other task set go row by row through
+    ``write_targets``, which decides and says what is wrong."""
+    n = len(poses)
+    flat = np.empty((n, problem.target_size))
+    rows = range(n)
+    if len(problem.tasks) == 1 and isinstance(problem.tasks[0], PoseTask) and problem.target_size == 12:
+        R = poses[:, :3, :3]
+        flat[:, :9], flat[:, 9:] = R.transpose(0, 2, 1).reshape(n, 9), poses[:, :3, 3]
+        with np.errstate(all="ignore"):  # NaN or huge rows: not clear, row by row
+            gap = np.abs(np.einsum("nki,nkj->nij", R, R) - np.eye(3)).max(axis=(1, 2))
+            clear = (gap <= ROTATION_TOL / 2) & (np.linalg.det(R) > 0.5)
+        clear &= (poses[:, 3] == (0.0, 0.0, 0.0, 1.0)).all(axis=1) & np.isfinite(flat).all(axis=1)
+        rows = np.flatnonzero(~clear)
+    for k in rows:
+        problem.write_targets(poses[k], flat[k])
+    return flat
 
 
 def ladder(functions, *inputs: np.ndarray) -> list[np.ndarray]:
@@ -102,9 +126,7 @@ class BatchSearch:
         self.problem, self.engine, self.leads, self.runs, self.measures, (self.free, self.frees) = (
             engine_and_functions(robot, self.pose, options["solver"], self.compile)
         )
-        self.flat = np.empty((n, self.problem.target_size)) if self.pose else targets
-        for k in range(n) if self.pose else ():  # the targets vector, as solve_ik writes it
-            self.problem.write_targets(targets[k], self.flat[k])
+        self.flat = flat_targets(self.problem, targets) if self.pose else targets
         self.tolerances = np.tile(self.engine.tolerances(options["tol"], options["tol_rotation"]), (n, 1))
         self.params = np.tile(self.problem.values(), (n, 1))
         self.max_iterations = options["max_iterations"]
