@@ -47,8 +47,9 @@ class IKBatchResult:
             ``solve_ik``'s ``status``.
         iterations: (N,) QP iterations done.
         position: (N, 3) tool points at q [m, world].
-        escaped: (N,) the target stalled and needed ``solve_ik``'s escapes (a closed-form restart
-            made here, or ``solve_ik`` itself).
+        escaped: (N,) the target stalled and needed ``solve_ik``'s escapes (null motions,
+            closed-form and spread restarts, made here on arrays), or was solved by ``solve_ik``
+            itself (a compiled QP that failed its check).
     """
 
     q: np.ndarray
