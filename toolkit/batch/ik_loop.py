@@ -18,6 +18,7 @@ Python-side QP) or whose answer is not finite is left to ``solve_ik`` itself (``
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,7 +66,7 @@ def flat_targets(problem: Problem, poses: np.ndarray) -> np.ndarray:
     ``write_targets``, which decides and says what is wrong."""
     n = len(poses)
     flat = np.empty((n, problem.target_size))
-    rows = range(n)
+    rows: Sequence[int] | np.ndarray = range(n)
     if len(problem.tasks) == 1 and isinstance(problem.tasks[0], PoseTask) and problem.target_size == 12:
         R = poses[:, :3, :3]
         flat[:, :9], flat[:, 9:] = R.transpose(0, 2, 1).reshape(n, 9), poses[:, :3, 3]
@@ -134,9 +135,9 @@ class BatchSearch:
         self.now, self.best = Iterates.empty(n, robot.dof, m), Iterates.empty(n, robot.dof, m)
         self.iterations = np.zeros(n, np.int64)
         self.null_escapes, self.restarts_tried = np.zeros(n, np.int64), np.zeros(n, np.int64)
-        flags = ("stalled", "ended", "serial", "escaped", "tried_closed_form", "unreachable")
-        for name in flags:
-            setattr(self, name, np.zeros(n, bool))
+        self.stalled, self.ended, self.serial = np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool)
+        self.escaped, self.tried_closed_form = np.zeros(n, bool), np.zeros(n, bool)
+        self.unreachable = np.zeros(n, bool)
 
     # -- the search ----------------------------------------------------------------------
     def run(self) -> None:
@@ -358,7 +359,7 @@ class BatchSearch:
         out["position"][rows], out["escaped"][rows] = answer.position[rows], self.escaped[rows]
         out["status"][rows] = STATUS_NAMES.index("converged")
         for k in np.flatnonzero(rows & ~converged):
-            out["status"][k] = self._status(k)
+            out["status"][k] = self._status(int(k))
         return serial
 
     def _status(self, k: int) -> int:

@@ -24,18 +24,28 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Protocol
 
 import casadi as ca
 import numpy as np
 
 from . import screws_sx as sx
-from .screws import ScrewFamily
+from .screws import ChainGeometry
 
 TWO_PI = 2 * math.pi
 SAME_TOL = 1e-9
 """Two solutions with every joint this close [rad or m] are one (as :meth:`toolkit.Robot.ik`)."""
 JointRange = tuple[bool, float, float, float, float]
 """(revolute, lower, upper, lower − snap, upper + snap) of a joint [rad or m]."""
+
+
+class SymbolicFamily(Protocol):
+    """A family of the pose with its branches as CasADi SX (:class:`.spherical_wrist.
+    SphericalWrist`, :class:`.parallel_axes.ParallelAxes`)."""
+
+    geometry: ChainGeometry
+
+    def symbolic_candidates(self, G: ca.SX, hint: ca.SX) -> list[tuple[list, ca.SX]]: ...
 
 
 def wrap(q: list, hint: ca.SX, nearest: ca.SX, ranges: Sequence[JointRange]) -> tuple[list, ca.SX]:
@@ -59,7 +69,7 @@ def wrap(q: list, hint: ca.SX, nearest: ca.SX, ranges: Sequence[JointRange]) -> 
 def first(Q: list, ok: list, same: float = SAME_TOL) -> list:
     """``ok`` without the columns met before: column k is dropped when an earlier column kept has
     every joint within ``same`` of it (a solution on a boundary, given by two branches)."""
-    kept = []
+    kept: list[ca.SX] = []
     for k in range(len(Q)):
         again = ca.SX(0)
         for j in range(k):
@@ -70,7 +80,7 @@ def first(Q: list, ok: list, same: float = SAME_TOL) -> list:
 
 
 def pose_ik_function(
-    family: ScrewFamily,
+    family: SymbolicFamily,
     fk: ca.Function,
     ranges: Sequence[JointRange],
     reached_tol: float,

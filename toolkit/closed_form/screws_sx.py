@@ -200,16 +200,16 @@ def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
     """x with A x = b for a symmetric positive definite A (n × n), by an unrolled Cholesky
     factorisation (pivots kept ≥ 1e-300: never a division by zero)."""
     n = A.shape[0]
-    L = [[None] * n for _ in range(n)]
+    L: list[list[ca.SX]] = [[ca.SX(0)] * n for _ in range(n)]  # only j ≤ i is written and read
     for j in range(n):
         pivot = A[j, j] - sum((L[j][k] * L[j][k] for k in range(j)), ca.SX(0))
         L[j][j] = ca.sqrt(ca.fmax(pivot, 1e-300))
         for i in range(j + 1, n):
             L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] for k in range(j)), ca.SX(0))) / L[j][j]
-    y = []
+    y: list[ca.SX] = []
     for i in range(n):
         y.append((b[i] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0))) / L[i][i])
-    x = [None] * n
+    x: list[ca.SX] = [ca.SX(0)] * n  # each written before it is read
     for i in reversed(range(n)):
         x[i] = (y[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))) / L[i][i]
     return ca.vertcat(*x)
