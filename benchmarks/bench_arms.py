@@ -198,7 +198,7 @@ def batch_vs_loop(name: str, n: int) -> dict[str, dict[str, float]]:
     starts = rng.uniform(robot.lower, robot.upper, (n, robot.dof))
     out = {}
     for kind, targets in (("poses", poses), ("positions", np.ascontiguousarray(poses[:, :3, 3]))):
-        solve_ik_batch(robot, targets[:20], starts[:20])  # build and compile once
+        solve_ik_batch(robot, targets[:136], starts[:136])  # build and compile once: chunks of 128 and 8
         t = time.perf_counter()
         batch = solve_ik_batch(robot, targets, starts)
         batch_s = time.perf_counter() - t
