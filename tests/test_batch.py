@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import importlib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,7 +21,10 @@ from toolkit.batch import (
     solve_ik_batch,
     workspace_map,
 )
+from toolkit.batch.ik_loop import flat_targets
 from toolkit.batch.payload import with_limits
+from toolkit.ik.solve import default_problem
+from toolkit.ik.tasks import ROTATION_TOL
 
 from .conftest import random_q
 
@@ -163,8 +168,8 @@ def test_workspace_map_drops_samples_outside_coupled_limits_and_keeps_to_its_bud
         workspace_map(omni, 10**10)
 
 
-def _reference(robot, targets, starts):
-    return [toolkit.solve_ik(robot, p, q0) for p, q0 in zip(targets, starts)]
+def _reference(robot, targets, starts, **options):
+    return [toolkit.solve_ik(robot, p, q0, **options) for p, q0 in zip(targets, starts)]
 
 
 def _same(batch, reference):
@@ -204,16 +209,79 @@ def test_solve_ik_batch_on_an_arm_with_a_joint_that_does_not_move_the_tool(rrpr)
 
 @pytest.mark.slow
 def test_solve_ik_batch_makes_solve_iks_unbounded_first_attempts():
-    """Pose targets of an arm without a closed form: the unbounded attempt answers most rows,
-    the bounded lead the others, solve_ik the stalls; every row is solve_ik's."""
+    """Pose targets without the closed form: the unbounded attempt answers most rows, the
+    bounded lead the others, the escapes the stalls; every row is solve_ik's."""
     puma = toolkit.load_robot("puma560")
     q_targets, starts = random_q(puma, 60, seed=51), random_q(puma, 60, seed=52)
     poses = np.array([puma.fk(q) for q in q_targets])
-    batch = solve_ik_batch(puma, poses, starts)
-    _same(batch, _reference(puma, poses, starts))
+    batch = solve_ik_batch(puma, poses, starts, use_closed_form=False)
+    _same(batch, _reference(puma, poses, starts, use_closed_form=False))
     assert 0 < batch.escaped.sum() < len(batch) and batch.converged.mean() >= 0.95
     points = kinematics_batch(puma, q_targets, "position")["position"]  # a position task too
     _same(solve_ik_batch(puma, points[:30], starts[:30]), _reference(puma, points[:30], starts[:30]))
+
+
+ROBOTS = Path(__file__).parent / "robots"
+
+
+def _serial_calls(monkeypatch) -> list:
+    """The rows ``solve_ik_batch`` hands to ``solve_ik`` itself (its stragglers), recorded."""
+    module = importlib.import_module("toolkit.batch.ik")
+    stragglers, calls = module._stragglers, []
+
+    def recorded(robot, targets, q0, options, out, rows):
+        calls.extend(np.flatnonzero(rows))
+        return stragglers(robot, targets, q0, options, out, rows)
+
+    monkeypatch.setattr(module, "_stragglers", recorded)
+    return calls
+
+
+def test_solve_ik_batch_makes_the_ur5s_escapes_on_arrays(monkeypatch):
+    """UR5 poses (the closed form first) and tool points (stalls escaped by null motions and
+    the closed-form restart): every row is solve_ik's and none is left to solve_ik."""
+    ur5 = toolkit.load_robot(ROBOTS / "ur5.urdf", tool="tool0")
+    q_targets, starts = random_q(ur5, 60, seed=61), random_q(ur5, 60, seed=62)
+    poses = kinematics_batch(ur5, q_targets, "fk")["fk"]
+    points = poses[:, :3, 3].copy()
+    references = _reference(ur5, poses, starts), _reference(ur5, points, starts)
+    serial = _serial_calls(monkeypatch)
+    for targets, reference in zip((poses, points), references):
+        batch = solve_ik_batch(ur5, targets, starts)
+        _same(batch, reference)
+        assert batch.converged.all()
+    assert batch.escaped.sum() > 0 and serial == []
+
+
+def test_solve_ik_batch_makes_spread_restarts_of_pose_targets_on_arrays(monkeypatch):
+    """Panda poses (no closed form): stalls escaped by spread restarts, each with its unbounded
+    attempt; every row is solve_ik's, few (a failed KKT check) left to solve_ik."""
+    panda = toolkit.load_robot(ROBOTS / "panda.urdf", tool="panda_hand")
+    q_targets, starts = random_q(panda, 40, seed=63), random_q(panda, 40, seed=64)
+    poses = kinematics_batch(panda, q_targets, "fk")["fk"]
+    reference = _reference(panda, poses, starts)
+    serial = _serial_calls(monkeypatch)
+    batch = solve_ik_batch(panda, poses, starts)
+    _same(batch, reference)
+    assert batch.escaped.sum() >= 5 and len(serial) <= 2
+    assert max(r.restarts for r in reference) >= 1
+
+
+def test_flat_pose_targets_are_write_targets_row_by_row():
+    """The batch's flat pose targets equal Problem.write_targets' bit for bit, a rotation off by
+    0.3 ROTATION_TOL (accepted) among them; a row that is not a rotation is refused as there."""
+    puma = toolkit.load_robot("puma560")
+    problem = default_problem(puma, "pose")
+    poses = kinematics_batch(puma, random_q(puma, 50, seed=71), "fk")["fk"]
+    poses[3, :3, :3] *= 1 + 0.3 * ROTATION_TOL
+    flat = flat_targets(problem, poses)
+    for k, T in enumerate(poses):
+        expected = np.empty(problem.target_size)
+        problem.write_targets(T, expected)
+        assert np.array_equal(flat[k], expected), k
+    poses[7, :3, :3] *= 1.001
+    with pytest.raises(toolkit.InputError, match="not a rotation"):
+        flat_targets(problem, poses)
 
 
 def test_solve_ik_batch_default_and_shared_starts(phantom):

@@ -13,6 +13,7 @@ import pytest
 import toolkit
 from toolkit.batch import kinematics_batch
 from toolkit.closed_form import detect, detectors, families
+from toolkit.validation import RIGID_TOL, as_transform
 
 from .test_any_arm import PLANAR_2R, UR5
 
@@ -78,6 +79,54 @@ def test_every_candidate_of_ten_thousand_poses_reaches_its_pose(arm):
         C = Q[i, ok[i]]
         pairwise = _angle_gap(C[:, None, :], C[None, :, :]) + np.eye(len(C))
         assert pairwise.min() > 1e-6
+
+
+def _compiled_rows(arm: toolkit.Robot, T: np.ndarray, hints: np.ndarray, nearest: float):
+    """The compiled pose IK's four outputs for many poses (its CasADi function, mapped)."""
+    f = arm.pose_ik_function.function.map(len(T))
+    out = f(np.concatenate(list(T), axis=1), hints.T, nearest)
+    Q_raw, ok_raw, Q, ok = (np.array(x) for x in out)
+    as_rows = lambda Q: Q.reshape(6, len(T), 8).transpose(1, 2, 0)  # noqa: E731
+    return as_rows(Q_raw), ok_raw.T > 0, as_rows(Q), ok.T > 0
+
+
+def test_the_compiled_closed_form_is_the_numpy_family(arm):
+    """The compiled branches (straight-line SX) against the numpy family, the reference: the same
+    candidates exist, each reaches its pose to 1e-12, and they are the same to 1e-12 where the
+    pose is regular (near a singularity both are exact to round-off, their difference that
+    round-off times the condition number)."""
+    rng = np.random.default_rng(40)
+    Q0 = rng.uniform(-np.pi, np.pi, size=(2000, 6))
+    Q0[:100, 4] = 0.0  # the wrist singular (the UR5's sin θ5 = 0, the Puma's axes 4 and 6 aligned)
+    T = _fk(arm, Q0)
+    hints = rng.uniform(-1, 1, size=Q0.shape)
+    expected, expected_ok = arm.closed_form.solve_rows(arm.params, T, hints)
+    Q, ok, _, _ = _compiled_rows(arm, T, hints, 0.0)
+    assert np.array_equal(ok, expected_ok)
+    assert np.abs(_fk(arm, Q[ok]) - T[np.nonzero(ok)[0]]).max() <= 1e-12
+    rows, cols = np.nonzero(ok)
+    J = kinematics_batch(arm, expected[rows, cols], "jacobian_pose", compile=False)["jacobian_pose"]
+    sigma = np.linalg.svd(J, compute_uv=False)
+    regular = sigma[:, -1] >= 1e-3 * sigma[:, 0]
+    gaps = _angle_gap(Q[rows, cols], expected[rows, cols])
+    assert regular.mean() > 0.9 and gaps[regular].max() <= 1e-12
+    assert np.all(gaps <= 1e-9)
+
+
+def test_robot_ik_is_the_numpy_family_with_its_checks(arm):
+    """``robot.ik`` (compiled) against the numpy family's candidates through the same checks
+    (wrapped into the limits near the hint, verified by the forward model, each once)."""
+    rng = np.random.default_rng(41)
+    for q in rng.uniform(arm.lower, arm.upper, size=(150, 6)):
+        T, hint = arm.fk(q), rng.uniform(arm.lower, arm.upper)
+        for h in (hint, None):
+            expected = arm._solutions(arm.closed_form.solve(arm.params, T, h), T, h)
+            found = arm.ik(T, q_hint=h)
+            assert len(found) == len(expected)
+            for s in expected:  # the same solutions, each joint on the same turn
+                assert min(np.abs(f - s).max() for f in found) <= 1e-9
+    info = arm.pose_ik_function.source.info
+    assert isinstance(arm.pose_ik_function.source, toolkit.cache.CompiledFunction), info
 
 
 def test_candidates_against_pinocchio(arm):
@@ -197,3 +246,47 @@ def test_solve_ik_reports_the_nearest_pose_solution(arm):
         if result.converged:
             np.testing.assert_allclose(result.closed_form, result.q, atol=1e-6)
             assert np.abs(arm.fk(result.closed_form) - arm.fk(q)).max() <= 1e-9
+
+
+def test_solve_ik_answers_a_reachable_pose_by_the_closed_form_first(arm):
+    """A pose of a random configuration from a random start: solve_ik answers with ``robot.ik``'s
+    solution nearest the start, without an iteration; without the closed form it iterates."""
+    rng = np.random.default_rng(21)
+    for q, start in zip(
+        rng.uniform(arm.lower, arm.upper, (20, 6)), rng.uniform(arm.lower, arm.upper, (20, 6))
+    ):
+        T = arm.fk(q)
+        nearest = min(arm.ik(T, q_hint=start), key=lambda s: np.linalg.norm(s - start))
+        result = toolkit.solve_ik(arm, T, start)
+        assert result.converged and result.iterations == 0 and not result.escapes
+        assert np.abs(result.q - nearest).max() <= 1e-12
+    assert toolkit.solve_ik(arm, T, start, use_closed_form=False).iterations > 0
+
+
+def _accepted(value) -> bool:
+    try:
+        as_transform(value, "T")
+    except toolkit.InputError:
+        return False
+    return True
+
+
+def test_transforms_as_float_arrays_and_as_lists_are_checked_alike():
+    """as_transform's float-array path and its general path accept the same matrices: rotations
+    (Pinocchio's exp3) off by half and by four RIGID_TOL, a reflection, bad last rows, NaN, inf."""
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = pin.exp3(rng.normal(size=3)), rng.normal(size=3)
+        cases = {True: [T, T @ np.diag([1 + RIGID_TOL / 4, 1, 1, 1])], False: []}
+        cases[False].append(T @ np.diag([1 + 2 * RIGID_TOL, 1, 1, 1]))
+        cases[False].append(T @ np.diag([1, 1, -1, 1]))  # a reflection: det R = -1
+        for k, value in ((15, 2.0), (0, np.nan), (7, np.inf), (12, 1e-3)):  # flat index
+            bad = T.copy()
+            bad.flat[k] = value
+            cases[False].append(bad)
+        for expected, matrices in cases.items():
+            for M in matrices:
+                assert _accepted(M) is _accepted(M.tolist()) is expected, M
+                if expected:
+                    assert np.array_equal(as_transform(M, "T"), M) and as_transform(M, "T") is not M
