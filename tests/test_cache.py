@@ -308,3 +308,32 @@ def test_cache_info_and_the_cli(tmp_path):
     assert cleared.returncode == 0 and cache.disk_info(tmp_path) == (0, 0)
     report = toolkit.cache_info()
     assert report.disk_budget == cache.DEFAULT_BUDGET and report.mode in cache.MODES
+
+
+QRQP_STEP = """
+import json, sys, numpy as np, toolkit
+r = toolkit.load_robot("tests/robots/ur5.urdf", tool="tool0")
+plane = toolkit.HalfSpace("tool", (0, 0, 1), 0.5)
+limits = [toolkit.JointLimits(), toolkit.VelocityLimits(), plane]
+ik = toolkit.DifferentialIK(r, [toolkit.PoseTask("tool")], limits)
+q = np.array([0.1, -1.2, 1.5, -0.8, 1.4, 0.3])
+T = r.fk(q)
+T[:3, 3] += [0.0, 0.0, 0.05]
+info = ik.compile_info
+print(json.dumps({"kind": ik.qp_solver, "compiled": info.compiled, "detail": info.detail,
+                  "q": ik.step(q, T, 1e-3).q.tolist()}))
+"""
+
+
+@needs_cc
+def test_a_step_with_a_qp_solver_inside_is_checked_where_it_is_well_posed_and_compiled(tmp_path):
+    """A 6-joint step with a row (qrqp inside): its library is checked at the problem's sample
+    (q in the middle of the limits, example targets; random inputs cross the joint limits, a QP
+    qrqp refuses), so it is taken, and steps as the interpreted one does (to 1e-12)."""
+    done = run(QRQP_STEP, tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    assert out["kind"] == "qrqp" and out["compiled"], out["detail"]
+    interpreted = run(QRQP_STEP, tmp_path, mode="off")
+    q_off = json.loads(interpreted.stdout.strip().splitlines()[-1])["q"]
+    np.testing.assert_allclose(out["q"], q_off, rtol=0, atol=1e-12)

@@ -211,9 +211,15 @@ def _digest(function: ca.Function, command: list[str]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def compile_function(function: ca.Function, mode: str | None = None) -> CompiledFunction:
+def compile_function(
+    function: ca.Function, mode: str | None = None, sample: list | None = None
+) -> CompiledFunction:
     """``function`` as a :class:`CompiledFunction` (see the module docstring for ``mode``,
-    default ``TOOLKIT_COMPILE``). Thread- and process-safe; never changes the working directory."""
+    default ``TOOLKIT_COMPILE``). Thread- and process-safe; never changes the working directory.
+
+    ``sample``: one array per input where the function is well-posed (a QP inside needs bounds
+    that do not cross, rotations that are rotations), the first point the library's check
+    compares it with the interpreted function at (see :func:`same_answers`)."""
     mode = compile_mode() if mode is None else mode
     if mode == "off":
         return CompiledFunction(function, CompileInfo(False, "compilation disabled"))
@@ -232,7 +238,7 @@ def compile_function(function: ca.Function, mode: str | None = None) -> Compiled
         handle = _HANDLES[key] = CompiledFunction(
             function, CompileInfo(False, "compiling: interpreted meanwhile")
         )
-    job = _Job(handle, function, key, command, cache_dir())
+    job = _Job(handle, function, key, command, cache_dir(), sample)
     if job.load():
         return handle
     if mode == "sync":
@@ -263,6 +269,7 @@ class _Job:
     key: str
     command: list[str]
     directory: Path
+    sample: list | None = None
     name: str = field(init=False)
     queued: float = 0.0
 
@@ -300,7 +307,7 @@ class _Job:
                 external = ca.external(self.name, str(self.library))
         except RuntimeError:
             return None
-        return external if same_answers(self.function, external) else None
+        return external if same_answers(self.function, external, self.sample) else None
 
     def build_and_load(self, background: bool = False) -> None:
         """Build the entry (in this thread) and swap it in; on failure the handle says why. In
@@ -408,29 +415,49 @@ def wait_for_builds(timeout: float | None = None) -> bool:
 
 
 # -- checks ---------------------------------------------------------------------------------
-def same_answers(reference: ca.Function, candidate: ca.Function) -> bool:
+def _check_inputs(reference: ca.Function, sample: list | None = None) -> list[list[ca.DM]]:
+    """The inputs :func:`same_answers` tries, in order: the caller's ``sample`` (one array per
+    input, e.g. a solver's step at the middle of the limits), pseudo-random ones, then every
+    entry 0.5 (random bounds may cross, an ill-posed QP its solver refuses)."""
+    rng = np.random.default_rng(20261220)
+    shapes = [(reference.sparsity_in(i), reference.nnz_in(i)) for i in range(reference.n_in())]
+    inputs = [
+        [ca.DM(sp, rng.uniform(0.1, 0.9, nnz)) for sp, nnz in shapes],
+        [ca.DM(sp, np.full(nnz, 0.5)) for sp, nnz in shapes],
+    ]
+    if sample is not None:
+        given = [ca.DM(sp, np.asarray(x, dtype=float).ravel(order="F")) for (sp, _), x in zip(shapes, sample)]
+        inputs.insert(0, given)
+    return inputs
+
+
+def same_answers(reference: ca.Function, candidate: ca.Function, sample: list | None = None) -> bool:
     """Whether ``candidate`` has ``reference``'s signature and gives its outputs (to AGREEMENT,
-    NaN where it gives NaN) at a pseudo-random input."""
+    NaN where it gives NaN) at the first input of :func:`_check_inputs` that the reference
+    evaluates (a QP solver inside refuses crossed bounds: compiled code does not say so)."""
     if (candidate.n_in(), candidate.n_out()) != (reference.n_in(), reference.n_out()):
         return False
     for i in range(reference.n_in()):
         if candidate.sparsity_in(i) != reference.sparsity_in(i):
             return False
-    rng = np.random.default_rng(20261220)
-    args = [
-        ca.DM(reference.sparsity_in(i), rng.uniform(0.1, 0.9, reference.nnz_in(i)))
-        for i in range(reference.n_in())
-    ]
+    for args in _check_inputs(reference, sample):
+        try:
+            with np.errstate(all="ignore"):
+                expected = [np.asarray(x, dtype=float) for x in reference.call(args)]
+        except RuntimeError:
+            continue  # ill-posed for the reference: try the next input
+        break
+    else:
+        return False
     try:
         with np.errstate(all="ignore"):
-            expected = [np.asarray(x, dtype=float) for x in reference.call(args)]
             got = [np.asarray(x, dtype=float) for x in candidate.call(args)]
     except RuntimeError:
         return False
     for a, b in zip(expected, got):
         if a.shape != b.shape:
             return False
-        scale = 1.0 + float(np.nanmax(np.abs(a), initial=0.0))
+        scale = 1.0 + float(np.max(np.abs(a[np.isfinite(a)]), initial=0.0))  # infinite bounds: equal or not
         if not np.allclose(a, b, rtol=0.0, atol=AGREEMENT * scale, equal_nan=True):
             return False
     return True

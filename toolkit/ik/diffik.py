@@ -229,9 +229,12 @@ class StepEngine:
         self.step: CompiledFunction | None = None
         self.first: CompiledFunction | None = None
         if self.in_graph:
-            self.step = compile_function(step_function(self.form, self.kind, "diffik_step"), mode)
+            q, targets = problem.sample()
+            n = self.form.n
+            sample = [q, targets, np.array([1e-3]), np.zeros(n), np.zeros(1), problem.values()]
+            self.step = compile_function(step_function(self.form, self.kind, "diffik_step"), mode, sample)
             free = step_function(self.form, self.kind, "diffik_step", free_branch=True)
-            self.first = None if free is None else compile_function(free, mode)
+            self.first = None if free is None else compile_function(free, mode, sample)
 
     def workspace(self, problem: Problem) -> _Workspace:
         return _Workspace(self, problem)

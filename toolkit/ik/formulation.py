@@ -115,13 +115,15 @@ class RobotNumbers(Parameterized):
 class SymbolicArm:
     """What tasks and constraints build their expressions from inside a solver: the robot's
     :attr:`~toolkit.robot.Robot.parametric` model at the symbols of its numbers (``casadi``,
-    called with q alone), its joint count and frame names. It holds no number of the robot."""
+    called with q alone), its joint count, joint kinds (``revolute``) and frame names. It holds no
+    number of the robot."""
 
-    __slots__ = ("casadi", "dof", "frame_names")
+    __slots__ = ("casadi", "dof", "frame_names", "revolute")
 
     def __init__(self, robot, geometry) -> None:
         self.casadi = robot.parametric.at(geometry)
         self.dof, self.frame_names = robot.dof, list(robot.frame_names)
+        self.revolute = tuple(t == "revolute" for t in robot.joint_types)
 
 
 def _checked(robot, tasks, constraints) -> tuple[list[Task], list[Constraint]]:
@@ -174,6 +176,26 @@ class Problem:
         values.setflags(write=False)
         self._values = (generation, values)
         return values
+
+    def sample(self) -> tuple[np.ndarray, np.ndarray]:
+        """(q, targets) where every compiled function of this problem is well-posed: q in the
+        middle of the joint limits, each task's :meth:`~toolkit.ik.tasks.Task.example_target`
+        (what a compiled library is checked at, :func:`toolkit.cache.compile_function`)."""
+        q = (self.robot.lower + self.robot.upper) / 2
+        targets = np.empty(self.target_size)
+        self.write_targets([t.example_target() for t in self.tasks], targets)
+        return q, targets
+
+    def live_slices(self) -> list[tuple[Constraint, slice]]:
+        """(constraint, slice of ``params``) of each constraint with per-step inputs (its
+        ``live_size`` last parameters: the solver writes them each step, e.g. distances)."""
+        out, at = [], 0
+        for owner in self.owners:
+            at += int(owner.parameter_values().size)
+            size = getattr(owner, "live_size", 0)
+            if size:
+                out.append((owner, slice(at - size, at)))
+        return out
 
     def defaults(self) -> np.ndarray:
         """The flat target vector with each task's default (zeros where a task needs one)."""

@@ -176,6 +176,11 @@ class Task(Parameterized):
         """The target used when none is given (None: one must be given)."""
         return None
 
+    def example_target(self) -> object:
+        """A target :meth:`parse_target` accepts (None for a task with a default): what a compiled
+        function is checked at."""
+        return None
+
     def target_valid(self, target):
         """1 where the flat target (a CasADi expression) is one :meth:`parse_target` accepts in
         what finiteness does not cover (a rotation is one), else 0: the compiled step's check
@@ -236,6 +241,9 @@ class PositionTask(Task):
     def parse_target(self, robot, value, name: str) -> np.ndarray:
         return as_vector(value, 3, name)
 
+    def example_target(self) -> np.ndarray:
+        return np.zeros(3)
+
     def position_of(self):
         return self.frame, self.axes
 
@@ -272,6 +280,9 @@ class OrientationTask(Task):
 
     def parse_target(self, robot, value, name: str) -> np.ndarray:
         return np.array(_rotation(value, name))
+
+    def example_target(self) -> np.ndarray:
+        return np.eye(3)
 
 
 class PoseTask(Task):
@@ -318,6 +329,9 @@ class PoseTask(Task):
 
     def target_valid(self, target):
         return rotation_valid(ca.reshape(target[:9], 3, 3))
+
+    def example_target(self) -> np.ndarray:
+        return np.eye(4)
 
     def parse_target(self, robot, value, name: str) -> np.ndarray:
         T = np.asarray(value, dtype=float) if not isinstance(value, str) else None
