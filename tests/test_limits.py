@@ -42,3 +42,47 @@ def test_pull_inside_moves_round_off_crossings_only():
     np.testing.assert_array_equal(limit.pull_inside_values(far), far)
     inside = np.array([0.3, 0.2, 0.1])
     np.testing.assert_array_equal(limit.pull_inside_values(inside), inside)
+
+
+def test_a_six_joint_step_with_rows_solves_its_qp_in_each_of_its_stages():
+    """UR5 pose steps with two keep-out planes and a coupled limit (qrqp's three stages: the box
+    QP where no row binds, the hard QP where rows bind, the slack QP from outside a plane): each
+    step's v is DAQP's exact solution of the step's own QP (the slack form's from outside), to
+    1e-8 [rad/s]; every stage was met."""
+    import daqp
+
+    from toolkit.ik.qp import _numpy_slack_qp
+
+    robot = toolkit.load_robot("tests/robots/ur5.urdf", tool="tool0")
+    tool = toolkit.HalfSpace("tool", (0.0, 0.0, 1.0), 0.0)
+    wrist = toolkit.HalfSpace("wrist_1_link", (1.0, 0.0, 0.0), 0.0)
+    row = LinearJointLimit([[0.0, 1.0, 1.0, 0.0, 0.0, 0.0]], [-2.5], [0.4])
+    constraints = [toolkit.JointLimits(), toolkit.VelocityLimits(), row, tool, wrist]
+    ik = toolkit.DifferentialIK(robot, [toolkit.PoseTask("tool")], constraints, solver="qrqp", compile=False)
+    rng = np.random.default_rng(4)
+    seen = {"free": 0, "binding": 0, "relaxed": 0}
+    for _ in range(60):
+        q = rng.uniform(-2.0, 2.0, 6)
+        T = robot.fk(q)
+        tool.offset = T[2, 3] + rng.uniform(-0.01, 0.03)
+        wrist.offset = robot.frame("wrist_1_link", q)[0, 3] + rng.uniform(-0.01, 0.03)
+        T[:3, 3] += rng.normal(0, 0.05, 3)
+        qp = ik.qp(q, T, 0.01)
+        step = ik.step(q, T, 0.01)
+        if step.status == "relaxed":
+            seen["relaxed"] += 1
+            Ha, ga, Aa, la, ua, lx, ux = _numpy_slack_qp(
+                qp.H, qp.g, qp.A, qp.lower_A, qp.upper_A, qp.lower, qp.upper
+            )
+            x, *_ = daqp.solve(Ha, ga, Aa, np.r_[ux, ua], np.r_[lx, la])
+            expected = x[:6]
+        else:
+            x, _, flag, _ = daqp.solve(
+                qp.H, qp.g, qp.A, np.r_[qp.upper, qp.upper_A], np.r_[qp.lower, qp.lower_A]
+            )
+            assert flag >= 1
+            expected = x
+            binding = np.min(np.abs(np.r_[qp.A @ x - qp.lower_A, qp.upper_A - qp.A @ x])) < 1e-9
+            seen["binding" if binding else "free"] += 1
+        np.testing.assert_allclose(step.v, expected, rtol=0, atol=1e-8)
+    assert min(seen.values()) > 0, seen

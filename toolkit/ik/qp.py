@@ -236,19 +236,82 @@ def _solve(form: Formulation, solver: str, args: tuple, variables, name: str, bo
         x, residual = staged_enumeration(form, variables)(H, g, lb, ub, A, lA, uA)
         return _scatter(x, sub, n), ca.DM(0.0), residual, base, d["errors"]
     H, g, A, lA, uA, lb, ub, errors, base = qp_data(form)(q, targets, dt, v_bias, w_bias, params)
-    d = {"H": H[sub, sub], "g": g[sub], "A": A[:, sub], "lA": lA, "uA": uA, "lb": lb[sub], "ub": ub[sub]}
-    Ha, ga, Aa, la, ua, lx, ux = slack_qp(d)
-    N, M = Ha.shape[0], Aa.shape[0]
-    conic = ca.conic(
-        f"{name}_qp", "qrqp", {"h": ca.Sparsity.dense(N, N), "a": ca.Sparsity.dense(M, N)}, QRQP_OPTIONS
+    x, slack, residual = staged_qrqp(form, len(sub), name)(
+        H[sub, sub], g[sub], A[:, sub], lA, uA, lb[sub], ub[sub]
     )
-    sol = conic(h=Ha, g=ga, a=Aa, lba=la, uba=ua, lbx=lx, ubx=ux)
-    x, lam_a, lam_x = sol["x"], sol["lam_a"], sol["lam_x"]
-    m = len(sub)
-    v = _scatter(x[:m], sub, n) if variables is not None else x[:m]
-    slack = ca.mmax(ca.vertcat(x[m:], 0))
-    residual = kkt_residual(Ha, ga, Aa, la, ua, lx, ux, x, lam_a, lam_x)
+    v = _scatter(x, sub, n) if variables is not None else x
     return v, slack, residual, base, errors
+
+
+def _conic(name: str, n: int, m: int, max_iter: int = QRQP_OPTIONS["max_iter"]) -> ca.Function:
+    options = dict(QRQP_OPTIONS, max_iter=max_iter)
+    return ca.conic(name, "qrqp", {"h": ca.Sparsity.dense(n, n), "a": ca.Sparsity.dense(m, n)}, options)
+
+
+HARD_ITERATIONS = 50
+"""qrqp's iterations on the hard QP (stage 2 of :func:`staged_qrqp`) before the slack form
+takes over: a feasible IK step's takes a few."""
+
+
+def _unit_rows(A, lA, uA):
+    """The rows made unit (a zero row stays zero, its bounds scaled by 1e12)."""
+    norms = ca.fmax(ca.sqrt(ca.sum2(A * A)), 1e-12)
+    return A / ca.repmat(norms, 1, A.shape[1]), lA / norms, uA / norms
+
+
+def staged_qrqp(form: Formulation, m: int, name: str) -> ca.Function:
+    """H, g, A, lower_A, upper_A, lb, ub → (x, slack, residual): the QP with rows by qrqp, in
+    three stages, each run only when the one before did not solve it (short-circuit switches):
+
+    1. the box-only QP by the primal-dual active-set passes: when its KKT measure is below
+       RESIDUAL_TOL and every row holds there, it is the solution (the feasible set is inside
+       the box's) — most steps, whose rows do not bind;
+    2. qrqp on the hard QP (rows made unit), at most HARD_ITERATIONS iterations, taken when its
+       KKT residual is below RESIDUAL_TOL;
+    3. qrqp on the always-feasible slack form (:func:`slack_qp`): the rows that cannot hold are
+       relaxed, the largest relaxation is ``slack``.
+
+    ``residual`` is the KKT residual of the stage that answered (0 for the first)."""
+    key = ("staged_qrqp", m)
+    if key in form._functions:
+        return form._functions[key]
+    k, displacement = form.k, form.settings.displacement
+    H, g, lb, ub = ca.SX.sym("H", m, m), ca.SX.sym("g", m), ca.SX.sym("lb", m), ca.SX.sym("ub", m)
+    A, lA, uA = ca.SX.sym("A", k, m), ca.SX.sym("lA", k), ca.SX.sym("uA", k)
+    x1, measure = _box_solver("active_set", displacement)(H, g, _finite(lb), _finite(ub))
+    ax = A @ x1
+    tol = 1e-12 * (1 + ca.fmin(ca.fabs(ca.vertcat(lA, uA)), 1e6))
+    holds = ca.logic_and(
+        measure <= RESIDUAL_TOL, ca.mmax(ca.vertcat(ca.vertcat(lA - ax, ax - uA) - tol, 0)) <= 0
+    )
+    box = ca.Function(f"{name}_box_stage", [H, g, lb, ub, A, lA, uA], [x1, holds])
+    args = [
+        ca.MX.sym(label, a.sparsity())
+        for label, a in zip("H g lb ub A lA uA".split(), [H, g, lb, ub, A, lA, uA])
+    ]
+    Hm, gm, lbm, ubm, Am, lAm, uAm = args
+    x_box, ok = box(*args)
+    An, lAn, uAn = _unit_rows(Am, lAm, uAm)
+    hard = _conic(f"{name}_hard_qp", m, k, HARD_ITERATIONS)(
+        h=Hm, g=gm, a=An, lba=lAn, uba=uAn, lbx=lbm, ubx=ubm
+    )
+    x2 = hard["x"]
+    residual2 = kkt_residual(Hm, gm, An, lAn, uAn, lbm, ubm, x2, hard["lam_a"], hard["lam_x"])
+    Ha, ga, Aa, la, ua, lx, ux = slack_qp(
+        {"H": Hm, "g": gm, "A": Am, "lA": lAm, "uA": uAm, "lb": lbm, "ub": ubm}
+    )
+    soft = _conic(f"{name}_qp", m + k, 3 * k)(h=Ha, g=ga, a=Aa, lba=la, uba=ua, lbx=lx, ubx=ux)
+    x3 = soft["x"]
+    residual3 = kkt_residual(Ha, ga, Aa, la, ua, lx, ux, x3, soft["lam_a"], soft["lam_x"])
+    third = ca.vertcat(x3[:m], ca.mmax(ca.vertcat(x3[m:], 0)), residual3)
+    later = ca.if_else(residual2 <= RESIDUAL_TOL, ca.vertcat(x2, 0, residual2), third, True)
+    out = ca.if_else(ok, ca.vertcat(x_box, 0, 0), later, True)
+    names = ["H", "g", "A", "lA", "uA", "lb", "ub"]
+    order = [Hm, gm, Am, lAm, uAm, lbm, ubm]
+    form._functions[key] = ca.Function(
+        f"{name}_staged_qrqp", order, [out[:m], out[m], out[m + 1]], names, ["x", "slack", "residual"]
+    )
+    return form._functions[key]
 
 
 def staged_enumeration(form: Formulation, variables: list[int] | None = None) -> ca.Function:
