@@ -48,7 +48,7 @@ def test_import_toolkit_is_light():
     import subprocess
     import sys
 
-    heavy = ("sympy", "matplotlib", "meshcat", "dask", "distributed", "pydantic", "pinocchio", "scipy")
+    heavy = ("sympy", "matplotlib", "meshcat", "dask", "distributed", "pydantic", "pinocchio", "scipy", "coal")
     code = (
         "import sys, toolkit; "
         f"print([m for m in {heavy!r} if m in sys.modules]); "
@@ -72,6 +72,7 @@ def test_each_entry_module_imports_on_its_own():
         "toolkit.servo", "toolkit.haptics", "toolkit.haptics.device", "toolkit.problem", "toolkit.batch",
         "toolkit.viewer", "toolkit.report", "toolkit.cli", "toolkit.singular_sets", "toolkit.plots",
         "toolkit.consistency", "toolkit.forces", "toolkit.ik", "toolkit.ik.solve", "toolkit.statics.compiled",
+        "toolkit.geometry", "toolkit.geometry.scene", "toolkit.ik.avoidance",
     ]  # fmt: skip
     code = (
         "import os, sys\n"

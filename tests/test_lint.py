@@ -32,6 +32,7 @@ CORE = [
     "toolkit/forces.py",
     "toolkit/cache.py",
     "toolkit/haptics/loop.py",
+    "toolkit/geometry",
 ]
 MAX_FUNCTION_LINES = 60
 

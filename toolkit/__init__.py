@@ -20,6 +20,7 @@ from .errors import (
 )
 from .forces import ForceResult, allocate_force, contact_torques, gravity_compensation
 from .ik import DifferentialIK, IKResult, StepResult, solve_ik
+from .ik.avoidance import CollisionAvoidance
 from .ik.limits import HalfSpace, JointLimits, LinearJointLimit, VelocityLimits
 from .ik.tasks import OrientationTask, PoseTask, PositionTask, PostureTask
 from .robot import Robot, load_robot
@@ -74,6 +75,7 @@ def __dir__() -> list[str]:
 
 __all__ = [
     "CacheInfo",
+    "CollisionAvoidance",
     "ConsistencyReport",
     "DeviceError",
     "DifferentialIK",

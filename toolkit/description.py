@@ -34,6 +34,7 @@ from .chain import IDENTITY_PLACEMENT, Placement, Step, float_algebra
 from .dh import row_steps
 from .errors import RobotFileError
 from .expressions import ExpressionError, evaluate
+from .geometry.spec import CollisionGeometry, CollisionSpec, resolve_collision
 from .suggest import did_you_mean, unknown_key
 from .yamlio import MAX_FILE_BYTES, load_yaml
 
@@ -121,6 +122,7 @@ class RobotSpec(_Strict):
     joints: list[JointSpec]
     bodies: list[BodySpec]
     joint_constraints: list[ConstraintSpec] = []
+    collision: CollisionSpec | None = None
 
 
 class LimitsOverride(_Strict):
@@ -147,6 +149,7 @@ class UrdfRobotSpec(_Strict):
     params: dict[StrictStr, Number] = {}
     joints: dict[StrictStr, UrdfJointSpec] = {}
     joint_constraints: list[ConstraintSpec] = []
+    collision: CollisionSpec | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -229,6 +232,8 @@ class RobotDescription:
         convention: ``dh``, ``mdh`` or ``urdf``.
         urdf_text: The URDF's text, for a robot read from one (Pinocchio parses it itself).
         locked: URDF joints off the chain, held at zero.
+        collision: The file's ``collision:`` section (:mod:`toolkit.geometry.spec`), or None (a
+            URDF robot's then come from its ``<collision>`` elements).
     """
 
     name: str
@@ -248,6 +253,7 @@ class RobotDescription:
     urdf_file: str | None = None
     tool_link: str | None = None
     locked: tuple[str, ...] = ()
+    collision: CollisionGeometry | None = None
 
     @property
     def dof(self) -> int:
@@ -587,6 +593,9 @@ def _resolve_dh(spec: RobotSpec, file: str, params: dict[str, float]) -> RobotDe
         tool_placement=Placement.of(tool_steps, algebra),
         frames=frames,
         joint_constraints=_constraints(spec.joint_constraints, names, num, file),
+        collision=resolve_collision(
+            spec.collision, [f.name for f in frames] + ["tool"], params, file, Path(file).parent
+        ),
     )
 
 
@@ -755,4 +764,9 @@ def _from_urdf(
         urdf_file=urdf_file,
         tool_link=chain.tool,
         locked=chain.locked,
+        collision=None
+        if spec is None
+        else resolve_collision(
+            spec.collision, [f.name for f in frames] + ["tool"], params, file, Path(file).parent
+        ),
     )

@@ -351,6 +351,26 @@ class Robot:
 
         return build_pinocchio(self.description)
 
+    def distances(self, q, pairs="self"):
+        """Distances and witness points of geometry pairs at ``q``, through Pinocchio's geometry
+        model and coal (:mod:`toolkit.geometry.scene`).
+
+        Args:
+            q: Joint values [rad or m].
+            pairs: ``"self"`` (links not adjacent), and pairs ``(a, b)`` of link names, obstacles
+                (``toolkit.geometry.Sphere``, …), ``"robot"`` or lists of those.
+
+        Returns:
+            A ``toolkit.geometry.Distances``: per geometry pair, the signed distance [m], the
+            witness points and the unit normal from a to b, world axes.
+
+        Raises:
+            InputError: for a bad q or pair list (a link without shape, adjacent links named).
+        """
+        from .geometry.scene import scene_for  # noqa: PLC0415 - coal and Pinocchio on use: a light import
+
+        return scene_for(self, pairs).distances(self._q(q))
+
     def to_urdf(self) -> str:
         """URDF text of the robot (end frame ``tool``)."""
         from .pinocchio_bridge import to_urdf  # noqa: PLC0415 - Pinocchio on use: a light import

@@ -306,6 +306,8 @@ class DifferentialIK:
         self._single_pose = len(self.tasks) == 1 and isinstance(self.tasks[0], PoseTask)
         self._q_shape = (robot.dof,)
         self._n_errors = len(self.form.error_parts)
+        if self.problem.live_slices():  # per-step inputs (distances) first; the plain steps stay as they are
+            self.step, self.step_fast, self.qp = self._step_live, self._step_fast_live, self._qp_live
 
     damping = property(
         lambda self: self.settings.damping,
@@ -500,6 +502,32 @@ class DifferentialIK:
             return StepResult(q_next.copy(), v.copy(), info, self._n_errors, escape, status, sigma)
         return StepResult(q.copy(), np.zeros(self.form.n), info, self._n_errors, escape, "failed", sigma)
 
+    # -- constraints with per-step inputs (CollisionAvoidance) --------------------------
+    def _update_live(self, q: np.ndarray) -> None:
+        """Write each such constraint's inputs at q (coal's distances) into this thread's buffers."""
+        w = self._workspaces.get()
+        if w.generation != GENERATION.value:
+            w.refresh()
+        for constraint, rows in w.live:
+            constraint.fill(self.robot, q, rows)
+
+    def _step_live(self, q, target=None, dt: float = 1e-3) -> StepResult:
+        """:meth:`step` with the per-step inputs at q first (q checked first: coal needs it finite)."""
+        q = as_vector(q, self.form.n, "q")
+        self._update_live(q)
+        return DifferentialIK.step(self, q, target, dt)
+
+    def _step_fast_live(self, q: np.ndarray, target: np.ndarray, dt: float) -> np.ndarray:
+        """:meth:`step_fast` with the per-step inputs at q first (a NaN in q gives a q of NaN)."""
+        self._update_live(q)
+        return DifferentialIK.step_fast(self, q, target, dt)
+
+    def _qp_live(self, q, target=None, dt: float = 1e-3) -> QP:
+        """:meth:`qp` with the per-step inputs at q."""
+        q = as_vector(q, self.robot.dof, "q")
+        self._update_live(q)
+        return DifferentialIK.qp(self, q, target, dt)
+
     @cached_property
     def _sigma(self) -> PerThreadFunction:
         """The exact σ function's per-thread buffers (built when first needed: interpreted)."""
@@ -631,13 +659,19 @@ class _Workspace:
             self.q_next, self.v, self.stats = self.f.flat_outputs
         self.q_py, self.v_py = np.zeros(n), np.zeros(n)
         self.stats_py = np.zeros(len(STAT_NAMES) + 2 * len(form.error_parts))
+        self.live = [(c, self.params[s].reshape(c.row_count, -1)) for c, s in problem.live_slices()]
+        """(constraint, its per-step rows: a view of ``params``) of the constraints with per-step inputs."""
         self.generation = -1
         self.refresh()
 
     def refresh(self) -> None:
-        """Write the problem's numbers (and the targets' defaults) into the inputs."""
+        """Write the problem's numbers (and the targets' defaults) into the inputs, the per-step
+        inputs of this step kept."""
         self.generation = GENERATION.value
+        kept = [rows.copy() for _, rows in self.live]
         self.params[:] = self.problem.values()
+        for (_, rows), values in zip(self.live, kept):
+            rows[...] = values
         self.targets[:] = self.problem.defaults()
 
     def python_qp(self) -> PythonQP:

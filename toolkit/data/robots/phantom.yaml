@@ -35,6 +35,12 @@
 #   Current limits: the effort limit over (torque constant × gear ratio).
 # - Joint damping b: not published; 2 mN·m·s/rad is our estimate of a capstan drive's
 #   viscous friction (it sets the virtual-wall passivity bound K < 2b/T).
+# - Collision capsules (`collision:`): OUR ESTIMATES, no collision model of the device is
+#   published. The arm's segments run along the DH link lines (upper arm from the shoulder
+#   axis to the elbow, L2; lower arm from the elbow to the gimbal centre, L3) with the radii of
+#   the Omni's tubes as they look beside its 0.134 m upper arm (about 12 and 10 mm across,
+#   radii 8 and 6 mm, rounded up); the turret a 30 mm ball about the shoulder axis; the base a
+#   column under it (radius 40 mm, up to 20 mm below the turret).
 name: phantom
 description: PHANTOM Omni haptic interface, 3R (sheet "Interface haptique PHANTOM")
 closed_form: phantom
@@ -87,3 +93,10 @@ bodies:
   - {mass: m1, com: [0, -0.03, 0], inertia: [7.5505e-4, 1.5725e-3, 1.3427e-3]}
   - {mass: m2, com: [d2 - L2, 0, 0], inertia: [5.7e-7, 6.029e-5, 6.004e-5]}
   - {mass: m3, com: [d3 - L3, 0, 0], inertia: [8.9e-7, 1.3177e-4, 1.3138e-4]}
+collision:
+  source: our estimates (see the header); segments along the DH link lines
+  shapes:
+    - {link: frame0, capsule: {from: [0, 0, -L0], to: [0, 0, -0.05], radius: 0.04}}
+    - {link: frame1, sphere: {centre: [0, 0, 0], radius: 0.03}}
+    - {link: frame2, capsule: {from: [-L2, 0, 0], to: [0, 0, 0], radius: 0.008}}
+    - {link: frame3, capsule: {from: [-L3, 0, 0], to: [0, 0, 0], radius: 0.006}}

@@ -18,6 +18,13 @@
 #   ratios G (Corke & Armstrong-Hélouvry 1994).
 # - Effort and velocity limits: STAND-INS, not from a source we could check here: round values
 #   above the gravity torques over the joint ranges (joint 2 needs about 90 N·m).
+# - Collision capsules (`collision:`): OUR ESTIMATES along the DH link lines, not from a
+#   published collision model: the pedestal a column of radius 0.1 m up to 0.2 m below the
+#   shoulder axis; the trunk a 0.13 m ball about the shoulder; the upper arm (a2 = 0.4318 m)
+#   a capsule of radius 0.08 m between the shoulder and elbow axes; the forearm (d4 = 0.4318 m)
+#   one of radius 0.05 m from the elbow to the wrist centre; the flange a 0.04 m ball 0.06 m
+#   beyond the wrist centre. The radii are about half the link sections of the arm's usual
+#   outline drawings; the forearm and flange meet at the wrist (left out: `ignore`).
 # The tool point is the origin of DH frame 6, which is the wrist centre (d6 = 0): joints 4-6
 # do not move it, so the position Jacobian has three zero columns.
 name: puma560
@@ -61,3 +68,12 @@ bodies:   # centre of mass in DH frame i [m]; principal inertias about it [kg·m
   - {mass: m4, com: [0, 0.019, 0], inertia: [1.8e-3, 1.3e-3, 1.8e-3]}
   - {mass: m5, com: [0, 0, 0], inertia: [0.3e-3, 0.4e-3, 0.3e-3]}
   - {mass: m6, com: [0, 0, 0.032], inertia: [0.15e-3, 0.15e-3, 0.04e-3]}
+collision:
+  source: our estimates (see the header); segments along the DH link lines
+  shapes:
+    - {link: frame0, capsule: {from: [0, 0, 0], to: [0, 0, d1 - 0.2], radius: 0.1}}
+    - {link: frame1, sphere: {centre: [0, 0, 0], radius: 0.13}}
+    - {link: frame2, capsule: {from: [-a2, 0, 0], to: [0, 0, 0], radius: 0.08}}
+    - {link: frame3, capsule: {from: [0, 0, 0], to: [0, 0, d4], radius: 0.05}}
+    - {link: frame6, sphere: {centre: [0, 0, 0.06], radius: 0.04}}
+  ignore: [[frame3, frame6]]

@@ -22,6 +22,7 @@ from ..formulation import Problem
 from ..limits import Constraint, default_constraints
 from ..tasks import PoseTask, PositionTask, Task
 from .engine import Iterate, default_problem, engine_for
+from .geometric import has_live_rows, solve_geometric
 from .result import IKResult
 from .search import Search, State
 from .strategies import begin, escape, iterate
@@ -261,6 +262,8 @@ def solve_ik(
         nearest_closed_form=nearest_closed_form,
         compile=compile,
     )
+    if has_live_rows(constraints):  # coal's distances at each iteration: see toolkit.ik.solve.geometric
+        return solve_geometric(robot, target, q0, tasks, constraints, o)
     search = _search(robot, target, q0, tasks, constraints, o)
     state = begin(search)
     while state.running(search):
