@@ -48,7 +48,8 @@ def test_import_toolkit_is_light():
     import subprocess
     import sys
 
-    heavy = ("sympy", "matplotlib", "meshcat", "dask", "distributed", "pydantic", "pinocchio", "scipy", "coal")
+    heavy = ("sympy", "matplotlib", "meshcat", "dask", "distributed", "pydantic", "pinocchio", "scipy")
+    heavy += ("coal",)
     code = (
         "import sys, toolkit; "
         f"print([m for m in {heavy!r} if m in sys.modules]); "
