@@ -9,9 +9,12 @@ import pinocchio as pin
 
 from .errors import InputError
 from .robot import Robot
+from .validation import as_count
 
 TOLERANCE = 1e-10
 """The one tolerance every comparison must meet [m, m/rad, N·m]."""
+MAX_SAMPLES = 100_000
+"""Most configurations one check compares (about 20 s on the PHANTOM)."""
 
 
 @dataclass
@@ -67,6 +70,7 @@ def _pinocchio_values(model: pin.Model, data: pin.Data, q: np.ndarray):
     pin.updateFramePlacements(model, data)
     T = data.oMf[fid].homogeneous
     J6 = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    J6 = J6.reshape(6, model.nv)  # a one-joint arm's comes back flat, (6,): it broadcast against (6, 1)
     g = pin.computeGeneralizedGravity(model, data, q)
     return T, J6[:3], g, J6
 
@@ -91,7 +95,12 @@ def check_consistency(robot: Robot, samples: int = 300, seed: int = 0) -> Consis
     analytic against geometric Jacobian;
     against the arm family's closed forms (position, Jacobian, gravity, the PHANTOM's
     vector loop); closed-form IK round trips ``q ∈ ik(fk(q))``.
+
+    Raises:
+        InputError: for ``samples`` outside 1..MAX_SAMPLES or a negative ``seed``.
     """
+    samples = as_count(samples, "samples", minimum=1, maximum=MAX_SAMPLES)
+    seed = as_count(seed, "seed", maximum=2**63 - 1)
     model = robot.pinocchio()
     data = model.createData()
     urdf_model = pin.buildModelFromXML(robot.to_urdf())
@@ -100,7 +109,9 @@ def check_consistency(robot: Robot, samples: int = 300, seed: int = 0) -> Consis
     gaps: dict[str, float] = {}
 
     def record(key: str, a, b) -> None:
-        gaps[key] = max(gaps.get(key, 0.0), float(np.max(np.abs(np.asarray(a) - np.asarray(b)))))
+        a, b = np.asarray(a), np.asarray(b)
+        gap = float(np.max(np.abs(a - b))) if a.shape == b.shape else np.inf  # never broadcast
+        gaps[key] = max(gaps.get(key, 0.0), gap)
 
     cf, P = robot.closed_form, robot.description.params
     frames = _frame_ids(model, robot.frame_names)
@@ -118,7 +129,10 @@ def check_consistency(robot: Robot, samples: int = 300, seed: int = 0) -> Consis
         record("jacobian: pinocchio vs URDF", J_pin, J_urdf)
         record("gravity: pinocchio vs URDF", g_pin, g_urdf)
         record("jacobian: analytic vs geometric", J, robot.jacobian(q, "geometric"))
-        if cf is not None:
+        if robot.closed_form_target == "pose":  # a family found from the kinematics
+            best = min((np.max(np.abs(s - q)) for s in robot.ik(T, q_hint=q)), default=np.inf)
+            record("ik: q in ik(fk(q)) (pose)", best, 0.0)
+        elif cf is not None:
             record("position: casadi vs closed form", T[:3, 3], cf.position(P, q))
             record("jacobian: casadi vs closed form", J, cf.jacobian(P, q))
             record("gravity: casadi vs closed form", g, cf.gravity(P, q))

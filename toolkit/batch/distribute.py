@@ -26,7 +26,7 @@ from typing import Any
 
 from ..errors import ToolkitError
 from ..robot import Robot
-from .chunks import default_workers, ordered
+from .chunks import as_workers, default_workers, ordered
 from .payload import RobotPayload, payload_of, robot_from
 
 
@@ -69,7 +69,7 @@ def dask_client(client: object) -> Iterator[Any]:
     if isinstance(client, str) and "://" in client:
         try:
             opened = distributed.Client(client, timeout=30)
-        except OSError as exc:
+        except (OSError, ValueError, TypeError) as exc:  # unreachable, or an unknown scheme
             raise ToolkitError(f"cannot reach the scheduler {client!r}: {exc}", field="client") from None
         with opened:
             yield opened
@@ -104,7 +104,7 @@ def run_tasks(
         progress: Called with (chunks done, count) after each chunk.
     """
     if client is None:
-        workers = default_workers() if workers is None else workers
+        workers = as_workers(workers)
         results = ordered(lambda k: task(robot, *arguments(k)), count, workers, window)
         yield from _counted(results, count, progress)
         return

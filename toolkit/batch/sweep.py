@@ -47,6 +47,7 @@ from pydantic import BaseModel, ConfigDict, Field, PlainValidator, StrictInt, St
 from ..description import first_error
 from ..errors import ProblemFileError, RobotFileError
 from ..robot import Robot, load_robot
+from ..validation import is_file
 from ..yamlio import load_yaml
 from .capability import isotropic_forces
 from .dexterity import gci
@@ -237,7 +238,7 @@ def load_sweep(path: str | Path) -> Sweep:
 
 def _spec(path: Path, file: str) -> SweepSpec:
     """The file's contents, checked against the schema."""
-    if not path.is_file():
+    if not is_file(path):
         raise SweepFileError("no such sweep file", file=file)
     raw = load_yaml(path, SweepFileError)
     if not isinstance(raw, dict):
@@ -342,7 +343,7 @@ def box_points(box, points: int) -> np.ndarray:
 def box_isotropic_force(robot: Robot, points: np.ndarray) -> tuple[float, float]:
     """(the smallest over the points of the best isotropic force there [N], the share of points
     reached): the best over the IK solutions within the limits at each point."""
-    if robot.closed_form is not None:
+    if robot.closed_form_target == "position":
         solutions = [robot.ik(p) for p in points]
         owner = np.array([k for k, s in enumerate(solutions) for _ in s], dtype=int)
         q = np.array([q for s in solutions for q in s]).reshape(-1, robot.dof)
