@@ -346,3 +346,37 @@ def test_obstacle_poses_and_sizes_are_checked():
     ball = Sphere(0.1)
     ball.pose = (0.1, 0.2, 0.3)
     np.testing.assert_array_equal(ball.pose[:3, 3], [0.1, 0.2, 0.3])
+
+
+def test_the_avoidance_scene_draws_each_shape_where_coal_checks_it(shapes):
+    """Each link shape's node, at the animation's end, sits at the link's CasADi frame times the
+    shape's placement in the file (capsule ends at ± half its length along the node's z), the
+    sphere at its pose; the legend gives the closest distance along the path."""
+    from toolkit.geometry.draw import avoidance_scene
+
+    ball = Sphere(0.05, (0.3, 0.2, 0.3))
+    qs = np.array(random_q(shapes, 5, seed=4))
+    view = avoidance_scene(shapes, qs, [("robot", ball)], target=[0.3, 0.2, 0.2])
+    try:
+        state = view.state()
+        from toolkit.geometry.scene import link_geometries
+
+        geometries = {g.name: g for items in link_geometries(shapes).values() for g in items}
+        drawn = [p for p in state.objects if p.startswith("/meshcat/world/collision/")]
+        nodes = {p.split("/")[4]: "/".join(p.split("/")[:5]) for p in drawn}
+        assert len(nodes) == len(geometries) + 1
+        for node, path in nodes.items():
+            name = node.split("_", 1)[1].replace("_", "/")
+            got = state.pose(path, end=True)
+            if name == "sphere":
+                np.testing.assert_allclose(got, ball.pose, atol=1e-12)
+                continue
+            g = geometries[name]
+            np.testing.assert_allclose(got, shapes.frame(g.link, qs[-1]) @ g.shape.placement, atol=1e-9)
+            if g.shape.kind == "capsule":
+                end = state.pose(f"{path}/end1", end=True)
+                np.testing.assert_allclose(end, got @ _pose(np.eye(3), [0, 0, g.shape.length / 2]), atol=1e-9)
+        closest = min(shapes.distances(q, [("robot", ball)]).distance.min() for q in qs)
+        assert f"closest along the path {closest * 1e3:.1f} mm" in view.legend_text()
+    finally:
+        view.close()
