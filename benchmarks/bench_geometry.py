@@ -15,6 +15,10 @@ Run on a quiet machine: ``.venv/bin/python benchmarks/bench_geometry.py [runs]``
   collision-free start toward a target behind a sphere or a capsule 1–3 cm beyond the tool's
   shapes), ``runs`` per arm: a run succeeds when no step fails and no step ends with a pair
   closer than ``min_distance − 1e-6 m``; violations count the steps that do.
+- **haptic mesh**: the haptic loop at 1 kHz (realtime, ``HAPTIC_SECONDS``) on the simulated
+  Omni, its hand pressing 8 mm into a 5,000-triangle torus (``tests/meshes/make_torus.py``,
+  100 × 25 quads) and sliding along it: the tick's work p50 and p99 (read, proxy, allocation,
+  command), the overruns (no watchdog: a busy machine's late ticks are counted, not fatal).
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ from peers import median_us
 
 import toolkit
 from toolkit.geometry import Capsule, Sphere
+from toolkit.haptics import HapticLoop, Mesh, Scene, SimulatedDevice, UserHand
 from toolkit.ik.limits import default_constraints
 from toolkit.ik.tasks import PoseTask
 
@@ -44,6 +49,7 @@ DT = 1e-3
 Q_UR5 = np.array([0.1, -1.2, 1.5, -0.8, 1.4, 0.3])
 D_MIN = 0.01
 ROUNDS = 3
+HAPTIC_SECONDS = 10.0
 
 
 class PinkBarrier:
@@ -141,11 +147,41 @@ def tracking(name: str, runs: int, steps_per_run: int = 40) -> dict[str, float]:
     return {"success": good / runs, "violations": violations, "failed": failed, "worst_m": worst}
 
 
+def haptic_mesh(seconds: float = HAPTIC_SECONDS) -> dict[str, float]:
+    """The haptic loop's tick work [µs] on the simulated Omni pressing a 5,000-triangle torus."""
+    sys.path.insert(0, str(ROBOTS.parent / "meshes"))
+    from make_torus import torus
+
+    robot = toolkit.load_robot("omni")
+    q0 = np.array([0.0, 0.6, 0.4])
+    path = [(0.0, 0.0, 0.0, 0.0)]
+    for k in range(int(seconds) + 1):  # press in, slide 2 cm along the tube and back, again
+        path += [(k + 0.3, 0.0, 0.0, -0.008), (k + 0.6, 0.0, 0.02, -0.008), (k + 1.0, 0.0, 0.0, 0.0)]
+    device = SimulatedDevice(robot, q0, hand=UserHand(path=tuple(path)), velocity_cutoff=50.0)
+    p0 = device.tool_position()
+    vertices, faces = torus(0.06, 0.02, 100, 25)
+    centre = p0 - [0.06, 0.0, 0.02 + 0.002]  # the tube's top 2 mm under the tool, along y there
+    mesh = Mesh((vertices, faces), stiffness=500.0, friction=0.3, pose=centre)
+    assert len(mesh.faces) == 5000
+    result = HapticLoop(device, Scene([mesh]), rate=1000.0, watchdog=None).run(seconds, realtime=True)
+    t = result.timing
+    contact = float(np.mean(np.linalg.norm(result.forces, axis=1) > 0))
+    return {
+        "work_p50_us": t.work_p50 * 1e6,
+        "work_p99_us": t.work_p99 * 1e6,
+        "p99_us": t.p99 * 1e6,
+        "overruns": t.overruns,
+        "ticks": t.ticks,
+        "in_contact": contact,
+    }
+
+
 def main(runs: int = 1000) -> dict:
     logging.disable(logging.WARNING)  # pink logs each step that leaves a joint limit
     results: dict = {"geometry_step_us": steps(), "geometry_tracking": {}}
     for name in ("ur5", "panda"):
         results["geometry_tracking"][name] = tracking(name, runs)
+    results["geometry_haptic_mesh"] = haptic_mesh()
     results["mink"] = all(importlib.util.find_spec(m) for m in ("mink", "mujoco"))
     print_table(results, runs)
     return results
@@ -168,7 +204,11 @@ def print_table(results: dict, runs: int) -> None:
         f"| collision-free IK success ({runs} runs per arm) | – | 100 %, zero violations | "
         f"{100 * success:.1f} %, {violations} violations |"
     )
-    print("| haptic tick, 5,000-triangle mesh, 1 kHz | CHAI3D | work p99 ≤ 150 µs | not built |")
+    h = results["geometry_haptic_mesh"]
+    print(
+        f"| haptic tick, 5,000-triangle mesh, 1 kHz | CHAI3D | work p99 ≤ 150 µs | "
+        f"work p99 {h['work_p99_us']:.0f} µs (p50 {h['work_p50_us']:.0f}) |"
+    )
     print("\nUR5 step, 20 mm circle, dt = 1 ms (medians of 3 × 2000 calls, µs)")
     for label, value in us.items():
         print(f"  {label:<32} {value:8.1f}")
@@ -178,6 +218,10 @@ def print_table(results: dict, runs: int) -> None:
             f"  {name:6} success {100 * r['success']:5.1f} %  violating steps {r['violations']}  "
             f"failed steps {r['failed']}  worst distance {r['worst_m'] * 1e3:.4f} mm"
         )
+    print(
+        f"haptic mesh: {h['ticks']} ticks at 1 kHz, {100 * h['in_contact']:.0f} % in contact, "
+        f"tick p99 {h['p99_us']:.0f} µs, {h['overruns']} overruns"
+    )
     if not results["mink"]:
         print("  (mink and mujoco are not installed here: pink is the anchor)")
 

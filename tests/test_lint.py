@@ -33,6 +33,7 @@ CORE = [
     "toolkit/cache.py",
     "toolkit/haptics/loop.py",
     "toolkit/geometry",
+    "toolkit/haptics/mesh.py",
 ]
 MAX_FUNCTION_LINES = 60
 

@@ -4,7 +4,8 @@
   (:mod:`.capability`), and :func:`capability_map` over a slice of the workspace;
 - :class:`Device`, :class:`SimulatedDevice`, :class:`UserHand`, :class:`OpenHapticsDevice`
   (:mod:`.device`);
-- :class:`Scene` of :class:`Plane`, :class:`Sphere`, :class:`Box` and the fixtures
+- :class:`Scene` of :class:`Plane`, :class:`Sphere`, :class:`Box`, :class:`Mesh` (:mod:`.mesh`)
+  and the fixtures
   :class:`GuidanceLine`, :class:`GuidancePath` (:mod:`.shapes`), rendered by a
   :class:`Proxy` (:mod:`.proxy`);
 - :func:`passivity_bound` and the :class:`PassivityController` (:mod:`.passivity`);
@@ -16,6 +17,7 @@ Plots (:mod:`.plots`) and meshcat drawing (:mod:`.draw`) are imported on use.
 from .capability import CapabilityMap, ForceCapability, ForceEllipsoid, capability_map, force_capability
 from .device import Device, OpenHapticsDevice, SimulatedDevice, UserHand
 from .loop import HapticLoop, LoopResult, LoopTiming, TickState
+from .mesh import Mesh
 from .passivity import PassivityController, passivity_bound
 from .proxy import Contact, Proxy
 from .shapes import Box, Fixture, GuidanceLine, GuidancePath, Plane, Scene, Shape, Sphere
@@ -34,6 +36,7 @@ __all__ = [
     "HapticLoop",
     "LoopResult",
     "LoopTiming",
+    "Mesh",
     "OpenHapticsDevice",
     "PassivityController",
     "Plane",

@@ -119,14 +119,26 @@ class Contact:
         )
 
 
-def _project(goal: Vector, N: list[Vector], h: list[float]):
+MANY_PLANES = 4
+"""Above this many planes (a mesh's faces), :func:`_project` uses the active-set method."""
+
+
+def _project(goal: Vector, N: list[Vector], h: list[float], start: Vector | None = None):
     """The point y of ``{y : N y ≥ h}`` nearest ``goal`` and its multipliers: (y, active, λ),
     or None if no active set passes the KKT test (round-off at a degenerate corner).
 
     The optimum's active set holds a constraint that ``goal`` violates; sets of one, two and
     three planes are tried in that order (the unit normals make one plane's λ its violation).
-    One plane and two (an edge) in plain floats, three (a corner) with numpy.
+    One plane and two (an edge) in plain floats, three (a corner) with numpy. More than
+    ``MANY_PLANES`` planes (a mesh's faces) and a ``start`` that holds them: :func:`_active_set`.
     """
+    if len(h) > MANY_PLANES and start is not None:
+        return _active_set(goal, start, N, h)
+    return _project_few(goal, N, h)
+
+
+def _project_few(goal: Vector, N: list[Vector], h: list[float]):
+    """:func:`_project` by trying the active sets of one, two and three planes."""
     m = len(h)
     if m == 0:
         return goal, (), ()
@@ -169,6 +181,70 @@ def _project(goal: Vector, N: list[Vector], h: list[float]):
         if float(np.min(Na @ y - ha)) >= tol:
             return tuple(y.tolist()), S, tuple(np.maximum(lam, 0.0).tolist())
     return None
+
+
+def _active_set(goal: Vector, start: Vector, N: list[Vector], h: list[float]):
+    """:func:`_project` over many planes, from a point ``start`` that holds them (the proxy):
+    the primal active-set method (Nocedal & Wright, §16.5). Each pass projects ``goal`` onto
+    the working planes as equalities, walks there until a plane blocks (it joins the set) or,
+    there already, drops the plane of most negative multiplier; the set never exceeds three
+    planes in 3-D. None at a degenerate corner (then the proxy holds still)."""
+    tol = 1e-12 * (1.0 + max(map(abs, h)))
+    y, work, same = start, [], set()
+    for _ in range(4 * len(h) + 8):
+        solved = _on_planes(goal, [N[i] for i in work], [h[i] for i in work])
+        if solved is None:
+            return None
+        target, lam = solved
+        d0, d1, d2 = target[0] - y[0], target[1] - y[1], target[2] - y[2]
+        length = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        if length <= tol:
+            if not work or min(lam) >= -1e-15:
+                return target, tuple(work), tuple(max(v, 0.0) for v in lam)
+            del work[lam.index(min(lam))]
+            continue
+        t, block = _ratio_test(y, (d0, d1, d2), length, N, h, work, same)
+        y = (y[0] + t * d0, y[1] + t * d1, y[2] + t * d2)
+        if block >= 0:
+            b0, b1, b2 = N[block]
+            if any(b0 * N[i][0] + b1 * N[i][1] + b2 * N[i][2] > 1 - 1e-12 for i in work):
+                same.add(block)  # the plane of one held (a flat mesh's faces): nothing new
+            elif len(work) == 3:
+                return None
+            else:
+                work.append(block)
+    return None
+
+
+def _ratio_test(y: Vector, d: Vector, length: float, N, h, work: list[int], same: set[int]):
+    """How far along d from y (t ≤ 1) before a plane outside the working set blocks, and which
+    (−1: none); rates within round-off of 0 (a plane along d) do not block."""
+    t, block = 1.0, -1
+    d0, d1, d2 = d
+    floor = -1e-12 * length
+    for i, ((n0, n1, n2), hi) in enumerate(zip(N, h)):
+        rate = n0 * d0 + n1 * d1 + n2 * d2
+        if rate < floor and i not in work and i not in same:
+            step = max(0.0, (hi - (n0 * y[0] + n1 * y[1] + n2 * y[2])) / rate)
+            if step < t:
+                t, block = step, i
+    return t, block
+
+
+def _on_planes(goal: Vector, N: list[Vector], h: list[float]):
+    """The point nearest ``goal`` on the planes ``N y = h`` (0 to 3 of them) and its
+    multipliers, of any sign: (y, λ) with ``y = goal + Σ λ_i n_i``; None if they are dependent."""
+    if not N:
+        return goal, []
+    if len(N) == 1:
+        (n0, n1, n2), r = N[0], N[0][0] * goal[0] + N[0][1] * goal[1] + N[0][2] * goal[2] - h[0]
+        return (goal[0] - r * n0, goal[1] - r * n1, goal[2] - r * n2), [-r]
+    A, g = np.array(N), np.array(goal)
+    G = A @ A.T
+    if abs(np.linalg.det(G)) < 1e-12:
+        return None
+    lam = np.linalg.solve(G, np.array(h) - A @ g)
+    return tuple((g + A.T @ lam).tolist()), lam.tolist()
 
 
 def _inside(y: Vector, N: list[Vector], h: list[float], tol: float) -> bool:
@@ -235,6 +311,8 @@ class Proxy:
         self.skin = as_positive(skin, "skin", allow_zero=True)
         self._x = self._outside(_as_point(position, "position"))
         self.in_contact = False
+        self._faceted = any(shape.faceted for shape in scene.shapes)
+        self._free: Vector | None = None
 
     @property
     def position(self) -> np.ndarray:
@@ -261,18 +339,31 @@ class Proxy:
         """Put the proxy at ``position`` (moved out of the shapes), out of contact."""
         self._x = self._outside(_as_point(position, "position"))
         self.in_contact = False
+        self._free = None
 
-    def _planes(self, x: Vector, reach: float) -> tuple[list[Vector], list[float], list[int]]:
+    def _planes(self, x: Vector, reach: float) -> tuple[list[Vector], list[float], list[int], float]:
+        """The supporting planes at x of the shapes within ``reach`` (rows n_i, offsets, shape
+        indices) and how far from x a move may go with them (inf, or a mesh's reach)."""
         rows, offsets, which = [], [], []
         skin = self.skin
         near = reach + 2 * skin
+        limit = math.inf
         for k, shape in enumerate(self.scene.shapes):
+            if shape.faceted:  # a mesh: the plane of each face near x (toolkit.haptics.mesh)
+                radius = min(near, shape.reach)
+                if radius < near:
+                    limit = min(limit, radius - 2 * skin)
+                N, h = shape.planes(x, radius)
+                rows += N
+                offsets += [v + skin for v in h]
+                which += [k] * len(N)
+                continue
             c, n, d = shape.support_values(x)
             if d <= near:
                 rows.append(n)
                 offsets.append(n[0] * c[0] + n[1] * c[1] + n[2] * c[2] + skin)
                 which.append(k)
-        return rows, offsets, which
+        return rows, offsets, which, limit
 
     def _slide(self, start: Vector, goal: Vector, path: list):
         """Steps 1–3 from ``start`` towards ``goal``: (position, shape indices, normals, λ); the
@@ -281,29 +372,48 @@ class Proxy:
         shapes = self.scene.shapes
         active, normals, lam = (), (), ()
         for _ in range(self.iterations):
-            N, h, which = self._planes(x, _distance(goal, x))
-            solved = _project(goal, N, h)
+            N, h, which, limit = self._planes(x, _distance(goal, x))
+            solved = _project(goal, N, h, x)
             if solved is None:
                 break
             y, S, lam = solved
+            moved = _distance(y, x)
+            if moved > limit:  # beyond a mesh's reach: go that far (still outside), look again
+                f = limit / moved
+                x = (x[0] + f * (y[0] - x[0]), x[1] + f * (y[1] - x[1]), x[2] + f * (y[2] - x[2]))
+                path.append(x)
+                active, normals, lam = (), (), ()
+                continue
             if len(S) == 1:
                 active, normals = (which[S[0]],), (N[S[0]],)
                 flat = shapes[active[0]].flat
             else:
                 active, normals = tuple(which[i] for i in S), tuple(N[i] for i in S)
                 flat = all(shapes[i].flat for i in active)
-            moved = _distance(y, x)
             x = y
             path.append(y)
             if not S or moved < 1e-12 or flat:
                 break  # free, still, or on planes only (their linearisation is exact)
         return x, active, normals, lam
 
+    def _frictionless(self, previous: Vector, goal: Vector, path: list):
+        """x_f and its contact (:meth:`_slide`). With a mesh, in contact, x_f slides on from
+        the last x_f (the proxy may stick far from it, beyond the mesh's reach); out of contact
+        then, it slides again from the proxy, so that ``path`` is the proxy's own way."""
+        start = self._free if self._faceted and self.in_contact and self._free is not None else previous
+        found = self._slide(start, goal, path)
+        if start is not previous and not found[1]:
+            del path[1:]
+            found = self._slide(previous, goal, path)
+        self._free = found[0]
+        return found
+
     def _first_touch(self, start: Vector, goal: Vector) -> Vector:
         """Where the straight path from ``start`` to ``goal`` first meets the planes at ``start``."""
         d0, d1, d2 = goal[0] - start[0], goal[1] - start[1], goal[2] - start[2]
-        N, h, _ = self._planes(start, math.sqrt(d0 * d0 + d1 * d1 + d2 * d2))
-        t = 1.0
+        length = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        N, h, _, limit = self._planes(start, length)
+        t = 1.0 if length <= limit else limit / length
         for (n0, n1, n2), hi in zip(N, h):
             rate = n0 * d0 + n1 * d1 + n2 * d2
             if rate < 0:
@@ -317,7 +427,7 @@ class Proxy:
         v = (0.0, 0.0, 0.0) if velocity is None else _as_point(velocity, "velocity")
         previous = self._x
         path = [previous]
-        x_f, active, normals, lam = self._slide(previous, goal, path)
+        x_f, active, normals, lam = self._frictionless(previous, goal, path)
         shapes = self.scene.shapes
         proxy, sticking = x_f, False
         if active:
@@ -336,7 +446,7 @@ class Proxy:
                     proxy = self._slide(anchor, target, path)[0]
             # outside by construction (planes with a skin of 1e-9 m against round-off of 1e-16);
             # should that ever fail, keep the previous position, which is outside
-            if any(s.support_values(proxy)[2] < 0 for s in shapes):
+            if any(s.behind(proxy) for s in shapes):
                 proxy, sticking = previous, True
                 path.append(previous)
         self._x = proxy

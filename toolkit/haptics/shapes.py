@@ -65,6 +65,8 @@ class Shape:
     name: str
     flat = False
     """Whether the shape is a single plane (its supporting plane never changes)."""
+    faceted = False
+    """Whether the proxy takes the shape's planes face by face (a :class:`toolkit.haptics.mesh.Mesh`)."""
 
     def support(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """(closest surface point c [m], outward unit normal n, signed distance [m]) for x."""
@@ -87,6 +89,10 @@ class Shape:
     def signed_distance(self, x) -> float:
         """Distance of x from the shape [m]; negative inside (minus the depth)."""
         return self.support(as_vector(x, 3, "x"))[2]
+
+    def behind(self, x) -> bool:
+        """Whether x (3 floats) is inside the solid: the proxy's last check of each tick."""
+        return self.support_values(x)[2] < 0
 
     def contains(self, x) -> bool:
         """Whether x is strictly inside the solid."""

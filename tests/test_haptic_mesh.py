@@ -1,0 +1,149 @@
+"""The haptic ``Mesh``: its distances against a box's closed form, a flat mesh rendering as the
+plane does, and the proxy never inside a non-convex mesh (checked by winding numbers written
+here, not by the code under test)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import toolkit
+from toolkit.haptics import Box, Mesh, Plane, Proxy, Scene
+
+from .meshes.make_torus import torus
+
+TORUS = Path(__file__).parent / "meshes" / "torus.stl"
+BOX_FACES = np.array(
+    [[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1]]
+    + [[2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]]
+)
+
+
+def box_mesh(half) -> tuple[np.ndarray, np.ndarray]:
+    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+    return corners * half, BOX_FACES
+
+
+def winding_numbers(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """The generalised winding number of each point: the solid angles of the faces seen from
+    it over 4π (Van Oosterom & Strackee 1983), 1 inside a closed outward mesh, 0 outside."""
+    out = []
+    for p in np.atleast_2d(points):
+        a, b, c = (vertices[faces[:, k]] - p for k in range(3))
+        la, lb, lc = (np.linalg.norm(v, axis=1) for v in (a, b, c))
+        det = np.einsum("ij,ij->i", a, np.cross(b, c))
+        den = la * lb * lc + lc * np.einsum("ij,ij->i", a, b)
+        den += la * np.einsum("ij,ij->i", b, c) + lb * np.einsum("ij,ij->i", c, a)
+        out.append(2 * np.arctan2(det, den).sum() / (4 * np.pi))
+    return np.array(out)
+
+
+def test_the_mesh_of_a_box_has_the_boxs_distances_and_normals():
+    """12 triangles of a box: signed distance (inside too), nearest point and normal outside
+    equal the Box shape's closed form to 1e-12, at 3,000 random points around and in it."""
+    half = np.array([0.05, 0.04, 0.03])
+    mesh, box = Mesh(box_mesh(half)), Box([0, 0, 0], half)
+    rng = np.random.default_rng(4)
+    for x in rng.uniform(-0.09, 0.09, (3000, 3)):
+        c1, n1, d1 = mesh.support_values(x.tolist())
+        c2, n2, d2 = box.support_values(x.tolist())
+        assert abs(d1 - d2) <= 1e-12, (x, d1, d2)
+        if d2 > 1e-9:
+            np.testing.assert_allclose(c1, c2, atol=1e-12)
+            np.testing.assert_allclose(n1, n2, atol=1e-9)
+
+
+def plate(size: float = 0.08, cells: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """A flat square mesh on z = 0 of cells × cells squares (2 triangles each), normals +z."""
+    s = np.linspace(-size, size, cells + 1)
+    X, Y = np.meshgrid(s, s, indexing="ij")
+    vertices = np.column_stack([X.ravel(), Y.ravel(), np.zeros(X.size)])
+    faces = []
+    for i in range(cells):
+        for j in range(cells):
+            a, b, c, d = (
+                i * (cells + 1) + j,
+                (i + 1) * (cells + 1) + j,
+                (i + 1) * (cells + 1) + j + 1,
+                i * (cells + 1) + j + 1,
+            )
+            faces += [[a, b, c], [a, c, d]]
+    return vertices, np.array(faces)
+
+
+@pytest.mark.parametrize("friction", [0.0, 0.6])
+def test_a_flat_mesh_renders_as_the_plane(friction):
+    """128 coplanar triangles against Plane(z ≥ 0) with the same material: over 3,000 ticks of a
+    hand pressing in up to 6 mm and sliding across the triangles' edges and vertices (steps
+    under 0.6 mm), the proxies agree to 1e-12 m and the forces to 1e-9 N."""
+    material = {"stiffness": 800.0, "damping": 2.0, "friction": friction}
+    flat = Proxy(Scene([Mesh(plate(), **material)]), [0.0, 0.0, 0.01])
+    plane = Proxy(Scene([Plane([0, 0, 1], 0.0, **material)]), [0.0, 0.0, 0.01])
+    rng = np.random.default_rng(9)
+    goal, worst, touching = np.array([0.0, 0.0, 0.01]), 0.0, 0
+    for k in range(3000):
+        aim = np.array([0.04 * np.sin(k / 170), 0.04 * np.cos(k / 230), -0.006 * (1 + np.sin(k / 90))])
+        goal = goal + np.clip(0.05 * (aim - goal) + rng.normal(0, 2e-4, 3), -3e-4, 3e-4)
+        velocity = rng.normal(0, 0.05, 3)
+        a, b = flat.update(goal, velocity), plane.update(goal, velocity)
+        np.testing.assert_allclose(a.proxy, b.proxy, rtol=0, atol=1e-12)
+        worst = max(worst, float(np.abs(a.force - b.force).max()))
+        touching += bool(b.shapes)
+    assert worst <= 1e-9, worst
+    assert touching > 1000  # in contact most of the time, the forces newtons
+
+
+@pytest.mark.parametrize("friction", [0.0, 0.5])
+def test_the_proxy_never_ends_inside_the_torus(friction):
+    """100 random hand paths of 50 ticks (5,000 ticks per friction) through the shipped torus
+    (non-convex: its hole, its saddle): every point the proxy passes through has winding
+    number 0 (outside); the hand goes well inside, and the force pushes out."""
+    mesh = Mesh(TORUS, stiffness=600.0, friction=friction)
+    vertices, faces = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    rng = np.random.default_rng(17 + int(10 * friction))
+    deepest, pushed = 0.0, 0
+    for _ in range(100):
+        start = rng.normal(size=3)
+        start = 0.09 * start / np.linalg.norm(start)
+        proxy, goal = Proxy(Scene([mesh]), start), start.copy()
+        aim = rng.uniform(-0.06, 0.06, 3) * [1.0, 1.0, 0.3]
+        for _ in range(50):
+            goal = goal + np.clip(0.15 * (aim - goal), -0.003, 0.003) + rng.normal(0, 0.0008, 3)
+            contact = proxy.update(goal)
+            points = np.array(contact.path)
+            assert np.all(np.abs(winding_numbers(points, vertices, faces)) < 0.5), points
+            if contact.shapes:
+                deepest = max(deepest, contact.penetration)
+                pushed += float(contact.force @ (contact.proxy - goal)) > 0
+    assert deepest > 0.005 and pushed > 100
+
+
+def test_the_shipped_torus_is_the_scripts_and_reads_as_its_arrays():
+    """coal's loader reads the STL's 576 faces; the mesh from the script's arrays has the same
+    triangles (to float32 rounding) and the same signed distances (1e-7 m)."""
+    from_file = Mesh(TORUS)
+    from_arrays = Mesh(torus())
+    assert len(from_file.faces) == len(from_arrays.faces) == 576
+    rng = np.random.default_rng(2)
+    for x in rng.uniform(-0.07, 0.07, (200, 3)):
+        assert abs(from_file.support_values(x.tolist())[2] - from_arrays.support_values(x.tolist())[2]) < 1e-7
+
+
+@pytest.mark.parametrize(
+    ("args", "field"),
+    [
+        (("no/such/mesh.stl",), "path"),
+        (((np.zeros((3, 3)), np.array([[0, 1, 5]])),), "faces"),
+        (((np.array([[0.0, 0, 0], [1, 0, 0], [2, 0, 0]]), np.array([[0, 1, 2]])),), "faces"),
+        ((box_mesh(0.1),), "reach"),
+        (("a string that is not a file",), "path"),
+        ((42,), "source"),
+    ],
+)
+def test_bad_meshes_are_refused_naming_the_field(args, field):
+    kwargs = {"reach": 0.0} if field == "reach" else {}
+    with pytest.raises(toolkit.InputError) as info:
+        Mesh(*args, **kwargs)
+    assert info.value.field == field, str(info.value)
