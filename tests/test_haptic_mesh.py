@@ -147,3 +147,26 @@ def test_bad_meshes_are_refused_naming_the_field(args, field):
     with pytest.raises(toolkit.InputError) as info:
         Mesh(*args, **kwargs)
     assert info.value.field == field, str(info.value)
+
+
+def test_a_mesh_is_drawn_as_its_triangles():
+    """The haptic scene's drawing of a mesh holds its vertices and faces (meshcat's buffers)."""
+    from toolkit.haptics.draw import draw_haptic_scene
+    from toolkit.viewer import Scene as View
+
+    vertices, faces = box_mesh(0.05)
+    view = View("a box mesh")
+    try:
+        path = np.zeros((2, 3)) + 0.1
+        draw_haptic_scene(
+            view, {"haptic_scene": Scene([Mesh((vertices, faces))]), "proxy_path": path, "device_path": path}
+        )
+        data = view.state().objects["/meshcat/world/haptics/shape0"]["geometries"][0]["data"]
+        drawn_vertices = np.frombuffer(
+            data["attributes"]["position"]["array"].data, dtype=np.float32
+        ).reshape(-1, 3)
+        drawn_faces = np.frombuffer(data["index"]["array"].data, dtype=np.uint32).reshape(-1, 3)
+        np.testing.assert_allclose(drawn_vertices, vertices, atol=1e-7)
+        np.testing.assert_array_equal(drawn_faces, faces)
+    finally:
+        view.close()

@@ -1,15 +1,16 @@
 """The meshcat scene of a haptics problem: its shapes, fixtures, the proxy's path and the device's,
 drawn with :class:`toolkit.viewer.Scene`'s primitives (meshcat loads on use).
 
-Colours: shapes orange (translucent), fixtures magenta, the proxy's path green and its last
-position a green ball, the device's tool path blue; capability problems: the polytope's
-vertices as small red balls around the tool point, scaled to 1 cm per newton.
+Colours: shapes orange (translucent; a mesh its triangles), fixtures magenta, the proxy's path
+green and its last position a green ball, the device's tool path blue; capability problems: the
+polytope's vertices as small red balls around the tool point, scaled to 1 cm per newton.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from .mesh import Mesh
 from .shapes import Box, GuidanceLine, GuidancePath, Plane, Sphere
 
 SHAPE, FIXTURE, PROXY, DEVICE = 0xF08C00, 0xC000C0, 0x2A9D3A, 0x1F5FD0
@@ -53,6 +54,11 @@ def _shapes(scene, haptic_scene, near: np.ndarray) -> list[np.ndarray]:
         elif isinstance(shape, Box):
             node.set_object(g.Box(list(2 * shape.half_sizes)), material)
             T[:3, :3], T[:3, 3] = shape.rotation, shape.centre
+        elif isinstance(shape, Mesh):  # its triangles, in world coordinates already
+            node.set_object(
+                g.TriangularMeshGeometry(np.asarray(shape.vertices), np.asarray(shape.faces)), material
+            )
+            points += [shape.vertices.min(axis=0), shape.vertices.max(axis=0)]
         elif isinstance(shape, Plane):  # a thin slab just inside the solid, centred under the proxy
             node.set_object(g.Box([PLANE_SIZE, PLANE_SIZE, 0.002]), material)
             z_to_y = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])
