@@ -24,6 +24,7 @@ inside; its sign then says on which side of the nearest face x is.
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -252,14 +253,20 @@ class Mesh(Shape):
         object.__setattr__(self, "_request", request)
         object.__setattr__(self, "_identity", coal.Transform3s())
         object.__setattr__(self, "_coal", coal)
+        object.__setattr__(self, "_queries", threading.local())
 
     # -- queries --------------------------------------------------------------------------
     def near(self, x, radius: float) -> list[int]:
         """Indices of the faces within ``radius`` [m] of x (coal's BVH, a sphere query), sorted."""
-        coal = self._coal
-        result = coal.CollisionResult()
-        ball = coal.Transform3s(np.eye(3), np.asarray(x, dtype=float))
-        coal.collide(coal.Sphere(radius), ball, self._bvh, self._identity, self._request, result)
+        query = self._queries.__dict__
+        if "ball" not in query:  # this thread's coal objects, made once
+            coal = self._coal
+            query.update(ball=coal.Sphere(radius), at=coal.Transform3s(), result=coal.CollisionResult())
+        ball, at, result = query["ball"], query["at"], query["result"]
+        ball.radius = radius
+        at.setTranslation(np.array(x, dtype=float))
+        result.clear()
+        self._coal.collide(ball, at, self._bvh, self._identity, self._request, result)
         return sorted({contact.b2 for contact in result.getContacts()})
 
     def planes(self, x, radius: float) -> tuple[list, list]:
