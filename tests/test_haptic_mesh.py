@@ -196,3 +196,19 @@ def test_threads_sharing_a_mesh_render_as_one_thread_does():
         t.join()
     for a, b in zip(alone, together):
         np.testing.assert_array_equal(a, b)
+
+
+def test_a_reused_face_query_holds_every_face_a_new_one_finds():
+    """Along a random walk over the torus, the faces the proxy's planes come from (a query
+    reused while its ball holds the new one) include every face coal finds afresh."""
+    mesh = Mesh(torus(0.04, 0.015, 60, 30))
+    rng = np.random.default_rng(8)
+    x, reused = np.array([0.04, 0.0, 0.0152]), 0
+    for _ in range(2000):
+        x = x + rng.normal(0, 0.0003, 3)
+        radius = float(rng.uniform(1e-4, mesh.reach))
+        before = mesh._queries.__dict__.get("last")
+        found = set(mesh._candidates(x, radius))
+        reused += mesh._queries.__dict__.get("last") is before
+        assert set(mesh.near(x, radius)) <= found
+    assert reused > 500

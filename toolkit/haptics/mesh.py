@@ -39,6 +39,8 @@ FLAT_TOL = 1e-12
 """Largest difference of two unit face normals that are one plane's."""
 DEFAULT_REACH = 0.002
 """Radius of the faces' query about the proxy [m] (its moves are capped to it)."""
+QUERY_MARGIN = 0.5
+"""A face query looks this many reaches farther than asked, for the next ones to reuse it."""
 BEHIND_RADIUS = 1e-6
 """How near a face :meth:`Mesh.behind` looks [m]: round-off puts the proxy no farther behind."""
 MAX_FACES = 2_000_000
@@ -269,13 +271,28 @@ class Mesh(Shape):
         self._coal.collide(ball, at, self._bvh, self._identity, self._request, result)
         return sorted({contact.b2 for contact in result.getContacts()})
 
+    def _candidates(self, x, radius: float) -> list[int]:
+        """Faces among which lie all those within ``radius`` of x: this thread's last query's
+        when its ball holds this one (a face within r of x is within r + |x − x'| of x'), else
+        a new query with ``QUERY_MARGIN`` × reach to spare."""
+        query = self._queries.__dict__
+        last = query.get("last")
+        if last is not None:
+            (l0, l1, l2), reach, faces = last
+            if math.sqrt((x[0] - l0) ** 2 + (x[1] - l1) ** 2 + (x[2] - l2) ** 2) + radius <= reach:
+                return faces
+        reach = radius + QUERY_MARGIN * self.reach
+        faces = self.near(x, reach)
+        query["last"] = ((float(x[0]), float(x[1]), float(x[2])), reach, faces)
+        return faces
+
     def planes(self, x, radius: float) -> tuple[list, list]:
         """The supporting planes of the faces within ``radius`` of x: (unit normals n_i as
         3-tuples, offsets n_i · c_i [m]) with c_i the face's point nearest x."""
         rows, offsets = [], []
         x0, x1, x2 = x
         corners, normals, flat = self._corners, self._normal_tuples, self._flat_rows
-        for f in self.near(x, radius):
+        for f in self._candidates(x, radius):
             a, b, c = corners[f]
             (c0, c1, c2), feature = closest_point(x, a, b, c)
             g0, g1, g2 = x0 - c0, x1 - c1, x2 - c2
@@ -318,11 +335,11 @@ class Mesh(Shape):
         pseudo-normal): the proxy's check against round-off, which only a face that near can
         put it behind (its moves cross no face)."""
         best, sign = math.inf, 0.0
-        for f in self.near(x, BEHIND_RADIUS):
+        for f in self._candidates(x, BEHIND_RADIUS):
             (c0, c1, c2), feature = closest_point(x, *self._corners[f])
             g = (x[0] - c0, x[1] - c1, x[2] - c2)
             d = g[0] * g[0] + g[1] * g[1] + g[2] * g[2]
-            if d < best:
+            if d < best and d <= BEHIND_RADIUS * BEHIND_RADIUS:
                 best, sign = d, float(self._pseudo[f, feature] @ g)
         return sign < 0
 
