@@ -251,6 +251,9 @@ class Mesh(Shape):
         object.__setattr__(self, "_flat_rows", flat.tolist())
         object.__setattr__(self, "_corners", [tuple(map(tuple, t)) for t in np.stack([a, b, c], 1).tolist()])
         object.__setattr__(self, "_normal_tuples", [tuple(n) for n in normals.tolist()])
+        centroid = (a + b + c) / 3
+        spread = np.max([np.linalg.norm(v - centroid, axis=1) for v in (a, b, c)], axis=0) * (1 + 1e-12)
+        object.__setattr__(self, "_balls", [(*m, r) for m, r in zip(centroid.tolist(), spread.tolist())])
         object.__setattr__(self, "_bvh", model)
         object.__setattr__(self, "_request", request)
         object.__setattr__(self, "_identity", coal.Transform3s())
@@ -291,8 +294,12 @@ class Mesh(Shape):
         3-tuples, offsets n_i · c_i [m]) with c_i the face's point nearest x."""
         rows, offsets = [], []
         x0, x1, x2 = x
-        corners, normals, flat = self._corners, self._normal_tuples, self._flat_rows
+        corners, normals, flat, balls = self._corners, self._normal_tuples, self._flat_rows, self._balls
         for f in self._candidates(x, radius):
+            b0, b1, b2, r = balls[f]
+            reach = radius + r
+            if (x0 - b0) ** 2 + (x1 - b1) ** 2 + (x2 - b2) ** 2 > reach * reach:
+                continue  # the face's bounding ball is out of reach: so is the face
             a, b, c = corners[f]
             (c0, c1, c2), feature = closest_point(x, a, b, c)
             g0, g1, g2 = x0 - c0, x1 - c1, x2 - c2
