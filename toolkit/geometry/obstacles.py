@@ -60,6 +60,7 @@ class Obstacle(Parameterized):
     """Base of the obstacles: a shape in its own frame, placed in the world by :attr:`pose`."""
 
     kind = "obstacle"
+    name: str
     pose = Parameter(lambda owner, v: as_pose(v), "World ← obstacle transform (4 × 4) [m].", compiled=False)
 
     def world_pose(self) -> np.ndarray:
@@ -185,7 +186,7 @@ class Plane(Obstacle):
         self._seal()
 
     @property
-    def pose(self) -> np.ndarray:  # type: ignore[override]
+    def pose(self) -> np.ndarray:
         T = np.eye(4)
         T[:3, :3] = axis_alignment(self.normal)
         T[:3, 3] = self.offset * self.normal

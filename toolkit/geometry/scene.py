@@ -295,6 +295,7 @@ class CollisionScene:
             i = self.geometry_model.addGeometryObject(obj)
             self.obstacles.append((i, g.obstacle))
             return i
+        assert g.link is not None and g.shape is not None  # a robot's shape: on a link
         chain, placement = _link_placement(self.robot, g.link)
         obj = pin.GeometryObject(g.name, chain, _se3(placement @ g.shape.placement), coal_geometry(g.shape))
         return self.geometry_model.addGeometryObject(obj)

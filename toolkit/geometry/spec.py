@@ -186,7 +186,7 @@ class _Reader:
     def error(self, message: str, where: str) -> RobotFileError:
         return RobotFileError(message, file=self.file, field=where)
 
-    def number(self, expr: object, where: str, positive: bool = False) -> float:
+    def number(self, expr: Any, where: str, positive: bool = False) -> float:
         try:
             value = float(evaluate(expr, self.params))
         except (ExpressionError, ZeroDivisionError, OverflowError) as exc:
@@ -199,7 +199,7 @@ class _Reader:
             raise RobotFileError(f"must be > 0, got {value}", file=self.file, field=where, value=expr)
         return value
 
-    def vector(self, values: Sequence[object], where: str, positive: bool = False) -> np.ndarray:
+    def vector(self, values: Sequence[Any], where: str, positive: bool = False) -> np.ndarray:
         if len(values) != 3:
             raise self.error(f"expected 3 numbers, got {len(values)}", where)
         return np.array([self.number(v, f"{where}[{k}]", positive) for k, v in enumerate(values)])
@@ -210,7 +210,12 @@ def _shape(spec: ShapeSpec, read: _Reader, where: str, base_dir) -> LinkShape:
     kind = next(k for k in KINDS if getattr(spec, k) is not None)
     s = getattr(spec, kind)
     w = f"{where}.{kind}"
-    common = {"link": spec.link, "kind": kind, "source": spec.source, "where": f"{read.file}: {where}"}
+    common: dict[str, Any] = {
+        "link": spec.link,
+        "kind": kind,
+        "source": spec.source,
+        "where": f"{read.file}: {where}",
+    }
     if kind in ("capsule", "cylinder"):
         a, b = read.vector(s.start, f"{w}.from"), read.vector(s.end, f"{w}.to")
         length = float(np.linalg.norm(b - a))

@@ -12,6 +12,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -61,10 +62,15 @@ def _shape(link: str, geometry: ET.Element, placement: np.ndarray, where: str, f
     kind = geometry[0] if len(geometry) else None
     if kind is None:
         raise RobotFileError("empty <geometry>", file=file, field=where)
-    common = {"link": link, "placement": placement, "where": f"{file}: {where}", "source": "URDF <collision>"}
+    common: dict[str, Any] = {
+        "link": link,
+        "placement": placement,
+        "where": f"{file}: {where}",
+        "source": "URDF <collision>",
+    }
     positive = {"radius", "length", "size"}
 
-    def value(key: str, count: int = 1):
+    def value(key: str, count: int = 1) -> Any:
         values = _floats(kind, key, count, "", f"{where}.{kind.tag}", file)
         if key in positive and np.any(values <= 0):
             raise RobotFileError(f"{key} must be > 0", file=file, field=f"{where}.{kind.tag}")

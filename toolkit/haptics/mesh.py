@@ -27,6 +27,7 @@ import math
 import threading
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -44,6 +45,7 @@ QUERY_MARGIN = 0.5
 BEHIND_RADIUS = 1e-6
 """How near a face :meth:`Mesh.behind` looks [m]: round-off puts the proxy no farther behind."""
 MAX_FACES = 2_000_000
+Vector = tuple[float, float, float]
 
 
 def closest_points(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray):
@@ -180,10 +182,26 @@ class Mesh(Shape):
             (shapes, indices, a face of zero area), ``pose``, ``scale`` or ``reach``.
     """
 
-    vertices: np.ndarray = field(default=None)
-    faces: np.ndarray = field(default=None)
+    vertices: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    faces: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), dtype=np.int64))
     reach: float = DEFAULT_REACH
     faceted = True
+    if TYPE_CHECKING:  # set by _prepare (the dataclass is frozen: through object.__setattr__)
+        _a: np.ndarray = field(init=False, repr=False)
+        _b: np.ndarray = field(init=False, repr=False)
+        _c: np.ndarray = field(init=False, repr=False)
+        _normals: np.ndarray = field(init=False, repr=False)
+        _pseudo: np.ndarray = field(init=False, repr=False)
+        _flat: np.ndarray = field(init=False, repr=False)
+        _flat_rows: list[list[bool]] = field(init=False, repr=False)
+        _corners: list[tuple[Vector, Vector, Vector]] = field(init=False, repr=False)
+        _normal_tuples: list[Vector] = field(init=False, repr=False)
+        _balls: list[tuple[float, float, float, float]] = field(init=False, repr=False)
+        _bvh: Any = field(init=False, repr=False)
+        _request: Any = field(init=False, repr=False)
+        _identity: Any = field(init=False, repr=False)
+        _coal: Any = field(init=False, repr=False)
+        _queries: threading.local = field(init=False, repr=False)
 
     def __init__(
         self,

@@ -77,7 +77,7 @@ def _length(name: str, positive: bool):
 
 
 def _gain(owner, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not 0 < value <= 1:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not 0 < float(value) <= 1:
         raise InputError(f"must be in (0, 1], got {value!r}", field="gain")
     return float(value)
 
@@ -168,9 +168,8 @@ class CollisionAvoidance(Constraint):
         frames = robot.casadi.frames(q)
         joints = [(frames[:3, 4 * j + 2], frames[:3, 4 * j + 3]) for j in range(robot.dof)]
         revolute = getattr(robot, "revolute", None) or tuple(t == "revolute" for t in robot.joint_types)
-        if displacement or "velocity" not in robot_numbers:
-            margin = 0.0
-        else:
+        margin: object = 0.0
+        if not displacement and "velocity" in robot_numbers:
             margin = HalfSpace.margin(None, dt, robot_numbers["velocity"], robot_numbers["length"])
         A, lower = [], []
         for i in range(self.max_pairs):

@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -124,7 +125,8 @@ class _Run:
     targets: np.ndarray
     tolerances: np.ndarray
     params: np.ndarray
-    live: list[tuple[Constraint, np.ndarray]]
+    live: list[tuple[Any, np.ndarray]]
+    """(constraint with per-step inputs, e.g. CollisionAvoidance: its rows in ``params``)."""
     others: list[Constraint]
     max_iterations: int
     iterations: int = 0
@@ -261,7 +263,11 @@ def solve_geometric(robot: Robot, target, q0, tasks, constraints, o) -> IKResult
 
 def _result(run: _Run, solved: bool, projected: bool) -> IKResult:
     """The :class:`IKResult` of the best iterate."""
-    _, q, errors, violation = run.best
+    if run.best is None:  # no iteration measured its errors (every solve fell back): the last iterate
+        q = run.path[-1]
+        errors, violation = np.full(len(run.engine.form.error_parts), math.inf), run.refresh(q)
+    else:
+        _, q, errors, violation = run.best
     robot, parts = run.robot, run.engine.form.error_parts
     first = {kind: errors[i] for i, (k, kind) in reversed(list(enumerate(parts))) if k == 0}
     error = first.get("position", errors[0])
