@@ -22,8 +22,7 @@ import coal
 import numpy as np
 
 from ..ik.avoidance import unused_rows
-
-GJK_TOLERANCE = 1e-12
+from .scene import GJK_TOLERANCE
 
 
 @dataclass(frozen=True)
