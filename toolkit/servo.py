@@ -30,6 +30,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 import pinocchio as pin
@@ -159,7 +160,9 @@ class ForceServo:
             )
         self.robot = robot
         self.motor = motor or MotorModel()
-        self.torque_per_amp = np.array([j.gear_ratio * j.torque_constant for j in joints])  # N·m/A
+        # an actuator block sets all three numbers (checked above through torque_constant)
+        ratios = [cast(float, j.gear_ratio) * cast(float, j.torque_constant) for j in joints]
+        self.torque_per_amp = np.array(ratios)  # N·m/A
         self.current_limit = np.array([j.current_limit for j in joints])
         self.gain = (
             as_positive(torque_loop_gain, "torque_loop_gain") * self.motor.resistance / self.torque_per_amp
@@ -206,7 +209,7 @@ class WallSimulation:
         t: Time [s]. q: Joint values [rad]. p: Tool point [m].
         penetration: δ [m] (negative: not touching). force_desired: F_d [N].
         force_produced: Force the motors actually make at the tool [N], ``J⁻ᵀ (τ_m − g)``.
-        voltage_saturated / current_limited / force_saturated: Periods where u, i or the
+        voltage_saturated, current_limited, force_saturated: Periods where u, i or the
             desired force hit their limits.
         stable: The contact settled (no growing or sustained oscillation).
         signals: What the servo read, computed and commanded at each tick (the start of

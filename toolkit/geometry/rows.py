@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import coal
 import numpy as np
 
-from ..ik.avoidance import unused_rows
+from ..ik.pair_rows import unused_rows
 from .scene import GJK_TOLERANCE
 
 

@@ -48,41 +48,41 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", populate_by_name=True)
 
 
-class SegmentSpec(_Strict):
+class CollisionSegmentSpec(_Strict):
     start: list[Scalar] = Field(alias="from")
     end: list[Scalar] = Field(alias="to")
     radius: Scalar
 
 
-class SphereSpec(_Strict):
+class CollisionSphereSpec(_Strict):
     centre: list[Scalar] = [0.0, 0.0, 0.0]
     radius: Scalar
 
 
-class BoxSpec(_Strict):
+class CollisionBoxSpec(_Strict):
     centre: list[Scalar] = [0.0, 0.0, 0.0]
     half_sizes: list[Scalar]
     rpy: list[Scalar] = [0.0, 0.0, 0.0]
 
 
-class MeshSpec(_Strict):
+class CollisionMeshSpec(_Strict):
     file: StrictStr
     scale: list[Scalar] = [1.0, 1.0, 1.0]
     xyz: list[Scalar] = [0.0, 0.0, 0.0]
     rpy: list[Scalar] = [0.0, 0.0, 0.0]
 
 
-class ShapeSpec(_Strict):
+class CollisionShapeSpec(_Strict):
     link: StrictStr
-    capsule: SegmentSpec | None = None
-    sphere: SphereSpec | None = None
-    box: BoxSpec | None = None
-    cylinder: SegmentSpec | None = None
-    mesh: MeshSpec | None = None
+    capsule: CollisionSegmentSpec | None = None
+    sphere: CollisionSphereSpec | None = None
+    box: CollisionBoxSpec | None = None
+    cylinder: CollisionSegmentSpec | None = None
+    mesh: CollisionMeshSpec | None = None
     source: StrictStr = ""
 
     @model_validator(mode="after")
-    def _one_kind(self) -> ShapeSpec:
+    def _one_kind(self) -> CollisionShapeSpec:
         given = [k for k in KINDS if getattr(self, k) is not None]
         if len(given) != 1:
             raise ValueError(f"give exactly one of {', '.join(KINDS)} (got {', '.join(given) or 'none'})")
@@ -91,7 +91,7 @@ class ShapeSpec(_Strict):
 
 class CollisionSpec(_Strict):
     source: StrictStr = ""
-    shapes: list[ShapeSpec] = []
+    shapes: list[CollisionShapeSpec] = []
     ignore: list[list[StrictStr]] = []
 
 
@@ -205,7 +205,7 @@ class _Reader:
         return np.array([self.number(v, f"{where}[{k}]", positive) for k, v in enumerate(values)])
 
 
-def _shape(spec: ShapeSpec, read: _Reader, where: str, base_dir) -> LinkShape:
+def _shape(spec: CollisionShapeSpec, read: _Reader, where: str, base_dir) -> LinkShape:
     """One :class:`LinkShape` from its spec (``where``: its field path)."""
     kind = next(k for k in KINDS if getattr(spec, k) is not None)
     s = getattr(spec, kind)

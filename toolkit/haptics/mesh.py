@@ -8,7 +8,9 @@ gives its supporting plane at the point c of it nearest x, normal ``(x − c)/|x
 triangle lies behind that plane, so the polyhedron of these planes holds no point of any
 triangle within ``radius``: a move of the proxy inside it and no longer than ``radius``
 crosses no face. The proxy caps its moves at the mesh's ``reach`` (the query radius) to keep
-the query small, and looks again from where it got to.
+the query small, and looks again from where it got to: a hand that jumps more than
+``iterations`` reaches in one tick (8 mm at the defaults, 8 m/s at 1 kHz) is caught up with over
+the next ticks, without force until the proxy is on the surface again.
 
 Where c lies inside the face, or on an edge or vertex all of whose faces lie in one plane
 (a flat region cut in triangles), the plane is the face's own plane, with its exact normal:

@@ -41,23 +41,13 @@ import numpy as np
 from ..errors import InputError
 from ..validation import as_count
 from .limits import Constraint, HalfSpace
+from .pair_rows import LIVE, unused_rows
 from .parameters import Parameter
 
-LIVE = 13
-"""Numbers per row of the per-step inputs: p_a (3), p_b (3), n (3), d, chain link of a, of b, used."""
-UNUSED_DISTANCE = 1e6
-"""The distance written in a row no pair fills this step [m]."""
 MAX_PAIRS = 64
 MOVES_TOL = 1e-12
 """Below this norm of its coefficients [m/rad], a pair's distance does not move with the joints:
 it gets no row (a base link against an obstacle)."""
-
-
-def unused_rows(k: int) -> np.ndarray:
-    """(k, LIVE) rows that no pair fills: far away, unused."""
-    rows = np.zeros((k, LIVE))
-    rows[:, 9] = UNUSED_DISTANCE
-    return rows
 
 
 def _length(name: str, positive: bool):
