@@ -127,6 +127,7 @@ def _tracking_runs(robot, runs: int, steps: int, seed: int) -> tuple[float, dict
     return worst, statuses
 
 
+@pytest.mark.slow  # long simulations
 @pytest.mark.parametrize("name", ["ur5", "panda"])
 def test_no_tracking_step_ends_closer_than_the_minimum_distance(name, request):
     """500 runs of 40 steps (dt = 2 ms) on each arm toward targets behind a sphere or a capsule
@@ -139,6 +140,7 @@ def test_no_tracking_step_ends_closer_than_the_minimum_distance(name, request):
     assert statuses.get("failed", 0) == 0, statuses
 
 
+@pytest.mark.slow  # long simulations
 def test_the_pandas_self_collision_is_held(panda):
     """120 runs of 100 steps pulling the hand into the arm's own shoulder and base (targets about
     (0, 0, 0.25)): no pair of non-adjacent links ever ends closer than min_distance − 1e-6 m."""

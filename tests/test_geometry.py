@@ -348,6 +348,7 @@ def test_obstacle_poses_and_sizes_are_checked():
     np.testing.assert_array_equal(ball.pose[:3, 3], [0.1, 0.2, 0.3])
 
 
+@pytest.mark.slow  # a meshcat server
 def test_the_avoidance_scene_draws_each_shape_where_coal_checks_it(shapes):
     """Each link shape's node, at the animation's end, sits at the link's CasADi frame times the
     shape's placement in the file (capsule ends at ± half its length along the node's z), the

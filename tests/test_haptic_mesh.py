@@ -95,6 +95,7 @@ def test_a_flat_mesh_renders_as_the_plane(friction):
     assert touching > 1000  # in contact most of the time, the forces newtons
 
 
+@pytest.mark.slow  # long simulations
 @pytest.mark.parametrize("friction", [0.0, 0.5])
 def test_the_proxy_never_ends_inside_the_torus(friction):
     """100 random hand paths of 50 ticks (5,000 ticks per friction) through the shipped torus
@@ -149,6 +150,7 @@ def test_bad_meshes_are_refused_naming_the_field(args, field):
     assert info.value.field == field, str(info.value)
 
 
+@pytest.mark.slow  # a meshcat server
 def test_a_mesh_is_drawn_as_its_triangles():
     """The haptic scene's drawing of a mesh holds its vertices and faces (meshcat's buffers)."""
     from toolkit.haptics.draw import draw_haptic_scene
