@@ -31,7 +31,11 @@ place: a real device must then rely on its amplifiers' own watchdog.
 **Watchdog** (realtime runs, ``watchdog`` periods, 3 by default): when no tick has completed
 for that long, a separate thread commands zero torque, and the run ends with a
 ``HapticFault`` (``reason="watchdog"``) as soon as the watchdog has fired, even while the
-loop's thread is still blocked; the blocked tick's own command is then never sent.
+loop's thread is still blocked; the blocked tick's own command is then never sent. When the
+device's own ``command`` is what blocks, the zero cannot get through either: the fault then
+says "zero torque NOT confirmed" (after 2 s), and the amplifiers' watchdog must act. A tick
+blocked for ever (in the callback or the driver) also keeps the interpreter from exiting, its
+zero sent: a second Ctrl-C ends it.
 
 **Timing policy** (``realtime=True``): absolute deadlines ``t0 + k T`` on
 ``time.perf_counter()``, reached by spinning (busy-waiting) on it, not by ``time.sleep``,
@@ -57,6 +61,7 @@ import threading
 import time
 import weakref
 from collections.abc import Callable
+from typing import cast
 
 import numpy as np
 
@@ -287,6 +292,7 @@ class HapticLoop:
         if isinstance(outcome, HapticFault):
             self._fault = outcome
             raise outcome
+        assert outcome is not None  # _ended is set after _finish
         return outcome
 
     # -- safety --------------------------------------------------------------------------
@@ -325,15 +331,28 @@ class HapticLoop:
         if isinstance(self._outcome, LoopResult):
             self.last_run = self._outcome
 
+    def _zero_within(self, timeout: float) -> bool:
+        """:meth:`_send_zero` from a thread of its own, waited for ``timeout`` [s]: whether the
+        device took the zero command (False when its ``command`` blocks, as the tick's did)."""
+        sent = threading.Event()
+
+        def send() -> None:
+            self._send_zero()
+            sent.set()
+
+        threading.Thread(target=send, name="haptic-zero", daemon=True).start()
+        return sent.wait(timeout)
+
     def _on_watchdog(self, late: float) -> None:
         """The watchdog's thread: no tick completed for ``late`` [s]."""
         self._tripped = True  # read under the lock by the tick about to command
-        self._send_zero()
+        confirmed = self._zero_within(2 * RELEASE_WAIT)  # the lock's wait, then a blocked command
         recording = self._recording
         self._finish(
             HapticFault(
                 f"no tick completed for {late * 1e3:.1f} ms (watchdog at {self.watchdog:g} periods "
-                f"of {self.period * 1e3:g} ms)",
+                f"of {self.period * 1e3:g} ms)"
+                + ("" if confirmed else "; the device's command() did not return: zero torque NOT confirmed"),
                 reason="watchdog",
                 run=None if recording is None else recording.result(),
             )
@@ -345,7 +364,7 @@ class HapticLoop:
         with self._outcome_lock:
             if self._outcome is None:
                 self._outcome = outcome
-                self.last_run = outcome if isinstance(outcome, LoopResult) else outcome.run
+                self.last_run = outcome if isinstance(outcome, LoopResult) else cast(LoopResult, outcome.run)
         self._ended.set()
 
     def _main(self, ticks: int, realtime: bool) -> None:
@@ -483,7 +502,7 @@ class _Run:
     def call_back(self, state: TickState) -> np.ndarray:
         """The user's callback; its force, checked (a fault if it raised or left a bad force)."""
         try:
-            self.loop.callback(state)
+            cast(Callable, self.loop.callback)(state)  # called only when there is one
             F = np.asarray(state.force, dtype=float)
         except BaseException as exc:  # noqa: BLE001 - SystemExit, KeyboardInterrupt included
             raise HapticFault(f"the callback raised {exc!r}", reason="callback") from exc
