@@ -36,6 +36,7 @@ from .coupled_limits import conflict
 from .dh import row_steps
 from .errors import InputError, RobotFileError
 from .expressions import ExpressionError, evaluate
+from .geometry.spec import CollisionGeometry, CollisionSpec, resolve_collision
 from .suggest import did_you_mean, unknown_key
 from .validation import MAX_MAGNITUDE, as_finite, exists, is_file, name_problem
 from .yamlio import MAX_FILE_BYTES, load_yaml
@@ -133,6 +134,7 @@ class RobotSpec(_Strict):
     joints: list[JointSpec]
     bodies: list[BodySpec]
     joint_constraints: list[ConstraintSpec] = []
+    collision: CollisionSpec | None = None
 
 
 class LimitsOverride(_Strict):
@@ -159,6 +161,7 @@ class UrdfRobotSpec(_Strict):
     params: dict[StrictStr, Number] = {}
     joints: dict[StrictStr, UrdfJointSpec] = {}
     joint_constraints: list[ConstraintSpec] = []
+    collision: CollisionSpec | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -241,6 +244,8 @@ class RobotDescription:
         convention: ``dh``, ``mdh`` or ``urdf``.
         urdf_text: The URDF's text, for a robot read from one (Pinocchio parses it itself).
         locked: URDF joints off the chain, held at zero.
+        collision: The file's ``collision:`` section (:mod:`toolkit.geometry.spec`), or None (a
+            URDF robot's then come from its ``<collision>`` elements).
     """
 
     name: str
@@ -260,6 +265,7 @@ class RobotDescription:
     urdf_file: str | None = None
     tool_link: str | None = None
     locked: tuple[str, ...] = ()
+    collision: CollisionGeometry | None = None
 
     @property
     def dof(self) -> int:
@@ -603,6 +609,9 @@ def _resolve_dh(spec: RobotSpec, file: str, params: dict[str, float]) -> RobotDe
         tool_placement=Placement.of(tool_steps, algebra),
         frames=frames,
         joint_constraints=_constraints(spec.joint_constraints, resolved, num, file),
+        collision=resolve_collision(
+            spec.collision, [f.name for f in frames] + ["tool"], params, file, Path(file).parent
+        ),
     )
 
 
@@ -791,4 +800,9 @@ def _from_urdf(
         urdf_file=urdf_file,
         tool_link=chain.tool,
         locked=chain.locked,
+        collision=None
+        if spec is None
+        else resolve_collision(
+            spec.collision, [f.name for f in frames] + ["tool"], params, file, Path(file).parent
+        ),
     )

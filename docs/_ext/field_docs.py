@@ -38,6 +38,50 @@ FIELDS: dict[str, dict[str, tuple[str, str]]] = {
             "",
             "Coupled joint limits, lower ≤ Σ coefficients · q ≤ upper (`LinearJointLimit` rows, always active).",
         ),
+        "collision": (
+            "",
+            "Collision shapes on the links (optional): what `robot.distances` and `CollisionAvoidance` use.",
+        ),
+    },
+    "CollisionSpec": {
+        "source": ("", "Where the shapes' sizes come from (a model, a datasheet, an estimate)."),
+        "shapes": (
+            "",
+            "The shapes, each on one link (a DH frame `frameK`, a URDF link, or `tool`), in that link's frame.",
+        ),
+        "ignore": (
+            "",
+            "Pairs of link names left out of self-collision (beside adjacent links, always left out).",
+        ),
+    },
+    "CollisionShapeSpec": {
+        "link": ("", "The link (frame) the shape is fixed to."),
+        "capsule": ("", "A capsule: the points within `radius` of the segment from `from` to `to`."),
+        "sphere": ("", "A ball of `radius` about `centre`."),
+        "box": ("", "A box of `half_sizes` about `centre`, turned by `rpy`."),
+        "cylinder": ("", "A cylinder of `radius` along the segment from `from` to `to`."),
+        "mesh": ("", "A triangle mesh read from `file` (STL, OBJ, DAE through coal's loader)."),
+        "source": ("", "Where this shape's sizes come from, when not the section's."),
+    },
+    "CollisionSegmentSpec": {
+        "from": ("m", "One end of the segment, in the link's frame."),
+        "to": ("m", "The other end, in the link's frame."),
+        "radius": ("m", "Radius about the segment (> 0)."),
+    },
+    "CollisionSphereSpec": {
+        "centre": ("m", "Centre in the link's frame (default its origin)."),
+        "radius": ("m", "Radius (> 0)."),
+    },
+    "CollisionBoxSpec": {
+        "centre": ("m", "Centre in the link's frame."),
+        "half_sizes": ("m", "Half-sizes along the box's axes (each > 0)."),
+        "rpy": ("rad", "The box's axes in the link's frame: URDF's fixed-axis roll, pitch, yaw."),
+    },
+    "CollisionMeshSpec": {
+        "file": ("", "The mesh file, relative to this robot file."),
+        "scale": ("", "Factors on the file's x, y, z (1e-3 for a file in mm)."),
+        "xyz": ("m", "The mesh's origin in the link's frame."),
+        "rpy": ("rad", "Its axes in the link's frame: roll, pitch, yaw."),
     },
     "JointSpec": {
         "name": ("", "The joint's name: the variable problem files bind to its value."),
@@ -94,6 +138,10 @@ FIELDS: dict[str, dict[str, tuple[str, str]]] = {
         "params": ("SI", "Named numbers for the fields below; `g` [m/s²] defaults to 9.81."),
         "joints": ("", "Per-joint additions by URDF joint name: what a URDF lacks or states otherwise."),
         "joint_constraints": ("", "Coupled joint limits, as in a DH file."),
+        "collision": (
+            "",
+            "Collision shapes on the URDF's links, as in a DH file; replaces the URDF's `<collision>` elements.",
+        ),
     },
     "UrdfJointSpec": {
         "limits": ("", "Overrides of the URDF's limits (each field optional)."),
