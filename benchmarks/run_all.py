@@ -21,6 +21,7 @@ import bench_arms  # noqa: E402
 import bench_capability  # noqa: E402
 import bench_diffik  # noqa: E402
 import bench_forces  # noqa: E402
+import bench_geometry  # noqa: E402
 import bench_ik  # noqa: E402
 import bench_open_core  # noqa: E402
 import bench_startup  # noqa: E402
@@ -59,6 +60,8 @@ def main() -> None:
     results.update(bench_startup.main())
     print()
     results.update(bench_arms.main())
+    print()
+    results.update(bench_geometry.main())
     out = Path(__file__).parent / "results"
     out.mkdir(exist_ok=True)
     (out / "latest.json").write_text(json.dumps(results, indent=2))
