@@ -44,7 +44,7 @@ def _collision_free(robot, scene, rng, margin: float) -> np.ndarray:
 @pytest.mark.parametrize("name", ["ur5", "panda"])
 def test_the_rows_are_the_rate_of_coals_distances(name, request):
     """Each row's A v equals d/dt of coal's distance of its pair along v, by central differences
-    of coal itself (h = 1e-6), for every shape of the arm against a sphere."""
+    of coal itself (h = 1e-6), for every shape of the arm that a joint moves, against a sphere."""
     robot = request.getfixturevalue(name)
     rng = np.random.default_rng(1)
     ball = Sphere(0.05, (0.4, 0.1, 0.4))
@@ -59,7 +59,8 @@ def test_the_rows_are_the_rate_of_coals_distances(name, request):
         for k, (row, rate) in enumerate(zip(qp.A, rates)):
             assert abs(row @ v - rate) <= 1e-6 * (1 + abs(rate)), (scene.names[k], row @ v, rate)
             checked += 1
-    assert checked == 10 * shapes
+    moved = shapes - (name == "panda")  # the Panda's base capsule: no joint moves it, no row
+    assert len(scene.pairs) == moved and checked == 10 * moved
 
 
 def _rigid_frame(robot, chain: int, q) -> np.ndarray:
@@ -273,3 +274,36 @@ def test_bad_arguments_are_refused_naming_them(ur5, kwargs, field):
 
 def test_the_constraint_is_a_public_name():
     assert toolkit.CollisionAvoidance is CollisionAvoidance and "CollisionAvoidance" in toolkit.__all__
+
+
+def test_a_bad_start_is_refused_naming_q0():
+    """solve_ik with pairs ran its geometric search on an unchecked q0 (a numpy traceback for
+    5 values or a string)."""
+    puma = toolkit.load_robot("puma560")
+    p = puma.position(np.full(6, 0.2))
+    for q0, words in (([0.0] * 5, "expected 6 values"), ("abc", "expected a vector")):
+        with pytest.raises(toolkit.InputError, match=words) as info:
+            toolkit.solve_ik(puma, p, q0, constraints=[CollisionAvoidance("self")], compile=False)
+        assert info.value.field == "q0"
+
+
+def test_pairs_that_no_joint_moves_are_left_out_of_the_constraint():
+    """The base against an obstacle that overlaps it: no step can change that distance, so the
+    pair is no row and no violation (before: not_found after the whole budget, never saying
+    why); a constraint of such pairs only is refused."""
+    puma = toolkit.load_robot("puma560")
+    on_the_pedestal = Sphere(0.05, (0.13, 0.0, 0.2))
+    assert puma.distances(np.zeros(6), [("frame0", on_the_pedestal)]).distance[0] < 0  # it overlaps
+    q = np.array([1.5, 0.5, -0.5, 0.3, 0.4, 0.2])
+    result = toolkit.solve_ik(
+        puma,
+        puma.position(q),
+        q,
+        constraints=[CollisionAvoidance([("robot", on_the_pedestal)])],
+        compile=False,
+    )
+    assert result.converged and result.violation == 0.0
+    with pytest.raises(toolkit.InputError, match="nothing moves them"):
+        toolkit.solve_ik(
+            puma, puma.position(q), q, constraints=[CollisionAvoidance([("frame0", on_the_pedestal)])]
+        )

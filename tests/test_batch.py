@@ -319,3 +319,12 @@ def test_payload_rebuilds_the_same_robot_and_refuses_a_changed_one(phantom):
     )
     with pytest.raises(toolkit.ToolkitError, match="the rebuilt robot differs"):
         robot_from(tampered)
+
+
+def test_a_bad_pose_among_many_is_named_by_its_row():
+    puma = toolkit.load_robot("puma560")
+    poses = np.array([puma.fk(q) for q in random_q(puma, 3, seed=7)])
+    poses[1, :3, :3] *= 1.01  # not a rotation
+    with pytest.raises(toolkit.InputError, match="row 1: not a rotation") as info:
+        solve_ik_batch(puma, poses, random_q(puma, 3, seed=8))
+    assert info.value.field == "targets"

@@ -214,3 +214,11 @@ def test_a_reused_face_query_holds_every_face_a_new_one_finds():
         reused += mesh._queries.__dict__.get("last") is before
         assert set(mesh.near(x, radius)) <= found
     assert reused > 500
+
+
+def test_a_reach_too_small_for_the_skin_is_refused():
+    """With reach ≤ 2 skin the proxy's move cap was negative: it walked away from the hand,
+    tick after tick."""
+    with pytest.raises(toolkit.InputError, match="at least 1e-06 m") as info:
+        Mesh(box_mesh(0.1), reach=1e-9)
+    assert info.value.field == "reach"

@@ -305,7 +305,7 @@ def test_most_puma_poses_need_no_restart():
     results = []
     for q, q0 in zip(random_q(puma, 100, seed=2027), random_q(puma, 100, seed=2028)):
         T = puma.fk(q)
-        r = toolkit.solve_ik(puma, T, q0)
+        r = toolkit.solve_ik(puma, T, q0, use_closed_form=False)  # else the closed form answers first
         assert r.converged and _pose_reached(puma, r.q, T)
         results.append(r)
     assert np.mean([r.restarts == 0 for r in results]) >= 0.6
@@ -316,7 +316,7 @@ def test_the_unbounded_attempt_wraps_its_answer_into_the_limits():
     found = 0
     for q, q0 in zip(random_q(puma, 40, seed=31), random_q(puma, 40, seed=32)):
         T = puma.fk(q)
-        r = toolkit.solve_ik(puma, T, q0)
+        r = toolkit.solve_ik(puma, T, q0, use_closed_form=False)  # else the closed form answers first
         outside = np.any((r.path < puma.lower - 1e-9) | (r.path > puma.upper + 1e-9), axis=1)
         if not (r.restarts == 0 and outside[-2]):  # the answer's row before: the unbounded iterate
             continue

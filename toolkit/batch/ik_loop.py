@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
 from ..ik.escape import escape_motions
 from ..ik.formulation import Problem
 from ..ik.qp import RESIDUAL_TOL
@@ -76,7 +77,10 @@ def flat_targets(problem: Problem, poses: np.ndarray) -> np.ndarray:
         clear &= (poses[:, 3] == (0.0, 0.0, 0.0, 1.0)).all(axis=1) & np.isfinite(flat).all(axis=1)
         rows = np.flatnonzero(~clear)
     for k in rows:
-        problem.write_targets(poses[k], flat[k])
+        try:
+            problem.write_targets(poses[k], flat[k])
+        except InputError as exc:  # the row, as solve_ik_batch names a bad row
+            raise InputError(f"row {k}: {exc.message}", field="targets") from None
     return flat
 
 

@@ -264,9 +264,16 @@ class CollisionScene:
         chains: (k, 2) the chain link of each side (0: the world).
     """
 
-    def __init__(self, robot, pairs) -> None:
+    def __init__(self, robot, pairs, moving_only: bool = False) -> None:
         self.robot = robot
         self.pairs = expand_pairs(robot, pairs)
+        if moving_only:  # a constraint's pairs: the base against an obstacle is the same at every q
+            self.pairs = [(a, b) for a, b in self.pairs if a.chain or b.chain]
+            if not self.pairs:
+                raise InputError(
+                    "every pair is fixed to the world (the base against an obstacle): nothing moves them",
+                    field="pairs",
+                )
         self.model = robot.pinocchio()
         names = list(self.model.names)[1:]
         if names != list(robot.joint_names):
@@ -344,6 +351,9 @@ def _key(item) -> object:
     return ("other", repr(item))
 
 
-def scene_for(robot, pairs) -> CollisionScene:
-    """The :class:`CollisionScene` of ``pairs`` on ``robot``, built once per robot and pair list."""
-    return robot.memo.get(("collision_scene", _key(pairs)), lambda: CollisionScene(robot, pairs))
+def scene_for(robot, pairs, moving_only: bool = False) -> CollisionScene:
+    """The :class:`CollisionScene` of ``pairs`` on ``robot``, built once per robot and pair list;
+    ``moving_only``: without the pairs no joint moves (a constraint's: see CollisionScene)."""
+    return robot.memo.get(
+        ("collision_scene", _key(pairs), moving_only), lambda: CollisionScene(robot, pairs, moving_only)
+    )

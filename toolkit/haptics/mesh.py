@@ -42,6 +42,8 @@ FLAT_TOL = 1e-12
 """Largest difference of two unit face normals that are one plane's."""
 DEFAULT_REACH = 0.002
 """Radius of the faces' query about the proxy [m] (its moves are capped to it)."""
+MIN_REACH = 1e-6
+"""Smallest ``reach`` [m]: far above the proxy's skin (1e-9 m), whose double is taken off it."""
 QUERY_MARGIN = 0.5
 """A face query looks this many reaches farther than asked, for the next ones to reuse it."""
 BEHIND_RADIUS = 1e-6
@@ -176,7 +178,7 @@ class Mesh(Shape):
         stiffness, damping, friction: As for the other shapes [N/m, N·s/m, –].
         pose: World ← mesh transform (4 × 4) or a translation [m], applied to the vertices.
         scale: Factor on the coordinates (1e-3 for a file in mm).
-        reach: Radius of the faces' query about the proxy [m], > 0.
+        reach: Radius of the faces' query about the proxy [m], ≥ MIN_REACH (1e-6 m).
         name: A label.
 
     Raises:
@@ -231,7 +233,10 @@ class Mesh(Shape):
         V = V @ T[:3, :3].T + T[:3, 3]
         self._set("vertices", V)
         self._set("faces", F)
-        object.__setattr__(self, "reach", as_positive(reach, "reach"))
+        reach = as_positive(reach, "reach")
+        if reach < MIN_REACH:  # the proxy's moves are capped at reach − 2 skin: it must stay > 0
+            raise InputError(f"must be at least {MIN_REACH:g} m, got {reach:g}", field="reach")
+        object.__setattr__(self, "reach", reach)
         for key, value in zip(("stiffness", "damping", "friction"), _material(stiffness, damping, friction)):
             object.__setattr__(self, key, value)
         object.__setattr__(self, "name", str(name or "mesh"))

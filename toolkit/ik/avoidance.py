@@ -138,7 +138,7 @@ class CollisionAvoidance(Constraint):
         if scene is None:
             from ..geometry.scene import scene_for  # noqa: PLC0415 - coal on use: `import toolkit` stays light
 
-            scene = self._scenes[robot.identity] = scene_for(robot, self._pairs)
+            scene = self._scenes[robot.identity] = scene_for(robot, self._pairs, moving_only=True)
         return scene
 
     def fill(self, robot, q: np.ndarray, out: np.ndarray) -> int:

@@ -183,7 +183,15 @@ class Problem:
         (what a compiled library is checked at, :func:`toolkit.cache.compile_function`)."""
         q = (self.robot.lower + self.robot.upper) / 2
         targets = np.empty(self.target_size)
-        self.write_targets([t.example_target() for t in self.tasks], targets)
+        examples = [t.example_target() for t in self.tasks]
+        # a task of one's own without an example target (nor a default): zeros of its size
+        examples = [
+            np.zeros(t.target_size)
+            if e is None and t.target_size and t.default_target(self.robot) is None
+            else e
+            for t, e in zip(self.tasks, examples)
+        ]
+        self.write_targets(examples, targets)
         return q, targets
 
     def live_slices(self) -> list[tuple[Constraint, slice]]:

@@ -13,8 +13,8 @@ rows linearised at q — re-linearised at every iteration, as the other rows are
   iterations without cutting the merit by 10 %) restarts from the next spread start that holds
   the pairs (:func:`~toolkit.ik.solve.strategies.spread_starts`).
 - The answer is the best iterate that holds every constraint (to ``CONSTRAINT_TOL``), else the
-  least violating one: a run that does not converge still returns a collision-free q when it
-  met one (the start, if it is).
+  least violating one: a run that does not converge still returns a collision-free q when one
+  of its iterates was.
 
 Closed-form restarts and the singular escape of the plain full IK do not apply (the closed
 forms know no obstacles).
@@ -36,6 +36,7 @@ from ...fast import BufferedFunction, PerThread
 from ...qp.backends import FALLBACK
 from ...reach import reach_shell
 from ...robot import Robot
+from ...validation import as_vector
 from ..formulation import Formulation, Problem, StepSettings
 from ..limits import Constraint, LinearJointLimit, default_constraints
 from ..qp import CONSTRAINT_TOL, RESIDUAL_TOL, PythonQP, chunk_function, in_graph_solver, qp_data
@@ -242,7 +243,7 @@ def solve_geometric(robot: Robot, target, q0, tasks, constraints, o) -> IKResult
     """:func:`toolkit.solve_ik` for constraints with per-iteration inputs (see the module
     docstring); ``o`` holds the call's checked options (``toolkit.ik.solve.driver.IKOptions``)."""
     run = _run(robot, target, tasks, constraints, o)
-    start = (robot.lower + robot.upper) / 2 if q0 is None else np.asarray(q0, dtype=float)
+    start = (robot.lower + robot.upper) / 2 if q0 is None else as_vector(q0, robot.dof, "q0")
     q = np.clip(start, robot.lower, robot.upper)
     projected = bool(np.any(q != start))
     solved = run.descend(q)
