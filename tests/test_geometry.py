@@ -381,3 +381,16 @@ def test_the_avoidance_scene_draws_each_shape_where_coal_checks_it(shapes):
         assert f"closest along the path {closest * 1e3:.1f} mm" in view.legend_text()
     finally:
         view.close()
+
+
+def test_distances_to_new_obstacle_objects_do_not_pile_up_scenes():
+    """Each pair list with a new obstacle object builds a scene; they were kept in the robot's
+    memo for ever (200 calls: 201 scenes). They live in the bounded engine cache now."""
+    from toolkit.cache import ENGINES
+
+    puma = toolkit.load_robot("puma560")
+    built = ENGINES.built["collision_scene"]
+    for _ in range(ENGINES.limit + 20):
+        puma.distances(np.zeros(6), [("frame3", Sphere(0.05, (0.5, 0.0, 0.3)))])
+    assert ENGINES.built["collision_scene"] - built == ENGINES.limit + 20  # each through the cache
+    assert len(ENGINES) <= ENGINES.limit

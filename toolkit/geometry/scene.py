@@ -26,6 +26,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from ..cache import ENGINES
 from ..errors import InputError
 from ..fast import PerThread
 from ..ik.parameters import GENERATION
@@ -352,8 +353,8 @@ def _key(item) -> object:
 
 
 def scene_for(robot, pairs, moving_only: bool = False) -> CollisionScene:
-    """The :class:`CollisionScene` of ``pairs`` on ``robot``, built once per robot and pair list;
+    """The :class:`CollisionScene` of ``pairs`` on ``robot``, built once per robot and pair list
+    and held in the process's bounded engine cache (new obstacle objects do not pile up);
     ``moving_only``: without the pairs no joint moves (a constraint's: see CollisionScene)."""
-    return robot.memo.get(
-        ("collision_scene", _key(pairs), moving_only), lambda: CollisionScene(robot, pairs, moving_only)
-    )
+    key = ("collision_scene", robot.identity, _key(pairs), moving_only)
+    return ENGINES.get(key, lambda: CollisionScene(robot, pairs, moving_only))
