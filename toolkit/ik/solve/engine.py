@@ -136,15 +136,15 @@ class LeadLayout:
         return cls(*(slice(int(e - size), int(e)) for size, e in zip(sizes, ends)))
 
 
-def ik_settings(robot: Robot) -> StepSettings:
-    """The full IK's settings: the Levenberg–Marquardt μ, the trust region, μ0 = 1e-9 L²."""
+def ik_settings(robot: Robot, trust: float = TRUST) -> StepSettings:
+    """The full IK's settings: the Levenberg–Marquardt μ, the trust region ``trust``, μ0 = 1e-9 L²."""
     L = robot.characteristic_length
     return StepSettings(
         damping=0.0,
         sigma_threshold=1e-300,
         regularization=1e-9 * L * L,
         levenberg_marquardt=LEVENBERG_MARQUARDT,
-        trust=TRUST,
+        trust=trust,
         displacement=True,
     )
 

@@ -37,11 +37,12 @@ from ...qp.backends import FALLBACK
 from ...reach import reach_shell
 from ...robot import Robot
 from ...validation import as_vector
-from ..formulation import Formulation, Problem, StepSettings
+from ..diffik import IN_GRAPH
+from ..formulation import Formulation, Problem
 from ..limits import Constraint, LinearJointLimit, default_constraints
 from ..qp import CONSTRAINT_TOL, RESIDUAL_TOL, PythonQP, chunk_function, in_graph_solver, qp_data
 from ..tasks import PoseTask, PositionTask, Task
-from .engine import LEVENBERG_MARQUARDT, STALL_RATIO
+from .engine import STALL_RATIO, ik_settings
 from .result import IKResult
 from .strategies import spread_starts
 
@@ -49,25 +50,11 @@ GEOMETRY_TRUST = 0.25
 """Bound on each |Δq| of an iteration [rad or m]."""
 STALL_WINDOW = 24
 """Iterations over which the merit must fall by 10 % (else: a stall, and a restart)."""
-IN_GRAPH = ("auto", "casadi", "enumerate", "active_set", "qrqp")
 
 
 def has_live_rows(constraints) -> bool:
     """Whether any constraint takes per-step inputs (then :func:`solve_geometric` solves)."""
     return constraints is not None and any(getattr(c, "live_size", 0) for c in constraints)
-
-
-def geometry_settings(robot: Robot) -> StepSettings:
-    """The full IK's settings with the trust region ``GEOMETRY_TRUST``."""
-    L = robot.characteristic_length
-    return StepSettings(
-        damping=0.0,
-        sigma_threshold=1e-300,
-        regularization=1e-9 * L * L,
-        levenberg_marquardt=LEVENBERG_MARQUARDT,
-        trust=GEOMETRY_TRUST,
-        displacement=True,
-    )
 
 
 class GeometryEngine:
@@ -224,7 +211,7 @@ def _tasks(target, tasks) -> list[Task]:
 def _run(robot: Robot, target, tasks, constraints, o) -> _Run:
     """One call's problem, its engine and buffers, parsed and checked."""
     constraints = default_constraints(robot) if constraints is None else list(constraints)
-    problem = Problem(robot, _tasks(target, tasks), constraints, geometry_settings(robot))
+    problem = Problem(robot, _tasks(target, tasks), constraints, ik_settings(robot, trust=GEOMETRY_TRUST))
     engine = geometry_engine(problem, o.solver, o.compile)
     targets = np.empty(problem.target_size)
     problem.write_targets(target, targets)
