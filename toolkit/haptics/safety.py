@@ -6,7 +6,8 @@
   as soon as the interpreter lets it (at once when the loop's thread is blocked, within the
   interpreter's switch interval, 5 ms by default, when that thread holds the GIL).
 - :class:`ReadingCheck`: a reading is refused when it is not finite, of the wrong length,
-  or when it moved further since the last one than the joints' plausible speed allows
+  when its speed dq is above the joints' plausible speed, or when it moved further since the
+  last one than that speed allows
   (``JUMP_FACTOR`` × the robot file's velocity limits unless given: what no motor and no hand
   makes, an encoder glitch or a lost count).
 - :func:`ramp_ticks`: how many ticks a force is ramped in over when a run starts with the
@@ -75,7 +76,7 @@ class ReadingCheck:
 
     Args:
         dof: Joints of the device.
-        max_speed: Plausible joint speed [rad/s or m/s] per joint (inf: no jump check).
+        max_speed: Plausible joint speed [rad/s or m/s] per joint (inf: no speed or jump check).
     """
 
     def __init__(self, dof: int, max_speed: np.ndarray) -> None:
