@@ -18,7 +18,9 @@ Run on a quiet machine: ``.venv/bin/python benchmarks/bench_geometry.py [runs]``
 - **haptic mesh**: the haptic loop at 1 kHz (realtime, ``HAPTIC_SECONDS``) on the simulated
   Omni, its hand pressing 8 mm into a 5,000-triangle torus (``tests/meshes/make_torus.py``,
   100 × 25 quads) and sliding along it: the tick's work p50 and p99 (read, proxy, allocation,
-  command), the overruns (no watchdog: a busy machine's late ticks are counted, not fatal).
+  command, and the simulated arm's own integration), the overruns (no watchdog: a busy
+  machine's late ticks are counted, not fatal); then the same loop on the plane tangent to
+  the tube there, for the share of the tick that is not the mesh's.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ from peers import median_us
 
 import toolkit
 from toolkit.geometry import Capsule, Sphere
-from toolkit.haptics import HapticLoop, Mesh, Scene, SimulatedDevice, UserHand
+from toolkit.haptics import HapticLoop, Mesh, Plane, Scene, SimulatedDevice, UserHand
 from toolkit.ik.limits import default_constraints
 from toolkit.ik.tasks import PoseTask
 
@@ -147,8 +149,9 @@ def tracking(name: str, runs: int, steps_per_run: int = 40) -> dict[str, float]:
     return {"success": good / runs, "violations": violations, "failed": failed, "worst_m": worst}
 
 
-def haptic_mesh(seconds: float = HAPTIC_SECONDS) -> dict[str, float]:
-    """The haptic loop's tick work [µs] on the simulated Omni pressing a 5,000-triangle torus."""
+def haptic_mesh(seconds: float = HAPTIC_SECONDS, shape: str = "mesh") -> dict[str, float]:
+    """The haptic loop's tick work [µs] on the simulated Omni pressing a 5,000-triangle torus
+    (``shape="plane"``: the plane tangent to the tube's top there, the same hand path)."""
     sys.path.insert(0, str(ROBOTS.parent / "meshes"))
     from make_torus import torus
 
@@ -161,9 +164,12 @@ def haptic_mesh(seconds: float = HAPTIC_SECONDS) -> dict[str, float]:
     p0 = device.tool_position()
     vertices, faces = torus(0.06, 0.02, 100, 25)
     centre = p0 - [0.06, 0.0, 0.02 + 0.002]  # the tube's top 2 mm under the tool, along y there
-    mesh = Mesh((vertices, faces), stiffness=500.0, friction=0.3, pose=centre)
-    assert len(mesh.faces) == 5000
-    result = HapticLoop(device, Scene([mesh]), rate=1000.0, watchdog=None).run(seconds, realtime=True)
+    if shape == "mesh":
+        solid = Mesh((vertices, faces), stiffness=500.0, friction=0.3, pose=centre)
+        assert len(solid.faces) == 5000
+    else:
+        solid = Plane((0.0, 0.0, 1.0), p0[2] - 0.002, stiffness=500.0, friction=0.3)
+    result = HapticLoop(device, Scene([solid]), rate=1000.0, watchdog=None).run(seconds, realtime=True)
     t = result.timing
     contact = float(np.mean(np.linalg.norm(result.forces, axis=1) > 0))
     return {
@@ -182,6 +188,7 @@ def main(runs: int = 1000) -> dict:
     for name in ("ur5", "panda"):
         results["geometry_tracking"][name] = tracking(name, runs)
     results["geometry_haptic_mesh"] = haptic_mesh()
+    results["geometry_haptic_plane"] = haptic_mesh(shape="plane")
     results["mink"] = all(importlib.util.find_spec(m) for m in ("mink", "mujoco"))
     print_table(results, runs)
     return results
@@ -221,6 +228,11 @@ def print_table(results: dict, runs: int) -> None:
     print(
         f"haptic mesh: {h['ticks']} ticks at 1 kHz, {100 * h['in_contact']:.0f} % in contact, "
         f"tick p99 {h['p99_us']:.0f} µs, {h['overruns']} overruns"
+    )
+    b = results["geometry_haptic_plane"]
+    print(
+        f"  the same loop on a plane (the simulated arm's own share): work p50 {b['work_p50_us']:.0f} µs, "
+        f"p99 {b['work_p99_us']:.0f} µs, {b['overruns']} overruns"
     )
     if not results["mink"]:
         print("  (mink and mujoco are not installed here: pink is the anchor)")

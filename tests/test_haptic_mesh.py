@@ -209,9 +209,9 @@ def test_a_reused_face_query_holds_every_face_a_new_one_finds():
     for _ in range(2000):
         x = x + rng.normal(0, 0.0003, 3)
         radius = float(rng.uniform(1e-4, mesh.reach))
-        before = mesh._queries.__dict__.get("last")
+        before = mesh._queries.__dict__.get("kept", [None])[0]
         found = set(mesh._candidates(x, radius))
-        reused += mesh._queries.__dict__.get("last") is before
+        reused += mesh._queries.__dict__["kept"][0] is before  # a new query goes first
         assert set(mesh.near(x, radius)) <= found
     assert reused > 500
 
@@ -222,3 +222,74 @@ def test_a_reach_too_small_for_the_skin_is_refused():
     with pytest.raises(toolkit.InputError, match="at least 1e-06 m") as info:
         Mesh(box_mesh(0.1), reach=1e-9)
     assert info.value.field == "reach"
+
+
+def compiled_mesh(source) -> Mesh:
+    """A mesh whose compiled face kernel is built (skips where no C compiler is)."""
+    mesh = Mesh(source)
+    if not mesh._kernel.wait(120).compiled:
+        pytest.skip(f"no compiled face kernel: {mesh._kernel.info.detail}")
+    return mesh
+
+
+def test_the_compiled_faces_give_the_planes_and_sides_of_the_python_ones():
+    """At 3,000 points about the torus's surface (inside and out, radii up to the reach), the
+    compiled per-face kernel gives the planes (normals, offsets) and the behind-or-not answer
+    of the face-by-face Python version."""
+    mesh = compiled_mesh(torus(0.04, 0.015, 60, 30))
+    rng = np.random.default_rng(21)
+    faces = rng.integers(len(mesh.faces), size=3000)
+    centres = mesh.vertices[mesh.faces[faces]].mean(axis=1)
+    a, b, c = (mesh.vertices[mesh.faces[faces, k]] for k in range(3))
+    normals = np.cross(b - a, c - a)
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    points = centres + normals * rng.uniform(-0.003, 0.003, (3000, 1)) + rng.normal(0, 0.001, (3000, 3))
+    planes_seen = sides = 0
+    for x, radius in zip(points, rng.uniform(1e-4, mesh.reach, 3000)):
+        x = tuple(x.tolist())
+        (N, h), (N_py, h_py) = mesh.planes(x, radius), mesh._planes_python(x, radius)
+        assert len(N) == len(N_py)
+        if N:
+            np.testing.assert_allclose(np.array(N), np.array(N_py, dtype=float), rtol=0, atol=1e-12)
+            np.testing.assert_allclose(h, np.array(h_py, dtype=float), rtol=0, atol=1e-12)
+        planes_seen += len(N)
+        assert mesh.behind(x) == mesh._behind_python(x)
+    assert planes_seen > 3000
+    near_surface = centres[:200] + normals[:200] * rng.uniform(-5e-7, 5e-7, (200, 1))
+    for x in near_surface:  # within BEHIND_RADIUS: both sides occur
+        x = tuple(x.tolist())
+        assert mesh.behind(x) == mesh._behind_python(x)
+        sides += mesh.behind(x)
+    assert 20 < sides < 180
+
+
+def test_a_degenerate_corner_of_faces_is_projected_not_held():
+    """Six planes the proxy met on the torus (two of one quad's faces all but parallel, and
+    three whose normals round-off makes dependent): the primal active set gives up, and the
+    projection still answers, with the KKT conditions of the nearest point checked here:
+    feasible, y − goal = Σ λ_i n_i with λ ≥ 0 on planes that y touches."""
+    from toolkit.haptics.proxy import _active_set, _project
+
+    goal = (0.0002161587774665174, 0.2380661554662654, 0.13509877756117564)
+    start = (0.00017076566523431365, 0.23835302215639015, 0.13509874293338645)
+    N = [
+        (-0.21141986451079053, 0.977384132208151, 0.00467963651991442),
+        (-0.21141986451079053, 0.977384132208151, 0.00467963651991442),
+        (-0.187760879177205, 0.982195198744128, 0.00620030762026766),
+        (0.18295567279918137, 0.04089543806688283, 0.9822702199170638),
+        (0.8070015963740907, 0.18038623021484215, 0.5623248450838245),
+        (-0.06130845321779937, -0.01370406291963916, 0.9980247853753611),
+    ]
+    h = [0.2335584026040937, 0.2335584026040937, 0.23491461579888673]
+    h += [0.1424822657345213, 0.11910279056891945, 0.1315550200091231]
+    A, b = np.array(N), np.array(h)
+    assert np.all(A @ np.array(start) - b >= -1e-9)  # the proxy's start: within its skin of them
+    assert _active_set(goal, start, N, h) is None
+    y, active, lam = _project(goal, N, h, start)
+    y = np.array(y)
+    assert np.all(A @ y - b >= -1e-12)
+    assert len(active) >= 1 and min(lam) >= 0
+    np.testing.assert_allclose(A[list(active)] @ y, b[list(active)], atol=1e-12)
+    np.testing.assert_allclose(y - np.array(goal), A[list(active)].T @ np.array(lam), atol=1e-12)
+    moved = np.linalg.norm(y - np.array(start))
+    assert moved > 1e-6  # the proxy moves on (it held still, tick after tick, before)

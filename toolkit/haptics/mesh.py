@@ -17,6 +17,10 @@ Where c lies inside the face, or on an edge or vertex all of whose faces lie in 
 a flat mesh renders as a plane does. Elsewhere (a real edge or corner) the normal is the
 direction from c to x, so the proxy rounds the edge as it rounds a box's.
 
+Each tick's per-face work (nearest points, planes, sides) is one compiled call over the faces
+of the last BVH query (:mod:`toolkit.haptics.mesh_kernel`); until its C code is built, the
+same arithmetic runs face by face in Python.
+
 The signed distance (:meth:`Mesh.support_values`: negative inside) takes its sign from the
 angle-weighted pseudo-normal of the nearest feature (Bærentzen & Aanæs 2005): exact for a
 closed mesh whose faces turn anticlockwise seen from outside. An open mesh (a plate) has no
@@ -36,6 +40,7 @@ import numpy as np
 from ..errors import InputError
 from ..geometry.obstacles import as_pose, mesh_arrays, read_mesh
 from ..validation import as_positive
+from .mesh_kernel import FaceTable, face_columns, kernel
 from .shapes import Shape, _material
 
 FLAT_TOL = 1e-12
@@ -46,6 +51,8 @@ MIN_REACH = 1e-6
 """Smallest ``reach`` [m]: far above the proxy's skin (1e-9 m), whose double is taken off it."""
 QUERY_MARGIN = 0.5
 """A face query looks this many reaches farther than asked, for the next ones to reuse it."""
+KEPT_QUERIES = 3
+"""Face queries kept per thread (the proxy and its frictionless point may be apart)."""
 BEHIND_RADIUS = 1e-6
 """How near a face :meth:`Mesh.behind` looks [m]: round-off puts the proxy no farther behind."""
 MAX_FACES = 2_000_000
@@ -169,6 +176,16 @@ def _vertex_features(vertices, faces, normals, edge_flat) -> tuple[np.ndarray, n
     return pseudo[faces], flat[faces]
 
 
+@dataclass
+class _Query:
+    """One thread's last BVH query of a mesh: the faces within ``reach`` [m] of ``centre``,
+    sorted."""
+
+    centre: Vector
+    reach: float
+    faces: list[int]
+
+
 @dataclass(frozen=True, eq=False, init=False)
 class Mesh(Shape):
     """A triangle mesh [m, world], a solid for the proxy (see the module docstring).
@@ -201,6 +218,8 @@ class Mesh(Shape):
         _corners: list[tuple[Vector, Vector, Vector]] = field(init=False, repr=False)
         _normal_tuples: list[Vector] = field(init=False, repr=False)
         _balls: list[tuple[float, float, float, float]] = field(init=False, repr=False)
+        _columns: np.ndarray = field(init=False, repr=False)
+        _kernel: Any = field(init=False, repr=False)
         _bvh: Any = field(init=False, repr=False)
         _request: Any = field(init=False, repr=False)
         _identity: Any = field(init=False, repr=False)
@@ -279,6 +298,8 @@ class Mesh(Shape):
         centroid = (a + b + c) / 3
         spread = np.max([np.linalg.norm(v - centroid, axis=1) for v in (a, b, c)], axis=0) * (1 + 1e-12)
         object.__setattr__(self, "_balls", [(*m, r) for m, r in zip(centroid.tolist(), spread.tolist())])
+        object.__setattr__(self, "_columns", face_columns(a, b, c, normals, flat, pseudo))
+        object.__setattr__(self, "_kernel", kernel())
         object.__setattr__(self, "_bvh", model)
         object.__setattr__(self, "_request", request)
         object.__setattr__(self, "_identity", coal.Transform3s())
@@ -299,24 +320,55 @@ class Mesh(Shape):
         self._coal.collide(ball, at, self._bvh, self._identity, self._request, result)
         return sorted({contact.b2 for contact in result.getContacts()})
 
-    def _candidates(self, x, radius: float) -> list[int]:
-        """Faces among which lie all those within ``radius`` of x: this thread's last query's
-        when its ball holds this one (a face within r of x is within r + |x − x'| of x'), else
-        a new query with ``QUERY_MARGIN`` × reach to spare."""
-        query = self._queries.__dict__
-        last = query.get("last")
-        if last is not None:
-            (l0, l1, l2), reach, faces = last
-            if math.sqrt((x[0] - l0) ** 2 + (x[1] - l1) ** 2 + (x[2] - l2) ** 2) + radius <= reach:
-                return faces
+    def _query(self, x, radius: float) -> _Query:
+        """A face query whose faces hold all those within ``radius`` of x: one of this
+        thread's last ``KEPT_QUERIES`` when its ball holds this one (a face within r of x is
+        within r + |x − x'| of x'), else a new one with ``QUERY_MARGIN`` × reach to spare."""
+        state = self._queries.__dict__
+        kept = state.setdefault("kept", [])
+        for query in kept:
+            l0, l1, l2 = query.centre
+            if math.sqrt((x[0] - l0) ** 2 + (x[1] - l1) ** 2 + (x[2] - l2) ** 2) + radius <= query.reach:
+                return query
         reach = radius + QUERY_MARGIN * self.reach
-        faces = self.near(x, reach)
-        query["last"] = ((float(x[0]), float(x[1]), float(x[2])), reach, faces)
-        return faces
+        query = _Query((float(x[0]), float(x[1]), float(x[2])), reach, self.near(x, reach))
+        kept.insert(0, query)
+        del kept[KEPT_QUERIES:]
+        return query
+
+    def _candidates(self, x, radius: float) -> list[int]:
+        """The faces of :meth:`_query`: all those within ``radius`` of x are among them."""
+        return self._query(x, radius).faces
+
+    def _compiled_rows(self, x, radius: float) -> list[list[float]] | None:
+        """The compiled per-face outputs (:mod:`toolkit.haptics.mesh_kernel`) of the faces of
+        :meth:`_query` at x, or None until the C code is built."""
+        if self._kernel.version == 0:
+            return None
+        query = self._query(x, radius)
+        state = self._queries.__dict__
+        table = state.get("table")
+        if table is None:
+            table = state["table"] = FaceTable(self._kernel)
+        if table.owner is not query:
+            table.load(self._columns[query.faces], query)
+        return table.rows(x)
 
     def planes(self, x, radius: float) -> tuple[list, list]:
         """The supporting planes of the faces within ``radius`` of x: (unit normals n_i as
         3-tuples, offsets n_i · c_i [m]) with c_i the face's point nearest x."""
+        out = self._compiled_rows(x, radius)
+        if out is None:
+            return self._planes_python(x, radius)
+        rows, offsets = [], []
+        for n0, n1, n2, h, d, _ in out:
+            if 0 < d <= radius:
+                rows.append((n0, n1, n2))
+                offsets.append(h)
+        return rows, offsets
+
+    def _planes_python(self, x, radius: float) -> tuple[list, list]:
+        """:meth:`planes` face by face in plain floats (before the compiled code is ready)."""
         rows, offsets = [], []
         x0, x1, x2 = x
         corners, normals, flat, balls = self._corners, self._normal_tuples, self._flat_rows, self._balls
@@ -366,8 +418,23 @@ class Mesh(Shape):
         """Whether x is behind the nearest face within ``BEHIND_RADIUS`` (by its feature's
         pseudo-normal): the proxy's check against round-off, which only a face that near can
         put it behind (its moves cross no face)."""
+        out = self._compiled_rows(x, BEHIND_RADIUS)
+        if out is None:
+            return self._behind_python(x)
         best, sign = math.inf, 0.0
+        for *_, d, value in out:
+            if d < best and d <= BEHIND_RADIUS:
+                best, sign = d, value
+        return sign < 0
+
+    def _behind_python(self, x) -> bool:
+        """:meth:`behind` face by face in plain floats (before the compiled code is ready)."""
+        best, sign = math.inf, 0.0
+        balls = self._balls
         for f in self._candidates(x, BEHIND_RADIUS):
+            b0, b1, b2, r = balls[f]
+            if (x[0] - b0) ** 2 + (x[1] - b1) ** 2 + (x[2] - b2) ** 2 > (BEHIND_RADIUS + r) ** 2:
+                continue  # the face's bounding ball is out of reach: so is the face
             (c0, c1, c2), feature = closest_point(x, *self._corners[f])
             g = (x[0] - c0, x[1] - c1, x[2] - c2)
             d = g[0] * g[0] + g[1] * g[1] + g[2] * g[2]

@@ -36,6 +36,7 @@ from __future__ import annotations
 import itertools
 import math
 
+import daqp
 import numpy as np
 
 from ..errors import InputError
@@ -133,8 +134,25 @@ def _project(goal: Vector, N: list[Vector], h: list[float], start: Vector | None
     ``MANY_PLANES`` planes (a mesh's faces) and a ``start`` that holds them: :func:`_active_set`.
     """
     if len(h) > MANY_PLANES and start is not None:
-        return _active_set(goal, start, N, h)
+        solved = _active_set(goal, start, N, h)
+        return solved if solved is not None else _dual_projection(goal, N, h)
     return _project_few(goal, N, h)
+
+
+def _dual_projection(goal: Vector, N: list[Vector], h: list[float]):
+    """:func:`_project` by DAQP's dual active-set method, where the primal one met planes that
+    round-off makes dependent (faces round one edge of a mesh): (y, active, λ) when y holds
+    every plane to round-off, else None."""
+    A, h_a = np.array(N, dtype=float), np.array(h, dtype=float)
+    y, _, flag, info = daqp.solve(np.eye(3), -np.array(goal), A, np.full(len(h), 1e30), h_a)
+    if flag < 1 or not np.all(np.isfinite(y)):
+        return None
+    y = tuple(float(v) for v in y)
+    if not _inside(y, N, h, -1e-12 * (1.0 + float(np.abs(h_a).max()))):
+        return None
+    lam = -np.asarray(info["lam"], dtype=float)
+    active = tuple(int(i) for i in np.flatnonzero(lam > 0))
+    return y, active, tuple(float(lam[i]) for i in active)
 
 
 def _project_few(goal: Vector, N: list[Vector], h: list[float]):
@@ -188,7 +206,8 @@ def _active_set(goal: Vector, start: Vector, N: list[Vector], h: list[float]):
     the primal active-set method (Nocedal & Wright, §16.5). Each pass projects ``goal`` onto
     the working planes as equalities, walks there until a plane blocks (it joins the set) or,
     there already, drops the plane of most negative multiplier; the set never exceeds three
-    planes in 3-D. None at a degenerate corner (then the proxy holds still)."""
+    planes in 3-D. None at a degenerate corner (planes that round-off makes dependent: then
+    :func:`_dual_projection` answers)."""
     tol = 1e-12 * (1.0 + max(map(abs, h)))
     y, work, same = start, [], set()
     for _ in range(4 * len(h) + 8):
@@ -233,18 +252,37 @@ def _ratio_test(y: Vector, d: Vector, length: float, N, h, work: list[int], same
 
 def _on_planes(goal: Vector, N: list[Vector], h: list[float]):
     """The point nearest ``goal`` on the planes ``N y = h`` (0 to 3 of them) and its
-    multipliers, of any sign: (y, λ) with ``y = goal + Σ λ_i n_i``; None if they are dependent."""
+    multipliers, of any sign: (y, λ) with ``y = goal + Σ λ_i n_i``; None if they are dependent
+    (a Gram determinant under 1e-12). In plain floats: the Gram system by Cramer's rule."""
     if not N:
         return goal, []
+    r = [n[0] * goal[0] + n[1] * goal[1] + n[2] * goal[2] - hi for n, hi in zip(N, h)]
     if len(N) == 1:
-        (n0, n1, n2), r = N[0], N[0][0] * goal[0] + N[0][1] * goal[1] + N[0][2] * goal[2] - h[0]
-        return (goal[0] - r * n0, goal[1] - r * n1, goal[2] - r * n2), [-r]
-    A, g = np.array(N), np.array(goal)
-    G = A @ A.T
-    if abs(np.linalg.det(G)) < 1e-12:
+        (n0, n1, n2), r0 = N[0], r[0]
+        return (goal[0] - r0 * n0, goal[1] - r0 * n1, goal[2] - r0 * n2), [-r0]
+    G = [[a[0] * b[0] + a[1] * b[1] + a[2] * b[2] for b in N] for a in N]
+    lam = _solve_gram(G, [-v for v in r])
+    if lam is None:
         return None
-    lam = np.linalg.solve(G, np.array(h) - A @ g)
-    return tuple((g + A.T @ lam).tolist()), lam.tolist()
+    y = tuple(goal[k] + sum(m * n[k] for m, n in zip(lam, N)) for k in range(3))
+    return y, lam
+
+
+def _solve_gram(G: list[list[float]], b: list[float]) -> list[float] | None:
+    """x with G x = b for a symmetric 2 × 2 or 3 × 3 G (Cramer's rule); None if |det G| < 1e-12."""
+    if len(b) == 2:
+        (p, q), (_, s) = G
+        det = p * s - q * q
+        if abs(det) < 1e-12:
+            return None
+        return [(s * b[0] - q * b[1]) / det, (p * b[1] - q * b[0]) / det]
+    (a, d, e), (_, b2, f), (_, _, c) = G
+    cof = [b2 * c - f * f, e * f - d * c, d * f - e * b2, a * c - e * e, d * e - a * f, a * b2 - d * d]
+    det = a * cof[0] + d * cof[1] + e * cof[2]
+    if abs(det) < 1e-12:
+        return None
+    inverse = [[cof[0], cof[1], cof[2]], [cof[1], cof[3], cof[4]], [cof[2], cof[4], cof[5]]]
+    return [(row[0] * b[0] + row[1] * b[1] + row[2] * b[2]) / det for row in inverse]
 
 
 def _inside(y: Vector, N: list[Vector], h: list[float], tol: float) -> bool:
