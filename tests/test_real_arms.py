@@ -160,3 +160,54 @@ def test_the_default_budget_reaches_a_panda_pose_that_300_iterations_miss():
     pin.framesForwardKinematics(model, data, _full_q(model, robot, result.q))
     assert np.linalg.norm(data.oMf[fid].translation - T[:3, 3]) <= 1e-6
     assert np.linalg.norm(pin.log3(data.oMf[fid].rotation.T @ T[:3, :3])) <= 1e-5
+
+
+def _free_null_gap(J: np.ndarray, gap: np.ndarray, free: np.ndarray) -> float:
+    """|N_F gap_F|: the part of ``gap`` on the free joints that moves along the answers (the
+    null space of their Jacobian columns); 0 at a nearest answer (KKT, limits held fixed)."""
+    JF = J[:, free]
+    N = np.eye(JF.shape[1]) - np.linalg.pinv(JF) @ JF
+    return float(np.linalg.norm(N @ gap[free]))
+
+
+def test_the_nearest_answer_of_the_panda_is_the_nearest_to_q0():
+    """``redundancy="nearest"`` on 16 Panda poses: the answer reaches the pose by Pinocchio's
+    FK, lies within the limits, is no farther from q0 than the first answer, and meets the
+    KKT conditions of min ‖q − q0‖ by Pinocchio's Jacobian: q − q0 has no part along the
+    answers (the null space of the free joints' columns), at 1e-6 rad."""
+    path = ROBOTS / "panda.urdf"
+    robot = toolkit.load_robot(path, tool="panda_hand")
+    model = pin.buildModelFromUrdf(str(path))
+    data, fid = model.createData(), model.getFrameId("panda_hand")
+    columns = [model.joints[model.getJointId(n)].idx_v for n in robot.joint_names]
+    rng = np.random.default_rng(41)
+    nearer = 0
+    for q_true in random_q(robot, 16):
+        T = robot.fk(q_true)
+        q0 = np.clip(q_true + rng.normal(0, 0.4, robot.dof), robot.lower, robot.upper)
+        first = toolkit.solve_ik(robot, T, q0)
+        best = toolkit.solve_ik(robot, T, q0, redundancy="nearest")
+        assert first.converged and best.converged
+        assert robot.within_limits(best.q)
+        qf = _full_q(model, robot, best.q)
+        pin.computeJointJacobians(model, data, qf)
+        pin.framesForwardKinematics(model, data, qf)
+        reached = data.oMf[fid]
+        assert np.linalg.norm(reached.translation - T[:3, 3]) <= 1e-9
+        assert np.linalg.norm(pin.log3(reached.rotation.T @ T[:3, :3])) <= 1e-8
+        J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:, columns]
+        free = (best.q > robot.lower + 1e-9) & (best.q < robot.upper - 1e-9)
+        assert _free_null_gap(J, best.q - q0, free) <= 1e-6
+        gap_first, gap_best = np.linalg.norm(first.q - q0), np.linalg.norm(best.q - q0)
+        assert gap_best <= gap_first + 1e-12
+        nearer += gap_best < gap_first - 1e-6
+    assert nearer >= 8  # the first answer is seldom the nearest
+
+
+def test_nearest_is_refused_with_tasks_of_ones_own():
+    robot = toolkit.load_robot(ROBOTS / "panda.urdf", tool="panda_hand")
+    with pytest.raises(toolkit.InputError, match="without tasks") as info:
+        toolkit.solve_ik(robot, robot.fk(np.zeros(7)), tasks=[toolkit.PoseTask()], redundancy="nearest")
+    assert info.value.field == "redundancy"
+    with pytest.raises(toolkit.InputError, match="first, nearest"):
+        toolkit.solve_ik(robot, robot.fk(np.zeros(7)), redundancy="closest")

@@ -23,6 +23,7 @@ from ..limits import Constraint, default_constraints
 from ..tasks import PoseTask, PositionTask, Task
 from .engine import Iterate, default_problem, engine_for
 from .geometric import has_live_rows, solve_geometric
+from .nearest import nearest_answer, task_error
 from .result import IKResult
 from .search import Search, State
 from .strategies import begin, escape, iterate
@@ -38,6 +39,8 @@ DEFAULT_MAX_ITERATIONS = 1000
 random starts needs more than 300 on 0.3 % of random poses (up to 492 in 2,000; 300 left
 99.7 % converged); a call that converges stops early, so only the failures pay for it."""
 _SHAPE3 = (3,)
+REDUNDANCY = ("first", "nearest")
+"""The values of ``solve_ik(redundancy=...)``."""
 
 
 @dataclass(frozen=True)
@@ -52,6 +55,7 @@ class IKOptions:
     restarts: int = DEFAULT_RESTARTS
     nearest_closed_form: bool = False
     compile: bool = True
+    redundancy: str = "first"
 
     @classmethod
     def checked(cls, **options: object) -> IKOptions:
@@ -66,6 +70,10 @@ class IKOptions:
             iterations = as_count(iterations, "max_iterations", minimum=1, maximum=MAX_ITERATIONS)
         if not (type(restarts) is int and 0 <= restarts <= MAX_RESTARTS):
             restarts = as_count(restarts, "restarts", maximum=MAX_RESTARTS)
+        if o.redundancy not in REDUNDANCY:
+            raise InputError(
+                f"expected one of {', '.join(REDUNDANCY)}, got {o.redundancy!r}", field="redundancy"
+            )
         if (tol, tol_rotation, iterations, restarts) == (o.tol, o.tol_rotation, o.max_iterations, o.restarts):
             return o
         return cls(
@@ -77,6 +85,7 @@ class IKOptions:
             restarts,
             o.nearest_closed_form,
             o.compile,
+            o.redundancy,
         )
 
 
@@ -222,6 +231,7 @@ def solve_ik(
     restarts: int = DEFAULT_RESTARTS,
     nearest_closed_form: bool = False,
     compile: bool = True,
+    redundancy: str = "first",
 ) -> IKResult:
     """Joint values within the limits and constraints that reach ``target``.
 
@@ -251,6 +261,11 @@ def solve_ik(
             point target with a family of the tool point, a pose target with one of the pose).
         compile: Compile the iterations to C when a compiler exists (``TOOLKIT_COMPILE`` says
             whether in the background, the default).
+        redundancy: Which of a redundant arm's answers (a 7-joint arm's pose, a 6-joint arm's
+            point): ``"first"``, the one the steps from q0 reach first (near q0, the fastest),
+            or ``"nearest"``, then on to the one nearest q0 within the limits, locally
+            (:mod:`toolkit.ik.solve.nearest`; a point or pose target without ``tasks`` or
+            ``constraints``).
 
     Returns:
         An :class:`IKResult`.
@@ -271,7 +286,12 @@ def solve_ik(
         restarts=restarts,
         nearest_closed_form=nearest_closed_form,
         compile=compile,
+        redundancy=redundancy,
     )
+    if o.redundancy == "nearest" and (tasks is not None or constraints is not None):
+        raise InputError(
+            "'nearest' takes a point or pose target without tasks or constraints", field="redundancy"
+        )
     if has_live_rows(constraints):  # coal's distances at each iteration: see toolkit.ik.solve.geometric
         return solve_geometric(robot, target, q0, tasks, constraints, o)
     search = _search(robot, target, q0, tasks, constraints, o)
@@ -283,4 +303,27 @@ def solve_ik(
             continue
         if not escape(search, state):
             break
-    return _result(search, state, o)
+    result = _result(search, state, o)
+    return _nearest(search, result, o) if o.redundancy == "nearest" and result.converged else result
+
+
+def _nearest(search: Search, result: IKResult, o: IKOptions) -> IKResult:
+    """``result`` moved on to the answer nearest q0 (:func:`nearest_answer`), when found."""
+    robot = search.robot
+    target = search.tool_pose if search.tool_pose is not None else search.tool_target
+    if target is None:
+        return result
+    q_ref = np.clip(search.start, robot.lower, robot.upper)
+    found = nearest_answer(robot, target, result.q, q_ref, o.tol, o.tol_rotation)
+    if found is None:
+        return result
+    q, steps = found
+    result.q, result.position = q, robot.position(q)
+    e, _ = task_error(robot, q, target)
+    result.error = float(np.linalg.norm(e[:3]))
+    if result.orientation_error is not None:
+        result.orientation_error = float(np.linalg.norm(e[3:]))
+    result.active_limits = search.engine.at_limits(q)
+    result.escapes = [*result.escapes, f"nearest ({steps} steps)"]
+    result.path = np.vstack([result.path, q]) if result.path is not None else None
+    return result
