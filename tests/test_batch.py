@@ -71,6 +71,17 @@ def test_bad_arrays_are_refused_in_one_line(phantom):
         kinematics_batch(phantom, np.zeros((100_000, 3)), ("fk",), memory_budget=2**20)
 
 
+def test_a_solver_not_installed_is_refused_before_any_row_is_solved(phantom, monkeypatch):
+    """As solve_ik refuses it, and without solving row 0 to find out (it did, once)."""
+    import toolkit.batch.ik as batch_ik
+
+    calls = []
+    monkeypatch.setattr(batch_ik, "solve_ik", lambda *a, **k: calls.append(a))
+    with pytest.raises(toolkit.SolverError, match="'nosuchsolver' is not installed") as info:
+        toolkit.solve_ik_batch(phantom, np.full((5, 3), 0.1), solver="nosuchsolver")
+    assert info.value.field == "solver" and calls == []
+
+
 def test_dexterity_equals_singularity(robot):
     q = random_q(robot, 400, seed=6)
     q[0, :] = 0.0 if robot.name == "phantom" else q[0, :]  # the PHANTOM's θ = 0 is singular

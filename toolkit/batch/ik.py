@@ -22,7 +22,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..ik.solve import DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, MAX_ITERATIONS, MAX_RESTARTS, solve_ik
+from ..ik.solve import (
+    DEFAULT_MAX_ITERATIONS,
+    DEFAULT_RESTARTS,
+    MAX_ITERATIONS,
+    MAX_RESTARTS,
+    default_problem,
+    engine_for,
+    solve_ik,
+)
 from ..robot import Robot
 from ..validation import as_count, as_positive
 from .chunks import as_budget, as_rows, as_workers
@@ -179,8 +187,9 @@ def solve_ik_batch(
         "use_closed_form": bool(use_closed_form),
         "compile": bool(compile),
     }
-    if n:  # a bad solver name fails here, in one line, before any work is shipped
-        solve_ik(robot, targets[0], q0[0], **options)
+    if n:  # a bad solver name fails here, in one line, before any work is shipped (the rows' engine)
+        kind = "pose" if targets.ndim == 3 else "position"
+        engine_for(default_problem(robot, kind), options["solver"], options["compile"])
     out = row_map(
         robot,
         _ik_task,
