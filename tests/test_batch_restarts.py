@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import toolkit
@@ -75,15 +76,36 @@ def test_closed_form_restarts_are_solve_iks(arm):
             assert np.abs(q[i] - expected).max() <= 1e-12, i
 
 
+def _reach_by_pinocchio(path: Path, robot, Q: np.ndarray, ok: np.ndarray, poses, generating) -> None:
+    """Every solution found reaches its pose by Pinocchio's own FK of the URDF (1e-9 m and
+    rad) within the limits; rows 60 on (poses of ``generating``) hold their configuration,
+    modulo 2π. Independent of the closed form's code."""
+    model = pin.buildModelFromUrdf(str(path))
+    data, fid = model.createData(), model.getFrameId("tool0")
+    for i in range(len(poses)):
+        for q in Q[i][ok[i]]:
+            assert robot.within_limits(q)
+            pin.framesForwardKinematics(model, data, q)
+            reached = data.oMf[fid]
+            assert np.linalg.norm(reached.translation - poses[i][:3, 3]) <= 1e-9, i
+            assert np.linalg.norm(pin.log3(reached.rotation.T @ poses[i][:3, :3])) <= 1e-9, i
+        if i >= 60:
+            turns = (Q[i][ok[i]] - generating[i] + np.pi) % (2 * np.pi) - np.pi
+            assert np.abs(turns).max(axis=1).min() <= 1e-7, i
+
+
 def test_closed_form_rows_of_poses_are_robot_ik():
     """UR5 poses (over one full compiled chunk and a padded rest, some pushed out of reach): each
     row's solutions are ``robot.ik``'s, the restart ``solve_ik``'s nearest solution."""
-    ur5 = toolkit.load_robot(Path(__file__).parent / "robots" / "ur5.urdf", tool="tool0")
+    path = Path(__file__).parent / "robots" / "ur5.urdf"
+    ur5 = toolkit.load_robot(path, tool="tool0")
     rng = np.random.default_rng(9)
-    poses = kinematics_batch(ur5, random_q(ur5, 300, seed=9), "fk")["fk"]
+    generating = random_q(ur5, 300, seed=9)
+    poses = kinematics_batch(ur5, generating, "fk")["fk"]
     poses[:60, :3, 3] += rng.normal(0.0, 0.4, (60, 3))
     hints = random_q(ur5, 300, seed=10)
     Q, ok = closed_form_rows(ur5, poses, hints)
+    _reach_by_pinocchio(path, ur5, Q, ok, poses, generating)
     constraints = default_constraints(ur5)
     q, found = closed_form_restarts(ur5, poses, hints, constraints)
     for i in range(len(poses)):
