@@ -115,11 +115,13 @@ def test_the_compiled_closed_form_is_the_numpy_family(arm):
 
 def test_robot_ik_is_the_numpy_family_with_its_checks(arm):
     """``robot.ik`` (compiled) against the numpy family's candidates through the same checks
-    (wrapped into the limits near the hint, verified by the forward model, each once)."""
+    (wrapped into the limits near the hint, verified by the forward model, each once). The
+    hint q itself, a solution, puts the flipped wrist's q6 exactly half a turn away: both
+    take the same turn of it (they once rounded that tie differently)."""
     rng = np.random.default_rng(41)
     for q in rng.uniform(arm.lower, arm.upper, size=(150, 6)):
         T, hint = arm.fk(q), rng.uniform(arm.lower, arm.upper)
-        for h in (hint, None):
+        for h in (hint, None, q):
             expected = arm._solutions(arm.closed_form.solve(arm.params, T, h), T, h)
             found = arm.ik(T, q_hint=h)
             assert len(found) == len(expected)

@@ -18,7 +18,7 @@ import numpy as np
 
 from .cache import compile_function
 from .closed_form import ClosedForm, PoseClosedForm, detect, family, target_of
-from .closed_form.compiled import pose_ik_function
+from .closed_form.compiled import TURN_TIE, pose_ik_function
 from .errors import InputError, RobotFileError
 from .fast import BufferedFunction, Memo, PerThread, PerThreadFunction
 from .symbolic import ParametricModel, SymbolicModel, build_parametric, build_symbolic
@@ -419,7 +419,8 @@ class Robot:
             if revolute:
                 x += TWO_PI * math.ceil((low - x) / TWO_PI)
                 if near is not None and x + TWO_PI <= high:  # more than one turn fits
-                    x += TWO_PI * min(max(round((near[i] - x) / TWO_PI), 0), math.floor((high - x) / TWO_PI))
+                    turns = math.floor((near[i] - x) / TWO_PI + (0.5 - TURN_TIE))  # the nearest; ties: lower
+                    x += TWO_PI * min(max(turns, 0), math.floor((high - x) / TWO_PI))
             if x < low or x > high:
                 return None
             values[i] = min(max(x, lower), upper)

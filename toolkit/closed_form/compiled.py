@@ -33,6 +33,9 @@ from . import screws_sx as sx
 from .screws import ChainGeometry
 
 TWO_PI = 2 * math.pi
+TURN_TIE = 1e-9
+"""Half-turn ties [turns] go to the lower turn: an angle half a turn from the hint (the flipped
+wrist of a hint that is itself a solution) rounds alike whatever the round-off of either path."""
 SAME_TOL = 1e-9
 """Two solutions with every joint this close [rad or m] are one (as :meth:`toolkit.Robot.ik`)."""
 JointRange = tuple[bool, float, float, float, float]
@@ -57,9 +60,8 @@ def wrap(q: list, hint: ca.SX, nearest: ca.SX, ranges: Sequence[JointRange]) -> 
         x = q[k]
         if revolute:
             x = x + TWO_PI * ca.ceil((low - x) / TWO_PI)
-            turns = ca.fmin(
-                ca.fmax(ca.floor((hint[k] - x) / TWO_PI + 0.5), 0.0), ca.floor((high - x) / TWO_PI)
-            )
+            nearest_turn = ca.floor((hint[k] - x) / TWO_PI + (0.5 - TURN_TIE))  # ties: the lower
+            turns = ca.fmin(ca.fmax(nearest_turn, 0.0), ca.floor((high - x) / TWO_PI))
             x = ca.if_else(ca.logic_and(nearest, x + TWO_PI <= high), x + TWO_PI * turns, x)
         inside = ca.logic_and(inside, ca.logic_and(x >= low, x <= high))
         out.append(ca.fmin(ca.fmax(x, lower), upper))
