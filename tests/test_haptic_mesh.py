@@ -132,6 +132,19 @@ def test_the_shipped_torus_is_the_scripts_and_reads_as_its_arrays():
         assert abs(from_file.support_values(x.tolist())[2] - from_arrays.support_values(x.tolist())[2]) < 1e-7
 
 
+def test_mesh_arrays_say_what_is_wrong_and_take_whole_float_indices():
+    """Float faces holding whole numbers (as a loader may give) are indices; a fractional index
+    and an infinite vertex are refused saying so, not blamed on the arrays' shapes."""
+    V = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    assert Mesh((V, np.array([[0.0, 1.0, 2.0]]))).triangle_count == 1
+    with pytest.raises(toolkit.InputError, match="face 0 has indices that are not whole") as info:
+        Mesh((V, np.array([[0.5, 1.0, 2.0]])))
+    assert info.value.field == "faces"
+    with pytest.raises(toolkit.InputError, match="vertex 1 is not finite") as info:
+        Mesh((np.array([[0.0, 0, 0], [np.inf, 0, 0], [0, 1, 0]]), np.array([[0, 1, 2]])))
+    assert info.value.field == "vertices"
+
+
 @pytest.mark.parametrize(
     ("args", "field"),
     [

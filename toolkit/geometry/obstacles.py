@@ -216,13 +216,22 @@ def mesh_arrays(vertices, faces) -> tuple[np.ndarray, np.ndarray]:
         InputError: naming ``vertices`` or ``faces``.
     """
     V = as_number_array(vertices, "vertices", "an (m, 3) array of vertices [m]")
-    if V.ndim != 2 or V.shape[1] != 3 or len(V) < 3 or not np.all(np.isfinite(V)):
+    if V.ndim != 2 or V.shape[1] != 3 or len(V) < 3:
         raise InputError(
-            f"expected an (m, 3) array of finite vertices (m ≥ 3), got shape {V.shape}", field="vertices"
+            f"expected an (m, 3) array of vertices (m ≥ 3), got shape {V.shape}", field="vertices"
         )
-    F = np.asarray(faces)
-    if F.ndim != 2 or F.shape[1] != 3 or len(F) == 0 or F.dtype.kind not in "iu":
+    if not np.all(np.isfinite(V)):
+        row = int(np.flatnonzero(~np.isfinite(V).all(axis=1))[0])
+        raise InputError(f"vertex {row} is not finite: {V[row].tolist()}", field="vertices")
+    F = as_number_array(faces, "faces", "a (k, 3) array of vertex indices")
+    if F.ndim != 2 or F.shape[1] != 3 or len(F) == 0:
         raise InputError(f"expected a (k, 3) array of vertex indices, got shape {F.shape}", field="faces")
+    whole = np.isfinite(F) & (F == np.round(F))
+    if not whole.all():
+        row = int(np.flatnonzero(~whole.all(axis=1))[0])
+        raise InputError(
+            f"face {row} has indices that are not whole numbers: {F[row].tolist()}", field="faces"
+        )
     if F.min() < 0 or F.max() >= len(V):
         raise InputError(f"vertex indices must be in 0..{len(V) - 1}", field="faces")
     return V.astype(float), F.astype(np.int64)
