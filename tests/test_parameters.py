@@ -10,6 +10,7 @@ import pytest
 
 import toolkit
 from toolkit import cache
+from toolkit.ik.diffik import REGULARIZATION as MU0  # μ0 / L², the step's setting
 from toolkit.ik.limits import HalfSpace, JointLimits, LinearJointLimit, VelocityLimits, default_constraints
 from toolkit.ik.tasks import PoseTask, PositionTask, PostureTask
 
@@ -87,7 +88,7 @@ def test_the_weight_and_gain_act_as_the_qp_says(phantom):
     L = phantom.characteristic_length
     for weight, gain in ((1.0, 1.0), (4.0, 0.5), (0.25, 0.2)):
         task.weight, task.gain = weight, gain
-        H = weight * J.T @ J + 1e-9 * L * L * np.eye(3)
+        H = weight * J.T @ J + MU0 * L * L * np.eye(3)
         g = -weight * J.T @ (gain * (target - p) / dt)
         vmax = phantom.velocity_limit
         lower = np.maximum((phantom.lower - q) / dt, -vmax)
@@ -237,7 +238,7 @@ def test_robots_of_one_structure_share_their_compiled_code():
         np.testing.assert_allclose(_pinocchio_statics(robot, result.q, F)[0], target, atol=1e-8)
         nearby = p + 1e-5 * (target - p) / np.linalg.norm(target - p)  # within the speed limits
         step = toolkit.DifferentialIK(robot, compile=False, damping=0.0).step(q0, nearby, 1e-3)
-        H = J.T @ J + 1e-9 * robot.characteristic_length**2 * np.eye(6)  # inside every limit: no bound
+        H = J.T @ J + MU0 * robot.characteristic_length**2 * np.eye(6)  # inside every limit: no bound
         np.testing.assert_allclose(step.v, np.linalg.solve(H, J.T @ (nearby - p) / 1e-3), rtol=0, atol=1e-9)
         np.testing.assert_allclose(toolkit.allocate_force(robot, q0, F).tau, tau, rtol=0, atol=1e-10)
         assert (len(cache._HANDLES), [cache.ENGINES.built[kind] for kind in shared]) == before, params

@@ -10,6 +10,7 @@ import pinocchio as pin
 import pytest
 
 import toolkit
+from toolkit.ik.diffik import REGULARIZATION as MU0  # μ0 / L², the step's setting
 
 from .conftest import random_q
 
@@ -106,7 +107,7 @@ def test_a_pose_step_is_its_qp_written_out(arm):
         s = np.linalg.svd(J, compute_uv=False)
         np.testing.assert_allclose(step.sigma_min, s.min(), rtol=1e-10)
         e = np.concatenate([target[:3, 3] - T[:3, 3], pin.log3(target[:3, :3] @ T[:3, :3].T)])
-        v = np.linalg.solve(J.T @ J + 1e-9 * L * L * np.eye(robot.dof), J.T @ e / dt)
+        v = np.linalg.solve(J.T @ J + MU0 * L * L * np.eye(robot.dof), J.T @ e / dt)
         if s.min() >= ik.settings.sigma_threshold and np.all(np.abs(v) < robot.velocity_limit):
             np.testing.assert_allclose(step.v, v, rtol=0, atol=1e-9 * max(1.0, np.abs(v).max()))
             checked += 1

@@ -188,14 +188,20 @@ class QP:
     upper: np.ndarray
 
 
+REGULARIZATION = 1e-8
+"""μ0 / L², added to H's diagonal. A redundant arm's H is singular but for it: at 1e-9 the
+in-graph solver failed on 22 of the 40,000 steps of the Panda's collision tracking runs
+(benchmarks/bench_geometry.py), where collision rows met the null space; at 1e-8, on none."""
+
+
 def _step_settings(robot: Robot, damping, sigma_threshold) -> StepSettings:
     """The differential IK's settings: 5 % of the arm's characteristic length for λ_max and ε
-    unless given, μ0 = 1e-9 L²."""
+    unless given, μ0 = 1e-8 L² (REGULARIZATION: a redundant arm's H is singular but for μ0)."""
     L = robot.characteristic_length
     return StepSettings(
         damping=0.05 * L if damping is None else damping,
         sigma_threshold=0.05 * L if sigma_threshold is None else sigma_threshold,
-        regularization=1e-9 * L * L,
+        regularization=REGULARIZATION * L * L,
     )
 
 
