@@ -14,7 +14,7 @@ from toolkit.consistency import random_configurations
 
 pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
 
-rtb = pytest.importorskip("roboticstoolbox", reason="roboticstoolbox-python not installed (the bench extra)")
+rtb = pytest.importorskip("roboticstoolbox", reason="roboticstoolbox-python not installed (the test extra)")
 
 SAMPLES = 1000
 TOL = 1e-12
