@@ -4,9 +4,10 @@
 For the proxy at x, each face near it gives its supporting plane at its point c nearest x
 (:meth:`Mesh.planes`) and, for the round-off check, the sign of x against the pseudo-normal of
 c's feature (:meth:`Mesh.behind`). In Python that is one :func:`~toolkit.haptics.mesh.closest_point`
-per face, about 2–3 µs each and 10–60 faces a tick. Here one CasADi function does ``FACES``
-faces at once (every branch of Ericson's closest-point test evaluated, the right one selected),
-compiled to C like the toolkit's other functions; a call costs about as much as one face did.
+per face, tens of faces a tick. Here one CasADi function does ``FACES`` faces at once (every
+branch of Ericson's closest-point test evaluated, the right one selected), compiled to C like
+the toolkit's other functions: one call where there were tens (``benchmarks/bench_geometry.py``
+measures the tick).
 
 A face is one column of ``COLUMNS`` numbers (:func:`face_columns`): its corners a, b, c, its
 unit normal, the flat flags of its 7 features (face, vertices a b c, edges ab bc ca) and their

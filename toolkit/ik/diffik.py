@@ -190,8 +190,8 @@ class QP:
 
 REGULARIZATION = 1e-8
 """μ0 / L², added to H's diagonal. A redundant arm's H is singular but for it: at 1e-9 the
-in-graph solver failed on 22 of the 40,000 steps of the Panda's collision tracking runs
-(benchmarks/bench_geometry.py), where collision rows met the null space; at 1e-8, on none."""
+in-graph solver failed on some of the Panda's collision-tracking steps, where collision rows
+met its null space (``benchmarks/bench_geometry.py`` counts them; the CHANGELOG says when)."""
 
 
 def _step_settings(robot: Robot, damping, sigma_threshold) -> StepSettings:
