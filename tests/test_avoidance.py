@@ -50,7 +50,7 @@ def test_the_rows_are_the_rate_of_coals_distances(name, request):
     ball = Sphere(0.05, (0.4, 0.1, 0.4))
     shapes = 8 if name == "ur5" else 12
     avoid = CollisionAvoidance([("robot", ball)], D_MIN, detection_distance=10.0, max_pairs=shapes)
-    ik = toolkit.DifferentialIK(robot, constraints=[avoid], compile=False)
+    ik = toolkit.DifferentialIK(robot, constraints=[avoid], compiled=False)
     scene, checked = avoid.scene(robot), 0
     for q in rng.uniform(robot.lower, robot.upper, (10, robot.dof)) * 0.8:
         qp = ik.qp(q, robot.position(q), 1e-3)
@@ -75,7 +75,7 @@ def test_the_rows_of_self_pairs_are_the_rate_of_their_witness_points(panda):
     links' frames from the CasADi model)."""
     rng = np.random.default_rng(2)
     avoid = CollisionAvoidance("self", D_MIN, detection_distance=10.0, max_pairs=8)
-    ik = toolkit.DifferentialIK(panda, constraints=[avoid], compile=False)
+    ik = toolkit.DifferentialIK(panda, constraints=[avoid], compiled=False)
     checked = 0
     for q in rng.uniform(panda.lower, panda.upper, (10, panda.dof)) * 0.8:
         qp = ik.qp(q, panda.position(q), 1e-3)
@@ -171,7 +171,7 @@ def test_moving_an_obstacle_between_steps_builds_nothing_and_steps_as_a_fresh_en
     p = ur5.position(q)
     ball = Sphere(0.05, p + [0.0, 0.0, -0.2])
     avoid = CollisionAvoidance([("robot", ball)], D_MIN, detection_distance=0.05)
-    ik = toolkit.DifferentialIK(ur5, constraints=[*default_constraints(ur5), avoid], compile=False)
+    ik = toolkit.DifferentialIK(ur5, constraints=[*default_constraints(ur5), avoid], compiled=False)
     target = p + [0.0, 0.0, -0.3]
     ik.step(q, target, 2e-3)
     before = built()
@@ -182,7 +182,7 @@ def test_moving_an_obstacle_between_steps_builds_nothing_and_steps_as_a_fresh_en
     cache.ENGINES.clear()
     fresh_ball = Sphere(0.05, p + [0.0, 0.0, -0.1])
     fresh = CollisionAvoidance([("robot", fresh_ball)], 0.02, detection_distance=0.1, gain=0.5)
-    expected = toolkit.DifferentialIK(ur5, constraints=[*default_constraints(ur5), fresh], compile=False)
+    expected = toolkit.DifferentialIK(ur5, constraints=[*default_constraints(ur5), fresh], compiled=False)
     np.testing.assert_allclose(moved.q, expected.step(q, target, 2e-3).q, rtol=0, atol=1e-12)
     assert np.abs(moved.q - ik.step(q, target, 2e-3).q).max() == 0  # and it is deterministic
 
@@ -190,7 +190,7 @@ def test_moving_an_obstacle_between_steps_builds_nothing_and_steps_as_a_fresh_en
 def test_threads_sharing_one_solver_step_as_one_thread_does(ur5):
     ball = Sphere(0.05, (0.3, 0.2, 0.3))
     avoid = CollisionAvoidance([("robot", ball)], D_MIN, detection_distance=0.1)
-    ik = toolkit.DifferentialIK(ur5, constraints=[*default_constraints(ur5), avoid], compile=False)
+    ik = toolkit.DifferentialIK(ur5, constraints=[*default_constraints(ur5), avoid], compiled=False)
     rng = np.random.default_rng(3)
     starts = rng.uniform(ur5.lower, ur5.upper, (4, 6)) * 0.5
     target = np.array([0.3, 0.2, 0.2])
@@ -248,7 +248,7 @@ def test_full_ik_answers_hold_every_pair(ur5):
 
 
 def test_a_solver_without_collision_constraints_steps_as_before(ur5):
-    ik = toolkit.DifferentialIK(ur5, compile=False)
+    ik = toolkit.DifferentialIK(ur5, compiled=False)
     assert ik.step.__func__ is toolkit.DifferentialIK.step  # no per-step geometry on the plain path
     assert ik.step_fast.__func__ is toolkit.DifferentialIK.step_fast
 
@@ -269,7 +269,7 @@ def test_bad_arguments_are_refused_naming_them(ur5, kwargs, field):
     arguments = {"pairs": [("robot", Sphere(0.1))], **kwargs}
     with pytest.raises(toolkit.InputError, match=field):
         avoid = CollisionAvoidance(**arguments)
-        toolkit.DifferentialIK(ur5, constraints=[avoid], compile=False)
+        toolkit.DifferentialIK(ur5, constraints=[avoid], compiled=False)
 
 
 def test_the_constraint_is_a_public_name():
@@ -283,7 +283,7 @@ def test_a_bad_start_is_refused_naming_q0():
     p = puma.position(np.full(6, 0.2))
     for q0, words in (([0.0] * 5, "expected 6 values"), ("abc", "expected a vector")):
         with pytest.raises(toolkit.InputError, match=words) as info:
-            toolkit.solve_ik(puma, p, q0, constraints=[CollisionAvoidance("self")], compile=False)
+            toolkit.solve_ik(puma, p, q0, constraints=[CollisionAvoidance("self")], compiled=False)
         assert info.value.field == "q0"
 
 
@@ -300,7 +300,7 @@ def test_pairs_that_no_joint_moves_are_left_out_of_the_constraint():
         puma.position(q),
         q,
         constraints=[CollisionAvoidance([("robot", on_the_pedestal)])],
-        compile=False,
+        compiled=False,
     )
     assert result.converged and result.violation == 0.0
     with pytest.raises(toolkit.InputError, match="nothing moves them"):

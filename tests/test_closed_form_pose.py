@@ -38,7 +38,7 @@ def arm(request, tmp_path_factory) -> toolkit.Robot:
 
 def _fk(robot: toolkit.Robot, Q: np.ndarray) -> np.ndarray:
     """The CasADi model's tool transforms (N, 4, 4) (checked against Pinocchio elsewhere)."""
-    return kinematics_batch(robot, Q, "fk", compile=False)["fk"]
+    return kinematics_batch(robot, Q, "fk", compiled=False)["fk"]
 
 
 def _angle_gap(Q: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -105,7 +105,7 @@ def test_the_compiled_closed_form_is_the_numpy_family(arm):
     assert np.array_equal(ok, expected_ok)
     assert np.abs(_fk(arm, Q[ok]) - T[np.nonzero(ok)[0]]).max() <= 1e-12
     rows, cols = np.nonzero(ok)
-    J = kinematics_batch(arm, expected[rows, cols], "jacobian_pose", compile=False)["jacobian_pose"]
+    J = kinematics_batch(arm, expected[rows, cols], "jacobian_pose", compiled=False)["jacobian_pose"]
     sigma = np.linalg.svd(J, compute_uv=False)
     regular = sigma[:, -1] >= 1e-3 * sigma[:, 0]
     gaps = _angle_gap(Q[rows, cols], expected[rows, cols])

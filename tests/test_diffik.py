@@ -158,7 +158,7 @@ def test_step_fast_matches_step(phantom):
 
 
 def test_interpreted_step_matches_the_compiled_one(phantom):
-    interpreted = toolkit.DifferentialIK(phantom, compile=False)
+    interpreted = toolkit.DifferentialIK(phantom, compiled=False)
     assert not interpreted.compile_info.compiled
     for q in random_q(phantom, 20, seed=8):
         target = phantom.position(q) + 0.01

@@ -59,7 +59,7 @@ def test_a_six_joint_step_with_rows_solves_its_qp_in_each_of_its_stages():
     wrist = toolkit.HalfSpace("wrist_1_link", (1.0, 0.0, 0.0), 0.0)
     row = LinearJointLimit([[0.0, 1.0, 1.0, 0.0, 0.0, 0.0]], [-2.5], [0.4])
     constraints = [toolkit.JointLimits(), toolkit.VelocityLimits(), row, tool, wrist]
-    ik = toolkit.DifferentialIK(robot, [toolkit.PoseTask("tool")], constraints, solver="qrqp", compile=False)
+    ik = toolkit.DifferentialIK(robot, [toolkit.PoseTask("tool")], constraints, solver="qrqp", compiled=False)
     rng = np.random.default_rng(4)
     seen = {"free": 0, "binding": 0, "relaxed": 0}
     for _ in range(60):

@@ -25,7 +25,7 @@ def fresh_step(robot, tasks, constraints, q, target, dt, **options):
     """A step by an engine built now, with the numbers given from the start (the engine cache
     emptied first: nothing is shared with the solver under test)."""
     cache.ENGINES.clear()
-    ik = toolkit.DifferentialIK(robot, tasks, constraints, compile=False, **options)
+    ik = toolkit.DifferentialIK(robot, tasks, constraints, compiled=False, **options)
     return ik.step(q, target, dt).q
 
 
@@ -39,7 +39,7 @@ def test_a_changed_number_acts_at_the_next_step_as_a_fresh_engine_would(phantom)
     plane = HalfSpace("tool", (0.0, 0.0, 1.0), 0.30)
     row = LinearJointLimit([[0.0, 1.0, 1.0]], [-0.5], [1.6])
     speeds = VelocityLimits(1.0)
-    ik = toolkit.DifferentialIK(phantom, [task, posture], [JointLimits(), speeds, row, plane], compile=False)
+    ik = toolkit.DifferentialIK(phantom, [task, posture], [JointLimits(), speeds, row, plane], compiled=False)
     rng = np.random.default_rng(3)
     changes = [
         (task, "weight", 3.0),
@@ -79,7 +79,7 @@ def test_the_weight_and_gain_act_as_the_qp_says(phantom):
     numbers really reach the compiled step."""
     task = PositionTask("tool")
     ik = toolkit.DifferentialIK(
-        phantom, [task], [JointLimits(), VelocityLimits()], compile=False, damping=0.0
+        phantom, [task], [JointLimits(), VelocityLimits()], compiled=False, damping=0.0
     )
     q, dt = np.array([0.1, 0.5, 0.3]), 1e-2
     target = phantom.position([0.14, 0.55, 0.25])
@@ -176,7 +176,7 @@ def test_engines_stay_within_their_bound(phantom, monkeypatch):
             *default_constraints(phantom),
             *[HalfSpace("tool", (0, 0, 1), 0.3 + k) for k in range(planes)],
         ]
-        toolkit.DifferentialIK(phantom, constraints=cons, compile=False)
+        toolkit.DifferentialIK(phantom, constraints=cons, compiled=False)
         assert len(cache.ENGINES) <= 3
     assert toolkit.cache_info().engine_limit == 3
 
@@ -221,7 +221,7 @@ def test_robots_of_one_structure_share_their_compiled_code():
     q0 = (base.lower + base.upper) / 2 + 0.2
     F = np.array([1.0, -2.0, 3.0])
     toolkit.solve_ik(base, base.position(q0 + 0.1), q0=q0)
-    toolkit.DifferentialIK(base, compile=False).step(q0, base.position(q0), 1e-3)
+    toolkit.DifferentialIK(base, compiled=False).step(q0, base.position(q0), 1e-3)
     toolkit.allocate_force(base, q0, F)
     shared = ("ik_compiled", "diffik", "allocator")  # the compiled code (the rest: per-robot wrappers)
     before = len(cache._HANDLES), [cache.ENGINES.built[kind] for kind in shared]
@@ -236,7 +236,7 @@ def test_robots_of_one_structure_share_their_compiled_code():
         assert result.converged
         np.testing.assert_allclose(_pinocchio_statics(robot, result.q, F)[0], target, atol=1e-8)
         nearby = p + 1e-5 * (target - p) / np.linalg.norm(target - p)  # within the speed limits
-        step = toolkit.DifferentialIK(robot, compile=False, damping=0.0).step(q0, nearby, 1e-3)
+        step = toolkit.DifferentialIK(robot, compiled=False, damping=0.0).step(q0, nearby, 1e-3)
         H = J.T @ J + 1e-9 * robot.characteristic_length**2 * np.eye(6)  # inside every limit: no bound
         np.testing.assert_allclose(step.v, np.linalg.solve(H, J.T @ (nearby - p) / 1e-3), rtol=0, atol=1e-9)
         np.testing.assert_allclose(toolkit.allocate_force(robot, q0, F).tau, tau, rtol=0, atol=1e-10)

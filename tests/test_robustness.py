@@ -169,7 +169,7 @@ def test_objects_built_from_threads_compile_without_touching_the_working_directo
         assert not list((tmp_path / "cache").glob(".build-*")), "a build directory was left behind"
     q, p = np.array([0.1, 0.5, 0.3]), robot.position([0.12, 0.5, 0.31])
     for k, ik in enumerate(built):
-        serial = toolkit.DifferentialIK(robot, gain=0.5 + 0.1 * k, compile=False).step(q, p, 1e-3).q
+        serial = toolkit.DifferentialIK(robot, gain=0.5 + 0.1 * k, compiled=False).step(q, p, 1e-3).q
         np.testing.assert_allclose(ik.step(q, p, 1e-3).q, serial, rtol=0, atol=1e-15)
 
 

@@ -125,15 +125,15 @@ class MappedFunction:
     Args:
         function: The per-item function (inputs and outputs of any fixed shape).
         chunk: Items per call.
-        compile: Compile the map to C when a compiler exists (else CasADi interprets it).
+        compiled: Compile the map to C when a compiler exists (else CasADi interprets it).
 
     Thread-safe: each thread evaluates through its own buffer.
     """
 
-    def __init__(self, function: ca.Function, chunk: int = DEFAULT_CHUNK, compile: bool = True) -> None:
+    def __init__(self, function: ca.Function, chunk: int = DEFAULT_CHUNK, compiled: bool = True) -> None:
         self.item = function
         self.chunk = chunk
-        self.handle = compile_function(function.map(chunk, "serial"), None if compile else "off")
+        self.handle = compile_function(function.map(chunk, "serial"), None if compiled else "off")
         self._in_shapes = [function.size_in(k) for k in range(function.n_in())]
         self._out_shapes = [function.size_out(k) for k in range(function.n_out())]
         self._buffers = PerThreadFunction(self.handle)
@@ -230,19 +230,19 @@ class _RawBuffer:
             self.buffer, self.trigger = function_buffer(self.handle.function)
 
 
-def mapped(robot, key: object, function: Callable[[], ca.Function], chunk: int, compile: bool):
+def mapped(robot, key: object, function: Callable[[], ca.Function], chunk: int, compiled: bool):
     """The robot's :class:`MappedFunction` of ``function()`` by ``key``, built once (``robot.memo``)."""
     return robot.memo.get(
-        ("batch_mapped", key, chunk, compile), lambda: MappedFunction(function(), chunk, compile)
+        ("batch_mapped", key, chunk, compiled), lambda: MappedFunction(function(), chunk, compiled)
     )
 
 
-def shared_mapped(key: object, function: Callable[[], ca.Function], chunk: int, compile: bool):
+def shared_mapped(key: object, function: Callable[[], ca.Function], chunk: int, compiled: bool):
     """The :class:`MappedFunction` of ``function()`` by ``key``, built once for every robot: for
     functions whose robot numbers are inputs (``key`` then holds the problem's shape), kept in
     the bounded engine cache (``toolkit.cache.ENGINES``)."""
-    build = lambda: MappedFunction(function(), chunk, compile)  # noqa: E731
-    return ENGINES.get(("batch_mapped", key, chunk, compile), build)
+    build = lambda: MappedFunction(function(), chunk, compiled)  # noqa: E731
+    return ENGINES.get(("batch_mapped", key, chunk, compiled), build)
 
 
 def ordered(work: Callable[[int], T], count: int, workers: int, window: int | None = None) -> Iterator[T]:

@@ -46,8 +46,8 @@ def dexterity_rows(J: np.ndarray) -> dict[str, np.ndarray]:
     }
 
 
-def _dexterity_task(robot: Robot, q: np.ndarray, compile: bool) -> dict:
-    (J,) = evaluate_rows(robot, ("jacobian",), q, compile)
+def _dexterity_task(robot: Robot, q: np.ndarray, compiled: bool) -> dict:
+    (J,) = evaluate_rows(robot, ("jacobian",), q, compiled)
     return dexterity_rows(J)
 
 
@@ -58,7 +58,7 @@ def dexterity_map(
     workers: int | None = None,
     client: object = None,
     memory_budget: int | None = None,
-    compile: bool = True,
+    compiled: bool = True,
 ) -> dict[str, np.ndarray]:
     """σ, σ_min [m/rad], manipulability and σ_min/σ_max at every row of ``q`` (N, dof).
 
@@ -67,7 +67,7 @@ def dexterity_map(
     """
     q = as_rows(q, robot.dof, "q", as_budget(memory_budget))
     return row_map(
-        robot, _dexterity_task, [q], (compile,), workers=workers, client=client, memory_budget=memory_budget
+        robot, _dexterity_task, [q], (compiled,), workers=workers, client=client, memory_budget=memory_budget
     )
 
 
@@ -88,11 +88,11 @@ def uniform_configurations(robot: Robot, count: int, seed: int, index: int) -> n
     return q[within_constraints(robot, q)]
 
 
-def _gci_task(robot: Robot, count: int, seed: int, index: int, compile: bool) -> tuple[float, int]:
+def _gci_task(robot: Robot, count: int, seed: int, index: int, compiled: bool) -> tuple[float, int]:
     q = uniform_configurations(robot, count, seed, index)
     if not len(q):
         return 0.0, 0
-    (J,) = evaluate_rows(robot, ("jacobian",), q, compile)
+    (J,) = evaluate_rows(robot, ("jacobian",), q, compiled)
     return float(dexterity_rows(J)["inverse_condition"].sum()), int(len(q))
 
 
@@ -104,7 +104,7 @@ def gci(
     chunk: int = 16_384,
     workers: int | None = None,
     client: object = None,
-    compile: bool = True,
+    compiled: bool = True,
 ) -> float:
     """The global conditioning index: the mean of σ_min/σ_max over configurations uniform in the
     joint limits (those outside the coupled limits are not counted), in [0, 1].
@@ -114,7 +114,7 @@ def gci(
         samples: Configurations drawn (before the coupled limits), at most 10⁹.
         seed: Seed of the draws (chunk k draws from ``default_rng([seed, k])``).
         chunk: Configurations per task.
-        workers, client, compile: as :func:`toolkit.batch.kinematics_batch`.
+        workers, client, compiled: as :func:`toolkit.batch.kinematics_batch`.
     """
 
     samples = as_count(samples, "samples", minimum=1, maximum=MAX_ITEMS)
@@ -126,7 +126,7 @@ def gci(
         robot,
         _gci_task,
         len(counts),
-        lambda k: (counts[k], seed, k, compile),
+        lambda k: (counts[k], seed, k, compiled),
         client=client,
         workers=workers,
     ):

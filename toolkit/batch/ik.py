@@ -79,7 +79,7 @@ class IKBatchResult:
 
 def _stragglers(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict, out: dict, rows) -> None:
     """``solve_ik`` itself for ``rows`` (same escapes, restarts and statuses), into ``out``."""
-    keys = ("tol", "max_iterations", "solver", "use_closed_form", "restarts", "compile", "tol_rotation")
+    keys = ("tol", "max_iterations", "solver", "use_closed_form", "restarts", "compiled", "tol_rotation")
     for k in np.flatnonzero(rows):
         try:
             result = solve_ik(robot, targets[k], q0[k], **{key: options[key] for key in keys})
@@ -142,7 +142,7 @@ def solve_ik_batch(
     solver: str = "auto",
     use_closed_form: bool = True,
     restarts: int = DEFAULT_RESTARTS,
-    compile: bool = True,
+    compiled: bool = True,
     tol_rotation: float = 1e-8,
     workers: int | None = None,
     memory_budget: int | None = None,
@@ -155,7 +155,7 @@ def solve_ik_batch(
         q0s: Starts (N, dof), one start (dof,) for all, or None (the middle of the limits).
         client: None (threads of this process), a ``distributed.Client``, a scheduler address
             (``"tcp://host:8786"``) or ``"local"`` (a LocalCluster for this call).
-        tol, max_iterations, solver, use_closed_form, restarts, compile, tol_rotation: as
+        tol, max_iterations, solver, use_closed_form, restarts, compiled, tol_rotation: as
             :func:`toolkit.solve_ik`.
         workers: In-process threads (default: one per core).
         memory_budget: Bytes the results may take [B] (default 512 MiB).
@@ -177,7 +177,7 @@ def solve_ik_batch(
         "restarts": as_count(restarts, "restarts", maximum=MAX_RESTARTS),
         "solver": str(solver),
         "use_closed_form": bool(use_closed_form),
-        "compile": bool(compile),
+        "compiled": bool(compiled),
     }
     if n:  # a bad solver name fails here, in one line, before any work is shipped
         solve_ik(robot, targets[0], q0[0], **options)

@@ -42,20 +42,20 @@ STATUS_NAMES = ("converged", "not_found", "unreachable")
 """``status`` codes of :class:`toolkit.batch.ik.IKBatchResult`: index into this tuple."""
 
 
-def engine_and_functions(robot: Robot, pose: bool, solver: str, compile: bool):
+def engine_and_functions(robot: Robot, pose: bool, solver: str, compiled: bool):
     """The problem and engine ``solve_ik`` uses for these targets, and its leading, iteration
     and measure functions mapped over chunks (built as the engine builds them); and the unbounded
     first attempt's engine and leading function mapped, where ``solve_ik`` makes that attempt."""
     problem = default_problem(robot, "pose" if pose else "position")
-    engine = engine_for(problem, solver, compile)
+    engine = engine_for(problem, solver, compiled)
     key = ("ik_batch", problem.shape_key(), solver, engine.kind)  # robots of one structure share them
-    leads = [shared_mapped(key + ("lead",), engine.leading_function, c, compile) for c in CHUNKS]
-    runs = [shared_mapped(key + ("run",), engine.iterations_function, c, compile) for c in CHUNKS]
-    measures = [shared_mapped(key + ("measure",), engine.measure_function, c, compile) for c in CHUNKS]
+    leads = [shared_mapped(key + ("lead",), engine.leading_function, c, compiled) for c in CHUNKS]
+    runs = [shared_mapped(key + ("run",), engine.iterations_function, c, compiled) for c in CHUNKS]
+    measures = [shared_mapped(key + ("measure",), engine.measure_function, c, compiled) for c in CHUNKS]
     free = engine.free() if engine.rotates else None
     frees = None
     if free is not None:
-        frees = [shared_mapped(key + ("free_lead",), free.leading_function, c, compile) for c in CHUNKS]
+        frees = [shared_mapped(key + ("free_lead",), free.leading_function, c, compiled) for c in CHUNKS]
     return problem, engine, leads, runs, measures, (free, frees)
 
 
@@ -126,10 +126,10 @@ class BatchSearch:
 
     def __init__(self, robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -> None:
         self.robot, self.targets, self.q0, self.options = robot, targets, q0, options
-        self.pose, self.compile = targets.ndim == 3, options["compile"]
+        self.pose, self.compiled = targets.ndim == 3, options["compiled"]
         n = self.n = targets.shape[0]
         self.problem, self.engine, self.leads, self.runs, self.measures, (self.free, self.frees) = (
-            engine_and_functions(robot, self.pose, options["solver"], self.compile)
+            engine_and_functions(robot, self.pose, options["solver"], self.compiled)
         )
         self.flat = flat_targets(self.problem, targets) if self.pose else targets
         self.tolerances = np.tile(self.engine.tolerances(options["tol"], options["tol_rotation"]), (n, 1))
@@ -179,7 +179,7 @@ class BatchSearch:
         start, skip, done = self.q0.copy(), np.zeros(n, bool), np.zeros(n, bool)
         if not (self.pose and self.options["use_closed_form"] and robot.closed_form_target == "pose"):
             return start, skip, done
-        q, found = closed_form_restarts(robot, self.targets, self.q0, self.problem.constraints, self.compile)
+        q, found = closed_form_restarts(robot, self.targets, self.q0, self.problem.constraints, self.compiled)
         rows = np.flatnonzero(found)
         self.tried_closed_form[rows] = True
         if len(rows):
@@ -297,8 +297,8 @@ class BatchSearch:
         if not len(rows_):
             return rows
         robot, q = self.robot, self.now.q[rows_]
-        positions = lambda x: evaluate_rows(robot, ("position",), x, self.compile)[0]  # noqa: E731
-        (J,) = evaluate_rows(robot, ("jacobian",), q, self.compile)
+        positions = lambda x: evaluate_rows(robot, ("position",), x, self.compiled)[0]  # noqa: E731
+        (J,) = evaluate_rows(robot, ("jacobian",), q, self.compiled)
         directions, needed, found = escape_motions(robot, q, self.targets[rows_], positions, J)
         moved = rows_[found]
         self.null_escapes[moved] += 1
@@ -315,7 +315,7 @@ class BatchSearch:
         tried = rows[~self.tried_closed_form[rows]]
         self.tried_closed_form[tried] = True
         q, found = closed_form_restarts(
-            self.robot, self.targets[tried], self.q0[tried], self.problem.constraints, self.compile
+            self.robot, self.targets[tried], self.q0[tried], self.problem.constraints, self.compiled
         )
         self.move(tried[found], q[found])
         for k in tried[~found]:  # none within the limits: a proof of unreachability?
@@ -355,7 +355,7 @@ class BatchSearch:
         unknown = rows & np.isnan(answer.position[:, 0])
         if unknown.any():
             (answer.position[unknown],) = evaluate_rows(
-                self.robot, ("position",), answer.q[unknown], self.compile
+                self.robot, ("position",), answer.q[unknown], self.compiled
             )
         converged = answer.merit <= 1
         out["q"][rows], out["converged"][rows] = answer.q[rows], converged[rows]

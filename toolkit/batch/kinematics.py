@@ -51,20 +51,20 @@ def kinematics_function(robot: Robot, names: tuple[str, ...]) -> ca.Function:
 
 
 def evaluate_rows(
-    robot: Robot, names: tuple[str, ...], q: np.ndarray, compile: bool = True
+    robot: Robot, names: tuple[str, ...], q: np.ndarray, compiled: bool = True
 ) -> list[np.ndarray]:
     """The named outputs at each row of q, through the robot's compiled map (this thread)."""
-    return _kinematics_map(robot, names, compile).rows(q)
+    return _kinematics_map(robot, names, compiled).rows(q)
 
 
-def _kinematics_map(robot: Robot, names: tuple[str, ...], compile: bool):
+def _kinematics_map(robot: Robot, names: tuple[str, ...], compiled: bool):
     return mapped(
-        robot, ("kinematics", names), lambda: kinematics_function(robot, names), DEFAULT_CHUNK, compile
+        robot, ("kinematics", names), lambda: kinematics_function(robot, names), DEFAULT_CHUNK, compiled
     )
 
 
-def _kinematics_task(robot: Robot, q: np.ndarray, names: tuple[str, ...], compile: bool) -> dict:
-    return dict(zip(names, evaluate_rows(robot, names, q, compile)))
+def _kinematics_task(robot: Robot, q: np.ndarray, names: tuple[str, ...], compiled: bool) -> dict:
+    return dict(zip(names, evaluate_rows(robot, names, q, compiled)))
 
 
 def row_map(
@@ -127,7 +127,7 @@ def kinematics_batch(
     workers: int | None = None,
     client: object = None,
     memory_budget: int | None = None,
-    compile: bool = True,
+    compiled: bool = True,
 ) -> dict[str, np.ndarray]:
     """Kinematics at every row of ``q``, many configurations per compiled call.
 
@@ -139,7 +139,7 @@ def kinematics_batch(
         workers: Threads in-process (default: one per core).
         client: None (in-process), a ``distributed.Client``, a scheduler address or ``"local"``.
         memory_budget: Bytes the results may take [B] (default 512 MiB).
-        compile: Compile the map to C when a compiler exists.
+        compiled: Compile the map to C when a compiler exists.
 
     Returns:
         The named arrays, row k that of ``q[k]`` (equal to ``robot.position(q[k])`` etc.).
@@ -150,7 +150,7 @@ def kinematics_batch(
     names = _names(outputs)
     budget = as_budget(memory_budget)
     if client is None:  # in-process: each thread writes its rows straight into the results
-        f = _kinematics_map(robot, names, compile)
+        f = _kinematics_map(robot, names, compiled)
         q = as_rows(q, robot.dof, "q", budget, row_bytes=8 * sum(r * c for r, c in f.out_shapes))
         n = q.shape[0]
         stored = f.stored(n)
@@ -170,7 +170,7 @@ def kinematics_batch(
         robot,
         _kinematics_task,
         [as_rows(q, robot.dof, "q", budget)],
-        (names, compile),
+        (names, compiled),
         workers=workers,
         client=client,
         memory_budget=memory_budget,

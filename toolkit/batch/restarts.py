@@ -28,7 +28,7 @@ SAME_TOL = 1e-9
 
 
 def closed_form_rows(
-    robot: Robot, points: np.ndarray, hints: np.ndarray, compile: bool = True
+    robot: Robot, points: np.ndarray, hints: np.ndarray, compiled: bool = True
 ) -> tuple[np.ndarray, np.ndarray]:
     """Every closed-form solution within the limits of each tool point.
 
@@ -36,14 +36,14 @@ def closed_form_rows(
         robot: An arm with a closed form (``robot.closed_form``).
         points: Tool points (N, 3) [m, world].
         hints: (N, dof) values for free joints, as ``Robot.ik``'s ``q_hint``.
-        compile: Use the compiled forward model.
+        compiled: Use the compiled forward model.
 
     Returns:
         ``(Q, ok)``: candidates (N, K, dof) and whether each is a solution (N, K); row i's
         solutions are ``robot.ik(points[i], q_hint=hints[i])``'s (each once).
     """
     if robot.closed_form_target == "pose":
-        return pose_rows(robot, points, hints, compile)
+        return pose_rows(robot, points, hints, compiled)
     family, params = robot.closed_form, robot.description.params
     n = len(points)
     solve_rows = getattr(family, "solve_rows", None)
@@ -56,7 +56,7 @@ def closed_form_rows(
     ok &= inside
     rows, cols = np.nonzero(ok)
     if len(rows):
-        (reached,) = evaluate_rows(robot, ("position",), Q[rows, cols], compile)
+        (reached,) = evaluate_rows(robot, ("position",), Q[rows, cols], compiled)
         good = np.linalg.norm(reached.reshape(-1, 3) - points[rows], axis=1) <= REACHED_TOL
         for constraint in robot.joint_constraints:
             good &= constraint.violations(robot, Q[rows, cols]) <= LIMIT_SNAP
@@ -74,14 +74,14 @@ second."""
 
 
 def pose_rows(
-    robot: Robot, poses: np.ndarray, hints: np.ndarray, compile: bool = True
+    robot: Robot, poses: np.ndarray, hints: np.ndarray, compiled: bool = True
 ) -> tuple[np.ndarray, np.ndarray]:
     """:meth:`Robot.ik` of many poses (N, 4, 4) with hints (N, dof): candidates (N, 8, dof) and
     whether each is a solution (N, 8), row i's solutions ``robot.ik(poses[i], q_hint=hints[i])``."""
     n = len(poses)
     Q, ok = np.zeros((n, 8, robot.dof)), np.zeros((n, 8), bool)
     big, small = (
-        mapped(robot, ("pose_ik",), lambda: robot.pose_ik_function.source.interpreted, c, compile)
+        mapped(robot, ("pose_ik",), lambda: robot.pose_ik_function.source.interpreted, c, compiled)
         for c in POSE_CHUNKS
     )
     cut = n - n % big.chunk
@@ -109,7 +109,7 @@ def _padded(found: list[list[np.ndarray]], dof: int) -> tuple[np.ndarray, np.nda
 
 
 def closed_form_restarts(
-    robot: Robot, targets: np.ndarray, starts: np.ndarray, constraints, compile: bool = True
+    robot: Robot, targets: np.ndarray, starts: np.ndarray, constraints, compiled: bool = True
 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`toolkit.ik.solve.closed_form_restart` for many targets: the closed-form solution
     holding every constraint that lies nearest to each start.
@@ -117,7 +117,7 @@ def closed_form_restarts(
     Returns:
         ``(q, found)``: (N, dof) and (N,); q is meaningless where ``found`` is False.
     """
-    Q, ok = closed_form_rows(robot, targets, starts, compile)
+    Q, ok = closed_form_rows(robot, targets, starts, compiled)
     rows, cols = np.nonzero(ok)
     if len(rows):
         good = np.ones(len(rows), bool)

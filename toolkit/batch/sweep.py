@@ -350,12 +350,12 @@ def box_isotropic_force(robot: Robot, points: np.ndarray) -> tuple[float, float]
     else:
         from .ik import solve_ik_batch
 
-        result = solve_ik_batch(robot, points, workers=1, compile=False)
+        result = solve_ik_batch(robot, points, workers=1, compiled=False)
         owner = np.flatnonzero(result.converged)
         q = result.q[owner]
     best = np.zeros(len(points))
     if len(q):
-        J, g = evaluate_rows(robot, ("jacobian", "gravity"), q, compile=False)
+        J, g = evaluate_rows(robot, ("jacobian", "gravity"), q, compiled=False)
         np.maximum.at(best, owner, isotropic_forces(J, g, np.asarray(robot.effort_limit)))
     reached = np.zeros(len(points), bool)
     reached[owner] = True
@@ -377,10 +377,10 @@ def _design_task(
             voxel=sweep_options["voxel"],
             seed=sweep_options["seed"],
             workers=1,
-            compile=False,
+            compiled=False,
         )
         return m.volume, m.kept / m.samples
-    return gci(robot, sweep_options["samples"], seed=sweep_options["seed"], workers=1, compile=False), 1.0
+    return gci(robot, sweep_options["samples"], seed=sweep_options["seed"], workers=1, compiled=False), 1.0
 
 
 @dataclass

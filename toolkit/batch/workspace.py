@@ -87,13 +87,15 @@ def reach_ball(robot: Robot) -> tuple[np.ndarray, float]:
 
 
 def _workspace_task(
-    robot: Robot, count: int, seed: int, index: int, grid: tuple, dexterity: bool, compile: bool
+    robot: Robot, count: int, seed: int, index: int, grid: tuple, dexterity: bool, compiled: bool
 ) -> tuple:
     origin, voxel, shape = grid
     q = uniform_configurations(robot, count, seed, index)
     names = ("position", "jacobian") if dexterity else ("position",)
     out = (
-        evaluate_rows(robot, names, q, compile) if len(q) else [np.zeros((0, 3)), np.zeros((0, 3, robot.dof))]
+        evaluate_rows(robot, names, q, compiled)
+        if len(q)
+        else [np.zeros((0, 3)), np.zeros((0, 3, robot.dof))]
     )
     p = out[0]
     cells = np.clip(np.floor((p - origin) / voxel).astype(np.int64), 0, np.asarray(shape) - 1)
@@ -120,7 +122,7 @@ def workspace_map(
     memory_budget: int | None = None,
     workers: int | None = None,
     client: object = None,
-    compile: bool = True,
+    compiled: bool = True,
     progress: Callable[[int, int], None] | None = None,
 ) -> WorkspaceMap:
     """The voxels reached by ``samples`` random configurations, streamed in chunks.
@@ -135,7 +137,7 @@ def workspace_map(
         memory_budget: Bytes the grid and the chunks in flight may hold [B] (default 512 MiB).
         workers: In-process threads (default: one per core).
         client: None, a ``distributed.Client``, a scheduler address or ``"local"``.
-        compile: Compile the maps to C when a compiler exists.
+        compiled: Compile the maps to C when a compiler exists.
         progress: Called with (chunks done, chunks) after each chunk.
 
     Raises:
@@ -153,7 +155,7 @@ def workspace_map(
         robot,
         _workspace_task,
         len(sizes),
-        lambda k: (sizes[k], seed, k, (g.origin, voxel, g.shape), dexterity, compile),
+        lambda k: (sizes[k], seed, k, (g.origin, voxel, g.shape), dexterity, compiled),
         client=client,
         workers=workers,
         window=g.window,

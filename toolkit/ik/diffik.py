@@ -265,7 +265,7 @@ class DifferentialIK:
         sigma_threshold: ε, the σ_min below which damping starts; default 5 % of the
             characteristic length.
         escape: Leave exact singularities of a position task along the null motion.
-        compile: Compile the step to C (in the background, as ``TOOLKIT_COMPILE`` says) when a
+        compiled: Compile the step to C (in the background, as ``TOOLKIT_COMPILE`` says) when a
             compiler exists; False: interpreted.
 
     Every number is an input of the compiled step: change a task's ``weight``, a plane's
@@ -286,7 +286,7 @@ class DifferentialIK:
         damping: float | None = None,
         sigma_threshold: float | None = None,
         escape: bool = True,
-        compile: bool = True,
+        compiled: bool = True,
     ) -> None:
         self.robot = robot
         self.settings = _step_settings(robot, damping, sigma_threshold)
@@ -295,7 +295,7 @@ class DifferentialIK:
         self.problem = Problem(robot, tasks, constraints, self.settings)
         self.tasks, self.constraints = self.problem.tasks, self.problem.constraints
         self.solver, self.escape = solver, bool(escape)
-        self.engine = step_engine(self.problem, solver, None if compile else "off")
+        self.engine = step_engine(self.problem, solver, None if compiled else "off")
         self.form, self.qp_solver = self.engine.form, self.engine.kind
         self._workspaces = PerThread(lambda: self.engine.workspace(self.problem))
         self._escape_task = self._find_escape_task()

@@ -51,7 +51,7 @@ class IKOptions:
     use_closed_form: bool = True
     restarts: int = DEFAULT_RESTARTS
     nearest_closed_form: bool = False
-    compile: bool = True
+    compiled: bool = True
 
     @classmethod
     def checked(cls, **options: object) -> IKOptions:
@@ -76,7 +76,7 @@ class IKOptions:
             o.use_closed_form,
             restarts,
             o.nearest_closed_form,
-            o.compile,
+            o.compiled,
         )
 
 
@@ -125,10 +125,11 @@ def _search(robot: Robot, target, q0, tasks, constraints, o: IKOptions) -> Searc
     problem = _problem(robot, kind, tasks, constraints)
     if tasks is None and constraints is None:
         engine = robot.memo.get(
-            ("ik_default_engine", kind, o.solver, o.compile), lambda: engine_for(problem, o.solver, o.compile)
+            ("ik_default_engine", kind, o.solver, o.compiled),
+            lambda: engine_for(problem, o.solver, o.compiled),
         )
     else:
-        engine = engine_for(problem, o.solver, o.compile)
+        engine = engine_for(problem, o.solver, o.compiled)
     if tool_target is not None and tasks is None:
         targets = tool_target  # the position task's target is the point itself
     else:
@@ -221,7 +222,7 @@ def solve_ik(
     use_closed_form: bool = True,
     restarts: int = DEFAULT_RESTARTS,
     nearest_closed_form: bool = False,
-    compile: bool = True,
+    compiled: bool = True,
 ) -> IKResult:
     """Joint values within the limits and constraints that reach ``target``.
 
@@ -249,7 +250,7 @@ def solve_ik(
         restarts: Restarts from spread configurations after a stall.
         nearest_closed_form: Also report the closed-form solution nearest to the result (a
             point target with a family of the tool point, a pose target with one of the pose).
-        compile: Compile the iterations to C when a compiler exists (``TOOLKIT_COMPILE`` says
+        compiled: Compile the iterations to C when a compiler exists (``TOOLKIT_COMPILE`` says
             whether in the background, the default).
 
     Returns:
@@ -270,7 +271,7 @@ def solve_ik(
         use_closed_form=use_closed_form,
         restarts=restarts,
         nearest_closed_form=nearest_closed_form,
-        compile=compile,
+        compiled=compiled,
     )
     if has_live_rows(constraints):  # coal's distances at each iteration: see toolkit.ik.solve.geometric
         return solve_geometric(robot, target, q0, tasks, constraints, o)

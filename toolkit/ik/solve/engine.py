@@ -161,11 +161,11 @@ def default_problem(robot: Robot, kind: str) -> Problem:
     return robot.memo.get(("ik_default_problem", kind), make)
 
 
-def engine_for(problem: Problem, solver: str, compile: bool, leading_calls: int = LEADING_CALLS) -> IKEngine:
+def engine_for(problem: Problem, solver: str, compiled: bool, leading_calls: int = LEADING_CALLS) -> IKEngine:
     """The :class:`IKEngine` of ``problem``'s robot and shape (the engine cache is bounded); its
     compiled functions are those of every robot of the same structure (:func:`compiled_for`)."""
-    key = ("ik_engine", problem.robot.identity, problem.shape_key(), solver, compile, leading_calls)
-    return ENGINES.get(key, lambda: IKEngine(problem, solver, compile, leading_calls))
+    key = ("ik_engine", problem.robot.identity, problem.shape_key(), solver, compiled, leading_calls)
+    return ENGINES.get(key, lambda: IKEngine(problem, solver, compiled, leading_calls))
 
 
 def _variables(problem: Problem, form: Formulation) -> list[int] | None:
@@ -210,11 +210,11 @@ class Compiled:
 
 
 def compiled_for(
-    problem: Problem, solver: str, compile: bool, leading_calls: int = LEADING_CALLS
+    problem: Problem, solver: str, compiled: bool, leading_calls: int = LEADING_CALLS
 ) -> Compiled:
     """The :class:`Compiled` functions of ``problem``'s shape, built once (bounded cache)."""
-    key = ("ik_compiled", problem.shape_key(), solver, compile, leading_calls)
-    mode = None if compile else "off"
+    key = ("ik_compiled", problem.shape_key(), solver, compiled, leading_calls)
+    mode = None if compiled else "off"
     return ENGINES.get(key, lambda: Compiled.build(problem, solver, mode, leading_calls))
 
 
@@ -224,12 +224,12 @@ class IKEngine:
     at each call; the compiled functions are shared with the robots of the same structure."""
 
     def __init__(
-        self, problem: Problem, solver: str, compile: bool, leading_calls: int = LEADING_CALLS
+        self, problem: Problem, solver: str, compiled: bool, leading_calls: int = LEADING_CALLS
     ) -> None:
         robot = self.robot = problem.robot
-        self.compiled = c = compiled_for(problem, solver, compile, leading_calls)
+        self.compiled = c = compiled_for(problem, solver, compiled, leading_calls)
         self.form, self.kind, self.variables = c.form, c.kind, c.variables
-        self.solver, self.compile, self.leading_calls = solver, compile, leading_calls
+        self.solver, self.compile_to_c, self.leading_calls = solver, compiled, leading_calls
         self.parts = self.form.error_parts
         firsts = {kind: i for i, (k, kind) in reversed(list(enumerate(self.parts))) if k == 0}
         self.first_position: int | None = firsts.get("position")
@@ -286,7 +286,7 @@ class IKEngine:
         if self._free is None:  # the same engine for every thread: keeping it is safe
             p = self._problem
             self._free = engine_for(
-                Problem(self.robot, p.tasks, [], p.settings), self.solver, self.compile, FREE_CALLS
+                Problem(self.robot, p.tasks, [], p.settings), self.solver, self.compile_to_c, FREE_CALLS
             )
         return self._free
 

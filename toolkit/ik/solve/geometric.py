@@ -87,10 +87,10 @@ class GeometryEngine:
         return self._threads.get()
 
 
-def geometry_engine(problem: Problem, solver: str, compile: bool) -> GeometryEngine:
+def geometry_engine(problem: Problem, solver: str, compiled: bool) -> GeometryEngine:
     """The :class:`GeometryEngine` of ``problem``'s shape, built once (bounded cache)."""
-    mode = None if compile else "off"
-    key = ("ik_geometry", problem.shape_key(), solver, compile)
+    mode = None if compiled else "off"
+    key = ("ik_geometry", problem.shape_key(), solver, compiled)
     return ENGINES.get(key, lambda: GeometryEngine(problem, solver, mode))
 
 
@@ -212,7 +212,7 @@ def _run(robot: Robot, target, tasks, constraints, o) -> _Run:
     """One call's problem, its engine and buffers, parsed and checked."""
     constraints = default_constraints(robot) if constraints is None else list(constraints)
     problem = Problem(robot, _tasks(target, tasks), constraints, ik_settings(robot, trust=GEOMETRY_TRUST))
-    engine = geometry_engine(problem, o.solver, o.compile)
+    engine = geometry_engine(problem, o.solver, o.compiled)
     targets = np.empty(problem.target_size)
     problem.write_targets(target, targets)
     parts = engine.form.error_parts
