@@ -210,7 +210,7 @@ class CompiledFunction:
 def _digest(function: ca.Function, command: list[str]) -> str:
     with _LOCK:
         serial = function.serialize()
-    text = json.dumps([serial, ca.__version__, command])
+    text = json.dumps([serial, ca.__version__, command])  # type: ignore[attr-defined]  # set by casadi at import
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -600,6 +600,7 @@ def _compile(source_code: str, name: str, command: list[str], workdir: Path) -> 
     try:
         code = worker.wait(timeout=BUILD_TIMEOUT)
     except subprocess.TimeoutExpired:
+        assert worker.stdin is not None  # a pipe: stdin=PIPE above
         worker.stdin.close()  # the worker kills the compiler's group and removes the folder
         worker.wait()
         raise BuildError(f"the compiler ran past {BUILD_TIMEOUT:g} s") from None
@@ -627,7 +628,8 @@ def _build(
         built = _compile(code, name, command, Path(tmp))
         size, digest = built.stat().st_size, _file_digest(built)
         os.replace(built, library)  # same file system: atomic; a reader sees all or nothing
-    entry = {"function": key, "command": command, "casadi": ca.__version__, "size": size, "sha256": digest}
+    version = ca.__version__  # type: ignore[attr-defined]  # set by casadi at import
+    entry = {"function": key, "command": command, "casadi": version, "size": size, "sha256": digest}
     _atomic_write(record, json.dumps(entry).encode())
 
 

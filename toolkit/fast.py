@@ -59,8 +59,9 @@ class BufferedFunction:
         write serves both)."""
         self.handle = function if isinstance(function, CompiledFunction) else None
         self.version = 0 if self.handle is None else self.handle.version
-        function = function if self.handle is None else self.handle.function
-        self.function = function
+        function = function.function if isinstance(function, CompiledFunction) else function
+        self.function: ca.Function = function
+        self.inputs: list[np.ndarray]
         if inputs_of is not None:
             shapes = [function.size_in(i) for i in range(function.n_in())]
             if shapes != [a.shape for a in inputs_of.inputs]:
@@ -83,12 +84,13 @@ class BufferedFunction:
     def _bind(self, function: ca.Function) -> None:
         with _BUILD_LOCK:
             buffer, trigger = function.buffer()
+        # casadi's Python signature lists a size; its typemap takes it from the buffer
         for i, array in enumerate(self.flat_inputs):
-            buffer.set_arg(i, memoryview(array))
+            buffer.set_arg(i, array.data)  # type: ignore[call-arg]
         for i, array in enumerate(self.flat_outputs):
-            buffer.set_res(i, memoryview(array))
+            buffer.set_res(i, array.data)  # type: ignore[call-arg]
         self._buffer, self._trigger, self.function = buffer, trigger, function
-        self.evaluate = trigger  # the method below, without its Python frame (hot paths)
+        self.evaluate = trigger  # the trigger itself, without a Python frame (hot paths)
 
     def rebind(self) -> bool:
         """Evaluate the handle's function now (the compiled one, once swapped in), on the same
@@ -101,9 +103,8 @@ class BufferedFunction:
         self._bind(handle.function)
         return True
 
-    def evaluate(self) -> None:
-        """Evaluate the function on the current inputs, into the outputs."""
-        self._trigger()
+    evaluate: Callable[[], None]
+    """Evaluate the function on the current inputs, into the outputs (the buffer's trigger)."""
 
     def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
         for target, value in zip(self.flat_inputs, args):

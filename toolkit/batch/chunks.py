@@ -202,9 +202,9 @@ class MappedFunction:
             buffer, trigger = raw.buffer, raw.trigger
             for a in range(0, full, self.chunk):
                 for k, x in enumerate(inputs):
-                    buffer.set_arg(k, memoryview(x[a : a + self.chunk].reshape(-1)))
+                    buffer.set_arg(k, x[a : a + self.chunk].reshape(-1).data)
                 for k, y in enumerate(stored):
-                    buffer.set_res(k, memoryview(y[a : a + self.chunk].reshape(-1)))
+                    buffer.set_res(k, y[a : a + self.chunk].reshape(-1).data)
                 trigger()
         for a in range(full, n, self.chunk):
             parts = self(*(x[a : a + self.chunk] for x in inputs))

@@ -18,6 +18,7 @@ run on a Dask cluster, each worker rebuilding the robot from its description.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -118,7 +119,7 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
     return out
 
 
-def _shape(value: object) -> tuple[int, ...]:
+def _shape(value: Any) -> tuple[int, ...]:
     """``np.shape(value)``, or () for a ragged or odd value (then refused by as_rows)."""
     try:
         return np.shape(value)
@@ -170,7 +171,7 @@ def solve_ik_batch(
     targets = _as_targets(targets, budget)
     n = targets.shape[0]
     q0 = _starts(robot, q0s, n, budget)
-    options = {
+    options: dict[str, Any] = {
         "tol": as_positive(tol, "tol"),
         "tol_rotation": as_positive(tol_rotation, "tol_rotation"),
         "max_iterations": as_count(max_iterations, "max_iterations", minimum=1, maximum=MAX_ITERATIONS),

@@ -16,6 +16,7 @@ import threading
 from collections import OrderedDict
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yaml
@@ -77,10 +78,10 @@ def payload_of(robot: Robot) -> RobotPayload:
     source = Path(desc.source)
     params = tuple(sorted(desc.params.items()))
     if desc.urdf_text is not None and desc.urdf_file == desc.source:  # a URDF on its own
-        files = (("robot.urdf", desc.urdf_text),)
+        files: tuple[tuple[str, str], ...] = (("robot.urdf", desc.urdf_text),)
         entry = "robot.urdf"
     else:
-        raw = load_yaml(source, ToolkitError)
+        raw: Any = load_yaml(source, ToolkitError)  # a mapping: the description was read from it
         if desc.urdf_text is not None:  # a YAML that points at a URDF: ship both, side by side
             raw = dict(raw)
             raw["urdf"] = "robot.urdf"

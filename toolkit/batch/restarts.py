@@ -14,8 +14,10 @@ against Python's ``math``.
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 
+from ..cache import CompiledFunction
 from ..ik.qp import CONSTRAINT_TOL
 from ..robot import LIMIT_SNAP, Robot
 from .chunks import mapped
@@ -45,6 +47,7 @@ def closed_form_rows(
     if robot.closed_form_target == "pose":
         return pose_rows(robot, points, hints, compiled)
     family, params = robot.closed_form, robot.description.params
+    assert family is not None, "closed_form_rows needs a robot with a closed form"
     n = len(points)
     solve_rows = getattr(family, "solve_rows", None)
     with np.errstate(all="ignore"):  # an overflowing candidate is dropped below, not warned of
@@ -80,10 +83,12 @@ def pose_rows(
     whether each is a solution (N, 8), row i's solutions ``robot.ik(poses[i], q_hint=hints[i])``."""
     n = len(poses)
     Q, ok = np.zeros((n, 8, robot.dof)), np.zeros((n, 8), bool)
-    big, small = (
-        mapped(robot, ("pose_ik",), lambda: robot.pose_ik_function.source.interpreted, c, compiled)
-        for c in POSE_CHUNKS
-    )
+
+    def interpreted() -> ca.Function:
+        source = robot.pose_ik_function.source
+        return source.interpreted if isinstance(source, CompiledFunction) else source
+
+    big, small = (mapped(robot, ("pose_ik",), interpreted, c, compiled) for c in POSE_CHUNKS)
     cut = n - n % big.chunk
     spans = [(a, big) for a in range(0, cut, big.chunk)] + [(a, small) for a in range(cut, n, small.chunk)]
     for a, f in spans:
@@ -127,4 +132,4 @@ def closed_form_restarts(
     distance = np.linalg.norm(Q - starts[:, None, :], axis=2)
     distance[~ok] = np.inf
     best = np.argmin(distance, axis=1)
-    return Q[np.arange(len(Q)), best], ok.any(axis=1)
+    return Q[np.arange(len(Q)), best], np.asarray(ok.any(axis=1))

@@ -39,7 +39,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Literal, cast
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, PlainValidator, StrictInt, StrictStr, ValidationError
@@ -465,7 +465,8 @@ def run_sweep(
     )
     criterion = np.array([v[0] for v in values[:-1]])
     detail = np.array([v[1] for v in values[:-1]])
-    return SweepResult(sweep, np.array(designs[:-1]), criterion, detail, (designs[-1], *values[-1]))
+    reference = cast("tuple[tuple[float, ...], float, float]", (designs[-1], *values[-1]))
+    return SweepResult(sweep, np.array(designs[:-1]), criterion, detail, reference)
 
 
 def write_table(result: SweepResult, path: str | Path) -> Path:
