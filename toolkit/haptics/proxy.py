@@ -35,12 +35,16 @@ from __future__ import annotations
 
 import itertools
 import math
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
 from ..errors import InputError
 from ..validation import as_count, as_positive, as_vector
 from .shapes import Scene
+
+if TYPE_CHECKING:
+    from .mesh import Mesh
 
 SKIN = 1e-9
 """Clearance the proxy keeps from every surface [m]."""
@@ -167,19 +171,19 @@ def _project_few(goal: Vector, N: list[Vector], h: list[float]):
     if m < 3:
         return None
     Na, ha, ga = np.array(N), np.array(h), np.array(goal)
-    for S in itertools.combinations(range(m), 3):
-        if not any(i in violated for i in S):
+    for S3 in itertools.combinations(range(m), 3):
+        if not any(i in violated for i in S3):
             continue
-        NS = Na[list(S)]
+        NS = Na[list(S3)]
         G = NS @ NS.T
         if abs(np.linalg.det(G)) < 1e-12:
             continue
-        lam = np.linalg.solve(G, ha[list(S)] - NS @ ga)
+        lam = np.linalg.solve(G, ha[list(S3)] - NS @ ga)
         if float(lam.min()) < -1e-15:
             continue
         y = ga + NS.T @ lam
         if float(np.min(Na @ y - ha)) >= tol:
-            return tuple(y.tolist()), S, tuple(np.maximum(lam, 0.0).tolist())
+            return tuple(y.tolist()), S3, tuple(np.maximum(lam, 0.0).tolist())
     return None
 
 
@@ -190,7 +194,9 @@ def _active_set(goal: Vector, start: Vector, N: list[Vector], h: list[float]):
     there already, drops the plane of most negative multiplier; the set never exceeds three
     planes in 3-D. None at a degenerate corner (then the proxy holds still)."""
     tol = 1e-12 * (1.0 + max(map(abs, h)))
-    y, work, same = start, [], set()
+    y = start
+    work: list[int] = []
+    same: set[int] = set()
     for _ in range(4 * len(h) + 8):
         solved = _on_planes(goal, [N[i] for i in work], [h[i] for i in work])
         if solved is None:
@@ -350,10 +356,11 @@ class Proxy:
         limit = math.inf
         for k, shape in enumerate(self.scene.shapes):
             if shape.faceted:  # a mesh: the plane of each face near x (toolkit.haptics.mesh)
-                radius = min(near, shape.reach)
+                mesh = cast("Mesh", shape)
+                radius = min(near, mesh.reach)
                 if radius < near:
                     limit = min(limit, radius - 2 * skin)
-                N, h = shape.planes(x, radius)
+                N, h = mesh.planes(x, radius)
                 rows += N
                 offsets += [v + skin for v in h]
                 which += [k] * len(N)
@@ -370,7 +377,9 @@ class Proxy:
         points it goes through are appended to ``path``."""
         x = start
         shapes = self.scene.shapes
-        active, normals, lam = (), (), ()
+        active: tuple[int, ...] = ()
+        normals: tuple[Vector, ...] = ()
+        lam: tuple[float, ...] = ()
         for _ in range(self.iterations):
             N, h, which, limit = self._planes(x, _distance(goal, x))
             solved = _project(goal, N, h, x)

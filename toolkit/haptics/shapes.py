@@ -22,7 +22,7 @@ cap. Forbidden regions are shapes: any shape, or the forbidden side of an open-c
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -102,7 +102,7 @@ class Shape:
 class Plane(Shape):
     """The solid half-space ``normal · p < offset`` [m]; ``normal`` (normalised) points out of it."""
 
-    normal: np.ndarray = field(default=None)
+    normal: np.ndarray
     offset: float = 0.0
     flat = True
 
@@ -121,8 +121,8 @@ class Plane(Shape):
         object.__setattr__(self, "normal", n)
         object.__setattr__(self, "offset", d)
         object.__setattr__(self, "_normal", tuple(n.tolist()))
-        for key, value in zip(("stiffness", "damping", "friction"), _material(stiffness, damping, friction)):
-            object.__setattr__(self, key, value)
+        for key, number in zip(("stiffness", "damping", "friction"), _material(stiffness, damping, friction)):
+            object.__setattr__(self, key, number)
         object.__setattr__(self, "name", str(name))
         n.setflags(write=False)
 
@@ -148,7 +148,7 @@ class Plane(Shape):
 class Sphere(Shape):
     """A solid ball: ``centre`` [m], ``radius`` [m]."""
 
-    centre: np.ndarray = field(default=None)
+    centre: np.ndarray
     radius: float = 0.0
 
     def __init__(
@@ -165,8 +165,8 @@ class Sphere(Shape):
         object.__setattr__(self, "centre", c)
         object.__setattr__(self, "radius", as_positive(radius, "radius"))
         object.__setattr__(self, "_centre", tuple(c.tolist()))
-        for key, value in zip(("stiffness", "damping", "friction"), _material(stiffness, damping, friction)):
-            object.__setattr__(self, key, value)
+        for key, number in zip(("stiffness", "damping", "friction"), _material(stiffness, damping, friction)):
+            object.__setattr__(self, key, number)
         object.__setattr__(self, "name", str(name))
 
     def support_values(self, x):
@@ -183,9 +183,9 @@ class Box(Shape):
     """A solid box: ``centre`` [m], ``half_sizes`` [m] along its axes, the columns of
     ``rotation`` (world ← box; identity: axis-aligned)."""
 
-    centre: np.ndarray = field(default=None)
-    half_sizes: np.ndarray = field(default=None)
-    rotation: np.ndarray = field(default=None)
+    centre: np.ndarray
+    half_sizes: np.ndarray
+    rotation: np.ndarray
 
     def __init__(
         self,
@@ -212,8 +212,8 @@ class Box(Shape):
         object.__setattr__(self, "_half", tuple(float(v) for v in h))
         object.__setattr__(self, "_centre", tuple(c.tolist()))
         object.__setattr__(self, "_rows", tuple(tuple(row) for row in R.tolist()))
-        for key, value in zip(("stiffness", "damping", "friction"), _material(stiffness, damping, friction)):
-            object.__setattr__(self, key, value)
+        for key, number in zip(("stiffness", "damping", "friction"), _material(stiffness, damping, friction)):
+            object.__setattr__(self, key, number)
         object.__setattr__(self, "name", str(name))
 
     def support_values(self, x):
@@ -295,8 +295,8 @@ def _fixture_material(stiffness, damping, max_force) -> tuple[float, float, floa
 class GuidanceLine(Fixture):
     """Pulls towards the line through ``point`` [m] along ``direction``."""
 
-    point: np.ndarray = field(default=None)
-    direction: np.ndarray = field(default=None)
+    point: np.ndarray
+    direction: np.ndarray
 
     def __init__(
         self,
@@ -312,10 +312,10 @@ class GuidanceLine(Fixture):
         for key, value in (("point", p), ("direction", d)):
             value.setflags(write=False)
             object.__setattr__(self, key, value)
-        for key, value in zip(
+        for key, number in zip(
             ("stiffness", "damping", "max_force"), _fixture_material(stiffness, damping, max_force)
         ):
-            object.__setattr__(self, key, value)
+            object.__setattr__(self, key, number)
         object.__setattr__(self, "name", str(name))
 
     def nearest(self, x):
@@ -327,7 +327,7 @@ class GuidanceLine(Fixture):
 class GuidancePath(Fixture):
     """Pulls towards the polyline through ``points`` ((k, 3), k ≥ 2) [m]."""
 
-    points: np.ndarray = field(default=None)
+    points: np.ndarray
 
     def __init__(
         self,
@@ -347,10 +347,10 @@ class GuidancePath(Fixture):
         P = P.copy()
         P.setflags(write=False)
         object.__setattr__(self, "points", P)
-        for key, value in zip(
+        for key, number in zip(
             ("stiffness", "damping", "max_force"), _fixture_material(stiffness, damping, max_force)
         ):
-            object.__setattr__(self, key, value)
+            object.__setattr__(self, key, number)
         object.__setattr__(self, "name", str(name))
 
     def nearest(self, x):
