@@ -307,7 +307,8 @@ class DifferentialIK:
         self._q_shape = (robot.dof,)
         self._n_errors = len(self.form.error_parts)
         if self.problem.live_slices():  # per-step inputs (distances) first; the plain steps stay as they are
-            self.step, self.step_fast, self.qp = self._step_live, self._step_fast_live, self._qp_live
+            # per-instance methods (instance attributes shadow the class's), without a dispatch per call
+            vars(self).update(step=self._step_live, step_fast=self._step_fast_live, qp=self._qp_live)
 
     damping = property(
         lambda self: self.settings.damping,
@@ -361,6 +362,7 @@ class DifferentialIK:
             and target.dtype == np.float64
             and target[3].tolist() == _LAST_ROW
         ):
+            assert w.pose_t is not None  # a pose task has 12 targets
             w.pose_t[...] = target[:3].T
             return
         self._write_targets(w, target)
@@ -587,6 +589,7 @@ class DifferentialIK:
             if self._single_position:
                 w.point[...] = target
             elif self._single_pose and target.shape == _SHAPE44:
+                assert w.pose_t is not None  # a pose task has 12 targets
                 w.pose_t[...] = target[:3].T
             else:
                 self.problem.write_targets(target, w.targets)
@@ -634,7 +637,7 @@ class _Workspace:
     def __init__(self, engine: StepEngine, problem: Problem) -> None:
         self.engine, self.problem, self.form = engine, problem, engine.form
         form = engine.form
-        self.f = BufferedFunction(engine.step if engine.in_graph else qp_data(form))
+        self.f = BufferedFunction(engine.step if engine.step is not None else qp_data(form))
         self.first = None if engine.first is None else BufferedFunction(engine.first, inputs_of=self.f)
         """The free minimiser's branch of the step (:func:`step_function`'s ``free_branch``), on
         the whole step's inputs: called first, the whole step where it misses. Straight-line SX

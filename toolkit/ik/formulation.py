@@ -30,6 +30,8 @@ sizes of the tasks and constraints, the solver) and serves every problem of that
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Protocol, cast
+
 import casadi as ca
 import numpy as np
 
@@ -40,6 +42,9 @@ from ..validation import as_positive
 from .limits import Constraint, JointLimits, LinearJointLimit, VelocityLimits
 from .parameters import GENERATION, Parameter, Parameterized
 from .tasks import PostureTask, Task
+
+if TYPE_CHECKING:
+    from ..robot import Robot
 
 MAX_CANDIDATES = 250
 """Most active sets the enumeration tries with rows (3 joints and 2 rows: 131): beyond, the
@@ -59,6 +64,19 @@ def _trust(owner, value) -> float:
     if value == np.inf:
         return np.inf
     return as_positive(value, "trust")
+
+
+class LiveConstraint(Protocol):
+    """A constraint with per-step inputs (:class:`toolkit.ik.avoidance.CollisionAvoidance`):
+    its last ``live_size`` parameters, ``row_count`` rows of them, are written by :meth:`fill`
+    before each step."""
+
+    row_count: int
+    live_size: int
+
+    def fill(self, robot: Robot, q: np.ndarray, out: np.ndarray) -> int:
+        """Write the rows at q into ``out`` (row_count, -1); the number of rows in use."""
+        ...
 
 
 class StepSettings(Parameterized):
@@ -194,15 +212,16 @@ class Problem:
         self.write_targets(examples, targets)
         return q, targets
 
-    def live_slices(self) -> list[tuple[Constraint, slice]]:
+    def live_slices(self) -> list[tuple[LiveConstraint, slice]]:
         """(constraint, slice of ``params``) of each constraint with per-step inputs (its
         ``live_size`` last parameters: the solver writes them each step, e.g. distances)."""
-        out, at = [], 0
+        out: list[tuple[LiveConstraint, slice]] = []
+        at = 0
         for owner in self.owners:
             at += int(owner.parameter_values().size)
             size = getattr(owner, "live_size", 0)
             if size:
-                out.append((owner, slice(at - size, at)))
+                out.append((cast(LiveConstraint, owner), slice(at - size, at)))
         return out
 
     def defaults(self) -> np.ndarray:

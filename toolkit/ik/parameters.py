@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -58,9 +59,7 @@ class Parameter:
         doc: What the number is, with its unit.
     """
 
-    def __init__(
-        self, check: Callable[[object, object], object], doc: str = "", compiled: bool = True
-    ) -> None:
+    def __init__(self, check: Callable[[Any, Any], Any], doc: str = "", compiled: bool = True) -> None:
         self.check = check
         self.__doc__ = doc
         self.compiled = compiled
@@ -68,13 +67,13 @@ class Parameter:
         default target)."""
         self.name = ""
 
-    def __set_name__(self, owner: type, name: str) -> None:
+    def __set_name__(self, owner: type[Parameterized], name: str) -> None:
         self.name = name
         owner._parameter_names = (*getattr(owner, "_parameter_names", ()), name)
         if self.compiled:
             owner._compiled_names = (*getattr(owner, "_compiled_names", ()), name)
 
-    def __get__(self, obj: object, owner: type | None = None):
+    def __get__(self, obj: object, owner: type | None = None) -> Any:
         if obj is None:
             return self
         try:
@@ -82,21 +81,22 @@ class Parameter:
         except KeyError:
             raise AttributeError(self.name) from None
 
-    def __set__(self, obj: object, value: object) -> None:
-        value = self.check(obj, value)
-        if isinstance(value, np.ndarray):
-            value = np.array(value, dtype=float)
-            value.setflags(write=False)
-        elif value is not None:
-            value = float(value)
+    def __set__(self, obj: object, value: Any) -> None:
+        checked = self.check(obj, value)
+        stored: Any  # a read-only float array, a float or None
+        if isinstance(checked, np.ndarray):
+            stored = np.array(checked, dtype=float)
+            stored.setflags(write=False)
+        else:
+            stored = None if checked is None else float(checked)
         old = obj.__dict__.get(self.name)
-        if self.compiled and old is not None and np.shape(old) != np.shape(value):
+        if self.compiled and old is not None and np.shape(old) != np.shape(stored):
             raise InputError(
                 f"must keep its shape {np.shape(old)} (the compiled step depends on it), "
-                f"got {np.shape(value)}",
+                f"got {np.shape(stored)}",
                 field=self.name,
             )
-        obj.__dict__[self.name] = value
+        obj.__dict__[self.name] = stored
         GENERATION.value = next(_COUNTER)
 
 

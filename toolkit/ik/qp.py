@@ -28,6 +28,7 @@ before enumerating. The answer is the same, to round-off (each is the exact solu
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -39,7 +40,7 @@ from .formulation import Formulation
 
 BIG = 1e20
 """Stands for an infinite bound where an exact enumeration needs finite numbers."""
-QRQP_OPTIONS = {
+QRQP_OPTIONS: dict[str, Any] = {
     "print_iter": False,
     "print_header": False,
     "print_info": False,
@@ -165,7 +166,8 @@ class _FreeFirst:
     record of whether each solve's lay in the box (when every one did, it is the solution)."""
 
     def __init__(self, solver: str) -> None:
-        self.solver, self.inside = solver, []
+        self.solver = solver
+        self.inside: list[ca.SX] = []
 
     def __call__(self, H, g, lb, ub):
         x = spd_solve(H, -g)
@@ -180,7 +182,8 @@ class _ActiveSetFirst:
     solution (to round-off); where one is not, the enumeration runs."""
 
     def __init__(self, displacement: bool) -> None:
-        self.solve, self.inside = _box_solver("active_set", displacement), []
+        self.solve = _box_solver("active_set", displacement)
+        self.inside: list[ca.SX] = []
 
     def __call__(self, H, g, lb, ub):
         x, residual = self.solve(H, g, lb, ub)
@@ -510,7 +513,8 @@ def chunk_function(
         ca.MX.sym("targets", form.target_size),
         ca.MX.sym("params", form.param_size),
     )
-    qk, worst = Q, ca.DM(0.0)
+    qk: ca.MX = Q
+    worst: ca.MX | ca.DM = ca.DM(0.0)
     for _ in range(iterations):
         qk, residual = one_by_one(qk, T, P)
         worst = ca.fmax(worst, residual)

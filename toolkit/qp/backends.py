@@ -14,6 +14,8 @@ through ``qpsolvers.solve_qp``.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..errors import SolverError
@@ -98,7 +100,7 @@ class DenseQP:
             return self._solve_prox(H, g, A, lower_A, upper_A, lower, upper)
         if self.solver == FALLBACK:
             return self._solve_daqp(H, g, A, lower_A, upper_A, lower, upper)
-        kwargs = {"eps_abs": self.eps_abs, "eps_rel": 0.0} if self.solver in ("osqp",) else {}
+        kwargs: dict[str, Any] = {"eps_abs": self.eps_abs, "eps_rel": 0.0} if self.solver in ("osqp",) else {}
         rows_l, rows_u = np.isfinite(lower_A), np.isfinite(upper_A)
         G = np.vstack([-A[rows_l], A[rows_u]]) if self.m else None
         h = np.concatenate([-lower_A[rows_l], upper_A[rows_u]]) if self.m else None

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -54,7 +55,7 @@ class IKOptions:
     compiled: bool = True
 
     @classmethod
-    def checked(cls, **options: object) -> IKOptions:
+    def checked(cls, **options: Any) -> IKOptions:
         """The options, each checked in plain Python where it is already right (the hot path)."""
         o = cls(**options)
         tol, tol_rotation, iterations, restarts = o.tol, o.tol_rotation, o.max_iterations, o.restarts
@@ -184,6 +185,8 @@ def _result(search: Search, state: State, o: IKOptions) -> IKResult:
     if not math.isfinite(error):
         raise InputError("IK produced a non-finite result", field="target")
     converged = answer.merit <= 1
+    leading = state.leading_path
+    assert leading is not None  # every strategy that begins a search sets it
     result = IKResult(
         q=q,
         converged=converged,
@@ -198,7 +201,7 @@ def _result(search: Search, state: State, o: IKOptions) -> IKResult:
         restarts=state.restarts_tried,
         orientation_error=rotation_error,
         violation=float(answer.violation),
-        path=np.vstack([state.leading_path, *state.path]) if state.path else state.leading_path,
+        path=np.vstack([leading, *state.path]) if state.path else leading,
     )
     target = search.closed_form_target if o.nearest_closed_form else None
     if target is not None:

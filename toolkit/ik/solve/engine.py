@@ -267,11 +267,13 @@ class IKEngine:
     def iterations_function(self) -> ca.Function:
         """The (uncompiled) CasADi function of ITERATIONS_PER_CALL iterations that :meth:`run`
         calls: q, targets, tolerances, params → q_next, errors, violation, residual, merit."""
+        assert self.kind is not None, "a Python-side solver has no iterations function"
         return iterations_function(self.form, self.kind, ITERATIONS_PER_CALL, self.variables, "ik_iterations")
 
     def leading_function(self) -> ca.Function:
         """The (uncompiled) CasADi function of the first ``leading_calls`` calls, see
         :func:`leading_function` (for batch forms of the same solve)."""
+        assert self.kind is not None, "a Python-side solver has no leading function"
         return leading_function(self.form, self.kind, self.variables, self.leading_calls)
 
     def measure_function(self) -> ca.Function:
@@ -300,7 +302,7 @@ class IKEngine:
             if free is None
             else free.lead(start, targets, tolerances, params[: self.free_param_size], budget)
         )
-        if lead is None:
+        if lead is None or free is None:
             return FreeAttempt(0, np.zeros((0, self.n)), None)
         iterations = lead.calls * free.iterations_per_call
         if lead.state != CallState.CONVERGED:

@@ -74,6 +74,7 @@ def closed_form_first(search: Search) -> State | None:
         return state
     state = _lead(search, q, 0)
     state.projected, state.tried_closed_form = projected, True
+    assert state.leading_path is not None  # _lead sets it
     state.leading_path = np.vstack([start, state.leading_path])
     return state
 
@@ -95,6 +96,7 @@ def begin(search: Search) -> State:
             return state
     state = _lead(search, search.start, 0 if attempt is None else attempt.iterations)
     if attempt is not None and len(attempt.path):
+        assert state.leading_path is not None  # _lead sets it
         state.leading_path = np.vstack([attempt.path, state.leading_path])
     return state
 
@@ -241,8 +243,10 @@ def closed_form_proves_unreachable(robot: Robot, target: np.ndarray, start: np.n
     """
     if target.shape != (4, 4):
         return True
+    family = robot.closed_form
+    assert family is not None  # asked only of an arm with a closed form
     with np.errstate(all="ignore"):
-        candidates = robot.closed_form.solve(robot.description.params, target, start)
+        candidates = family.solve(robot.description.params, target, start)
     for q in candidates:
         sigma = np.linalg.svd(robot.jacobian_pose(q), compute_uv=False)
         if not sigma[-1] > SINGULAR_RATIO * sigma[0]:
@@ -260,7 +264,7 @@ def spread_starts(robot: Robot, count: int, constraints) -> list[np.ndarray]:
 
     def draw() -> tuple[np.ndarray, ...]:
         rng = np.random.default_rng(12345)
-        starts = []
+        starts: list[np.ndarray] = []
         for q in rng.uniform(robot.lower, robot.upper, size=(20 * count + 20, robot.dof)):
             if len(starts) == count:
                 break
