@@ -231,7 +231,7 @@ def motion(joint_type: str, axis: Sequence[Any], value: Any) -> Matrix:
     return [[*R[0], 0], [*R[1], 0], [*R[2], 0], [0, 0, 0, 1]]
 
 
-def axis_alignment(axis: Sequence[float]) -> np.ndarray:
+def axis_alignment(axis: Sequence[float] | np.ndarray) -> np.ndarray:
     """A rotation (3 × 3) taking z to the unit ``axis``: the identity for z, a half turn about x
     for −z, else the shortest rotation."""
     u = np.asarray(axis, dtype=float)

@@ -465,7 +465,7 @@ class _Numbers:
 
     def __call__(
         self,
-        expr: object,
+        expr: str | float | int,
         where: str,
         *,
         positive: bool = False,
@@ -521,7 +521,7 @@ def _resolve_dh(spec: RobotSpec, file: str, params: dict[str, float]) -> RobotDe
         raise RobotFileError(f"{len(spec.joints):,} joints; at most {MAX_JOINTS}", file=file, field="joints")
     conv = spec.convention
     rows: list[tuple[Step, ...]] = []
-    joints = []
+    joints: list[dict[str, Any]] = []
     for i, j in enumerate(spec.joints):
         w = f"joints[{i}]"
         lower = num(j.limits.lower, f"{w}.limits.lower")
@@ -615,7 +615,8 @@ def _resolve_dh(spec: RobotSpec, file: str, params: dict[str, float]) -> RobotDe
     )
 
 
-def _actuator(act: ActuatorSpec | None, num: _Numbers, w: str) -> dict[str, float | None]:
+def _actuator(act: ActuatorSpec | None, num: _Numbers, w: str) -> dict[str, Any]:
+    """The actuator's keywords of :class:`Joint` (floats, or None without an actuator)."""
     if act is None:
         return {"torque_constant": None, "gear_ratio": None, "current_limit": None}
     return {
@@ -744,7 +745,7 @@ def _from_urdf(
         over = overrides.get(uj.name)
         w = f"joints.{uj.name}"
         lim = over.limits if over is not None and over.limits is not None else LimitsOverride()
-        values = {}
+        values: dict[str, Any] = {}
         for key in ("lower", "upper", "velocity", "effort"):
             given = getattr(lim, key)
             if given is not None:

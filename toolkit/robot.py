@@ -12,13 +12,13 @@ import math
 import os
 from functools import cached_property
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
 from .cache import compile_function
 from .closed_form import ClosedForm, PoseClosedForm, detect, family, target_of
-from .closed_form.compiled import pose_ik_function
+from .closed_form.compiled import SymbolicFamily, pose_ik_function
 from .errors import InputError, RobotFileError
 from .fast import BufferedFunction, Memo, PerThread, PerThreadFunction
 from .symbolic import ParametricModel, SymbolicModel, build_parametric, build_symbolic
@@ -147,8 +147,9 @@ class Robot:
         """A length scale of the arm [m]: the sum of its DH |a| and |d| (of a URDF: of its joint
         offsets and the tool's) and prismatic strokes."""
         joints = self.description.joints
+        links: float
         if all(j.a is not None for j in joints):
-            links = sum(abs(j.a) + abs(j.d) for j in joints)
+            links = sum(abs(j.a or 0.0) + abs(j.d or 0.0) for j in joints)  # DH: a and d of each
         else:
             offsets = [j.placement.matrix[:3, 3] for j in joints[1:]] + [
                 self.description.tool_placement.matrix[:3, 3]
@@ -162,8 +163,12 @@ class Robot:
         """Indices of the joints whose Jacobian column is not identically zero (checked at five
         random configurations): the others (the RRPR's θ4) do not move the tool point."""
         rng = np.random.default_rng(0)
-        norms = sum(
-            np.abs(self.jacobian(q)).sum(axis=0) for q in rng.uniform(self.lower, self.upper, (5, self.dof))
+        norms = np.sum(
+            [
+                np.abs(self.jacobian(q)).sum(axis=0)
+                for q in rng.uniform(self.lower, self.upper, (5, self.dof))
+            ],
+            axis=0,
         )
         return tuple(k for k in range(self.dof) if norms[k] > 0)
 
@@ -318,6 +323,8 @@ class Robot:
                 "or use toolkit.solve_ik)",
                 field="closed_form",
             )
+        family = self._closed_form
+        assert family is not None  # it has a target kind
         try:
             shape = np.shape(target)
         except ValueError:  # a ragged list: as_vector names it
@@ -326,23 +333,22 @@ class Robot:
             if shape == (3,):
                 raise InputError(
                     f"robot {self.name!r} has a closed form of the tool pose "
-                    f"({self._closed_form.name}): give a 4 × 4 transform",
+                    f"({family.name}): give a 4 × 4 transform",
                     field="T",
                 )
             target = as_transform(target, "T")
         elif shape == (4, 4):
             raise InputError(
-                f"robot {self.name!r} has a closed form of the tool point ({self._closed_form.name}): "
-                "give a point (3,)",
+                f"robot {self.name!r} has a closed form of the tool point ({family.name}): give a point (3,)",
                 field="p",
             )
         else:
             target = as_vector(target, 3, "p")
         hint = None if q_hint is None else self._q(q_hint, "q_hint")
-        if kind == "pose" and hasattr(self._closed_form, "symbolic_candidates"):
+        if kind == "pose" and hasattr(family, "symbolic_candidates"):
             return self._pose_solutions(target, hint)
         with np.errstate(all="ignore"):  # an overflowing candidate is dropped below, not warned of
-            candidates = self._closed_form.solve(self.description.params, target, hint)
+            candidates = family.solve(self.description.params, target, hint)
         return self._solutions(candidates, target, hint)
 
     @property
@@ -352,9 +358,8 @@ class Robot:
         and interpreted until its C code is ready; per-thread buffers."""
 
         def build() -> PerThreadFunction:
-            f = pose_ik_function(
-                self._closed_form, self.casadi["fk"], self._joint_ranges, REACHED_TOL, ROTATION_TOL
-            )
+            family = cast(SymbolicFamily, self._closed_form)  # a family of the pose (the callers')
+            f = pose_ik_function(family, self.casadi["fk"], self._joint_ranges, REACHED_TOL, ROTATION_TOL)
             return PerThreadFunction(compile_function(f))
 
         return self.memo.get(("pose_ik",), build)
@@ -385,9 +390,10 @@ class Robot:
         pose = target.shape == (4, 4)
         point = (target[:3, 3] if pose else target).tolist()
         for q in candidates:
-            q = self.wrap_into_limits(q, reference)
-            if q is None:
+            wrapped = self.wrap_into_limits(q, reference)
+            if wrapped is None:
                 continue
+            q = wrapped
             if pose:
                 T = self._eval("fk", q)
                 if math.dist(T[:3, 3].tolist(), point) > REACHED_TOL:

@@ -265,8 +265,12 @@ def _joint_motion(robot: Robot, v: _Variable, undo: bool = False):
     """Joint v's motion (4 × 4), or its inverse: the rotation by −q is (c, −s)."""
     axis = [_exact(float(a)) for a in robot.description.joints[v.index].axis]
     if v.revolute:
-        return motion("revolute", axis, (v.c, -v.s if undo else v.s))
-    return motion("prismatic", axis, -v.x if undo else v.x)
+        c, s = v.c, v.s
+        assert c is not None and s is not None  # a revolute joint's symbols
+        return motion("revolute", axis, (c, -s if undo else s))
+    x = v.x
+    assert x is not None  # a prismatic joint's symbol
+    return motion("prismatic", axis, -x if undo else x)
 
 
 def _undone(steps: tuple[Step, ...]) -> list[Step] | None:
@@ -308,7 +312,9 @@ def _pose_columns(robot: Robot, clock: _Clock):
     for k in range(m, 0, -1):
         frames[k] = T
         T = _expand(matmul(T, _joint_motion(robot, variables[k - 1], undo=True)))
-        T = _expand(matmul(T, compose(undone[k], alg)))
+        steps = undone[k]
+        assert steps is not None  # m = 0 when any is None: this loop does not run
+        T = _expand(matmul(T, compose(steps, alg)))
         clock.check(f"the twists, joint {k} of {n}")
     x = [frames[m + 1][i][3] for i in range(3)] if m < n else [0, 0, 0]
     columns = []

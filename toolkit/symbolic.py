@@ -33,7 +33,7 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
@@ -49,7 +49,7 @@ TOOL = "tool"
 
 
 def _to_sx(matrix: Matrix) -> ca.SX:
-    return ca.vertcat(*[ca.horzcat(*row) for row in matrix])
+    return ca.vertcat(*[ca.horzcat(*row) for row in matrix])  # type: ignore[return-value]  # SX in, SX out; casadi's stub says Sparsity
 
 
 class Constants:
@@ -197,7 +197,8 @@ def _expressions(desc: RobotDescription, q: ca.SX, numbers: Constants) -> dict:
         align[:3, :3] = axis_alignment(joint.axis)
         drawing.append(F @ ca.DM(align))
     drawing.append(T_tool)
-    V, coms = 0, []
+    V: ca.SX | float = 0
+    coms: list[ca.SX] = []
     for body in desc.bodies:
         com = transform_point(chain.links[body.joint], numbers.vector(body.com, structural=False))
         coms.append(ca.vertcat(*com))
@@ -220,7 +221,7 @@ def _expressions(desc: RobotDescription, q: ca.SX, numbers: Constants) -> dict:
         "frames": ca.horzcat(*drawing),
         "coms": ca.horzcat(*coms) + 0 * q[0] if coms else ca.DM.zeros(3, 0),
     }
-    out = {name: ca.densify(value) for name, value in dense.items()}
+    out: dict[str, Any] = {name: ca.densify(value) for name, value in dense.items()}
     out["V"] = V
     out["named"] = {name: ca.densify(T) for name, T in named.items()}
     return out

@@ -21,6 +21,7 @@ import math
 import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 
@@ -158,17 +159,19 @@ def _listed(names: list[str], most: int = 12) -> str:
 def _parse(reader: _Reader, text: str) -> ET.Element:
     """The XML's root element, refused past MAX_XML_DEPTH levels while it is read (a deep tree
     is never built: the standard library's writer and Pinocchio's reader recurse on it)."""
-    parser = ET.XMLPullParser(events=("start", "end"))
-    depth, root = 0, None
+    parser: ET.XMLPullParser[ET.Element] = ET.XMLPullParser(events=("start", "end"))
+    depth = 0
+    root: ET.Element | None = None
     try:
         for start in range(0, len(text), 1 << 16):
             parser.feed(text[start : start + (1 << 16)])
-            for event, element in parser.read_events():
-                root = element if root is None else root
+            for event, element in parser.read_events():  # type: ignore[misc]  # start/end events: (str, Element)
+                root = cast(ET.Element, element) if root is None else root
                 depth += 1 if event == "start" else -1
                 if depth > MAX_XML_DEPTH:
                     raise reader.error(f"elements nested deeper than {MAX_XML_DEPTH} levels")
-        parser.close()
+        parser.close()  # raises for a document without an element
+        assert root is not None
         return root
     except ET.ParseError as exc:
         line = getattr(exc, "position", (None,))[0]
@@ -207,11 +210,11 @@ def read_urdf(text: str, file: str, tool: str | None = None) -> UrdfChain:
     if root.get("name") is not None:
         reader.name(root, "robot")
     links: dict[str, ET.Element] = {}
-    for i, link in enumerate(root.findall("link")):
-        name = reader.name(link, f"link[{i}]")
+    for i, link_element in enumerate(root.findall("link")):
+        name = reader.name(link_element, f"link[{i}]")
         if name in links:
             raise reader.error(f"duplicate link name {name!r}", f"link[{name}]")
-        links[name] = link
+        links[name] = link_element
     if not links:
         raise reader.error("no <link> elements", "robot")
     joints: dict[str, ET.Element] = {}
@@ -257,7 +260,7 @@ def read_urdf(text: str, file: str, tool: str | None = None) -> UrdfChain:
     link = tool
     while link != root_link:
         path.append(parent_of[link])
-        link = joints[parent_of[link]].find("parent").get("link")
+        link = _end_link(joints[parent_of[link]], "parent")
         if len(path) > len(joints):
             raise reader.error("the joints form a loop", "joint")
     path.reverse()
@@ -274,6 +277,14 @@ def read_urdf(text: str, file: str, tool: str | None = None) -> UrdfChain:
         tool_placement=index_of_link[tool][1],
         locked=tuple(locked),
     )
+
+
+def _end_link(joint: ET.Element, tag: str) -> str:
+    """The link that a joint's ``<parent>`` or ``<child>`` names (:func:`read_urdf` checked it)."""
+    element = joint.find(tag)
+    link = None if element is None else element.get("link")
+    assert link is not None
+    return link
 
 
 def _walk(
@@ -308,7 +319,7 @@ def _walk(
         joint, where = joints[name], f"joint[{name}]"
         kind = joint.get("type")
         origin = Placement.of(_origin_steps(reader, joint, where), float_alg)
-        child = joint.find("child").get("link")
+        child = _end_link(joint, "child")
         if name in on_path and kind in MOVABLE:
             if joint.find("mimic") is not None:
                 raise reader.error("mimic joints on the chain are not supported", f"{where}.mimic")

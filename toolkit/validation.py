@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import numbers
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -27,7 +28,7 @@ def shown(value: object) -> str:
     return repr(value)
 
 
-def beyond_floats(value: object) -> bool:
+def beyond_floats(value: Any) -> bool:
     """Whether ``value`` (a real number) is beyond the range of a float (10**400, say)."""
     try:
         float(value)
@@ -128,8 +129,9 @@ def as_vector(value: object, length: int | None, name: str, check_finite: bool =
         if isinstance(item, bool) or not isinstance(item, numbers.Real):
             raise InputError(f"entry {k} is not a number: {item!r}", field=name)
     array = _floats(items, name)
-    if np.ndim(value) > 1:
-        raise InputError(f"expected a flat vector, got shape {np.shape(value)}", field=name)
+    given: Any = value  # any object numpy can read (asarray took it above)
+    if np.ndim(given) > 1:
+        raise InputError(f"expected a flat vector, got shape {np.shape(given)}", field=name)
     if length is not None and array.shape != (length,):
         raise InputError(f"expected {length} values, got {array.size}", field=name)
     if not np.all(np.isfinite(array)):

@@ -128,6 +128,7 @@ class SphericalWrist(ScrewFamily):
     def _arm(self, w: np.ndarray, hint: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(q1, q2, q3) (4N, 3) putting the wrist centre at w (N, 3), axes 1 and 2 meeting in o."""
         g, o, n = self.geometry, self.shoulder, len(w)
+        assert o is not None  # _offset_arm serves arms whose axes 1 and 2 do not meet
         c = np.broadcast_to(self.centre, (n, 3))
         q3, ok3 = distance_angles(
             g.axes[2], g.points[2], c, np.broadcast_to(o, (n, 3)), np.linalg.norm(w - o, axis=1), hint[:, 2]
@@ -170,6 +171,7 @@ class SphericalWrist(ScrewFamily):
     def _arm_sx(self, w: ca.SX, hint: ca.SX) -> list:
         """``_arm`` for one wrist centre w: [((q1, q2, q3), ok)] in its order."""
         g, o = self.geometry, self.shoulder
+        assert o is not None  # _offset_arm_sx serves arms whose axes 1 and 2 do not meet
         out = []
         for q3, ok3 in sx.distance_angles(g.axes[2], g.points[2], self.centre, o, sx.norm(w - o), hint[2]):
             elbow = sx.rotate(g.axes[2], g.points[2], q3, self.centre)
