@@ -1,5 +1,5 @@
-"""The package type-checks: mypy at 0 errors over every module not yet on the ratchet list of
-pyproject.toml (``[[tool.mypy.overrides]]``, which may only shrink)."""
+"""The package type-checks: mypy at 0 errors over every module, with no module exempted (the
+ratchet list of ``[[tool.mypy.overrides]]`` with ``ignore_errors`` is gone, and stays gone)."""
 
 from __future__ import annotations
 
@@ -13,8 +13,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 MYPY = shutil.which("mypy", path=str(Path(sys.executable).parent))
-RATCHET_START = 25
-"""Modules on the ratchet list at most (40 when mypy was added; lower it as modules get clean)."""
+RATCHET_START = 0
+"""Modules exempted from mypy at most (40 when mypy was added, 25 before the list was emptied)."""
 
 
 @pytest.mark.slow
@@ -28,8 +28,10 @@ def test_mypy_passes(tmp_path):
 
 def test_the_ratchet_only_shrinks():
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["mypy"]
-    (ratchet,) = [o for o in config["overrides"] if o.get("ignore_errors")]
-    modules = ratchet["module"]
+    ratchets = [o for o in config.get("overrides", []) if o.get("ignore_errors")]
+    modules = [
+        name for o in ratchets for name in ([o["module"]] if isinstance(o["module"], str) else o["module"])
+    ]
     assert len(modules) <= RATCHET_START and len(set(modules)) == len(modules)
     for name in modules:  # each names a module that exists
         path = ROOT / Path(*name.split("."))
