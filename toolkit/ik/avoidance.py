@@ -34,15 +34,22 @@ from __future__ import annotations
 
 import math
 import numbers
+from typing import TYPE_CHECKING, cast
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
+from ..aliases import Expr
 from ..errors import InputError
 from ..validation import as_count
 from .limits import Constraint, HalfSpace
 from .pair_rows import LIVE, unused_rows
 from .parameters import Parameter
+from .tasks import Arm, NumericArm
+
+if TYPE_CHECKING:
+    from ..robot import Robot
 
 MAX_PAIRS = 64
 MOVES_TOL = 1e-12
@@ -51,7 +58,7 @@ it gets no row (a base link against an obstacle)."""
 
 
 def _length(name: str, positive: bool):
-    def check(owner, value) -> float:
+    def check(owner: CollisionAvoidance, value: float) -> float:
         if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
             raise InputError(f"expected a finite distance [m], got {value!r}", field=name)
         value = float(value)
@@ -66,7 +73,7 @@ def _length(name: str, positive: bool):
     return check
 
 
-def _gain(owner, value) -> float:
+def _gain(owner: CollisionAvoidance, value: float) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real) or not 0 < float(value) <= 1:
         raise InputError(f"must be in (0, 1], got {value!r}", field="gain")
     return float(value)
@@ -96,7 +103,7 @@ class CollisionAvoidance(Constraint):
 
     def __init__(
         self,
-        pairs,
+        pairs: object,
         min_distance: float = 0.005,
         detection_distance: float = 0.05,
         gain: float = 0.85,
@@ -129,10 +136,10 @@ class CollisionAvoidance(Constraint):
         return symbols
 
     # -- geometry (Python side) ---------------------------------------------------------------
-    def bind(self, robot) -> None:
+    def bind(self, robot: NumericArm) -> None:
         self.scene(robot)  # the pairs checked against the robot's shapes now
 
-    def scene(self, robot):
+    def scene(self, robot: NumericArm):
         """The :class:`~toolkit.geometry.scene.CollisionScene` of the pairs on ``robot`` (built once)."""
         scene = self._scenes.get(robot.identity)
         if scene is None:
@@ -141,23 +148,25 @@ class CollisionAvoidance(Constraint):
             scene = self._scenes[robot.identity] = scene_for(robot, self._pairs, moving_only=True)
         return scene
 
-    def fill(self, robot, q: np.ndarray, out: np.ndarray) -> int:
+    def fill(self, robot: NumericArm, q: np.ndarray, out: np.ndarray) -> int:
         """Write the per-step rows at q into ``out`` (max_pairs, LIVE): the closest pairs first
         (:func:`toolkit.geometry.rows.fill`); the rows filled."""
         return _rows_module().fill(self.scene(robot), q, out, self.detection_distance)
 
-    def violation(self, robot, q) -> float:
+    def violation(self, robot: NumericArm, q: ArrayLike) -> float:
         """How far the closest pair is inside ``min_distance`` at q [m] (0 when every pair holds)."""
         return max(0.0, self.min_distance - self.scene(robot).closest(q))
 
     # -- the compiled rows --------------------------------------------------------------------
-    def rows(self, robot, q, dt, displacement: bool, p: dict | None = None):
+    def rows(self, robot: Arm, q: Expr, dt: Expr | ca.DM, displacement: bool, p: dict | None = None):
         robot_numbers = {} if p is None else p["robot"]
         p = self.parameter_symbols(p)
         live = ca.reshape(p["live"], LIVE, self.max_pairs)
         frames = robot.casadi.frames(q)
         joints = [(frames[:3, 4 * j + 2], frames[:3, 4 * j + 3]) for j in range(robot.dof)]
-        revolute = getattr(robot, "revolute", None) or tuple(t == "revolute" for t in robot.joint_types)
+        revolute = getattr(robot, "revolute", None) or tuple(  # without ``revolute``: a Robot
+            t == "revolute" for t in cast("Robot", robot).joint_types
+        )
         margin: object = 0.0
         if not displacement and "velocity" in robot_numbers:
             margin = HalfSpace.margin(None, dt, robot_numbers["velocity"], robot_numbers["length"])
@@ -193,7 +202,7 @@ def _rows_module():
     return rows
 
 
-def _column(c, z, o, j: int, revolute: bool):
+def _column(c: Expr, z: Expr, o: Expr, j: int, revolute: bool):
     """ḋ's coefficient of joint j (0-based) for the row ``c`` (its witness points, normal, links)."""
     p_a, p_b, n = c[0:3], c[3:6], c[6:9]
     moves_a, moves_b = c[10] >= j + 1, c[11] >= j + 1

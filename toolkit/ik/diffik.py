@@ -29,7 +29,9 @@ from functools import cached_property
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
+from ..aliases import Target
 from ..cache import ENGINES, CompiledFunction, CompileInfo, compile_function
 from ..errors import InputError, SolverError
 from ..fast import BufferedFunction, PerThread, PerThreadFunction
@@ -94,9 +96,9 @@ class StepResult:
         v: np.ndarray,
         stats: list[float],
         n_errors: int,
-        escape=None,
+        escape: np.ndarray | None = None,
         status: str = "ok",
-        sigma=None,
+        sigma: tuple[DifferentialIK, np.ndarray, np.ndarray] | None = None,
     ) -> None:
         self.q, self.v, self.escape, self.status = q, v, escape, status
         self._stats, self._m = stats, n_errors  # STAT_NAMES, the errors before, the errors after
@@ -188,7 +190,7 @@ class QP:
     upper: np.ndarray
 
 
-def _step_settings(robot: Robot, damping, sigma_threshold) -> StepSettings:
+def _step_settings(robot: Robot, damping: float | None, sigma_threshold: float | None) -> StepSettings:
     """The differential IK's settings: 5 % of the arm's characteristic length for λ_max and ε
     unless given, μ0 = 1e-9 L²."""
     L = robot.characteristic_length
@@ -348,7 +350,7 @@ class DifferentialIK:
         return (lambda x: np.asarray(T(x))[:3, 3]), (lambda x: np.asarray(J(x)))
 
     # -- targets -----------------------------------------------------------------------
-    def _take_target(self, w: _Workspace, target) -> None:
+    def _take_target(self, w: _Workspace, target: Target | None) -> None:
         """Write the step's target into the buffers (a single position task's float64 point is
         written by :meth:`step` itself): a float64 4 × 4 transform for a single pose task with an
         in-graph solver as it is (the hot path: the compiled step's ``finite`` flag catches a
@@ -367,7 +369,7 @@ class DifferentialIK:
             return
         self._write_targets(w, target)
 
-    def _write_targets(self, w: _Workspace, target) -> None:
+    def _write_targets(self, w: _Workspace, target: Target | None) -> None:
         """Write the step's target(s) into the buffer (the first task's, or one per task). A
         float64 point for a single position task is written by :meth:`step` itself (its
         finiteness checked by the compiled step's ``finite`` flag); others come here."""
@@ -450,7 +452,7 @@ class DifferentialIK:
             w.stats_py[7 + m :] = np.nan
         return w.q_py, w.v_py, w.stats_py
 
-    def step(self, q, target=None, dt: float = 1e-3) -> StepResult:
+    def step(self, q: ArrayLike, target: Target | None = None, dt: float = 1e-3) -> StepResult:
         """One step from ``q`` towards ``target`` over ``dt`` [s].
 
         Args:
@@ -513,7 +515,7 @@ class DifferentialIK:
         for constraint, rows in w.live:
             constraint.fill(self.robot, q, rows)
 
-    def _step_live(self, q, target=None, dt: float = 1e-3) -> StepResult:
+    def _step_live(self, q: ArrayLike, target: Target | None = None, dt: float = 1e-3) -> StepResult:
         """:meth:`step` with the per-step inputs at q first (q checked first: coal needs it finite)."""
         q = as_vector(q, self.form.n, "q")
         self._update_live(q)
@@ -524,7 +526,7 @@ class DifferentialIK:
         self._update_live(q)
         return DifferentialIK.step_fast(self, q, target, dt)
 
-    def _qp_live(self, q, target=None, dt: float = 1e-3) -> QP:
+    def _qp_live(self, q: ArrayLike, target: Target | None = None, dt: float = 1e-3) -> QP:
         """:meth:`qp` with the per-step inputs at q."""
         q = as_vector(q, self.robot.dof, "q")
         self._update_live(q)
@@ -535,7 +537,7 @@ class DifferentialIK:
         """The exact σ function's per-thread buffers (built when first needed: interpreted)."""
         return PerThreadFunction(self.form.sigma_function())
 
-    def sigma_range(self, q, target=None) -> tuple[float, float]:
+    def sigma_range(self, q: ArrayLike, target: Target | None = None) -> tuple[float, float]:
         """(σ_min, σ_max) of the tasks' stacked, weighted Jacobian at q (``target`` as for
         :meth:`step`; a flat target vector is taken as it is)."""
         q = as_vector(q, self.form.n, "q")
@@ -606,7 +608,7 @@ class DifferentialIK:
             q_next[:] = q
         return q_next
 
-    def qp(self, q, target=None, dt: float = 1e-3) -> QP:
+    def qp(self, q: ArrayLike, target: Target | None = None, dt: float = 1e-3) -> QP:
         """The QP that :meth:`step` solves at ``q`` (without its escape bias), in numpy."""
         q = as_vector(q, self.robot.dof, "q")
         dt = as_positive(dt, "dt")

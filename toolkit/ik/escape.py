@@ -12,12 +12,16 @@ neither).
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+if TYPE_CHECKING:
+    from ..robot import Robot
+
 
 def escape_motion(
-    robot,
+    robot: Robot,
     q: np.ndarray,
     target: np.ndarray,
     sigma_ratio: float = 1e-3,
@@ -74,7 +78,7 @@ def escape_motion(
 
 
 def escape_motions(
-    robot,
+    robot: Robot,
     q: np.ndarray,
     targets: np.ndarray,
     position_rows: Callable[[np.ndarray], np.ndarray],
@@ -143,7 +147,7 @@ CURVATURE_STEP = 1e-4
 """The step s of the central difference that gives the curvature ∂²p/∂s² along a null motion."""
 
 
-def _room(robot, q: np.ndarray, d: np.ndarray):
+def _room(robot: Robot, q: np.ndarray, d: np.ndarray):
     """How far q may move along d within the joint limits (q, d: (dof,) or (k, dof)): the s at
     which the first joint reaches its limit (inf if none moves), per row."""
     with np.errstate(divide="ignore", invalid="ignore"):

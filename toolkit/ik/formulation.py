@@ -30,11 +30,13 @@ sizes of the tasks and constraints, the solver) and serves every problem of that
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Protocol, cast
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, Protocol, cast
 
 import casadi as ca
 import numpy as np
 
+from ..aliases import Expr, Target
 from ..errors import InputError
 from ..linalg import singular_value_bounds, singular_value_range
 from ..qp.enumeration import MAX_ENUMERATED, enumerated_qp_size
@@ -59,7 +61,7 @@ def _positive(name: str):
     return lambda owner, value: as_positive(value, name)
 
 
-def _trust(owner, value) -> float:
+def _trust(owner: StepSettings, value: float) -> float:
     value = float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else value
     if value == np.inf:
         return np.inf
@@ -123,7 +125,7 @@ class RobotNumbers(Parameterized):
     velocity = Parameter(lambda owner, v: np.asarray(v, dtype=float), "Joint speed limits.")
     length = Parameter(lambda owner, v: float(v), "The arm's characteristic length [m].")
 
-    def __init__(self, robot) -> None:
+    def __init__(self, robot: Robot) -> None:
         self.geometry = robot.parametric.values
         self.lower, self.upper = robot.lower, robot.upper
         self.velocity, self.length = robot.velocity_limit, robot.characteristic_length
@@ -138,13 +140,15 @@ class SymbolicArm:
 
     __slots__ = ("casadi", "dof", "frame_names", "revolute")
 
-    def __init__(self, robot, geometry) -> None:
+    def __init__(self, robot: Robot, geometry: Expr) -> None:
         self.casadi = robot.parametric.at(geometry)
         self.dof, self.frame_names = robot.dof, list(robot.frame_names)
         self.revolute = tuple(t == "revolute" for t in robot.joint_types)
 
 
-def _checked(robot, tasks, constraints) -> tuple[list[Task], list[Constraint]]:
+def _checked(
+    robot: Robot, tasks: Sequence[Task], constraints: Sequence[Constraint]
+) -> tuple[list[Task], list[Constraint]]:
     if not tasks:
         raise InputError("at least one task is needed", field="tasks")
     for t in tasks:
@@ -167,7 +171,9 @@ class Problem:
     defaults, each made again only when a parameter has changed somewhere (one integer
     compare otherwise)."""
 
-    def __init__(self, robot, tasks, constraints, settings: StepSettings) -> None:
+    def __init__(
+        self, robot: Robot, tasks: Sequence[Task], constraints: Sequence[Constraint], settings: StepSettings
+    ) -> None:
         self.robot = robot
         self.tasks, self.constraints = _checked(robot, tasks, constraints)
         self.settings = settings
@@ -201,7 +207,7 @@ class Problem:
         (what a compiled library is checked at, :func:`toolkit.cache.compile_function`)."""
         q = (self.robot.lower + self.robot.upper) / 2
         targets = np.empty(self.target_size)
-        examples = [t.example_target() for t in self.tasks]
+        examples: list[Any] = [t.example_target() for t in self.tasks]
         # a task of one's own without an example target (nor a default): zeros of its size
         examples = [
             np.zeros(t.target_size)
@@ -239,7 +245,7 @@ class Problem:
         self._defaults = (generation, flat)
         return flat
 
-    def write_targets(self, target, out: np.ndarray) -> None:
+    def write_targets(self, target: Target | None, out: np.ndarray) -> None:
         """Write the flat target vector into ``out`` from ``target``: the first task's target, or
         a list or tuple with one entry per task (None: the task's default, :meth:`defaults`).
 
@@ -252,7 +258,9 @@ class Problem:
             and len(target) == len(tasks)
             and all(t is None or not np.isscalar(t) for t in target)
         )
-        entries = list(target) if per_task else [target] + [None] * (len(tasks) - 1)
+        entries: list[Any] = (
+            list(cast(Sequence, target)) if per_task else [target] + [None] * (len(tasks) - 1)
+        )
         out[:] = self.defaults()
         for k, (task, value, s) in enumerate(zip(tasks, entries, self.target_slices)):
             if value is None:
@@ -273,7 +281,7 @@ from the escape's 1e-3 (``toolkit.ik.diffik.ESCAPE_SIGMA_RATIO``), and a Gram ma
 well enough (κ ≤ 1e4) for its LDLᵀ bound to hold to round-off."""
 
 
-def parameter_symbols(owners: list[Parameterized], params) -> list[dict]:
+def parameter_symbols(owners: list[Parameterized], params: Expr) -> list[dict]:
     """Each owner's parameters as named slices of the ``params`` symbol (arrays reshaped)."""
     out, at = [], 0
     for owner in owners:
@@ -321,7 +329,7 @@ class Formulation:
             return False
         return self.box_only or enumerated_qp_size(n, self.k) <= MAX_CANDIDATES
 
-    def symbols(self, params) -> tuple[dict, dict, list[dict], list[dict]]:
+    def symbols(self, params: Expr) -> tuple[dict, dict, list[dict], list[dict]]:
         """(robot numbers, settings, per task, per constraint) parameter symbols of ``params``;
         each constraint's dict also holds the robot's numbers as ``"robot"``."""
         numbers, settings, *rest = parameter_symbols(self.owners, params)
@@ -330,14 +338,14 @@ class Formulation:
             c["robot"] = numbers
         return numbers, settings, tasks, constraints
 
-    def targets_valid(self, targets):
+    def targets_valid(self, targets: Expr):
         """1 where every task's target passes its ``target_valid`` (rotations are rotations)."""
         flag = ca.DM(1.0)
         for task, s in zip(self.tasks, self.target_slices):
             flag = ca.logic_and(flag, task.target_valid(targets[s]))
         return flag
 
-    def arm(self, params) -> SymbolicArm:
+    def arm(self, params: Expr) -> SymbolicArm:
         """The robot at the geometry symbols of ``params`` (see :class:`SymbolicArm`)."""
         return SymbolicArm(self._robot, self.symbols(params)[0]["geometry"])
 
@@ -376,15 +384,23 @@ class Formulation:
             self._functions["violation"] = ca.Function("violation", [q, params], [value])
         return self._functions["violation"]
 
-    def error_expressions(self, q, targets, params):
+    def error_expressions(self, q: Expr, targets: Expr, params: Expr):
         """The tasks' error norms at q (see ``error_parts``), a column."""
         return self.errors_function()(q, targets, params)
 
-    def violation_expression(self, q, params):
+    def violation_expression(self, q: Expr, params: Expr):
         """The largest violation of the row constraints at q [their units], 0 inside."""
         return self.violation_function()(q, params)
 
-    def expressions(self, q, dt, targets, v_bias, w_bias, params) -> dict:
+    def expressions(
+        self,
+        q: Expr,
+        dt: Expr | ca.DM,
+        targets: Expr,
+        v_bias: Expr | ca.DM,
+        w_bias: Expr | ca.DM,
+        params: Expr,
+    ) -> dict:
         """The QP's CasADi expressions at any (SX or MX) arguments; see the module docstring."""
         if "expressions" not in self._functions:
             qs, ts, ps = self._symbols()
@@ -405,7 +421,15 @@ class Formulation:
         )
 
     # -- building ----------------------------------------------------------------------------
-    def _build(self, q, dt, targets, v_bias, w_bias, params) -> dict:
+    def _build(
+        self,
+        q: Expr,
+        dt: Expr | ca.DM,
+        targets: Expr,
+        v_bias: Expr | ca.DM,
+        w_bias: Expr | ca.DM,
+        params: Expr,
+    ) -> dict:
         """The QP's expressions at symbolic arguments."""
         numbers, st, task_p, _ = self.symbols(params)
         eye = ca.DM.eye(self.n)
@@ -457,7 +481,7 @@ class Formulation:
         rows = sum(t.rows for t in self.tasks if t.needs_target and not isinstance(t, PostureTask))
         return not self.settings.displacement and rows > 3
 
-    def _undamped(self, J_s, st: dict):
+    def _undamped(self, J_s: Expr | None, st: dict):
         """1 where the bounds of :func:`~toolkit.linalg.singular_value_bounds` prove that
         σ_min ≥ ε (so λ² = 0: ``H_free`` is the QP's H) with room for the bounds' round-off,
         and that σ_min ≥ UNDAMPED_RATIO σ_max (far from a singularity: no escape); else 0, and
@@ -473,7 +497,7 @@ class Formulation:
         rows = sum(t.rows for t in self.tasks if t.needs_target)
         return (1e-6 * numbers["length"]) ** 2 * ca.DM.eye(rows)
 
-    def _damping(self, J_s, primary, st: dict):
+    def _damping(self, J_s: Expr | None, primary: list[tuple[Expr, Expr]], st: dict):
         """(σ_min, σ_max, λ²): Chiaverini's damping in the differential IK, μ ‖e‖² in the full IK."""
         if primary and not self.settings.displacement:  # the full IK damps by its error, not by σ_min
             sigma_min, sigma_max = singular_value_range(J_s)
@@ -490,7 +514,7 @@ class Formulation:
             lam2 = ca.if_else(sigma_min < eps, lam**2 * (1 - (sigma_min / eps) ** 2), 0.0)
         return sigma_min, sigma_max, lam2
 
-    def _box(self, q, dt, params):
+    def _box(self, q: Expr, dt: Expr | ca.DM, params: Expr):
         numbers, st, _, constraint_p = self.symbols(params)
         n = self.n
         if self.settings.displacement:
@@ -510,7 +534,7 @@ class Formulation:
         # clipped into the speed box: from outside the limits, move back as fast as allowed
         return ca.fmin(ca.fmax(lo, -vmax), vmax), ca.fmin(ca.fmax(hi, -vmax), vmax)
 
-    def _rows(self, q, dt, params, displacement: bool | None = None):
+    def _rows(self, q: Expr, dt: Expr | ca.DM, params: Expr, displacement: bool | None = None):
         if not self.row_constraints:
             return ca.DM.zeros(0, self.n), ca.DM.zeros(0, 1), ca.DM.zeros(0, 1)
         mode = self.settings.displacement if displacement is None else displacement
@@ -521,7 +545,7 @@ class Formulation:
         ]
         return tuple(ca.vertcat(*[part[i] for part in parts]) for i in range(3))
 
-    def finish(self, q, v, dt, targets, params):
+    def finish(self, q: Expr, v: Expr, dt: Expr | ca.DM, targets: Expr, params: Expr):
         """q_next from v: clipped onto the joint limits (round-off), pulled exactly inside the
         linear limits a step meets (:meth:`LinearJointLimit.pull_inside`), NaN if anything (q,
         v, dt, the targets) was not finite: the QP's clipping could otherwise turn an infinite

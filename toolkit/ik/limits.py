@@ -29,14 +29,17 @@ from __future__ import annotations
 
 import math
 import numbers
+from typing import cast
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
+from ..aliases import Expr
 from ..errors import InputError
 from ..validation import as_number_array, as_positive, as_vector, unit_vector
 from .parameters import Parameter, Parameterized
-from .tasks import check_frame, frame_function, frame_transform
+from .tasks import Arm, NumericArm, check_frame, frame_function, frame_transform
 
 _EPS = float(np.finfo(float).eps)
 PULL_LIMIT = 1e-9
@@ -50,19 +53,19 @@ class Constraint(Parameterized):
     name: str = "constraint"
     row_count: int = 0
 
-    def bind(self, robot) -> None:
+    def bind(self, robot: NumericArm) -> None:
         """Check the constraint against ``robot``; raise InputError if it does not fit."""
 
-    def rows(self, robot, q, dt, displacement: bool, p: dict | None = None):
+    def rows(self, robot: Arm, q: Expr, dt: Expr | ca.DM, displacement: bool, p: dict | None = None):
         """(A, lower_A, upper_A) as CasADi expressions (``p``: this constraint's parameters as
         symbols, and the robot's numbers as ``p["robot"]``), or None for a box constraint."""
         return None
 
-    def violation(self, robot, q) -> float:
+    def violation(self, robot: NumericArm, q: ArrayLike) -> float:
         """How far q is outside the constraint (0 inside) [rad, m]."""
         return 0.0
 
-    def violations(self, robot, q: np.ndarray) -> np.ndarray:
+    def violations(self, robot: NumericArm, q: np.ndarray) -> np.ndarray:
         """:meth:`violation` of each row of q (m, dof) [rad, m] (finite rows: a NaN gives NaN)."""
         if type(self).violation is Constraint.violation:  # nothing on q (a box on v only)
             return np.zeros(len(q))
@@ -77,13 +80,13 @@ class JointLimits(Constraint):
     def __init__(self) -> None:
         self._seal()
 
-    def violation(self, robot, q) -> float:
+    def violation(self, robot: NumericArm, q: ArrayLike) -> float:
         worst = 0.0
         for x, lo, hi in zip(np.asarray(q, dtype=float).tolist(), robot.lower.tolist(), robot.upper.tolist()):
             worst = max(worst, lo - x, x - hi)
         return worst
 
-    def violations(self, robot, q: np.ndarray) -> np.ndarray:
+    def violations(self, robot: NumericArm, q: np.ndarray) -> np.ndarray:
         q = np.asarray(q, dtype=float)
         return np.maximum(robot.lower - q, q - robot.upper).max(axis=1, initial=0.0)
 
@@ -91,7 +94,7 @@ class JointLimits(Constraint):
         return "JointLimits()"
 
 
-def _scale(limits, value) -> float:
+def _scale(limits: VelocityLimits, value: float) -> float:
     return as_positive(value, "scale")
 
 
@@ -109,12 +112,12 @@ class VelocityLimits(Constraint):
         return f"VelocityLimits(scale={self.scale})"
 
 
-def _float_array(value, field: str, what: str) -> np.ndarray:
+def _float_array(value: ArrayLike, field: str, what: str) -> np.ndarray:
     """``value`` as a float array, or an InputError naming ``field`` (no raw numpy errors)."""
     return as_number_array(value, field, f"{what}, got {value!r}")
 
 
-def _matrix(limit, value) -> np.ndarray:
+def _matrix(limit: LinearJointLimit, value: ArrayLike) -> np.ndarray:
     G = np.atleast_2d(_float_array(value, "G", "a (rows, dof) matrix of finite coefficients"))
     if G.ndim != 2 or G.size == 0 or not np.all(np.isfinite(G)):
         raise InputError("expected a (rows, dof) matrix of finite coefficients", field="G")
@@ -124,7 +127,7 @@ def _matrix(limit, value) -> np.ndarray:
 
 
 def _bounds(side: str):
-    def check(limit, value) -> np.ndarray:
+    def check(limit: LinearJointLimit, value: ArrayLike) -> np.ndarray:
         k = limit.__dict__["G"].shape[0]
         bound = _float_array(value, side, f"{k} bounds")
         bound = np.array(as_vector(np.atleast_1d(bound), k, side, check_finite=False))
@@ -161,7 +164,9 @@ class LinearJointLimit(Constraint):
     lower = Parameter(_bounds("lower"), "(k,) lower bounds [rad or m], -inf for none.")
     upper = Parameter(_bounds("upper"), "(k,) upper bounds [rad or m], +inf for none.")
 
-    def __init__(self, G, lower, upper, name: str | None = None, source: str = "") -> None:
+    def __init__(
+        self, G: ArrayLike, lower: ArrayLike, upper: ArrayLike, name: str | None = None, source: str = ""
+    ) -> None:
         self.G = G
         self.upper = upper  # checked against no lower yet
         self.lower = lower
@@ -170,7 +175,7 @@ class LinearJointLimit(Constraint):
         self.row_count = self.G.shape[0]
         self._seal()
 
-    def set_bounds(self, lower, upper) -> None:
+    def set_bounds(self, lower: ArrayLike, upper: ArrayLike) -> None:
         """Both bounds at once (each checked against the other, not against the old ones)."""
         old = self.__dict__.pop("upper")
         try:
@@ -184,31 +189,31 @@ class LinearJointLimit(Constraint):
     def dof(self) -> int:
         return self.G.shape[1]
 
-    def bind(self, robot) -> None:
+    def bind(self, robot: NumericArm) -> None:
         if self.dof != robot.dof:
             raise InputError(
                 f"{self.name}: G has {self.dof} columns, the robot {robot.dof} joints", field="G"
             )
 
-    def values(self, q) -> np.ndarray:
+    def values(self, q: ArrayLike) -> np.ndarray:
         """``G q`` at joint values q."""
         return self.G @ np.asarray(q, dtype=float)
 
-    def violation(self, robot, q) -> float:
+    def violation(self, robot: NumericArm, q: ArrayLike) -> float:
         v = self.values(q)
         return float(max(0.0, np.max(self.lower - v), np.max(v - self.upper)))
 
-    def violations(self, robot, q: np.ndarray) -> np.ndarray:
+    def violations(self, robot: NumericArm, q: np.ndarray) -> np.ndarray:
         v = np.asarray(q, dtype=float) @ self.G.T
         return np.maximum(0.0, np.maximum((self.lower - v).max(axis=1), (v - self.upper).max(axis=1)))
 
-    def rows(self, robot, q, dt, displacement: bool, p: dict | None = None):
+    def rows(self, robot: Arm, q: Expr, dt: Expr | ca.DM, displacement: bool, p: dict | None = None):
         p = self.parameter_symbols(p)
         G = ca.reshape(p["G"], self.row_count, self.dof)
         Gq = G @ q
         return G, (p["lower"] - Gq) / dt, (p["upper"] - Gq) / dt
 
-    def pull_inside(self, q, p: dict | None = None):
+    def pull_inside(self, q: Expr, p: dict | None = None):
         """q (a CasADi expression) moved, along each row's normal, just inside a bound that it
         crosses by round-off (at most ``PULL_LIMIT`` of the row's terms): afterwards ``G q`` is
         within the bounds by a margin of 8 ε of those terms, so that the check's own
@@ -246,14 +251,14 @@ class LinearJointLimit(Constraint):
         return f"LinearJointLimit({self.name!r}, G={self.G.tolist()}, lower={self.lower}, upper={self.upper})"
 
 
-def _normal(plane, value) -> np.ndarray:
+def _normal(plane: HalfSpace, value: ArrayLike) -> np.ndarray:
     n = unit_vector(as_vector(value, 3, "normal"))
     if n is None:
         raise InputError("must not be zero", field="normal")
     return n
 
 
-def _offset(plane, value) -> float:
+def _offset(plane: HalfSpace, value: float) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
         raise InputError(f"expected a finite number, got {value!r}", field="offset")
     return float(value)
@@ -280,7 +285,13 @@ class HalfSpace(Constraint):
     normal = Parameter(_normal, "Outward unit normal of the forbidden side, world axes.")
     offset = Parameter(_offset, "Offset of the plane along the unit normal [m].")
 
-    def __init__(self, frame: str = "tool", normal=(0.0, 0.0, 1.0), offset: float = 0.0, name=None) -> None:
+    def __init__(
+        self,
+        frame: str = "tool",
+        normal: ArrayLike = (0.0, 0.0, 1.0),
+        offset: float = 0.0,
+        name: str | None = None,
+    ) -> None:
         if not isinstance(frame, str):
             raise InputError(f"expected a frame name, got {frame!r}", field="frame")
         raw = as_vector(normal, 3, "normal")
@@ -290,22 +301,28 @@ class HalfSpace(Constraint):
         self.name = name or f"half-space of {frame}"
         self._seal()
 
-    def bind(self, robot) -> None:
+    def bind(self, robot: NumericArm) -> None:
         check_frame(robot, self.frame)
 
-    def _point(self, robot, q):
+    def _point(self, robot: Arm, q: Expr):
         return frame_transform(robot, self.frame, q)[:3, 3]
 
     @staticmethod
-    def margin(robot, dt, velocity=None, length=None) -> object:
+    def margin(
+        robot: Arm | None,
+        dt: float | ca.DM | Expr,
+        velocity: Expr | None = None,
+        length: Expr | None = None,
+    ) -> object:
         """The distance kept from the plane in the differential IK, ``½ (dt Σ v_max)² L`` [m]: a
-        float from the robot's numbers, or an expression of the symbols ``velocity`` and
-        ``length`` when they are given."""
+        float from the robot's numbers (``robot`` is then a :class:`~toolkit.robot.Robot`), or
+        an expression of the symbols ``velocity`` and ``length`` when they are given."""
         if velocity is None or length is None:
-            return 0.5 * (dt * float(np.sum(robot.velocity_limit))) ** 2 * robot.characteristic_length
+            arm = cast(NumericArm, robot)  # its numbers are read: a Robot
+            return 0.5 * (dt * float(np.sum(arm.velocity_limit))) ** 2 * arm.characteristic_length
         return 0.5 * (dt * ca.sum1(velocity)) ** 2 * length
 
-    def rows(self, robot, q, dt, displacement: bool, p: dict | None = None):
+    def rows(self, robot: Arm, q: Expr, dt: Expr | ca.DM, displacement: bool, p: dict | None = None):
         position = self._point(robot, q)
         numbers = {} if p is None else p["robot"]
         p = self.parameter_symbols(p)
@@ -315,19 +332,19 @@ class HalfSpace(Constraint):
         )
         return a, -ca.inf * ca.DM.ones(1), (p["offset"] - p["normal"].T @ position - margin) / dt
 
-    def value(self, robot, q) -> float:
+    def value(self, robot: NumericArm, q: ArrayLike) -> float:
         """``normal · p_frame(q) − offset`` [m]: ≤ 0 inside."""
         T = frame_function(robot, self.frame)(np.asarray(q, dtype=float))
         return float(self.normal @ np.asarray(T)[:3, 3] - self.offset)
 
-    def violation(self, robot, q) -> float:
+    def violation(self, robot: NumericArm, q: ArrayLike) -> float:
         return max(0.0, self.value(robot, q))
 
     def __repr__(self) -> str:
         return f"HalfSpace({self.frame!r}, normal={self.normal.tolist()}, offset={self.offset})"
 
 
-def default_constraints(robot) -> list[Constraint]:
+def default_constraints(robot: NumericArm) -> list[Constraint]:
     """What every solver honours unless told otherwise: the joint limits, the velocity limits,
     and the robot file's ``joint_constraints`` (new objects for the first two each call; the
     robot's own objects for the last)."""

@@ -165,7 +165,7 @@ class Parameterized:
         return key
 
 
-def _frozen(value):
+def _frozen(value: object):
     if isinstance(value, np.ndarray):
         return ("array", value.shape, tuple(value.ravel().tolist()))
     if isinstance(value, (list, tuple)):

@@ -28,11 +28,13 @@ before enumerating. The answer is the same, to round-off (each is the exact solu
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from ..aliases import BoxSolver, Expr
 from ..errors import SolverError
 from ..qp.backends import DenseQP
 from ..qp.enumeration import active_set_box_qp, enumerated_box_qp, enumerated_qp, spd_solve
@@ -57,7 +59,7 @@ STAT_NAMES = ("sigma_min", "damping", "outside", "sigma_max", "slack", "residual
 """The entries of a step's ``stats`` output, before the tasks' errors (``Formulation.error_parts``)."""
 
 
-def _finite(x):
+def _finite(x: Expr):
     return ca.fmin(ca.fmax(x, -BIG), BIG)
 
 
@@ -92,7 +94,9 @@ def slack_qp(data: dict):
     return H_aug, g_aug, A_aug, l_aug, u_aug, lx, ux
 
 
-def kkt_residual(H, g, A, lA, uA, lx, ux, x, lam_a, lam_x):
+def kkt_residual(
+    H: Expr, g: Expr, A: Expr, lA: Expr, uA: Expr, lx: Expr, ux: Expr, x: Expr, lam_a: Expr, lam_x: Expr
+):
     """Relative KKT residual of (x, λ) for ``min ½xᵀHx + gᵀx, lA ≤ Ax ≤ uA, lx ≤ x ≤ ux``
     with CasADi's sign convention (λ > 0 at an upper bound, < 0 at a lower one): the worst
     of stationarity, primal feasibility and complementarity (with the multipliers' signs).
@@ -110,7 +114,7 @@ def kkt_residual(H, g, A, lA, uA, lx, ux, x, lam_a, lam_x):
     bound_scale = 1 + ca.mmax(ca.fmin(ca.fabs(ca.vertcat(lx, ux, x)), 1e6))
     primal = ca.vertcat(lA - ax, ax - uA, lx - x, x - ux, 0)
 
-    def unmet(lam, gap):  # ~0 when λ ~ 0 or the bound is met with equality
+    def unmet(lam: Expr, gap: Expr):  # ~0 when λ ~ 0 or the bound is met with equality
         return ca.fmin(lam / scale, ca.fmin(ca.fabs(gap), BIG) / bound_scale)
 
     comp = ca.vertcat(
@@ -125,7 +129,7 @@ def kkt_residual(H, g, A, lA, uA, lx, ux, x, lam_a, lam_x):
     )
 
 
-def _symbols(form: Formulation, sym):
+def _symbols(form: Formulation, sym: Callable[..., ca.SX | ca.MX]):
     n = form.n
     return (
         sym("q", n),
@@ -157,7 +161,7 @@ def qp_data(form: Formulation) -> ca.Function:
     return form._functions["data"]
 
 
-def _scatter(v_sub, variables: list[int], n: int):
+def _scatter(v_sub: Expr, variables: list[int], n: int):
     return ca.vertcat(*[v_sub[variables.index(k)] if k in variables else 0 for k in range(n)])
 
 
@@ -169,7 +173,7 @@ class _FreeFirst:
         self.solver = solver
         self.inside: list[ca.SX] = []
 
-    def __call__(self, H, g, lb, ub):
+    def __call__(self, H: Expr, g: Expr, lb: Expr, ub: Expr):
         x = spd_solve(H, -g)
         inside = ca.logic_and(ca.mmax(ca.vertcat(lb - x, x - ub)) <= 0, ca.fabs(ca.sum1(x)) < ca.inf)
         self.inside.append(inside)
@@ -185,7 +189,7 @@ class _ActiveSetFirst:
         self.solve = _box_solver("active_set", displacement)
         self.inside: list[ca.SX] = []
 
-    def __call__(self, H, g, lb, ub):
+    def __call__(self, H: Expr, g: Expr, lb: Expr, ub: Expr):
         x, residual = self.solve(H, g, lb, ub)
         self.inside.append(residual <= ACTIVE_SET_ACCEPT)
         return x, ca.DM(0.0)
@@ -196,7 +200,7 @@ ACTIVE_SET_ACCEPT = 1e-12
 its solution (the enumeration's own, to round-off) without enumerating."""
 
 
-def _box_measure(H, g, lb, ub, x):
+def _box_measure(H: Expr, g: Expr, lb: Expr, ub: Expr, x: Expr):
     """The free x's KKT measure (its gradient in units of x) relative to the bounds' size."""
     scale = 1.0 / ca.fmax(ca.trace(H), 1e-300)
     return ca.mmax(ca.fabs(H @ x + g)) * scale / (1 + ca.mmax(ca.fmin(ca.fabs(ca.vertcat(lb, ub)), 1e6)))
@@ -207,7 +211,7 @@ def _box_solver(solver: str, displacement: bool):
     if solver == "enumerate":
         return lambda H, g, lb, ub: (enumerated_box_qp(H, g, lb, ub), ca.DM(0.0))
 
-    def active_set(H, g, lb, ub):
+    def active_set(H: Expr, g: Expr, lb: Expr, ub: Expr):
         # the full IK iterates anyway: three passes (a rare miss is flagged and re-solved); a
         # differential-IK step takes n + 2
         x, measure = active_set_box_qp(H, g, lb, ub, IK_PASSES if displacement else None)
@@ -216,7 +220,14 @@ def _box_solver(solver: str, displacement: bool):
     return active_set
 
 
-def _solve(form: Formulation, solver: str, args: tuple, variables, name: str, box=None):
+def _solve(
+    form: Formulation,
+    solver: str,
+    args: tuple,
+    variables: list[int] | None,
+    name: str,
+    box: BoxSolver | None = None,
+):
     """One QP in the graph: (v, slack, residual, base stats, errors) at ``args`` = (q, targets,
     dt, v_bias, w_bias, params). ``q`` and the others are
     SX for box-only ``"enumerate"`` and ``"active_set"``, MX otherwise; ``variables``
@@ -256,7 +267,7 @@ HARD_ITERATIONS = 50
 takes over: a feasible IK step's takes a few."""
 
 
-def _unit_rows(A, lA, uA):
+def _unit_rows(A: Expr, lA: Expr, uA: Expr):
     """The rows made unit (a zero row stays zero, its bounds scaled by 1e12)."""
     norms = ca.fmax(ca.sqrt(ca.sum2(A * A)), 1e-12)
     return A / ca.repmat(norms, 1, A.shape[1]), lA / norms, uA / norms
@@ -340,7 +351,7 @@ def staged_enumeration(form: Formulation, variables: list[int] | None = None) ->
         A, lA, uA = ca.SX.sym("A", form.k, m), ca.SX.sym("lA", form.k), ca.SX.sym("uA", form.k)
         args = [H, g, lb, ub, A, lA, uA]
 
-        def box_stage(box):
+        def box_stage(box: BoxSolver):
             x_box, _ = box(H, g, lb, ub)
             ax = A @ x_box
             slack = 1e-12 * (1 + ca.fmin(ca.fabs(ca.vertcat(lA, uA)), 1e6))
@@ -387,7 +398,14 @@ def _in_graph_symbols(form: Formulation, solver: str, variables: list[int] | Non
     return _symbols(form, ca.MX.sym if mx else ca.SX.sym)
 
 
-def _first_branch(form: Formulation, solver: str, name: str, symbols: list, build, first: str = "free"):
+def _first_branch(
+    form: Formulation,
+    solver: str,
+    name: str,
+    symbols: list,
+    build: Callable[[BoxSolver], list[ca.SX]],
+    first: str = "free",
+):
     """The fast branch of :func:`_switched` alone, an SX Function of the same inputs: the
     outputs of ``build`` with the free minimiser (or the active-set passes) as the box QP's
     solver, then ``inside``: 1 when every solve's answer is the solution (then the outputs are
@@ -405,10 +423,10 @@ def _switched(
     solver: str,
     name: str,
     symbols: list,
-    build,
-    names_in,
-    names_out,
-    slow=None,
+    build: Callable[[BoxSolver], list[ca.SX]],
+    names_in: list[str],
+    names_out: list[str],
+    slow: ca.Function | None = None,
     first: str = "free",
 ):
     """A Function of ``build(box)`` (SX outputs, ``box`` the box QP's solver) that tries the
@@ -453,7 +471,7 @@ def step_function(form: Formulation, solver: str, name: str = "ik_step", free_br
     symbols = _in_graph_symbols(form, solver)
     q, targets, dt, v_bias, w_bias, params = symbols
 
-    def build(box=None):
+    def build(box: BoxSolver | None = None):
         v, slack, residual, base, errors = _solve(form, solver, symbols, None, name, box)
         q_next = form.finish(q, v, dt, targets, params)
         # σ_min and σ_max (base[0], base[3]) are NaN where the fast branch did not compute them
@@ -474,7 +492,7 @@ CONSTRAINT_TOL = 1e-10
 """Largest violation of a row constraint a full-IK solution may have [rad, m]."""
 
 
-def merit_expression(errors, violation, tolerances):
+def merit_expression(errors: Expr, violation: Expr, tolerances: Expr):
     """The full IK's merit: max(violation / CONSTRAINT_TOL, max_i errors_i / tolerances_i), ≤ 1
     when every task is within its tolerance and every constraint holds (an infinite tolerance
     leaves its error out)."""
@@ -493,7 +511,7 @@ def chunk_function(
     q, targets, _, _, _, params = _in_graph_symbols(form, solver, variables)
     one, zeros = ca.DM(1.0), ca.DM.zeros(form.n)
 
-    def build(box=None):
+    def build(box: BoxSolver | None = None):
         qk, worst = q, ca.DM(0.0)
         for _ in range(iterations):
             args = (qk, targets, one, zeros, ca.DM(0.0), params)
@@ -570,7 +588,16 @@ class PythonQP:
         self.n, self.k = n, k
         self.qp = DenseQP(n + k, 3 * k, solver)  # box only (k = 0): the QP itself
 
-    def solve(self, H, g, A, lA, uA, lb, ub) -> tuple[np.ndarray, float]:
+    def solve(
+        self,
+        H: np.ndarray,
+        g: np.ndarray,
+        A: np.ndarray,
+        lA: np.ndarray,
+        uA: np.ndarray,
+        lb: np.ndarray,
+        ub: np.ndarray,
+    ) -> tuple[np.ndarray, float]:
         """(v, largest slack) of the slack QP built from the hard QP's data.
 
         Raises:
@@ -593,7 +620,15 @@ class PythonQP:
         return x[: self.n].copy(), float(max(0.0, x[self.n :].max()))
 
 
-def _numpy_slack_qp(H, g, A, lA, uA, lb, ub):
+def _numpy_slack_qp(
+    H: np.ndarray,
+    g: np.ndarray,
+    A: np.ndarray,
+    lA: np.ndarray,
+    uA: np.ndarray,
+    lb: np.ndarray,
+    ub: np.ndarray,
+):
     """:func:`slack_qp` in numpy."""
     n, k = H.shape[0], A.shape[0]
     if k:

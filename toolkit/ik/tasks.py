@@ -26,19 +26,79 @@ where the robot defines it); an unknown name is an error that lists them.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, Protocol
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
+from ..aliases import Expr
 from ..errors import InputError
 from ..linalg import angular_jacobian, rotation_log
 from ..validation import as_positive, as_vector
 from .parameters import Parameter, Parameterized
 
+if TYPE_CHECKING:
+    from ..fast import Memo
+    from ..robot import Robot
+
+
+class Arm(Protocol):
+    """What a task or a constraint reads of an arm to build its expressions: a
+    :class:`~toolkit.robot.Robot`, or its model at the symbols of its numbers inside a solver
+    (:class:`~toolkit.ik.formulation.SymbolicArm`)."""
+
+    @property
+    def casadi(self) -> Any:
+        """The arm's CasADi functions of q (``fk``, ``frames``, ``frame(name)``, …)."""
+
+    @property
+    def dof(self) -> int:
+        """The number of joints."""
+
+    @property
+    def frame_names(self) -> Sequence[str]:
+        """The frames a task may name."""
+
+
+class NumericArm(Arm, Protocol):
+    """An :class:`Arm` with its numbers (a :class:`~toolkit.robot.Robot`): what a constraint
+    reads to check a configuration."""
+
+    @property
+    def lower(self) -> np.ndarray:
+        """Lower joint limits [rad or m]."""
+
+    @property
+    def upper(self) -> np.ndarray:
+        """Upper joint limits [rad or m]."""
+
+    @property
+    def velocity_limit(self) -> np.ndarray:
+        """Joint speed limits [rad/s or m/s]."""
+
+    @property
+    def characteristic_length(self) -> float:
+        """A length scale of the arm [m]."""
+
+    @property
+    def joint_constraints(self) -> Sequence[Any]:
+        """The robot file's coupled joint limits (``LinearJointLimit`` objects)."""
+
+    @property
+    def memo(self) -> Memo:
+        """Objects built once per robot, by key."""
+
+    @property
+    def identity(self) -> int:
+        """A number of this robot object, unique in the process."""
+
+
 AXES = "xyz"
 
 
-def frame_names(robot) -> list[str]:
+def frame_names(robot: Arm) -> list[str]:
     """The frames a task or a constraint may name on ``robot``."""
     names = getattr(robot, "frame_names", None)
     if names is not None:
@@ -46,7 +106,7 @@ def frame_names(robot) -> list[str]:
     return [f"frame{i}" for i in range(robot.dof + 1)] + ["tool"]
 
 
-def check_frame(robot, frame: str) -> str:
+def check_frame(robot: Arm, frame: str) -> str:
     """``frame`` if ``robot`` has it, else an :class:`InputError` listing the valid names."""
     names = frame_names(robot)
     if not isinstance(frame, str) or frame not in names:
@@ -54,7 +114,7 @@ def check_frame(robot, frame: str) -> str:
     return frame
 
 
-def frame_transform(robot, frame: str, q):
+def frame_transform(robot: Arm, frame: str, q: Expr):
     """``T_world_frame(q)`` (4 × 4) as a CasADi expression of q (SX or MX)."""
     check_frame(robot, frame)
     if hasattr(robot.casadi, "frame"):
@@ -65,15 +125,16 @@ def frame_transform(robot, frame: str, q):
     return robot.casadi.frames(q)[:, 4 * i : 4 * i + 4]
 
 
-def frame_angular_jacobian(robot, frame: str, q, R):
+def frame_angular_jacobian(robot: Arm, frame: str, q: Expr, R: Expr):
     """World-axes angular-velocity Jacobian (3 × dof) of ``frame`` at q: the joint axes for the
     tool (from the model's pose Jacobian: cheap), else by differentiating R(q)."""
-    if frame == "tool" and getattr(robot.casadi, "jacobian_pose", None) is not None:
-        return robot.casadi.jacobian_pose(q)[3:, :]
+    jacobian_pose = getattr(robot.casadi, "jacobian_pose", None)
+    if frame == "tool" and jacobian_pose is not None:
+        return jacobian_pose(q)[3:, :]
     return angular_jacobian(R, q)
 
 
-def frame_function(robot, frame: str) -> ca.Function:
+def frame_function(robot: NumericArm, frame: str) -> ca.Function:
     """``T_world_frame`` as a CasADi ``Function`` of q (built once per robot and frame)."""
 
     def build() -> ca.Function:
@@ -84,22 +145,22 @@ def frame_function(robot, frame: str) -> ca.Function:
     return robot.memo.get(("frame_function", frame), build)
 
 
-def _weight(task, value) -> float:
+def _weight(task: Task, value: float) -> float:
     return as_positive(value, "weight", allow_zero=True)
 
 
-def _gain(task, value) -> float:
+def _gain(task: Task, value: float) -> float:
     gain = as_positive(value, "gain")
     if gain > 1:
         raise InputError(f"must be in (0, 1], got {gain}", field="gain")
     return gain
 
 
-def _orientation_weight(task, value) -> float:
+def _orientation_weight(task: Task, value: float) -> float:
     return as_positive(value, "orientation_weight")
 
 
-def _rotation(value, name: str) -> list[float]:
+def _rotation(value: ArrayLike, name: str) -> list[float]:
     """The entries of a 3 × 3 rotation, column by column (CasADi's order), checked in plain
     floats: Rᵀ R = I to 1e-9 and det R > 0.
 
@@ -116,7 +177,7 @@ ROTATION_TOL = 1e-9
 """Largest entry of Rᵀ R − I of a target rotation (and det R > 0)."""
 
 
-def rotation_valid(R):
+def rotation_valid(R: Expr):
     """1 where the 3 × 3 CasADi expression R is a rotation to ROTATION_TOL, else 0 (the test of
     :func:`_rotation_columns`, in the compiled step)."""
     gap = ca.mmax(ca.fabs(R.T @ R - ca.DM.eye(3)))
@@ -159,20 +220,20 @@ class Task(Parameterized):
     weight = Parameter(_weight, "Weight of the task's cost.")
     gain = Parameter(_gain, "Fraction of the error to remove per step, in (0, 1].")
 
-    def error_norms(self, e, p: dict | None = None) -> list:
+    def error_norms(self, e: Expr, p: dict | None = None) -> list:
         """The norms of the error's parts (see ``parts``), CasADi expressions (``p``: the task's
         parameters as symbols, by name)."""
         return [ca.norm_2(e)]
 
-    def residual(self, robot, q, target, p: dict | None = None):
+    def residual(self, robot: Arm, q: Expr, target: Expr, p: dict | None = None):
         """(e, J): the error (rows,) and its Jacobian (rows × dof) at q, CasADi expressions."""
         raise NotImplementedError
 
-    def parse_target(self, robot, value, name: str) -> np.ndarray:
+    def parse_target(self, robot: Robot, value: ArrayLike, name: str) -> np.ndarray:
         """The target as the flat parameter vector the compiled step takes."""
         raise NotImplementedError
 
-    def default_target(self, robot) -> np.ndarray | None:
+    def default_target(self, robot: Robot) -> np.ndarray | None:
         """The target used when none is given (None: one must be given)."""
         return None
 
@@ -181,13 +242,13 @@ class Task(Parameterized):
         function is checked at."""
         return None
 
-    def target_valid(self, target):
+    def target_valid(self, target: Expr):
         """1 where the flat target (a CasADi expression) is one :meth:`parse_target` accepts in
         what finiteness does not cover (a rotation is one), else 0: the compiled step's check
         of targets it is given without :meth:`parse_target` (the hot paths)."""
         return ca.DM(1.0)
 
-    def bind(self, robot) -> None:
+    def bind(self, robot: Robot) -> None:
         """Check the task against ``robot`` (frame names, sizes); raise InputError if it does not fit."""
 
     def position_of(self):
@@ -230,15 +291,15 @@ class PositionTask(Task):
         self.label = f"position of {frame}" + ("" if axes == AXES else f" ({axes})")
         self._seal()
 
-    def bind(self, robot) -> None:
+    def bind(self, robot: Robot) -> None:
         check_frame(robot, self.frame)
 
-    def residual(self, robot, q, target, p: dict | None = None):
+    def residual(self, robot: Arm, q: Expr, target: Expr, p: dict | None = None):
         position = frame_transform(robot, self.frame, q)[:3, 3]
         J = ca.jacobian(position, q)
         return (target - position)[self._rows], J[self._rows, :]
 
-    def parse_target(self, robot, value, name: str) -> np.ndarray:
+    def parse_target(self, robot: Robot, value: ArrayLike, name: str) -> np.ndarray:
         return as_vector(value, 3, name)
 
     def example_target(self) -> np.ndarray:
@@ -267,18 +328,18 @@ class OrientationTask(Task):
         self.label = f"orientation of {frame}"
         self._seal()
 
-    def bind(self, robot) -> None:
+    def bind(self, robot: Robot) -> None:
         check_frame(robot, self.frame)
 
-    def residual(self, robot, q, target, p: dict | None = None):
+    def residual(self, robot: Arm, q: Expr, target: Expr, p: dict | None = None):
         R = frame_transform(robot, self.frame, q)[:3, :3]
         R_target = ca.reshape(target, 3, 3)
         return rotation_log(R_target @ R.T), frame_angular_jacobian(robot, self.frame, q, R)
 
-    def target_valid(self, target):
+    def target_valid(self, target: Expr):
         return rotation_valid(ca.reshape(target[:9], 3, 3))
 
-    def parse_target(self, robot, value, name: str) -> np.ndarray:
+    def parse_target(self, robot: Robot, value: ArrayLike, name: str) -> np.ndarray:
         return np.array(_rotation(value, name))
 
     def example_target(self) -> np.ndarray:
@@ -311,14 +372,14 @@ class PoseTask(Task):
         self.label = f"pose of {frame}"
         self._seal()
 
-    def error_norms(self, e, p: dict | None = None) -> list:
+    def error_norms(self, e: Expr, p: dict | None = None) -> list:
         p = self.parameter_symbols(p)
         return [ca.norm_2(e[:3]), ca.norm_2(e[3:]) / ca.sqrt(p["orientation_weight"])]
 
-    def bind(self, robot) -> None:
+    def bind(self, robot: Robot) -> None:
         check_frame(robot, self.frame)
 
-    def residual(self, robot, q, target, p: dict | None = None):
+    def residual(self, robot: Arm, q: Expr, target: Expr, p: dict | None = None):
         T = frame_transform(robot, self.frame, q)
         R, position = T[:3, :3], T[:3, 3]
         R_target, p_target = ca.reshape(target[:9], 3, 3), target[9:12]
@@ -327,13 +388,13 @@ class PoseTask(Task):
         J = ca.vertcat(ca.jacobian(position, q), s * frame_angular_jacobian(robot, self.frame, q, R))
         return e, J
 
-    def target_valid(self, target):
+    def target_valid(self, target: Expr):
         return rotation_valid(ca.reshape(target[:9], 3, 3))
 
     def example_target(self) -> np.ndarray:
         return np.eye(4)
 
-    def parse_target(self, robot, value, name: str) -> np.ndarray:
+    def parse_target(self, robot: Robot, value: ArrayLike, name: str) -> np.ndarray:
         T = np.asarray(value, dtype=float) if not isinstance(value, str) else None
         if T is None or T.shape != (4, 4):
             raise InputError("expected a 4 × 4 homogeneous transform of finite numbers", field=name)
@@ -346,7 +407,7 @@ class PoseTask(Task):
         return np.array(_rotation_columns([r[:3] for r in rows], name) + position)
 
 
-def _q_ref(task, value):
+def _q_ref(task: PostureTask, value: ArrayLike | None):
     if value is None:
         return None
     dof = task.__dict__.get("_dof")
@@ -376,14 +437,20 @@ class PostureTask(Task):
         _q_ref, "Joint values to pull towards [rad or m] (None: the middle of the limits).", compiled=False
     )
 
-    def __init__(self, q_ref=None, weight: float = 1e-2, gain: float = 1.0, null_space: bool = False) -> None:
+    def __init__(
+        self,
+        q_ref: ArrayLike | None = None,
+        weight: float = 1e-2,
+        gain: float = 1.0,
+        null_space: bool = False,
+    ) -> None:
         self.null_space = bool(null_space)
         self.q_ref, self.weight, self.gain = q_ref, weight, gain
         self.label = "posture" + (" (null space)" if self.null_space else "")
         self.rows = self.target_size = -1  # known once bound to a robot
         self._seal()
 
-    def bind(self, robot) -> None:
+    def bind(self, robot: Robot) -> None:
         dof = self.__dict__.get("_dof")
         if dof is not None and dof != robot.dof:
             raise InputError(f"this task is bound to an arm of {dof} joints, not {robot.dof}", field="tasks")
@@ -392,11 +459,11 @@ class PostureTask(Task):
         if self.q_ref is not None:
             self.q_ref = self.q_ref  # checked against the arm now
 
-    def residual(self, robot, q, target, p: dict | None = None):
+    def residual(self, robot: Arm, q: Expr, target: Expr, p: dict | None = None):
         return target - q, ca.DM.eye(robot.dof)
 
-    def parse_target(self, robot, value, name: str) -> np.ndarray:
+    def parse_target(self, robot: Robot, value: ArrayLike, name: str) -> np.ndarray:
         return as_vector(value, robot.dof, name)
 
-    def default_target(self, robot) -> np.ndarray:
+    def default_target(self, robot: Robot) -> np.ndarray:
         return (robot.lower + robot.upper) / 2 if self.q_ref is None else np.asarray(self.q_ref)

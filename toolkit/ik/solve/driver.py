@@ -11,10 +11,12 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from ...aliases import Target
 from ...errors import InputError
 from ...reach import reach_shell
 from ...robot import Robot
@@ -81,7 +83,7 @@ class IKOptions:
         )
 
 
-def _default_kind(target) -> tuple[str, np.ndarray | None]:
+def _default_kind(target: ArrayLike) -> tuple[str, np.ndarray | None]:
     """("position", the point) for a 3-vector target, ("pose", None) for a 4 × 4 transform
     (checked when the problem reads it)."""
     if type(target) is np.ndarray:
@@ -97,7 +99,7 @@ def _default_kind(target) -> tuple[str, np.ndarray | None]:
     return "position", as_vector(target, 3, "target")
 
 
-def _task_list(tasks) -> list[Task]:
+def _task_list(tasks: Sequence[Task]) -> list[Task]:
     """``tasks`` as a list of Task objects, or an InputError."""
     if isinstance(tasks, (str, bytes)) or not isinstance(tasks, Sequence):
         raise InputError(
@@ -109,7 +111,9 @@ def _task_list(tasks) -> list[Task]:
     return list(tasks)
 
 
-def _problem(robot: Robot, kind: str, tasks, constraints) -> Problem:
+def _problem(
+    robot: Robot, kind: str, tasks: Sequence[Task] | None, constraints: Sequence[Constraint] | None
+) -> Problem:
     """The problem of this call: the robot's default one (made once) when no tasks or constraints
     are given, else a new one (of a known shape, its engine is found, not built)."""
     if tasks is None and constraints is None:
@@ -120,9 +124,17 @@ def _problem(robot: Robot, kind: str, tasks, constraints) -> Problem:
     return Problem(robot, task_list, constraint_list, default.settings)
 
 
-def _search(robot: Robot, target, q0, tasks, constraints, o: IKOptions) -> Search:
+def _search(
+    robot: Robot,
+    target: Target,
+    q0: ArrayLike | None,
+    tasks: Sequence[Task] | None,
+    constraints: Sequence[Constraint] | None,
+    o: IKOptions,
+) -> Search:
     """Everything one call solves, parsed and checked."""
-    kind, tool_target = _default_kind(target) if tasks is None else ("tasks", None)
+    # without tasks, the target is the tool's: one point or one transform
+    kind, tool_target = _default_kind(cast("ArrayLike", target)) if tasks is None else ("tasks", None)
     problem = _problem(robot, kind, tasks, constraints)
     if tasks is None and constraints is None:
         engine = robot.memo.get(
@@ -213,8 +225,8 @@ def _result(search: Search, state: State, o: IKOptions) -> IKResult:
 
 def solve_ik(
     robot: Robot,
-    target,
-    q0=None,
+    target: Target,
+    q0: ArrayLike | None = None,
     *,
     tasks: Sequence[Task] | None = None,
     constraints: Sequence[Constraint] | None = None,

@@ -292,7 +292,9 @@ class IKEngine:
             )
         return self._free
 
-    def free_attempt(self, start, targets, tolerances: tuple, params: np.ndarray, budget: int) -> FreeAttempt:
+    def free_attempt(
+        self, start: np.ndarray, targets: np.ndarray, tolerances: tuple, params: np.ndarray, budget: int
+    ) -> FreeAttempt:
         """The unbounded first attempt from ``start`` (its parameters: the first
         ``free_param_size`` of ``params``), its answer wrapped into the joint limits when they are
         among the constraints."""
@@ -349,7 +351,9 @@ class IKEngine:
         w.position.evaluate()
         return w.p_out
 
-    def measure(self, q, targets, tolerances: tuple, params: np.ndarray) -> tuple[np.ndarray, float, float]:
+    def measure(
+        self, q: np.ndarray, targets: np.ndarray, tolerances: tuple, params: np.ndarray
+    ) -> tuple[np.ndarray, float, float]:
         """(the tasks' error norms, the largest constraint violation, the merit) at q."""
         w = self._workspaces.get()
         w.set_inputs(tolerances, params)
@@ -360,12 +364,14 @@ class IKEngine:
         errors, violation, merit = e.flat_outputs
         return errors.copy(), float(violation[0]), float(merit[0])
 
-    def measured(self, q, targets, tolerances: tuple, params: np.ndarray) -> Iterate:
+    def measured(self, q: np.ndarray, targets: np.ndarray, tolerances: tuple, params: np.ndarray) -> Iterate:
         """q as an :class:`Iterate` (its tool point not yet known)."""
         errors, violation, merit = self.measure(q, targets, tolerances, params)
         return Iterate(merit, q, errors, violation)
 
-    def lead(self, q0, targets, tolerances: tuple, params: np.ndarray, budget: int) -> Lead | None:
+    def lead(
+        self, q0: np.ndarray, targets: np.ndarray, tolerances: tuple, params: np.ndarray, budget: int
+    ) -> Lead | None:
         """The start of the loop in one compiled call (:func:`leading_function`), or None
         without a compiled function (or if it failed: then start over)."""
         w = self._workspaces.get()
@@ -393,7 +399,17 @@ class IKEngine:
             best_merit,
         )
 
-    def _lead(self, out, state, calls, projected, violation, merit, best_violation, best_merit) -> Lead:
+    def _lead(
+        self,
+        out: np.ndarray,
+        state: CallState,
+        calls: int,
+        projected: bool,
+        violation: float,
+        merit: float,
+        best_violation: float,
+        best_merit: float,
+    ) -> Lead:
         """The :class:`Lead` read from the leading call's output (parts are views of ``out``)."""
         at = self.layout
         now = Iterate(merit, out[at.q_now], out[at.errors], violation, out[at.position])
@@ -406,7 +422,7 @@ class IKEngine:
         path = out[at.path.start : at.path.start + (calls + 1) * self.n].reshape(-1, self.n)
         return Lead(state, calls, projected, now, best, path)
 
-    def run(self, q: np.ndarray, targets, tolerances: tuple, params: np.ndarray) -> Iterate:
+    def run(self, q: np.ndarray, targets: np.ndarray, tolerances: tuple, params: np.ndarray) -> Iterate:
         """One call from q: the iterate after it (fresh arrays)."""
         w = self._workspaces.get()
         w.set_inputs(tolerances, params)
@@ -425,7 +441,7 @@ class IKEngine:
         return self.measured(q, targets, tolerances, params)
 
     def _python_iterations(
-        self, w: _EngineWorkspace, q: np.ndarray, targets, params: np.ndarray
+        self, w: _EngineWorkspace, q: np.ndarray, targets: np.ndarray, params: np.ndarray
     ) -> np.ndarray:
         """``iterations_per_call`` iterations with the QP solved from Python."""
         data = w.data
@@ -494,7 +510,7 @@ def _loop_functions(form: Formulation, name: str) -> tuple[ca.Function, ca.Funct
     tolerances, params = ca.SX.sym("tolerances", m), ca.SX.sym("params", form.param_size)
     numbers = form.symbols(params)[0]
 
-    def measure(q):
+    def measure(q: ca.SX):
         errors, violation = form.error_expressions(q, targets, params), form.violation_expression(q, params)
         return errors, violation, merit_expression(errors, violation, tolerances)
 
@@ -526,7 +542,9 @@ def _loop_functions(form: Formulation, name: str) -> tuple[ca.Function, ca.Funct
     return start, update, finish
 
 
-def _update(s, qk, worst, allowed, measured, n: int, m: int):
+def _update(
+    s: ca.SX, qk: ca.SX, worst: ca.SX, allowed: ca.SX, measured: tuple[ca.SX, ca.SX, ca.SX], n: int, m: int
+):
     """The loop's state after a chunk of iterations that ended at ``qk`` (its solves' worst KKT
     residual ``worst``; ``allowed``: the budget lets it be taken): (new state, new q)."""
     e_k, v_k, m_k = measured

@@ -25,11 +25,13 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
+from ...aliases import Target
 from ...cache import ENGINES, compile_function
 from ...errors import InputError, SolverError
 from ...fast import BufferedFunction, PerThread
@@ -52,7 +54,7 @@ STALL_WINDOW = 24
 """Iterations over which the merit must fall by 10 % (else: a stall, and a restart)."""
 
 
-def has_live_rows(constraints) -> bool:
+def has_live_rows(constraints: Sequence[Constraint] | None) -> bool:
     """Whether any constraint takes per-step inputs (then :func:`solve_geometric` solves)."""
     return constraints is not None and any(getattr(c, "live_size", 0) for c in constraints)
 
@@ -199,16 +201,23 @@ class _Run:
         return False
 
 
-def _tasks(target, tasks) -> list[Task]:
+def _tasks(target: Target, tasks: Sequence[Task] | None) -> list[Task]:
     """The tasks given, or the tool's position (a 3-vector target) or pose (4 × 4) task."""
     if tasks is not None:
         if isinstance(tasks, (str, bytes)) or not isinstance(tasks, Sequence):
             raise InputError(f"expected a list of tasks, got {tasks!r}", field="tasks")
         return list(tasks)
-    return [PoseTask("tool")] if np.shape(target) == (4, 4) else [PositionTask("tool")]
+    point_or_pose = cast("ArrayLike", target)  # without tasks, the tool's: one point or transform
+    return [PoseTask("tool")] if np.shape(point_or_pose) == (4, 4) else [PositionTask("tool")]
 
 
-def _run(robot: Robot, target, tasks, constraints, o) -> _Run:
+def _run(
+    robot: Robot,
+    target: Target,
+    tasks: Sequence[Task] | None,
+    constraints: Sequence[Constraint] | None,
+    o,  # the call's IKOptions (toolkit.ik.solve.driver, which imports this module)
+) -> _Run:
     """One call's problem, its engine and buffers, parsed and checked."""
     constraints = default_constraints(robot) if constraints is None else list(constraints)
     problem = Problem(robot, _tasks(target, tasks), constraints, ik_settings(robot, trust=GEOMETRY_TRUST))
@@ -226,7 +235,14 @@ def _run(robot: Robot, target, tasks, constraints, o) -> _Run:
     return _Run(robot, problem, engine, targets, tolerances, params, live, others, o.max_iterations)
 
 
-def solve_geometric(robot: Robot, target, q0, tasks, constraints, o) -> IKResult:
+def solve_geometric(
+    robot: Robot,
+    target: Target,
+    q0: ArrayLike | None,
+    tasks: Sequence[Task] | None,
+    constraints: Sequence[Constraint] | None,
+    o,  # the call's IKOptions (toolkit.ik.solve.driver, which imports this module)
+) -> IKResult:
     """:func:`toolkit.solve_ik` for constraints with per-iteration inputs (see the module
     docstring); ``o`` holds the call's checked options (``toolkit.ik.solve.driver.IKOptions``)."""
     run = _run(robot, target, tasks, constraints, o)

@@ -23,13 +23,14 @@ in order, when the error stops decreasing before the tolerance (a stall).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from enum import Enum
 
 import numpy as np
 
 from ...robot import Robot
 from ..escape import escape_motion
+from ..limits import Constraint
 from ..qp import CONSTRAINT_TOL
 from .engine import STALL_RATIO, CallState
 from .search import Search, State
@@ -218,7 +219,7 @@ def escape(search: Search, state: State) -> bool:
 
 
 def nearest_closed_form_solution(
-    robot: Robot, target: np.ndarray, start: np.ndarray, constraints
+    robot: Robot, target: np.ndarray, start: np.ndarray, constraints: Sequence[Constraint]
 ) -> np.ndarray | None:
     """The closed-form solution for ``target`` (the tool point, or the tool pose (4 × 4) for a
     family of the pose) that holds every constraint and lies nearest to ``start`` (where
@@ -254,11 +255,11 @@ def closed_form_proves_unreachable(robot: Robot, target: np.ndarray, start: np.n
     return True
 
 
-def _holds(robot: Robot, q: np.ndarray, constraints) -> bool:
+def _holds(robot: Robot, q: np.ndarray, constraints: Sequence[Constraint]) -> bool:
     return all(c.violation(robot, q) <= CONSTRAINT_TOL for c in constraints)
 
 
-def spread_starts(robot: Robot, count: int, constraints) -> list[np.ndarray]:
+def spread_starts(robot: Robot, count: int, constraints: Sequence[Constraint]) -> list[np.ndarray]:
     """Deterministic starts spread over the limits, inside the constraints where a few draws
     find such points (uniform draws of a fixed seed), cached per robot and constraints."""
 
