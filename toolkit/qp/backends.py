@@ -90,7 +90,16 @@ class DenseQP:
         qp.settings.initial_guess = guess.WARM_START_WITH_PREVIOUS_RESULT if warm else guess.NO_INITIAL_GUESS
         return qp
 
-    def solve(self, H, g, A, lower_A, upper_A, lower, upper) -> np.ndarray:
+    def solve(
+        self,
+        H: np.ndarray,
+        g: np.ndarray,
+        A: np.ndarray,
+        lower_A: np.ndarray,
+        upper_A: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+    ) -> np.ndarray:
         """The solution x (a new array).
 
         Raises:
@@ -111,7 +120,16 @@ class DenseQP:
             raise SolverError(f"QP solver {self.solver!r} found no solution", field="solver")
         return np.asarray(x, dtype=float)
 
-    def _solve_daqp(self, H, g, A, lower_A, upper_A, lower, upper) -> np.ndarray:
+    def _solve_daqp(
+        self,
+        H: np.ndarray,
+        g: np.ndarray,
+        A: np.ndarray,
+        lower_A: np.ndarray,
+        upper_A: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+    ) -> np.ndarray:
         """DAQP, called directly (its bounds first, then its rows): an exact dual active-set
         method, deterministic."""
         upper_all = np.concatenate((upper, upper_A)) if self.m else np.asarray(upper, dtype=float)
@@ -125,7 +143,16 @@ class DenseQP:
         self.multipliers = np.asarray(info["lam"], dtype=float)[self.n :].copy()
         return np.asarray(x, dtype=float).copy()
 
-    def _solve_prox(self, H, g, A, lower_A, upper_A, lower, upper) -> np.ndarray:
+    def _solve_prox(
+        self,
+        H: np.ndarray,
+        g: np.ndarray,
+        A: np.ndarray,
+        lower_A: np.ndarray,
+        upper_A: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+    ) -> np.ndarray:
         solved = self._proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
         c = lambda a: np.minimum(np.maximum(a, -BIG), BIG)  # noqa: E731 (ProxSuite wants finite bounds)
         args = (H, g, None, None, A if self.m else None, c(lower_A), c(upper_A), c(lower), c(upper))

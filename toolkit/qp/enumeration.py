@@ -13,15 +13,18 @@ of C. Larger problems use CasADi's active-set ``qrqp`` instead (:mod:`toolkit.ik
 from __future__ import annotations
 
 from itertools import combinations, product
+from typing import Any
 
 import casadi as ca
+
+from ..aliases import Expr
 
 MAX_ENUMERATED = 4
 _EPS = 2.220446049250313e-16
 """Machine epsilon of float64."""
 
 
-def _keep_best(best, x, score):
+def _keep_best(best: tuple[Expr, Expr] | None, x: Expr, score: Expr):
     """(x, score) of the candidate with the smaller KKT violation, as a branch-free expression.
     A candidate with a NaN or an infinity in x (a singular system) scores +inf: it never wins
     (CasADi's fmax ignores NaN, so its score alone would not say so)."""
@@ -32,10 +35,10 @@ def _keep_best(best, x, score):
     return ca.if_else(better, x, best[0]), ca.if_else(better, score, best[1])
 
 
-def _solve_candidate(H, g, lb, ub, pattern):
+def _solve_candidate(H: Expr, g: Expr, lb: Expr, ub: Expr, pattern: tuple[int, ...]):
     n = len(pattern)
     free = [i for i, s in enumerate(pattern) if s == 0]
-    x = [None] * n
+    x: list[Any] = [None] * n  # each entry an expression once the loops below ran
     for i, s in enumerate(pattern):
         if s < 0:
             x[i] = lb[i]
@@ -51,7 +54,7 @@ def _solve_candidate(H, g, lb, ub, pattern):
     return x
 
 
-def enumerated_box_qp(H, g, lb, ub):
+def enumerated_box_qp(H: Expr, g: Expr, lb: Expr, ub: Expr):
     """The exact solution of the box QP (SX or MX arguments, n ≤ 4), see the module docstring."""
     n = H.shape[0]
     if n > MAX_ENUMERATED:
@@ -71,6 +74,7 @@ def enumerated_box_qp(H, g, lb, ub):
             else:
                 terms.append(grad[i] * scale)
         best = _keep_best(best, xv, ca.mmax(ca.vertcat(*terms, 0)))
+    assert best is not None  # 3ⁿ ≥ 1 candidates
     return best[0]
 
 
@@ -83,7 +87,18 @@ def enumerated_qp_size(n: int, k: int) -> int:
     )
 
 
-def enumerated_qp(H, g, lb, ub, C, lo, hi, eps: float = 1e-12, min_rows: int = 0, free_only: bool = False):
+def enumerated_qp(
+    H: Expr,
+    g: Expr,
+    lb: Expr,
+    ub: Expr,
+    C: Expr,
+    lo: Expr,
+    hi: Expr,
+    eps: float = 1e-12,
+    min_rows: int = 0,
+    free_only: bool = False,
+):
     """The exact solution of ``min ½ xᵀHx + gᵀx  s.t.  lb ≤ x ≤ ub,  lo ≤ C x ≤ hi`` (SX or MX
     arguments; H positive definite, n ≤ 4 variables, a few rows), and its KKT measure.
 
@@ -175,7 +190,9 @@ def _candidate(qp: tuple, eps: float, active_set: tuple):
     return x, mu
 
 
-def _kkt_terms(qp: tuple, active_set: tuple, x: list, xv, mu: list, scale, row_norm: list) -> list:
+def _kkt_terms(
+    qp: tuple, active_set: tuple, x: list, xv: Expr, mu: list, scale: Expr, row_norm: list
+) -> list:
     """The KKT violations of a candidate, in units of x: free variables outside their box, box
     multipliers of the wrong sign, rows outside their bounds (or off the bound they are active
     at), row multipliers of the wrong sign. Their max is ~0 at the solution."""
@@ -205,7 +222,7 @@ def _kkt_terms(qp: tuple, active_set: tuple, x: list, xv, mu: list, scale, row_n
     return terms
 
 
-def enumerated_projection_qp(w, x0, A, lower, upper, tolerance: float = 1e-10):
+def enumerated_projection_qp(w: Expr, x0: Expr, A: Expr, lower: Expr, upper: Expr, tolerance: float = 1e-10):
     """The exact weighted projection ``min ½ (x − x0)ᵀ diag(w) (x − x0)  s.t.  lower ≤ Aᵀ x ≤ upper``
     for x of size m ≤ 3 (SX or MX arguments; ``A`` is m × k, one column per two-sided row).
 
@@ -256,7 +273,7 @@ def enumerated_projection_qp(w, x0, A, lower, upper, tolerance: float = 1e-10):
     return best[0]
 
 
-def _keep_nearest(best, x, violation, distance):
+def _keep_nearest(best: tuple[Expr, Expr, Expr] | None, x: Expr, violation: Expr, distance: Expr):
     """(x, violation, distance) of the better candidate, branch-free: within the rows
     (violation 0) beats outside; between two within, the nearer; between two outside, the one
     violating less. A candidate with a NaN or an infinity in x never wins."""
@@ -272,28 +289,28 @@ def _keep_nearest(best, x, violation, distance):
     )
 
 
-def spd_solve(M, b):
+def spd_solve(M: Expr, b: Expr):
     """``M⁻¹ b`` for a symmetric positive definite M (SX or MX), by an unrolled LDLᵀ
     factorisation: about n³/6 products, no square roots, branch-free."""
     n = M.shape[0]
-    L = [[None] * n for _ in range(n)]
-    D = [None] * n
+    L: list[list[Any]] = [[None] * n for _ in range(n)]  # expressions, filled below
+    D: list[Any] = [None] * n
     for j in range(n):
         d = M[j, j] - sum((L[j][k] * L[j][k] * D[k] for k in range(j)), 0)
         D[j] = d
         for i in range(j + 1, n):
             L[i][j] = (M[i, j] - sum((L[i][k] * L[j][k] * D[k] for k in range(j)), 0)) / d
-    y = [None] * n
+    y: list[Any] = [None] * n
     for i in range(n):
         y[i] = b[i] - sum((L[i][k] * y[k] for k in range(i)), 0)
     z = [y[i] / D[i] for i in range(n)]
-    x = [None] * n
+    x: list[Any] = [None] * n
     for i in reversed(range(n)):
         x[i] = z[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), 0)
     return ca.vertcat(*x)
 
 
-def active_set_box_qp(H, g, lb, ub, passes: int | None = None):
+def active_set_box_qp(H: Expr, g: Expr, lb: Expr, ub: Expr, passes: int | None = None):
     """``min ½ xᵀHx + gᵀx  s.t.  lb ≤ x ≤ ub`` for H positive definite of any size, by a fixed
     number of primal-dual active-set passes (Hintermüller, Ito & Kunisch 2002) as straight-line
     code, and its KKT measure (as in :func:`enumerated_qp`: ~0 when x is the solution).
