@@ -18,9 +18,12 @@ The registry (:mod:`toolkit.closed_form.registry`) finds both kinds of module by
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from ..description import RobotDescription
 
 SingularFactor = tuple[str, Callable[[Mapping[str, float], np.ndarray], float], str]
 """``(equation, f(params, q), meaning)``: a factor of det J, matched against the symbolic
@@ -50,7 +53,9 @@ class ClosedForm(Protocol):
     def gravity(self, params: Mapping[str, float], q: np.ndarray) -> np.ndarray:
         """Gravity torques ∂V/∂q (dof,) [N·m or N]."""
 
-    def solve(self, params: Mapping[str, float], p: np.ndarray, q_hint=None) -> list[np.ndarray]:
+    def solve(
+        self, params: Mapping[str, float], p: np.ndarray, q_hint: np.ndarray | None = None
+    ) -> list[np.ndarray]:
         """Every q with ``position(q) = p``, joint limits not applied (``q_hint`` fills free joints)."""
 
 
@@ -71,7 +76,9 @@ class PoseClosedForm(Protocol):
     parameters: tuple[str, ...]
     singular_factors: Sequence[SingularFactor]
 
-    def solve(self, params: Mapping[str, float], T: np.ndarray, q_hint=None) -> list[np.ndarray]:
+    def solve(
+        self, params: Mapping[str, float], T: np.ndarray, q_hint: np.ndarray | None = None
+    ) -> list[np.ndarray]:
         """Every q with ``T_world_tool(q) = T``, joint limits not applied (``q_hint`` fills the
         joints a singular pose leaves free)."""
 
@@ -88,7 +95,7 @@ class Detector(Protocol):
 
     name: str
 
-    def detect(self, description) -> PoseClosedForm | None:
+    def detect(self, description: RobotDescription) -> PoseClosedForm | None:
         """The family of this chain, or None."""
 
 

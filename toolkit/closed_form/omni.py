@@ -16,6 +16,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import phantom as _sheet
 
@@ -28,39 +29,41 @@ def _sheet_params(P: Mapping[str, float]) -> dict[str, float]:
     return {**P, "L1": 0.0}
 
 
-def to_sheet(P: Mapping[str, float], q) -> np.ndarray:
+def to_sheet(P: Mapping[str, float], q: ArrayLike) -> np.ndarray:
     """The sheet's (θ1, θ2, θ3) of the Omni's (waist, shoulder, elbow) [rad]."""
     q = np.asarray(q, dtype=float)
     return np.array([q[0], q[1], q[2] - P["elbow_offset"]])
 
 
-def from_sheet(P: Mapping[str, float], theta) -> np.ndarray:
+def from_sheet(P: Mapping[str, float], theta: ArrayLike) -> np.ndarray:
     """The Omni's (waist, shoulder, elbow) of the sheet's (θ1, θ2, θ3) [rad]."""
     theta = np.asarray(theta, dtype=float)
     return np.array([theta[0], theta[1], theta[2] + P["elbow_offset"]])
 
 
-def position(P: Mapping[str, float], q) -> np.ndarray:
+def position(P: Mapping[str, float], q: ArrayLike) -> np.ndarray:
     """Gimbal centre in the base frame [m]."""
     return _sheet.position(_sheet_params(P), to_sheet(P, q))
 
 
-def jacobian(P: Mapping[str, float], q) -> np.ndarray:
+def jacobian(P: Mapping[str, float], q: ArrayLike) -> np.ndarray:
     """Position Jacobian (3 × 3) [m/rad]: the sheet's (∂θ3/∂elbow = 1)."""
     return _sheet.jacobian(_sheet_params(P), to_sheet(P, q))
 
 
-def det_jacobian(P: Mapping[str, float], q) -> float:
+def det_jacobian(P: Mapping[str, float], q: ArrayLike) -> float:
     """``−L2 L3 sin(elbow − offset) (L2 cos(shoulder) + L3 cos(shoulder + elbow − offset))`` [m³]."""
     return _sheet.det_jacobian(_sheet_params(P), to_sheet(P, q))
 
 
-def gravity(P: Mapping[str, float], q) -> np.ndarray:
+def gravity(P: Mapping[str, float], q: ArrayLike) -> np.ndarray:
     """Gravity torques ∂V/∂q [N·m], centres of mass on the links' lines (as the URDF's)."""
     return _sheet.gravity(_sheet_params(P), to_sheet(P, q))
 
 
-def solve(P: Mapping[str, float], p, q_hint=None, tol: float = 1e-9) -> list[np.ndarray]:
+def solve(
+    P: Mapping[str, float], p: np.ndarray, q_hint: ArrayLike | None = None, tol: float = 1e-9
+) -> list[np.ndarray]:
     """Every (waist, shoulder, elbow) with ``position = p``, limits not applied: up to four."""
     hint = None if q_hint is None else to_sheet(P, q_hint)
     return [from_sheet(P, theta) for theta in _sheet.solve(_sheet_params(P), p, hint, tol)]

@@ -34,6 +34,8 @@ point in the plane through axis 1 parallel to u) and the wrist (axis 6 parallel 
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import casadi as ca
 import numpy as np
 
@@ -56,10 +58,13 @@ from .screws import (
     twice,
 )
 
+if TYPE_CHECKING:
+    from ..description import RobotDescription
+
 name = "parallel_axes"
 
 
-def detect(description) -> ParallelAxes | None:
+def detect(description: RobotDescription) -> ParallelAxes | None:
     """The family of a 6R chain with axes 2, 3, 4 parallel and axes 5, 6 meeting, else None."""
     if description.dof != 6 or any(j.type != "revolute" for j in description.joints):
         return None
@@ -137,7 +142,9 @@ class ParallelAxes(ScrewFamily):
         Q = np.concatenate([twice(q1)[:, None], arm, twice(np.stack([q5, q6], axis=1))], axis=1)
         return Q.reshape(n, 8, 6), (twice(twice(ok1) & ok5) & arm_ok).reshape(n, 8)
 
-    def _arm(self, G, q1, q5, q6, hint) -> tuple[np.ndarray, np.ndarray]:
+    def _arm(
+        self, G: np.ndarray, q1: np.ndarray, q5: np.ndarray, q6: np.ndarray, hint: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """(q2, q3, q4) (2N, 3) of the planar arm, with q1, q5, q6 (N,) known."""
         g = self.geometry
         u, p2, p4 = g.axes[1], g.points[1], g.points[3]
@@ -172,7 +179,7 @@ class ParallelAxes(ScrewFamily):
                     out.append(([-back, q2, q3, q4, q5, q6], ca.logic_and(ca.logic_and(ok1, ok5), arm_ok)))
         return out
 
-    def _arm_sx(self, G: ca.SX, q1, q5, q6, hint: ca.SX) -> list:
+    def _arm_sx(self, G: ca.SX, q1: ca.SX, q5: ca.SX, q6: ca.SX, hint: ca.SX) -> list:
         """``_arm`` for one motion and (q1, q5, q6): [((q2, q3, q4), ok)] in its order."""
         g = self.geometry
         u, p2, p4 = g.axes[1], g.points[1], g.points[3]
@@ -191,7 +198,7 @@ class ParallelAxes(ScrewFamily):
             out.append(((q2, q3, (phi - s2 * q2 - s3 * q3) * s4), ok))
         return out
 
-    def _factors(self, q) -> tuple[float, float, float]:
+    def _factors(self, q: np.ndarray) -> tuple[float, float, float]:
         """(shoulder, elbow, wrist) factors of det J at q [m, m², 1]."""
         axes, points = lines_at(self.geometry, np.asarray(q, float))
         T = np.eye(4)

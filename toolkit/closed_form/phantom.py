@@ -8,7 +8,7 @@ distances ``d2``, ``d3`` [m], ``g`` [m/s²]. Joint values θ1, θ2, θ3 [rad].
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -17,21 +17,21 @@ parameters = ("L0", "L1", "L2", "L3", "m2", "m3", "d2", "d3", "g")
 """The parameters the formulas read."""
 
 
-def _arm(P: Mapping[str, float], q) -> tuple[float, float]:
+def _arm(P: Mapping[str, float], q: Sequence[float] | np.ndarray) -> tuple[float, float]:
     t2, t3 = q[1], q[2]
     A = P["L2"] * np.cos(t2) + P["L3"] * np.cos(t2 + t3)
     B = P["L2"] * np.sin(t2) + P["L3"] * np.sin(t2 + t3)
     return A, B
 
 
-def position(P: Mapping[str, float], q) -> np.ndarray:
+def position(P: Mapping[str, float], q: Sequence[float] | np.ndarray) -> np.ndarray:
     """Tool point O3 in the world frame R'0 [m] (the sheet's forward model)."""
     A, B = _arm(P, q)
     c1, s1 = np.cos(q[0]), np.sin(q[0])
     return np.array([-P["L1"] * c1 - A * s1, -P["L1"] * s1 + A * c1, P["L0"] + B])
 
 
-def position_vector_loop(P: Mapping[str, float], q) -> np.ndarray:
+def position_vector_loop(P: Mapping[str, float], q: Sequence[float] | np.ndarray) -> np.ndarray:
     """The sheet's "1re méthode" (Chasles): ``O'0O3 = L0 z0 − L1 z1 + L2 x2 + L3 x3``.
 
     Unit vectors in R'0: z0 = (0, 0, 1); z1 = (c1, s1, 0) (the shoulder axis);
@@ -46,7 +46,7 @@ def position_vector_loop(P: Mapping[str, float], q) -> np.ndarray:
     return P["L0"] * z0 - P["L1"] * z1 + P["L2"] * x2 + P["L3"] * x3
 
 
-def jacobian(P: Mapping[str, float], q) -> np.ndarray:
+def jacobian(P: Mapping[str, float], q: Sequence[float] | np.ndarray) -> np.ndarray:
     """Position Jacobian ∂p/∂θ in world axes (3 × 3) [m/rad]."""
     A, B = _arm(P, q)
     c1, s1 = np.cos(q[0]), np.sin(q[0])
@@ -61,20 +61,22 @@ def jacobian(P: Mapping[str, float], q) -> np.ndarray:
     )
 
 
-def det_jacobian(P: Mapping[str, float], q) -> float:
+def det_jacobian(P: Mapping[str, float], q: Sequence[float] | np.ndarray) -> float:
     """``det J = −L2 L3 sin θ3 (L2 cos θ2 + L3 cos(θ2 + θ3))`` [m³]."""
     A, _ = _arm(P, q)
     return -P["L2"] * P["L3"] * np.sin(q[2]) * A
 
 
-def gravity(P: Mapping[str, float], q) -> np.ndarray:
+def gravity(P: Mapping[str, float], q: Sequence[float] | np.ndarray) -> np.ndarray:
     """Gravity torques ∂V/∂θ [N·m] (sheet Q5, corrected)."""
     g, c2, c23 = P["g"], np.cos(q[1]), np.cos(q[1] + q[2])
     tau3 = P["m3"] * g * P["d3"] * c23
     return np.array([0.0, g * (P["m2"] * P["d2"] + P["m3"] * P["L2"]) * c2 + tau3, tau3])
 
 
-def solve(P: Mapping[str, float], p, q_hint=None, tol: float = 1e-9) -> list[np.ndarray]:
+def solve(
+    P: Mapping[str, float], p: np.ndarray, q_hint: np.ndarray | None = None, tol: float = 1e-9
+) -> list[np.ndarray]:
     """Every (θ1, θ2, θ3) with ``position = p``, limits not applied: up to four.
 
     Two shoulder branches ``A = ±√(x² + y² − L1²)``, two elbows ``θ3 = ±acos(...)``.

@@ -12,8 +12,12 @@ import pkgutil
 from collections.abc import Mapping
 from functools import cache
 from types import MappingProxyType
+from typing import TYPE_CHECKING
 
 from .base import ClosedForm, Detector, PoseClosedForm
+
+if TYPE_CHECKING:
+    from ..description import RobotDescription
 
 _NOT_FAMILIES = frozenset({"base", "compiled", "registry", "screws", "screws_sx"})
 
@@ -40,7 +44,7 @@ def detectors() -> Mapping[str, Detector]:
     return MappingProxyType({m.name: m for m in _modules() if isinstance(m, Detector)})
 
 
-def detect(description) -> PoseClosedForm | None:
+def detect(description: RobotDescription) -> PoseClosedForm | None:
     """The closed-form family of a chain found from its geometry (the first detector, by name,
     that recognises it), or None."""
     for detector in detectors().values():

@@ -8,7 +8,7 @@ d3 [m], θ4 [rad]; the tool point O4 does not depend on θ4.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -17,7 +17,7 @@ parameters = ("L0", "L1", "L2", "L3", "m2", "m3", "lambda2", "lambda3", "g")
 """The parameters the formulas read."""
 
 
-def position(P: Mapping[str, float], q) -> np.ndarray:
+def position(P: Mapping[str, float], q: Sequence[float] | np.ndarray) -> np.ndarray:
     """Tool point O4 in the base frame R_b [m] (sheet Q3)."""
     t1, t2, d3 = q[0], q[1], q[2]
     c1, s1, c2, s2 = np.cos(t1), np.sin(t1), np.cos(t2), np.sin(t2)
@@ -27,13 +27,13 @@ def position(P: Mapping[str, float], q) -> np.ndarray:
     )
 
 
-def rotation_b3(q) -> np.ndarray:
+def rotation_b3(q: Sequence[float] | np.ndarray) -> np.ndarray:
     """``bR3`` (sheet Q3)."""
     c1, s1, c2, s2 = np.cos(q[0]), np.sin(q[0]), np.cos(q[1]), np.sin(q[1])
     return np.array([[s2, 0.0, c2], [-s1 * c2, -c1, s1 * s2], [c1 * c2, -s1, -c1 * s2]])
 
 
-def jacobian(P: Mapping[str, float], q) -> np.ndarray:
+def jacobian(P: Mapping[str, float], q: Sequence[float] | np.ndarray) -> np.ndarray:
     """Position Jacobian (3 × 4; columns θ1, θ2, d3, θ4), sheet Q7–Q8 corrected."""
     t1, t2, d3 = q[0], q[1], q[2]
     c1, s1, c2, s2 = np.cos(t1), np.sin(t1), np.cos(t2), np.sin(t2)
@@ -49,12 +49,12 @@ def jacobian(P: Mapping[str, float], q) -> np.ndarray:
     )
 
 
-def det_jacobian(P: Mapping[str, float], q) -> float:
+def det_jacobian(P: Mapping[str, float], q: Sequence[float] | np.ndarray) -> float:
     """det of the first three columns: ``−d3 (L3 cos θ2 + d3 sin θ2)`` [m²]."""
     return -q[2] * (P["L3"] * np.cos(q[1]) + q[2] * np.sin(q[1]))
 
 
-def gravity(P: Mapping[str, float], q) -> np.ndarray:
+def gravity(P: Mapping[str, float], q: Sequence[float] | np.ndarray) -> np.ndarray:
     """Gravity torques/forces ∂V/∂q [N·m, N·m, N, N·m] (sheet Q9–Q10 corrected).
 
     Adds the point mass ``m4`` at O4 when the file has one.
@@ -76,7 +76,9 @@ def gravity(P: Mapping[str, float], q) -> np.ndarray:
     return tau
 
 
-def solve(P: Mapping[str, float], p, q_hint=None, tol: float = 1e-9) -> list[np.ndarray]:
+def solve(
+    P: Mapping[str, float], p: np.ndarray, q_hint: np.ndarray | None = None, tol: float = 1e-9
+) -> list[np.ndarray]:
     """Every (θ1, θ2, d3, θ4) with ``position = p``, limits not applied.
 
     ``X = px + L1, Y = py, Z = pz − L0``; ``d3 = ±√(X² + Y² + Z² − L2² − L3²)``;

@@ -23,9 +23,14 @@ equation within ``tol`` (relative) of solvable is solved on its boundary.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from ..description import RobotDescription
 
 _EYE3 = np.eye(3)
 PARALLEL_TOL = 1e-9
@@ -67,7 +72,7 @@ class ChainGeometry:
         return len(self.revolute)
 
 
-def chain_geometry(description) -> ChainGeometry:
+def chain_geometry(description: RobotDescription) -> ChainGeometry:
     """The lines of a :class:`~toolkit.description.RobotDescription`'s joints at q = 0."""
     T = np.array(description.base, dtype=float)
     axes, points = [], []
@@ -288,7 +293,7 @@ def angle_between(axis: np.ndarray, x: np.ndarray, y: np.ndarray, hint: np.ndarr
     return np.where(free, hint, theta)
 
 
-def _pair(base: np.ndarray, cosine: np.ndarray, tol) -> tuple[np.ndarray, np.ndarray]:
+def _pair(base: np.ndarray, cosine: np.ndarray, tol: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``base ± acos(cosine)`` (2N,) and where |cosine| ≤ 1 + tol (2N,)."""
     snapped = np.where(np.abs(cosine) >= 1.0 - SNAP_TOL, np.sign(cosine), cosine)
     off = np.arccos(np.clip(snapped, -1.0, 1.0))
@@ -297,7 +302,7 @@ def _pair(base: np.ndarray, cosine: np.ndarray, tol) -> tuple[np.ndarray, np.nda
 
 
 def plane_angles(
-    axis: np.ndarray, h: np.ndarray, x: np.ndarray, d: np.ndarray, hint: np.ndarray, tol=BOUNDARY_TOL
+    axis: np.ndarray, h: np.ndarray, x: np.ndarray, d: np.ndarray, hint: np.ndarray, tol: float = BOUNDARY_TOL
 ):
     """Subproblem 4: the angles θ (2N,) with ``h · R(axis, θ) x = d`` (x (N, 3), d (N,); h a
     unit vector) and where they exist (2N,).
@@ -326,8 +331,8 @@ def distance_angles(
     x: np.ndarray,
     y: np.ndarray,
     delta: np.ndarray,
-    hint,
-    tol=BOUNDARY_TOL,
+    hint: np.ndarray,
+    tol: float = BOUNDARY_TOL,
 ):
     """Subproblem 3: the angles θ (2N,) with ``|E(θ) x − y| = δ``, E the rotation about the
     line (point, axis); x, y (N, 3), δ (N,); and where they exist (2N,)."""
@@ -349,7 +354,13 @@ def distance_angles(
 
 
 def two_axes_angles(
-    a: np.ndarray, b: np.ndarray, x: np.ndarray, y: np.ndarray, hint_a, hint_b, tol=BOUNDARY_TOL
+    a: np.ndarray,
+    b: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    hint_a: np.ndarray,
+    hint_b: np.ndarray,
+    tol: float = BOUNDARY_TOL,
 ):
     """Subproblem 2: θa, θb (2N,) with ``R(a, θa) R(b, θb) x = y``, for unit axes a, b through
     the origin (not parallel) and x, y (N, 3) of one length; and where they exist (2N,).
@@ -394,7 +405,7 @@ class ScrewFamily:
         self.geometry = geometry
         self._home_inverse = np.linalg.inv(geometry.home)
 
-    def solve_rows(self, params, T: np.ndarray, q_hint: np.ndarray | None = None):
+    def solve_rows(self, params: Mapping[str, float], T: np.ndarray, q_hint: np.ndarray | None = None):
         """Every solution of each pose T (N, 4, 4), limits not applied: candidates (N, K, n)
         [rad] and where each is one (N, K); ``q_hint`` (N, n) fills free joints (default 0)."""
         T = np.asarray(T, dtype=float).reshape(-1, 4, 4)
@@ -405,7 +416,9 @@ class ScrewFamily:
         ok &= np.all(np.isfinite(Q), axis=2)
         return polish(self.geometry, G, Q, ok), ok
 
-    def solve(self, params, T: np.ndarray, q_hint=None) -> list[np.ndarray]:
+    def solve(
+        self, params: Mapping[str, float], T: np.ndarray, q_hint: np.ndarray | None = None
+    ) -> list[np.ndarray]:
         """Every q with ``T_world_tool(q) = T`` (4 × 4), limits not applied."""
         hint = None if q_hint is None else np.asarray(q_hint, float)[None]
         Q, ok = self.solve_rows(params, np.asarray(T, float)[None], hint)

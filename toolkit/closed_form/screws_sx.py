@@ -28,29 +28,29 @@ is regular, and no drift along a (near-)null motion (numpy's pseudo-inverse with
 drops those; the normal equations cannot resolve σ² below round-off, about 1e-16 tr)."""
 
 
-def vector(x) -> ca.SX:
+def vector(x: ca.SX | np.ndarray) -> ca.SX:
     """x (3,) numpy or an SX column, as an SX column."""
     return x if isinstance(x, ca.SX) else ca.SX(ca.DM(np.asarray(x, dtype=float)))
 
 
-def dot(a, b) -> ca.SX:
+def dot(a: ca.SX | np.ndarray, b: ca.SX | np.ndarray) -> ca.SX:
     """a · b (the sum in index order, as numpy's)."""
     a, b = vector(a), vector(b)
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-def cross(a, b) -> ca.SX:
+def cross(a: ca.SX | np.ndarray, b: ca.SX | np.ndarray) -> ca.SX:
     """a × b, written out as :func:`toolkit.closed_form.screws.cross`."""
     a, b = vector(a), vector(b)
     return ca.vertcat(a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-def norm(x) -> ca.SX:
+def norm(x: ca.SX | np.ndarray) -> ca.SX:
     """|x| [the unit of x]."""
     return ca.sqrt(dot(x, x))
 
 
-def across(axis: np.ndarray, x) -> ca.SX:
+def across(axis: np.ndarray, x: ca.SX | np.ndarray) -> ca.SX:
     """x without its component along the unit ``axis``."""
     return vector(x) - dot(x, axis) * vector(axis)
 
@@ -61,23 +61,23 @@ def skew(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return K, K @ K
 
 
-def rotation(axis: np.ndarray, angle) -> ca.SX:
+def rotation(axis: np.ndarray, angle: ca.SX) -> ca.SX:
     """The rotation by ``angle`` [rad] about the unit ``axis`` (3 × 3, Rodrigues)."""
     K, K2 = skew(axis)
     return ca.SX(ca.DM(np.eye(3))) + ca.sin(angle) * ca.SX(ca.DM(K)) + (1 - ca.cos(angle)) * ca.SX(ca.DM(K2))
 
 
-def rotate(axis: np.ndarray, point: np.ndarray, angle, x) -> ca.SX:
+def rotate(axis: np.ndarray, point: np.ndarray, angle: ca.SX, x: ca.SX | np.ndarray) -> ca.SX:
     """E(θ) x: x turned by ``angle`` about the line (point, axis)."""
     return vector(point) + ca.mtimes(rotation(axis, angle), vector(x) - vector(point))
 
 
-def foot(point: np.ndarray, axis: np.ndarray, x) -> ca.SX:
+def foot(point: np.ndarray, axis: np.ndarray, x: ca.SX | np.ndarray) -> ca.SX:
     """The foot of x on the line (point, axis)."""
     return vector(point) + dot(vector(x) - vector(point), axis) * vector(axis)
 
 
-def motion(geometry: ChainGeometry, k: int, angle) -> ca.SX:
+def motion(geometry: ChainGeometry, k: int, angle: ca.SX) -> ca.SX:
     """E_k(θ) (4 × 4): joint k's motion by ``angle`` as a world transform (revolute joints)."""
     R = rotation(geometry.axes[k], angle)
     t = vector(geometry.points[k]) - ca.mtimes(R, vector(geometry.points[k]))
@@ -90,7 +90,9 @@ def rigid_inverse(E: ca.SX) -> ca.SX:
     return ca.vertcat(ca.horzcat(Rt, -ca.mtimes(Rt, E[:3, 3])), ca.SX(ca.DM([[0.0, 0.0, 0.0, 1.0]])))
 
 
-def angle_between(axis: np.ndarray, x, y, hint, scale=1.0) -> ca.SX:
+def angle_between(
+    axis: np.ndarray, x: ca.SX | np.ndarray, y: ca.SX | np.ndarray, hint: ca.SX, scale: float | ca.SX = 1.0
+) -> ca.SX:
     """Subproblem 1 (:func:`toolkit.closed_form.screws.angle_between`)."""
     xp, yp = across(axis, x), across(axis, y)
     theta = ca.atan2(dot(xp, cross(yp, axis)), dot(xp, yp))
@@ -98,7 +100,7 @@ def angle_between(axis: np.ndarray, x, y, hint, scale=1.0) -> ca.SX:
     return ca.if_else(free, hint, theta)
 
 
-def _pair(base, cosine, tol) -> list[Branch]:
+def _pair(base: ca.SX, cosine: ca.SX, tol: float | ca.SX) -> list[Branch]:
     """``base ± acos(cosine)`` and whether |cosine| ≤ 1 + tol (:func:`.screws._pair`)."""
     snapped = ca.if_else(ca.fabs(cosine) >= 1.0 - SNAP_TOL, ca.sign(cosine), cosine)
     off = ca.acos(ca.fmin(ca.fmax(snapped, -1.0), 1.0))
@@ -106,7 +108,14 @@ def _pair(base, cosine, tol) -> list[Branch]:
     return [(base + off, ok), (base - off, ok)]
 
 
-def plane_angles(axis: np.ndarray, h: np.ndarray, x, d, hint, tol=BOUNDARY_TOL) -> list[Branch]:
+def plane_angles(
+    axis: np.ndarray,
+    h: np.ndarray,
+    x: ca.SX | np.ndarray,
+    d: float | ca.SX,
+    hint: ca.SX,
+    tol: float = BOUNDARY_TOL,
+) -> list[Branch]:
     """Subproblem 4, ``h · R(axis, θ) x = d`` (:func:`toolkit.closed_form.screws.plane_angles`)."""
     x = vector(x)
     along = dot(x, axis)
@@ -121,7 +130,15 @@ def plane_angles(axis: np.ndarray, h: np.ndarray, x, d, hint, tol=BOUNDARY_TOL) 
     return [(ca.if_else(free, hint, t), ca.if_else(free, free_ok, ok)) for t, ok in pair]
 
 
-def distance_angles(axis: np.ndarray, point: np.ndarray, x, y, delta, hint, tol=BOUNDARY_TOL) -> list[Branch]:
+def distance_angles(
+    axis: np.ndarray,
+    point: np.ndarray,
+    x: ca.SX | np.ndarray,
+    y: ca.SX | np.ndarray,
+    delta: ca.SX,
+    hint: ca.SX,
+    tol: float = BOUNDARY_TOL,
+) -> list[Branch]:
     """Subproblem 3, ``|E(θ) x − y| = δ`` (:func:`toolkit.closed_form.screws.distance_angles`)."""
     xr, yr = vector(x) - vector(point), vector(y) - vector(point)
     xp, yp = across(axis, xr), across(axis, yr)
@@ -139,7 +156,13 @@ def distance_angles(axis: np.ndarray, point: np.ndarray, x, y, delta, hint, tol=
 
 
 def two_axes_angles(
-    a: np.ndarray, b: np.ndarray, x, y, hint_a, hint_b, tol=BOUNDARY_TOL
+    a: np.ndarray,
+    b: np.ndarray,
+    x: ca.SX | np.ndarray,
+    y: ca.SX | np.ndarray,
+    hint_a: ca.SX,
+    hint_b: ca.SX,
+    tol: float = BOUNDARY_TOL,
 ) -> list[tuple[ca.SX, ca.SX, ca.SX]]:
     """Subproblem 2, ``R(a, θa) R(b, θb) x = y``: [(θa, θb, ok)] for ±γ
     (:func:`toolkit.closed_form.screws.two_axes_angles`)."""
@@ -159,7 +182,9 @@ def two_axes_angles(
     return out
 
 
-def wrist_angles(geometry: ChainGeometry, R_wrist: ca.SX, hint, first: int = 3) -> list[tuple[list, ca.SX]]:
+def wrist_angles(
+    geometry: ChainGeometry, R_wrist: ca.SX, hint: ca.SX, first: int = 3
+) -> list[tuple[list, ca.SX]]:
     """Joints first..first+2 (axes meeting in a point) making R_wrist: [([qa, qb, qc], ok)] for
     the two wrists (:meth:`toolkit.closed_form.screws.ScrewFamily.wrist_angles`)."""
     a, b, c = geometry.axes[first : first + 3]
@@ -215,7 +240,7 @@ def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
     return ca.vertcat(*x)
 
 
-def polish(geometry: ChainGeometry, G: ca.SX, q: list, ok) -> list:
+def polish(geometry: ChainGeometry, G: ca.SX, q: list, ok: ca.SX) -> list:
     """q after one Gauss–Newton step towards the motion G when it is not there already and the
     step is short (:func:`toolkit.closed_form.screws.polish`; the damped normal equations stand
     for its pseudo-inverse, see :data:`DAMPING`)."""

@@ -30,6 +30,8 @@ position Jacobian of joints 1-3, whose determinant is a shoulder factor times an
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import casadi as ca
 import numpy as np
 
@@ -52,10 +54,13 @@ from .screws import (
     two_axes_angles,
 )
 
+if TYPE_CHECKING:
+    from ..description import RobotDescription
+
 name = "spherical_wrist"
 
 
-def detect(description) -> SphericalWrist | None:
+def detect(description: RobotDescription) -> SphericalWrist | None:
     """The family of a 6R chain with a spherical wrist and a solved shoulder, else None."""
     if description.dof != 6 or any(j.type != "revolute" for j in description.joints):
         return None
@@ -196,7 +201,7 @@ class SphericalWrist(ScrewFamily):
                 out.append(((-back, q2, q3), ca.logic_and(ok1, ok3)))
         return out
 
-    def _factors(self, q) -> tuple[float, float, float]:
+    def _factors(self, q: np.ndarray) -> tuple[float, float, float]:
         """(shoulder, elbow, wrist) factors of det J at q: −shoulder · elbow · wrist = det J
         (pose Jacobian about any point, world axes) [m², m², 1]."""
         axes, points = lines_at(self.geometry, np.asarray(q, float))
