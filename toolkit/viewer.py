@@ -18,14 +18,22 @@ tool's path blue, tool frame and world axes x/y/z red/green/blue.
 from __future__ import annotations
 
 import html as html_module
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .robot import Robot
 from .scene_math import align_y as _align_y
 from .scene_math import segment_transform as _segment_transform
 from .singularity import singularity
+
+if TYPE_CHECKING:
+    from pathlib import Path
+
+    from .problem.results import ProblemResult
 
 GREY, YELLOW, RED, GREEN, BLUE, MAGENTA, ORANGE = (
     0x9A9A9A,
@@ -46,7 +54,7 @@ VIEW = np.array([1.0, -1.15, 0.75])
 """Default direction from the point looked at to the camera (world axes): front right, above."""
 
 
-def _at(point) -> np.ndarray:
+def _at(point: ArrayLike) -> np.ndarray:
     T = np.eye(4)
     T[:3, 3] = point
     return T
@@ -183,7 +191,7 @@ class Scene:
     def __enter__(self) -> Scene:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
     def __repr__(self) -> str:
@@ -269,7 +277,9 @@ class Scene:
         self._publish()
 
     # -- primitives --------------------------------------------------------------------
-    def segment(self, name: str, a, b, radius: float, color: int, opacity: float = 1.0) -> None:
+    def segment(
+        self, name: str, a: ArrayLike, b: ArrayLike, radius: float, color: int, opacity: float = 1.0
+    ) -> None:
         import meshcat.geometry as g
 
         a, b = np.asarray(a, float), np.asarray(b, float)
@@ -279,20 +289,26 @@ class Scene:
         self.vis["world"][name].set_object(g.Cylinder(length, radius), _material(color, opacity))
         self.vis["world"][name].set_transform(_segment_transform(a, b))
 
-    def sphere(self, name: str, centre, radius: float, color: int, opacity: float = 1.0) -> None:
+    def sphere(self, name: str, centre: ArrayLike, radius: float, color: int, opacity: float = 1.0) -> None:
         import meshcat.geometry as g
 
         self.vis["world"][name].set_object(g.Sphere(radius), _material(color, opacity))
         self.vis["world"][name].set_transform(_at(centre))
 
-    def box(self, name: str, T, sizes, color: int, opacity: float = 1.0) -> None:
+    def box(self, name: str, T: np.ndarray, sizes: Sequence[float], color: int, opacity: float = 1.0) -> None:
         import meshcat.geometry as g
 
         self.vis["world"][name].set_object(g.Box(list(map(float, sizes))), _material(color, opacity))
         self.vis["world"][name].set_transform(np.asarray(T, float))
 
     def arrow(
-        self, name: str, start, vector, color: int, radius: float = 0.003, opacity: float = 1.0
+        self,
+        name: str,
+        start: ArrayLike,
+        vector: ArrayLike,
+        color: int,
+        radius: float = 0.003,
+        opacity: float = 1.0,
     ) -> None:
         import meshcat.geometry as g
 
@@ -321,7 +337,7 @@ class Scene:
     def node(self, name: str):
         return self.vis["world"][name]
 
-    def look_at(self, centre: np.ndarray, distance: float, direction=VIEW) -> None:
+    def look_at(self, centre: np.ndarray, distance: float, direction: np.ndarray = VIEW) -> None:
         """Aim the default camera at ``centre`` [m, world] from ``distance`` away, along
         ``direction`` (world axes, from the centre towards the camera)."""
         self.vis["world"].set_transform(_at(-np.asarray(centre, float)))
@@ -375,7 +391,7 @@ def _with(q: np.ndarray, k: int, value: float) -> np.ndarray:
     return q
 
 
-def _parts(robot: Robot, q) -> list[_Part]:
+def _parts(robot: Robot, q: ArrayLike) -> list[_Part]:
     """The arm at q as rigid parts: pedestal, joints, axes, links (a prismatic joint as a rail
     fixed to the link before it and a carriage that slides on it), and the tool frame; a part
     of no length (a base on the floor) is left out."""
@@ -383,7 +399,7 @@ def _parts(robot: Robot, q) -> list[_Part]:
     return [p for p in parts if not (p.shape == "cylinder" and p.size[0] < 1e-9)]
 
 
-def _all_parts(robot: Robot, q) -> list[_Part]:
+def _all_parts(robot: Robot, q: ArrayLike) -> list[_Part]:
     """Every part of :func:`_parts`, those of no length included."""
     q = np.asarray(q, float)
     frames = robot.frames(q)
@@ -469,7 +485,7 @@ def _slider(robot: Robot, q: np.ndarray, k: int, radius: float) -> list[_Part]:
     return parts
 
 
-def draw_robot(scene: Scene, robot: Robot, q, prefix: str = "robot", opacity: float = 1.0) -> None:
+def draw_robot(scene: Scene, robot: Robot, q: ArrayLike, prefix: str = "robot", opacity: float = 1.0) -> None:
     """Draw the arm at ``q`` under ``prefix`` (see :func:`_parts`); :func:`set_configuration`
     moves it afterwards. ``opacity`` < 1 draws a ghost (a start configuration)."""
     import meshcat.geometry as g
@@ -497,7 +513,7 @@ def draw_robot(scene: Scene, robot: Robot, q, prefix: str = "robot", opacity: fl
         scene.add_legend("slider", CARRIAGE, "prismatic joint: carriage (blue) on its rail over the stroke")
 
 
-def set_configuration(scene: Scene, robot: Robot, q, prefix: str = "robot") -> None:
+def set_configuration(scene: Scene, robot: Robot, q: ArrayLike, prefix: str = "robot") -> None:
     """Move the drawn arm to ``q`` (live scenes: sliders, loops)."""
     for part in _parts(robot, q):
         scene.node(f"{prefix}/{part.name}").set_transform(part.T)
@@ -559,7 +575,9 @@ def scale_bar_length(robot: Robot) -> float:
     return round_below(_scale(robot) / 5)
 
 
-def _frame_camera(scene: Scene, points: np.ndarray, direction=VIEW, aspect: float = 1.0) -> None:
+def _frame_camera(
+    scene: Scene, points: np.ndarray, direction: np.ndarray = VIEW, aspect: float = 1.0
+) -> None:
     """Aim the camera at the centre of the points' bounding box, along ``direction``, from the
     nearest distance at which every point is in the view (with a margin) of a window at least
     ``aspect`` times as wide as tall."""
@@ -598,7 +616,9 @@ def _view_azimuth(segments: list[tuple[np.ndarray, np.ndarray]]) -> np.ndarray:
     return best
 
 
-def _view_direction(normals: list[np.ndarray], segments=()) -> np.ndarray:
+def _view_direction(
+    normals: list[np.ndarray], segments: Sequence[tuple[np.ndarray, np.ndarray]] = ()
+) -> np.ndarray:
     """The view that sees the segments best (:func:`_view_azimuth`), tilted until it sees every
     plane (normal) at 35° or more."""
     start = _view_azimuth(list(segments)) if len(segments) else VIEW / np.linalg.norm(VIEW)
@@ -614,7 +634,7 @@ def _view_direction(normals: list[np.ndarray], segments=()) -> np.ndarray:
     return d
 
 
-def _links(robot: Robot, q) -> list[tuple[np.ndarray, np.ndarray]]:
+def _links(robot: Robot, q: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
     """The arm's links at q, as segments between consecutive frame origins."""
     origins = [f[:3, 3] for f in robot.frames(q)]
     return list(zip(origins[:-1], origins[1:]))
@@ -635,13 +655,13 @@ def _part_points(part: _Part) -> list[np.ndarray]:
     return [T[:3, :3] @ np.asarray(p, float) + T[:3, 3] for p in local]
 
 
-def _arm_points(robot: Robot, qs) -> list[np.ndarray]:
+def _arm_points(robot: Robot, qs: Iterable[np.ndarray]) -> list[np.ndarray]:
     """The outside of the arm drawn at each configuration of ``qs``: its links, joints, axes and
     tool frame."""
     return [p for q in qs for part in _parts(robot, q) for p in _part_points(part)]
 
 
-def robot_scene(robot: Robot, q, title: str | None = None) -> Scene:
+def robot_scene(robot: Robot, q: ArrayLike, title: str | None = None) -> Scene:
     """A scene with the arm at ``q`` (ground, grid, scale bar), the camera framing it."""
     q = robot._q(q)
     scene = Scene(title or f"{robot.name} at q = {np.array2string(q, precision=3)}")
@@ -652,7 +672,7 @@ def robot_scene(robot: Robot, q, title: str | None = None) -> Scene:
     return scene
 
 
-def show(robot: Robot, q=None) -> Scene:
+def show(robot: Robot, q: ArrayLike | None = None) -> Scene:
     """The arm at ``q`` (default: mid-range) in a live scene: open ``scene.url()`` in a browser,
     or leave the scene as a notebook cell's last value to see it inline. ``scene.close()`` ends
     its server (it ends with the process anyway)."""
@@ -693,7 +713,9 @@ def _resample(qs: np.ndarray, frames: int) -> np.ndarray:
     return np.column_stack([np.interp(t, s, qs[:, j]) for j in range(qs.shape[1])])
 
 
-def _offset_start(robot: Robot, q, vector: np.ndarray, side: float = 1.0, view=VIEW) -> np.ndarray:
+def _offset_start(
+    robot: Robot, q: np.ndarray, vector: np.ndarray, side: float = 1.0, view: np.ndarray = VIEW
+) -> np.ndarray:
     """Where to start an arrow drawn at the tool point so that it is not hidden in the last
     link: when the arrow runs along the link (within 30°), moved off it across the view
     (``side`` ±1 picks the side, so that two such arrows do not overlap)."""
@@ -712,7 +734,7 @@ def _offset_start(robot: Robot, q, vector: np.ndarray, side: float = 1.0, view=V
     return tool + side * 0.08 * _scale(robot) * across / np.linalg.norm(across)
 
 
-def _lost_directions(scene: Scene, robot: Robot, q, name: str, extra: list) -> None:
+def _lost_directions(scene: Scene, robot: Robot, q: np.ndarray, name: str, extra: list) -> None:
     """At a singular q: its lost directions as magenta double arrows beside the tool point."""
     rep = singularity(robot, q)
     if not rep.singular:
@@ -733,7 +755,9 @@ def _lost_directions(scene: Scene, robot: Robot, q, name: str, extra: list) -> N
     )
 
 
-def _forces(scene: Scene, robot: Robot, q, pairs, extra: list) -> None:
+def _forces(
+    scene: Scene, robot: Robot, q: np.ndarray, pairs: Sequence[tuple[str, ArrayLike, int, str]], extra: list
+) -> None:
     """Force arrows at the tool point (off the last link), scaled to a third of the arm's size."""
     pairs = [(n, np.asarray(f, float), c, t) for n, f, c, t in pairs if np.linalg.norm(f) > 1e-12]
     if not pairs:
@@ -754,7 +778,7 @@ def _forces(scene: Scene, robot: Robot, q, pairs, extra: list) -> None:
         scene.add_legend(f"force_{name}", color, f"{text}: {np.linalg.norm(f):.3g} N")
 
 
-def problem_scene(result, live: bool = False, scene: Scene | None = None) -> Scene:
+def problem_scene(result: ProblemResult, live: bool = False, scene: Scene | None = None) -> Scene:
     """The scene of a problem's result (see the module docstring), in ``scene`` (cleared) if
     given, else in a new one."""
     problem = result.problem
@@ -831,7 +855,9 @@ def _draw_motion(scene: Scene, robot: Robot, kind: str, qs: np.ndarray) -> None:
     _animate(scene, robot, _resample(qs, 90) if kind == "ik_qp" else _every(qs, 150))
 
 
-def _plane_box(scene: Scene, name: str, point, normal, side: float, color: int, opacity: float) -> None:
+def _plane_box(
+    scene: Scene, name: str, point: ArrayLike, normal: ArrayLike, side: float, color: int, opacity: float
+) -> None:
     """A thin square of side ``side`` [m] centred at ``point`` in the plane of ``normal``."""
     T = np.eye(4)
     T[:3, :3] = _align_y(np.asarray(normal, float)) @ np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])
@@ -839,7 +865,7 @@ def _plane_box(scene: Scene, name: str, point, normal, side: float, color: int, 
     scene.box(name, T, [side, side, 0.002], color, opacity=opacity)
 
 
-def _draw_wall(scene: Scene, robot: Robot, q, series: dict, extra: list, normals: list) -> None:
+def _draw_wall(scene: Scene, robot: Robot, q: np.ndarray, series: dict, extra: list, normals: list) -> None:
     """A force servo's virtual wall and its desired and produced forces."""
     if "wall_point" not in series:
         return
@@ -871,7 +897,7 @@ def _draw_half_spaces(scene: Scene, robot: Robot, series: dict, extra: list, nor
         scene.add_legend(f"keep_out{k}", PLANE_COLOR, f"keep-out plane {plane.name!r}: the tool keeps {rule}")
 
 
-def half_space_text(normal, offset: float) -> str:
+def half_space_text(normal: ArrayLike, offset: float) -> str:
     """``z ≤ 0.34 m`` for a half-space ``normal · p ≤ offset`` along an axis, else
     ``n·p ≤ 0.1 m, n = [...]``."""
     n = np.asarray(normal, float)
@@ -905,7 +931,14 @@ def chromium() -> str | None:
     return shutil.which("chromium") or shutil.which("chromium-browser")
 
 
-def screenshot(html, png, width: int = 1200, height: int = 900, timeout: float = 40.0, attempts: int = 3):
+def screenshot(
+    html: str | Path | Scene,
+    png: str | Path,
+    width: int = 1200,
+    height: int = 900,
+    timeout: float = 40.0,
+    attempts: int = 3,
+):
     """Render a static scene page in headless Chromium (software WebGL) and save a PNG.
 
     ``html`` is a page's path, a live page's URL (``scene.url()``), or a :class:`Scene` (its
