@@ -38,6 +38,7 @@ import math
 from typing import TYPE_CHECKING, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
 from ..validation import as_count, as_positive, as_vector
@@ -222,7 +223,9 @@ def _active_set(goal: Vector, start: Vector, N: list[Vector], h: list[float]):
     return None
 
 
-def _ratio_test(y: Vector, d: Vector, length: float, N, h, work: list[int], same: set[int]):
+def _ratio_test(
+    y: Vector, d: Vector, length: float, N: list[Vector], h: list[float], work: list[int], same: set[int]
+):
     """How far along d from y (t ≤ 1) before a plane outside the working set blocks, and which
     (−1: none); rates within round-off of 0 (a plane along d) do not block."""
     t, block = 1.0, -1
@@ -283,7 +286,7 @@ def _distance(a: Vector, b: Vector) -> float:
     return math.sqrt((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 + (a[2] - b[2]) ** 2)
 
 
-def _as_point(value, name: str) -> Vector:
+def _as_point(value: ArrayLike, name: str) -> Vector:
     if type(value) is np.ndarray and value.shape == (3,) and value.dtype == np.float64:
         x = tuple(value.tolist())
         if math.isfinite(x[0] + x[1] + x[2]):
@@ -309,7 +312,7 @@ class Proxy:
             several overlap).
     """
 
-    def __init__(self, scene: Scene, position, iterations: int = 4, skin: float = SKIN) -> None:
+    def __init__(self, scene: Scene, position: ArrayLike, iterations: int = 4, skin: float = SKIN) -> None:
         if not isinstance(scene, Scene):
             raise InputError(f"expected a haptics.Scene, got {scene!r}", field="scene")
         self.scene = scene
@@ -341,7 +344,7 @@ class Proxy:
             "the start point is inside overlapping shapes: start the device outside them", field="position"
         )
 
-    def reset(self, position) -> None:
+    def reset(self, position: ArrayLike) -> None:
         """Put the proxy at ``position`` (moved out of the shapes), out of contact."""
         self._x = self._outside(_as_point(position, "position"))
         self.in_contact = False
@@ -429,7 +432,7 @@ class Proxy:
                 t = min(t, max(0.0, (hi - (n0 * start[0] + n1 * start[1] + n2 * start[2])) / rate))
         return (start[0] + t * d0, start[1] + t * d1, start[2] + t * d2)
 
-    def update(self, goal, velocity=None) -> Contact:
+    def update(self, goal: ArrayLike, velocity: ArrayLike | None = None) -> Contact:
         """Move the proxy for the device's tool point ``goal`` [m] (velocity [m/s] for the
         dampers and fixtures, default 0) and return the contact and the force on the hand."""
         goal = _as_point(goal, "goal")
@@ -463,7 +466,16 @@ class Proxy:
         force = self._force(proxy, x_f, goal, v, active, normals, lam)
         return Contact(proxy, x_f, goal, active, normals, lam, force, sticking, path)
 
-    def _force(self, proxy, x_f, goal, v, active, normals, lam) -> Vector:
+    def _force(
+        self,
+        proxy: Vector,
+        x_f: Vector,
+        goal: Vector,
+        v: Vector,
+        active: tuple[int, ...],
+        normals: tuple[Vector, ...],
+        lam: tuple[float, ...],
+    ) -> Vector:
         shapes = self.scene.shapes
         F0 = F1 = F2 = 0.0
         if active:

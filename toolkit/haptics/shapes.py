@@ -22,9 +22,12 @@ cap. Forbidden regions are shapes: any shape, or the forbidden side of an open-c
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
 from ..ik.limits import HalfSpace
@@ -35,7 +38,7 @@ MAX_ITEMS = 256
 """Most shapes and fixtures in one scene."""
 
 
-def _material(stiffness, damping, friction) -> tuple[float, float, float]:
+def _material(stiffness: float, damping: float, friction: float) -> tuple[float, float, float]:
     k = as_positive(stiffness, "stiffness", allow_zero=True)
     b = as_positive(damping, "damping", allow_zero=True)
     mu = as_positive(friction, "friction", allow_zero=True)
@@ -47,7 +50,7 @@ def _material(stiffness, damping, friction) -> tuple[float, float, float]:
     return k, b, mu
 
 
-def _unit(v, name: str) -> np.ndarray:
+def _unit(v: ArrayLike, name: str) -> np.ndarray:
     u = unit_vector(as_vector(v, 3, name))
     if u is None:
         raise InputError("must not be zero", field=name)
@@ -72,7 +75,9 @@ class Shape:
         c, n, distance = self.support_values(np.asarray(x, dtype=float).tolist())
         return np.array(c), np.array(n), distance
 
-    def support_values(self, x) -> tuple[tuple[float, float, float], tuple[float, float, float], float]:
+    def support_values(
+        self, x: Sequence[float]
+    ) -> tuple[tuple[float, float, float], tuple[float, float, float], float]:
         """:meth:`support` in plain floats, for the proxy's hot path: x [m] as 3 floats (a list
         or tuple), c [m] and n as 3-tuples, the signed distance [m]. A shape of one's own may
         define either method."""
@@ -85,15 +90,15 @@ class Shape:
             float(distance),
         )
 
-    def signed_distance(self, x) -> float:
+    def signed_distance(self, x: ArrayLike) -> float:
         """Distance of x from the shape [m]; negative inside (minus the depth)."""
         return self.support(as_vector(x, 3, "x"))[2]
 
-    def behind(self, x) -> bool:
+    def behind(self, x: Sequence[float]) -> bool:
         """Whether x (3 floats) is inside the solid: the proxy's last check of each tick."""
         return self.support_values(x)[2] < 0
 
-    def contains(self, x) -> bool:
+    def contains(self, x: ArrayLike) -> bool:
         """Whether x is strictly inside the solid."""
         return self.signed_distance(x) < 0
 
@@ -106,9 +111,12 @@ class Plane(Shape):
     offset: float = 0.0
     flat = True
 
+    if TYPE_CHECKING:  # set in __init__, not dataclass fields
+        _normal: tuple[float, float, float] = field(init=False)
+
     def __init__(
         self,
-        normal,
+        normal: ArrayLike,
         offset: float = 0.0,
         stiffness: float = 700.0,
         damping: float = 0.0,
@@ -127,7 +135,7 @@ class Plane(Shape):
         n.setflags(write=False)
 
     @classmethod
-    def from_half_space(cls, half_space: HalfSpace, **material) -> Plane:
+    def from_half_space(cls, half_space: HalfSpace, **material: Any) -> Plane:
         """The forbidden side of an open-core ``HalfSpace`` (``normal · p > offset``) as a solid:
         the proxy stays where the half-space's constraint holds."""
         if not isinstance(half_space, HalfSpace):
@@ -137,7 +145,7 @@ class Plane(Shape):
         material.setdefault("name", half_space.name)
         return cls(-half_space.normal, -half_space.offset, **material)
 
-    def support_values(self, x):
+    def support_values(self, x: Sequence[float]):
         n0, n1, n2 = n = self._normal
         x0, x1, x2 = x
         distance = n0 * x0 + n1 * x1 + n2 * x2 - self.offset
@@ -151,9 +159,12 @@ class Sphere(Shape):
     centre: np.ndarray
     radius: float = 0.0
 
+    if TYPE_CHECKING:  # set in __init__, not dataclass fields
+        _centre: tuple[float, float, float] = field(init=False)
+
     def __init__(
         self,
-        centre,
+        centre: ArrayLike,
         radius: float,
         stiffness: float = 700.0,
         damping: float = 0.0,
@@ -169,7 +180,7 @@ class Sphere(Shape):
             object.__setattr__(self, key, number)
         object.__setattr__(self, "name", str(name))
 
-    def support_values(self, x):
+    def support_values(self, x: Sequence[float]):
         c0, c1, c2 = self._centre
         d0, d1, d2 = x[0] - c0, x[1] - c1, x[2] - c2
         r = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
@@ -187,14 +198,19 @@ class Box(Shape):
     half_sizes: np.ndarray
     rotation: np.ndarray
 
+    if TYPE_CHECKING:  # set in __init__, not dataclass fields
+        _half: tuple[float, float, float] = field(init=False)
+        _centre: tuple[float, float, float] = field(init=False)
+        _rows: tuple[tuple[float, float, float], ...] = field(init=False)
+
     def __init__(
         self,
-        centre,
-        half_sizes,
+        centre: ArrayLike,
+        half_sizes: ArrayLike,
         stiffness: float = 700.0,
         damping: float = 0.0,
         friction: float = 0.0,
-        rotation=None,
+        rotation: ArrayLike | None = None,
         name: str = "box",
     ) -> None:
         c = as_vector(centre, 3, "centre").copy()
@@ -216,7 +232,7 @@ class Box(Shape):
             object.__setattr__(self, key, number)
         object.__setattr__(self, "name", str(name))
 
-    def support_values(self, x):
+    def support_values(self, x: Sequence[float]):
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = self._rows
         c0, c1, c2 = self._centre
         e0, e1, e2 = x[0] - c0, x[1] - c1, x[2] - c2
@@ -285,7 +301,7 @@ class Fixture:
         return F * (self.max_force / norm) if norm > self.max_force else F
 
 
-def _fixture_material(stiffness, damping, max_force) -> tuple[float, float, float]:
+def _fixture_material(stiffness: float, damping: float, max_force: float) -> tuple[float, float, float]:
     k, b, _ = _material(stiffness, damping, 0.0)
     cap = as_positive(max_force, "max_force")
     return k, b, cap
@@ -300,8 +316,8 @@ class GuidanceLine(Fixture):
 
     def __init__(
         self,
-        point,
-        direction,
+        point: ArrayLike,
+        direction: ArrayLike,
         stiffness: float = 200.0,
         damping: float = 0.0,
         max_force: float = 1.0,
@@ -318,7 +334,7 @@ class GuidanceLine(Fixture):
             object.__setattr__(self, key, number)
         object.__setattr__(self, "name", str(name))
 
-    def nearest(self, x):
+    def nearest(self, x: np.ndarray):
         t = self.direction
         return self.point + float((x - self.point) @ t) * t, t
 
@@ -331,7 +347,7 @@ class GuidancePath(Fixture):
 
     def __init__(
         self,
-        points,
+        points: ArrayLike,
         stiffness: float = 200.0,
         damping: float = 0.0,
         max_force: float = 1.0,
@@ -353,7 +369,7 @@ class GuidancePath(Fixture):
             object.__setattr__(self, key, number)
         object.__setattr__(self, "name", str(name))
 
-    def nearest(self, x):
+    def nearest(self, x: np.ndarray):
         a, b = self.points[:-1], self.points[1:]
         ab = b - a
         s = np.clip(np.einsum("ij,ij->i", x - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
@@ -370,7 +386,7 @@ class Scene:
             ``GuidancePath`` (fixtures), at most :data:`MAX_ITEMS`.
     """
 
-    def __init__(self, items=()) -> None:
+    def __init__(self, items: Iterable[Shape | Fixture] = ()) -> None:
         items = list(items)
         if len(items) > MAX_ITEMS:
             raise InputError(f"at most {MAX_ITEMS} shapes and fixtures, got {len(items)}", field="items")
@@ -380,7 +396,7 @@ class Scene:
         self.shapes: tuple[Shape, ...] = tuple(i for i in items if isinstance(i, Shape))
         self.fixtures: tuple[Fixture, ...] = tuple(i for i in items if isinstance(i, Fixture))
 
-    def signed_distance(self, x) -> float:
+    def signed_distance(self, x: ArrayLike) -> float:
         """Distance of x from the nearest shape [m] (negative inside one; inf with no shapes)."""
         x = as_vector(x, 3, "x")
         return min((s.support(x)[2] for s in self.shapes), default=math.inf)
