@@ -43,6 +43,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import InputError, SolverError
 from .ik.limits import LinearJointLimit
@@ -144,7 +145,7 @@ def _check_options(force_on: str, solver: object, tol: object) -> float:
     return as_positive(tol, "tol")
 
 
-def _request(robot: Robot, q, F, force_on: str) -> tuple[np.ndarray, np.ndarray]:
+def _request(robot: Robot, q: ArrayLike, F: ArrayLike, force_on: str) -> tuple[np.ndarray, np.ndarray]:
     """(q, the force on the environment) as float vectors of the right lengths (finiteness is
     checked on the efforts, :func:`_check_request`)."""
     if not (type(q) is np.ndarray and q.dtype == np.float64 and q.shape == (robot.dof,)):
@@ -167,7 +168,7 @@ def _check_request(robot: Robot, q: np.ndarray, F: np.ndarray, tau_sum: float, f
         )
 
 
-def _rows(robot: Robot, constraints) -> EffortRows:
+def _rows(robot: Robot, constraints: Sequence[LinearJointLimit] | None) -> EffortRows:
     """The rows to keep: the effort limits (made once per robot), then the constraints'."""
     if constraints is None:
         return robot.memo.get(("effort_rows",), lambda: EffortRows.of(robot, []))
@@ -185,7 +186,9 @@ def _free_force(J: np.ndarray, F: np.ndarray, ratio: float, tol: float) -> np.nd
     return lost @ (lost.T @ F)
 
 
-def _nearest(ws: Workspace, rows: EffortRows, J, g, F, w, solver: str) -> np.ndarray:
+def _nearest(
+    ws: Workspace, rows: EffortRows, J: np.ndarray, g: np.ndarray, F: np.ndarray, w: np.ndarray, solver: str
+) -> np.ndarray:
     """The nearest achievable force; from far away, projected again from its last answer until
     the efforts are within 1e-10 of the rows (round-off of the projection)."""
     project = (
@@ -201,7 +204,9 @@ def _nearest(ws: Workspace, rows: EffortRows, J, g, F, w, solver: str) -> np.nda
     return force
 
 
-def _settle(rows: EffortRows, J, g, force, tau: np.ndarray, slack: float) -> bool:
+def _settle(
+    rows: EffortRows, J: np.ndarray, g: np.ndarray, force: np.ndarray, tau: np.ndarray, slack: float
+) -> bool:
     """Whether the efforts τ of ``force`` are within the rows (False only for a slack beyond
     round-off: gravity alone breaks them); if so τ is put on the limits it crosses by
     round-off (in place).
@@ -237,7 +242,9 @@ class _Statics:
     gravity_ok: bool
 
 
-def _saturated(ws: Workspace, rows: EffortRows, s: _Statics, keep_direction: bool, weights, solver: str):
+def _saturated(
+    ws: Workspace, rows: EffortRows, s: _Statics, keep_direction: bool, weights: ArrayLike | None, solver: str
+):
     """The allocation when the request needs more than the rows allow (see the module docstring)."""
     J = ws.J.copy()
     w = _ONES3 if weights is None else _weights(weights)
@@ -266,9 +273,9 @@ def _saturated(ws: Workspace, rows: EffortRows, s: _Statics, keep_direction: boo
 
 def allocate_force(
     robot: Robot,
-    q,
-    F,
-    weights=None,
+    q: ArrayLike,
+    F: ArrayLike,
+    weights: ArrayLike | None = None,
     force_on: str = "environment",
     tol: float = DEFAULT_TOL,
     solver: str = "auto",
@@ -326,19 +333,19 @@ def allocate_force(
     )
 
 
-def _weights(weights) -> np.ndarray:
+def _weights(weights: ArrayLike | None) -> np.ndarray:
     w = as_vector(weights, 3, "weights")
     if np.any(w <= 0):
         raise InputError(f"weights must be > 0, got {w}", field="weights")
     return w
 
 
-def gravity_compensation(robot: Robot, q) -> ForceResult:
+def gravity_compensation(robot: Robot, q: ArrayLike) -> ForceResult:
     """Efforts that hold the arm still against gravity, τ = g(q) (sheet PHANTOM Q5, RRPR Q9–Q10)."""
     return allocate_force(robot, q, np.zeros(3))
 
 
-def contact_torques(robot: Robot, q, F_env_on_robot) -> np.ndarray:
+def contact_torques(robot: Robot, q: ArrayLike, F_env_on_robot: ArrayLike) -> np.ndarray:
     """The sheet's contact form, τ = g(q) − Jᵀ F_env→robot, without limits [N·m or N]."""
     q = as_vector(q, robot.dof, "q")
     F = as_vector(F_env_on_robot, 3, "F_env_on_robot")

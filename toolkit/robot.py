@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .cache import compile_function
 from .closed_form import ClosedForm, PoseClosedForm, detect, family, target_of
@@ -204,7 +205,7 @@ class Robot:
         links), then ``tool``."""
         return list(self.casadi.frame_names)
 
-    def frame(self, name: str, q) -> np.ndarray:
+    def frame(self, name: str, q: ArrayLike) -> np.ndarray:
         """``T_world_<name>`` (4 × 4) of a named frame at joint values ``q``.
 
         Raises:
@@ -240,15 +241,15 @@ class Robot:
         f.evaluate()
         return f.outputs[0].copy()
 
-    def fk(self, q) -> np.ndarray:
+    def fk(self, q: ArrayLike) -> np.ndarray:
         """``T_world_tool`` (4 × 4) at joint values ``q``."""
         return self._eval("fk", self._q(q))
 
-    def position(self, q) -> np.ndarray:
+    def position(self, q: ArrayLike) -> np.ndarray:
         """Tool point in world axes, shape (3,) [m]."""
         return self._eval("position", self._q(q)).reshape(3)
 
-    def jacobian(self, q, method: str = "analytic") -> np.ndarray:
+    def jacobian(self, q: ArrayLike, method: str = "analytic") -> np.ndarray:
         """Position Jacobian of the tool point in world axes, (3, dof).
 
         Args:
@@ -262,20 +263,20 @@ class Robot:
             return self._eval(self.casadi.jacobian_geometric.name(), self._q(q))
         raise InputError(f"unknown method {method!r} (use 'analytic' or 'geometric')", field="method")
 
-    def jacobian_pose(self, q) -> np.ndarray:
+    def jacobian_pose(self, q: ArrayLike) -> np.ndarray:
         """Jacobian of the tool frame, (6, dof): the tool point's velocity then the angular
         velocity, both in world axes (Pinocchio's ``LOCAL_WORLD_ALIGNED``) [m/rad, rad/rad or m/m]."""
         return self._eval("jacobian_pose", self._q(q))
 
-    def gravity(self, q) -> np.ndarray:
+    def gravity(self, q: ArrayLike) -> np.ndarray:
         """Gravity torques ``g(q) = ∂V/∂q``, shape (dof,) [N·m or N]."""
         return self._eval("gravity", self._q(q)).reshape(self.dof)
 
-    def com_positions(self, q) -> np.ndarray:
+    def com_positions(self, q: ArrayLike) -> np.ndarray:
         """Each body's centre of mass in world axes, (bodies, 3) [m]."""
         return self._eval("com_positions", self._q(q)).T.copy()
 
-    def frames(self, q) -> list[np.ndarray]:
+    def frames(self, q: ArrayLike) -> list[np.ndarray]:
         """The frames to draw the arm, in world, 4 × 4 each: for each joint k its frame, z along its
         axis and origin on it, then the tool frame (dof + 1 frames). For standard DH these are the
         DH frames 0..n; for modified DH, frames 1..n (turned by their joint) and the tool; any
@@ -283,7 +284,7 @@ class Robot:
         stacked = self._eval("frames", self._q(q))
         return [stacked[:, 4 * i : 4 * i + 4] for i in range(self.dof + 1)]
 
-    def within_limits(self, q, tol: float = 0.0) -> bool:
+    def within_limits(self, q: ArrayLike, tol: float = 0.0) -> bool:
         """Whether ``lower − tol ≤ q ≤ upper + tol`` and every joint constraint holds within ``tol``."""
         q = self._q(q)
         if not (type(tol) is float and 0.0 <= tol < math.inf):
@@ -294,7 +295,7 @@ class Robot:
         return all(c.violation(self, q) <= tol for c in self.joint_constraints)
 
     # -- closed-form inverse kinematics ------------------------------------------------
-    def ik(self, target, q_hint=None) -> list[np.ndarray]:
+    def ik(self, target: ArrayLike, q_hint: ArrayLike | None = None) -> list[np.ndarray]:
         """Every closed-form solution within the joint limits: of ``position(q) = p`` for a family
         of the tool point, of ``fk(q) = T`` for a family of the tool pose (:attr:`closed_form_target`).
 
@@ -453,7 +454,7 @@ class Robot:
 
         return build_pinocchio(self.description)
 
-    def distances(self, q, pairs="self"):
+    def distances(self, q: ArrayLike, pairs: object = "self"):
         """Distances and witness points of geometry pairs at ``q``, through Pinocchio's geometry
         model and coal (:mod:`toolkit.geometry.scene`).
 
@@ -480,7 +481,7 @@ class Robot:
         return to_urdf(self.description)
 
 
-def _read_only(values) -> np.ndarray:
+def _read_only(values: ArrayLike) -> np.ndarray:
     array = np.array(values, dtype=float)
     array.setflags(write=False)
     return array

@@ -19,6 +19,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..chain import axis_alignment
 from ..errors import InputError
@@ -91,7 +92,7 @@ class Sphere(Obstacle):
     kind = "sphere"
     radius = Parameter(_positive("radius"), "Radius [m].", compiled=False)
 
-    def __init__(self, radius: float, pose=(0.0, 0.0, 0.0), name: str | None = None) -> None:
+    def __init__(self, radius: float, pose: ArrayLike = (0.0, 0.0, 0.0), name: str | None = None) -> None:
         self.radius, self.pose = radius, pose
         self.name = name or "sphere"
         self._seal()
@@ -114,7 +115,9 @@ class Box(Obstacle):
         lambda owner, v: _positive_vector(v, "half_sizes"), "Half-sizes along x, y, z [m].", compiled=False
     )
 
-    def __init__(self, half_sizes, pose=(0.0, 0.0, 0.0), name: str | None = None) -> None:
+    def __init__(
+        self, half_sizes: ArrayLike, pose: ArrayLike = (0.0, 0.0, 0.0), name: str | None = None
+    ) -> None:
         self.half_sizes, self.pose = half_sizes, pose
         self.name = name or "box"
         self._seal()
@@ -138,7 +141,9 @@ class Capsule(Obstacle):
         lambda owner, v: as_positive(v, "length", allow_zero=True), "Segment length [m].", compiled=False
     )
 
-    def __init__(self, radius: float, length: float, pose=(0.0, 0.0, 0.0), name: str | None = None) -> None:
+    def __init__(
+        self, radius: float, length: float, pose: ArrayLike = (0.0, 0.0, 0.0), name: str | None = None
+    ) -> None:
         self.radius, self.length, self.pose = radius, length, pose
         self.name = name or "capsule"
         self._seal()
@@ -153,7 +158,7 @@ class Capsule(Obstacle):
         return self.radius + 0.5 * self.length
 
 
-def _unit(owner, value) -> np.ndarray:
+def _unit(owner: Plane, value: ArrayLike) -> np.ndarray:
     n = as_vector(value, 3, "normal")
     norm = float(np.linalg.norm(n))
     if norm == 0:
@@ -161,7 +166,7 @@ def _unit(owner, value) -> np.ndarray:
     return n / norm
 
 
-def _offset(owner, value) -> float:
+def _offset(owner: Plane, value: float) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise InputError(f"expected a finite number, got {value!r}", field="offset")
     return float(value)
@@ -178,7 +183,9 @@ class Plane(Obstacle):
     normal = Parameter(_unit, "Outward unit normal of the free side, world axes.", compiled=False)
     offset = Parameter(_offset, "Offset of the surface along the unit normal [m].", compiled=False)
 
-    def __init__(self, normal=(0.0, 0.0, 1.0), offset: float = 0.0, name: str | None = None) -> None:
+    def __init__(
+        self, normal: ArrayLike = (0.0, 0.0, 1.0), offset: float = 0.0, name: str | None = None
+    ) -> None:
         length = float(np.linalg.norm(as_vector(normal, 3, "normal")))
         self.normal = normal
         self.offset = _offset(self, offset) / (length or 1.0)
@@ -202,14 +209,14 @@ class Plane(Obstacle):
         return math.inf
 
 
-def _positive_vector(value, name: str) -> np.ndarray:
+def _positive_vector(value: ArrayLike, name: str) -> np.ndarray:
     v = as_vector(value, 3, name)
     if np.any(v <= 0):
         raise InputError(f"each entry must be > 0, got {v.tolist()}", field=name)
     return v
 
 
-def mesh_arrays(vertices, faces) -> tuple[np.ndarray, np.ndarray]:
+def mesh_arrays(vertices: ArrayLike, faces: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """(vertices (m, 3) float, faces (k, 3) int) checked: finite vertices, faces indexing them.
 
     Raises:
@@ -259,7 +266,13 @@ class Mesh(Obstacle):
 
     kind = "mesh"
 
-    def __init__(self, source, pose=(0.0, 0.0, 0.0), scale: float = 1.0, name: str | None = None) -> None:
+    def __init__(
+        self,
+        source: str | Path | tuple[ArrayLike, ArrayLike],
+        pose: ArrayLike = (0.0, 0.0, 0.0),
+        scale: float = 1.0,
+        name: str | None = None,
+    ) -> None:
         scale = as_positive(scale, "scale")
         if isinstance(source, (str, Path)):
             self.vertices, self.faces = read_mesh(source, scale)

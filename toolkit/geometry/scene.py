@@ -21,10 +21,12 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
 
 import coal
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from ..cache import ENGINES
 from ..errors import InputError
@@ -33,6 +35,39 @@ from ..ik.parameters import GENERATION
 from .obstacles import Obstacle
 from .spec import CollisionGeometry, LinkShape
 from .urdf_collision import urdf_collision
+
+if TYPE_CHECKING:
+    from ..description import RobotDescription
+    from ..fast import Memo
+
+
+class SceneRobot(Protocol):
+    """What a collision scene reads of its robot (a :class:`~toolkit.robot.Robot`, which
+    imports this module: hence a protocol)."""
+
+    @property
+    def description(self) -> RobotDescription:
+        """The robot file's contents."""
+
+    @property
+    def memo(self) -> Memo:
+        """Objects built once per robot, by key."""
+
+    @property
+    def identity(self) -> int:
+        """A number of this robot object, unique in the process."""
+
+    @property
+    def frame_names(self) -> list[str]:
+        """The frames a task may name."""
+
+    @property
+    def joint_names(self) -> list[str]:
+        """The chain's joints, in order."""
+
+    def pinocchio(self) -> pin.Model:
+        """A new Pinocchio model of the same file."""
+
 
 GJK_TOLERANCE = 1e-12
 """coal's GJK tolerance for the pairs it solves iteratively (box, cylinder, mesh) [m]: the
@@ -75,7 +110,7 @@ class Distances:
         return "\n".join(lines) if lines else "(no pairs)"
 
 
-def robot_shapes(robot) -> CollisionGeometry:
+def robot_shapes(robot: SceneRobot) -> CollisionGeometry:
     """The robot's collision shapes: its file's ``collision:`` section, else (a URDF robot) its
     URDF's ``<collision>`` elements; read once per robot."""
 
@@ -91,7 +126,7 @@ def robot_shapes(robot) -> CollisionGeometry:
     return robot.memo.get(("collision_shapes",), read)
 
 
-def _link_placement(robot, link: str) -> tuple[int, np.ndarray]:
+def _link_placement(robot: SceneRobot, link: str) -> tuple[int, np.ndarray]:
     """(chain index, link frame in that chain link's frame, 4 × 4) of a named frame; chain link
     0 is the world (its placement then includes the base)."""
     desc = robot.description
@@ -102,7 +137,7 @@ def _link_placement(robot, link: str) -> tuple[int, np.ndarray]:
     return frame.joint, (desc.base @ placement if frame.joint == 0 else placement)
 
 
-def link_geometries(robot) -> dict[str, list[Geometry]]:
+def link_geometries(robot: SceneRobot) -> dict[str, list[Geometry]]:
     """The robot's shapes as :class:`Geometry` objects, by link (in the file's order; a link's
     second shape is named ``link/1``, and so on), built once per robot."""
 
@@ -118,7 +153,7 @@ def link_geometries(robot) -> dict[str, list[Geometry]]:
     return robot.memo.get(("link_geometries",), build)
 
 
-def _side(robot, item, where: str) -> list[Geometry]:
+def _side(robot: SceneRobot, item: object, where: str) -> list[Geometry]:
     """The geometries of one side of a pair."""
     links = link_geometries(robot)
     if isinstance(item, Obstacle):
@@ -137,11 +172,11 @@ def _side(robot, item, where: str) -> list[Geometry]:
     raise InputError(f"expected a link name, an obstacle or 'robot', got {item!r}", field=where)
 
 
-def _ignored(robot) -> set[frozenset]:
+def _ignored(robot: SceneRobot) -> set[frozenset]:
     return {frozenset(pair) for pair in robot_shapes(robot).ignore}
 
 
-def _self_pairs(robot) -> list[tuple[Geometry, Geometry]]:
+def _self_pairs(robot: SceneRobot) -> list[tuple[Geometry, Geometry]]:
     """Every pair of shapes on links neither adjacent nor on one chain link, nor ignored by the file."""
     shapes = [g for items in link_geometries(robot).values() for g in items]
     ignored = _ignored(robot)
@@ -153,7 +188,7 @@ def _self_pairs(robot) -> list[tuple[Geometry, Geometry]]:
     ]
 
 
-def expand_pairs(robot, pairs) -> list[tuple[Geometry, Geometry]]:
+def expand_pairs(robot: SceneRobot, pairs: object) -> list[tuple[Geometry, Geometry]]:
     """The geometry pairs of a pair list (see the module docstring), each once, in order.
 
     Raises:
@@ -184,7 +219,7 @@ def expand_pairs(robot, pairs) -> list[tuple[Geometry, Geometry]]:
     return out
 
 
-def _explicit(robot, entry, where: str) -> list[tuple[Geometry, Geometry]]:
+def _explicit(robot: SceneRobot, entry: Sequence[object], where: str) -> list[tuple[Geometry, Geometry]]:
     """The geometry pairs of one (A, B) entry, refusing pairs that always touch or mean nothing."""
     A, B = _side(robot, entry[0], f"{where}[0]"), _side(robot, entry[1], f"{where}[1]")
     named = all(isinstance(e, str) and e != "robot" for e in entry)  # two links, by name
@@ -265,7 +300,7 @@ class CollisionScene:
         chains: (k, 2) the chain link of each side (0: the world).
     """
 
-    def __init__(self, robot, pairs, moving_only: bool = False) -> None:
+    def __init__(self, robot: SceneRobot, pairs: object, moving_only: bool = False) -> None:
         self.robot = robot
         self.pairs = expand_pairs(robot, pairs)
         if moving_only:  # a constraint's pairs: the base against an obstacle is the same at every q
@@ -322,7 +357,7 @@ class CollisionScene:
         pin.computeDistances(self.model, s.data, s.geometry_model, s.geometry_data, q)
         return s.results
 
-    def distances(self, q) -> Distances:
+    def distances(self, q: ArrayLike) -> Distances:
         """:class:`Distances` of every pair at q (new arrays)."""
         results = self.query(np.array(q, dtype=float))
         k = len(results)
@@ -335,13 +370,13 @@ class CollisionScene:
         )
         return out
 
-    def closest(self, q) -> float:
+    def closest(self, q: ArrayLike) -> float:
         """The smallest distance of the pairs at q [m] (inf without pairs)."""
         results = self.query(np.array(q, dtype=float))
         return min((r.min_distance for r in results), default=math.inf)
 
 
-def _key(item) -> object:
+def _key(item: object) -> object:
     """A hashable key of a pair list (obstacles by identity: a scene holds them)."""
     if isinstance(item, Obstacle):
         return ("obstacle", id(item))
@@ -352,7 +387,7 @@ def _key(item) -> object:
     return ("other", repr(item))
 
 
-def scene_for(robot, pairs, moving_only: bool = False) -> CollisionScene:
+def scene_for(robot: SceneRobot, pairs: object, moving_only: bool = False) -> CollisionScene:
     """The :class:`CollisionScene` of ``pairs`` on ``robot``, built once per robot and pair list
     and held in the process's bounded engine cache (new obstacle objects do not pile up);
     ``moving_only``: without the pairs no joint moves (a constraint's: see CollisionScene)."""

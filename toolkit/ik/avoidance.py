@@ -49,6 +49,7 @@ from .parameters import Parameter
 from .tasks import Arm, NumericArm
 
 if TYPE_CHECKING:
+    from ..geometry.scene import SceneRobot
     from ..robot import Robot
 
 MAX_PAIRS = 64
@@ -145,7 +146,8 @@ class CollisionAvoidance(Constraint):
         if scene is None:
             from ..geometry.scene import scene_for  # noqa: PLC0415 - coal on use: `import toolkit` stays light
 
-            scene = self._scenes[robot.identity] = scene_for(robot, self._pairs, moving_only=True)
+            arm = cast("SceneRobot", robot)  # a constraint is bound to a Robot (NumericArm is its protocol)
+            scene = self._scenes[robot.identity] = scene_for(arm, self._pairs, moving_only=True)
         return scene
 
     def fill(self, robot: NumericArm, q: np.ndarray, out: np.ndarray) -> int:

@@ -17,7 +17,9 @@ SLACK_PENALTY = 1e6
 _EPS = float(np.finfo(float).eps)
 
 
-def nearest_python(ws: Workspace, rows: EffortRows, J, g, F, w, solver: str) -> np.ndarray:
+def nearest_python(
+    ws: Workspace, rows: EffortRows, J: np.ndarray, g: np.ndarray, F: np.ndarray, w: np.ndarray, solver: str
+) -> np.ndarray:
     """The nearest-force QP by a Python-side solver. Its cost is divided by
     ``max(1, ‖F‖/force_scale)`` so that the multipliers, and with them the stopping test, stay
     of the order of the feasible set's forces however far F is; ProxSuite's answer is polished
@@ -40,7 +42,9 @@ def nearest_python(ws: Workspace, rows: EffortRows, J, g, F, w, solver: str) -> 
     return polish(C, rows.lower - Rg, rows.upper - Rg, F, w, x, qp.multipliers)
 
 
-def nearest_with_slack(ws: Workspace, rows: EffortRows, J, g, F, w) -> tuple[np.ndarray, float]:
+def nearest_with_slack(
+    ws: Workspace, rows: EffortRows, J: np.ndarray, g: np.ndarray, F: np.ndarray, w: np.ndarray
+) -> tuple[np.ndarray, float]:
     """When gravity alone breaks a row: the nearest compromise (DAQP, a slack per row at the
     exact penalty) and its largest slack."""
     k, m = rows.k, 3 + rows.k
@@ -58,7 +62,15 @@ def nearest_with_slack(ws: Workspace, rows: EffortRows, J, g, F, w) -> tuple[np.
     return x[:3].copy(), float(np.max(x[3:]))
 
 
-def polish(C, lower, upper, F, w, x, z) -> np.ndarray:
+def polish(
+    C: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    F: np.ndarray,
+    w: np.ndarray,
+    x: np.ndarray,
+    z: np.ndarray,
+) -> np.ndarray:
     """The exact optimum on ProxSuite's active set (ProxSuite's own is 1e-7-accurate):
     ``F* = F − W⁻¹A (Aᵀ W⁻¹ A)⁻¹ (Aᵀ F − b)`` with A the active rows of C (as columns).
 
