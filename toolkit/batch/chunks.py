@@ -22,7 +22,7 @@ import math
 import os
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
-from typing import TypeVar
+from typing import TYPE_CHECKING, TypeVar
 
 import casadi as ca
 import numpy as np
@@ -31,6 +31,9 @@ from ..cache import ENGINES, CompiledFunction, compile_function
 from ..errors import InputError
 from ..fast import PerThread, PerThreadFunction, function_buffer
 from ..validation import as_count, as_number_array
+
+if TYPE_CHECKING:
+    from ..robot import Robot
 
 T = TypeVar("T")
 
@@ -230,7 +233,7 @@ class _RawBuffer:
             self.buffer, self.trigger = function_buffer(self.handle.function)
 
 
-def mapped(robot, key: object, function: Callable[[], ca.Function], chunk: int, compiled: bool):
+def mapped(robot: Robot, key: object, function: Callable[[], ca.Function], chunk: int, compiled: bool):
     """The robot's :class:`MappedFunction` of ``function()`` by ``key``, built once (``robot.memo``)."""
     return robot.memo.get(
         ("batch_mapped", key, chunk, compiled), lambda: MappedFunction(function(), chunk, compiled)

@@ -14,6 +14,7 @@ joint limits (and the file's coupled limits), in chunks.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..robot import Robot
 from ..validation import as_count
@@ -53,7 +54,7 @@ def _dexterity_task(robot: Robot, q: np.ndarray, compiled: bool) -> dict:
 
 def dexterity_map(
     robot: Robot,
-    q,
+    q: ArrayLike,
     *,
     workers: int | None = None,
     client: object = None,

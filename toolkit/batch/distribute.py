@@ -112,14 +112,23 @@ def run_tasks(
         yield from _counted(_on_dask(opened, robot, task, count, arguments, window), count, progress)
 
 
-def _counted(results: Iterator[Any], count: int, progress) -> Iterator[Any]:
+def _counted(
+    results: Iterator[Any], count: int, progress: Callable[[int, int], None] | None
+) -> Iterator[Any]:
     for done, result in enumerate(results, start=1):
         if progress is not None:
             progress(done, count)
         yield result
 
 
-def _on_dask(client, robot: Robot, task, count: int, arguments, window: int | None) -> Iterator[Any]:
+def _on_dask(
+    client: Any,
+    robot: Robot,
+    task: Callable[..., Any],
+    count: int,
+    arguments: Callable[[int], tuple],
+    window: int | None,
+) -> Iterator[Any]:
     payload = client.scatter(payload_of(robot), broadcast=True)
     n_workers = max(1, len(client.scheduler_info().get("workers", {})))
     window = max(1, window or 2 * n_workers)

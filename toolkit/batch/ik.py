@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
 from ..ik.solve import DEFAULT_MAX_ITERATIONS, DEFAULT_RESTARTS, MAX_ITERATIONS, MAX_RESTARTS, solve_ik
@@ -78,7 +79,9 @@ class IKBatchResult:
         )
 
 
-def _stragglers(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict, out: dict, rows) -> None:
+def _stragglers(
+    robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict, out: dict, rows: np.ndarray
+) -> None:
     """``solve_ik`` itself for ``rows`` (same escapes, restarts and statuses), into ``out``."""
     keys = ("tol", "max_iterations", "solver", "use_closed_form", "restarts", "compiled", "tol_rotation")
     for k in np.flatnonzero(rows):
@@ -127,15 +130,15 @@ def _shape(value: Any) -> tuple[int, ...]:
         return ()
 
 
-def _as_targets(targets, budget: int) -> np.ndarray:
+def _as_targets(targets: ArrayLike, budget: int) -> np.ndarray:
     width = (4, 4) if len(_shape(targets)) == 3 else 3
     return as_rows(targets, width, "targets", budget)
 
 
 def solve_ik_batch(
     robot: Robot,
-    targets,
-    q0s=None,
+    targets: ArrayLike,
+    q0s: ArrayLike | None = None,
     client: object = None,
     *,
     tol: float = 1e-9,
@@ -197,7 +200,7 @@ def solve_ik_batch(
     return IKBatchResult(**out) if out else _empty(robot)
 
 
-def _starts(robot: Robot, q0s, n: int, budget: int) -> np.ndarray:
+def _starts(robot: Robot, q0s: ArrayLike | None, n: int, budget: int) -> np.ndarray:
     """The starts (n, dof): the middle of the limits, one start for all, or one per target (their
     row count checked against the memory budget before any copy)."""
     if q0s is None:
@@ -210,7 +213,9 @@ def _starts(robot: Robot, q0s, n: int, budget: int) -> np.ndarray:
     return q0
 
 
-def _say_refused(robot: Robot, targets, q0, options: dict, refused: np.ndarray) -> None:
+def _say_refused(
+    robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict, refused: np.ndarray
+) -> None:
     """For the first refused row, what solve_ik says of it, with the row's index."""
     if refused.any():
         k = int(np.flatnonzero(refused)[0])

@@ -32,7 +32,7 @@ from ..ik.solve.strategies import MAX_NULL_ESCAPES, closed_form_proves_unreachab
 from ..ik.tasks import ROTATION_TOL, PoseTask
 from ..reach import reach_shell
 from ..robot import Robot
-from .chunks import shared_mapped
+from .chunks import MappedFunction, shared_mapped
 from .kinematics import evaluate_rows
 from .restarts import closed_form_restarts
 
@@ -84,7 +84,7 @@ def flat_targets(problem: Problem, poses: np.ndarray) -> np.ndarray:
     return flat
 
 
-def ladder(functions, *inputs: np.ndarray) -> list[np.ndarray]:
+def ladder(functions: Sequence[MappedFunction], *inputs: np.ndarray) -> list[np.ndarray]:
     """Rows through full chunks of the larger map, the rest through the smaller (less padding)."""
     big, small = functions
     n = inputs[0].shape[0]
@@ -109,7 +109,14 @@ class Iterates:
         nan = np.nan
         return cls(np.full((n, dof), nan), np.full((n, m), nan), np.full(n, np.inf), np.full((n, 3), nan))
 
-    def set(self, rows: np.ndarray, q, errors, merit, position=None) -> None:
+    def set(
+        self,
+        rows: np.ndarray,
+        q: np.ndarray,
+        errors: np.ndarray,
+        merit: np.ndarray,
+        position: np.ndarray | None = None,
+    ) -> None:
         """Rows ``rows`` become these points (their tool point unknown unless given)."""
         self.q[rows], self.errors[rows], self.merit[rows] = q, errors, merit
         self.position[rows] = np.nan if position is None else position

@@ -13,9 +13,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
 from ..robot import Robot
@@ -121,7 +123,7 @@ def _like(value: np.ndarray, n: int) -> np.ndarray:
 
 def kinematics_batch(
     robot: Robot,
-    q,
+    q: ArrayLike,
     outputs: Sequence[str] | str = ("position", "jacobian"),
     *,
     workers: int | None = None,
@@ -177,16 +179,16 @@ def kinematics_batch(
     )
 
 
-def positions(robot: Robot, q, **options) -> np.ndarray:
+def positions(robot: Robot, q: ArrayLike, **options: Any) -> np.ndarray:
     """Tool points at every row of q, (N, 3) [m] (see :func:`kinematics_batch` for options)."""
     return kinematics_batch(robot, q, "position", **options)["position"]
 
 
-def jacobians(robot: Robot, q, **options) -> np.ndarray:
+def jacobians(robot: Robot, q: ArrayLike, **options: Any) -> np.ndarray:
     """Position Jacobians at every row of q, (N, 3, dof) (see :func:`kinematics_batch`)."""
     return kinematics_batch(robot, q, "jacobian", **options)["jacobian"]
 
 
-def gravities(robot: Robot, q, **options) -> np.ndarray:
+def gravities(robot: Robot, q: ArrayLike, **options: Any) -> np.ndarray:
     """Gravity torques at every row of q, (N, dof) [N·m or N] (see :func:`kinematics_batch`)."""
     return kinematics_batch(robot, q, "gravity", **options)["gravity"]

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from ..description import load_description
+from ..description import RobotDescription, load_description
 from ..errors import ToolkitError
 from ..robot import Robot
 from ..yamlio import load_yaml
@@ -99,7 +99,7 @@ def payload_of(robot: Robot) -> RobotPayload:
     return RobotPayload(entry, files, params, tool, limits, _fingerprint(robot))
 
 
-def _limited(desc, limits: dict[int, tuple[float, float]]):
+def _limited(desc: RobotDescription, limits: dict[int, tuple[float, float]]):
     joints = list(desc.joints)
     for k, (lower, upper) in limits.items():
         joints[k] = replace(joints[k], lower=float(lower), upper=float(upper))

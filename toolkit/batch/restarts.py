@@ -14,10 +14,13 @@ against Python's ``math``.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import casadi as ca
 import numpy as np
 
 from ..cache import CompiledFunction
+from ..ik.limits import Constraint
 from ..ik.qp import CONSTRAINT_TOL
 from ..robot import LIMIT_SNAP, Robot
 from .chunks import mapped
@@ -114,7 +117,11 @@ def _padded(found: list[list[np.ndarray]], dof: int) -> tuple[np.ndarray, np.nda
 
 
 def closed_form_restarts(
-    robot: Robot, targets: np.ndarray, starts: np.ndarray, constraints, compiled: bool = True
+    robot: Robot,
+    targets: np.ndarray,
+    starts: np.ndarray,
+    constraints: Sequence[Constraint],
+    compiled: bool = True,
 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`toolkit.ik.solve.closed_form_restart` for many targets: the closed-form solution
     holding every constraint that lies nearest to each start.

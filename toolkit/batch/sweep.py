@@ -36,12 +36,13 @@ from __future__ import annotations
 import csv
 import itertools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Annotated, Literal, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydantic import BaseModel, ConfigDict, Field, PlainValidator, StrictInt, StrictStr, ValidationError
 
 from ..description import first_error
@@ -298,7 +299,7 @@ def _known(robot: Robot, name: str, file: str) -> None:
     raise SweepFileError(f"unknown parameter (known: {known})", file=file, field=f"parameters.{name}")
 
 
-def _ranges_hold(robot: Robot, names, values, file: str) -> None:
+def _ranges_hold(robot: Robot, names: Sequence[str], values: Sequence[Sequence[float]], file: str) -> None:
     """Refuse joint ranges some design would invert (a lower bound above an upper one)."""
     for k, joint in enumerate(robot.joint_names):
         lows = values[names.index(f"{joint}.lower")] if f"{joint}.lower" in names else (robot.lower[k],)
@@ -313,7 +314,9 @@ def _ranges_hold(robot: Robot, names, values, file: str) -> None:
             )
 
 
-def design_payload(base: RobotPayload, robot: Robot, names, design) -> RobotPayload:
+def design_payload(
+    base: RobotPayload, robot: Robot, names: Sequence[str], design: Sequence[float]
+) -> RobotPayload:
     """The payload of one design: the base robot with these parameter values and joint ranges."""
     params = dict(base.params)
     limits = {k: (lo, up) for k, lo, up in base.limits}
@@ -333,7 +336,7 @@ def design_payload(base: RobotPayload, robot: Robot, names, design) -> RobotPayl
     )
 
 
-def box_points(box, points: int) -> np.ndarray:
+def box_points(box: Sequence[ArrayLike], points: int) -> np.ndarray:
     """The grid of ``points``³ points of a box (centre, half sizes) [m], (points³, 3)."""
     centre, half = np.asarray(box[0], float), np.asarray(box[1], float)
     axes = [np.linspace(c - h, c + h, points) if points > 1 else np.array([c]) for c, h in zip(centre, half)]
@@ -363,7 +366,7 @@ def box_isotropic_force(robot: Robot, points: np.ndarray) -> tuple[float, float]
 
 
 def _design_task(
-    _robot: Robot, base: RobotPayload, names, design, sweep_options: dict
+    _robot: Robot, base: RobotPayload, names: Sequence[str], design: Sequence[float], sweep_options: dict
 ) -> tuple[float, float]:
     """The criterion of one design, and its detail (coverage of the box, or samples kept)."""
     robot = robot_from(design_payload(base, _robot, names, design))
@@ -411,7 +414,7 @@ class SweepResult:
         unit = f" {UNITS[s.criterion]}" if UNITS[s.criterion] else ""
         b = self.best
 
-        def named(design) -> str:
+        def named(design: Sequence[float]) -> str:
             return ", ".join(f"{n} = {v:.5g}" for n, v in zip(s.names, design))
 
         ref_design, ref_value, _ = self.reference

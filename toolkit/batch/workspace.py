@@ -15,7 +15,7 @@ grow (voxels not yet hit) and over-counts the boundary by up to one voxel layer.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -210,7 +210,7 @@ class _Grid:
         return cls(centre - radius - voxel / 2, (n_side,) * 3, n_side**3, grid_bytes, task_bytes, window)
 
 
-def _accumulate(results, cells: int, dexterity: bool):
+def _accumulate(results: Iterable[tuple], cells: int, dexterity: bool):
     """The chunks' voxel counts (and best σ_min) summed into the grid: (counts, best or None,
     lower and upper corners of the points reached, points kept)."""
     counts_grid = np.zeros(cells, dtype=np.int64)
