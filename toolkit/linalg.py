@@ -14,22 +14,25 @@ to convergence, so that it compiles into straight-line code.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import casadi as ca
+
+from .aliases import Expr
 
 JACOBI_SWEEPS = 5
 """Cyclic Jacobi sweeps for matrices larger than 3 × 3 (quadratic convergence: five sweeps
 reach round-off for the 4 × 4 to 6 × 6 Gram matrices of arm Jacobians)."""
 
 
-def _sym2(M):
+def _sym2(M: Expr):
     a, b, d = M[0, 0], M[0, 1], M[1, 1]
     mean = (a + d) / 2
     radius = ca.sqrt(((a - d) / 2) ** 2 + b**2)
     return mean - radius, mean + radius
 
 
-def _sym3(M):
+def _sym3(M: Expr):
     p1 = M[0, 1] ** 2 + M[0, 2] ** 2 + M[1, 2] ** 2
     q = (M[0, 0] + M[1, 1] + M[2, 2]) / 3
     p2 = (M[0, 0] - q) ** 2 + (M[1, 1] - q) ** 2 + (M[2, 2] - q) ** 2 + 2 * p1
@@ -43,7 +46,7 @@ def _sym3(M):
     return smallest, largest
 
 
-def _jacobi(M):
+def _jacobi(M: Expr):
     n = M.shape[0]
     A = [[M[i, j] for j in range(n)] for i in range(n)]
     for _ in range(JACOBI_SWEEPS):
@@ -66,7 +69,7 @@ def _jacobi(M):
     return ca.mmin(diagonal), ca.mmax(diagonal)
 
 
-def extreme_eigenvalues(M):
+def extreme_eigenvalues(M: Expr):
     """(smallest, largest) eigenvalue of a symmetric CasADi matrix of any size."""
     n = M.shape[0]
     if n == 1:
@@ -78,15 +81,15 @@ def extreme_eigenvalues(M):
     return _jacobi(M)
 
 
-def eigenvalue_bounds(G):
+def eigenvalue_bounds(G: ca.SX):
     """(ℓ, u) with ℓ ≤ λ_min(G) and λ_max(G) ≤ u for a symmetric positive semi-definite G.
 
     ``u = tr G``; ``ℓ = 1/‖G⁻¹‖_F`` (‖G⁻¹‖₂ = 1/λ_min ≤ ‖G⁻¹‖_F ≤ √n/λ_min, so ℓ is within a
     factor √n of λ_min), G⁻¹ from its LDLᵀ factors; ℓ = 0 when a pivot is not positive (G
     singular to round-off)."""
     n = G.shape[0]
-    L = [[ca.SX(0.0)] * n for _ in range(n)]
-    d = []
+    L: list[list[Any]] = [[ca.SX(0.0)] * n for _ in range(n)]
+    d: list[Any] = []
     for j in range(n):
         dj = G[j, j] - sum((L[j][k] ** 2 * d[k] for k in range(j)), ca.SX(0.0))
         d.append(dj)
@@ -110,14 +113,14 @@ def eigenvalue_bounds(G):
     return lower, ca.trace(G)
 
 
-def singular_value_bounds(J):
+def singular_value_bounds(J: ca.SX):
     """(ℓ, u) with ℓ ≤ σ_min(J) and σ_max(J) ≤ u (:func:`eigenvalue_bounds` of the Gram matrix)."""
     m, n = J.shape
     lower, upper = eigenvalue_bounds(J @ J.T if m <= n else J.T @ J)
     return ca.sqrt(lower), ca.sqrt(ca.fmax(upper, 0.0))
 
 
-def singular_value_range(J):
+def singular_value_range(J: Expr):
     """(σ_min, σ_max) over the min(m, n) singular values of an m × n matrix (SX or MX)."""
     m, n = J.shape
     gram = J @ J.T if m <= n else J.T @ J
@@ -125,12 +128,12 @@ def singular_value_range(J):
     return ca.sqrt(ca.fmax(smallest, 0.0)), ca.sqrt(ca.fmax(largest, 0.0))
 
 
-def vee(S):
+def vee(S: Expr):
     """The vector of the skew-symmetric part of a 3 × 3 matrix: ``(S − Sᵀ)/2 = [ω]×``."""
     return ca.vertcat(S[2, 1] - S[1, 2], S[0, 2] - S[2, 0], S[1, 0] - S[0, 1]) / 2
 
 
-def rotation_log(M):
+def rotation_log(M: Expr):
     """The rotation vector ω of a rotation matrix M (``M = exp([ω]×)``, |ω| ≤ π) [rad].
 
     ``θ = atan2(‖vee(M)‖, (tr M − 1)/2)`` and ω = θ/sin θ · vee(M), with the series
@@ -151,8 +154,8 @@ def rotation_log(M):
     for k in range(3):
         ak = ca.sqrt(squares[k])
         safe = ca.if_else(ak > 1e-12, ak, 1.0)
-        axis = [B[k, j] / (one_minus_c * safe) if j != k else ak for j in range(3)]
-        axes.append(ca.vertcat(*axis))
+        entries = [B[k, j] / (one_minus_c * safe) if j != k else ak for j in range(3)]
+        axes.append(ca.vertcat(*entries))
     pick01 = ca.if_else(squares[0] >= squares[1], axes[0], axes[1])
     best01 = ca.fmax(squares[0], squares[1])
     axis = ca.if_else(best01 >= squares[2], pick01, axes[2])
@@ -161,7 +164,7 @@ def rotation_log(M):
     return ca.if_else(c < -0.99, near_pi, regular)
 
 
-def angular_jacobian(R, q):
+def angular_jacobian(R: Expr, q: Expr):
     """World-axes angular-velocity Jacobian (3 × n) of a rotation R(q): column i is
     ``vee(∂R/∂q_i · Rᵀ)``."""
     n = q.shape[0]

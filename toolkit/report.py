@@ -13,12 +13,18 @@ import base64
 import html
 import json
 import subprocess
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from . import plots
 from .errors import ToolkitError
 from .problem import JSON_VERSION, load_problem, problem_files, run_problem
 from .problem.order import sheet_order
+
+if TYPE_CHECKING:
+    from .problem.results import ProblemResult
+    from .viewer import Scene
 
 _STYLE = """
 body {font: 15px/1.45 system-ui, sans-serif; max-width: 1100px; margin: 2em auto; padding: 0 1em;
@@ -44,7 +50,7 @@ def _thumbnail(png: Path) -> Path:
     return jpg
 
 
-def _scene_files(result, figures: Path, scene, shots: bool) -> tuple[Path, Path | None]:
+def _scene_files(result: ProblemResult, figures: Path, scene: Scene, shots: bool) -> tuple[Path, Path | None]:
     """The problem's meshcat scene (drawn in ``scene``, cleared first) as a page linked to the
     folder's copy of meshcat's script and, when ``shots``, a thumbnail of its screenshot."""
     from .viewer import problem_scene, screenshot
@@ -66,7 +72,7 @@ def _data_uri(image: Path) -> str:
     return f"data:image/{kind};base64," + base64.b64encode(image.read_bytes()).decode("ascii")
 
 
-def _checks_summary(result) -> str:
+def _checks_summary(result: ProblemResult) -> str:
     if not result.checks:
         return "ran, no checks"
     return f"{sum(c.passed for c in result.checks)}/{len(result.checks)}"
@@ -75,7 +81,7 @@ def _checks_summary(result) -> str:
 def write_report(
     problems_path: str | Path,
     output: str | Path,
-    progress=None,
+    progress: Callable[[int, str], Any] | None = None,
     screenshots: bool | None = None,
     results: list | None = None,
 ) -> tuple[Path, int, int]:
@@ -120,7 +126,7 @@ def write_report(
     return out / "index.html", passed, len(written)
 
 
-def _answer_all(problems: list, results: list | None, figures: Path, shots: bool, bar) -> list[tuple]:
+def _answer_all(problems: list, results: list | None, figures: Path, shots: bool, bar: Any) -> list[tuple]:
     """Each problem run (or its result taken from ``results``), its figures and its scene
     written, in the sheet's order: (result, figures, scene page, thumbnail or None) each."""
     from .viewer import Scene
@@ -149,7 +155,7 @@ INTRO = (
 )
 
 
-def _write_markdown(out: Path, results, passed: int) -> None:
+def _write_markdown(out: Path, results: list[tuple], passed: int) -> None:
     lines = [
         "# toolkit report: the exercise sheet, answered by running files",
         "",
@@ -186,7 +192,7 @@ def _write_markdown(out: Path, results, passed: int) -> None:
     (out / "index.md").write_text("\n".join(lines) + "\n")
 
 
-def _write_html(out: Path, results, passed: int) -> None:
+def _write_html(out: Path, results: list[tuple], passed: int) -> None:
     e = html.escape
     body = [
         "<h1>toolkit report: the exercise sheet, answered by running files</h1>",

@@ -34,8 +34,10 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from itertools import combinations
+from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -197,16 +199,16 @@ def _exact(value: object) -> sp.Expr:
 
 
 def _algebra(P: dict[str, sp.Symbol]) -> Algebra:
-    def value(v):
+    def value(v: str | float):
         return _exact(evaluate(v, P, pi=sp.pi))
 
-    def angle(v):
+    def angle(v: str | float):
         return _exact_angle(evaluate(v, P, pi=sp.pi))
 
     return Algebra(value=value, cos_sin=lambda a: (sp.cos(a), sp.sin(a)), angle=angle)
 
 
-def _expand(T):
+def _expand(T: Sequence[Sequence[Any]]):
     return [[sp.expand(v) for v in row] for row in T]
 
 
@@ -277,7 +279,7 @@ def _undone(steps: tuple[Step, ...]) -> list[Step] | None:
     """The steps of a joint placement's inverse: reversed, each undone (None for a whole
     transform, ``M``)."""
 
-    def minus(arg):
+    def minus(arg: str | float):
         return f"-({arg})" if isinstance(arg, str) else -arg
 
     out: list[Step] = []
@@ -639,7 +641,7 @@ def _example(
     starts = np.vstack([(lo + hi) / 2, rng.uniform(lo, hi, size=(SEARCH_STARTS, robot.dof))])
     grid = np.linspace(0.0, 1.0, SEARCH_GRID)
 
-    def value(Q: np.ndarray, fun=f) -> np.ndarray:
+    def value(Q: np.ndarray, fun: Callable[..., Any] = f) -> np.ndarray:
         out = fun(*Q.T)
         return np.broadcast_to(np.asarray(out, dtype=float), (Q.shape[0],))
 
@@ -676,7 +678,7 @@ def _example(
     return None
 
 
-def _bisect(value, a: np.ndarray, b: np.ndarray, fa: float) -> np.ndarray:
+def _bisect(value: Callable[[np.ndarray], np.ndarray], a: np.ndarray, b: np.ndarray, fa: float) -> np.ndarray:
     for _ in range(80):
         m = (a + b) / 2
         fm = float(value(m[None, :])[0])
@@ -689,7 +691,7 @@ def _bisect(value, a: np.ndarray, b: np.ndarray, fa: float) -> np.ndarray:
     return (a + b) / 2
 
 
-def _golden(value, Q: np.ndarray, j: int) -> np.ndarray:
+def _golden(value: Callable[[np.ndarray], np.ndarray], Q: np.ndarray, j: int) -> np.ndarray:
     a = Q[max(j - 1, 0)].copy()
     b = Q[min(j + 1, len(Q) - 1)].copy()
     ratio = (math.sqrt(5) - 1) / 2

@@ -575,9 +575,7 @@ def scale_bar_length(robot: Robot) -> float:
     return round_below(_scale(robot) / 5)
 
 
-def _frame_camera(
-    scene: Scene, points: np.ndarray, direction: np.ndarray = VIEW, aspect: float = 1.0
-) -> None:
+def _frame_camera(scene: Scene, points: np.ndarray, direction: ArrayLike = VIEW, aspect: float = 1.0) -> None:
     """Aim the camera at the centre of the points' bounding box, along ``direction``, from the
     nearest distance at which every point is in the view (with a margin) of a window at least
     ``aspect`` times as wide as tall."""

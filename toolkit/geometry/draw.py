@@ -11,7 +11,10 @@ triangles.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..robot import Robot
 from ..viewer import (
@@ -33,18 +36,23 @@ from ..viewer import (
 )
 from .scene import CollisionScene
 
+if TYPE_CHECKING:
+    import coal
+    import meshcat
+    import pinocchio as pin
+
 SHAPE_COLOR, SHAPE_OPACITY = 0x3A7BD5, 0.35
 OBSTACLE_OPACITY = 0.55
 PLANE_SIDE = 0.6
 """Side of the square drawn for a plane obstacle [m]."""
 
 
-def _homogeneous(M) -> np.ndarray:
+def _homogeneous(M: pin.SE3) -> np.ndarray:
     """A pinocchio.SE3 as a 4 × 4 array."""
     return np.asarray(M.homogeneous)
 
 
-def placements(scene: CollisionScene, q) -> list[np.ndarray]:
+def placements(scene: CollisionScene, q: ArrayLike) -> list[np.ndarray]:
     """World ← shape transforms (4 × 4) of every geometry of ``scene`` at q, in its model's order,
     as coal sees them (Pinocchio's ``oMg``: a capsule's z along its segment)."""
     scene.query(np.asarray(q, dtype=float))
@@ -52,7 +60,9 @@ def placements(scene: CollisionScene, q) -> list[np.ndarray]:
     return [_homogeneous(data.oMg[i]) for i in range(len(data.oMg))]
 
 
-def _set_shape(node, geometry, color: int, opacity: float) -> None:
+def _set_shape(
+    node: meshcat.Visualizer, geometry: coal.CollisionGeometry, color: int, opacity: float
+) -> None:
     """Draw one coal geometry under ``node`` in its own frame (meshcat's cylinders lie along y)."""
     import coal  # noqa: PLC0415 - coal on use: `import toolkit` stays light
     import meshcat.geometry as g  # noqa: PLC0415 - meshcat on use
@@ -88,7 +98,9 @@ def _shift(z: float) -> np.ndarray:
     return T
 
 
-def draw_geometry(vis_scene: Scene, scene: CollisionScene, q, prefix: str = "collision") -> list[str]:
+def draw_geometry(
+    vis_scene: Scene, scene: CollisionScene, q: ArrayLike, prefix: str = "collision"
+) -> list[str]:
     """Draw every geometry of ``scene`` at q (robot shapes blue, obstacles orange, translucent),
     geometry i of its model at node ``prefix/i_NAME``; the node names, in the model's order."""
     objects = scene.geometry_model.geometryObjects
@@ -104,7 +116,7 @@ def draw_geometry(vis_scene: Scene, scene: CollisionScene, q, prefix: str = "col
     return names
 
 
-def _animate(vis_scene: Scene, robot: Robot, scene: CollisionScene, qs, names: list[str]) -> None:
+def _animate(vis_scene: Scene, robot: Robot, scene: CollisionScene, qs: np.ndarray, names: list[str]) -> None:
     """The arm and its shapes along ``qs``, played once, held at the end."""
     from meshcat.animation import Animation  # noqa: PLC0415 - meshcat on use
 
@@ -121,7 +133,13 @@ def _animate(vis_scene: Scene, robot: Robot, scene: CollisionScene, qs, names: l
 
 
 def avoidance_scene(
-    robot: Robot, qs, pairs, target=None, title: str = "", frames: int = 90, view_direction=None
+    robot: Robot,
+    qs: ArrayLike,
+    pairs: object,
+    target: ArrayLike | None = None,
+    title: str = "",
+    frames: int = 90,
+    view_direction: ArrayLike | None = None,
 ) -> Scene:
     """An arm's motion among obstacles (see the module docstring).
 

@@ -488,7 +488,7 @@ class Formulation:
         the step computes σ_min exactly. Always 1 without :attr:`bounds_sigma`."""
         if J_s is None or not self.bounds_sigma:
             return ca.DM(1.0)
-        floor, ceiling = singular_value_bounds(J_s)
+        floor, ceiling = singular_value_bounds(cast(ca.SX, J_s))  # SX: the bounds are written with SX
         margin = ca.logic_and(floor >= st["sigma_threshold"] * (1 + 1e-3), floor >= UNDAMPED_RATIO * ceiling)
         return ca.if_else(margin, 1.0, 0.0)
 
@@ -500,6 +500,7 @@ class Formulation:
     def _damping(self, J_s: Expr | None, primary: list[tuple[Expr, Expr]], st: dict):
         """(σ_min, σ_max, λ²): Chiaverini's damping in the differential IK, μ ‖e‖² in the full IK."""
         if primary and not self.settings.displacement:  # the full IK damps by its error, not by σ_min
+            assert J_s is not None  # the primary tasks' stacked Jacobian
             sigma_min, sigma_max = singular_value_range(J_s)
         else:
             sigma_min, sigma_max = ca.DM(0.0), ca.DM(0.0)

@@ -9,6 +9,7 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import ProblemFileError
 from ..expressions import ExpressionError, evaluate
@@ -23,7 +24,7 @@ _INDEXED = re.compile(r"\b[A-Za-z_][A-Za-z0-9_]*(?:\[\d+\])+")
 
 
 def _numpy_function(f: Callable, name: str) -> Callable:
-    def call(*args):
+    def call(*args: Any):
         with np.errstate(invalid="raise", divide="raise", over="raise"):
             try:
                 return f(*args)
@@ -33,7 +34,7 @@ def _numpy_function(f: Callable, name: str) -> Callable:
     return call
 
 
-def _matvec(A, x):
+def _matvec(A: ArrayLike, x: ArrayLike):
     return np.einsum("...ij,...j->...i", np.asarray(A, dtype=float), np.asarray(x, dtype=float))
 
 
@@ -130,7 +131,7 @@ def _quantity(problem: Problem, outcome: Outcome, quantity: str, where: str):
         ) from None
 
 
-def _leaves(value, where: str, problem: Problem) -> tuple[tuple[int, ...], list]:
+def _leaves(value: object, where: str, problem: Problem) -> tuple[tuple[int, ...], list]:
     """The shape of a nested list and its leaves in order; ragged lists are refused."""
     if not isinstance(value, list):
         return (), [value]
@@ -142,7 +143,7 @@ def _leaves(value, where: str, problem: Problem) -> tuple[tuple[int, ...], list]
     return (len(value), *inner), [leaf for _, leaves in parts for leaf in leaves]
 
 
-def resolve(problem: Problem, value, where: str, names: dict, strict: bool = False):
+def resolve(problem: Problem, value: object, where: str, names: dict, strict: bool = False):
     """Numbers and expressions → floats (lists → arrays), other strings and booleans as they are.
 
     A list whose entries are arrays (over servo ticks, say) becomes an array whose leading axes
@@ -183,7 +184,9 @@ def resolve(problem: Problem, value, where: str, names: dict, strict: bool = Fal
     )
 
 
-def _numeric(problem: Problem, actual, expected, quantity: str, where: str) -> tuple[np.ndarray, np.ndarray]:
+def _numeric(
+    problem: Problem, actual: object, expected: object, quantity: str, where: str
+) -> tuple[np.ndarray, np.ndarray]:
     try:
         a = np.asarray(actual, dtype=float)
         e = np.asarray(expected, dtype=float)
@@ -249,7 +252,7 @@ def _is_numeric(value: object) -> bool:
         return False
 
 
-def _contains(problem: Problem, actual, expected, spec: CheckSpec, where: str) -> bool:
+def _contains(problem: Problem, actual: object, expected: object, spec: CheckSpec, where: str) -> bool:
     """Whether a result (a list, an array or one value) holds ``expected``: a substring of one
     of its strings, a boolean among its booleans, or an array equal to one of its numeric items
     within ``tol``. A value of another type than every item is a mistake of the file."""
@@ -257,7 +260,7 @@ def _contains(problem: Problem, actual, expected, spec: CheckSpec, where: str) -
     if isinstance(expected, str):
         return any(isinstance(i, str) and expected in i for i in items)
     if isinstance(expected, bool):
-        comparable = [i for i in items if isinstance(i, (bool, np.bool_))]
+        comparable: list[Any] = [i for i in items if isinstance(i, (bool, np.bool_))]
         found = any(bool(i) is expected for i in comparable)
     elif expected is not None and _is_numeric(expected):
         e = np.asarray(expected, dtype=float)

@@ -46,21 +46,21 @@ def _ratio(a: object, b: object, params: dict[str, float], smallest: float, most
     return count if count <= most else 0
 
 
-def _tracking(i, o, params) -> int:
+def _tracking(i: Any, o: Any, params: dict[str, float]) -> int:
     return _ratio(i.duration, i.dt, params, MIN_DT, MAX_TRACKING_STEPS)
 
 
-def _servo(i, o, params) -> int:
+def _servo(i: Any, o: Any, params: dict[str, float]) -> int:
     return _ratio(i.duration, o.period, params, MIN_PERIOD, MAX_PERIODS) * (1 + len(o.sweep or []))
 
 
-def _haptic(i, o, params) -> int:
+def _haptic(i: Any, o: Any, params: dict[str, float]) -> int:
     ticks = round(max(_number(i.duration, params) or 0.0, 0.0) * o.rate)
     ticks += 2 * len(o.sweep or []) * round(1.5 * o.rate)
     return ticks if ticks <= MAX_HAPTIC_TICKS else 0
 
 
-def _capability(i, o, params) -> int:
+def _capability(i: Any, o: Any, params: dict[str, float]) -> int:
     return len(i.directions) + (i.slice.resolution**2 if i.slice is not None else 0)
 
 
