@@ -48,8 +48,10 @@ import threading
 import time
 import warnings
 from collections import Counter, OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -791,7 +793,7 @@ class EngineCache:
             )
         return int(text)
 
-    def get(self, key: object, factory):
+    def get(self, key: object, factory: Callable[[], Any]):
         """The engine of ``key``, made by ``factory()`` if it is not held (two threads asking at
         once wait for one build)."""
         with _LOCK:

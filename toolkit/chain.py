@@ -246,7 +246,7 @@ def axis_alignment(axis: Sequence[float] | np.ndarray) -> np.ndarray:
     return np.eye(3) + vx + vx @ vx / (1 + c)
 
 
-def is_basis_axis(axis: Sequence[float]) -> int | None:
+def is_basis_axis(axis: Sequence[float] | np.ndarray) -> int | None:
     """0, 1 or 2 when ``axis`` is +x, +y or +z exactly, else None."""
     for k in range(3):
         if list(axis) == [1.0 if i == k else 0.0 for i in range(3)]:

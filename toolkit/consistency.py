@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from .errors import InputError
 from .robot import Robot
@@ -109,7 +110,7 @@ def check_consistency(robot: Robot, samples: int = 300, seed: int = 0) -> Consis
     urdf_data = urdf_model.createData()
     gaps: dict[str, float] = {}
 
-    def record(key: str, a, b) -> None:
+    def record(key: str, a: ArrayLike, b: ArrayLike) -> None:
         a, b = np.asarray(a), np.asarray(b)
         gap = float(np.max(np.abs(a - b))) if a.shape == b.shape else np.inf  # never broadcast
         gaps[key] = max(gaps.get(key, 0.0), gap)

@@ -690,7 +690,7 @@ def _constraints(
     return tuple(out)
 
 
-def _resolve_transform(rows: list[list[object]], file: str, num, name: str) -> np.ndarray:
+def _resolve_transform(rows: list[list[Any]], file: str, num: _Numbers, name: str) -> np.ndarray:
     if len(rows) != 4 or any(len(r) != 4 for r in rows):
         raise RobotFileError("expected a 4 × 4 homogeneous transform", file=file, field=name)
     T = np.array([[num(v, f"{name}[{i}][{k}]") for k, v in enumerate(r)] for i, r in enumerate(rows)])

@@ -5,6 +5,7 @@ small (:func:`save_figure`), and shaded time spans (:func:`shade_spans`). Below 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -12,8 +13,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
-def save_figure(fig, path: Path, layout: bool = True) -> Path:
+
+def save_figure(fig: Figure, path: Path, layout: bool = True) -> Path:
     """Write the figure as a PNG of 256 colours (a third of the bytes of a full-colour one, the
     same to the eye) and close it."""
     from PIL import Image  # matplotlib's own dependency
@@ -31,7 +36,9 @@ def save_figure(fig, path: Path, layout: bool = True) -> Path:
     return path
 
 
-def shade_spans(ax, t: np.ndarray, on: np.ndarray, label: str | None, color: str = "tab:orange") -> None:
+def shade_spans(
+    ax: Axes, t: np.ndarray, on: np.ndarray, label: str | None, color: str = "tab:orange"
+) -> None:
     """Shade the spans of t where ``on`` holds (the label on the first span only)."""
     on = np.asarray(on, bool)
     edges = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(int), [0]])))

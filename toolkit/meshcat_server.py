@@ -22,6 +22,10 @@ import sys
 import threading
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import meshcat
 
 LOOPBACK = "127.0.0.1"
 OVERLAY_COMMAND = b"toolkit_overlay"
@@ -73,7 +77,7 @@ class Server:
         return id(self)
 
     @staticmethod
-    def set_overlay(vis, html: str) -> None:
+    def set_overlay(vis: meshcat.Visualizer, html: str) -> None:
         """Show ``html`` over the scene on the live page (``vis``: a meshcat ``Visualizer``
         connected to this server)."""
         vis.window.zmq_socket.send_multipart([OVERLAY_COMMAND, b"", html.encode("utf-8")])

@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from .chain import is_basis_axis
-from .description import RobotDescription
+from .description import Joint, RobotDescription
 
 TOOL = "tool"
 
@@ -32,7 +32,7 @@ def _se3(T: np.ndarray) -> pin.SE3:
     return pin.SE3(np.array(T[:3, :3]), np.array(T[:3, 3]))
 
 
-def _joint_model(joint) -> pin.JointModel:
+def _joint_model(joint: Joint) -> pin.JointModel:
     k = is_basis_axis(joint.axis)
     if joint.revolute:
         if k is not None:
@@ -223,7 +223,7 @@ def _link_names(
     return names
 
 
-def _joint_element(joint, parent: str, child: str) -> str:
+def _joint_element(joint: Joint, parent: str, child: str) -> str:
     """The ``<joint>`` element of a chain joint between links ``parent`` and ``child``."""
     kind = "revolute" if joint.revolute else "prismatic"
     axis = " ".join(f"{v:.17g}" for v in joint.axis)

@@ -27,6 +27,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .closed_form import target_of
 from .errors import InputError
@@ -147,7 +148,9 @@ def vanishing_factors(robot: Robot, q: np.ndarray, task: str, tol: float) -> lis
     ]
 
 
-def singularity(robot: Robot, q, tol: float = DEFAULT_TOL, task: str = "position") -> SingularityReport:
+def singularity(
+    robot: Robot, q: ArrayLike, tol: float = DEFAULT_TOL, task: str = "position"
+) -> SingularityReport:
     """Singularity report of ``robot`` at ``q`` (see the module docstring for ``tol``).
 
     Args:

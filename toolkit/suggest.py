@@ -32,7 +32,7 @@ def did_you_mean(word: str, choices: Iterable[str]) -> str:
     return "did you mean " + " or ".join(repr(c) for c in near) + "?"
 
 
-def _types(annotation) -> list:
+def _types(annotation: object) -> list:
     """An annotation and the types inside it (``X | None``, ``list[X]``)."""
     found, todo = [], [annotation]
     while todo:

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import hashlib
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
@@ -58,7 +58,7 @@ class Constants:
     def scalar(self, value: float, structural: bool = True) -> float:
         return float(value)
 
-    def vector(self, values, structural: bool = True) -> list:
+    def vector(self, values: Sequence[float] | np.ndarray, structural: bool = True) -> list:
         return [self.scalar(v, structural) for v in values]
 
     def matrix(self, T: np.ndarray) -> Matrix:
@@ -282,7 +282,7 @@ class ParametricModel:
     values: np.ndarray
     structure: str
 
-    def at(self, r) -> BoundModel:
+    def at(self, r: ca.SX | ca.MX | np.ndarray) -> BoundModel:
         """The functions at this r (a symbol or a value), called with q alone."""
         return BoundModel(self.model, r)
 
@@ -293,7 +293,7 @@ class BoundModel:
 
     __slots__ = ("_model", "_r")
 
-    def __init__(self, model: SymbolicModel, r) -> None:
+    def __init__(self, model: SymbolicModel, r: ca.SX | ca.MX | np.ndarray) -> None:
         self._model, self._r = model, r
 
     def __getattr__(self, name: str):

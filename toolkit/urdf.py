@@ -99,7 +99,14 @@ class _Reader:
     def error(self, message: str, where: str | None = None, value: object = None) -> RobotFileError:
         return RobotFileError(message, file=self.file, field=where, value=value)
 
-    def numbers(self, element: ET.Element | None, attr: str, count: int, where: str, default=None):
+    def numbers(
+        self,
+        element: ET.Element | None,
+        attr: str,
+        count: int,
+        where: str,
+        default: tuple[float, ...] | None = None,
+    ):
         if element is None or element.get(attr) is None:
             if default is None:
                 raise self.error(f"missing attribute {attr!r}", where)

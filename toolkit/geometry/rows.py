@@ -17,12 +17,18 @@ over their length. The rows go to the closest entries, ``k`` in all.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import coal
 import numpy as np
 
 from ..ik.pair_rows import unused_rows
 from .scene import GJK_TOLERANCE
+
+if TYPE_CHECKING:
+    import pinocchio as pin
+
+    from .scene import CollisionScene
 
 
 @dataclass(frozen=True)
@@ -40,7 +46,7 @@ class End:
     other_geometry: object
 
 
-def capsule_ends(scene) -> dict[int, list[End]]:
+def capsule_ends(scene: CollisionScene) -> dict[int, list[End]]:
     """The capsule ends of each pair of ``scene`` (by pair index), built once per scene."""
     found = scene.__dict__.get("_ends")
     if found is not None:
@@ -59,7 +65,7 @@ def capsule_ends(scene) -> dict[int, list[End]]:
     return found
 
 
-def _transform(M) -> coal.Transform3s:
+def _transform(M: pin.SE3) -> coal.Transform3s:
     return coal.Transform3s(M.rotation, M.translation)
 
 
@@ -106,7 +112,7 @@ def _end_rows(state, end: End, row: list, reach: float) -> list[list]:
     return out
 
 
-def fill(scene, q: np.ndarray, out: np.ndarray, reach: float) -> int:
+def fill(scene: CollisionScene, q: np.ndarray, out: np.ndarray, reach: float) -> int:
     """Write the rows at q into ``out`` (k, LIVE): the closest pairs' and their parallel
     capsule ends', the k closest of them, the rest unused. Returns the rows filled."""
     results = scene.query(q)

@@ -23,9 +23,11 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Annotated, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pydantic import BaseModel, ConfigDict, Field, PlainValidator, StrictStr, model_validator
 
 from ..chain import axis_alignment
@@ -161,7 +163,7 @@ def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     )
 
 
-def transform(rotation: np.ndarray, translation) -> np.ndarray:
+def transform(rotation: np.ndarray, translation: ArrayLike) -> np.ndarray:
     """The 4 × 4 transform of a rotation and a translation."""
     T = np.eye(4)
     T[:3, :3], T[:3, 3] = rotation, np.asarray(translation, dtype=float)
@@ -205,7 +207,7 @@ class _Reader:
         return np.array([self.number(v, f"{where}[{k}]", positive) for k, v in enumerate(values)])
 
 
-def _shape(spec: CollisionShapeSpec, read: _Reader, where: str, base_dir) -> LinkShape:
+def _shape(spec: CollisionShapeSpec, read: _Reader, where: str, base_dir: Path | None) -> LinkShape:
     """One :class:`LinkShape` from its spec (``where``: its field path)."""
     kind = next(k for k in KINDS if getattr(spec, k) is not None)
     s = getattr(spec, kind)
@@ -241,7 +243,11 @@ def _shape(spec: CollisionShapeSpec, read: _Reader, where: str, base_dir) -> Lin
 
 
 def resolve_collision(
-    spec: CollisionSpec | None, links: Sequence[str], params: Mapping[str, float], file: str, base_dir=None
+    spec: CollisionSpec | None,
+    links: Sequence[str],
+    params: Mapping[str, float],
+    file: str,
+    base_dir: Path | None = None,
 ) -> CollisionGeometry | None:
     """The robot file's ``collision:`` section resolved (None when the file has none).
 

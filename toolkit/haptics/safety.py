@@ -20,11 +20,15 @@ import math
 import threading
 import time
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import HapticFault, InputError
 from ..validation import as_vector
+
+if TYPE_CHECKING:
+    from ..robot import Robot
 
 JUMP_FACTOR = 5.0
 """Default plausible joint speed, as a multiple of the robot file's velocity limit."""
@@ -118,7 +122,7 @@ class ReadingCheck:
                 )
 
 
-def plausible_speed(robot, max_joint_speed: object) -> np.ndarray:
+def plausible_speed(robot: Robot, max_joint_speed: object) -> np.ndarray:
     """The per-joint plausible speed [rad/s or m/s]: ``max_joint_speed`` (a number or one per
     joint, > 0, inf allowed), or ``JUMP_FACTOR`` × the robot's velocity limits."""
     if max_joint_speed is None:

@@ -119,7 +119,7 @@ class ProblemResult:
         return format_result(self)
 
 
-def to_jsonable(value):
+def to_jsonable(value: object):
     """numpy arrays and scalars to lists and floats, recursively."""
     if isinstance(value, np.ndarray):
         return value.tolist()
@@ -142,7 +142,7 @@ def _unsigned_zeros(value: np.ndarray) -> np.ndarray:
     return np.where(small, 0.0, value) + 0.0
 
 
-def _fmt(value) -> str:
+def _fmt(value: object) -> str:
     if isinstance(value, np.ndarray):
         value = _unsigned_zeros(value)
         return np.array2string(value, precision=6, suppress_small=True, max_line_width=100).replace(

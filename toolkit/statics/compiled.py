@@ -5,6 +5,9 @@ inputs (``toolkit.cache.ENGINES``)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
 import casadi as ca
 import numpy as np
 
@@ -15,17 +18,20 @@ from ..qp.backends import DenseQP
 from ..qp.enumeration import enumerated_projection_qp
 from .rows import EffortRows
 
+if TYPE_CHECKING:
+    from ..robot import Robot
+
 FLAGS = ("ratio", "within", "tau_sum", "gravity_ok", "force_max")
 """The ``flags`` output of the statics: σ_min/σ_max, τ within the rows, Σ τ (finite?), g within
 the rows, the largest |F_i| [N]."""
 
 
-def _rows_symbols(k: int, n: int, sym=ca.SX.sym):
+def _rows_symbols(k: int, n: int, sym: Callable[..., ca.SX | ca.MX] = ca.SX.sym):
     rows = sym("rows", 2 * k + k * n)
     return rows, rows[:k], rows[k : 2 * k], ca.reshape(rows[2 * k :], k, n)
 
 
-def _statics_function(robot, k: int) -> ca.Function:
+def _statics_function(robot: Robot, k: int) -> ca.Function:
     n, model = robot.dof, robot.parametric.model
     q, F, r = ca.SX.sym("q", n), ca.SX.sym("F", 3), ca.SX.sym("r", model.kinematics.size1_in(1))
     rows, lo, hi, R = _rows_symbols(k, n)
@@ -46,7 +52,7 @@ def _statics_function(robot, k: int) -> ca.Function:
     )
 
 
-def _nearest_function(robot, k: int) -> ca.Function:
+def _nearest_function(robot: Robot, k: int) -> ca.Function:
     """The exact nearest-force QP: the enumeration of
     :func:`toolkit.qp.enumeration.enumerated_projection_qp` on the rows (a joint that cannot
     move the tool adds no effort row)."""
@@ -68,7 +74,7 @@ class Allocator:
     """The compiled statics of one robot structure and number of rows, shared by threads (each
     evaluates through its own :class:`Workspace`) and by the robots of that structure."""
 
-    def __init__(self, robot, k: int) -> None:
+    def __init__(self, robot: Robot, k: int) -> None:
         self.robot, self.k = robot, k
         self.statics = compile_function(_statics_function(robot, k))
         self._nearest: CompiledFunction | None = None
@@ -81,7 +87,7 @@ class Allocator:
         return self._nearest
 
 
-def allocator(robot, rows: EffortRows) -> Allocator:
+def allocator(robot: Robot, rows: EffortRows) -> Allocator:
     """The :class:`Allocator` of ``robot``'s structure and as many rows as ``rows``, built once."""
     key = ("allocator", robot.structure, rows.k)
     return ENGINES.get(key, lambda: Allocator(robot, rows.k))

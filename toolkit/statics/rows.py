@@ -5,11 +5,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import InputError
 from ..ik.limits import LinearJointLimit
+
+if TYPE_CHECKING:
+    from ..robot import Robot
 
 
 @dataclass(frozen=True)
@@ -32,7 +36,7 @@ class EffortRows:
     values: np.ndarray
 
     @classmethod
-    def of(cls, robot, constraints: Sequence[LinearJointLimit]) -> EffortRows:
+    def of(cls, robot: Robot, constraints: Sequence[LinearJointLimit]) -> EffortRows:
         n = robot.dof
         limit = np.asarray(robot.effort_limit, dtype=float)
         R = np.vstack([np.eye(n)] + [c.G for c in constraints])
@@ -66,7 +70,9 @@ class EffortRows:
         return (self.R.shape,)
 
 
-def effort_constraints(robot, constraints) -> list[LinearJointLimit]:
+def effort_constraints(
+    robot: Robot, constraints: Sequence[LinearJointLimit] | None
+) -> list[LinearJointLimit]:
     """``constraints`` as LinearJointLimit rows on τ, bound to ``robot``, or an InputError."""
     if constraints is None:
         return []

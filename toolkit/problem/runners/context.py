@@ -3,7 +3,7 @@ numbers that names the field on error) and the outcome it returns."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -29,7 +29,7 @@ class Context:
     LIMIT_TOL = 1e-12
     """Slack on the joint limits [rad, m]: a limit written ``pi`` and a value written ``pi``."""
 
-    def scalar(self, value, where: str) -> float:
+    def scalar(self, value: str | float, where: str) -> float:
         try:
             x = float(evaluate(value, self.robot.description.params, functions=MATH_FUNCTIONS))
         except (ExpressionError, ZeroDivisionError, OverflowError) as exc:
@@ -38,21 +38,21 @@ class Context:
             raise ProblemFileError(f"must be finite, got {x}", file=self.file, field=where, value=value)
         return x
 
-    def vector(self, values, length: int | None, where: str) -> np.ndarray:
+    def vector(self, values: Sequence[str | float], length: int | None, where: str) -> np.ndarray:
         if length is not None and len(values) != length:
             raise ProblemFileError(
                 f"expected {length} values, got {len(values)}", file=self.file, field=where, value=values
             )
         return np.array([self.scalar(v, f"{where}[{k}]") for k, v in enumerate(values)])
 
-    def unit(self, values, where: str) -> np.ndarray:
+    def unit(self, values: Sequence[str | float], where: str) -> np.ndarray:
         """A 3-vector, normalised; a zero vector is refused."""
         u = unit_vector(self.vector(values, 3, where))
         if u is None:
             raise ProblemFileError("must not be zero", file=self.file, field=where, value=values)
         return u
 
-    def q(self, values, where: str) -> np.ndarray:
+    def q(self, values: Sequence[str | float], where: str) -> np.ndarray:
         """A configuration, within the joint limits unless ``options.outside_limits``."""
         q = self.vector(values, self.robot.dof, where)
         if not getattr(self.options, "outside_limits", False):
@@ -69,7 +69,7 @@ class Context:
                     )
         return q
 
-    def bind(self, names: list[str], values, what: str) -> dict[str, object]:
+    def bind(self, names: list[str], values: Iterable[Any], what: str) -> dict[str, object]:
         """Variables for the checks' expressions; a name that is also a parameter is refused."""
         clash = sorted(set(names) & set(self.robot.params))
         if clash:
@@ -81,7 +81,7 @@ class Context:
             )
         return dict(zip(names, values))
 
-    def joint_variables(self, q) -> dict[str, object]:
+    def joint_variables(self, q: np.ndarray) -> dict[str, object]:
         """The joint names bound to q (floats, or arrays over servo ticks)."""
         q = np.asarray(q)
         return self.bind(self.robot.joint_names, [q[..., k] for k in range(self.robot.dof)], "joint names")
