@@ -16,6 +16,7 @@ the build.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import json
 import re
@@ -27,10 +28,12 @@ from pathlib import Path
 import numpy as np
 from docutils import nodes
 from field_docs import FIELDS
+from numpy.typing import ArrayLike
 from pydantic import BaseModel
 from sphinx.application import Sphinx
 from sphinx.errors import ExtensionError
 from sphinx.transforms import SphinxTransform
+from sphinx.util.typing import stringify_annotation
 
 FIGURES = {  # bundled problem -> figure name used by the pages
     "phantom_singular_set": "phantom_sigma_min.png",
@@ -349,6 +352,29 @@ def unlinked_if_real(app, env, node, contnode):
     return None
 
 
+@functools.cache
+def _alias_expansions() -> list[tuple[str, str]]:
+    """(the text autodoc writes for an alias, its name) of the annotations' aliases whose
+    value is a long union (numpy's ``ArrayLike``, :data:`toolkit.aliases.Target`), longest
+    first, in the mode the conf's ``autodoc_typehints_format = "short"`` records them."""
+    from toolkit.aliases import Target
+
+    pairs = [(Target, "~toolkit.aliases.Target"), (ArrayLike, "~numpy.typing.ArrayLike")]
+    return [(stringify_annotation(alias, "smart"), name) for alias, name in pairs]
+
+
+def alias_names(app, what, name, obj, options, signature, return_annotation) -> None:
+    """After autodoc recorded an object's type hints: the aliases by their names, not by the
+    unions of numpy's private protocols they stand for."""
+    annotations = app.env.current_document.autodoc_annotations.get(name)
+    if not annotations:
+        return
+    for key, text in annotations.items():
+        for expanded, short in _alias_expansions():
+            text = text.replace(expanded, short)
+        annotations[key] = text
+
+
 class OptionsAsCode(SphinxTransform):
     """``--html`` in the argparse help text of the CLI page, as code: smart quotes would
     otherwise print an option as an en dash and a word (``–html``)."""
@@ -375,6 +401,7 @@ def setup(app: Sphinx) -> dict:
     app.connect("autodoc-process-docstring", literal_bars, priority=400)  # before napoleon (500)
     app.connect("autodoc-process-docstring", keep_original, priority=400)
     app.connect("missing-reference", unlinked_if_real, priority=900)  # after every resolver
+    app.connect("autodoc-process-signature", alias_names, priority=600)  # after record_typehints
     app.connect("autodoc-process-docstring", split_shared_fields, priority=600)  # after it
     app.connect("autodoc-process-docstring", no_inline_type, priority=600)
     return {"version": "1", "parallel_read_safe": True}

@@ -35,12 +35,12 @@ from numpy.typing import ArrayLike
 
 from ..aliases import Expr
 from ..errors import InputError
+from ..fast import Memo
 from ..linalg import angular_jacobian, rotation_log
 from ..validation import as_positive, as_vector
 from .parameters import Parameter, Parameterized
 
 if TYPE_CHECKING:
-    from ..fast import Memo
     from ..robot import Robot
 
 
