@@ -65,7 +65,9 @@ def _coupled(rows: Sequence[tuple[np.ndarray, float, float]]) -> list[int]:
     return [i for i, s in enumerate(support) if any(s & t for k, t in enumerate(support) if k != i)]
 
 
-def _nearest_point(rows, which: list[int], lower: np.ndarray, upper: np.ndarray) -> np.ndarray | None:
+def _nearest_point(
+    rows: Sequence[tuple[np.ndarray, float, float]], which: list[int], lower: np.ndarray, upper: np.ndarray
+) -> np.ndarray | None:
     """The configuration of the box and the rows ``which`` (loosened) nearest the box's middle."""
     import qpsolvers  # here, to keep `import toolkit` light: most robot files have no coupled rows
 

@@ -100,7 +100,9 @@ def _depth(node: ast.AST) -> int:
     return deepest
 
 
-def _eval(node: ast.AST, names: Mapping[str, Any], pi: Any, text: str, functions) -> Any:
+def _eval(
+    node: ast.AST, names: Mapping[str, Any], pi: Any, text: str, functions: Mapping[str, Callable[..., Any]]
+) -> Any:
     if (
         isinstance(node, ast.Constant)
         and isinstance(node.value, (int, float))

@@ -61,13 +61,13 @@ def _field_path(base: str, index: object) -> str:
 
 
 class _BoundedLoader(yaml.SafeLoader):
-    def __init__(self, stream) -> None:
+    def __init__(self, stream: str) -> None:
         super().__init__(stream)
         self._depth = 0
         self._aliases = 0
         self._paths: list[str] = []
 
-    def compose_node(self, parent, index):
+    def compose_node(self, parent: yaml.Node | None, index: object):
         if self.check_event(yaml.events.AliasEvent):
             self._aliases += 1
             if self._aliases > MAX_ALIASES:
@@ -85,7 +85,7 @@ class _BoundedLoader(yaml.SafeLoader):
             node.field_path = path
         return node
 
-    def construct_object(self, node, deep=False):
+    def construct_object(self, node: yaml.Node, deep: bool = False):
         try:
             return super().construct_object(node, deep)
         except (ValueError, TypeError, OverflowError) as exc:  # a date such as 2001-13-45

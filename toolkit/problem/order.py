@@ -5,6 +5,10 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .results import Problem
 
 TOPICS = (
     "forward_model",
@@ -38,6 +42,6 @@ def sheet_key(file: str | Path, source: str, kind: str, robot: str) -> tuple:
     return (2, topic, str(robot), natural)
 
 
-def sheet_order(problem) -> tuple:
+def sheet_order(problem: Problem) -> tuple:
     """:func:`sheet_key` of a loaded :class:`~toolkit.problem.Problem`."""
     return sheet_key(problem.file, problem.spec.source, problem.kind, problem.robot.name)

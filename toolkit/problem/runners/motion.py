@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import cast
 
 import numpy as np
@@ -9,7 +10,7 @@ import numpy as np
 from ...errors import ProblemFileError
 from ...ik import DifferentialIK, solve_ik
 from ...ik.diffik import MIN_DT
-from ...ik.limits import HalfSpace, LinearJointLimit, default_constraints
+from ...ik.limits import Constraint, HalfSpace, LinearJointLimit, default_constraints
 from ...singularity import singularity
 from .context import Context, Outcome, joint_unit
 
@@ -39,7 +40,7 @@ def _target_along_lost_direction(c: Context, spec) -> np.ndarray:
     return p + offset * (inward if spec.side == "inward" else -inward)
 
 
-def _bound(c: Context, value, where: str) -> float:
+def _bound(c: Context, value: str | float, where: str) -> float:
     """A bound of a constraint row: a number, an expression, or ±inf (``.inf``, ``"inf"``)."""
     if isinstance(value, float) and np.isinf(value):
         return value
@@ -64,7 +65,9 @@ def _file_constraints(c: Context) -> list:
     return default_constraints(c.robot) + made
 
 
-def _constraint_rows(c: Context, constraints, qs: np.ndarray, dt: float | None = None) -> list[tuple]:
+def _constraint_rows(
+    c: Context, constraints: Sequence[Constraint], qs: np.ndarray, dt: float | None = None
+) -> list[tuple]:
     """Each row constraint (the robot file's ``joint_constraints``, then the problem file's
     ``options.constraints``) with, over the iterates qs (k, dof), its violation per iterate and
     whether it is on its boundary (within 1e-6 of it; for a half-space in the differential IK,
@@ -85,7 +88,9 @@ def _constraint_rows(c: Context, constraints, qs: np.ndarray, dt: float | None =
     return rows
 
 
-def _constraint_results(c: Context, constraints, qs: np.ndarray, dt: float | None = None) -> dict:
+def _constraint_results(
+    c: Context, constraints: Sequence[Constraint], qs: np.ndarray, dt: float | None = None
+) -> dict:
     """For checks: the largest violation of each row constraint over the iterates qs and the
     fraction of them on its boundary (:func:`_constraint_rows`)."""
     rows = _constraint_rows(c, constraints, qs, dt)
@@ -242,7 +247,7 @@ def run_tracking(c: Context) -> Outcome:
     return Outcome(results, units, series)
 
 
-def _binding(c: Context, constraints, qs: np.ndarray, dt: float) -> dict:
+def _binding(c: Context, constraints: Sequence[Constraint], qs: np.ndarray, dt: float) -> dict:
     """For the figure: each row constraint and, per step, whether it binds."""
     rows = _constraint_rows(c, constraints, qs, dt)
     return {"constraints": [con for con, _, _ in rows], "constraint_active": [on for _, _, on in rows]}
