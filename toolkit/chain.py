@@ -231,7 +231,7 @@ def motion(joint_type: str, axis: Sequence[Any], value: Any) -> Matrix:
     return [[*R[0], 0], [*R[1], 0], [*R[2], 0], [0, 0, 0, 1]]
 
 
-def axis_alignment(axis: Sequence[float]) -> np.ndarray:
+def axis_alignment(axis: Sequence[float] | np.ndarray) -> np.ndarray:
     """A rotation (3 × 3) taking z to the unit ``axis``: the identity for z, a half turn about x
     for −z, else the shortest rotation."""
     u = np.asarray(axis, dtype=float)
@@ -246,7 +246,7 @@ def axis_alignment(axis: Sequence[float]) -> np.ndarray:
     return np.eye(3) + vx + vx @ vx / (1 + c)
 
 
-def is_basis_axis(axis: Sequence[float]) -> int | None:
+def is_basis_axis(axis: Sequence[float] | np.ndarray) -> int | None:
     """0, 1 or 2 when ``axis`` is +x, +y or +z exactly, else None."""
     for k in range(3):
         if list(axis) == [1.0 if i == k else 0.0 for i in range(3)]:

@@ -12,13 +12,14 @@ import math
 import os
 from functools import cached_property
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .cache import compile_function
 from .closed_form import ClosedForm, PoseClosedForm, detect, family, target_of
-from .closed_form.compiled import TURN_TIE, pose_ik_function
+from .closed_form.compiled import TURN_TIE, SymbolicFamily, pose_ik_function
 from .errors import InputError, RobotFileError
 from .fast import BufferedFunction, Memo, PerThread, PerThreadFunction
 from .symbolic import ParametricModel, SymbolicModel, build_parametric, build_symbolic
@@ -147,8 +148,9 @@ class Robot:
         """A length scale of the arm [m]: the sum of its DH |a| and |d| (of a URDF: of its joint
         offsets and the tool's) and prismatic strokes."""
         joints = self.description.joints
+        links: float
         if all(j.a is not None for j in joints):
-            links = sum(abs(j.a) + abs(j.d) for j in joints)
+            links = sum(abs(j.a or 0.0) + abs(j.d or 0.0) for j in joints)  # DH: a and d of each
         else:
             offsets = [j.placement.matrix[:3, 3] for j in joints[1:]] + [
                 self.description.tool_placement.matrix[:3, 3]
@@ -162,8 +164,12 @@ class Robot:
         """Indices of the joints whose Jacobian column is not identically zero (checked at five
         random configurations): the others (the RRPR's θ4) do not move the tool point."""
         rng = np.random.default_rng(0)
-        norms = sum(
-            np.abs(self.jacobian(q)).sum(axis=0) for q in rng.uniform(self.lower, self.upper, (5, self.dof))
+        norms = np.sum(
+            [
+                np.abs(self.jacobian(q)).sum(axis=0)
+                for q in rng.uniform(self.lower, self.upper, (5, self.dof))
+            ],
+            axis=0,
         )
         return tuple(k for k in range(self.dof) if norms[k] > 0)
 
@@ -199,7 +205,7 @@ class Robot:
         links), then ``tool``."""
         return list(self.casadi.frame_names)
 
-    def frame(self, name: str, q) -> np.ndarray:
+    def frame(self, name: str, q: ArrayLike) -> np.ndarray:
         """``T_world_<name>`` (4 × 4) of a named frame at joint values ``q``.
 
         Raises:
@@ -235,15 +241,15 @@ class Robot:
         f.evaluate()
         return f.outputs[0].copy()
 
-    def fk(self, q) -> np.ndarray:
+    def fk(self, q: ArrayLike) -> np.ndarray:
         """``T_world_tool`` (4 × 4) at joint values ``q``."""
         return self._eval("fk", self._q(q))
 
-    def position(self, q) -> np.ndarray:
+    def position(self, q: ArrayLike) -> np.ndarray:
         """Tool point in world axes, shape (3,) [m]."""
         return self._eval("position", self._q(q)).reshape(3)
 
-    def jacobian(self, q, method: str = "analytic") -> np.ndarray:
+    def jacobian(self, q: ArrayLike, method: str = "analytic") -> np.ndarray:
         """Position Jacobian of the tool point in world axes, (3, dof).
 
         Args:
@@ -257,20 +263,20 @@ class Robot:
             return self._eval(self.casadi.jacobian_geometric.name(), self._q(q))
         raise InputError(f"unknown method {method!r} (use 'analytic' or 'geometric')", field="method")
 
-    def jacobian_pose(self, q) -> np.ndarray:
+    def jacobian_pose(self, q: ArrayLike) -> np.ndarray:
         """Jacobian of the tool frame, (6, dof): the tool point's velocity then the angular
         velocity, both in world axes (Pinocchio's ``LOCAL_WORLD_ALIGNED``) [m/rad, rad/rad or m/m]."""
         return self._eval("jacobian_pose", self._q(q))
 
-    def gravity(self, q) -> np.ndarray:
+    def gravity(self, q: ArrayLike) -> np.ndarray:
         """Gravity torques ``g(q) = ∂V/∂q``, shape (dof,) [N·m or N]."""
         return self._eval("gravity", self._q(q)).reshape(self.dof)
 
-    def com_positions(self, q) -> np.ndarray:
+    def com_positions(self, q: ArrayLike) -> np.ndarray:
         """Each body's centre of mass in world axes, (bodies, 3) [m]."""
         return self._eval("com_positions", self._q(q)).T.copy()
 
-    def frames(self, q) -> list[np.ndarray]:
+    def frames(self, q: ArrayLike) -> list[np.ndarray]:
         """The frames to draw the arm, in world, 4 × 4 each: for each joint k its frame, z along its
         axis and origin on it, then the tool frame (dof + 1 frames). For standard DH these are the
         DH frames 0..n; for modified DH, frames 1..n (turned by their joint) and the tool; any
@@ -278,7 +284,7 @@ class Robot:
         stacked = self._eval("frames", self._q(q))
         return [stacked[:, 4 * i : 4 * i + 4] for i in range(self.dof + 1)]
 
-    def within_limits(self, q, tol: float = 0.0) -> bool:
+    def within_limits(self, q: ArrayLike, tol: float = 0.0) -> bool:
         """Whether ``lower − tol ≤ q ≤ upper + tol`` and every joint constraint holds within ``tol``."""
         q = self._q(q)
         if not (type(tol) is float and 0.0 <= tol < math.inf):
@@ -289,7 +295,7 @@ class Robot:
         return all(c.violation(self, q) <= tol for c in self.joint_constraints)
 
     # -- closed-form inverse kinematics ------------------------------------------------
-    def ik(self, target, q_hint=None) -> list[np.ndarray]:
+    def ik(self, target: ArrayLike, q_hint: ArrayLike | None = None) -> list[np.ndarray]:
         """Every closed-form solution within the joint limits: of ``position(q) = p`` for a family
         of the tool point, of ``fk(q) = T`` for a family of the tool pose (:attr:`closed_form_target`).
 
@@ -318,6 +324,8 @@ class Robot:
                 "or use toolkit.solve_ik)",
                 field="closed_form",
             )
+        family = self._closed_form
+        assert family is not None  # it has a target kind
         try:
             shape = np.shape(target)
         except ValueError:  # a ragged list: as_vector names it
@@ -326,23 +334,22 @@ class Robot:
             if shape == (3,):
                 raise InputError(
                     f"robot {self.name!r} has a closed form of the tool pose "
-                    f"({self._closed_form.name}): give a 4 × 4 transform",
+                    f"({family.name}): give a 4 × 4 transform",
                     field="T",
                 )
             target = as_transform(target, "T")
         elif shape == (4, 4):
             raise InputError(
-                f"robot {self.name!r} has a closed form of the tool point ({self._closed_form.name}): "
-                "give a point (3,)",
+                f"robot {self.name!r} has a closed form of the tool point ({family.name}): give a point (3,)",
                 field="p",
             )
         else:
             target = as_vector(target, 3, "p")
         hint = None if q_hint is None else self._q(q_hint, "q_hint")
-        if kind == "pose" and hasattr(self._closed_form, "symbolic_candidates"):
+        if kind == "pose" and hasattr(family, "symbolic_candidates"):
             return self._pose_solutions(target, hint)
         with np.errstate(all="ignore"):  # an overflowing candidate is dropped below, not warned of
-            candidates = self._closed_form.solve(self.description.params, target, hint)
+            candidates = family.solve(self.description.params, target, hint)
         return self._solutions(candidates, target, hint)
 
     @property
@@ -352,9 +359,8 @@ class Robot:
         and interpreted until its C code is ready; per-thread buffers."""
 
         def build() -> PerThreadFunction:
-            f = pose_ik_function(
-                self._closed_form, self.casadi["fk"], self._joint_ranges, REACHED_TOL, ROTATION_TOL
-            )
+            family = cast(SymbolicFamily, self._closed_form)  # a family of the pose (the callers')
+            f = pose_ik_function(family, self.casadi["fk"], self._joint_ranges, REACHED_TOL, ROTATION_TOL)
             return PerThreadFunction(compile_function(f))
 
         return self.memo.get(("pose_ik",), build)
@@ -385,9 +391,10 @@ class Robot:
         pose = target.shape == (4, 4)
         point = (target[:3, 3] if pose else target).tolist()
         for q in candidates:
-            q = self.wrap_into_limits(q, reference)
-            if q is None:
+            wrapped = self.wrap_into_limits(q, reference)
+            if wrapped is None:
                 continue
+            q = wrapped
             if pose:
                 T = self._eval("fk", q)
                 if math.dist(T[:3, 3].tolist(), point) > REACHED_TOL:
@@ -448,7 +455,7 @@ class Robot:
 
         return build_pinocchio(self.description)
 
-    def distances(self, q, pairs="self"):
+    def distances(self, q: ArrayLike, pairs: object = "self"):
         """Distances and witness points of geometry pairs at ``q``, through Pinocchio's geometry
         model and coal (:mod:`toolkit.geometry.scene`).
 
@@ -475,7 +482,7 @@ class Robot:
         return to_urdf(self.description)
 
 
-def _read_only(values) -> np.ndarray:
+def _read_only(values: ArrayLike) -> np.ndarray:
     array = np.array(values, dtype=float)
     array.setflags(write=False)
     return array

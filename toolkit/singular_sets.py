@@ -34,8 +34,10 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from itertools import combinations
+from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -197,16 +199,16 @@ def _exact(value: object) -> sp.Expr:
 
 
 def _algebra(P: dict[str, sp.Symbol]) -> Algebra:
-    def value(v):
+    def value(v: str | float):
         return _exact(evaluate(v, P, pi=sp.pi))
 
-    def angle(v):
+    def angle(v: str | float):
         return _exact_angle(evaluate(v, P, pi=sp.pi))
 
     return Algebra(value=value, cos_sin=lambda a: (sp.cos(a), sp.sin(a)), angle=angle)
 
 
-def _expand(T):
+def _expand(T: Sequence[Sequence[Any]]):
     return [[sp.expand(v) for v in row] for row in T]
 
 
@@ -265,15 +267,19 @@ def _joint_motion(robot: Robot, v: _Variable, undo: bool = False):
     """Joint v's motion (4 × 4), or its inverse: the rotation by −q is (c, −s)."""
     axis = [_exact(float(a)) for a in robot.description.joints[v.index].axis]
     if v.revolute:
-        return motion("revolute", axis, (v.c, -v.s if undo else v.s))
-    return motion("prismatic", axis, -v.x if undo else v.x)
+        c, s = v.c, v.s
+        assert c is not None and s is not None  # a revolute joint's symbols
+        return motion("revolute", axis, (c, -s if undo else s))
+    x = v.x
+    assert x is not None  # a prismatic joint's symbol
+    return motion("prismatic", axis, -x if undo else x)
 
 
 def _undone(steps: tuple[Step, ...]) -> list[Step] | None:
     """The steps of a joint placement's inverse: reversed, each undone (None for a whole
     transform, ``M``)."""
 
-    def minus(arg):
+    def minus(arg: str | float):
         return f"-({arg})" if isinstance(arg, str) else -arg
 
     out: list[Step] = []
@@ -308,7 +314,9 @@ def _pose_columns(robot: Robot, clock: _Clock):
     for k in range(m, 0, -1):
         frames[k] = T
         T = _expand(matmul(T, _joint_motion(robot, variables[k - 1], undo=True)))
-        T = _expand(matmul(T, compose(undone[k], alg)))
+        steps = undone[k]
+        assert steps is not None  # m = 0 when any is None: this loop does not run
+        T = _expand(matmul(T, compose(steps, alg)))
         clock.check(f"the twists, joint {k} of {n}")
     x = [frames[m + 1][i][3] for i in range(3)] if m < n else [0, 0, 0]
     columns = []
@@ -633,7 +641,7 @@ def _example(
     starts = np.vstack([(lo + hi) / 2, rng.uniform(lo, hi, size=(SEARCH_STARTS, robot.dof))])
     grid = np.linspace(0.0, 1.0, SEARCH_GRID)
 
-    def value(Q: np.ndarray, fun=f) -> np.ndarray:
+    def value(Q: np.ndarray, fun: Callable[..., Any] = f) -> np.ndarray:
         out = fun(*Q.T)
         return np.broadcast_to(np.asarray(out, dtype=float), (Q.shape[0],))
 
@@ -670,7 +678,7 @@ def _example(
     return None
 
 
-def _bisect(value, a: np.ndarray, b: np.ndarray, fa: float) -> np.ndarray:
+def _bisect(value: Callable[[np.ndarray], np.ndarray], a: np.ndarray, b: np.ndarray, fa: float) -> np.ndarray:
     for _ in range(80):
         m = (a + b) / 2
         fm = float(value(m[None, :])[0])
@@ -683,7 +691,7 @@ def _bisect(value, a: np.ndarray, b: np.ndarray, fa: float) -> np.ndarray:
     return (a + b) / 2
 
 
-def _golden(value, Q: np.ndarray, j: int) -> np.ndarray:
+def _golden(value: Callable[[np.ndarray], np.ndarray], Q: np.ndarray, j: int) -> np.ndarray:
     a = Q[max(j - 1, 0)].copy()
     b = Q[min(j + 1, len(Q) - 1)].copy()
     ratio = (math.sqrt(5) - 1) / 2

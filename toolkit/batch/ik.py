@@ -18,8 +18,10 @@ run on a Dask cluster, each worker rebuilding the robot from its description.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
 from ..ik.solve import (
@@ -85,9 +87,11 @@ class IKBatchResult:
         )
 
 
-def _stragglers(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict, out: dict, rows) -> None:
+def _stragglers(
+    robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict, out: dict, rows: np.ndarray
+) -> None:
     """``solve_ik`` itself for ``rows`` (same escapes, restarts and statuses), into ``out``."""
-    keys = ("tol", "max_iterations", "solver", "use_closed_form", "restarts", "compile", "tol_rotation")
+    keys = ("tol", "max_iterations", "solver", "use_closed_form", "restarts", "compiled", "tol_rotation")
     for k in np.flatnonzero(rows):
         try:
             result = solve_ik(robot, targets[k], q0[k], **{key: options[key] for key in keys})
@@ -126,7 +130,7 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
     return out
 
 
-def _shape(value: object) -> tuple[int, ...]:
+def _shape(value: Any) -> tuple[int, ...]:
     """``np.shape(value)``, or () for a ragged or odd value (then refused by as_rows)."""
     try:
         return np.shape(value)
@@ -134,15 +138,15 @@ def _shape(value: object) -> tuple[int, ...]:
         return ()
 
 
-def _as_targets(targets, budget: int) -> np.ndarray:
+def _as_targets(targets: ArrayLike, budget: int) -> np.ndarray:
     width = (4, 4) if len(_shape(targets)) == 3 else 3
     return as_rows(targets, width, "targets", budget)
 
 
 def solve_ik_batch(
     robot: Robot,
-    targets,
-    q0s=None,
+    targets: ArrayLike,
+    q0s: ArrayLike | None = None,
     client: object = None,
     *,
     tol: float = 1e-9,
@@ -150,7 +154,7 @@ def solve_ik_batch(
     solver: str = "auto",
     use_closed_form: bool = True,
     restarts: int = DEFAULT_RESTARTS,
-    compile: bool = True,
+    compiled: bool = True,
     tol_rotation: float = 1e-8,
     workers: int | None = None,
     memory_budget: int | None = None,
@@ -163,7 +167,7 @@ def solve_ik_batch(
         q0s: Starts (N, dof), one start (dof,) for all, or None (the middle of the limits).
         client: None (threads of this process), a ``distributed.Client``, a scheduler address
             (``"tcp://host:8786"``) or ``"local"`` (a LocalCluster for this call).
-        tol, max_iterations, solver, use_closed_form, restarts, compile, tol_rotation: as
+        tol, max_iterations, solver, use_closed_form, restarts, compiled, tol_rotation: as
             :func:`toolkit.solve_ik`.
         workers: In-process threads (default: one per core).
         memory_budget: Bytes the results may take [B] (default 512 MiB).
@@ -178,18 +182,18 @@ def solve_ik_batch(
     targets = _as_targets(targets, budget)
     n = targets.shape[0]
     q0 = _starts(robot, q0s, n, budget)
-    options = {
+    options: dict[str, Any] = {
         "tol": as_positive(tol, "tol"),
         "tol_rotation": as_positive(tol_rotation, "tol_rotation"),
         "max_iterations": as_count(max_iterations, "max_iterations", minimum=1, maximum=MAX_ITERATIONS),
         "restarts": as_count(restarts, "restarts", maximum=MAX_RESTARTS),
         "solver": str(solver),
         "use_closed_form": bool(use_closed_form),
-        "compile": bool(compile),
+        "compiled": bool(compiled),
     }
     if n:  # a bad solver name fails here, in one line, before any work is shipped (the rows' engine)
         kind = "pose" if targets.ndim == 3 else "position"
-        engine_for(default_problem(robot, kind), options["solver"], options["compile"])
+        engine_for(default_problem(robot, kind), options["solver"], options["compiled"])
     out = row_map(
         robot,
         _ik_task,
@@ -205,7 +209,7 @@ def solve_ik_batch(
     return IKBatchResult(**out) if out else _empty(robot)
 
 
-def _starts(robot: Robot, q0s, n: int, budget: int) -> np.ndarray:
+def _starts(robot: Robot, q0s: ArrayLike | None, n: int, budget: int) -> np.ndarray:
     """The starts (n, dof): the middle of the limits, one start for all, or one per target (their
     row count checked against the memory budget before any copy)."""
     if q0s is None:
@@ -218,7 +222,9 @@ def _starts(robot: Robot, q0s, n: int, budget: int) -> np.ndarray:
     return q0
 
 
-def _say_refused(robot: Robot, targets, q0, options: dict, refused: np.ndarray) -> None:
+def _say_refused(
+    robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict, refused: np.ndarray
+) -> None:
     """For the first refused row, what solve_ik says of it, with the row's index."""
     if refused.any():
         k = int(np.flatnonzero(refused)[0])

@@ -30,6 +30,8 @@ position Jacobian of joints 1-3, whose determinant is a shoulder factor times an
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import casadi as ca
 import numpy as np
 
@@ -52,10 +54,13 @@ from .screws import (
     two_axes_angles,
 )
 
+if TYPE_CHECKING:
+    from ..description import RobotDescription
+
 name = "spherical_wrist"
 
 
-def detect(description) -> SphericalWrist | None:
+def detect(description: RobotDescription) -> SphericalWrist | None:
     """The family of a 6R chain with a spherical wrist and a solved shoulder, else None."""
     if description.dof != 6 or any(j.type != "revolute" for j in description.joints):
         return None
@@ -128,6 +133,7 @@ class SphericalWrist(ScrewFamily):
     def _arm(self, w: np.ndarray, hint: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(q1, q2, q3) (4N, 3) putting the wrist centre at w (N, 3), axes 1 and 2 meeting in o."""
         g, o, n = self.geometry, self.shoulder, len(w)
+        assert o is not None  # _offset_arm serves arms whose axes 1 and 2 do not meet
         c = np.broadcast_to(self.centre, (n, 3))
         q3, ok3 = distance_angles(
             g.axes[2], g.points[2], c, np.broadcast_to(o, (n, 3)), np.linalg.norm(w - o, axis=1), hint[:, 2]
@@ -170,6 +176,7 @@ class SphericalWrist(ScrewFamily):
     def _arm_sx(self, w: ca.SX, hint: ca.SX) -> list:
         """``_arm`` for one wrist centre w: [((q1, q2, q3), ok)] in its order."""
         g, o = self.geometry, self.shoulder
+        assert o is not None  # _offset_arm_sx serves arms whose axes 1 and 2 do not meet
         out = []
         for q3, ok3 in sx.distance_angles(g.axes[2], g.points[2], self.centre, o, sx.norm(w - o), hint[2]):
             elbow = sx.rotate(g.axes[2], g.points[2], q3, self.centre)
@@ -194,7 +201,7 @@ class SphericalWrist(ScrewFamily):
                 out.append(((-back, q2, q3), ca.logic_and(ok1, ok3)))
         return out
 
-    def _factors(self, q) -> tuple[float, float, float]:
+    def _factors(self, q: np.ndarray) -> tuple[float, float, float]:
         """(shoulder, elbow, wrist) factors of det J at q: −shoulder · elbow · wrist = det J
         (pose Jacobian about any point, world axes) [m², m², 1]."""
         axes, points = lines_at(self.geometry, np.asarray(q, float))

@@ -35,13 +35,18 @@ from __future__ import annotations
 
 import itertools
 import math
+from typing import TYPE_CHECKING, cast
 
 import daqp
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
 from ..validation import as_count, as_positive, as_vector
 from .shapes import Scene
+
+if TYPE_CHECKING:
+    from .mesh import Mesh
 
 SKIN = 1e-9
 """Clearance the proxy keeps from every surface [m]."""
@@ -185,19 +190,19 @@ def _project_few(goal: Vector, N: list[Vector], h: list[float]):
     if m < 3:
         return None
     Na, ha, ga = np.array(N), np.array(h), np.array(goal)
-    for S in itertools.combinations(range(m), 3):
-        if not any(i in violated for i in S):
+    for S3 in itertools.combinations(range(m), 3):
+        if not any(i in violated for i in S3):
             continue
-        NS = Na[list(S)]
+        NS = Na[list(S3)]
         G = NS @ NS.T
         if abs(np.linalg.det(G)) < 1e-12:
             continue
-        lam = np.linalg.solve(G, ha[list(S)] - NS @ ga)
+        lam = np.linalg.solve(G, ha[list(S3)] - NS @ ga)
         if float(lam.min()) < -1e-15:
             continue
         y = ga + NS.T @ lam
         if float(np.min(Na @ y - ha)) >= tol:
-            return tuple(y.tolist()), S, tuple(np.maximum(lam, 0.0).tolist())
+            return tuple(y.tolist()), S3, tuple(np.maximum(lam, 0.0).tolist())
     return None
 
 
@@ -209,7 +214,9 @@ def _active_set(goal: Vector, start: Vector, N: list[Vector], h: list[float]):
     planes in 3-D. None at a degenerate corner (planes that round-off makes dependent: then
     :func:`_dual_projection` answers)."""
     tol = 1e-12 * (1.0 + max(map(abs, h)))
-    y, work, same = start, [], set()
+    y = start
+    work: list[int] = []
+    same: set[int] = set()
     for _ in range(4 * len(h) + 8):
         solved = _on_planes(goal, [N[i] for i in work], [h[i] for i in work])
         if solved is None:
@@ -235,7 +242,9 @@ def _active_set(goal: Vector, start: Vector, N: list[Vector], h: list[float]):
     return None
 
 
-def _ratio_test(y: Vector, d: Vector, length: float, N, h, work: list[int], same: set[int]):
+def _ratio_test(
+    y: Vector, d: Vector, length: float, N: list[Vector], h: list[float], work: list[int], same: set[int]
+):
     """How far along d from y (t ≤ 1) before a plane outside the working set blocks, and which
     (−1: none); rates within round-off of 0 (a plane along d) do not block."""
     t, block = 1.0, -1
@@ -315,7 +324,7 @@ def _distance(a: Vector, b: Vector) -> float:
     return math.sqrt((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 + (a[2] - b[2]) ** 2)
 
 
-def _as_point(value, name: str) -> Vector:
+def _as_point(value: ArrayLike, name: str) -> Vector:
     if type(value) is np.ndarray and value.shape == (3,) and value.dtype == np.float64:
         x = tuple(value.tolist())
         if math.isfinite(x[0] + x[1] + x[2]):
@@ -341,7 +350,7 @@ class Proxy:
             several overlap).
     """
 
-    def __init__(self, scene: Scene, position, iterations: int = 4, skin: float = SKIN) -> None:
+    def __init__(self, scene: Scene, position: ArrayLike, iterations: int = 4, skin: float = SKIN) -> None:
         if not isinstance(scene, Scene):
             raise InputError(f"expected a haptics.Scene, got {scene!r}", field="scene")
         self.scene = scene
@@ -373,7 +382,7 @@ class Proxy:
             "the start point is inside overlapping shapes: start the device outside them", field="position"
         )
 
-    def reset(self, position) -> None:
+    def reset(self, position: ArrayLike) -> None:
         """Put the proxy at ``position`` (moved out of the shapes), out of contact."""
         self._x = self._outside(_as_point(position, "position"))
         self.in_contact = False
@@ -388,10 +397,11 @@ class Proxy:
         limit = math.inf
         for k, shape in enumerate(self.scene.shapes):
             if shape.faceted:  # a mesh: the plane of each face near x (toolkit.haptics.mesh)
-                radius = min(near, shape.reach)
+                mesh = cast("Mesh", shape)
+                radius = min(near, mesh.reach)
                 if radius < near:
                     limit = min(limit, radius - 2 * skin)
-                N, h = shape.planes(x, radius)
+                N, h = mesh.planes(x, radius)
                 rows += N
                 offsets += [v + skin for v in h]
                 which += [k] * len(N)
@@ -408,7 +418,9 @@ class Proxy:
         points it goes through are appended to ``path``."""
         x = start
         shapes = self.scene.shapes
-        active, normals, lam = (), (), ()
+        active: tuple[int, ...] = ()
+        normals: tuple[Vector, ...] = ()
+        lam: tuple[float, ...] = ()
         for _ in range(self.iterations):
             N, h, which, limit = self._planes(x, _distance(goal, x))
             solved = _project(goal, N, h, x)
@@ -458,7 +470,7 @@ class Proxy:
                 t = min(t, max(0.0, (hi - (n0 * start[0] + n1 * start[1] + n2 * start[2])) / rate))
         return (start[0] + t * d0, start[1] + t * d1, start[2] + t * d2)
 
-    def update(self, goal, velocity=None) -> Contact:
+    def update(self, goal: ArrayLike, velocity: ArrayLike | None = None) -> Contact:
         """Move the proxy for the device's tool point ``goal`` [m] (velocity [m/s] for the
         dampers and fixtures, default 0) and return the contact and the force on the hand."""
         goal = _as_point(goal, "goal")
@@ -492,7 +504,16 @@ class Proxy:
         force = self._force(proxy, x_f, goal, v, active, normals, lam)
         return Contact(proxy, x_f, goal, active, normals, lam, force, sticking, path)
 
-    def _force(self, proxy, x_f, goal, v, active, normals, lam) -> Vector:
+    def _force(
+        self,
+        proxy: Vector,
+        x_f: Vector,
+        goal: Vector,
+        v: Vector,
+        active: tuple[int, ...],
+        normals: tuple[Vector, ...],
+        lam: tuple[float, ...],
+    ) -> Vector:
         shapes = self.scene.shapes
         F0 = F1 = F2 = 0.0
         if active:

@@ -29,7 +29,9 @@ from functools import cached_property
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
+from ..aliases import Target
 from ..cache import ENGINES, CompiledFunction, CompileInfo, compile_function
 from ..errors import InputError, SolverError
 from ..fast import BufferedFunction, PerThread, PerThreadFunction
@@ -94,9 +96,9 @@ class StepResult:
         v: np.ndarray,
         stats: list[float],
         n_errors: int,
-        escape=None,
+        escape: np.ndarray | None = None,
         status: str = "ok",
-        sigma=None,
+        sigma: tuple[DifferentialIK, np.ndarray, np.ndarray] | None = None,
     ) -> None:
         self.q, self.v, self.escape, self.status = q, v, escape, status
         self._stats, self._m = stats, n_errors  # STAT_NAMES, the errors before, the errors after
@@ -194,7 +196,7 @@ in-graph solver failed on some of the Panda's collision-tracking steps, where co
 met its null space (``benchmarks/bench_geometry.py`` counts them; the CHANGELOG says when)."""
 
 
-def _step_settings(robot: Robot, damping, sigma_threshold) -> StepSettings:
+def _step_settings(robot: Robot, damping: float | None, sigma_threshold: float | None) -> StepSettings:
     """The differential IK's settings: 5 % of the arm's characteristic length for λ_max and ε
     unless given, μ0 = 1e-8 L² (REGULARIZATION: a redundant arm's H is singular but for μ0)."""
     L = robot.characteristic_length
@@ -271,7 +273,7 @@ class DifferentialIK:
         sigma_threshold: ε, the σ_min below which damping starts; default 5 % of the
             characteristic length.
         escape: Leave exact singularities of a position task along the null motion.
-        compile: Compile the step to C (in the background, as ``TOOLKIT_COMPILE`` says) when a
+        compiled: Compile the step to C (in the background, as ``TOOLKIT_COMPILE`` says) when a
             compiler exists; False: interpreted.
 
     Every number is an input of the compiled step: change a task's ``weight``, a plane's
@@ -292,7 +294,7 @@ class DifferentialIK:
         damping: float | None = None,
         sigma_threshold: float | None = None,
         escape: bool = True,
-        compile: bool = True,
+        compiled: bool = True,
     ) -> None:
         self.robot = robot
         self.settings = _step_settings(robot, damping, sigma_threshold)
@@ -301,7 +303,7 @@ class DifferentialIK:
         self.problem = Problem(robot, tasks, constraints, self.settings)
         self.tasks, self.constraints = self.problem.tasks, self.problem.constraints
         self.solver, self.escape = solver, bool(escape)
-        self.engine = step_engine(self.problem, solver, None if compile else "off")
+        self.engine = step_engine(self.problem, solver, None if compiled else "off")
         self.form, self.qp_solver = self.engine.form, self.engine.kind
         self._workspaces = PerThread(lambda: self.engine.workspace(self.problem))
         self._escape_task = self._find_escape_task()
@@ -313,7 +315,8 @@ class DifferentialIK:
         self._q_shape = (robot.dof,)
         self._n_errors = len(self.form.error_parts)
         if self.problem.live_slices():  # per-step inputs (distances) first; the plain steps stay as they are
-            self.step, self.step_fast, self.qp = self._step_live, self._step_fast_live, self._qp_live
+            # per-instance methods (instance attributes shadow the class's), without a dispatch per call
+            vars(self).update(step=self._step_live, step_fast=self._step_fast_live, qp=self._qp_live)
 
     damping = property(
         lambda self: self.settings.damping,
@@ -353,7 +356,7 @@ class DifferentialIK:
         return (lambda x: np.asarray(T(x))[:3, 3]), (lambda x: np.asarray(J(x)))
 
     # -- targets -----------------------------------------------------------------------
-    def _take_target(self, w: _Workspace, target) -> None:
+    def _take_target(self, w: _Workspace, target: Target | None) -> None:
         """Write the step's target into the buffers (a single position task's float64 point is
         written by :meth:`step` itself): a float64 4 × 4 transform for a single pose task with an
         in-graph solver as it is (the hot path: the compiled step's ``finite`` flag catches a
@@ -367,11 +370,12 @@ class DifferentialIK:
             and target.dtype == np.float64
             and target[3].tolist() == _LAST_ROW
         ):
+            assert w.pose_t is not None  # a pose task has 12 targets
             w.pose_t[...] = target[:3].T
             return
         self._write_targets(w, target)
 
-    def _write_targets(self, w: _Workspace, target) -> None:
+    def _write_targets(self, w: _Workspace, target: Target | None) -> None:
         """Write the step's target(s) into the buffer (the first task's, or one per task). A
         float64 point for a single position task is written by :meth:`step` itself (its
         finiteness checked by the compiled step's ``finite`` flag); others come here."""
@@ -454,7 +458,7 @@ class DifferentialIK:
             w.stats_py[7 + m :] = np.nan
         return w.q_py, w.v_py, w.stats_py
 
-    def step(self, q, target=None, dt: float = 1e-3) -> StepResult:
+    def step(self, q: ArrayLike, target: Target | None = None, dt: float = 1e-3) -> StepResult:
         """One step from ``q`` towards ``target`` over ``dt`` [s].
 
         Args:
@@ -517,7 +521,7 @@ class DifferentialIK:
         for constraint, rows in w.live:
             constraint.fill(self.robot, q, rows)
 
-    def _step_live(self, q, target=None, dt: float = 1e-3) -> StepResult:
+    def _step_live(self, q: ArrayLike, target: Target | None = None, dt: float = 1e-3) -> StepResult:
         """:meth:`step` with the per-step inputs at q first (q checked first: coal needs it finite)."""
         q = as_vector(q, self.form.n, "q")
         self._update_live(q)
@@ -528,7 +532,7 @@ class DifferentialIK:
         self._update_live(q)
         return DifferentialIK.step_fast(self, q, target, dt)
 
-    def _qp_live(self, q, target=None, dt: float = 1e-3) -> QP:
+    def _qp_live(self, q: ArrayLike, target: Target | None = None, dt: float = 1e-3) -> QP:
         """:meth:`qp` with the per-step inputs at q."""
         q = as_vector(q, self.robot.dof, "q")
         self._update_live(q)
@@ -539,7 +543,7 @@ class DifferentialIK:
         """The exact σ function's per-thread buffers (built when first needed: interpreted)."""
         return PerThreadFunction(self.form.sigma_function())
 
-    def sigma_range(self, q, target=None) -> tuple[float, float]:
+    def sigma_range(self, q: ArrayLike, target: Target | None = None) -> tuple[float, float]:
         """(σ_min, σ_max) of the tasks' stacked, weighted Jacobian at q (``target`` as for
         :meth:`step`; a flat target vector is taken as it is)."""
         q = as_vector(q, self.form.n, "q")
@@ -593,6 +597,7 @@ class DifferentialIK:
             if self._single_position:
                 w.point[...] = target
             elif self._single_pose and target.shape == _SHAPE44:
+                assert w.pose_t is not None  # a pose task has 12 targets
                 w.pose_t[...] = target[:3].T
             else:
                 self.problem.write_targets(target, w.targets)
@@ -609,7 +614,7 @@ class DifferentialIK:
             q_next[:] = q
         return q_next
 
-    def qp(self, q, target=None, dt: float = 1e-3) -> QP:
+    def qp(self, q: ArrayLike, target: Target | None = None, dt: float = 1e-3) -> QP:
         """The QP that :meth:`step` solves at ``q`` (without its escape bias), in numpy."""
         q = as_vector(q, self.robot.dof, "q")
         dt = as_positive(dt, "dt")
@@ -640,7 +645,7 @@ class _Workspace:
     def __init__(self, engine: StepEngine, problem: Problem) -> None:
         self.engine, self.problem, self.form = engine, problem, engine.form
         form = engine.form
-        self.f = BufferedFunction(engine.step if engine.in_graph else qp_data(form))
+        self.f = BufferedFunction(engine.step if engine.step is not None else qp_data(form))
         self.first = None if engine.first is None else BufferedFunction(engine.first, inputs_of=self.f)
         """The free minimiser's branch of the step (:func:`step_function`'s ``free_branch``), on
         the whole step's inputs: called first, the whole step where it misses. Straight-line SX

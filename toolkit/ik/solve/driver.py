@@ -11,9 +11,12 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from ...aliases import Target
 from ...errors import InputError
 from ...reach import reach_shell
 from ...robot import Robot
@@ -54,11 +57,11 @@ class IKOptions:
     use_closed_form: bool = True
     restarts: int = DEFAULT_RESTARTS
     nearest_closed_form: bool = False
-    compile: bool = True
+    compiled: bool = True
     redundancy: str = "first"
 
     @classmethod
-    def checked(cls, **options: object) -> IKOptions:
+    def checked(cls, **options: Any) -> IKOptions:
         """The options, each checked in plain Python where it is already right (the hot path)."""
         o = cls(**options)
         tol, tol_rotation, iterations, restarts = o.tol, o.tol_rotation, o.max_iterations, o.restarts
@@ -84,12 +87,12 @@ class IKOptions:
             o.use_closed_form,
             restarts,
             o.nearest_closed_form,
-            o.compile,
+            o.compiled,
             o.redundancy,
         )
 
 
-def _default_kind(target) -> tuple[str, np.ndarray | None]:
+def _default_kind(target: ArrayLike) -> tuple[str, np.ndarray | None]:
     """("position", the point) for a 3-vector target, ("pose", None) for a 4 × 4 transform
     (checked when the problem reads it)."""
     if type(target) is np.ndarray:
@@ -105,7 +108,7 @@ def _default_kind(target) -> tuple[str, np.ndarray | None]:
     return "position", as_vector(target, 3, "target")
 
 
-def _task_list(tasks) -> list[Task]:
+def _task_list(tasks: Sequence[Task]) -> list[Task]:
     """``tasks`` as a list of Task objects, or an InputError."""
     if isinstance(tasks, (str, bytes)) or not isinstance(tasks, Sequence):
         raise InputError(
@@ -117,7 +120,9 @@ def _task_list(tasks) -> list[Task]:
     return list(tasks)
 
 
-def _problem(robot: Robot, kind: str, tasks, constraints) -> Problem:
+def _problem(
+    robot: Robot, kind: str, tasks: Sequence[Task] | None, constraints: Sequence[Constraint] | None
+) -> Problem:
     """The problem of this call: the robot's default one (made once) when no tasks or constraints
     are given, else a new one (of a known shape, its engine is found, not built)."""
     if tasks is None and constraints is None:
@@ -128,16 +133,25 @@ def _problem(robot: Robot, kind: str, tasks, constraints) -> Problem:
     return Problem(robot, task_list, constraint_list, default.settings)
 
 
-def _search(robot: Robot, target, q0, tasks, constraints, o: IKOptions) -> Search:
+def _search(
+    robot: Robot,
+    target: Target,
+    q0: ArrayLike | None,
+    tasks: Sequence[Task] | None,
+    constraints: Sequence[Constraint] | None,
+    o: IKOptions,
+) -> Search:
     """Everything one call solves, parsed and checked."""
-    kind, tool_target = _default_kind(target) if tasks is None else ("tasks", None)
+    # without tasks, the target is the tool's: one point or one transform
+    kind, tool_target = _default_kind(cast("ArrayLike", target)) if tasks is None else ("tasks", None)
     problem = _problem(robot, kind, tasks, constraints)
     if tasks is None and constraints is None:
         engine = robot.memo.get(
-            ("ik_default_engine", kind, o.solver, o.compile), lambda: engine_for(problem, o.solver, o.compile)
+            ("ik_default_engine", kind, o.solver, o.compiled),
+            lambda: engine_for(problem, o.solver, o.compiled),
         )
     else:
-        engine = engine_for(problem, o.solver, o.compile)
+        engine = engine_for(problem, o.solver, o.compiled)
     if tool_target is not None and tasks is None:
         targets = tool_target  # the position task's target is the point itself
     else:
@@ -192,6 +206,8 @@ def _result(search: Search, state: State, o: IKOptions) -> IKResult:
     if not math.isfinite(error):
         raise InputError("IK produced a non-finite result", field="target")
     converged = answer.merit <= 1
+    leading = state.leading_path
+    assert leading is not None  # every strategy that begins a search sets it
     result = IKResult(
         q=q,
         converged=converged,
@@ -206,7 +222,7 @@ def _result(search: Search, state: State, o: IKOptions) -> IKResult:
         restarts=state.restarts_tried,
         orientation_error=rotation_error,
         violation=float(answer.violation),
-        path=np.vstack([state.leading_path, *state.path]) if state.path else state.leading_path,
+        path=np.vstack([leading, *state.path]) if state.path else leading,
     )
     target = search.closed_form_target if o.nearest_closed_form else None
     if target is not None:
@@ -218,8 +234,8 @@ def _result(search: Search, state: State, o: IKOptions) -> IKResult:
 
 def solve_ik(
     robot: Robot,
-    target,
-    q0=None,
+    target: Target,
+    q0: ArrayLike | None = None,
     *,
     tasks: Sequence[Task] | None = None,
     constraints: Sequence[Constraint] | None = None,
@@ -230,7 +246,7 @@ def solve_ik(
     use_closed_form: bool = True,
     restarts: int = DEFAULT_RESTARTS,
     nearest_closed_form: bool = False,
-    compile: bool = True,
+    compiled: bool = True,
     redundancy: str = "first",
 ) -> IKResult:
     """Joint values within the limits and constraints that reach ``target``.
@@ -259,7 +275,7 @@ def solve_ik(
         restarts: Restarts from spread configurations after a stall.
         nearest_closed_form: Also report the closed-form solution nearest to the result (a
             point target with a family of the tool point, a pose target with one of the pose).
-        compile: Compile the iterations to C when a compiler exists (``TOOLKIT_COMPILE`` says
+        compiled: Compile the iterations to C when a compiler exists (``TOOLKIT_COMPILE`` says
             whether in the background, the default).
         redundancy: Which of a redundant arm's answers (a 7-joint arm's pose, a 6-joint arm's
             point): ``"first"``, the one the steps from q0 reach first (near q0, the fastest),
@@ -285,7 +301,7 @@ def solve_ik(
         use_closed_form=use_closed_form,
         restarts=restarts,
         nearest_closed_form=nearest_closed_form,
-        compile=compile,
+        compiled=compiled,
         redundancy=redundancy,
     )
     if o.redundancy == "nearest" and (tasks is not None or constraints is not None):

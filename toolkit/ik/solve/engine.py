@@ -161,11 +161,11 @@ def default_problem(robot: Robot, kind: str) -> Problem:
     return robot.memo.get(("ik_default_problem", kind), make)
 
 
-def engine_for(problem: Problem, solver: str, compile: bool, leading_calls: int = LEADING_CALLS) -> IKEngine:
+def engine_for(problem: Problem, solver: str, compiled: bool, leading_calls: int = LEADING_CALLS) -> IKEngine:
     """The :class:`IKEngine` of ``problem``'s robot and shape (the engine cache is bounded); its
     compiled functions are those of every robot of the same structure (:func:`compiled_for`)."""
-    key = ("ik_engine", problem.robot.identity, problem.shape_key(), solver, compile, leading_calls)
-    return ENGINES.get(key, lambda: IKEngine(problem, solver, compile, leading_calls))
+    key = ("ik_engine", problem.robot.identity, problem.shape_key(), solver, compiled, leading_calls)
+    return ENGINES.get(key, lambda: IKEngine(problem, solver, compiled, leading_calls))
 
 
 def _variables(problem: Problem, form: Formulation) -> list[int] | None:
@@ -210,11 +210,11 @@ class Compiled:
 
 
 def compiled_for(
-    problem: Problem, solver: str, compile: bool, leading_calls: int = LEADING_CALLS
+    problem: Problem, solver: str, compiled: bool, leading_calls: int = LEADING_CALLS
 ) -> Compiled:
     """The :class:`Compiled` functions of ``problem``'s shape, built once (bounded cache)."""
-    key = ("ik_compiled", problem.shape_key(), solver, compile, leading_calls)
-    mode = None if compile else "off"
+    key = ("ik_compiled", problem.shape_key(), solver, compiled, leading_calls)
+    mode = None if compiled else "off"
     return ENGINES.get(key, lambda: Compiled.build(problem, solver, mode, leading_calls))
 
 
@@ -224,12 +224,12 @@ class IKEngine:
     at each call; the compiled functions are shared with the robots of the same structure."""
 
     def __init__(
-        self, problem: Problem, solver: str, compile: bool, leading_calls: int = LEADING_CALLS
+        self, problem: Problem, solver: str, compiled: bool, leading_calls: int = LEADING_CALLS
     ) -> None:
         robot = self.robot = problem.robot
-        self.compiled = c = compiled_for(problem, solver, compile, leading_calls)
+        self.compiled = c = compiled_for(problem, solver, compiled, leading_calls)
         self.form, self.kind, self.variables = c.form, c.kind, c.variables
-        self.solver, self.compile, self.leading_calls = solver, compile, leading_calls
+        self.solver, self.compile_to_c, self.leading_calls = solver, compiled, leading_calls
         self.parts = self.form.error_parts
         firsts = {kind: i for i, (k, kind) in reversed(list(enumerate(self.parts))) if k == 0}
         self.first_position: int | None = firsts.get("position")
@@ -267,11 +267,13 @@ class IKEngine:
     def iterations_function(self) -> ca.Function:
         """The (uncompiled) CasADi function of ITERATIONS_PER_CALL iterations that :meth:`run`
         calls: q, targets, tolerances, params → q_next, errors, violation, residual, merit."""
+        assert self.kind is not None, "a Python-side solver has no iterations function"
         return iterations_function(self.form, self.kind, ITERATIONS_PER_CALL, self.variables, "ik_iterations")
 
     def leading_function(self) -> ca.Function:
         """The (uncompiled) CasADi function of the first ``leading_calls`` calls, see
         :func:`leading_function` (for batch forms of the same solve)."""
+        assert self.kind is not None, "a Python-side solver has no leading function"
         return leading_function(self.form, self.kind, self.variables, self.leading_calls)
 
     def measure_function(self) -> ca.Function:
@@ -286,11 +288,13 @@ class IKEngine:
         if self._free is None:  # the same engine for every thread: keeping it is safe
             p = self._problem
             self._free = engine_for(
-                Problem(self.robot, p.tasks, [], p.settings), self.solver, self.compile, FREE_CALLS
+                Problem(self.robot, p.tasks, [], p.settings), self.solver, self.compile_to_c, FREE_CALLS
             )
         return self._free
 
-    def free_attempt(self, start, targets, tolerances: tuple, params: np.ndarray, budget: int) -> FreeAttempt:
+    def free_attempt(
+        self, start: np.ndarray, targets: np.ndarray, tolerances: tuple, params: np.ndarray, budget: int
+    ) -> FreeAttempt:
         """The unbounded first attempt from ``start`` (its parameters: the first
         ``free_param_size`` of ``params``), its answer wrapped into the joint limits when they are
         among the constraints."""
@@ -300,7 +304,7 @@ class IKEngine:
             if free is None
             else free.lead(start, targets, tolerances, params[: self.free_param_size], budget)
         )
-        if lead is None:
+        if lead is None or free is None:
             return FreeAttempt(0, np.zeros((0, self.n)), None)
         iterations = lead.calls * free.iterations_per_call
         if lead.state != CallState.CONVERGED:
@@ -347,7 +351,9 @@ class IKEngine:
         w.position.evaluate()
         return w.p_out
 
-    def measure(self, q, targets, tolerances: tuple, params: np.ndarray) -> tuple[np.ndarray, float, float]:
+    def measure(
+        self, q: np.ndarray, targets: np.ndarray, tolerances: tuple, params: np.ndarray
+    ) -> tuple[np.ndarray, float, float]:
         """(the tasks' error norms, the largest constraint violation, the merit) at q."""
         w = self._workspaces.get()
         w.set_inputs(tolerances, params)
@@ -358,12 +364,14 @@ class IKEngine:
         errors, violation, merit = e.flat_outputs
         return errors.copy(), float(violation[0]), float(merit[0])
 
-    def measured(self, q, targets, tolerances: tuple, params: np.ndarray) -> Iterate:
+    def measured(self, q: np.ndarray, targets: np.ndarray, tolerances: tuple, params: np.ndarray) -> Iterate:
         """q as an :class:`Iterate` (its tool point not yet known)."""
         errors, violation, merit = self.measure(q, targets, tolerances, params)
         return Iterate(merit, q, errors, violation)
 
-    def lead(self, q0, targets, tolerances: tuple, params: np.ndarray, budget: int) -> Lead | None:
+    def lead(
+        self, q0: np.ndarray, targets: np.ndarray, tolerances: tuple, params: np.ndarray, budget: int
+    ) -> Lead | None:
         """The start of the loop in one compiled call (:func:`leading_function`), or None
         without a compiled function (or if it failed: then start over)."""
         w = self._workspaces.get()
@@ -391,7 +399,17 @@ class IKEngine:
             best_merit,
         )
 
-    def _lead(self, out, state, calls, projected, violation, merit, best_violation, best_merit) -> Lead:
+    def _lead(
+        self,
+        out: np.ndarray,
+        state: CallState,
+        calls: int,
+        projected: bool,
+        violation: float,
+        merit: float,
+        best_violation: float,
+        best_merit: float,
+    ) -> Lead:
         """The :class:`Lead` read from the leading call's output (parts are views of ``out``)."""
         at = self.layout
         now = Iterate(merit, out[at.q_now], out[at.errors], violation, out[at.position])
@@ -404,7 +422,7 @@ class IKEngine:
         path = out[at.path.start : at.path.start + (calls + 1) * self.n].reshape(-1, self.n)
         return Lead(state, calls, projected, now, best, path)
 
-    def run(self, q: np.ndarray, targets, tolerances: tuple, params: np.ndarray) -> Iterate:
+    def run(self, q: np.ndarray, targets: np.ndarray, tolerances: tuple, params: np.ndarray) -> Iterate:
         """One call from q: the iterate after it (fresh arrays)."""
         w = self._workspaces.get()
         w.set_inputs(tolerances, params)
@@ -423,7 +441,7 @@ class IKEngine:
         return self.measured(q, targets, tolerances, params)
 
     def _python_iterations(
-        self, w: _EngineWorkspace, q: np.ndarray, targets, params: np.ndarray
+        self, w: _EngineWorkspace, q: np.ndarray, targets: np.ndarray, params: np.ndarray
     ) -> np.ndarray:
         """``iterations_per_call`` iterations with the QP solved from Python."""
         data = w.data
@@ -492,7 +510,7 @@ def _loop_functions(form: Formulation, name: str) -> tuple[ca.Function, ca.Funct
     tolerances, params = ca.SX.sym("tolerances", m), ca.SX.sym("params", form.param_size)
     numbers = form.symbols(params)[0]
 
-    def measure(q):
+    def measure(q: ca.SX):
         errors, violation = form.error_expressions(q, targets, params), form.violation_expression(q, params)
         return errors, violation, merit_expression(errors, violation, tolerances)
 
@@ -524,7 +542,9 @@ def _loop_functions(form: Formulation, name: str) -> tuple[ca.Function, ca.Funct
     return start, update, finish
 
 
-def _update(s, qk, worst, allowed, measured, n: int, m: int):
+def _update(
+    s: ca.SX, qk: ca.SX, worst: ca.SX, allowed: ca.SX, measured: tuple[ca.SX, ca.SX, ca.SX], n: int, m: int
+):
     """The loop's state after a chunk of iterations that ended at ``qk`` (its solves' worst KKT
     residual ``worst``; ``allowed``: the budget lets it be taken): (new state, new q)."""
     e_k, v_k, m_k = measured

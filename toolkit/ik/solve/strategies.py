@@ -23,13 +23,14 @@ in order, when the error stops decreasing before the tolerance (a stall).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from enum import Enum
 
 import numpy as np
 
 from ...robot import Robot
 from ..escape import escape_motion
+from ..limits import Constraint
 from ..qp import CONSTRAINT_TOL
 from .engine import STALL_RATIO, CallState
 from .search import Search, State
@@ -74,6 +75,7 @@ def closed_form_first(search: Search) -> State | None:
         return state
     state = _lead(search, q, 0)
     state.projected, state.tried_closed_form = projected, True
+    assert state.leading_path is not None  # _lead sets it
     state.leading_path = np.vstack([start, state.leading_path])
     return state
 
@@ -95,6 +97,7 @@ def begin(search: Search) -> State:
             return state
     state = _lead(search, search.start, 0 if attempt is None else attempt.iterations)
     if attempt is not None and len(attempt.path):
+        assert state.leading_path is not None  # _lead sets it
         state.leading_path = np.vstack([attempt.path, state.leading_path])
     return state
 
@@ -216,7 +219,7 @@ def escape(search: Search, state: State) -> bool:
 
 
 def nearest_closed_form_solution(
-    robot: Robot, target: np.ndarray, start: np.ndarray, constraints
+    robot: Robot, target: np.ndarray, start: np.ndarray, constraints: Sequence[Constraint]
 ) -> np.ndarray | None:
     """The closed-form solution for ``target`` (the tool point, or the tool pose (4 × 4) for a
     family of the pose) that holds every constraint and lies nearest to ``start`` (where
@@ -241,8 +244,10 @@ def closed_form_proves_unreachable(robot: Robot, target: np.ndarray, start: np.n
     """
     if target.shape != (4, 4):
         return True
+    family = robot.closed_form
+    assert family is not None  # asked only of an arm with a closed form
     with np.errstate(all="ignore"):
-        candidates = robot.closed_form.solve(robot.description.params, target, start)
+        candidates = family.solve(robot.description.params, target, start)
     for q in candidates:
         sigma = np.linalg.svd(robot.jacobian_pose(q), compute_uv=False)
         if not sigma[-1] > SINGULAR_RATIO * sigma[0]:
@@ -250,17 +255,17 @@ def closed_form_proves_unreachable(robot: Robot, target: np.ndarray, start: np.n
     return True
 
 
-def _holds(robot: Robot, q: np.ndarray, constraints) -> bool:
+def _holds(robot: Robot, q: np.ndarray, constraints: Sequence[Constraint]) -> bool:
     return all(c.violation(robot, q) <= CONSTRAINT_TOL for c in constraints)
 
 
-def spread_starts(robot: Robot, count: int, constraints) -> list[np.ndarray]:
+def spread_starts(robot: Robot, count: int, constraints: Sequence[Constraint]) -> list[np.ndarray]:
     """Deterministic starts spread over the limits, inside the constraints where a few draws
     find such points (uniform draws of a fixed seed), cached per robot and constraints."""
 
     def draw() -> tuple[np.ndarray, ...]:
         rng = np.random.default_rng(12345)
-        starts = []
+        starts: list[np.ndarray] = []
         for q in rng.uniform(robot.lower, robot.upper, size=(20 * count + 20, robot.dof)):
             if len(starts) == count:
                 break
