@@ -31,11 +31,13 @@ from __future__ import annotations
 
 import math
 import threading
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
 from ..geometry.obstacles import as_pose, mesh_arrays, read_mesh
@@ -57,6 +59,8 @@ BEHIND_RADIUS = 1e-6
 """How near a face :meth:`Mesh.behind` looks [m]: round-off puts the proxy no farther behind."""
 MAX_FACES = 2_000_000
 Vector = tuple[float, float, float]
+PointLike = Sequence[float] | np.ndarray
+"""A point [m]: 3 floats or a (3,) array."""
 
 
 def closest_points(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray):
@@ -96,7 +100,7 @@ def closest_points(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray):
     return points, feature
 
 
-def closest_point(p, a, b, c) -> tuple[tuple[float, float, float], int]:
+def closest_point(p: PointLike, a: Vector, b: Vector, c: Vector) -> tuple[Vector, int]:
     """:func:`closest_points` of one triangle in plain floats (the proxy's hot path)."""
     p0, p1, p2 = p
     a0, a1, a2 = a
@@ -149,7 +153,9 @@ def _edge_features(faces: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, 
     return pseudo.reshape(k, 3, 3), flat.reshape(k, 3)
 
 
-def _vertex_features(vertices, faces, normals, edge_flat) -> tuple[np.ndarray, np.ndarray]:
+def _vertex_features(
+    vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray, edge_flat: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Per face and vertex (a, b, c): the vertex's angle-weighted pseudo-normal and whether it
     is flat (every face round it in one plane, every edge from it between two faces)."""
     k, m = len(faces), len(vertices)
@@ -228,11 +234,11 @@ class Mesh(Shape):
 
     def __init__(
         self,
-        source,
+        source: str | Path | tuple[ArrayLike, ArrayLike],
         stiffness: float = 700.0,
         damping: float = 0.0,
         friction: float = 0.0,
-        pose=None,
+        pose: ArrayLike | None = None,
         scale: float = 1.0,
         reach: float = DEFAULT_REACH,
         name: str | None = None,
@@ -307,7 +313,7 @@ class Mesh(Shape):
         object.__setattr__(self, "_queries", threading.local())
 
     # -- queries --------------------------------------------------------------------------
-    def near(self, x, radius: float) -> list[int]:
+    def near(self, x: PointLike, radius: float) -> list[int]:
         """Indices of the faces within ``radius`` [m] of x (coal's BVH, a sphere query), sorted."""
         query = self._queries.__dict__
         if "ball" not in query:  # this thread's coal objects, made once
@@ -320,7 +326,7 @@ class Mesh(Shape):
         self._coal.collide(ball, at, self._bvh, self._identity, self._request, result)
         return sorted({contact.b2 for contact in result.getContacts()})
 
-    def _query(self, x, radius: float) -> _Query:
+    def _query(self, x: PointLike, radius: float) -> _Query:
         """A face query whose faces hold all those within ``radius`` of x: one of this
         thread's last ``KEPT_QUERIES`` when its ball holds this one (a face within r of x is
         within r + |x − x'| of x'), else a new one with ``QUERY_MARGIN`` × reach to spare."""
@@ -336,11 +342,11 @@ class Mesh(Shape):
         del kept[KEPT_QUERIES:]
         return query
 
-    def _candidates(self, x, radius: float) -> list[int]:
+    def _candidates(self, x: PointLike, radius: float) -> list[int]:
         """The faces of :meth:`_query`: all those within ``radius`` of x are among them."""
         return self._query(x, radius).faces
 
-    def _compiled_rows(self, x, radius: float) -> list[list[float]] | None:
+    def _compiled_rows(self, x: PointLike, radius: float) -> list[list[float]] | None:
         """The compiled per-face outputs (:mod:`toolkit.haptics.mesh_kernel`) of the faces of
         :meth:`_query` at x, or None until the C code is built."""
         if self._kernel.version == 0:
@@ -354,7 +360,7 @@ class Mesh(Shape):
             table.load(self._columns[query.faces], query)
         return table.rows(x)
 
-    def planes(self, x, radius: float) -> tuple[list, list]:
+    def planes(self, x: PointLike, radius: float) -> tuple[list, list]:
         """The supporting planes of the faces within ``radius`` of x: (unit normals n_i as
         3-tuples, offsets n_i · c_i [m]) with c_i the face's point nearest x."""
         out = self._compiled_rows(x, radius)
@@ -367,7 +373,7 @@ class Mesh(Shape):
                 offsets.append(h)
         return rows, offsets
 
-    def _planes_python(self, x, radius: float) -> tuple[list, list]:
+    def _planes_python(self, x: PointLike, radius: float) -> tuple[list, list]:
         """:meth:`planes` face by face in plain floats (before the compiled code is ready)."""
         rows, offsets = [], []
         x0, x1, x2 = x
@@ -393,7 +399,7 @@ class Mesh(Shape):
             offsets.append(n0 * c0 + n1 * c1 + n2 * c2)
         return rows, offsets
 
-    def support_values(self, x):
+    def support_values(self, x: PointLike):
         coal = self._coal
         p = np.asarray(x, dtype=float)
         request, result = coal.DistanceRequest(), coal.DistanceResult()
@@ -414,7 +420,7 @@ class Mesh(Shape):
             n = -n
         return tuple(c[i].tolist()), tuple(n.tolist()), float(distance[i] if outside else -distance[i])
 
-    def behind(self, x) -> bool:
+    def behind(self, x: PointLike) -> bool:
         """Whether x is behind the nearest face within ``BEHIND_RADIUS`` (by its feature's
         pseudo-normal): the proxy's check against round-off, which only a face that near can
         put it behind (its moves cross no face)."""
@@ -427,7 +433,7 @@ class Mesh(Shape):
                 best, sign = d, value
         return sign < 0
 
-    def _behind_python(self, x) -> bool:
+    def _behind_python(self, x: PointLike) -> bool:
         """:meth:`behind` face by face in plain floats (before the compiled code is ready)."""
         best, sign = math.inf, 0.0
         balls = self._balls

@@ -21,6 +21,7 @@ query's ball) and reads the rows its Python version would have made; until the C
 from __future__ import annotations
 
 import threading
+from collections.abc import Sequence
 
 import casadi as ca
 import numpy as np
@@ -47,7 +48,7 @@ def face_columns(
     return np.hstack([a, b, c, normals, np.asarray(flat, dtype=float), np.reshape(pseudo, (k, 21))])
 
 
-def _select(conditions: list, choices: list, default):
+def _select(conditions: list, choices: list, default: ca.SX) -> ca.SX:
     """The first choice whose condition holds (in order), else ``default`` (CasADi if_else)."""
     value = default
     for condition, choice in reversed(list(zip(conditions, choices))):
@@ -119,7 +120,7 @@ class FaceTable:
         if len(columns) <= FACES:
             self.table[: len(columns)] = columns
 
-    def rows(self, x) -> list[list[float]]:
+    def rows(self, x: Sequence[float] | np.ndarray) -> list[list[float]]:
         """The outputs (OUTPUTS numbers per face, in the loaded order) at x [m]."""
         self.x[:] = x
         n = len(self.columns)
