@@ -11,12 +11,14 @@ import numpy as np  # noqa: E402
 from _common import QUICK, save  # noqa: E402
 
 import toolkit  # noqa: E402
+from toolkit.haptics import Plane, UserHand, simulate_wall  # noqa: E402
 
 robot = toolkit.load_robot("phantom")
 q0 = np.array([0.0, 0.6, 0.7])
-wall = toolkit.VirtualWall(robot.position(q0) - [0, 0, 0.01], np.array([0.0, 0, 1]), stiffness=400.0)
-hand = toolkit.Hand(stiffness=300.0, damping=3.0, push=(0, 0, -0.015), push_time=0.5)
-sim = toolkit.simulate_wall(robot, wall, q0, duration=0.8 if QUICK else 1.5, hand=hand)
+wall = Plane([0.0, 0, 1], robot.position(q0)[2] - 0.01, stiffness=400.0)  # 1 cm below, solid under it
+# no mass, its reference pushed 15 mm down in 0.5 s, then held
+hand = UserHand(mass=0.0, stiffness=300.0, damping=3.0, path=((0, 0, 0, 0), (0.5, 0, 0, -0.015)))
+sim = simulate_wall(robot, wall, q0, duration=0.8 if QUICK else 1.5, hand=hand)
 print(
     f"{len(sim.t)} servo ticks: stable {sim.stable}; final penetration {sim.penetration[-1] * 1e3:.3f} mm, "
     f"force {sim.force_produced[-1] @ wall.normal:.3f} N (K δ = {400 * sim.penetration[-1]:.3f} N)"

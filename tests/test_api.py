@@ -72,7 +72,8 @@ def test_each_entry_module_imports_on_its_own():
     import sys
 
     modules = [
-        "toolkit.servo", "toolkit.haptics", "toolkit.haptics.device", "toolkit.problem", "toolkit.batch",
+        "toolkit.haptics.servo", "toolkit.haptics", "toolkit.haptics.device", "toolkit.progress",
+        "toolkit.problem", "toolkit.batch",
         "toolkit.viewer", "toolkit.report", "toolkit.cli", "toolkit.singular_sets", "toolkit.plots",
         "toolkit.consistency", "toolkit.forces", "toolkit.ik", "toolkit.ik.solve", "toolkit.statics.compiled",
         "toolkit.geometry", "toolkit.geometry.scene", "toolkit.ik.avoidance",

@@ -37,7 +37,7 @@ def _entry_points(r: toolkit.Robot) -> dict[str, tuple]:
     p = r.position(q)
     Q = [list(q)]
     plane = haptics.Scene([haptics.Plane([0, 0, 1])])
-    wall = toolkit.VirtualWall(p, np.array([0, 0, 1.0]), 400.0)
+    wall = haptics.Plane([0, 0, 1.0], p[2], stiffness=400.0)
     return {
         "Robot.fk": (r.fk, dict(q=list(q))),
         "Robot.position": (r.position, dict(q=list(q))),
@@ -171,30 +171,18 @@ def _entry_points(r: toolkit.Robot) -> dict[str, tuple]:
             haptics.HapticLoop(haptics.SimulatedDevice(r), haptics.Scene([])).run,
             dict(seconds=0.002, realtime=False),
         ),
-        "VirtualWall": (
-            toolkit.VirtualWall,
-            dict(point=list(p), normal=[0, 0, 1], stiffness=400.0, damping=0.0),
-        ),
-        "Hand": (toolkit.Hand, dict(stiffness=300.0, damping=3.0, push=(0.0, 0.0, -0.015), push_time=0.5)),
-        "MotorModel": (toolkit.MotorModel, dict(resistance=2.0, inductance=2.4e-4, supply_voltage=24.0)),
-        "ForceServo": (toolkit.ForceServo, dict(robot=r, torque_loop_gain=20.0)),
+        "MotorModel": (haptics.MotorModel, dict(resistance=2.0, inductance=2.4e-4, supply_voltage=24.0)),
+        "ForceServo": (haptics.ForceServo, dict(robot=r, torque_loop_gain=20.0)),
         "simulate_wall": (
-            toolkit.simulate_wall,
+            haptics.simulate_wall,
             dict(
                 robot=r, wall=wall, q0=list(q), duration=0.01, period=1e-3, substeps=2, encoder_counts=15000
             ),
         ),
-        "sweep_wall_stiffness": (
-            toolkit.sweep_wall_stiffness,
+        "servo_sweep": (
+            haptics.stiffness_sweep,
             dict(
-                robot=r,
-                q0=list(q),
-                stiffnesses=[100.0],
-                wall_point=list(p),
-                wall_normal=[0, 0, 1],
-                damping=0.0,
-                nominal_maximum=700.0,
-                duration=0.01,
+                robot=r, q0=list(q), stiffnesses=[100.0], trial=haptics.ServoTrial(wall, {"duration": 0.01})
             ),
         ),
         "LinearJointLimit": (toolkit.LinearJointLimit, dict(G=[[0, 1, 1]], lower=[-1.0], upper=[1.0])),

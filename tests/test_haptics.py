@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 import toolkit
 from toolkit.haptics import (
     Box,
+    ForceServo,
     GuidanceLine,
     HapticLoop,
     OpenHapticsDevice,
@@ -331,7 +332,7 @@ def test_the_loop_equals_a_hand_written_integration(phantom):
         0.1, frame.placement.translation.copy(), np.zeros((3, 3))
     )
     data = model.createData()
-    servo = toolkit.ForceServo(phantom)
+    servo = ForceServo(phantom)
     b = np.array([j.damping for j in phantom.description.joints])
     res = 2 * math.pi / 15000
     q, v, i = Q_NOMINAL.copy(), np.zeros(3), np.zeros(3)

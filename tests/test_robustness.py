@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import toolkit
+from toolkit import haptics
 from toolkit.forces import round_off_tolerance
 from toolkit.reach import reach_shell
 
@@ -355,7 +356,7 @@ def test_api_mistakes_raise_one_line_value_errors(phantom):
     assert np.all(np.isnan(ik.step_fast(q, np.array([np.inf, 0, 0]), 1e-3)))
     assert np.all(np.isfinite(ik.step_fast(q, p, 1e-3)))
     with pytest.raises(ValueError, match="period"):
-        toolkit.simulate_wall(phantom, toolkit.VirtualWall(p, np.array([0, 0, 1.0]), 400.0), q, period=1e-300)
+        haptics.simulate_wall(phantom, haptics.Plane([0, 0, 1.0], p[2], stiffness=400.0), q, period=1e-300)
 
 
 def test_a_robot_that_evaluates_to_nan_is_refused_at_load(tmp_path):

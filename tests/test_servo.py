@@ -5,17 +5,21 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import toolkit
-from toolkit.servo import passivity_bound
+from toolkit.haptics import ForceServo, Plane, ServoTrial, passivity_bound, simulate_wall, stiffness_sweep
 
 pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
 
 Q0 = np.array([0.0, 0.6, 0.7])
 
 
+def _wall_below(robot, stiffness: float = 400.0) -> Plane:
+    """A horizontal wall 1 cm below the tool at Q0 (solid below, normal +z)."""
+    return Plane([0.0, 0.0, 1.0], robot.position(Q0)[2] - 0.01, stiffness=stiffness)
+
+
 def test_current_step_matches_fine_integration(phantom):
     """The exact current update against explicit Euler with tiny steps of the same circuit."""
-    servo = toolkit.ForceServo(phantom)
+    servo = ForceServo(phantom)
     m, kn = servo.motor, servo.torque_per_amp
     tau_d, speed, i0 = np.array([0.05, -0.1, 0.02]), np.array([0.3, -0.2, 0.1]), np.zeros(3)
     h = 1e-4
@@ -33,11 +37,10 @@ def test_current_step_matches_fine_integration(phantom):
 
 
 def test_wall_is_stable_below_the_passivity_bound(phantom):
-    p0 = phantom.position(Q0)
-    wall = toolkit.VirtualWall(p0 - [0, 0, 0.01], np.array([0.0, 0.0, 1.0]), 400.0)
-    bound = passivity_bound(phantom, Q0, wall)
+    wall = _wall_below(phantom)
+    bound = passivity_bound(phantom, Q0, wall.normal, 1e-3, wall.damping)
     assert wall.stiffness < bound
-    sim = toolkit.simulate_wall(phantom, wall, Q0, duration=1.5)
+    sim = simulate_wall(phantom, wall, Q0, duration=1.5)
     assert sim.stable and np.all(np.isfinite(sim.q))
     assert sim.summary["max_penetration"] > 0
     # at rest in the wall the produced force balances K δ within the torque loop's error
@@ -48,14 +51,23 @@ def test_wall_is_stable_below_the_passivity_bound(phantom):
 
 
 def test_stiffness_sweep_finds_an_instability_and_reports_the_bounds(phantom):
-    p0 = phantom.position(Q0)
-    sweep = toolkit.sweep_wall_stiffness(
-        phantom, Q0, [300, 3000, 30000], p0 - [0, 0, 0.01], [0, 0, 1], duration=1.0
+    sweep = stiffness_sweep(
+        phantom, Q0, [30000, 300, 3000], ServoTrial(_wall_below(phantom), {"duration": 1.0})
     )
+    np.testing.assert_array_equal(sweep.stiffness, [300, 3000, 30000])  # sorted
     assert sweep.stable[0] and not sweep.stable[-1]
     assert sweep.largest_stable in (300.0, 3000.0)
-    assert sweep.passivity_bound > 0 and sweep.nominal_maximum == 700.0
-    assert "passivity bound" in str(sweep)
+    assert sweep.stable_with_pc is None and sweep.largest_stable_with_pc is None  # no controller
+    assert [list(run) for run in sweep.runs] == [["without_pc"]] * 3
+    assert sweep.runs[-1]["without_pc"].wall.stiffness == 30000
+    # Colgate's 2 b / T with b = nᵀ J⁻ᵀ diag(b_j) J⁻¹ n at Q0, from the robot file's joint damping
+    J = phantom.jacobian(Q0)
+    b = np.array([j.damping for j in phantom.description.joints])
+    n = np.array([0.0, 0.0, 1.0])
+    Jinv_n = np.linalg.solve(J, n)
+    assert np.isclose(sweep.tool_damping, Jinv_n @ (b * Jinv_n), rtol=1e-9)
+    assert np.isclose(sweep.passivity_bound, 2 * sweep.tool_damping / 1e-3, rtol=1e-12)
+    assert "Colgate's bound" in str(sweep)
 
 
 def test_recorded_signals_obey_the_sheets_law_tick_by_tick(phantom):
@@ -63,10 +75,8 @@ def test_recorded_signals_obey_the_sheets_law_tick_by_tick(phantom):
     robot file, τ_measured = N kt i, τᵈ = Jᵀ Fᵈ + g with J and g from the CasADi model at the
     measured angles (the servo uses Pinocchio's), q_measured on the encoder grid."""
     G = 20.0
-    servo = toolkit.ForceServo(phantom, torque_loop_gain=G)
-    p0 = phantom.position(Q0)
-    wall = toolkit.VirtualWall(p0 - [0, 0, 0.01], np.array([0.0, 0.0, 1.0]), 400.0)
-    sim = toolkit.simulate_wall(phantom, wall, Q0, duration=0.8, servo=servo)
+    servo = ForceServo(phantom, torque_loop_gain=G)
+    sim = simulate_wall(phantom, _wall_below(phantom), Q0, duration=0.8, servo=servo)
     s = sim.signals
     ticks = len(sim.t)
     assert ticks == 800 and all(len(v) == ticks for v in s.values())
@@ -99,11 +109,10 @@ def test_the_current_follows_the_loop_between_ticks(phantom):
     """The amplifier's loop settles in L / (R (1 + G)) ≈ 6 µs, far within a period: the current
     recorded at tick n + 1 makes G/(1+G) of tick n's τᵈ, less the back-EMF's N kt q̇ / (R (1+G))
     per N kt, small at rest in the wall (the last 0.3 s)."""
-    servo = toolkit.ForceServo(phantom)
+    servo = ForceServo(phantom)
     m = servo.motor
     assert m.inductance / (m.resistance * 21) < 1e-5
-    wall = toolkit.VirtualWall(phantom.position(Q0) - [0, 0, 0.01], np.array([0.0, 0.0, 1.0]), 400.0)
-    sim = toolkit.simulate_wall(phantom, wall, Q0, duration=1.5, servo=servo)
+    sim = simulate_wall(phantom, _wall_below(phantom), Q0, duration=1.5, servo=servo)
     s = sim.signals
     tail = slice(-300, None)
     later, now = s["tau_measured"][1:][tail], s["tau_desired"][:-1][tail]

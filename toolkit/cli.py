@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 from .errors import HapticFault, ToolkitError
+from .progress import Progress
 
 MAX_CHECK_SAMPLES = 100_000
 """Most configurations ``toolkit check`` compares (about 20 s; ``consistency.MAX_SAMPLES``)."""
@@ -109,11 +110,12 @@ class _Progress:
         sys.stderr.write(f"\r{self.label} [{bar}] {self.done}/{self.total} {name[:40]:<40}")
         sys.stderr.flush()
 
-    def partial(self, name: str):
-        """A callback for the item now running (fraction of it done, 0..1), or None when piped."""
+    def partial(self, name: str) -> Progress | None:
+        """A callback for the item now running, ``(done, total)`` of its own work, or None when
+        piped."""
         if not self.enabled:
             return None
-        return lambda fraction: self._draw((self.done + fraction) / self.total, name)
+        return lambda done, total: self._draw((self.done + done / max(total, 1)) / self.total, name)
 
     def step(self, name: str) -> None:
         self.done += 1

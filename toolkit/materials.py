@@ -1,5 +1,5 @@
 """Bounds on the numbers of a rendered contact — a haptic shape's, a virtual wall's, a hand's —
-in one module below both :mod:`toolkit.haptics` and :mod:`toolkit.servo`."""
+in one module below the haptic shapes (:mod:`toolkit.haptics.shapes`)."""
 
 MAX_STIFFNESS = 1e6
 """Largest stiffness a shape, fixture or wall accepts [N/m] (a thousand times the Omni's 700 N/m)."""

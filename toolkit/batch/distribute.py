@@ -25,6 +25,7 @@ from collections.abc import Callable, Iterator
 from typing import Any
 
 from ..errors import ToolkitError
+from ..progress import Progress
 from ..robot import Robot
 from .chunks import as_workers, default_workers, ordered
 from .payload import RobotPayload, payload_of, robot_from
@@ -89,7 +90,7 @@ def run_tasks(
     client: object = None,
     workers: int | None = None,
     window: int | None = None,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Progress | None = None,
 ) -> Iterator[Any]:
     """The results of ``task(robot, *arguments(k))`` for k = 0..count−1, in order of k.
 

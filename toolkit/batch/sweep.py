@@ -36,7 +36,6 @@ from __future__ import annotations
 import csv
 import itertools
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Annotated, Literal
@@ -46,6 +45,7 @@ from pydantic import BaseModel, ConfigDict, Field, PlainValidator, StrictInt, St
 
 from ..description import first_error
 from ..errors import ProblemFileError, RobotFileError
+from ..progress import Progress
 from ..robot import Robot, load_robot
 from ..validation import is_file
 from ..yamlio import load_yaml
@@ -430,7 +430,7 @@ def run_sweep(
     *,
     client: object = None,
     workers: int | None = None,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Progress | None = None,
 ) -> SweepResult:
     """Evaluate every design of ``sweep`` (and the robot file's own design), one task each.
 

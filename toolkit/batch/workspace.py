@@ -15,12 +15,12 @@ grow (voxels not yet hit) and over-counts the boundary by up to one voxel layer.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import InputError
+from ..progress import Progress
 from ..robot import Robot
 from ..validation import as_count, as_positive
 from .chunks import MAX_ITEMS, as_budget, as_workers, chunk_counts
@@ -121,7 +121,7 @@ def workspace_map(
     workers: int | None = None,
     client: object = None,
     compile: bool = True,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Progress | None = None,
 ) -> WorkspaceMap:
     """The voxels reached by ``samples`` random configurations, streamed in chunks.
 

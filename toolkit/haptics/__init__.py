@@ -8,8 +8,12 @@
   and the fixtures
   :class:`GuidanceLine`, :class:`GuidancePath` (:mod:`.shapes`), rendered by a
   :class:`Proxy` (:mod:`.proxy`);
-- :func:`passivity_bound` and the :class:`PassivityController` (:mod:`.passivity`);
-- :class:`HapticLoop` (:mod:`.loop`), and :func:`stiffness_sweep` (:mod:`.stability`).
+- :func:`passivity_bound`, :func:`tool_damping` and the :class:`PassivityController`
+  (:mod:`.passivity`);
+- :class:`HapticLoop` (:mod:`.loop`), and :func:`stiffness_sweep` with its trials
+  :class:`LoopTrial` and :class:`ServoTrial` (:mod:`.stability`);
+- the sheet's 1 kHz force servo: :class:`ForceServo` and :class:`MotorModel` (:mod:`.motor`),
+  :func:`simulate_wall` rendering a :class:`Plane` wall (:mod:`.servo`).
 
 Plots (:mod:`.plots`) and meshcat drawing (:mod:`.draw`) are imported on use.
 """
@@ -18,10 +22,12 @@ from .capability import CapabilityMap, ForceCapability, ForceEllipsoid, capabili
 from .device import Device, OpenHapticsDevice, SimulatedDevice, UserHand
 from .loop import HapticLoop, LoopResult, LoopTiming, TickState
 from .mesh import Mesh
-from .passivity import PassivityController, passivity_bound
+from .motor import ForceServo, MotorModel
+from .passivity import PassivityController, passivity_bound, tool_damping
 from .proxy import Contact, Proxy
+from .servo import ServoTrial, WallSimulation, simulate_wall, wall_force
 from .shapes import Box, Fixture, GuidanceLine, GuidancePath, Plane, Scene, Shape, Sphere
-from .stability import StiffnessSweep, stiffness_sweep
+from .stability import LoopTrial, StiffnessSweep, Trial, stiffness_sweep
 
 __all__ = [
     "Box",
@@ -31,25 +37,34 @@ __all__ = [
     "Fixture",
     "ForceCapability",
     "ForceEllipsoid",
+    "ForceServo",
     "GuidanceLine",
     "GuidancePath",
     "HapticLoop",
     "LoopResult",
     "LoopTiming",
+    "LoopTrial",
     "Mesh",
+    "MotorModel",
     "OpenHapticsDevice",
     "PassivityController",
     "Plane",
     "Proxy",
     "Scene",
+    "ServoTrial",
     "Shape",
     "SimulatedDevice",
     "Sphere",
     "StiffnessSweep",
     "TickState",
+    "Trial",
     "UserHand",
+    "WallSimulation",
     "capability_map",
     "force_capability",
     "passivity_bound",
+    "simulate_wall",
     "stiffness_sweep",
+    "tool_damping",
+    "wall_force",
 ]

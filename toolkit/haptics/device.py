@@ -11,7 +11,7 @@ and its user:
 
 - the arm: Pinocchio's ABA (``pinocchio.aba``) with the joints' viscous damping b from the
   robot file, integrated with semi-implicit Euler steps of at most ``substep`` [s];
-- the motors and amplifiers: the sheet's torque loop (:class:`toolkit.servo.ForceServo`:
+- the motors and amplifiers: the sheet's torque loop (:class:`toolkit.haptics.ForceServo`:
   ``u = k (τ_d − N k_t i)`` with the supply voltage's saturation, the motors' circuit
   ``L di/dt = u − R i − N k_t q̇`` integrated exactly), each amplifier's current limit
   (the torque constants k_t, gear ratios N and current limits of the robot file); at rest
@@ -40,8 +40,8 @@ from ..cache import CompiledFunction, compile_function
 from ..errors import DeviceError, InputError
 from ..fast import BufferedFunction
 from ..robot import Robot
-from ..servo import ForceServo, MotorModel
 from ..validation import as_count, as_positive, as_vector
+from .motor import ForceServo, MotorModel
 
 MAX_SUBSTEP = 1e-3
 """Longest integration step accepted [s]."""
@@ -82,8 +82,9 @@ class UserHand:
     The hand's ``mass`` [kg] moves with the tool point; a spring ``stiffness`` [N/m] and a
     damper ``damping`` [N·s/m] pull it towards a reference that follows ``path``: waypoints
     ``(t [s], dx, dy, dz [m])`` relative to where the tool starts, linear in between and held
-    after the last (default: hold still). Values of the order of a relaxed grip (our choice,
-    the same as :class:`toolkit.servo.Hand`).
+    after the last (default: hold still). Values of the order of a relaxed grip (our choice).
+    A hand pushing by ``push`` [m] over ``T`` [s] and then holding is
+    ``path=((0, 0, 0, 0), (T, *push))``.
     """
 
     mass: float = 0.1
@@ -136,7 +137,7 @@ def _substep_function(robot: Robot) -> CompiledFunction:
     N k_t, voltage gain k, r_loop = R + k N k_t, then R, V), limit (current limits [A]),
     decay (per joint: exp(−r_loop h / L), then exp(−R h / L)), b (joint damping).
     Outputs: i after the substep, τ on the arm, flags (voltage saturated, current limited).
-    The same operations, in the same order, as :meth:`toolkit.servo.ForceServo.current_step`
+    The same operations, in the same order, as :meth:`toolkit.haptics.ForceServo.current_step`
     and the spring–damper of :class:`UserHand`.
     """
     n = robot.dof
@@ -183,7 +184,7 @@ class SimulatedDevice:
         velocity_cutoff: Cut-off of the first-order filter on the speeds [Hz], or None for
             plain differences.
         substep: Longest integration step [s].
-        torque_loop_gain, motor: The amplifiers' torque loop (:class:`toolkit.servo.ForceServo`).
+        torque_loop_gain, motor: The amplifiers' torque loop (:class:`toolkit.haptics.ForceServo`).
         gravity: Simulate gravity (the loop compensates it).
 
     Not shared by threads: a device belongs to one servo loop. ``read`` and ``command`` may
@@ -278,7 +279,9 @@ class SimulatedDevice:
         resolution = 2 * math.pi / self.counts
         return [round(x / resolution) * resolution for x in q]
 
-    def _kinematics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def tool_kinematics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The tool point [m, world] and its position Jacobian (world axes) [m/rad] at ``q``,
+        from the device's Pinocchio model (one forward pass)."""
         model, data = self.model, self.data
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
@@ -287,7 +290,7 @@ class SimulatedDevice:
 
     def tool_position(self) -> np.ndarray:
         """The true tool point [m, world] (not quantised)."""
-        return self._kinematics(self.q)[0]
+        return self.tool_kinematics(self.q)[0]
 
     # -- the Device interface ------------------------------------------------------------
     def read(self) -> tuple[np.ndarray, np.ndarray]:
@@ -307,7 +310,7 @@ class SimulatedDevice:
         """Integrate the arm, motors and hand over ``dt`` [s], then read the encoders.
 
         The hand's reference is taken at the middle of ``dt``; each substep updates the
-        currents exactly (as :meth:`toolkit.servo.ForceServo.current_step`, then clipped to
+        currents exactly (as :meth:`toolkit.haptics.ForceServo.current_step`, then clipped to
         the amplifiers' current limits) and the hand's force from the tool point and its
         velocity, in one compiled call (:func:`_substep_function`), then ABA and a
         semi-implicit Euler step.

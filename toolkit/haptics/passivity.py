@@ -3,7 +3,7 @@
 **The bound** (Colgate & Schenkel 1997, "Passivity of a class of sampled-data systems"): a
 virtual wall of stiffness K and damping B rendered every T seconds by a device of physical
 damping b is passive when ``b > K T / 2 + |B|``, so ``K < 2 (b − |B|) / T``; b is the
-device's damping felt at the tool along the wall's normal (:func:`toolkit.servo.tool_damping`).
+device's damping felt at the tool along the wall's normal (:func:`tool_damping`).
 The bound is sufficient, not necessary: the user's hand adds damping of its own.
 
 **The passivity observer and controller** (Hannaford & Ryu 2002, "Time-domain passivity
@@ -32,8 +32,18 @@ import numpy as np
 
 from ..errors import InputError
 from ..robot import Robot
-from ..servo import tool_damping
 from ..validation import as_finite, as_positive, as_vector, unit_vector
+
+
+def tool_damping(robot: Robot, q, normal) -> float:
+    """Physical damping of the device felt at the tool along ``normal`` [N·s/m]:
+    ``nᵀ J⁻ᵀ diag(b) J⁻¹ n`` with b the joints' viscous damping from the robot file."""
+    q = as_vector(q, robot.dof, "q")
+    n = as_vector(normal, 3, "normal")
+    J = robot.jacobian(q)
+    b = np.array([j.damping for j in robot.description.joints])
+    Jinv = np.linalg.pinv(J)
+    return float(n @ (Jinv.T @ np.diag(b) @ Jinv) @ n)
 
 
 def passivity_bound(robot: Robot, q, normal, period: float = 1e-3, damping: float = 0.0) -> float:

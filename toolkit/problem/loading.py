@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import re
-from collections.abc import Callable
 from pathlib import Path
 
 from pydantic import BaseModel, ValidationError
 
 from ..description import first_error
 from ..errors import InputError, ProblemFileError, RobotFileError, SolverError
+from ..progress import Progress, part
 from ..robot import load_robot
 from ..suggest import unknown_key
 from ..validation import is_file
@@ -96,29 +96,26 @@ def load_problem(path: str | Path) -> Problem:
     return Problem(file=file, spec=spec, inputs=inputs, options=options, robot=robot, runs=runs)
 
 
-def run_problem(problem: Problem, progress: Callable[[float], None] | None = None) -> ProblemResult:
+def run_problem(problem: Problem, progress: Progress | None = None) -> ProblemResult:
     """Run a loaded problem (once per configuration) and evaluate its checks.
 
     Args:
         problem: A problem from :func:`load_problem`.
-        progress: Called during long runs (simulations, scans) with the fraction done.
+        progress: Called during long runs (simulations, scans) with (units done, units): each
+            configuration an equal part, in the units of its runner.
     """
     outcomes = []
     n = len(problem.runs)
     for k, inputs in enumerate(problem.runs):
         context = Context(problem.robot, inputs, problem.options, problem.file)
-        if progress is not None:
-            context.progress = _share(progress, k, n)
+        share = part(progress, k, n)
+        if share is not None:
+            context.progress = share
         outcomes.append(_run_one(problem, context, k))
     result = ProblemResult(problem, outcomes)
     for k, check in enumerate(problem.spec.expect):
         result.checks.append(run_check(problem, outcomes, check, f"expect[{k}]"))
     return result
-
-
-def _share(progress: Callable[[float], None], k: int, n: int) -> Callable[[float], None]:
-    """Configuration k's part of the progress of n: its fraction f done is (k + f) / n overall."""
-    return lambda f: progress((k + f) / n)
 
 
 def _run_one(problem: Problem, context: Context, k: int) -> Outcome:

@@ -22,8 +22,8 @@ from pydantic import BaseModel
 
 from ..errors import ProblemFileError
 from ..expressions import MATH_FUNCTIONS, ExpressionError, evaluate
+from ..haptics.servo import MAX_PERIODS, MIN_PERIOD
 from ..ik.diffik import MIN_DT
-from ..servo import MAX_PERIODS, MIN_PERIOD
 from .runners import MAX_HAPTIC_TICKS, MAX_TRACKING_STEPS
 
 

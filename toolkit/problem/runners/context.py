@@ -3,7 +3,6 @@ numbers that names the field on error) and the outcome it returns."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -11,6 +10,7 @@ import numpy as np
 
 from ...errors import ProblemFileError
 from ...expressions import MATH_FUNCTIONS, ExpressionError, evaluate
+from ...progress import Progress
 from ...robot import Robot
 from ...validation import unit_vector
 
@@ -23,8 +23,8 @@ class Context:
     options: Any
     """The file's ``options``, checked: the pydantic model of its kind."""
     file: str
-    progress: Callable[[float], None] = lambda fraction: None
-    """Called by long runners with the fraction done (0..1): the CLI's progress bar."""
+    progress: Progress = lambda done, total: None
+    """Called by long runners with (units done, units) of their own: the CLI's progress bar."""
 
     LIMIT_TOL = 1e-12
     """Slack on the joint limits [rad, m]: a limit written ``pi`` and a value written ``pi``."""

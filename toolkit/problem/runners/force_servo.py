@@ -2,15 +2,27 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ...errors import InputError, ProblemFileError
-from ...servo import ForceServo, Hand, VirtualWall, passivity_bound, simulate_wall, sweep_wall_stiffness
+from ...haptics import (
+    ForceServo,
+    Plane,
+    ServoTrial,
+    UserHand,
+    passivity_bound,
+    simulate_wall,
+    stiffness_sweep,
+)
+from ...haptics.device import MAX_SUBSTEP
+from ...progress import part
 from .context import Context, Outcome
 
 
 def run_force_servo(c: Context) -> Outcome:
-    """The 1 kHz wall (:func:`toolkit.simulate_wall`), its summary, and its signals.
+    """The 1 kHz wall (:func:`toolkit.haptics.simulate_wall`), its summary, and its signals.
 
     Variables for the checks, one row per servo tick (the servo's own records):
     ``t`` [s], ``penetration`` [m], ``F_desired`` [N], ``q_measured`` and the joint names
@@ -24,18 +36,26 @@ def run_force_servo(c: Context) -> Outcome:
     """
     r, i, o = c.robot, c.inputs, c.options
     q0 = c.q(i.q0, "inputs.q0")
-    wall, hand = _wall_and_hand(c, r.position(q0))
+    wall, point, hand = _wall_and_hand(c, r.position(q0))
     duration = c.scalar(i.duration, "inputs.duration")
     servo = ForceServo(r, torque_loop_gain=o.torque_loop_gain)
-    kwargs = dict(duration=duration, period=o.period, hand=hand, servo=servo, encoder_counts=o.encoder_counts)
-    share = 1.0 / (2 if o.sweep is not None else 1)
-    sim = simulate_wall(r, wall, q0, progress=lambda f: c.progress(share * f), **kwargs)
+    substeps = max(10, math.ceil(o.period / MAX_SUBSTEP))  # at most MAX_SUBSTEP a step
+    kwargs = dict(
+        duration=duration,
+        period=o.period,
+        substeps=substeps,
+        hand=hand,
+        servo=servo,
+        encoder_counts=o.encoder_counts,
+    )
+    parts = 2 if o.sweep is not None else 1
+    sim = simulate_wall(r, wall, q0, progress=part(c.progress, 0, parts), **kwargs)
     n = wall.normal
     ticks = len(sim.t)
     results = {
         "stable": sim.stable,
         **sim.summary,
-        "passivity_bound": passivity_bound(r, q0, wall, o.period),
+        "passivity_bound": passivity_bound(r, q0, n, o.period, wall.damping),
         "force_saturated_periods": sim.force_saturated,
         "voltage_saturated_periods": sim.voltage_saturated,
         "current_limited_periods": sim.current_limited,
@@ -48,13 +68,13 @@ def run_force_servo(c: Context) -> Outcome:
         "penetration": sim.penetration,
         "force_desired": sim.force_desired @ n,
         "force_produced": sim.force_produced @ n,
-        "wall_point": wall.point,
+        "wall_point": point,
         "wall_normal": n,
         "force_vectors": np.array([sim.force_desired[-1], sim.force_produced[-1]]),
     }
     units = dict(SERVO_UNITS)
     if o.sweep is not None:
-        _sweep(c, q0, wall, kwargs, results, units, series)
+        _sweep(c, q0, ServoTrial(wall, kwargs), results, units, series)
     return Outcome(results, units, series, _servo_variables(c, sim, servo, wall, hand))
 
 
@@ -84,36 +104,45 @@ def _field_error(c: Context, exc: InputError, field: str) -> ProblemFileError:
     return ProblemFileError(exc.message, file=c.file, field=field, value=exc.value)
 
 
-def _wall_and_hand(c: Context, tool: np.ndarray) -> tuple[VirtualWall, Hand]:
-    """The file's wall (placed at the start tool point ``tool`` [m] plus its offset) and hand;
-    each stiffness of ``options.sweep`` is checked as a wall's too."""
+def _wall_and_hand(c: Context, tool: np.ndarray) -> tuple[Plane, np.ndarray, UserHand]:
+    """The file's wall (through the start tool point ``tool`` [m] plus its offset, that point
+    [m] too) and hand (no mass, its reference pushed by ``push`` over ``push_time``); each
+    stiffness of ``options.sweep`` is checked as a wall's too."""
     w, h, sweep = c.inputs.wall, c.inputs.hand, c.options.sweep
     normal = c.unit(w.normal, "inputs.wall.normal")
     point = tool + c.vector(w.offset, 3, "inputs.wall.offset")
+    damping = c.scalar(w.damping, "inputs.wall.damping")
     try:
-        wall = VirtualWall(
-            point,
+        wall = Plane(
             normal,
+            float(normal @ point),
             c.scalar(w.stiffness, "inputs.wall.stiffness"),
-            c.scalar(w.damping, "inputs.wall.damping"),
-        )
-        hand = Hand(
-            c.scalar(h.stiffness, "inputs.hand.stiffness"),
-            c.scalar(h.damping, "inputs.hand.damping"),
-            tuple(c.vector(h.push, 3, "inputs.hand.push")),
-            c.scalar(h.push_time, "inputs.hand.push_time"),
+            damping,
+            name="wall",
         )
     except InputError as exc:
-        raise _field_error(c, exc, f"inputs.{exc.field}") from None
+        raise _field_error(c, exc, f"inputs.wall.{exc.field}") from None
+    push_time = c.scalar(h.push_time, "inputs.hand.push_time")
+    dx, dy, dz = (float(x) for x in c.vector(h.push, 3, "inputs.hand.push"))
+    try:
+        hand = UserHand(
+            0.0,
+            c.scalar(h.stiffness, "inputs.hand.stiffness"),
+            c.scalar(h.damping, "inputs.hand.damping"),
+            ((0.0, 0.0, 0.0, 0.0), (push_time, dx, dy, dz)),
+        )
+    except InputError as exc:
+        where = "push_time" if exc.field == "hand.path" else str(exc.field).removeprefix("hand.")
+        raise _field_error(c, exc, f"inputs.hand.{where}") from None
     for k, stiffness in enumerate([] if sweep is None else sweep):
         try:
-            VirtualWall(point, normal, c.scalar(stiffness, f"options.sweep[{k}]"), wall.damping)
+            Plane(normal, wall.offset, c.scalar(stiffness, f"options.sweep[{k}]"), damping)
         except InputError as exc:
             raise _field_error(c, exc, f"options.sweep[{k}]") from None
-    return wall, hand
+    return wall, point, hand
 
 
-def _servo_variables(c: Context, sim, servo: ForceServo, wall: VirtualWall, hand: Hand) -> dict:
+def _servo_variables(c: Context, sim, servo: ForceServo, wall: Plane, hand: UserHand) -> dict:
     """The names a check may use: the servo's signals (a row per tick) and its constants."""
     joints, sig = c.robot.description.joints, sim.signals
     named = {
@@ -143,27 +172,17 @@ def _servo_variables(c: Context, sim, servo: ForceServo, wall: VirtualWall, hand
     }
 
 
-def _sweep(c: Context, q0, wall: VirtualWall, kwargs: dict, results: dict, units: dict, series: dict) -> None:
+def _sweep(c: Context, q0, trial: ServoTrial, results: dict, units: dict, series: dict) -> None:
     """``options.sweep``: the same run at each wall stiffness, its results added in place."""
     o = c.options
     ks = c.vector(o.sweep, None, "options.sweep")
-    sweep = sweep_wall_stiffness(
-        c.robot,
-        q0,
-        ks,
-        wall.point,
-        wall.normal,
-        damping=wall.damping,
-        nominal_maximum=o.nominal_maximum,
-        progress=lambda f: c.progress(0.5 + 0.5 * f),
-        **kwargs,
-    )
+    sweep = stiffness_sweep(c.robot, q0, ks, trial, progress=part(c.progress, 1, 2))
     results.update(
         {
             "sweep_stiffness": sweep.stiffness,
             "sweep_stable": sweep.stable,
             "largest_stable_stiffness": sweep.largest_stable,
-            "nominal_maximum": sweep.nominal_maximum,
+            "nominal_maximum": o.nominal_maximum,
             "tool_damping": sweep.tool_damping,
         }
     )

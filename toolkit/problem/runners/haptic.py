@@ -245,6 +245,11 @@ def _scene_results(loop: HapticLoop, run, half_spaces: list, results: dict, unit
         units.update({"energy_min": "J", "pc_max_damping": "N·s/m"})
 
 
+def _or_none(flags: np.ndarray | None) -> np.ndarray:
+    """A sweep's flags with the controller (a :class:`~toolkit.haptics.LoopTrial` always has them)."""
+    return np.zeros(0, bool) if flags is None else flags
+
+
 def _sweep(c: Context, stiffnesses: np.ndarray, results: dict, units: dict, series: dict) -> None:
     """``options.sweep``: the largest stable wall without and with the passivity controller
     (:func:`toolkit.haptics.stiffness_sweep`), its results added in place."""
@@ -269,7 +274,7 @@ def _sweep(c: Context, stiffnesses: np.ndarray, results: dict, units: dict, seri
         {
             "sweep_stiffness": sweep.stiffness,
             "sweep_stable": [bool(x) for x in sweep.stable],
-            "sweep_stable_with_pc": [bool(x) for x in sweep.stable_with_pc],
+            "sweep_stable_with_pc": [bool(x) for x in _or_none(sweep.stable_with_pc)],
             "largest_stable_stiffness": sweep.largest_stable,
             "largest_stable_stiffness_with_pc": sweep.largest_stable_with_pc,
             "passivity_bound": sweep.passivity_bound,

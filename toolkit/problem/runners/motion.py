@@ -213,7 +213,7 @@ def run_tracking(c: Context) -> Outcome:
     statuses: dict[str, int] = {}
     for k in range(steps):
         if k % 200 == 0:
-            c.progress(k / steps)
+            c.progress(k, steps)
         step = ik.step(q, targets[k], dt)
         q = step.q
         qs[k] = q

@@ -19,7 +19,7 @@ def run_workspace(c: Context) -> Outcome:
     points = np.zeros((len(qs), 3))
     for k, q in enumerate(qs):
         if k % 2000 == 0:
-            c.progress(k / len(qs))
+            c.progress(k, len(qs))
         points[k] = r.position(q)
     dist = np.linalg.norm(points - centre, axis=1)
     probes = [c.vector(p, 3, f"inputs.probes[{k}]") for k, p in enumerate(i.probes)]
