@@ -13,7 +13,7 @@ import numpy as np  # noqa: E402
 from _common import QUICK, save  # noqa: E402
 
 import toolkit  # noqa: E402
-from toolkit.haptics import capability_map  # noqa: E402
+from toolkit.haptics import capability_slice  # noqa: E402
 
 omni = toolkit.load_robot("omni")
 q = np.array([0.0, 0.6, 0.4])  # a nominal pose (waist, shoulder, elbow) [rad]
@@ -24,7 +24,7 @@ for name, u in (("up", [0, 0, 1]), ("down", [0, 0, -1]), ("forward", [0, 1, 0]),
 print(
     f"  isotropic {cap.isotropic:.3f} N: the datasheet's continuous 0.88 N; the 3.3 N peak is a direction's"
 )
-slice_map = capability_map(omni, omni.position(q), extent=0.06, resolution=15 if QUICK else 41, q_ref=q)
+slice_map = capability_slice(omni, omni.position(q), extent=0.06, resolution=15 if QUICK else 41, q_ref=q)
 # rows of the map run along z (axis_v), columns along y (axis_u); out of reach: not drawn (NaN)
 force = np.where(slice_map.reachable, slice_map.isotropic, np.nan)
 print(f"  slice x = x0: {np.sum(~slice_map.reachable)} of {force.size} points out of reach, left blank")

@@ -14,6 +14,26 @@ def test_every_public_name_resolves():
         assert getattr(toolkit, name) is not None
 
 
+def test_the_sheets_simulations_live_in_haptics_only():
+    """The force servo's names are not at the top level any more (0.x: removed, not aliased)."""
+    from toolkit import haptics
+
+    for name in ("ForceServo", "Hand", "MotorModel", "VirtualWall", "simulate_wall", "sweep_wall_stiffness"):
+        assert name not in toolkit.__all__ and not hasattr(toolkit, name)
+    for name in ("ForceServo", "MotorModel", "simulate_wall", "stiffness_sweep", "UserHand", "Plane"):
+        assert name in haptics.__all__
+    assert not hasattr(haptics, "Hand") and not hasattr(haptics, "sweep_wall_stiffness")
+
+
+def test_haptics_and_batch_name_no_two_things_alike():
+    """A name both subpackages export is one object (there were two ``capability_map``)."""
+    from toolkit import batch, haptics
+
+    assert all(getattr(haptics, n) is getattr(batch, n) for n in set(haptics.__all__) & set(batch.__all__))
+    assert batch.capability_map.__module__ == "toolkit.batch.capability"
+    assert not hasattr(haptics, "capability_map") and callable(haptics.capability_slice)
+
+
 def test_errors_share_one_root_that_is_a_value_error():
     for cls in (toolkit.RobotFileError, toolkit.ProblemFileError, toolkit.InputError, toolkit.SolverError):
         assert issubclass(cls, toolkit.ToolkitError)

@@ -97,8 +97,8 @@ def _entry_points(r: toolkit.Robot) -> dict[str, tuple]:
             toolkit.force_capability(r, q).contains,
             dict(F=[0.01, 0, 0], tol=1e-12),
         ),
-        "haptics.capability_map": (
-            haptics.capability_map,
+        "capability_slice": (
+            haptics.capability_slice,
             dict(
                 robot=r,
                 origin=list(p),

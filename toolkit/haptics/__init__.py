@@ -1,7 +1,7 @@
 """Haptics: force capability, a simulated device, proxy rendering of a scene, a timed servo loop.
 
 - :func:`force_capability` — the exact polytope of forces the tool can apply at q
-  (:mod:`.capability`), and :func:`capability_map` over a slice of the workspace;
+  (:mod:`.capability`), and :func:`capability_slice` over a slice of the workspace;
 - :class:`Device`, :class:`SimulatedDevice`, :class:`UserHand`, :class:`OpenHapticsDevice`
   (:mod:`.device`);
 - :class:`Scene` of :class:`Plane`, :class:`Sphere`, :class:`Box`, :class:`Mesh` (:mod:`.mesh`)
@@ -18,7 +18,7 @@
 Plots (:mod:`.plots`) and meshcat drawing (:mod:`.draw`) are imported on use.
 """
 
-from .capability import CapabilityMap, ForceCapability, ForceEllipsoid, capability_map, force_capability
+from .capability import CapabilitySlice, ForceCapability, ForceEllipsoid, capability_slice, force_capability
 from .device import Device, OpenHapticsDevice, SimulatedDevice, UserHand
 from .loop import HapticLoop, LoopResult, LoopTiming, TickState
 from .mesh import Mesh
@@ -31,7 +31,7 @@ from .stability import LoopTrial, StiffnessSweep, Trial, stiffness_sweep
 
 __all__ = [
     "Box",
-    "CapabilityMap",
+    "CapabilitySlice",
     "Contact",
     "Device",
     "Fixture",
@@ -60,7 +60,7 @@ __all__ = [
     "Trial",
     "UserHand",
     "WallSimulation",
-    "capability_map",
+    "capability_slice",
     "force_capability",
     "passivity_bound",
     "simulate_wall",

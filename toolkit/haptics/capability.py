@@ -339,7 +339,7 @@ def _vertices(e: _Capability, cols, tm, gm, A, b, live) -> tuple[np.ndarray, boo
 
 
 @dataclass
-class CapabilityMap:
+class CapabilitySlice:
     """The isotropic force over a grid of a plane slice of the workspace.
 
     Attributes:
@@ -365,7 +365,7 @@ class CapabilityMap:
     axis_v: np.ndarray
 
 
-def capability_map(
+def capability_slice(
     robot: Robot,
     origin,
     axis_u=(0.0, 1.0, 0.0),
@@ -373,8 +373,10 @@ def capability_map(
     extent: float = 0.1,
     resolution: int = 41,
     q_ref=None,
-) -> CapabilityMap:
+) -> CapabilitySlice:
     """The isotropic force on a square slice of the workspace (closed-form IK at each point).
+
+    Over arrays of configurations instead: :func:`toolkit.batch.capability_map`.
 
     Args:
         robot: An arm with closed-form IK (``Robot.ik``).
@@ -417,4 +419,4 @@ def capability_map(
             q = min(solutions, key=lambda s: float(np.linalg.norm(s - ref)))
             cap = force_capability(robot, q)
             iso[r, c], peak[r, c], reach[r, c], qs[r, c] = cap.isotropic, cap.peak, True, q
-    return CapabilityMap(grid, grid, points, iso, peak, reach, qs, origin, eu, ev)
+    return CapabilitySlice(grid, grid, points, iso, peak, reach, qs, origin, eu, ev)

@@ -103,7 +103,7 @@ def capability_slice(result, path: Path) -> Path:
     """The isotropic force over the slice of the workspace (reachable points), the pose marked."""
 
     s = result.outcome.series
-    m = s["capability_map"]
+    m = s["capability_slice"]
     iso = np.where(m.reachable, m.isotropic, np.nan)  # blank where unreachable (a picture, not a result)
     fig, ax = plt.subplots(figsize=(7, 5.6))
     mesh = ax.pcolormesh(1e3 * m.u, 1e3 * m.v, iso, shading="auto", cmap="magma")
@@ -124,6 +124,6 @@ def for_result(result, folder: Path) -> list[Path]:
     series = result.outcome.series
     if result.problem.kind == "haptic_rendering":
         return [force_penetration(result, folder / f"{stem}.png")]
-    if result.problem.kind == "force_capability" and "capability_map" in series:
+    if result.problem.kind == "force_capability" and "capability_slice" in series:
         return [capability_slice(result, folder / f"{stem}.png")]
     return []

@@ -7,7 +7,7 @@ from typing import Any, cast
 import numpy as np
 
 from ...forces import allocate_force
-from ...haptics import capability_map, force_capability
+from ...haptics import capability_slice, force_capability
 from .context import Context, Outcome, effort_unit
 
 
@@ -115,7 +115,7 @@ def run_force_capability(c: Context) -> Outcome:
     if i.slice is not None:
         sl = i.slice
         where = "inputs.slice"
-        m = capability_map(
+        m = capability_slice(
             r,
             r.position(q) + c.vector(sl.offset, 3, f"{where}.offset"),
             c.unit(sl.axis_u, f"{where}.axis_u"),
@@ -133,5 +133,5 @@ def run_force_capability(c: Context) -> Outcome:
             }
         )
         units.update({"map_isotropic_max": "N", "map_isotropic_min": "N"})
-        series["capability_map"] = m
+        series["capability_slice"] = m
     return Outcome(results, units, series, c.joint_variables(q))
