@@ -83,7 +83,8 @@ class ForceServo:
     def voltage(self, tau_desired: np.ndarray, current: np.ndarray) -> np.ndarray:
         """Motor voltages ``u = k (τ_d − N k_t i)`` [V], clipped to the supply."""
         v = self.motor.supply_voltage
-        return np.clip(self.gain * (tau_desired - self.torque_per_amp * current), -v, v)
+        u: np.ndarray = np.clip(self.gain * (tau_desired - self.torque_per_amp * current), -v, v)
+        return u
 
     def current_step(
         self, tau_desired: np.ndarray, current: np.ndarray, speed: np.ndarray, h: float

@@ -151,10 +151,26 @@ def simulate_wall(
         encoder_counts: Counts per revolution of the joint encoders, or None for exact angles.
         progress: Called now and then with (servo periods done, servo periods).
     """
-    device, servo, steps, period = _setup(
-        robot, wall, q0, duration, period, substeps, hand, servo, encoder_counts
+    _check_wall(wall)
+    duration, period = as_positive(duration, "duration"), as_positive(period, "period")
+    steps = servo_periods(duration, period)
+    h = period / as_count(substeps, "substeps", minimum=1, maximum=1000)
+    if h > MAX_SUBSTEP:
+        raise InputError(f"period / substeps must be at most {MAX_SUBSTEP:g} s, got {h:g}", field="substeps")
+    servo = ForceServo(robot) if servo is None else servo
+    if not isinstance(servo, ForceServo):
+        raise InputError(f"expected a ForceServo, got {servo!r}", field="servo")
+    hand = PUSHING_HAND if hand is None else hand
+    device = SimulatedDevice(
+        robot,
+        as_vector(q0, robot.dof, "q0"),
+        hand=hand,
+        encoder_counts=encoder_counts,
+        substep=h,
+        torque_loop_gain=servo.torque_loop_gain,
+        motor=servo.motor,
     )
-    rows: dict[str, list] = {k: [] for k in ("t", "q", "p", "depth", "Fd", "Fp", *_SIGNALS)}
+    rows: dict[str, list[Any]] = {k: [] for k in ("t", "q", "p", "depth", "Fd", "Fp", *_SIGNALS)}
     counts = {"u": 0, "i": 0, "f": 0}
     diverged = False
     for k in range(steps):
@@ -169,40 +185,24 @@ def simulate_wall(
     return _summarise(arrays, wall, counts, diverged)
 
 
-def _setup(robot, wall, q0, duration, period, substeps, hand, servo, encoder_counts):
-    """The checked arguments of :func:`simulate_wall`: (device, servo, periods, period [s])."""
+def _check_wall(wall: Plane) -> None:
+    """The servo renders a plane's spring and damper, not its friction."""
     if not isinstance(wall, Plane):
         raise InputError(f"expected a toolkit.haptics.Plane, got {wall!r}", field="wall")
     if wall.friction != 0:
         raise InputError(
             f"the servo's wall renders no friction, got {wall.friction:g}", field="wall.friction"
         )
-    q0 = as_vector(q0, robot.dof, "q0")
-    duration, period = as_positive(duration, "duration"), as_positive(period, "period")
-    steps = servo_periods(duration, period)
-    substeps = as_count(substeps, "substeps", minimum=1, maximum=1000)
-    if period / substeps > MAX_SUBSTEP:
-        raise InputError(
-            f"period / substeps must be at most {MAX_SUBSTEP:g} s, got {period / substeps:g}",
-            field="substeps",
-        )
-    servo = servo or ForceServo(robot)
-    if not isinstance(servo, ForceServo):
-        raise InputError(f"expected a ForceServo, got {servo!r}", field="servo")
-    device = SimulatedDevice(
-        robot,
-        q0,
-        hand=PUSHING_HAND if hand is None else hand,
-        encoder_counts=encoder_counts,
-        substep=period / substeps,
-        torque_loop_gain=servo.torque_loop_gain,
-        motor=servo.motor,
-    )
-    return device, servo, steps, period
 
 
 def _period(
-    device: SimulatedDevice, servo: ForceServo, wall: Plane, t: float, period: float, rows, counts
+    device: SimulatedDevice,
+    servo: ForceServo,
+    wall: Plane,
+    t: float,
+    period: float,
+    rows: dict[str, list[Any]],
+    counts: dict[str, int],
 ) -> bool:
     """One servo period from time ``t`` [s], recorded in ``rows``; False once the run diverged."""
     q_meas, v_meas = device.read()
@@ -230,10 +230,13 @@ def _period(
 
 def _produced(servo: ForceServo, current: np.ndarray, J: np.ndarray, g: np.ndarray) -> np.ndarray:
     """The force the motors make at the tool [N]: ``J⁻ᵀ (N k_t i − g)`` (least squares)."""
-    return np.linalg.lstsq(J.T, servo.torque_per_amp * current - g, rcond=None)[0]
+    F: np.ndarray = np.linalg.lstsq(J.T, servo.torque_per_amp * current - g, rcond=None)[0]
+    return F
 
 
-def _servo_view(servo: ForceServo, q_meas, J_meas, g, tau_d, i) -> dict[str, np.ndarray]:
+def _servo_view(
+    servo: ForceServo, q_meas: np.ndarray, J_meas: np.ndarray, g: np.ndarray, tau_d: np.ndarray, i: np.ndarray
+) -> dict[str, np.ndarray]:
     """What the servo sees at a tick, recorded (copies; the physics does not use them)."""
     return {
         "q_measured": q_meas.copy(),
@@ -246,7 +249,9 @@ def _servo_view(servo: ForceServo, q_meas, J_meas, g, tau_d, i) -> dict[str, np.
     }
 
 
-def _summarise(a: dict, wall: Plane, counts: dict[str, int], diverged: bool) -> WallSimulation:
+def _summarise(
+    a: dict[str, np.ndarray], wall: Plane, counts: dict[str, int], diverged: bool
+) -> WallSimulation:
     """The run's summary; stable when, over the last 0.3 s, the penetration moved by less than a
     tenth of its mean, or 0.2 mm, and the run did not diverge."""
     signals = {k: a[k] for k in _SIGNALS}
@@ -296,8 +301,7 @@ class ServoTrial:
     conditions: tuple[bool, ...] = (False,)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.wall, Plane):
-            raise InputError(f"expected a toolkit.haptics.Plane, got {self.wall!r}", field="wall")
+        _check_wall(self.wall)
 
     @property
     def normal(self) -> np.ndarray:

@@ -104,7 +104,7 @@ class StiffnessSweep:
         )
 
 
-def contact_summary(result: LoopResult, tail: float) -> dict:
+def contact_summary(result: LoopResult, tail: float) -> dict[str, Any]:
     """The last ``tail`` seconds of a wall run: force along z (mean, peak-to-peak) [N],
     saturated ticks, whether the contact was ever lost, the observer's final energy [J]."""
     keep = result.t >= result.t[-1] - tail
@@ -124,7 +124,7 @@ def contact_summary(result: LoopResult, tail: float) -> dict:
 
 def wall_run(
     robot: Robot,
-    q0,
+    q0: Any,
     stiffness: float,
     passivity: bool,
     gap: float = 0.005,
@@ -134,7 +134,7 @@ def wall_run(
     rate: float = 1000.0,
     hand: UserHand | None = None,
     max_damping: float = 5.0,
-    **device_options,
+    **device_options: Any,
 ) -> LoopResult:
     """One run of the protocol of the module docstring."""
     duration = as_positive(duration, "duration")
