@@ -75,8 +75,8 @@ def max_forces(J: np.ndarray, g: np.ndarray, effort: np.ndarray, direction: np.n
     return np.where(feasible, alpha, 0.0)
 
 
-def _capability_task(robot: Robot, q: np.ndarray, direction, measure, compile: bool) -> dict:
-    J, g = evaluate_rows(robot, ("jacobian", "gravity"), q, compile)
+def _capability_task(robot: Robot, q: np.ndarray, direction, measure, compiled: bool) -> dict:
+    J, g = evaluate_rows(robot, ("jacobian", "gravity"), q, compiled)
     effort = np.asarray(robot.effort_limit)
     out = {
         "isotropic": isotropic_forces(J, g, effort),
@@ -98,7 +98,7 @@ def capability_map(
     workers: int | None = None,
     client: object = None,
     memory_budget: int | None = None,
-    compile: bool = True,
+    compiled: bool = True,
 ) -> dict[str, np.ndarray]:
     """Force capability at every row of ``q`` (N, dof), gravity included.
 
@@ -107,7 +107,7 @@ def capability_map(
         q: Joint values, (N, dof).
         direction: A direction in world axes for ``max_force`` (normalised here), or None.
         measure: Any ``fn(robot, q) → float`` evaluated at each row too (``measure`` output).
-        workers, client, memory_budget, compile: as :func:`toolkit.batch.kinematics_batch`.
+        workers, client, memory_budget, compiled: as :func:`toolkit.batch.kinematics_batch`.
 
     Returns:
         ``isotropic`` (N,) [N], ``feasible`` (N,) (gravity within every effort limit), and
@@ -125,7 +125,7 @@ def capability_map(
         robot,
         _capability_task,
         [q],
-        (direction, measure, compile),
+        (direction, measure, compiled),
         workers=workers,
         client=client,
         memory_budget=memory_budget,
