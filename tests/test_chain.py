@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import inspect
 import re
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -145,7 +146,8 @@ def test_closed_forms_come_from_a_registry():
     # a family is one module: the registry names none, the robot files' schema lists none
     source = inspect.getsource(registry)
     assert '"phantom"' not in source and '"rrpr"' not in source and '"omni"' not in source
-    assert re.search(r"Literal\[[^\]]*(phantom|rrpr)", inspect.getsource(toolkit.description)) is None
+    schema = "".join(p.read_text() for p in Path(toolkit.description.__file__).parent.glob("*.py"))
+    assert re.search(r"Literal\[[^\]]*(phantom|rrpr)", schema) is None
     assert toolkit.load_robot("omni").closed_form is found["omni"]
 
 

@@ -28,8 +28,6 @@ def test_ruff(command):
 
 MAX_FUNCTION_LINES = 60
 LONG_FUNCTIONS = {
-    "toolkit/description.py:_resolve_dh": "one branch per kind of DH row and field, each a file error",
-    "toolkit/description.py:_from_urdf": "a URDF's joints, limits, bodies and frames in one pass",
     "toolkit/urdf.py:read_urdf": "one branch per URDF element, each named in its error",
 }
 """The functions allowed over MAX_FUNCTION_LINES (with ruff's C901 exceptions in pyproject.toml,

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 # model name -> field name (as written in the file) -> (unit, meaning)
 FIELDS: dict[str, dict[str, tuple[str, str]]] = {
-    # -- robot files (toolkit/description.py) --------------------------------------------------
+    # -- robot files (toolkit/description/schema.py) --------------------------------------------------
     "RobotSpec": {
         "name": ("", "The robot's name (printable characters): what `load_robot` and the CLI show."),
         "description": ("", "One line saying what the arm is."),
