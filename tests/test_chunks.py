@@ -25,6 +25,7 @@ from toolkit.batch.chunks import (
     mapped,
     ordered,
 )
+from toolkit.cache import CompileInfo
 from toolkit.fast import Memo
 
 
@@ -275,3 +276,22 @@ def test_ordered_stops_early_and_raises_work_errors():
         for k in ordered(failing, 10, workers=3):
             got.append(k)
     assert got == [0, 1, 2, 3, 4]
+
+
+def test_a_swapped_map_is_picked_up_by_both_paths():
+    """When the handle's function is swapped (as the background build does; here for the map of
+    a function that doubles the first output), the next call and the next in-place rows() both
+    evaluate the new map: PerThread rebinds the copying buffer and the raw one."""
+    q, s = ca.SX.sym("q", 3), ca.SX.sym("s")
+    f = MappedFunction(_column_function(), chunk=4, compile=False)
+    Q, S = np.arange(24.0).reshape(8, 3) / 10, np.ones((8, 1))
+    e1, _ = _expected_f(Q, S)
+    np.testing.assert_allclose(f(Q[:3], S[:3])[0], e1[:3], rtol=1e-14)
+    np.testing.assert_allclose(f.rows(Q, S)[0], e1, rtol=1e-14)
+    doubled = ca.Function(
+        "f2", [q, s], [2 * s * ca.vertcat(ca.sin(q[0]), q[1] * q[2]), ca.horzcat(q, 2 * q).T]
+    )
+    f.handle._settle(doubled.map(4, "serial"), CompileInfo(True, "test swap"))
+    np.testing.assert_allclose(f(Q[:3], S[:3])[0], 2 * e1[:3], rtol=1e-14)
+    np.testing.assert_allclose(f.rows(Q, S)[0], 2 * e1, rtol=1e-14)
+    assert f.function is f.handle.function and f.compile_info.detail == "test swap"
