@@ -48,11 +48,6 @@ def test_shown_prints_short_values_and_sizes_long_integers():
     assert shown(-(10**5000)) == "an integer of 5,001 digits"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="validation.shown counts digits with int(log10|v|) + 1, which rounds up for 10**k - 1 "
-    "(k ≥ 16): 10**30 - 1 is called 31 digits, and 10**24 - 1 (24 digits) is not printed",
-)
 def test_shown_counts_the_digits_of_nines():
     assert shown(10**30 - 1) == "an integer of 30 digits"
     assert shown(10**SHOWN_DIGITS - 1) == repr(10**SHOWN_DIGITS - 1)

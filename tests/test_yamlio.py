@@ -178,11 +178,6 @@ def test_integers_beyond_floats_are_refused_with_their_digits(tmp_path):
     assert "5,000 digits" in error.message
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="yamlio: a duplicated mapping key is silently dropped (PyYAML keeps the last), though "
-    "YAML requires unique keys and a robot file with 'limits' written twice loses one",
-)
 def test_duplicate_keys_are_refused_with_their_line(tmp_path):
     error = _load_error(_write(tmp_path, "name: arm\njoints: []\nname: other\n"))
     assert "name" in error.message and "line 3" in str(error)

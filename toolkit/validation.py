@@ -22,10 +22,21 @@ def shown(value: object) -> str:
     """``repr(value)`` for a message, an integer too long to print named by its size instead (a
     5,000-digit integer cannot even be turned into a string)."""
     if isinstance(value, numbers.Integral) and not isinstance(value, bool) and value:
-        digits = int(math.log10(abs(int(value)))) + 1
+        digits = decimal_digits(abs(int(value)))
         if digits > SHOWN_DIGITS:
             return f"an integer of {digits:,} digits"
     return repr(value)
+
+
+def decimal_digits(n: int) -> int:
+    """The decimal digits of an integer n > 0, exactly, without writing it out (log10 rounds up
+    at 10**k − 1 for large k): an estimate from its bit length, corrected by powers of 10."""
+    digits = max(1, int(n.bit_length() * math.log10(2)))
+    while 10**digits <= n:
+        digits += 1
+    while digits > 1 and 10 ** (digits - 1) > n:
+        digits -= 1
+    return digits
 
 
 def beyond_floats(value: Any) -> bool:

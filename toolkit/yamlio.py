@@ -85,6 +85,18 @@ class _BoundedLoader(yaml.SafeLoader):
             node.field_path = path
         return node
 
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
+        """A mapping whose keys are unique, as YAML requires (PyYAML would keep the last)."""
+        seen: dict[object, int] = {}
+        for key_node, _ in node.value:
+            if isinstance(key_node, yaml.ScalarNode) and key_node.tag != "tag:yaml.org,2002:merge":
+                if key_node.value in seen:
+                    key_node.field_path = _field_path(getattr(node, "field_path", ""), key_node)
+                    first = seen[key_node.value]
+                    raise _BadValue(f"duplicate key {key_node.value!r} (first on line {first})", key_node)
+                seen[key_node.value] = key_node.start_mark.line + 1
+        return super().construct_mapping(node, deep)
+
     def construct_object(self, node: yaml.Node, deep: bool = False):
         try:
             return super().construct_object(node, deep)
