@@ -93,8 +93,8 @@ def test_each_entry_module_imports_on_its_own():
 
     modules = [
         "toolkit.haptics.servo", "toolkit.haptics", "toolkit.haptics.device", "toolkit.progress",
-        "toolkit.problem", "toolkit.batch",
-        "toolkit.viewer", "toolkit.report", "toolkit.cli", "toolkit.singular_sets", "toolkit.plots",
+        "toolkit.problem", "toolkit.batch", "toolkit.cli", "toolkit.singular_sets",
+        "toolkit.viz.viewer", "toolkit.viz.report", "toolkit.viz.plots",
         "toolkit.consistency", "toolkit.forces", "toolkit.ik", "toolkit.ik.solve", "toolkit.statics.compiled",
         "toolkit.geometry", "toolkit.geometry.scene", "toolkit.ik.avoidance",
     ]  # fmt: skip

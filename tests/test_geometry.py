@@ -353,7 +353,7 @@ def test_the_avoidance_scene_draws_each_shape_where_coal_checks_it(shapes):
     """Each link shape's node, at the animation's end, sits at the link's CasADi frame times the
     shape's placement in the file (capsule ends at ± half its length along the node's z), the
     sphere at its pose; the legend gives the closest distance along the path."""
-    from toolkit.geometry.draw import avoidance_scene
+    from toolkit.viz.geometry_draw import avoidance_scene
 
     ball = Sphere(0.05, (0.3, 0.2, 0.3))
     qs = np.array(random_q(shapes, 5, seed=4))

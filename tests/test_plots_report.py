@@ -9,9 +9,9 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
-from toolkit import plots
 from toolkit.problem import load_problem, problem_files, run_problem
-from toolkit.report import write_report
+from toolkit.viz import plots
+from toolkit.viz.report import write_report
 
 pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
 
@@ -76,7 +76,7 @@ def test_report_lists_every_problem_in_the_sheet_order_within_its_budget(tmp_pat
 
 
 def test_report_screenshots_its_scenes(tmp_path, bundled_results):
-    from toolkit.viewer import chromium
+    from toolkit.viz.viewer import chromium
 
     if chromium() is None:
         import pytest

@@ -266,7 +266,7 @@ def _server_children(parent: int) -> list[int]:
                 cmdline = (entry / "cmdline").read_bytes().split(b"\0")
             except OSError:
                 continue
-            if b"toolkit.meshcat_server" in cmdline and str(parent).encode() in cmdline:
+            if b"toolkit.viz.meshcat_server" in cmdline and str(parent).encode() in cmdline:
                 pids.append(int(entry.name))
     return pids
 

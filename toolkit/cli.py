@@ -169,7 +169,7 @@ def _view_scene(args: argparse.Namespace):
     from .robot import load_robot
     from .suggest import did_you_mean
     from .validation import as_vector
-    from .viewer import problem_scene, robot_scene
+    from .viz.viewer import problem_scene, robot_scene
 
     target = args.target
     path = resolve_problem(target)
@@ -246,7 +246,7 @@ def _cmd_new_robot(args: argparse.Namespace) -> int:
 
 def _cmd_report(args: argparse.Namespace) -> int:
     from .bundled import problems_dir
-    from .report import write_report
+    from .viz.report import write_report
 
     path = problems_dir() if args.path is None else args.path
     index, passed, total = write_report(path, args.output, progress=_Progress)

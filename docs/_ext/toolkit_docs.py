@@ -8,7 +8,7 @@ When the configuration is read, this writes, under ``docs/_generated/`` (not com
   descriptions (copied into the HTML output as ``_static/schemas/``);
 - ``problem-kinds.md``: every problem kind, its inputs and options, and the quantities its
   checks can name, found by running every bundled problem of that kind;
-- ``figures/*.png``: the figures the pages show, drawn by ``toolkit.plots`` from those runs.
+- ``figures/*.png``: the figures the pages show, drawn by ``toolkit.viz.plots`` from those runs.
 
 A schema field without an entry in ``field_docs.FIELDS`` (or an entry without a field) stops
 the build.
@@ -216,7 +216,7 @@ def _rectangular(value) -> bool:
 
 def _kinds(out: Path) -> None:
     """Run every bundled problem; list each kind's quantities, and draw the pages' figures."""
-    from toolkit import plots
+    from toolkit.viz import plots
     from toolkit.bundled import bundled_problems, problems_dir
     from toolkit.problem import load_problem, run_problem
     from toolkit.problem.schema import KINDS

@@ -15,7 +15,8 @@
 - the sheet's 1 kHz force servo: :class:`ForceServo` and :class:`MotorModel` (:mod:`.motor`),
   :func:`simulate_wall` rendering a :class:`Plane` wall (:mod:`.servo`).
 
-Plots (:mod:`.plots`) and meshcat drawing (:mod:`.draw`) are imported on use.
+Plots and meshcat drawing of the haptics live in :mod:`toolkit.viz` (:mod:`toolkit.viz.haptics_plots`,
+:mod:`toolkit.viz.haptics_draw`), which this package never imports.
 """
 
 from .capability import CapabilitySlice, ForceCapability, ForceEllipsoid, capability_slice, force_capability

@@ -17,13 +17,13 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ..errors import ToolkitError
+from ..problem import JSON_VERSION, load_problem, problem_files, run_problem
+from ..problem.order import sheet_order
 from . import plots
-from .errors import ToolkitError
-from .problem import JSON_VERSION, load_problem, problem_files, run_problem
-from .problem.order import sheet_order
 
 if TYPE_CHECKING:
-    from .problem.results import ProblemResult
+    from ..problem.results import ProblemResult
     from .viewer import Scene
 
 _STYLE = """

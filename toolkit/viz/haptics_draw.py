@@ -1,5 +1,5 @@
 """The meshcat scene of a haptics problem: its shapes, fixtures, the proxy's path and the device's,
-drawn with :class:`toolkit.viewer.Scene`'s primitives (meshcat loads on use).
+drawn with :class:`toolkit.viz.viewer.Scene`'s primitives (meshcat loads on use).
 
 Colours: shapes orange (translucent; a mesh its triangles), fixtures magenta, the proxy's path
 green and its last position a green ball, the device's tool path blue; capability problems: the
@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..scene_math import align_y
-from .mesh import Mesh
-from .shapes import Box, GuidanceLine, GuidancePath, Plane, Sphere
+from ..haptics.mesh import Mesh
+from ..haptics.shapes import Box, GuidanceLine, GuidancePath, Plane, Sphere
+from .scene_math import align_y
 
 SHAPE, FIXTURE, PROXY, DEVICE = 0xF08C00, 0xC000C0, 0x2A9D3A, 0x1F5FD0
 PLANE_SIZE = 0.12
@@ -21,7 +21,7 @@ PLANE_SIZE = 0.12
 
 def draw_haptic_scene(scene, series) -> list[np.ndarray]:
     """Draw what ``series`` holds (a haptic scene or a force capability) into ``scene``
-    (a :class:`toolkit.viewer.Scene`); returns points for the camera to take in."""
+    (a :class:`toolkit.viz.viewer.Scene`); returns points for the camera to take in."""
     extra: list[np.ndarray] = []
     if "haptic_scene" in series:
         extra += _shapes(scene, series["haptic_scene"], series["proxy_path"][-1])

@@ -6,7 +6,7 @@ the tracked circle, the desired and achieved forces, the wall, and at a singular
 the lost direction. A scene is live in the browser (``scene.url()``, or inline in a notebook)
 or a self-contained page (``scene.page()``); both show the legend over the scene and, when
 animated, a replay button (meshcat's own controls behind a button). ``scene.state()`` reads
-back what it draws (:mod:`toolkit.scene_state`).
+back what it draws (:mod:`toolkit.viz.scene_state`).
 
 Every scene has a base plate, a grid and a scale bar of the same round length (near a fifth
 of the arm's size), the world axes at the origin and a camera that frames the arm and what is
@@ -25,15 +25,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .robot import Robot
+from ..robot import Robot
+from ..singularity import singularity
 from .scene_math import align_y as _align_y
 from .scene_math import segment_transform as _segment_transform
-from .singularity import singularity
 
 if TYPE_CHECKING:
     from pathlib import Path
 
-    from .problem.results import ProblemResult
+    from ..problem.results import ProblemResult
 
 GREY, YELLOW, RED, GREEN, BLUE, MAGENTA, ORANGE = (
     0x9A9A9A,
@@ -147,7 +147,7 @@ _SHOT_JS = """
 
 class Scene:
     """A meshcat visualizer holding one scene, with a server of its own that listens on
-    127.0.0.1 only and ends with this process (:mod:`toolkit.meshcat_server`); :meth:`close`
+    127.0.0.1 only and ends with this process (:mod:`toolkit.viz.meshcat_server`); :meth:`close`
     (or a ``with`` block) ends it sooner.
 
     Everything is drawn under the node ``world``, which :meth:`look_at` shifts so that the
@@ -210,7 +210,7 @@ class Scene:
         return self.vis.static_html()
 
     def state(self):
-        """What the scene draws, read back from its page (:class:`toolkit.scene_state.SceneState`)."""
+        """What the scene draws, read back from its page (:class:`toolkit.viz.scene_state.SceneState`)."""
         from .scene_state import read_page
 
         return read_page(self.static_html())
@@ -229,7 +229,7 @@ class Scene:
         )
 
     def _publish(self) -> None:
-        """Send the legend to the live page (:mod:`toolkit.meshcat_server` shows it there)."""
+        """Send the legend to the live page (:mod:`toolkit.viz.meshcat_server` shows it there)."""
         self.server.set_overlay(self.vis, self._overlay())
 
     def page(self, screenshot: bool = False) -> str:
@@ -813,7 +813,7 @@ def problem_scene(result: ProblemResult, live: bool = False, scene: Scene | None
     _draw_half_spaces(scene, robot, series, extra, normals)
     _draw_other_arms(scene, robot, kind, qs, extra)
     if kind in ("haptic_rendering", "force_capability"):
-        from .haptics.draw import draw_haptic_scene  # matplotlib-free, but loads the haptics on use
+        from .haptics_draw import draw_haptic_scene  # matplotlib-free, but loads the haptics on use
 
         extra += draw_haptic_scene(scene, series)
     _lost_directions(scene, robot, q, "final" if moving else "shown", extra)

@@ -8,7 +8,7 @@ does, however it ends: its standard input is a pipe from the parent, read until 
 parent's pid. (Linux's parent-death signal is not used: it fires when the *thread* that
 started the server ends, so a scene made in a worker thread would lose its server.)
 
-Run by :func:`start` as ``python -m toolkit.meshcat_server --parent PID``; it prints
+Run by :func:`start` as ``python -m toolkit.viz.meshcat_server --parent PID``; it prints
 ``zmq_url=…`` and ``web_url=…`` lines, as meshcat's server does.
 """
 
@@ -100,7 +100,7 @@ def start(timeout: float = 20.0) -> Server:
         RuntimeError: if it does not start within ``timeout`` seconds.
     """
     process = subprocess.Popen(
-        [sys.executable, "-u", "-m", "toolkit.meshcat_server", "--parent", str(os.getpid())],
+        [sys.executable, "-u", "-m", "toolkit.viz.meshcat_server", "--parent", str(os.getpid())],
         stdin=subprocess.PIPE,  # never written: its end of file tells the server the parent died
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,

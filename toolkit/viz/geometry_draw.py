@@ -16,8 +16,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..geometry.scene import CollisionScene
 from ..robot import Robot
-from ..viewer import (
+from .viewer import (
     BLUE,
     GREY,
     ORANGE,
@@ -34,7 +35,6 @@ from ..viewer import (
     _view_direction,
     draw_robot,
 )
-from .scene import CollisionScene
 
 if TYPE_CHECKING:
     import coal

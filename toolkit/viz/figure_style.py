@@ -1,6 +1,6 @@
 """What every figure shares: matplotlib on the Agg backend (no screen needed), PNGs written
 small (:func:`save_figure`), and shaded time spans (:func:`shade_spans`). Below the plots of
-:mod:`toolkit.plots` and :mod:`toolkit.haptics.plots`, which both import it."""
+:mod:`toolkit.viz.plots` and :mod:`toolkit.viz.haptics_plots`, which both import it."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """Figures of the haptics problems (matplotlib, Agg): force against penetration, and the
-capability slice. Imported by :func:`toolkit.plots.for_result`."""
+capability slice. Imported by :func:`toolkit.viz.plots.for_result`."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..figure_style import plt, save_figure, shade_spans
+from .figure_style import plt, save_figure, shade_spans
 
 
 def force_penetration(result, path: Path) -> Path:
