@@ -7,7 +7,7 @@ from _common import out_dir
 
 import toolkit
 from toolkit.bundled import problems_dir
-from toolkit.viz.viewer import problem_scene
+from toolkit.viz.problem_scenes import problem_scene
 
 robot = toolkit.load_robot("rrpr")
 with toolkit.show(robot, [0.3, 0.9, 0.2, 0.0]) as scene:  # live: the server ends with the block

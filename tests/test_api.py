@@ -94,7 +94,9 @@ def test_each_entry_module_imports_on_its_own():
     modules = [
         "toolkit.haptics.servo", "toolkit.haptics", "toolkit.haptics.device", "toolkit.progress",
         "toolkit.problem", "toolkit.batch", "toolkit.cli", "toolkit.singular_sets",
-        "toolkit.viz.viewer", "toolkit.viz.report", "toolkit.viz.plots",
+        "toolkit.viz.scene", "toolkit.viz.robot_drawing", "toolkit.viz.problem_scenes",
+        "toolkit.viz.screenshot", "toolkit.viz.report", "toolkit.viz.plots", "toolkit.viz.geometry_draw",
+        "toolkit.viz.haptics_draw",
         "toolkit.consistency", "toolkit.forces", "toolkit.ik", "toolkit.ik.solve", "toolkit.statics.compiled",
         "toolkit.geometry", "toolkit.geometry.scene", "toolkit.ik.avoidance",
     ]  # fmt: skip

@@ -167,7 +167,7 @@ def test_bad_meshes_are_refused_naming_the_field(args, field):
 def test_a_mesh_is_drawn_as_its_triangles():
     """The haptic scene's drawing of a mesh holds its vertices and faces (meshcat's buffers)."""
     from toolkit.viz.haptics_draw import draw_haptic_scene
-    from toolkit.viz.viewer import Scene as View
+    from toolkit.viz.scene import Scene as View
 
     vertices, faces = box_mesh(0.05)
     view = View("a box mesh")

@@ -104,3 +104,18 @@ def test_no_two_modules_import_each_other():
         {tuple(sorted((a, b))) for a in edges for b in edges[a] if a in edges[b] and not related(a, b)}
     )
     assert not pairs, pairs
+
+
+def _is_viz(module: str) -> bool:
+    return module == "toolkit.viz" or module.startswith("toolkit.viz.")
+
+
+def test_core_never_imports_viz():
+    """Only ``toolkit.viz`` itself and the CLI import ``toolkit.viz`` (at the top or inside a
+    function): the core computes, the output package draws what the core returns."""
+    edges = _imports(ROOT)
+    assert "toolkit.viz.scene" in edges and "toolkit.viz.plots" in edges  # the scan sees the package
+    allowed = lambda module: _is_viz(module) or module == "toolkit.cli"  # noqa: E731
+    reach = sorted(f"{a} imports {b}" for a in edges if not allowed(a) for b in edges[a] if _is_viz(b))
+    assert not reach, reach
+    assert any(_is_viz(b) for b in edges["toolkit.cli"])  # the scan sees function-local imports

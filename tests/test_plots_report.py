@@ -76,7 +76,7 @@ def test_report_lists_every_problem_in_the_sheet_order_within_its_budget(tmp_pat
 
 
 def test_report_screenshots_its_scenes(tmp_path, bundled_results):
-    from toolkit.viz.viewer import chromium
+    from toolkit.viz.screenshot import chromium
 
     if chromium() is None:
         import pytest

@@ -14,7 +14,10 @@ import pytest
 
 import toolkit
 from toolkit.problem import load_problem, run_problem
-from toolkit.viz.viewer import MAGENTA, Scene, chromium, problem_scene, robot_scene, screenshot
+from toolkit.viz.problem_scenes import problem_scene
+from toolkit.viz.robot_drawing import robot_scene, set_configuration
+from toolkit.viz.scene import MAGENTA, Scene
+from toolkit.viz.screenshot import chromium, screenshot
 
 pytestmark = pytest.mark.slow  # subprocesses, browsers, compiles or long runs
 
@@ -124,7 +127,7 @@ def test_show_is_live_on_loopback_and_closes(phantom):
         assert scene.url().startswith("http://127.0.0.1:")
         assert "<iframe" in scene._repr_html_() and scene.url() in scene._repr_html_()
         assert repr(scene) == f"Scene({scene.title!r}, url={scene.url()!r})"  # in a REPL: where to look
-        toolkit.viz.viewer.set_configuration(scene, phantom, [0.2, 0.6, 0.4])
+        set_configuration(scene, phantom, [0.2, 0.6, 0.4])
     finally:
         scene.close()
     assert scene.server.process.poll() is not None

@@ -44,8 +44,8 @@ _LAZY = {
     "run_problem": ("toolkit.problem", "run_problem"),
     "SingularSet": ("toolkit.singular_sets", "SingularSet"),
     "singular_set": ("toolkit.singular_sets", "singular_set"),
-    "Scene": ("toolkit.viz.viewer", "Scene"),
-    "show": ("toolkit.viz.viewer", "show"),
+    "Scene": ("toolkit.viz.scene", "Scene"),
+    "show": ("toolkit.viz.robot_drawing", "show"),
 }
 
 

@@ -169,7 +169,8 @@ def _view_scene(args: argparse.Namespace):
     from .robot import load_robot
     from .suggest import did_you_mean
     from .validation import as_vector
-    from .viz.viewer import problem_scene, robot_scene
+    from .viz.problem_scenes import problem_scene
+    from .viz.robot_drawing import robot_scene
 
     target = args.target
     path = resolve_problem(target)

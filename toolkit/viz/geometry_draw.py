@@ -18,23 +18,18 @@ from numpy.typing import ArrayLike
 
 from ..geometry.scene import CollisionScene
 from ..robot import Robot
-from .viewer import (
-    BLUE,
-    GREY,
-    ORANGE,
-    RED,
+from .robot_drawing import (
     TARGET_SIZE,
-    Scene,
-    _align_y,
-    _arm_points,
-    _frame_camera,
-    _ground,
-    _link_radius,
-    _material,
-    _parts,
-    _view_direction,
+    arm_parts,
+    arm_points,
+    camera_direction,
     draw_robot,
+    frame_camera,
+    ground,
+    link_radius,
 )
+from .scene import BLUE, GREY, ORANGE, RED, Scene, lambert_material
+from .scene_math import align_y
 
 if TYPE_CHECKING:
     import coal
@@ -67,9 +62,9 @@ def _set_shape(
     import coal  # noqa: PLC0415 - coal on use: `import toolkit` stays light
     import meshcat.geometry as g  # noqa: PLC0415 - meshcat on use
 
-    material = _material(color, opacity)
+    material = lambert_material(color, opacity)
     along_z = np.eye(4)
-    along_z[:3, :3] = _align_y(np.array([0.0, 0.0, 1.0]))
+    along_z[:3, :3] = align_y(np.array([0.0, 0.0, 1.0]))
     if isinstance(geometry, coal.Sphere):
         node["body"].set_object(g.Sphere(geometry.radius), material)
     elif isinstance(geometry, (coal.Capsule, coal.Cylinder)):
@@ -123,13 +118,13 @@ def _animate(vis_scene: Scene, robot: Robot, scene: CollisionScene, qs: np.ndarr
     anim = Animation(default_framerate=30)
     for k, q in enumerate(qs):
         with anim.at_frame(vis_scene.vis, k) as frame:
-            for part in _parts(robot, q):
+            for part in arm_parts(robot, q):
                 frame[f"world/robot/{part.name}"].set_transform(part.T)
             for name, T in zip(names, placements(scene, q)):
                 frame[f"world/{name}"].set_transform(T)
     vis_scene.vis.set_animation(anim, play=True, repetitions=1)
     vis_scene.animated = True
-    vis_scene._publish()
+    vis_scene.publish()
 
 
 def avoidance_scene(
@@ -168,13 +163,13 @@ def avoidance_scene(
     view.add_legend("path", BLUE, "the tool's path")
     extra = [path]
     if target is not None:
-        view.sphere("target/point", target, TARGET_SIZE * _link_radius(robot), RED, opacity=0.6)
+        view.sphere("target/point", target, TARGET_SIZE * link_radius(robot), RED, opacity=0.6)
         view.add_legend("target", RED, "target point")
         extra.append(np.atleast_2d(target))
-    points = np.vstack([np.array(_arm_points(robot, qs[[0, -1]])), *extra])
-    seen = _ground(view, robot, points)
-    _frame_camera(
-        view, np.vstack([points, seen]), _view_direction([]) if view_direction is None else view_direction
+    points = np.vstack([np.array(arm_points(robot, qs[[0, -1]])), *extra])
+    seen = ground(view, robot, points)
+    frame_camera(
+        view, np.vstack([points, seen]), camera_direction([]) if view_direction is None else view_direction
     )
     rows = np.unique(np.r_[np.arange(0, len(qs), max(1, len(qs) // frames)), len(qs) - 1])
     _animate(view, robot, scene, qs[rows], names)

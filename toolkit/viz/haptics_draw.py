@@ -1,5 +1,5 @@
 """The meshcat scene of a haptics problem: its shapes, fixtures, the proxy's path and the device's,
-drawn with :class:`toolkit.viz.viewer.Scene`'s primitives (meshcat loads on use).
+drawn with :class:`toolkit.viz.scene.Scene`'s primitives (meshcat loads on use).
 
 Colours: shapes orange (translucent; a mesh its triangles), fixtures magenta, the proxy's path
 green and its last position a green ball, the device's tool path blue; capability problems: the
@@ -21,7 +21,7 @@ PLANE_SIZE = 0.12
 
 def draw_haptic_scene(scene, series) -> list[np.ndarray]:
     """Draw what ``series`` holds (a haptic scene or a force capability) into ``scene``
-    (a :class:`toolkit.viz.viewer.Scene`); returns points for the camera to take in."""
+    (a :class:`toolkit.viz.scene.Scene`); returns points for the camera to take in."""
     extra: list[np.ndarray] = []
     if "haptic_scene" in series:
         extra += _shapes(scene, series["haptic_scene"], series["proxy_path"][-1])

@@ -14,7 +14,7 @@ import sympy as sp
 from ..robot import Robot
 from ..singular_sets import singular_set
 from .figure_style import plt, save_figure, shade_spans
-from .viewer import half_space_text
+from .problem_scenes import half_space_text
 
 SLICE_RESOLUTION = 110
 """Grid points per side of a workspace slice."""

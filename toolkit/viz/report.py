@@ -21,10 +21,12 @@ from ..errors import ToolkitError
 from ..problem import JSON_VERSION, load_problem, problem_files, run_problem
 from ..problem.order import sheet_order
 from . import plots
+from .problem_scenes import problem_scene
+from .scene import MESHCAT_JS, Scene, meshcat_script
+from .screenshot import chromium, screenshot
 
 if TYPE_CHECKING:
     from ..problem.results import ProblemResult
-    from .viewer import Scene
 
 _STYLE = """
 body {font: 15px/1.45 system-ui, sans-serif; max-width: 1100px; margin: 2em auto; padding: 0 1em;
@@ -53,8 +55,6 @@ def _thumbnail(png: Path) -> Path:
 def _scene_files(result: ProblemResult, figures: Path, scene: Scene, shots: bool) -> tuple[Path, Path | None]:
     """The problem's meshcat scene (drawn in ``scene``, cleared first) as a page linked to the
     folder's copy of meshcat's script and, when ``shots``, a thumbnail of its screenshot."""
-    from .viewer import problem_scene, screenshot
-
     stem = Path(result.problem.file).stem
     page = figures / f"{stem}_scene.html"
     problem_scene(result, scene=scene)
@@ -95,8 +95,6 @@ def write_report(
     Returns:
         (path of index.html, problems passed, problems run).
     """
-    from .viewer import MESHCAT_JS, chromium, meshcat_script
-
     out = Path(output)
     figures = out / "figures"
     try:
@@ -129,8 +127,6 @@ def write_report(
 def _answer_all(problems: list, results: list | None, figures: Path, shots: bool, bar: Any) -> list[tuple]:
     """Each problem run (or its result taken from ``results``), its figures and its scene
     written, in the sheet's order: (result, figures, scene page, thumbnail or None) each."""
-    from .viewer import Scene
-
     written = []
     with Scene() as scene:  # one server; each problem drawn after a clear() that empties it all
         for k in sorted(range(len(problems)), key=lambda k: sheet_order(problems[k])):

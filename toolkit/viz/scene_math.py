@@ -1,7 +1,7 @@
 """Rotations and transforms that place meshcat shapes (numpy only, no meshcat): meshcat's
 cylinders run along their local y axis, so a segment from a to b is a cylinder rotated by
-:func:`align_y` and centred between them (:func:`segment_transform`). Shared by the viewer and
-the haptic scenes' drawing, below both."""
+:func:`align_y` and centred between them (:func:`segment_transform`). Shared by the scene, the
+arm's, the problems', the haptics' and the collision shapes' drawing, below them all."""
 
 from __future__ import annotations
 
