@@ -48,7 +48,7 @@ def _expected_f(Q, S):
 
 @pytest.fixture(scope="module")
 def f8():
-    return MappedFunction(_column_function(), chunk=8, compile=False)
+    return MappedFunction(_column_function(), chunk=8, compiled=False)
 
 
 @pytest.mark.parametrize("m", [1, 5, 8])
@@ -70,7 +70,7 @@ def test_call_equals_the_item_function_row_by_row(f8, m):
 def test_matrix_inputs_and_outputs_keep_their_orientation():
     """A 2 × 3 matrix input per item (rows of (m, 2, 3)): A x and Aᵀ by numpy, 11 items on
     chunks of 4."""
-    g = MappedFunction(_matrix_function(), chunk=4, compile=False)
+    g = MappedFunction(_matrix_function(), chunk=4, compiled=False)
     rng = np.random.default_rng(0)
     A, x = rng.normal(size=(11, 2, 3)), rng.normal(size=(11, 3))
     Ax, At = g.rows(A, x)
@@ -283,7 +283,7 @@ def test_a_swapped_map_is_picked_up_by_both_paths():
     a function that doubles the first output), the next call and the next in-place rows() both
     evaluate the new map: PerThread rebinds the copying buffer and the raw one."""
     q, s = ca.SX.sym("q", 3), ca.SX.sym("s")
-    f = MappedFunction(_column_function(), chunk=4, compile=False)
+    f = MappedFunction(_column_function(), chunk=4, compiled=False)
     Q, S = np.arange(24.0).reshape(8, 3) / 10, np.ones((8, 1))
     e1, _ = _expected_f(Q, S)
     np.testing.assert_allclose(f(Q[:3], S[:3])[0], e1[:3], rtol=1e-14)

@@ -212,7 +212,7 @@ class Robot:
             InputError: for an unknown frame name (the message lists the valid ones) or a bad q.
         """
         f = self.casadi.frame(name)
-        return np.array(f(self._q(q)), dtype=float)
+        return np.array(f(self.checked_q(q)), dtype=float)
 
     @cached_property
     def joint_constraints(self) -> list[LinearJointLimit]:
@@ -228,7 +228,8 @@ class Robot:
         return f"Robot({self.name!r}, dof={self.dof}, joints={self.joint_names})"
 
     # -- kinematics and statics --------------------------------------------------------
-    def _q(self, q: object, name: str = "q") -> np.ndarray:
+    def checked_q(self, q: object, name: str = "q") -> np.ndarray:
+        """q as a float vector of this arm's joint count, or an InputError naming ``name``."""
         return as_vector(q, self.dof, name)
 
     def _eval(self, name: str, q: np.ndarray) -> np.ndarray:
@@ -243,11 +244,11 @@ class Robot:
 
     def fk(self, q: ArrayLike) -> np.ndarray:
         """``T_world_tool`` (4 × 4) at joint values ``q``."""
-        return self._eval("fk", self._q(q))
+        return self._eval("fk", self.checked_q(q))
 
     def position(self, q: ArrayLike) -> np.ndarray:
         """Tool point in world axes, shape (3,) [m]."""
-        return self._eval("position", self._q(q)).reshape(3)
+        return self._eval("position", self.checked_q(q)).reshape(3)
 
     def jacobian(self, q: ArrayLike, method: str = "analytic") -> np.ndarray:
         """Position Jacobian of the tool point in world axes, (3, dof).
@@ -258,35 +259,35 @@ class Robot:
                 (``z_{i−1} × O_{i−1}O_n``, ``z_{i−1}`` for a prismatic joint).
         """
         if method == "analytic":
-            return self._eval(self.casadi.jacobian.name(), self._q(q))
+            return self._eval(self.casadi.jacobian.name(), self.checked_q(q))
         if method == "geometric":
-            return self._eval(self.casadi.jacobian_geometric.name(), self._q(q))
+            return self._eval(self.casadi.jacobian_geometric.name(), self.checked_q(q))
         raise InputError(f"unknown method {method!r} (use 'analytic' or 'geometric')", field="method")
 
     def jacobian_pose(self, q: ArrayLike) -> np.ndarray:
         """Jacobian of the tool frame, (6, dof): the tool point's velocity then the angular
         velocity, both in world axes (Pinocchio's ``LOCAL_WORLD_ALIGNED``) [m/rad, rad/rad or m/m]."""
-        return self._eval("jacobian_pose", self._q(q))
+        return self._eval("jacobian_pose", self.checked_q(q))
 
     def gravity(self, q: ArrayLike) -> np.ndarray:
         """Gravity torques ``g(q) = ∂V/∂q``, shape (dof,) [N·m or N]."""
-        return self._eval("gravity", self._q(q)).reshape(self.dof)
+        return self._eval("gravity", self.checked_q(q)).reshape(self.dof)
 
     def com_positions(self, q: ArrayLike) -> np.ndarray:
         """Each body's centre of mass in world axes, (bodies, 3) [m]."""
-        return self._eval("com_positions", self._q(q)).T.copy()
+        return self._eval("com_positions", self.checked_q(q)).T.copy()
 
     def frames(self, q: ArrayLike) -> list[np.ndarray]:
         """The frames to draw the arm, in world, 4 × 4 each: for each joint k its frame, z along its
         axis and origin on it, then the tool frame (dof + 1 frames). For standard DH these are the
         DH frames 0..n; for modified DH, frames 1..n (turned by their joint) and the tool; any
         named frame is :meth:`frame`."""
-        stacked = self._eval("frames", self._q(q))
+        stacked = self._eval("frames", self.checked_q(q))
         return [stacked[:, 4 * i : 4 * i + 4] for i in range(self.dof + 1)]
 
     def within_limits(self, q: ArrayLike, tol: float = 0.0) -> bool:
         """Whether ``lower − tol ≤ q ≤ upper + tol`` and every joint constraint holds within ``tol``."""
-        q = self._q(q)
+        q = self.checked_q(q)
         if not (type(tol) is float and 0.0 <= tol < math.inf):
             tol = as_positive(tol, "tol", allow_zero=True)
         values = q.tolist()
@@ -345,7 +346,7 @@ class Robot:
             )
         else:
             target = as_vector(target, 3, "p")
-        hint = None if q_hint is None else self._q(q_hint, "q_hint")
+        hint = None if q_hint is None else self.checked_q(q_hint, "q_hint")
         if kind == "pose" and hasattr(family, "symbolic_candidates"):
             return self._pose_solutions(target, hint)
         with np.errstate(all="ignore"):  # an overflowing candidate is dropped below, not warned of
@@ -473,7 +474,7 @@ class Robot:
         """
         from .geometry.scene import scene_for  # noqa: PLC0415 - coal and Pinocchio on use: a light import
 
-        return scene_for(self, pairs).distances(self._q(q))
+        return scene_for(self, pairs).distances(self.checked_q(q))
 
     def to_urdf(self) -> str:
         """URDF text of the robot (end frame ``tool``)."""

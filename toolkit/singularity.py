@@ -162,7 +162,7 @@ def singularity(
     Raises:
         InputError: for a bad q, tol or task.
     """
-    q = robot._q(q)
+    q = robot.checked_q(q)
     tol = as_positive(tol, "tol")
     J = task_jacobian(robot, q, task)
     m, n = J.shape

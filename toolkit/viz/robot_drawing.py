@@ -344,7 +344,7 @@ def arm_points(robot: Robot, qs: Iterable[np.ndarray]) -> list[np.ndarray]:
 
 def robot_scene(robot: Robot, q: ArrayLike, title: str | None = None) -> Scene:
     """A scene with the arm at ``q`` (ground, grid, scale bar), the camera framing it."""
-    q = robot._q(q)
+    q = robot.checked_q(q)
     scene = Scene(title or f"{robot.name} at q = {np.array2string(q, precision=3)}")
     draw_robot(scene, robot, q)
     points = np.array(arm_points(robot, [q, robot.lower, robot.upper]))
