@@ -48,6 +48,7 @@ from numpy.typing import ArrayLike
 from .errors import InputError, SolverError
 from .ik.limits import LinearJointLimit
 from .qp.backends import check_solver
+from .qp.solvers import is_auto
 from .robot import Robot
 from .singularity import DEFAULT_TOL
 from .statics.compiled import Workspace, allocator
@@ -55,7 +56,6 @@ from .statics.python_side import nearest_python, nearest_with_slack
 from .statics.rows import EffortRows, effort_constraints
 from .validation import as_positive, as_vector
 
-IN_GRAPH = ("auto", "casadi")
 MAX_FORCE = 1e9
 """Largest force component accepted [N]. The nearest force is found to the round-off of a
 projection from that far, about 1e-13 ‖F‖ (measured against an exact rational projection:
@@ -138,7 +138,7 @@ def _check_options(force_on: str, solver: object, tol: object) -> float:
         raise InputError(f"must be 'environment' or 'robot', got {force_on!r}", field="force_on")
     if not isinstance(solver, str):
         raise InputError(f"expected a solver name, got {solver!r}", field="solver")
-    if solver not in IN_GRAPH:
+    if not is_auto(solver):
         check_solver(solver)
     if type(tol) is float and 0 < tol < math.inf:  # the usual case, checked in plain floats
         return tol
@@ -193,7 +193,7 @@ def _nearest(
     the efforts are within 1e-10 of the rows (round-off of the projection)."""
     project = (
         (lambda start: ws.nearest(J, g, start, w, rows))
-        if solver in IN_GRAPH
+        if is_auto(solver)
         else (lambda start: nearest_python(ws, rows, J, g, start, w, solver))
     )
     force = project(F)

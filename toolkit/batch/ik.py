@@ -33,6 +33,7 @@ from ..ik.solve import (
     engine_for,
     solve_ik,
 )
+from ..qp.solvers import is_in_graph
 from ..robot import Robot
 from ..validation import as_count, as_positive
 from .chunks import as_budget, as_rows, as_workers
@@ -120,7 +121,7 @@ def _ik_task(robot: Robot, targets: np.ndarray, q0: np.ndarray, options: dict) -
         "escaped": np.zeros(n, bool),
         "refused": np.zeros(n, bool),
     }
-    in_graph = options["solver"] in ("auto", "casadi", "enumerate", "active_set", "qrqp")
+    in_graph = is_in_graph(options["solver"])
     serial = np.ones(n, bool)
     if in_graph and n:
         search = BatchSearch(robot, targets, q0, options)

@@ -35,7 +35,7 @@ from ..aliases import Target
 from ..cache import ENGINES, CompiledFunction, CompileInfo, compile_function
 from ..errors import InputError, SolverError
 from ..fast import BufferedFunction, PerThread, PerThreadFunction
-from ..qp.backends import FALLBACK
+from ..qp.solvers import FALLBACK, IN_GRAPH, is_auto
 from ..robot import Robot
 from ..validation import as_positive, as_vector
 from .escape import escape_motion
@@ -51,7 +51,6 @@ MIN_DT = 1e-9
 ESCAPE_SIGMA_RATIO = 1e-3
 """σ_min/σ_max at or below which a step looks for a null-motion escape (an exact stall)."""
 
-IN_GRAPH = ("auto", "casadi", "enumerate", "active_set", "qrqp")
 _SIGMA_MIN, _DAMPING, _OUTSIDE, _SLACK = (
     STAT_NAMES.index(k) for k in ("sigma_min", "damping", "outside", "slack")
 )
@@ -215,7 +214,7 @@ def _solver_kind(solver: object, form: Formulation) -> str:
     if solver not in IN_GRAPH:
         PythonQP(form.n, form.k, solver)  # fail now, not in a thread, if it is missing
         return solver
-    kind = in_graph_solver(form) if solver in ("auto", "casadi") else solver
+    kind = in_graph_solver(form) if is_auto(solver) else solver
     if kind == "enumerate" and not form.enumerable():
         raise InputError(
             "the enumeration needs at most 4 joints and few constraint rows (use 'auto')", field="solver"

@@ -38,6 +38,7 @@ from ..aliases import BoxSolver, Expr
 from ..errors import SolverError
 from ..qp.backends import DenseQP
 from ..qp.enumeration import active_set_box_qp, enumerated_box_qp, enumerated_qp, spd_solve
+from ..qp.solvers import BOX_ONLY_SOLVERS, IN_GRAPH_SOLVERS
 from .formulation import Formulation
 
 BIG = 1e20
@@ -236,7 +237,7 @@ def _solve(
     n = form.n
     q, targets, dt, v_bias, w_bias, params = args
     sub = variables if variables is not None else list(range(n))
-    if solver in ("enumerate", "active_set"):
+    if solver in BOX_ONLY_SOLVERS:
         d = form.expressions(q, dt, targets, v_bias, w_bias, params)
         H, g, lb, ub = d["H"][sub, sub], d["g"][sub], _finite(d["lb"][sub]), _finite(d["ub"][sub])
         base = ca.vertcat(d["sigma_min"], d["damping"], d["outside"], d["sigma_max"])
@@ -376,9 +377,6 @@ def staged_enumeration(form: Formulation, variables: list[int] | None = None) ->
     return form._functions[key]
 
 
-IN_GRAPH_SOLVERS = ("enumerate", "active_set", "qrqp")
-
-
 def in_graph_solver(form: Formulation, variables: list[int] | None = None) -> str:
     """What ``solver="auto"`` compiles: the exact enumeration where it applies, the
     primal-dual active-set passes for larger box-only QPs, qrqp otherwise."""
@@ -454,7 +452,7 @@ def _switched(
 
 
 def _switchable(form: Formulation, solver: str) -> bool:
-    return form.box_only and solver in ("enumerate", "active_set")
+    return form.box_only and solver in BOX_ONLY_SOLVERS
 
 
 def step_function(form: Formulation, solver: str, name: str = "ik_step", free_branch: bool = False):

@@ -19,16 +19,10 @@ from typing import Any
 import numpy as np
 
 from ..errors import SolverError
+from .solvers import AUTO, FALLBACK, IN_GRAPH_SOLVERS
 
 BIG = 1e20
 """Stands for an infinite bound where ProxSuite needs finite numbers."""
-
-
-FALLBACK = "daqp"
-"""The Python-side solver of the toolkit's own fallbacks (a compiled solve that failed its
-check, the nearest force when gravity alone breaks a limit): DAQP, called directly — exact and
-deterministic, so that an answer never depends on what was solved before. (ProxSuite 0.8
-gave the same QP two different answers in 30 fresh solves, and ``update`` carries state.)"""
 
 
 def check_solver(solver: str) -> None:
@@ -40,8 +34,8 @@ def check_solver(solver: str) -> None:
     if solver not in qpsolvers.available_solvers:
         installed = ", ".join(sorted(qpsolvers.available_solvers))
         raise SolverError(
-            f"QP solver {solver!r} is not installed (use 'auto', 'casadi', 'enumerate', 'active_set', "
-            f"'qrqp', 'proxqp' or one of qpsolvers' installed backends: {installed}; "
+            f"QP solver {solver!r} is not installed (use {', '.join(map(repr, AUTO + IN_GRAPH_SOLVERS))}, "
+            f"'proxqp' or one of qpsolvers' installed backends: {installed}; "
             f"others install with pip, e.g. 'pip install qpsolvers[{solver}]')",
             field="solver",
         )

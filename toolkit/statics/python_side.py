@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from ..errors import SolverError
-from ..qp.backends import FALLBACK
+from ..qp.solvers import FALLBACK
 from .compiled import Workspace
 from .rows import EffortRows
 

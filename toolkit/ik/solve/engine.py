@@ -27,7 +27,7 @@ import numpy as np
 from ...cache import ENGINES, CompiledFunction, CompileInfo, compile_function
 from ...errors import SolverError
 from ...fast import BufferedFunction, PerThread
-from ...qp.backends import FALLBACK
+from ...qp.solvers import FALLBACK, IN_GRAPH, is_auto
 from ...robot import Robot
 from ..formulation import Formulation, Problem, StepSettings
 from ..limits import LinearJointLimit, default_constraints
@@ -58,7 +58,6 @@ LEVENBERG_MARQUARDT = 0.1
 """μ of the damping μ ‖e‖² (Yamashita–Fukushima); 0.1 and a trust region of 1 rad beat 1 and 0.5
 on the Puma's pose IK (more first-attempt successes, fewer iterations) and keep the PHANTOM's
 and RRPR's 100 % (benchmarks/bench_ik.py)."""
-IN_GRAPH = ("auto", "casadi", "enumerate", "active_set", "qrqp")
 
 
 class CallState(IntEnum):
@@ -198,7 +197,7 @@ class Compiled:
         variables = _variables(problem, form)
         kind, main, lead = None, None, None
         if solver in IN_GRAPH:
-            kind = in_graph_solver(form, variables) if solver in ("auto", "casadi") else solver
+            kind = in_graph_solver(form, variables) if is_auto(solver) else solver
             iterations = iterations_function(form, kind, ITERATIONS_PER_CALL, variables, "ik_iterations")
             main = compile_function(iterations, mode)
             lead = compile_function(leading_function(form, kind, variables, leading_calls), mode)

@@ -35,11 +35,10 @@ from ...aliases import Target
 from ...cache import ENGINES, compile_function
 from ...errors import InputError, SolverError
 from ...fast import BufferedFunction, PerThread
-from ...qp.backends import FALLBACK
+from ...qp.solvers import FALLBACK, IN_GRAPH, is_auto
 from ...reach import reach_shell
 from ...robot import Robot
 from ...validation import as_vector
-from ..diffik import IN_GRAPH
 from ..formulation import Formulation, Problem
 from ..limits import Constraint, LinearJointLimit, default_constraints
 from ..qp import CONSTRAINT_TOL, RESIDUAL_TOL, PythonQP, chunk_function, in_graph_solver, qp_data
@@ -71,7 +70,7 @@ class GeometryEngine:
                 f"solve_ik with CollisionAvoidance needs an in-graph solver ({', '.join(IN_GRAPH)})",
                 field="solver",
             )
-        kind = in_graph_solver(form) if solver in ("auto", "casadi") else solver
+        kind = in_graph_solver(form) if is_auto(solver) else solver
         chunk = chunk_function(form, kind, 1, None, "ik_geometry")
         q, targets = ca.MX.sym("q", form.n), ca.MX.sym("targets", form.target_size)
         params = ca.MX.sym("params", form.param_size)
