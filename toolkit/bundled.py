@@ -10,6 +10,9 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
+from .errors import ToolkitError
+from .suggest import did_you_mean
+
 
 def data_dir() -> Path:
     """The package's data folder (holds ``robots/`` and ``problems/``)."""
@@ -43,8 +46,6 @@ def path(name: str) -> Path:
     Raises:
         ToolkitError: when no bundled file has that name (the message names the close ones).
     """
-    from .errors import ToolkitError
-    from .suggest import did_you_mean
 
     folders = [robots_dir(), problems_dir(), data_dir() / "sweeps"]
     for folder in folders:

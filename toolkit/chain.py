@@ -28,6 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from .expressions import evaluate
+
 Matrix = list[list[Any]]
 Step = tuple[str, Any]
 """``("Rx" | "Ry" | "Rz", angle)``, ``("Tx" | "Ty" | "Tz", length)``, ``("T", (x, y, z))`` or
@@ -75,7 +77,6 @@ def cos_sin(angle: float) -> tuple[float, float]:
 
 def float_algebra(params: dict[str, float]) -> Algebra:
     """Floats at the parameter values ``params``."""
-    from .expressions import evaluate
 
     return Algebra(value=lambda v: float(evaluate(v, params)), cos_sin=cos_sin)
 

@@ -69,7 +69,7 @@ def _nearest_point(
     rows: Sequence[tuple[np.ndarray, float, float]], which: list[int], lower: np.ndarray, upper: np.ndarray
 ) -> np.ndarray | None:
     """The configuration of the box and the rows ``which`` (loosened) nearest the box's middle."""
-    import qpsolvers  # here, to keep `import toolkit` light: most robot files have no coupled rows
+    import qpsolvers  # noqa: PLC0415 - here, to keep `import toolkit` light: most robot files have no coupled rows
 
     n = lower.shape[0]
     G, h = [], []

@@ -22,6 +22,7 @@ from .closed_form import ClosedForm, PoseClosedForm, detect, family, target_of
 from .closed_form.compiled import TURN_TIE, SymbolicFamily, pose_ik_function
 from .errors import InputError, RobotFileError
 from .fast import BufferedFunction, Memo, PerThread, PerThreadFunction
+from .ik.limits import LinearJointLimit
 from .symbolic import ParametricModel, SymbolicModel, build_parametric, build_symbolic
 from .validation import as_positive, as_transform, as_vector
 
@@ -217,7 +218,6 @@ class Robot:
     @cached_property
     def joint_constraints(self) -> list[LinearJointLimit]:
         """The file's coupled joint limits (``joint_constraints:``), each ``lower ≤ G q ≤ upper``."""
-        from .ik.limits import LinearJointLimit
 
         return [
             LinearJointLimit(row.coefficients, row.lower, row.upper, name=row.name, source=row.source)

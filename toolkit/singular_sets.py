@@ -36,7 +36,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from itertools import combinations
+from itertools import combinations, permutations
 from typing import Any
 
 import numpy as np
@@ -48,6 +48,7 @@ from .errors import InputError, SolverError
 from .expressions import evaluate
 from .robot import Robot
 from .singularity import TASKS, fmt_vector, singularity, task_jacobian
+from .validation import as_positive
 
 DEFAULT_BUDGET = 10.0
 """Seconds the symbolic work may take before it is refused."""
@@ -398,7 +399,6 @@ def _laplace(M: list[list[sp.Poly]]) -> sp.Poly:
 
 def _product_terms(M: list[list[sp.Poly]]) -> int:
     """An upper bound of the term products the expansion of det M makes."""
-    from itertools import permutations
 
     r = len(M)
     sizes = [[0 if p.is_zero else len(p.terms()) for p in row] for row in M]
@@ -433,7 +433,6 @@ def singular_set(robot: Robot, budget: float = DEFAULT_BUDGET, task: str = "posi
         InputError: for a bad budget or task.
         SolverError: past the budget, or when a minor is too big to expand (one line).
     """
-    from .validation import as_positive
 
     clock = _Clock(robot, as_positive(budget, "budget"))
     if task not in TASKS:

@@ -7,8 +7,10 @@ import difflib
 import re
 import typing
 from collections.abc import Iterable
+from typing import TYPE_CHECKING
 
-from pydantic import BaseModel
+if TYPE_CHECKING:  # the models are pydantic's; this module loads no pydantic (import toolkit stays light)
+    from pydantic import BaseModel
 
 
 def close_matches(word: str, choices: Iterable[str], n: int = 3) -> list[str]:
@@ -51,7 +53,7 @@ def keys_at(model: type[BaseModel] | None, where: str) -> list[str]:
         if field_info is None:
             return []
         model = next(
-            (t for t in _types(field_info.annotation) if isinstance(t, type) and issubclass(t, BaseModel)),
+            (t for t in _types(field_info.annotation) if isinstance(t, type) and hasattr(t, "model_fields")),
             None,
         )
     return sorted(model.model_fields) if model is not None else []

@@ -38,7 +38,7 @@ def _on_worker(task: Callable, payload: RobotPayload, *arguments: Any) -> Any:
 
 def _distributed():
     try:
-        import distributed
+        import distributed  # noqa: PLC0415 - Dask on use
     except ImportError:
         raise ToolkitError(
             "Dask is not installed: pip install 'dask[distributed]' (or the toolkit's [test] extra)",

@@ -54,6 +54,7 @@ from ..yamlio import load_yaml
 from .capability import isotropic_forces
 from .dexterity import gci
 from .distribute import run_tasks
+from .ik import solve_ik_batch
 from .kinematics import evaluate_rows
 from .payload import RobotPayload, payload_of, robot_from
 from .workspace import workspace_map
@@ -352,8 +353,6 @@ def box_isotropic_force(robot: Robot, points: np.ndarray) -> tuple[float, float]
         owner = np.array([k for k, s in enumerate(solutions) for _ in s], dtype=int)
         q = np.array([q for s in solutions for q in s]).reshape(-1, robot.dof)
     else:
-        from .ik import solve_ik_batch
-
         result = solve_ik_batch(robot, points, workers=1, compiled=False)
         owner = np.flatnonzero(result.converged)
         q = result.q[owner]
@@ -487,8 +486,8 @@ def write_table(result: SweepResult, path: str | Path) -> Path:
     try:
         if path.suffix == ".parquet":
             try:
-                import pyarrow as pa
-                import pyarrow.parquet as pq
+                import pyarrow as pa  # noqa: PLC0415 - pyarrow on use (tables only)
+                import pyarrow.parquet as pq  # noqa: PLC0415 - pyarrow on use (tables only)
             except ImportError:
                 raise SweepFileError(
                     "Parquet needs pyarrow (pip install pyarrow); or write .csv", file=str(path)
@@ -508,7 +507,7 @@ def write_table(result: SweepResult, path: str | Path) -> Path:
 def plot_sweep(result: SweepResult, path: str | Path) -> Path:
     """A plot of the criterion over the first one or two parameters (the best over the others),
     the best design and the robot file's own marked."""
-    from matplotlib.figure import Figure  # the object API: no pyplot, no global backend set
+    from matplotlib.figure import Figure  # noqa: PLC0415 - the object API: no pyplot, no global backend set
 
     s = result.sweep
     unit = UNITS[s.criterion]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+from ..bundled import bundled_problems, problems_dir
 from ..errors import ProblemFileError
 from ..suggest import did_you_mean
 from ..validation import exists, is_dir, is_file
@@ -19,7 +20,6 @@ def _natural(path: Path) -> list:
 def resolve_problem(ref: str | Path) -> Path | None:
     """A path that exists, or the bundled problem of that name (``phantom_4_statics``, with or
     without ``.yaml``), or None."""
-    from ..bundled import problems_dir
 
     path = Path(ref)
     if exists(path):
@@ -56,7 +56,6 @@ def problem_files(path: str | Path) -> list[Path]:
 def _near(path: Path) -> str:
     """`` (did you mean 'phantom_4_statics'?)`` for a mistyped problem: the bundled names, or the
     files beside it; or ``""``."""
-    from ..bundled import bundled_problems
 
     if len(path.parts) == 1:
         hint = did_you_mean(path.stem, bundled_problems())

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import daqp
 import numpy as np
 
 from ..errors import SolverError
@@ -29,7 +30,7 @@ def check_solver(solver: str) -> None:
     """Raise a :class:`SolverError` that says what to install if ``solver`` is not available."""
     if solver in ("proxqp", FALLBACK):
         return
-    import qpsolvers
+    import qpsolvers  # noqa: PLC0415 - qpsolvers on use
 
     if solver not in qpsolvers.available_solvers:
         installed = ", ".join(sorted(qpsolvers.available_solvers))
@@ -59,17 +60,15 @@ class DenseQP:
         self.multipliers = np.zeros(m)
         """The rows' multipliers of the last solve (ProxSuite: z, > 0 at an upper bound)."""
         if solver == "proxqp":
-            import proxsuite
+            import proxsuite  # noqa: PLC0415 - ProxSuite on use
 
             self._proxsuite = proxsuite
             self.qp = self._new(self.warm_start)
             self._initialized = False
         elif solver == FALLBACK:
-            import daqp
-
             self._daqp = daqp
         else:
-            import qpsolvers
+            import qpsolvers  # noqa: PLC0415 - qpsolvers on use
 
             self._solve_qp = qpsolvers.solve_qp
 

@@ -13,6 +13,7 @@ of C. Larger problems use CasADi's active-set ``qrqp`` instead (:mod:`toolkit.ik
 from __future__ import annotations
 
 from itertools import combinations, product
+from math import comb
 from typing import Any
 
 import casadi as ca
@@ -80,7 +81,6 @@ def enumerated_box_qp(H: Expr, g: Expr, lb: Expr, ub: Expr):
 
 def enumerated_qp_size(n: int, k: int) -> int:
     """How many active sets :func:`enumerated_qp` tries for n variables and k rows."""
-    from math import comb
 
     return sum(
         comb(n, f) * 2 ** (n - f) * sum(comb(k, s) * 2**s for s in range(min(f, k) + 1)) for f in range(n + 1)

@@ -21,7 +21,7 @@ if TYPE_CHECKING:
 def save_figure(fig: Figure, path: Path, layout: bool = True) -> Path:
     """Write the figure as a PNG of 256 colours (a third of the bytes of a full-colour one, the
     same to the eye) and close it."""
-    from PIL import Image  # matplotlib's own dependency
+    from PIL import Image  # noqa: PLC0415 - matplotlib's own dependency
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

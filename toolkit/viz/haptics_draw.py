@@ -40,7 +40,7 @@ def draw_haptic_scene(scene, series) -> list[np.ndarray]:
 
 
 def _shapes(scene, haptic_scene, near: np.ndarray) -> list[np.ndarray]:
-    import meshcat.geometry as g  # meshcat loads on use
+    import meshcat.geometry as g  # noqa: PLC0415 - meshcat loads on use
 
     material = g.MeshLambertMaterial(color=SHAPE, opacity=0.45, transparent=True)
     points = []

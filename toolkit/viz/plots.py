@@ -14,6 +14,7 @@ import sympy as sp
 from ..robot import Robot
 from ..singular_sets import singular_set
 from .figure_style import plt, save_figure, shade_spans
+from .haptics_plots import for_result as haptics_figures
 from .problem_scenes import half_space_text
 
 SLICE_RESOLUTION = 110
@@ -381,7 +382,5 @@ def for_result(result, folder: Path) -> list[Path]:
     if kind == "singular_set":
         return [sigma_map(result.problem.robot, folder / f"{stem}.png")]
     if kind in ("haptic_rendering", "force_capability"):
-        from .haptics_plots import for_result as haptics_figures
-
         return haptics_figures(result, folder)
     return []

@@ -157,7 +157,7 @@ def problem_scene(result: ProblemResult, live: bool = False, scene: Scene | None
     _draw_half_spaces(scene, robot, series, extra, normals)
     _draw_other_arms(scene, robot, kind, qs, extra)
     if kind in ("haptic_rendering", "force_capability"):
-        from .haptics_draw import draw_haptic_scene  # matplotlib-free, but loads the haptics on use
+        from .haptics_draw import draw_haptic_scene  # noqa: PLC0415 - loads the haptics on use only
 
         extra += draw_haptic_scene(scene, series)
     _lost_directions(scene, robot, q, "final" if moving else "shown", extra)

@@ -43,7 +43,7 @@ THUMBNAIL = (640, 480)
 
 def _thumbnail(png: Path) -> Path:
     """The screenshot reduced to :data:`THUMBNAIL` as a JPEG (a sixth of the PNG's bytes)."""
-    from PIL import Image  # matplotlib's own dependency; loaded on use
+    from PIL import Image  # noqa: PLC0415 - matplotlib's own dependency; loaded on use
 
     jpg = png.with_suffix(".jpg")
     with Image.open(png) as image:

@@ -170,7 +170,7 @@ def _slider(robot: Robot, q: np.ndarray, k: int, radius: float) -> list[ArmPart]
 def draw_robot(scene: Scene, robot: Robot, q: ArrayLike, prefix: str = "robot", opacity: float = 1.0) -> None:
     """Draw the arm at ``q`` under ``prefix`` (see :func:`arm_parts`); :func:`set_configuration`
     moves it afterwards. ``opacity`` < 1 draws a ghost (a start configuration)."""
-    import meshcat.geometry as g
+    import meshcat.geometry as g  # noqa: PLC0415 - meshcat on use
 
     scene.arms[prefix] = np.array(q, float)
     for part in arm_parts(robot, q):
@@ -207,7 +207,7 @@ def ground(scene: Scene, robot: Robot, points: np.ndarray) -> np.ndarray:
     near a fifth of the arm's size) and the world axes at the origin, at z = 0 (or under the
     lowest point drawn). Returns points that the camera should see (the bar, the plate's edge,
     the axes)."""
-    import meshcat.geometry as g
+    import meshcat.geometry as g  # noqa: PLC0415 - meshcat on use
 
     base = robot.frames((robot.lower + robot.upper) / 2)[0][:3, 3]
     floor = min(0.0, float(points[:, 2].min()) - 0.01 * arm_scale(robot))
@@ -363,7 +363,7 @@ def show(robot: Robot, q: ArrayLike | None = None) -> Scene:
 def animate(scene: Scene, robot: Robot, qs: np.ndarray, fps: int = 30) -> None:
     """Animate the arm along the joint-space path ``qs`` (one frame per row), played once, then
     held at its end; the page's replay button plays it again."""
-    from meshcat.animation import Animation
+    from meshcat.animation import Animation  # noqa: PLC0415 - meshcat on use
 
     anim = Animation(default_framerate=fps)
     for k, q in enumerate(qs):

@@ -11,13 +11,20 @@ the tool's path blue, tool frame and world axes x/y/z red/green/blue.
 
 from __future__ import annotations
 
+import base64
+import contextlib
 import html as html_module
+import io
+import zlib
 from collections.abc import Sequence
+from importlib import resources
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .meshcat_server import start
 from .scene_math import segment_transform
+from .scene_state import command_bytes, read_page
 
 GREY, YELLOW, RED, GREEN, BLUE, MAGENTA, ORANGE = (
     0x9A9A9A,
@@ -110,7 +117,6 @@ _LINKED_PAGE = """<!DOCTYPE html>
 
 def meshcat_script() -> str:
     """meshcat's viewer script (about 0.85 MB), for :meth:`Scene.linked_page`."""
-    from importlib import resources
 
     return resources.files("meshcat").joinpath("viewer/dist/main.min.js").read_text()
 
@@ -142,12 +148,8 @@ class Scene:
     """
 
     def __init__(self, title: str = "") -> None:
-        import contextlib
-        import io
 
-        import meshcat
-
-        from .meshcat_server import start
+        import meshcat  # noqa: PLC0415 - meshcat on use
 
         self.server = start()  # on 127.0.0.1 only; ends with this process
         with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL on connecting
@@ -157,7 +159,7 @@ class Scene:
     def clear(self, title: str = "") -> None:
         """Empty the scene: every object, transform, property and the animation, on the server and
         in a browser showing it live (to draw another scene without starting another server)."""
-        from meshcat.animation import Animation
+        from meshcat.animation import Animation  # noqa: PLC0415 - meshcat on use
 
         self.vis.delete()  # the drawing, in a live browser too
         self.vis.set_animation(Animation(), play=False)  # a live browser's animation
@@ -195,7 +197,6 @@ class Scene:
 
     def state(self):
         """What the scene draws, read back from its page (:class:`toolkit.viz.scene_state.SceneState`)."""
-        from .scene_state import read_page
 
         return read_page(self.static_html())
 
@@ -231,10 +232,6 @@ class Scene:
         ``meshcat_js`` (a URL relative to the page; :func:`meshcat_script` is its text, write it
         there once) and the scene's commands compressed (about a sixth of their size; the
         browser inflates them, as Chromium ≥ 80, Firefox ≥ 113 and Safari ≥ 16.4 do)."""
-        import base64
-        import zlib
-
-        from .scene_state import command_bytes
 
         blobs = command_bytes(self.static_html())
         packed = b"".join(len(b).to_bytes(4, "little") + b for b in blobs)
@@ -264,7 +261,7 @@ class Scene:
     def segment(
         self, name: str, a: ArrayLike, b: ArrayLike, radius: float, color: int, opacity: float = 1.0
     ) -> None:
-        import meshcat.geometry as g
+        import meshcat.geometry as g  # noqa: PLC0415 - meshcat on use
 
         a, b = np.asarray(a, float), np.asarray(b, float)
         length = float(np.linalg.norm(b - a))
@@ -274,13 +271,13 @@ class Scene:
         self.vis["world"][name].set_transform(segment_transform(a, b))
 
     def sphere(self, name: str, centre: ArrayLike, radius: float, color: int, opacity: float = 1.0) -> None:
-        import meshcat.geometry as g
+        import meshcat.geometry as g  # noqa: PLC0415 - meshcat on use
 
         self.vis["world"][name].set_object(g.Sphere(radius), lambert_material(color, opacity))
         self.vis["world"][name].set_transform(translation(centre))
 
     def box(self, name: str, T: np.ndarray, sizes: Sequence[float], color: int, opacity: float = 1.0) -> None:
-        import meshcat.geometry as g
+        import meshcat.geometry as g  # noqa: PLC0415 - meshcat on use
 
         self.vis["world"][name].set_object(g.Box(list(map(float, sizes))), lambert_material(color, opacity))
         self.vis["world"][name].set_transform(np.asarray(T, float))
@@ -294,7 +291,7 @@ class Scene:
         radius: float = 0.003,
         opacity: float = 1.0,
     ) -> None:
-        import meshcat.geometry as g
+        import meshcat.geometry as g  # noqa: PLC0415 - meshcat on use
 
         start, vector = np.asarray(start, float), np.asarray(vector, float)
         length = float(np.linalg.norm(vector))
@@ -310,7 +307,7 @@ class Scene:
         self.vis["world"][f"{name}/head"].set_transform(segment_transform(neck, tip))
 
     def polyline(self, name: str, points: np.ndarray, color: int, segments: bool = False) -> None:
-        import meshcat.geometry as g
+        import meshcat.geometry as g  # noqa: PLC0415 - meshcat on use
 
         pts = np.asarray(points, float).T.astype(np.float32)
         kind = g.LineSegments if segments else g.Line
@@ -333,6 +330,6 @@ class Scene:
 
 
 def lambert_material(color: int, opacity: float):
-    import meshcat.geometry as g
+    import meshcat.geometry as g  # noqa: PLC0415 - meshcat on use
 
     return g.MeshLambertMaterial(color=color, opacity=opacity, transparent=opacity < 1)

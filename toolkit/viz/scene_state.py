@@ -130,7 +130,7 @@ def command_bytes(page: str) -> list[bytes]:
 
 def read_page(page: str) -> SceneState:
     """The scene a meshcat static page draws (its commands applied in order)."""
-    import umsgpack  # meshcat's own dependency; loaded on use to keep ``import toolkit`` light
+    import umsgpack  # noqa: PLC0415 - meshcat's own dependency; loaded on use to keep ``import toolkit`` light
 
     state = SceneState()
     for blob in command_bytes(page):

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import shutil
+import subprocess
+import tempfile
 from pathlib import Path
 
 from .scene import Scene
@@ -9,7 +12,6 @@ from .scene import Scene
 
 def chromium() -> str | None:
     """Path of a Chromium binary (Debian's ``chromium``), or None."""
-    import shutil
 
     return shutil.which("chromium") or shutil.which("chromium-browser")
 
@@ -34,9 +36,6 @@ def screenshot(
         FileNotFoundError: when no Chromium is installed (``apt-get install -y chromium``).
         subprocess.SubprocessError: when every attempt failed or hung (the last error).
     """
-    import subprocess
-    import tempfile
-    from pathlib import Path
 
     binary = chromium()
     if binary is None:
