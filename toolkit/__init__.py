@@ -2,7 +2,9 @@
 
 Built on Pinocchio, CasADi, ProxSuite, qpsolvers and meshcat. Start with
 ``toolkit.load_robot("phantom")``; the documentation (``docs/``, built by ``make docs``)
-has the tutorials and the reference.
+has the tutorials and the reference. "The sheet" in the docstrings is the exercise sheet the
+toolkit began from (two arms, the PHANTOM and an RRPR): ``docs/tutorials/sheet.md`` gives its
+questions, its formulas and where the code corrects them.
 """
 
 import importlib
