@@ -75,7 +75,7 @@ library is refused."""
 MAX_HANDLES = 1024
 """Distinct functions whose handles a process keeps (one per problem shape and kind of call)."""
 _WORKER = str(Path(__file__).with_name("build_worker.py"))
-_LOCK = threading.RLock()
+LOCK = threading.RLock()
 """Held while CasADi objects are built or libraries loaded (CasADi's construction paths are
 not documented as thread-safe) and while the handle table changes."""
 
@@ -100,13 +100,13 @@ class _Counters:
     epoch: int = 0
 
 
-_COUNTERS = _Counters()
+COUNTERS = _Counters()
 _HANDLES: dict[str, CompiledFunction] = {}
 
 
 def _count(name: str) -> None:
-    with _LOCK:
-        setattr(_COUNTERS, name, getattr(_COUNTERS, name) + 1)
+    with LOCK:
+        setattr(COUNTERS, name, getattr(COUNTERS, name) + 1)
 
 
 class CompileSettingError(ToolkitError):
@@ -170,7 +170,7 @@ def compiler_command() -> list[str] | None:
 def epoch() -> int:
     """How many compiled functions this process has swapped in (buffers made before a swap
     compare it to know that they may rebind)."""
-    return _COUNTERS.epoch
+    return COUNTERS.epoch
 
 
 class CompiledFunction:
@@ -200,8 +200,8 @@ class CompiledFunction:
         if function is not None:
             self.function = function
             self.version += 1
-            with _LOCK:
-                _COUNTERS.epoch += 1
+            with LOCK:
+                COUNTERS.epoch += 1
         self.info = info
         self._settled.set()
 
@@ -210,7 +210,7 @@ class CompiledFunction:
 
 
 def _digest(function: ca.Function, command: list[str]) -> str:
-    with _LOCK:
+    with LOCK:
         serial = function.serialize()
     text = json.dumps([serial, ca.__version__, command])  # type: ignore[attr-defined]  # set by casadi at import
     return hashlib.sha256(text.encode()).hexdigest()
@@ -233,10 +233,10 @@ def compile_function(
     if command is None:
         return CompiledFunction(function, CompileInfo(False, "no C compiler found: interpreted"))
     key = _digest(function, command)
-    with _LOCK:
+    with LOCK:
         handle = _HANDLES.get(key)
         if handle is not None:
-            _COUNTERS.handle_hits += 1
+            COUNTERS.handle_hits += 1
             return handle
         if len(_HANDLES) >= MAX_HANDLES:  # forget the oldest (asked for again, it loads from disk)
             del _HANDLES[next(iter(_HANDLES))]
@@ -308,7 +308,7 @@ class _Job:
 
     def _load_checked(self) -> ca.Function | None:
         try:
-            with _LOCK:
+            with LOCK:
                 external = ca.external(self.name, str(self.library))
         except RuntimeError:
             return None
@@ -345,7 +345,7 @@ _WARNED: set[str] = set()
 def _warn_once(message: str) -> None:
     """A RuntimeWarning the first time this process meets a build failure (the answers stay
     right, interpreted; :func:`cache_info` counts every failure)."""
-    with _LOCK:
+    with LOCK:
         if _WARNED:
             return
         _WARNED.add(message)
@@ -356,7 +356,7 @@ class BuildError(Exception):
     """The compiler failed (its messages attached)."""
 
 
-_QUIET = threading.Condition(_LOCK)
+_QUIET = threading.Condition(LOCK)
 _HOLDS = [0]
 
 
@@ -366,7 +366,7 @@ class hold_builds:  # noqa: N801 - a context manager, used as ``with hold_builds
     process keeps its deadlines; a compiler already running goes on in its own process."""
 
     def __enter__(self) -> hold_builds:
-        with _LOCK:
+        with LOCK:
             _HOLDS[0] += 1
         return self
 
@@ -393,7 +393,7 @@ class _Builder:
         self.thread.start()
 
     def put(self, job: _Job) -> None:
-        with _LOCK:
+        with LOCK:
             self.pending += 1
         job.queued = time.monotonic()
         self.jobs.put(job)
@@ -408,7 +408,7 @@ class _Builder:
             except Exception as exc:  # noqa: BLE001 - a build must never kill the builder
                 job.handle._settle(None, CompileInfo(False, f"compilation failed ({exc!r}): interpreted"))
             finally:
-                with _LOCK:
+                with LOCK:
                     self.pending -= 1
 
 
@@ -417,7 +417,7 @@ _BUILDER: _Builder | None = None
 
 def _builder() -> _Builder:
     global _BUILDER
-    with _LOCK:
+    with LOCK:
         if _BUILDER is None:
             _BUILDER = _Builder()
         return _BUILDER
@@ -582,7 +582,7 @@ def _atomic_write(target: Path, data: bytes) -> None:
 
 
 def _generate(function: ca.Function, name: str) -> str:
-    with _LOCK:
+    with LOCK:
         generator = ca.CodeGenerator(f"{name}.c", {"main": False})
         generator.add(function)
         return generator.dump()
@@ -753,7 +753,7 @@ def clear_disk(directory: Path | None = None) -> int:
 
 def function_info() -> dict[str, int]:
     """This process's counters (compiled functions held and the disk cache's hits and builds)."""
-    c = _COUNTERS
+    c = COUNTERS
     return {
         "functions": sum(1 for h in list(_HANDLES.values()) if h.info.compiled),
         "disk_hits": c.disk_hits,
@@ -796,19 +796,19 @@ class EngineCache:
     def get(self, key: object, factory: Callable[[], Any]):
         """The engine of ``key``, made by ``factory()`` if it is not held (two threads asking at
         once wait for one build)."""
-        with _LOCK:
+        with LOCK:
             if key in self._items:
                 self._items.move_to_end(key)
                 self.hits += 1
                 return self._items[key]
             lock = self._building.setdefault(key, threading.Lock())
         with lock:
-            with _LOCK:
+            with LOCK:
                 if key in self._items:
                     self.hits += 1
                     return self._items[key]
             value = factory()
-            with _LOCK:
+            with LOCK:
                 self.misses += 1
                 self.built[str(key[0]) if isinstance(key, tuple) and key else "other"] += 1
                 self._items[key] = value
@@ -821,7 +821,7 @@ class EngineCache:
         return len(self._items)
 
     def clear(self) -> None:
-        with _LOCK:
+        with LOCK:
             self._items.clear()
 
 

@@ -28,10 +28,10 @@ from .cache import CompiledFunction, CompileInfo, cache_dir, compiled  # noqa: F
 
 T = TypeVar("T")
 
-_BUILD_LOCK = cache._LOCK
+_BUILD_LOCK = cache.LOCK
 """Held while CasADi objects are built (function buffers, code generation): CasADi's
 construction paths are not documented as thread-safe, and they are rare (once per thread)."""
-_COUNTERS = cache._COUNTERS
+_COUNTERS = cache.COUNTERS
 
 
 def function_buffer(function: ca.Function):

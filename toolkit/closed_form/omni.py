@@ -90,7 +90,7 @@ singular_factors = (
     ),
     (
         "L2 cos(shoulder) + L3 cos(shoulder + elbow - elbow_offset) = 0",
-        lambda P, q: _sheet._arm(_sheet_params(P), to_sheet(P, q))[0],
+        lambda P, q: _sheet.arm_reach(_sheet_params(P), to_sheet(P, q))[0],
         "the gimbal centre is on the waist axis (the sheet's A = 0, with L1 = 0): the direction along "
         "the shoulder axis is lost",
     ),

@@ -17,7 +17,9 @@ parameters = ("L0", "L1", "L2", "L3", "m2", "m3", "d2", "d3", "g")
 """The parameters the formulas read."""
 
 
-def _arm(P: Mapping[str, float], q: Sequence[float] | np.ndarray) -> tuple[float, float]:
+def arm_reach(P: Mapping[str, float], q: Sequence[float] | np.ndarray) -> tuple[float, float]:
+    """(A, B) [m]: the arm's reach from the shoulder along and across the waist's plane (the
+    sheet's A = L2 cos θ2 + L3 cos(θ2 + θ3), B = L2 sin θ2 + L3 sin(θ2 + θ3))."""
     t2, t3 = q[1], q[2]
     A = P["L2"] * np.cos(t2) + P["L3"] * np.cos(t2 + t3)
     B = P["L2"] * np.sin(t2) + P["L3"] * np.sin(t2 + t3)
@@ -26,7 +28,7 @@ def _arm(P: Mapping[str, float], q: Sequence[float] | np.ndarray) -> tuple[float
 
 def position(P: Mapping[str, float], q: Sequence[float] | np.ndarray) -> np.ndarray:
     """Tool point O3 in the world frame R'0 [m] (the sheet's forward model)."""
-    A, B = _arm(P, q)
+    A, B = arm_reach(P, q)
     c1, s1 = np.cos(q[0]), np.sin(q[0])
     return np.array([-P["L1"] * c1 - A * s1, -P["L1"] * s1 + A * c1, P["L0"] + B])
 
@@ -48,7 +50,7 @@ def position_vector_loop(P: Mapping[str, float], q: Sequence[float] | np.ndarray
 
 def jacobian(P: Mapping[str, float], q: Sequence[float] | np.ndarray) -> np.ndarray:
     """Position Jacobian ∂p/∂θ in world axes (3 × 3) [m/rad]."""
-    A, B = _arm(P, q)
+    A, B = arm_reach(P, q)
     c1, s1 = np.cos(q[0]), np.sin(q[0])
     s23, c23 = np.sin(q[1] + q[2]), np.cos(q[1] + q[2])
     L1, L3 = P["L1"], P["L3"]
@@ -63,7 +65,7 @@ def jacobian(P: Mapping[str, float], q: Sequence[float] | np.ndarray) -> np.ndar
 
 def det_jacobian(P: Mapping[str, float], q: Sequence[float] | np.ndarray) -> float:
     """``det J = −L2 L3 sin θ3 (L2 cos θ2 + L3 cos(θ2 + θ3))`` [m³]."""
-    A, _ = _arm(P, q)
+    A, _ = arm_reach(P, q)
     return -P["L2"] * P["L3"] * np.sin(q[2]) * A
 
 
@@ -153,7 +155,7 @@ singular_factors = (
     ),
     (
         "L2 cos(theta2) + L3 cos(theta2 + theta3) = 0",
-        lambda P, q: _arm(P, q)[0],
+        lambda P, q: arm_reach(P, q)[0],
         "A = 0: the tool point is on the vertical line through the foot of the shoulder axis "
         "(distance L1 from the axis of joint 1); the three columns lie in the arm's plane and the "
         "direction along the shoulder axis is lost (not in the sheet)",

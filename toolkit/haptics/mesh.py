@@ -43,7 +43,7 @@ from ..errors import InputError
 from ..geometry.obstacles import as_pose, mesh_arrays, read_mesh
 from ..validation import as_positive
 from .mesh_kernel import FaceTable, face_columns, kernel
-from .shapes import Shape, _material
+from .shapes import Shape, material
 
 FLAT_TOL = 1e-12
 """Largest difference of two unit face normals that are one plane's."""
@@ -262,7 +262,7 @@ class Mesh(Shape):
         if reach < MIN_REACH:  # the proxy's moves are capped at reach − 2 skin: it must stay > 0
             raise InputError(f"must be at least {MIN_REACH:g} m, got {reach:g}", field="reach")
         object.__setattr__(self, "reach", reach)
-        for key, value in zip(("stiffness", "damping", "friction"), _material(stiffness, damping, friction)):
+        for key, value in zip(("stiffness", "damping", "friction"), material(stiffness, damping, friction)):
             object.__setattr__(self, key, value)
         object.__setattr__(self, "name", str(name or "mesh"))
         self._prepare()

@@ -38,7 +38,9 @@ MAX_ITEMS = 256
 """Most shapes and fixtures in one scene."""
 
 
-def _material(stiffness: float, damping: float, friction: float) -> tuple[float, float, float]:
+def material(stiffness: float, damping: float, friction: float) -> tuple[float, float, float]:
+    """A shape's (stiffness [N/m], damping [N·s/m], friction [–]) checked: non-negative, finite and
+    within the materials' bounds (:mod:`toolkit.materials`), else an InputError naming the field."""
     k = as_positive(stiffness, "stiffness", allow_zero=True)
     b = as_positive(damping, "damping", allow_zero=True)
     mu = as_positive(friction, "friction", allow_zero=True)
@@ -129,7 +131,7 @@ class Plane(Shape):
         object.__setattr__(self, "normal", n)
         object.__setattr__(self, "offset", d)
         object.__setattr__(self, "_normal", tuple(n.tolist()))
-        for key, number in zip(("stiffness", "damping", "friction"), _material(stiffness, damping, friction)):
+        for key, number in zip(("stiffness", "damping", "friction"), material(stiffness, damping, friction)):
             object.__setattr__(self, key, number)
         object.__setattr__(self, "name", str(name))
         n.setflags(write=False)
@@ -176,7 +178,7 @@ class Sphere(Shape):
         object.__setattr__(self, "centre", c)
         object.__setattr__(self, "radius", as_positive(radius, "radius"))
         object.__setattr__(self, "_centre", tuple(c.tolist()))
-        for key, number in zip(("stiffness", "damping", "friction"), _material(stiffness, damping, friction)):
+        for key, number in zip(("stiffness", "damping", "friction"), material(stiffness, damping, friction)):
             object.__setattr__(self, key, number)
         object.__setattr__(self, "name", str(name))
 
@@ -228,7 +230,7 @@ class Box(Shape):
         object.__setattr__(self, "_half", tuple(float(v) for v in h))
         object.__setattr__(self, "_centre", tuple(c.tolist()))
         object.__setattr__(self, "_rows", tuple(tuple(row) for row in R.tolist()))
-        for key, number in zip(("stiffness", "damping", "friction"), _material(stiffness, damping, friction)):
+        for key, number in zip(("stiffness", "damping", "friction"), material(stiffness, damping, friction)):
             object.__setattr__(self, key, number)
         object.__setattr__(self, "name", str(name))
 
@@ -302,7 +304,7 @@ class Fixture:
 
 
 def _fixture_material(stiffness: float, damping: float, max_force: float) -> tuple[float, float, float]:
-    k, b, _ = _material(stiffness, damping, 0.0)
+    k, b, _ = material(stiffness, damping, 0.0)
     cap = as_positive(max_force, "max_force")
     return k, b, cap
 

@@ -314,7 +314,7 @@ class Formulation:
         self.velocity_limited = not self.settings.displacement and any(
             isinstance(c, VelocityLimits) for c in self.constraints
         )
-        self._functions: dict[object, ca.Function] = {}
+        self.function_memo: dict[object, ca.Function] = {}
         self._keys: list[str] = []
 
     @property
@@ -352,37 +352,37 @@ class Formulation:
     # -- the functions of symbolic q (built once; callable on any expression) ---------------
     def errors_function(self) -> ca.Function:
         """q, targets, params → the tasks' error norms (see ``error_parts``)."""
-        if "errors" not in self._functions:
+        if "errors" not in self.function_memo:
             q, targets, params = self._symbols()
             _, _, task_p, _ = self.symbols(params)
             arm, out = self.arm(params), []
             for task, s, p in zip(self.tasks, self.target_slices, task_p):
                 e, _ = task.residual(arm, q, targets[s], p)
                 out.extend(task.error_norms(e, p))
-            self._functions["errors"] = ca.Function("errors", [q, targets, params], [ca.vertcat(*out)])
-        return self._functions["errors"]
+            self.function_memo["errors"] = ca.Function("errors", [q, targets, params], [ca.vertcat(*out)])
+        return self.function_memo["errors"]
 
     def sigma_function(self) -> ca.Function:
         """q, targets, params → σ_min, σ_max of the tasks' stacked Jacobian, exactly (what a step's
         fast branch skips where it proves no damping is needed, :attr:`bounds_sigma`)."""
-        if "sigma" not in self._functions:
+        if "sigma" not in self.function_memo:
             q, targets, params = self._symbols()
             d = self.expressions(q, ca.DM(1.0), targets, ca.DM.zeros(self.n), ca.DM(0.0), params)
             outputs = [d["sigma_min"], d["sigma_max"]]
-            self._functions["sigma"] = ca.Function("sigma", [q, targets, params], outputs)
-        return self._functions["sigma"]
+            self.function_memo["sigma"] = ca.Function("sigma", [q, targets, params], outputs)
+        return self.function_memo["sigma"]
 
     def violation_function(self) -> ca.Function:
         """q, params → the largest violation of the row constraints at q [their units], 0 inside."""
-        if "violation" not in self._functions:
+        if "violation" not in self.function_memo:
             q, _, params = self._symbols()
             if self.row_constraints:
                 _, lA, uA = self._rows(q, ca.DM(1.0), params, displacement=True)
                 value = ca.mmax(ca.vertcat(lA, -uA, 0))
             else:
                 value = ca.DM(0.0) + 0 * q[0]
-            self._functions["violation"] = ca.Function("violation", [q, params], [value])
-        return self._functions["violation"]
+            self.function_memo["violation"] = ca.Function("violation", [q, params], [value])
+        return self.function_memo["violation"]
 
     def error_expressions(self, q: Expr, targets: Expr, params: Expr):
         """The tasks' error norms at q (see ``error_parts``), a column."""
@@ -402,15 +402,15 @@ class Formulation:
         params: Expr,
     ) -> dict:
         """The QP's CasADi expressions at any (SX or MX) arguments; see the module docstring."""
-        if "expressions" not in self._functions:
+        if "expressions" not in self.function_memo:
             qs, ts, ps = self._symbols()
             dts, vb, wb = ca.SX.sym("dt"), ca.SX.sym("v_bias", self.n), ca.SX.sym("w_bias")
             d = self._build(qs, dts, ts, vb, wb, ps)
             self._keys = list(d)
-            self._functions["expressions"] = ca.Function(
+            self.function_memo["expressions"] = ca.Function(
                 "expressions", [qs, dts, ts, vb, wb, ps], [d[k] for k in self._keys]
             )
-        values = self._functions["expressions"](q, dt, targets, v_bias, w_bias, params)
+        values = self.function_memo["expressions"](q, dt, targets, v_bias, w_bias, params)
         return dict(zip(self._keys, values))
 
     def _symbols(self):

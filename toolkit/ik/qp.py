@@ -157,9 +157,9 @@ def data_function(form: Formulation) -> ca.Function:
 
 def qp_data(form: Formulation) -> ca.Function:
     """:func:`data_function` of ``form``, built once."""
-    if "data" not in form._functions:
-        form._functions["data"] = data_function(form)
-    return form._functions["data"]
+    if "data" not in form.function_memo:
+        form.function_memo["data"] = data_function(form)
+    return form.function_memo["data"]
 
 
 def _scatter(v_sub: Expr, variables: list[int], n: int):
@@ -288,8 +288,8 @@ def staged_qrqp(form: Formulation, m: int, name: str) -> ca.Function:
 
     ``residual`` is the KKT residual of the stage that answered (0 for the first)."""
     key = ("staged_qrqp", m)
-    if key in form._functions:
-        return form._functions[key]
+    if key in form.function_memo:
+        return form.function_memo[key]
     k, displacement = form.k, form.settings.displacement
     H, g, lb, ub = ca.SX.sym("H", m, m), ca.SX.sym("g", m), ca.SX.sym("lb", m), ca.SX.sym("ub", m)
     A, lA, uA = ca.SX.sym("A", k, m), ca.SX.sym("lA", k), ca.SX.sym("uA", k)
@@ -323,10 +323,10 @@ def staged_qrqp(form: Formulation, m: int, name: str) -> ca.Function:
     out = ca.if_else(ok, ca.vertcat(x_box, 0, 0), later, True)
     names = ["H", "g", "A", "lA", "uA", "lb", "ub"]
     order = [Hm, gm, Am, lAm, uAm, lbm, ubm]
-    form._functions[key] = ca.Function(
+    form.function_memo[key] = ca.Function(
         f"{name}_staged_qrqp", order, [out[:m], out[m], out[m + 1]], names, ["x", "slack", "residual"]
     )
-    return form._functions[key]
+    return form.function_memo[key]
 
 
 def staged_enumeration(form: Formulation, variables: list[int] | None = None) -> ca.Function:
@@ -346,7 +346,7 @@ def staged_enumeration(form: Formulation, variables: list[int] | None = None) ->
     """
     m = form.n if variables is None else len(variables)
     key = ("staged", m)
-    if key not in form._functions:
+    if key not in form.function_memo:
         H, g = ca.SX.sym("H", m, m), ca.SX.sym("g", m)
         lb, ub = ca.SX.sym("lb", m), ca.SX.sym("ub", m)
         A, lA, uA = ca.SX.sym("A", form.k, m), ca.SX.sym("lA", form.k), ca.SX.sym("uA", form.k)
@@ -373,8 +373,8 @@ def staged_enumeration(form: Formulation, variables: list[int] | None = None) ->
             residual2 <= ACTIVE_SET_ACCEPT, ca.vertcat(x2, residual2), ca.vertcat(*rows(*margs)), True
         )
         out = ca.if_else(ok, ca.vertcat(x1, 0), out2, True)
-        form._functions[key] = ca.Function("staged_enumeration", margs, [out[:m], out[m]])
-    return form._functions[key]
+        form.function_memo[key] = ca.Function("staged_enumeration", margs, [out[:m], out[m]])
+    return form.function_memo[key]
 
 
 def in_graph_solver(form: Formulation, variables: list[int] | None = None) -> str:
