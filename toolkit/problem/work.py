@@ -5,11 +5,8 @@ steps, a simulation's periods) are not enough, 500 configurations of a 100 s cir
 million steps. Each kind counts its work in one unit, summed over the file's runs, and the
 total is refused past the kind's bound (:data:`WORK`) with a message naming the file, the
 field and the count, before anything runs. The bounds keep a file under about a minute on a
-2-core machine of 2024 at the rates measured here (per unit, on the PHANTOM): a tracking step
-41 µs, a force-servo period 0.93 ms (its sweep's values each repeat the run), a haptic tick
-0.14 ms, a capability map point 47 µs and a ``max_force`` direction 0.12 ms, a workspace sample
-5.7 µs, a singular-set analysis 1.2 s (up to its 10 s budget), a configuration of the other kinds
-under 1 ms (an IK solve up to 0.4 s).
+2-core machine at the per-unit rates measured on the PHANTOM (``docs/explanation/benchmarks.md``,
+"Bounds on a problem file's work").
 """
 
 from __future__ import annotations
