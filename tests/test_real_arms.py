@@ -212,3 +212,13 @@ def test_nearest_is_refused_with_tasks_of_ones_own():
     assert info.value.field == "redundancy"
     with pytest.raises(toolkit.InputError, match="first, nearest"):
         toolkit.solve_ik(robot, robot.fk(np.zeros(7)), redundancy="closest")
+
+
+def test_nearest_is_refused_on_an_arm_with_coupled_limits():
+    """The walk keeps the joint box only: an arm whose file has coupled joint_constraints (the
+    bundled Omni) is refused in one line rather than answered outside them."""
+    omni = toolkit.load_robot("omni")
+    assert omni.joint_constraints
+    with pytest.raises(toolkit.InputError, match="joint_constraints") as info:
+        toolkit.solve_ik(omni, omni.position([0.0, 0.5, 0.5]), redundancy="nearest")
+    assert info.value.field == "redundancy"

@@ -181,3 +181,32 @@ def test_integers_beyond_floats_are_refused_with_their_digits(tmp_path):
 def test_duplicate_keys_are_refused_with_their_line(tmp_path):
     error = _load_error(_write(tmp_path, "name: arm\njoints: []\nname: other\n"))
     assert "name" in error.message and "line 3" in str(error)
+
+
+def test_merge_keys_and_their_overrides_are_no_duplicates(tmp_path):
+    """A mapping that merges an anchor (``<<``) and overrides one of its keys is valid YAML,
+    however deep the anchor sits (the check runs before the merge is flattened)."""
+    text = "root: &root {x: 0}\na:\n  inner: &base\n    <<: *root\n    x: 1\nb:\n  <<: *base\n"
+    assert load_yaml(_write(tmp_path, text), RobotFileError) == {
+        "root": {"x": 0},
+        "a": {"inner": {"x": 1}},
+        "b": {"x": 1},
+    }
+
+
+@pytest.mark.parametrize(
+    ("text", "duplicate"),
+    [
+        ("1: a\n1.0: b\n", True),
+        ("on: a\ntrue: b\n", True),
+        ("1: a\n'1': b\n", False),
+        ("~: a\nnull: b\n", True),
+    ],
+)
+def test_keys_are_compared_by_their_value(tmp_path, text, duplicate):
+    path = _write(tmp_path, text)
+    if duplicate:
+        with pytest.raises(RobotFileError, match="duplicate key"):
+            load_yaml(path, RobotFileError)
+    else:
+        assert len(load_yaml(path, RobotFileError)) == 2

@@ -85,17 +85,28 @@ class _BoundedLoader(yaml.SafeLoader):
             node.field_path = path
         return node
 
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
-        """A mapping whose keys are unique, as YAML requires (PyYAML would keep the last)."""
-        seen: dict[object, int] = {}
+    def compose_mapping_node(self, anchor: str | None) -> yaml.MappingNode:
+        """A mapping node whose keys are unique, as YAML requires (PyYAML would keep the last),
+        checked as written, before merge keys (``<<``) are flattened into it: keys are compared
+        by their resolved value (``1`` and ``1.0`` are one key, ``1`` and ``"1"`` two)."""
+        node = super().compose_mapping_node(anchor)
+        seen: dict[tuple[str, object], int] = {}
         for key_node, _ in node.value:
-            if isinstance(key_node, yaml.ScalarNode) and key_node.tag != "tag:yaml.org,2002:merge":
-                if key_node.value in seen:
-                    key_node.field_path = _field_path(getattr(node, "field_path", ""), key_node)
-                    first = seen[key_node.value]
-                    raise _BadValue(f"duplicate key {key_node.value!r} (first on line {first})", key_node)
-                seen[key_node.value] = key_node.start_mark.line + 1
-        return super().construct_mapping(node, deep)
+            if not isinstance(key_node, yaml.ScalarNode) or key_node.tag == "tag:yaml.org,2002:merge":
+                continue
+            key = self._key(key_node)
+            if key in seen:
+                key_node.field_path = _field_path(getattr(node, "field_path", ""), key_node)
+                raise _BadValue(f"duplicate key {key_node.value!r} (first on line {seen[key]})", key_node)
+            seen[key] = key_node.start_mark.line + 1
+        return node
+
+    def _key(self, key_node: yaml.ScalarNode) -> tuple[str, object]:
+        """A scalar key as YAML compares it: its kind (text or number) and its value."""
+        value = self.construct_object(key_node)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            return ("text" if isinstance(value, str) else type(value).__name__, value)
+        return ("number", value)
 
     def construct_object(self, node: yaml.Node, deep: bool = False):
         try:

@@ -25,9 +25,28 @@ resolutions), :mod:`.loading` (:func:`load_description`).
 
 from .loading import URDF_SUFFIXES, YAML_SUFFIXES, find_robot_file, load_description
 from .model import DEFAULT_GRAVITY, MAX_JOINTS, Body, ConstraintRow, Joint, NamedFrame, RobotDescription
-from .schema import RobotSpec, UrdfRobotSpec, every_error, first_error
+from .schema import (
+    ActuatorSpec,
+    BodySpec,
+    ConstraintSpec,
+    JointSpec,
+    LimitsOverride,
+    LimitsSpec,
+    RobotSpec,
+    UrdfJointSpec,
+    UrdfRobotSpec,
+    every_error,
+    first_error,
+)
 
 __all__ = [
+    "ActuatorSpec",
+    "BodySpec",
+    "ConstraintSpec",
+    "JointSpec",
+    "LimitsOverride",
+    "LimitsSpec",
+    "UrdfJointSpec",
     "DEFAULT_GRAVITY",
     "MAX_JOINTS",
     "URDF_SUFFIXES",

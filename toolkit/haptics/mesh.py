@@ -224,7 +224,6 @@ class Mesh(Shape):
         _corners: list[tuple[Vector, Vector, Vector]] = field(init=False, repr=False)
         _normal_tuples: list[Vector] = field(init=False, repr=False)
         _balls: list[tuple[float, float, float, float]] = field(init=False, repr=False)
-        _columns: np.ndarray = field(init=False, repr=False)
         _kernel: Any = field(init=False, repr=False)
         _bvh: Any = field(init=False, repr=False)
         _request: Any = field(init=False, repr=False)
@@ -304,7 +303,6 @@ class Mesh(Shape):
         centroid = (a + b + c) / 3
         spread = np.max([np.linalg.norm(v - centroid, axis=1) for v in (a, b, c)], axis=0) * (1 + 1e-12)
         object.__setattr__(self, "_balls", [(*m, r) for m, r in zip(centroid.tolist(), spread.tolist())])
-        object.__setattr__(self, "_columns", face_columns(a, b, c, normals, flat, pseudo))
         object.__setattr__(self, "_kernel", kernel())
         object.__setattr__(self, "_bvh", model)
         object.__setattr__(self, "_request", request)
@@ -357,7 +355,13 @@ class Mesh(Shape):
         if table is None:
             table = state["table"] = FaceTable(self._kernel)
         if table.owner is not query:
-            table.load(self._columns[query.faces], query)
+            f = query.faces  # the kernel's columns of these faces, made per query (not kept per mesh)
+            table.load(
+                face_columns(
+                    self._a[f], self._b[f], self._c[f], self._normals[f], self._flat[f], self._pseudo[f]
+                ),
+                query,
+            )
         return table.rows(x)
 
     def planes(self, x: PointLike, radius: float) -> tuple[list, list]:

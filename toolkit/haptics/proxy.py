@@ -136,7 +136,8 @@ def _project(goal: Vector, N: list[Vector], h: list[float], start: Vector | None
     The optimum's active set holds a constraint that ``goal`` violates; sets of one, two and
     three planes are tried in that order (the unit normals make one plane's λ its violation).
     One plane and two (an edge) in plain floats, three (a corner) with numpy. More than
-    ``MANY_PLANES`` planes (a mesh's faces) and a ``start`` that holds them: :func:`_active_set`.
+    ``MANY_PLANES`` planes (a mesh's faces) and a ``start`` that holds them: :func:`_active_set`,
+    and :func:`_dual_projection` where that meets planes that round-off makes dependent.
     """
     if len(h) > MANY_PLANES and start is not None:
         solved = _active_set(goal, start, N, h)
@@ -149,7 +150,7 @@ def _dual_projection(goal: Vector, N: list[Vector], h: list[float]):
     round-off makes dependent (faces round one edge of a mesh): (y, active, λ) when y holds
     every plane to round-off, else None."""
     A, h_a = np.array(N, dtype=float), np.array(h, dtype=float)
-    y, _, flag, info = daqp.solve(np.eye(3), -np.array(goal), A, np.full(len(h), 1e30), h_a)
+    y, _, flag, info = daqp.solve(np.eye(3), -np.array(goal), A, np.full(len(h), 1e30), h_a, primal_tol=1e-13)
     if flag < 1 or not np.all(np.isfinite(y)):
         return None
     y = tuple(float(v) for v in y)

@@ -171,6 +171,8 @@ class LoopTrial:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "tail", as_positive(self.tail, "tail"))
+        if "rate" in self.options:  # the period is read before any run: a bad rate is said here
+            as_positive(self.options["rate"], "rate")
 
     @property
     def period(self) -> float:

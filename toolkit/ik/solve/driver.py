@@ -281,7 +281,7 @@ def solve_ik(
             point): ``"first"``, the one the steps from q0 reach first (near q0, the fastest),
             or ``"nearest"``, then on to the one nearest q0 within the limits, locally
             (:mod:`toolkit.ik.solve.nearest`; a point or pose target without ``tasks`` or
-            ``constraints``).
+            ``constraints``, on an arm without coupled ``joint_constraints``).
 
     Returns:
         An :class:`IKResult`.
@@ -304,10 +304,8 @@ def solve_ik(
         compiled=compiled,
         redundancy=redundancy,
     )
-    if o.redundancy == "nearest" and (tasks is not None or constraints is not None):
-        raise InputError(
-            "'nearest' takes a point or pose target without tasks or constraints", field="redundancy"
-        )
+    if o.redundancy == "nearest":
+        _check_nearest(robot, tasks, constraints)
     if has_live_rows(constraints):  # coal's distances at each iteration: see toolkit.ik.solve.geometric
         return solve_geometric(robot, target, q0, tasks, constraints, o)
     search = _search(robot, target, q0, tasks, constraints, o)
@@ -321,6 +319,21 @@ def solve_ik(
             break
     result = _result(search, state, o)
     return _nearest(search, result, o) if o.redundancy == "nearest" and result.converged else result
+
+
+def _check_nearest(robot: Robot, tasks: object, constraints: object) -> None:
+    """``redundancy="nearest"`` walks within the joint box only: refused with tasks or
+    constraints of one's own, or with the robot file's coupled ``joint_constraints``."""
+    if tasks is not None or constraints is not None:
+        raise InputError(
+            "'nearest' takes a point or pose target without tasks or constraints", field="redundancy"
+        )
+    if robot.joint_constraints:
+        raise InputError(
+            f"'nearest' keeps the joint limits but not coupled ones: robot {robot.name!r} has "
+            f"{len(robot.joint_constraints)} joint_constraints (use 'first')",
+            field="redundancy",
+        )
 
 
 def _nearest(search: Search, result: IKResult, o: IKOptions) -> IKResult:
@@ -342,4 +355,7 @@ def _nearest(search: Search, result: IKResult, o: IKOptions) -> IKResult:
     result.active_limits = search.engine.at_limits(q)
     result.escapes = [*result.escapes, f"nearest ({steps} steps)"]
     result.path = np.vstack([result.path, q]) if result.path is not None else None
+    if result.closed_form is not None:  # nearest_closed_form: the solution nearest the new q
+        solutions = robot.ik(target, q_hint=q)
+        result.closed_form = min(solutions, key=lambda s: float(np.linalg.norm(s - q))) if solutions else None
     return result

@@ -8,8 +8,8 @@ one, locally: it solves
     minimise ½ ‖q − q_ref‖²  subject to  e(q) = 0  and  lower ≤ q ≤ upper
 
 by a walk along the answers: each step is the one nearest ``q_ref − q`` that keeps the
-linearised task, ``J Δ = 0``, within the joint limits (solved exactly by DAQP), no longer than
-a trust length; Gauss–Newton steps take it back onto the answers, and it is kept only if it
+linearised task, ``J Δ = 0``, within the joint limits (solved exactly by DAQP), scaled to at
+most a trust length; Gauss–Newton steps take it back onto the answers, and it is kept only if it
 came nearer (else the length is halved). e is the task error: the tool point's offset [m] for
 a point, that and the rotation error ``log(R R*ᵀ)`` [rad, world] for a pose, with the tool's
 world-aligned Jacobian. The walk ends when the step vanishes: then ``q − q_ref`` is normal to
