@@ -184,12 +184,13 @@ def _vertex_features(
 
 @dataclass
 class _Query:
-    """One thread's last BVH query of a mesh: the faces within ``reach`` [m] of ``centre``,
-    sorted."""
+    """One thread's BVH query of a mesh: the faces within ``reach`` [m] of ``centre``, sorted,
+    and their columns of the compiled kernel once made."""
 
     centre: Vector
     reach: float
     faces: list[int]
+    columns: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False, init=False)
@@ -355,13 +356,11 @@ class Mesh(Shape):
         if table is None:
             table = state["table"] = FaceTable(self._kernel)
         if table.owner is not query:
-            f = query.faces  # the kernel's columns of these faces, made per query (not kept per mesh)
-            table.load(
-                face_columns(
-                    self._a[f], self._b[f], self._c[f], self._normals[f], self._flat[f], self._pseudo[f]
-                ),
-                query,
-            )
+            if query.columns is None:  # the kernel's columns of these faces, made once per query
+                f = query.faces
+                a, b, c = self._a[f], self._b[f], self._c[f]
+                query.columns = face_columns(a, b, c, self._normals[f], self._flat[f], self._pseudo[f])
+            table.load(query.columns, query)
         return table.rows(x)
 
     def planes(self, x: PointLike, radius: float) -> tuple[list, list]:
