@@ -262,3 +262,55 @@ def test_errors_and_outside_outputs():
     d = displacement_expressions(robot, q, target, mu=0.0, trust=np.inf, mu0=1e-9)
     np.testing.assert_allclose(d["errors"].ravel(), [0.05], rtol=1e-9)
     np.testing.assert_allclose(d["outside"].ravel(), [0.25], rtol=1e-9)
+
+
+@pytest.mark.parametrize("null_space", [False, True])
+def test_posture_task_weighted_or_in_the_null_space(null_space):
+    robot = toolkit.load_robot("puma560")
+    rng = np.random.default_rng(17)
+    L = robot.characteristic_length
+    w, wp, kp, dt = 2.0, 0.05, 0.5, 0.01
+    q_ref = rng.uniform(-0.5, 0.5, 6)
+    tasks = [PositionTask(weight=w), toolkit.PostureTask(q_ref, weight=wp, gain=kp, null_space=null_space)]
+    ik = toolkit.DifferentialIK(robot, tasks, [JointLimits()], compiled=False, sigma_threshold=1e-6 * L)
+    mu0 = ik.settings.regularization
+    q = regular(robot, rng, lambda q: sigma_min(np.sqrt(w) * pin_point(robot, q)[1]))
+    p, J = pin_point(robot, q)
+    target = p + np.array([0.02, 0.01, -0.01])
+    qp = ik.qp(q, [target, None], dt)
+    if null_space:  # N = I − J_sᵀ (J_s J_sᵀ + (1e-6 L)² I)⁻¹ J_s, J_s = √w J
+        Js = np.sqrt(w) * J
+        P = np.eye(6) - Js.T @ np.linalg.solve(Js @ Js.T + (1e-6 * L) ** 2 * np.eye(3), Js)
+        np.testing.assert_allclose(P @ J.T, 0, atol=1e-9)  # a projector onto J's null space
+    else:
+        P = np.eye(6)
+    H = w * J.T @ J + wp * P + mu0 * np.eye(6)
+    g = -w * J.T @ ((target - p) / dt) - wp * P @ (kp * (q_ref - q) / dt)
+    np.testing.assert_allclose(qp.H, H, rtol=1e-9, atol=1e-11)
+    np.testing.assert_allclose(qp.g, g, rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("displacement", [False, True])
+def test_linear_rows(displacement):
+    robot = toolkit.load_robot("phantom")
+    G = np.array([[0.0, 1.0, 1.0], [1.0, -0.5, 0.0]])
+    lower, upper = np.array([-0.5, -1.0]), np.array([2.0, 0.8])
+    row = toolkit.LinearJointLimit(G, lower, upper)
+    q, dt = np.array([0.2, 0.6, 0.9]), 0.02
+    if displacement:
+        settings = StepSettings(0.3, 0.1, 1e-9, levenberg_marquardt=0.1, trust=1.0, displacement=True)
+        problem = Problem(robot, [PositionTask()], [JointLimits(), row], settings)
+        form = Formulation(problem)
+        targets = np.zeros(problem.target_size)
+        problem.write_targets(robot.position(q), targets)
+        problem_rows = form.expressions(q, 1.0, targets, np.zeros(3), 0.0, problem.values())
+        A, lA, uA = (np.array(problem_rows[k]) for k in ("A", "lA", "uA"))
+        step = 1.0
+    else:
+        ik = toolkit.DifferentialIK(robot, [PositionTask()], [JointLimits(), row], compiled=False)
+        qp = ik.qp(q, robot.position(q), dt)
+        A, lA, uA = qp.A, qp.lower_A, qp.upper_A
+        step = dt
+    np.testing.assert_allclose(A, G, rtol=1e-15)
+    np.testing.assert_allclose(np.ravel(lA), (lower - G @ q) / step, rtol=1e-12)
+    np.testing.assert_allclose(np.ravel(uA), (upper - G @ q) / step, rtol=1e-12)
