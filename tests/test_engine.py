@@ -175,3 +175,25 @@ def test_run_iterates_to_the_target(name):
     assert np.linalg.norm(pin_tool(robot, q).translation - target) <= tol
     result = toolkit.solve_ik(robot, target, (robot.lower + robot.upper) / 2, tol=tol, compiled=False)
     assert result.converged and np.linalg.norm(pin_tool(robot, result.q).translation - target) <= tol
+
+
+def test_every_solver_makes_the_same_iterations(phantom):
+    rng = np.random.default_rng(12)
+    problem = Problem(phantom, [PositionTask()], [JointLimits()], ik_settings(phantom, trust=0.1))
+    engines = {s: engine_for(problem, s, False) for s in ("enumerate", "qrqp", "daqp")}
+    daqp_engine = engines["daqp"]
+    assert daqp_engine.kind is None and daqp_engine.iterations_per_call == 1
+    tolerances = daqp_engine.tolerances(1e-9, 1e-8)
+    _, target = reachable(phantom, rng)
+    q0 = (phantom.lower + phantom.upper) / 2
+    q0[0] = phantom.upper[0] - 0.02  # the limit and the trust region bind on the way
+    assert daqp_engine.lead(q0, target, tolerances, problem.values(), BUDGET) is None  # no leading call
+    ends = {}
+    for name, engine in engines.items():
+        q = q0
+        for _ in range(6 // engine.iterations_per_call):  # six iterations each
+            q = engine.run(q, target, tolerances, problem.values()).q
+        ends[name] = q
+    np.testing.assert_allclose(ends["qrqp"], ends["enumerate"], rtol=0, atol=1e-8)
+    np.testing.assert_allclose(ends["daqp"], ends["enumerate"], rtol=0, atol=1e-8)
+    assert np.abs(ends["enumerate"] - q0).max() > 0.1  # it moved more than one trust step
