@@ -26,7 +26,7 @@ from ..limits import Constraint, default_constraints
 from ..tasks import PoseTask, PositionTask, Task
 from .engine import Iterate, default_problem, engine_for
 from .geometric import has_live_rows, solve_geometric
-from .nearest import nearest_answer, task_error
+from .nearest import nearest_answer
 from .result import IKResult
 from .search import Search, State
 from .strategies import begin, escape, iterate
@@ -309,6 +309,12 @@ def solve_ik(
     if has_live_rows(constraints):  # coal's distances at each iteration: see toolkit.ik.solve.geometric
         return solve_geometric(robot, target, q0, tasks, constraints, o)
     search = _search(robot, target, q0, tasks, constraints, o)
+    result = _result(search, _searched(search), o)
+    return _nearest(search, result, o) if o.redundancy == "nearest" and result.converged else result
+
+
+def _searched(search: Search) -> State:
+    """The search run to its end: iterate, and escape each stall, in the strategies' order."""
     state = begin(search)
     while state.running(search):
         if state.stalled:  # the leading calls ended on a stall
@@ -317,8 +323,7 @@ def solve_ik(
             continue
         if not escape(search, state):
             break
-    result = _result(search, state, o)
-    return _nearest(search, result, o) if o.redundancy == "nearest" and result.converged else result
+    return state
 
 
 def _check_nearest(robot: Robot, tasks: object, constraints: object) -> None:
@@ -346,9 +351,8 @@ def _nearest(search: Search, result: IKResult, o: IKOptions) -> IKResult:
     found = nearest_answer(robot, target, result.q, q_ref, o.tol, o.tol_rotation)
     if found is None:
         return result
-    q, steps = found
+    q, e, steps = found
     result.q, result.position = q, robot.position(q)
-    e, _ = task_error(robot, q, target)
     result.error = float(np.linalg.norm(e[:3]))
     if result.orientation_error is not None:
         result.orientation_error = float(np.linalg.norm(e[3:]))

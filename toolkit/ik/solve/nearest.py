@@ -132,14 +132,16 @@ def _walk(
 
 def nearest_answer(
     robot: Robot, target: np.ndarray, q: np.ndarray, q_ref: np.ndarray, tol: float, tol_rotation: float
-) -> tuple[np.ndarray, int] | None:
+) -> tuple[np.ndarray, np.ndarray, int] | None:
     """From an answer q of ``target`` (a point (3,) or a pose (4, 4)), the answer nearest
-    ``q_ref`` locally (see the module docstring), and the steps it took; None when it is not
-    found nearer within the tolerances [m, rad] (then q stands)."""
+    ``q_ref`` locally (see the module docstring), its task error (:func:`task_error`) and the
+    steps it took; None when it is not found nearer within the tolerances [m, rad] (then q
+    stands)."""
     tolerances = (tol, tol_rotation)
     found, steps = _walk(robot, target, q, q_ref, tolerances)
-    if not _within(task_error(robot, found, target)[0], tolerances):
+    error = task_error(robot, found, target)[0]
+    if not _within(error, tolerances):
         return None
     if float(np.linalg.norm(found - q_ref)) >= float(np.linalg.norm(q - q_ref)):
         return None
-    return found, steps
+    return found, error, steps
