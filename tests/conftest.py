@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import threading
+from collections.abc import Callable, Sequence
+
 import numpy as np
 import pytest
 
@@ -38,3 +41,19 @@ def bundled_results() -> list:
 
     problems = sorted((load_problem(f) for f in problem_files(problems_dir())), key=sheet_order)
     return [run_problem(p) for p in problems]
+
+
+def in_threads(function: Callable, items: Sequence) -> list:
+    """``function(item)`` for each item, each in a thread of its own, all started together
+    (results in the items' order): for tests that threads give the single-threaded answers."""
+    results: list = [None] * len(items)
+
+    def run(i: int) -> None:
+        results[i] = function(items[i])
+
+    threads = [threading.Thread(target=run, args=(i,)) for i in range(len(items))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    return results

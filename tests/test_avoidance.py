@@ -3,7 +3,6 @@ end a step too close, moving obstacles without building, and the full IK's answe
 
 from __future__ import annotations
 
-import threading
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +13,8 @@ from toolkit import cache
 from toolkit.geometry import Capsule, Sphere
 from toolkit.ik.avoidance import CollisionAvoidance
 from toolkit.ik.limits import default_constraints
+
+from .conftest import in_threads
 
 ROBOTS = Path(__file__).parent / "robots"
 D_MIN = 0.01
@@ -203,14 +204,7 @@ def test_threads_sharing_one_solver_step_as_one_thread_does(ur5):
         return np.array(out)
 
     alone = [track(q) for q in starts]
-    together: list = [None] * len(starts)
-    threads = [
-        threading.Thread(target=lambda i=i: together.__setitem__(i, track(starts[i]))) for i in range(4)
-    ]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
+    together = in_threads(track, starts)
     for a, b in zip(alone, together):
         np.testing.assert_array_equal(a, b)
 

@@ -12,6 +12,7 @@ import pytest
 import toolkit
 from toolkit.haptics import Box, Mesh, Plane, Proxy, Scene
 
+from .conftest import in_threads
 from .meshes.make_torus import torus
 
 TORUS = Path(__file__).parent / "meshes" / "torus.stl"
@@ -190,8 +191,6 @@ def test_a_mesh_is_drawn_as_its_triangles():
 def test_threads_sharing_a_mesh_render_as_one_thread_does():
     """Four proxies on one Mesh in four threads give the proxies one thread gives (each thread
     queries coal through its own objects)."""
-    import threading
-
     mesh = Mesh(TORUS, friction=0.3)
     rng = np.random.default_rng(5)
     paths = [np.cumsum(rng.normal(0, 0.002, (60, 3)), axis=0) + [0.04, 0.0, 0.03] for _ in range(4)]
@@ -201,14 +200,7 @@ def test_threads_sharing_a_mesh_render_as_one_thread_does():
         return np.array([proxy.update(goal).proxy for goal in path])
 
     alone = [render(path) for path in paths]
-    together: list = [None] * 4
-    threads = [
-        threading.Thread(target=lambda i=i: together.__setitem__(i, render(paths[i]))) for i in range(4)
-    ]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
+    together = in_threads(render, paths)
     for a, b in zip(alone, together):
         np.testing.assert_array_equal(a, b)
 
